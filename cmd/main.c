@@ -1,0 +1,43 @@
+/* anim-bake: the command table, global flags and exit codes. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cmd/cli.h"
+#include "cmd/commands.h"
+
+static const ab_command commands[] = {
+    /* name        entry            one-line summary */
+    {NULL, NULL, NULL},
+};
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: anim-bake [--version] [--help] COMMAND [ARGS]\n\n"
+               "Pose baking and retargeting for skeletal animation.\n\n"
+               "Commands:\n");
+    for (const ab_command *c = commands; c->name; c++)
+        fprintf(f, "  %-10s %s\n", c->name, c->summary);
+    fprintf(f, "\nRun 'anim-bake COMMAND --help' for a command's options, "
+               "'man anim-bake' for the whole manual.\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return AB_EXIT_USAGE;
+    }
+    const char *name = argv[1];
+    if (strcmp(name, "--version") == 0 || strcmp(name, "-V") == 0) {
+        printf("anim-bake %s\n", AB_VERSION);
+        return AB_EXIT_OK;
+    }
+    if (strcmp(name, "--help") == 0 || strcmp(name, "-h") == 0 || strcmp(name, "help") == 0) {
+        usage(stdout);
+        return AB_EXIT_OK;
+    }
+    for (const ab_command *c = commands; c->name; c++)
+        if (strcmp(c->name, name) == 0)
+            return c->run(argc - 1, argv + 1);
+    return ab_cli_usage_error(NULL, "unknown command '%s'", name);
+}

@@ -1,0 +1,158 @@
+#include "core/io.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "core/arena.h"
+
+bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_err *err)
+{
+    int is_stdin = strcmp(path, "-") == 0;
+    FILE *f = is_stdin ? stdin : fopen(path, "rb");
+    *bytes = NULL;
+    *len = 0;
+    if (!f)
+        return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot open: %s", strerror(errno));
+    size_t cap = 0, n = 0;
+    char *buf = NULL;
+    if (!is_stdin && fseek(f, 0, SEEK_END) == 0) {
+        long size = ftell(f);
+        if (size >= 0) {
+            if ((unsigned long)size > max) {
+                fclose(f);
+                return ab_err_set(err, AB_E_LIMIT, path, 0, 0,
+                                  "file is %ld bytes, larger than the limit of %zu", size, max);
+            }
+            cap = (size_t)size + 1;
+        }
+        rewind(f);
+    }
+    if (cap == 0)
+        cap = 1 << 16;
+    buf = ab_mem_alloc(cap);
+    if (!buf) {
+        if (!is_stdin)
+            fclose(f);
+        return ab_err_set(err, AB_E_NOMEM, path, 0, 0, "out of memory reading the file");
+    }
+    for (;;) {
+        if (n + 1 >= cap) {
+            if (cap > max) {
+                ab_mem_free(buf);
+                if (!is_stdin)
+                    fclose(f);
+                return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "input larger than the limit of %zu bytes", max);
+            }
+            size_t ncap = cap * 2;
+            char *nb = ab_mem_realloc(buf, ncap);
+            if (!nb) {
+                ab_mem_free(buf);
+                if (!is_stdin)
+                    fclose(f);
+                return ab_err_set(err, AB_E_NOMEM, path, 0, 0, "out of memory reading the file");
+            }
+            buf = nb;
+            cap = ncap;
+        }
+        size_t got = fread(buf + n, 1, cap - 1 - n, f);
+        n += got;
+        if (got == 0)
+            break;
+    }
+    int failed = ferror(f);
+    if (!is_stdin)
+        fclose(f);
+    if (failed) {
+        ab_mem_free(buf);
+        return ab_err_set(err, AB_E_IO, path, 0, 0, "read error");
+    }
+    buf[n] = '\0';
+    *bytes = buf;
+    *len = n;
+    return true;
+}
+
+bool ab_out_open(ab_out *o, const char *path, ab_err *err)
+{
+    memset(o, 0, sizeof *o);
+    if (strcmp(path, "-") == 0) {
+        o->f = stdout;
+        o->is_stdout = 1;
+        return true;
+    }
+    if (strlen(path) >= sizeof o->path)
+        return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "output path too long");
+    snprintf(o->path, sizeof o->path, "%s", path);
+    /* The temporary name sits in the same folder so rename is atomic. */
+    snprintf(o->tmp, sizeof o->tmp, "%s.tmp-XXXXXX", path);
+    int fd = mkstemp(o->tmp);
+    if (fd < 0) {
+        o->tmp[0] = '\0';
+        return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot create output: %s", strerror(errno));
+    }
+    o->f = fdopen(fd, "wb");
+    if (!o->f) {
+        close(fd);
+        unlink(o->tmp);
+        o->tmp[0] = '\0';
+        return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot create output: %s", strerror(errno));
+    }
+    /* mkstemp makes the file 0600; give it the usual mode. */
+    mode_t mask = umask(0);
+    umask(mask);
+    fchmod(fd, 0666 & ~mask);
+    setvbuf(o->f, NULL, _IOFBF, 1 << 16);
+    return true;
+}
+
+bool ab_out_write(ab_out *o, const void *p, size_t n, ab_err *err)
+{
+    if (n && fwrite(p, 1, n, o->f) != n)
+        return ab_err_set(err, AB_E_IO, o->is_stdout ? "-" : o->path, 0, 0, "write error: %s",
+                          strerror(errno));
+    return true;
+}
+
+bool ab_out_commit(ab_out *o, ab_err *err)
+{
+    if (o->is_stdout) {
+        if (fflush(stdout) != 0)
+            return ab_err_set(err, AB_E_IO, "-", 0, 0, "write error: %s", strerror(errno));
+        o->f = NULL;
+        return true;
+    }
+    if (!o->f)
+        return ab_err_set(err, AB_E_IO, o->path, 0, 0, "output was not open");
+    int bad = fflush(o->f) != 0 || ferror(o->f) || fsync(fileno(o->f)) != 0;
+    int saved = errno;
+    bad |= fclose(o->f) != 0;
+    o->f = NULL;
+    if (bad || rename(o->tmp, o->path) != 0) {
+        if (!bad)
+            saved = errno;
+        unlink(o->tmp);
+        o->tmp[0] = '\0';
+        return ab_err_set(err, AB_E_IO, o->path, 0, 0, "cannot write output: %s", strerror(saved));
+    }
+    o->tmp[0] = '\0';
+    return true;
+}
+
+void ab_out_abort(ab_out *o)
+{
+    if (o->is_stdout) {
+        o->f = NULL;
+        return;
+    }
+    if (o->f) {
+        fclose(o->f);
+        o->f = NULL;
+    }
+    if (o->tmp[0]) {
+        unlink(o->tmp);
+        o->tmp[0] = '\0';
+    }
+}

@@ -1,0 +1,38 @@
+/* Whole-file reads and atomic writes.
+ *
+ * Readers take bytes; these wrappers get them from a path ("-" is standard
+ * input). Writers go to a temporary file beside the target that is renamed
+ * over it on commit, so a failed or killed run never leaves a partial file
+ * under the final name and never touches what was there before. */
+#ifndef AB_IO_H
+#define AB_IO_H
+
+#include <stdio.h>
+
+#include "core/err.h"
+
+/* Default: 4 GiB. Files larger than this are refused before reading. */
+#define AB_IO_MAX_FILE ((size_t)4 << 30)
+
+/* Reads a whole file into a buffer from ab_mem_alloc (free it with
+ * ab_mem_free). A NUL byte is appended (not counted in len). */
+bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_err *err);
+
+typedef struct ab_out {
+    FILE *f;
+    int is_stdout;
+    char path[1024];
+    char tmp[1060];
+} ab_out;
+
+/* Opens the temporary file ("-" writes to standard output directly). */
+bool ab_out_open(ab_out *o, const char *path, ab_err *err);
+/* Flushes, syncs and renames into place. On failure the temporary file is
+ * removed. */
+bool ab_out_commit(ab_out *o, ab_err *err);
+/* Drops the temporary file; the target is untouched. Safe to call twice. */
+void ab_out_abort(ab_out *o);
+/* Writes n bytes; false (with err) on a write error. */
+bool ab_out_write(ab_out *o, const void *p, size_t n, ab_err *err);
+
+#endif
