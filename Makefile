@@ -41,7 +41,7 @@ VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
 LIB_C   := $(wildcard core/*.c config/*.c render/*.c)
 LIB_CC  := $(wildcard core/*.cc config/*.cc)
 CMD_C   := $(wildcard cmd/*.c)
-EMBED   := $(sort $(wildcard config/default/*) $(wildcard render/shaders/*.glsl))
+EMBED   := $(sort $(shell find config/default -type f 2>/dev/null) $(wildcard render/shaders/*.glsl))
 LIB_OBJ := $(LIB_C:%.c=$(BUILD)/%.o) $(LIB_CC:%.cc=$(BUILD)/%.o) $(BUILD)/gen/embedded.o
 CMD_OBJ := $(CMD_C:%.c=$(BUILD)/%.o)
 LIB     := $(BUILD)/libanimbake.a
@@ -52,7 +52,7 @@ UNIT_BIN  := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 BENCH_SRC := $(wildcard tests/bench/bench_*.c)
 BENCH_BIN := $(BENCH_SRC:tests/bench/%.c=$(BUILD)/bench/%)
 
-.PHONY: all check demo bench install clean fuzz fuzz-smoke golden-update crosscheck lint
+.PHONY: all check demo demo-run bench install clean fuzz fuzz-smoke golden-update crosscheck lint
 all: $(BIN)
 
 $(BUILD)/%.o: %.c
@@ -92,7 +92,11 @@ $(BUILD)/bench/%: tests/bench/%.c $(LIB)
 check: $(BIN) $(UNIT_BIN)
 	@BUILD=$(BUILD) SAN=$(SAN) sh tests/run.sh
 
-demo: $(BIN)
+# The quick start: install what is missing, then build and run the main job.
+demo:
+	@sh scripts/deps.sh
+	@$(MAKE) --no-print-directory demo-run
+demo-run: $(BIN)
 	@sh scripts/demo.sh $(BUILD)
 
 bench: $(BIN) $(BENCH_BIN)
