@@ -10,7 +10,14 @@
 PREFIX ?= /usr/local
 DESTDIR ?=
 SAN ?= 0
-ifeq ($(SAN),1)
+FUZZ ?= 0
+ifeq ($(FUZZ),1)
+# libFuzzer builds: clang with the fuzzer instrumentation on every object.
+BUILD ?= build-fuzz
+override CC := clang-14
+override CXX := clang++-14
+SANFLAGS = -fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+else ifeq ($(SAN),1)
 BUILD ?= build-san
 SANFLAGS = -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
 else
@@ -51,7 +58,10 @@ UNIT_SRC  := $(wildcard tests/unit/test_*.c)
 UNIT_BIN  := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 BENCH_SRC := $(wildcard tests/bench/bench_*.c)
 BENCH_BIN := $(BENCH_SRC:tests/bench/%.c=$(BUILD)/bench/%)
+FUZZ_SRC  := $(wildcard tests/fuzz/fuzz_*.c)
+FUZZ_BIN  := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
 
+.PHONY: fuzz-bins
 .PHONY: all check demo demo-run bench install clean fuzz fuzz-smoke golden-update crosscheck lint
 all: $(BIN)
 
@@ -88,6 +98,21 @@ $(BUILD)/tests/%: tests/unit/%.c $(LIB) tests/unit/unit.h
 $(BUILD)/bench/%: tests/bench/%.c $(LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@.o && $(CXX) $(LDFLAGS) $@.o $(LIB) $(LDLIBS) -o $@
+
+$(BUILD)/fuzz/%: tests/fuzz/%.c $(LIB)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@.o && \
+	$(CXX) $(LDFLAGS) -fsanitize=fuzzer $@.o $(LIB) $(LDLIBS) -o $@
+
+# Fuzzers: `make fuzz` builds them in build-fuzz/, `make fuzz-smoke` runs each
+# for FUZZ_SECONDS (default 30) after replaying its regression files;
+# scripts/fuzz.sh runs long campaigns.
+FUZZ_SECONDS ?= 30
+fuzz:
+	@$(MAKE) --no-print-directory FUZZ=1 fuzz-bins
+fuzz-bins: $(FUZZ_BIN)
+fuzz-smoke: fuzz
+	@sh scripts/fuzz.sh --smoke $(FUZZ_SECONDS)
 
 check: $(BIN) $(UNIT_BIN)
 	@BUILD=$(BUILD) SAN=$(SAN) sh tests/run.sh

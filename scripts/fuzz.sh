@@ -1,0 +1,41 @@
+#!/bin/sh
+# Runs the libFuzzer targets built by `make fuzz` (build-fuzz/fuzz/fuzz_*).
+#   scripts/fuzz.sh --smoke SECONDS        every target for SECONDS each (CI)
+#   scripts/fuzz.sh TARGET SECONDS [JOBS]  one long campaign, e.g. fuzz_bvh 3600
+# Each target NAME uses seeds from testdata/fuzz/NAME/, the dictionary
+# testdata/fuzz/NAME.dict when present, and first replays every file in
+# testdata/fuzz/regress/NAME/ (inputs that once crashed). New corpus entries go
+# to build-fuzz/corpus/NAME/, crashes to build-fuzz/crashes/NAME/.
+set -eu
+B=${FUZZ_BUILD:-build-fuzz}
+run_target() { # name seconds jobs
+  name=$1 secs=$2 jobs=$3
+  bin="$B/fuzz/$name"
+  [ -x "$bin" ] || { echo "fuzz: $bin is not built (make fuzz)"; return 1; }
+  corpus="$B/corpus/$name"; crashes="$B/crashes/$name"
+  mkdir -p "$corpus" "$crashes"
+  seeds="testdata/fuzz/$name"; [ -d "$seeds" ] || seeds=""
+  dict=""; [ -f "testdata/fuzz/$name.dict" ] && dict="-dict=testdata/fuzz/$name.dict"
+  reg="testdata/fuzz/regress/$name"
+  if [ -d "$reg" ] && [ -n "$(ls -A "$reg" 2>/dev/null)" ]; then
+    "$bin" -runs=0 "$reg"/* > "$B/$name.regress.log" 2>&1 || { echo "fuzz: $name regression replay failed (see $B/$name.regress.log)"; return 1; }
+  fi
+  echo "fuzz: $name for ${secs}s"
+  # shellcheck disable=SC2086
+  "$bin" $dict -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+    -artifact_prefix="$crashes/" -print_final_stats=1 -jobs="$jobs" -workers="$jobs" \
+    "$corpus" $seeds > "$B/$name.log" 2>&1 || { echo "fuzz: $name FAILED (see $B/$name.log and $crashes/)"; tail -30 "$B/$name.log"; return 1; }
+  grep -E '^stat::number_of_executed_units|cov:' "$B/$name.log" | tail -2
+}
+
+if [ "${1:-}" = "--smoke" ]; then
+  secs=${2:-30}; rc=0
+  for bin in "$B"/fuzz/fuzz_*; do
+    [ -x "$bin" ] || continue
+    case "$bin" in *.o) continue ;; esac
+    run_target "$(basename "$bin")" "$secs" 1 || rc=1
+  done
+  exit $rc
+fi
+[ $# -ge 2 ] || { echo "usage: scripts/fuzz.sh --smoke SECONDS | TARGET SECONDS [JOBS]"; exit 2; }
+run_target "$1" "$2" "${3:-1}"
