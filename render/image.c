@@ -1,0 +1,632 @@
+#include "render/image.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <openexr.h>
+
+#include "core/arena.h"
+
+/* stb goes through the project's allocator so the failure hook reaches it. */
+#define STBI_MALLOC(sz) ab_mem_alloc(sz)
+#define STBI_REALLOC(p, newsz) ab_mem_realloc(p, newsz)
+#define STBI_FREE(p) ab_mem_free(p)
+#define STBIW_MALLOC(sz) ab_mem_alloc(sz)
+#define STBIW_REALLOC(p, newsz) ab_mem_realloc(p, newsz)
+#define STBIW_FREE(p) ab_mem_free(p)
+#define STBI_NO_STDIO
+#define STBI_ONLY_PNG
+#define STBI_NO_LINEAR
+#define STBI_NO_HDR
+#define STBI_NO_THREAD_LOCALS
+#define STB_IMAGE_IMPLEMENTATION
+#include <stb_image.h>
+#define STBI_WRITE_NO_STDIO
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#include <stb_image_write.h>
+
+/* ---- half floats ------------------------------------------------------ */
+
+float ab_half_to_float(uint16_t h)
+{
+    uint32_t sign = (uint32_t)(h >> 15) << 31;
+    uint32_t e = (h >> 10) & 0x1f;
+    uint32_t m = h & 0x3ff;
+    uint32_t bits;
+    if (e == 0) {
+        if (m == 0) {
+            bits = sign;
+        } else { /* subnormal: normalise */
+            int shift = 0;
+            while (!(m & 0x400)) {
+                m <<= 1;
+                shift++;
+            }
+            m &= 0x3ff;
+            bits = sign | ((uint32_t)(127 - 15 + 1 - shift) << 23) | (m << 13);
+        }
+    } else if (e == 31) {
+        bits = sign | 0x7f800000u | (m << 13);
+    } else {
+        bits = sign | ((e + 127 - 15) << 23) | (m << 13);
+    }
+    float f;
+    memcpy(&f, &bits, sizeof f);
+    return f;
+}
+
+uint16_t ab_half_from_float(float f)
+{
+    uint32_t x;
+    memcpy(&x, &f, sizeof x);
+    uint16_t sign = (uint16_t)((x >> 16) & 0x8000);
+    uint32_t ax = x & 0x7fffffffu;
+    if (ax >= 0x7f800000u) /* inf or NaN (NaN keeps a mantissa bit) */
+        return (uint16_t)(sign | 0x7c00 | (ax > 0x7f800000u ? 0x200 : 0));
+    if (ax >= 0x477ff000u) /* rounds to >= 65520: infinity */
+        return (uint16_t)(sign | 0x7c00);
+    if (ax < 0x38800000u) { /* below the smallest normal half: subnormal or zero */
+        if (ax < 0x33000000u) /* below half the smallest subnormal */
+            return sign;
+        uint32_t e = ax >> 23;
+        uint32_t m = (ax & 0x7fffff) | 0x800000;
+        uint32_t shift = 126 - e; /* 14..24 */
+        uint32_t q = m >> shift;
+        uint32_t rem = m & ((1u << shift) - 1);
+        uint32_t halfway = 1u << (shift - 1);
+        if (rem > halfway || (rem == halfway && (q & 1)))
+            q++;
+        return (uint16_t)(sign | q);
+    }
+    uint32_t e = (ax >> 23) - 127 + 15;
+    uint32_t m = ax & 0x7fffff;
+    uint32_t q = (e << 10) | (m >> 13);
+    uint32_t rem = m & 0x1fff;
+    if (rem > 0x1000 || (rem == 0x1000 && (q & 1)))
+        q++; /* may carry into the exponent, which is still right */
+    return (uint16_t)(sign | q);
+}
+
+/* ---- images in memory -------------------------------------------------- */
+
+bool ab_image_init(ab_image *im, int width, int height, ab_err *err)
+{
+    memset(im, 0, sizeof *im);
+    if (width <= 0 || height <= 0 || width > AB_IMAGE_MAX_SIDE || height > AB_IMAGE_MAX_SIDE)
+        return ab_err_set(err, AB_E_LIMIT, NULL, 0, 0,
+                          "image size %dx%d is outside 1..%d on each side", width, height,
+                          AB_IMAGE_MAX_SIDE);
+    im->width = width;
+    im->height = height;
+    return true;
+}
+
+int ab_image_find(const ab_image *im, const char *name)
+{
+    for (int c = 0; c < im->nchannels; c++)
+        if (strcmp(im->ch[c].name, name) == 0)
+            return c;
+    return -1;
+}
+
+int ab_image_add(ab_image *im, const char *name, ab_pixtype type, ab_err *err)
+{
+    if (im->nchannels >= AB_IMAGE_MAX_CHANNELS) {
+        ab_err_set(err, AB_E_LIMIT, NULL, 0, 0, "more than %d channels", AB_IMAGE_MAX_CHANNELS);
+        return -1;
+    }
+    size_t nl = strlen(name);
+    if (nl == 0 || nl > AB_IMAGE_MAX_NAME) {
+        ab_err_set(err, AB_E_LIMIT, NULL, 0, 0, "channel name '%s' is empty or longer than %d bytes",
+                   name, AB_IMAGE_MAX_NAME);
+        return -1;
+    }
+    if (ab_image_find(im, name) >= 0) {
+        ab_err_set(err, AB_E_DUPLICATE, NULL, 0, 0, "channel '%s' twice", name);
+        return -1;
+    }
+    size_t n, bytes;
+    if (!ab_mul_size((size_t)im->width, (size_t)im->height, &n) ||
+        !ab_mul_size(n, type == AB_PIX_HALF ? 2 : 4, &bytes)) {
+        ab_err_set(err, AB_E_LIMIT, NULL, 0, 0, "image too large");
+        return -1;
+    }
+    void *data = ab_mem_alloc(bytes);
+    if (!data) {
+        ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for channel '%s'", name);
+        return -1;
+    }
+    memset(data, 0, bytes);
+    ab_image_channel *ch = &im->ch[im->nchannels];
+    memcpy(ch->name, name, nl + 1);
+    ch->type = type;
+    ch->data = data;
+    return im->nchannels++;
+}
+
+float ab_image_get(const ab_image *im, int c, size_t i)
+{
+    const ab_image_channel *ch = &im->ch[c];
+    if (ch->type == AB_PIX_HALF)
+        return ab_half_to_float(((const uint16_t *)ch->data)[i]);
+    return ((const float *)ch->data)[i];
+}
+
+void ab_image_free(ab_image *im)
+{
+    for (int c = 0; c < im->nchannels; c++)
+        ab_mem_free(im->ch[c].data);
+    memset(im, 0, sizeof *im);
+}
+
+bool ab_image8_init(ab_image8 *im, int width, int height, int channels, ab_err *err)
+{
+    memset(im, 0, sizeof *im);
+    if (width <= 0 || height <= 0 || width > AB_IMAGE_MAX_SIDE || height > AB_IMAGE_MAX_SIDE ||
+        channels < 1 || channels > 4)
+        return ab_err_set(err, AB_E_LIMIT, NULL, 0, 0,
+                          "image size %dx%d (%d channels) is outside 1..%d on each side", width,
+                          height, channels, AB_IMAGE_MAX_SIDE);
+    size_t n = (size_t)width * (size_t)height * (size_t)channels;
+    im->data = ab_mem_alloc(n);
+    if (!im->data)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for a %dx%d image", width,
+                          height);
+    memset(im->data, 0, n);
+    im->width = width;
+    im->height = height;
+    im->channels = channels;
+    return true;
+}
+
+void ab_image8_free(ab_image8 *im)
+{
+    ab_mem_free(im->data);
+    memset(im, 0, sizeof *im);
+}
+
+bool ab_image_is_png(const void *bytes, size_t len)
+{
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    return len >= 8 && memcmp(bytes, sig, 8) == 0;
+}
+
+bool ab_image_is_exr(const void *bytes, size_t len)
+{
+    static const unsigned char sig[4] = {0x76, 0x2f, 0x31, 0x01};
+    return len >= 4 && memcmp(bytes, sig, 4) == 0;
+}
+
+/* ---- EXR --------------------------------------------------------------- */
+
+/* A growable memory file for the EXR writer (it writes at offsets: the
+ * chunk table is filled in last). */
+typedef struct {
+    unsigned char *buf;
+    size_t len, cap;
+    int failed;
+} memfile;
+
+static int64_t mem_write(exr_const_context_t ctxt, void *user, const void *buffer, uint64_t sz,
+                         uint64_t offset, exr_stream_error_func_ptr_t error_cb)
+{
+    memfile *m = user;
+    if (offset > SIZE_MAX / 2 || sz > SIZE_MAX / 2 - offset) {
+        m->failed = 1;
+        return error_cb(ctxt, EXR_ERR_WRITE_IO, "EXR too large"), -1;
+    }
+    size_t end = (size_t)(offset + sz);
+    if (end > m->cap) {
+        size_t ncap = m->cap ? m->cap : 1 << 16;
+        while (ncap < end)
+            ncap *= 2;
+        unsigned char *nb = ab_mem_realloc(m->buf, ncap);
+        if (!nb) {
+            m->failed = 1;
+            return error_cb(ctxt, EXR_ERR_OUT_OF_MEMORY, "out of memory"), -1;
+        }
+        m->buf = nb;
+        m->cap = ncap;
+    }
+    if (offset > m->len) /* a gap: zero it so the bytes are deterministic */
+        memset(m->buf + m->len, 0, (size_t)offset - m->len);
+    memcpy(m->buf + offset, buffer, (size_t)sz);
+    if (end > m->len)
+        m->len = end;
+    return (int64_t)sz;
+}
+
+typedef struct {
+    const unsigned char *buf;
+    size_t len;
+} memread;
+
+static int64_t mem_read(exr_const_context_t ctxt, void *user, void *buffer, uint64_t sz,
+                        uint64_t offset, exr_stream_error_func_ptr_t error_cb)
+{
+    (void)ctxt;
+    (void)error_cb;
+    const memread *m = user;
+    if (offset >= m->len)
+        return 0;
+    uint64_t n = m->len - offset < sz ? m->len - offset : sz;
+    memcpy(buffer, m->buf + offset, (size_t)n);
+    return (int64_t)n;
+}
+
+static int64_t mem_size(exr_const_context_t ctxt, void *user)
+{
+    (void)ctxt;
+    return (int64_t)((const memread *)user)->len;
+}
+
+/* The library reports through a callback; keep the first message. */
+typedef struct {
+    char msg[256];
+} exr_msg;
+
+static _Thread_local exr_msg *exr_msg_sink;
+
+static void exr_on_error(exr_const_context_t ctxt, exr_result_t code, const char *msg)
+{
+    (void)ctxt;
+    if (exr_msg_sink && !exr_msg_sink->msg[0])
+        snprintf(exr_msg_sink->msg, sizeof exr_msg_sink->msg, "%s (%s)", msg ? msg : "",
+                 exr_get_error_code_as_string(code));
+}
+
+static void *exr_alloc(size_t n) { return ab_mem_alloc(n); }
+static void exr_free(void *p) { ab_mem_free(p); }
+
+static bool exr_fail(ab_err *err, const char *path, exr_result_t rv, const exr_msg *m,
+                     const char *what)
+{
+    return ab_err_set(err, rv == EXR_ERR_OUT_OF_MEMORY ? AB_E_NOMEM : AB_E_FAILED, path, 0, 0,
+                      "%s: %s", what, m->msg[0] ? m->msg : exr_get_default_error_message(rv));
+}
+
+bool ab_exr_encode(const ab_image *im, unsigned char **bytes, size_t *len, ab_err *err)
+{
+    *bytes = NULL;
+    *len = 0;
+    if (im->width <= 0 || im->height <= 0 || im->nchannels <= 0)
+        return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "EXR image has no pixels or no channels");
+    memfile mf = {0};
+    exr_msg msg = {{0}};
+    exr_msg_sink = &msg;
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = exr_on_error;
+    init.alloc_fn = exr_alloc;
+    init.free_fn = exr_free;
+    init.user_data = &mf;
+    init.write_fn = mem_write;
+    exr_context_t ctx = NULL;
+    exr_result_t rv = exr_start_write(&ctx, "memory.exr", EXR_WRITE_FILE_DIRECTLY, &init);
+    bool ok = rv == EXR_ERR_SUCCESS;
+    int part = 0;
+    if (ok)
+        ok = (rv = exr_add_part(ctx, "", EXR_STORAGE_SCANLINE, &part)) == EXR_ERR_SUCCESS;
+    if (ok)
+        ok = (rv = exr_initialize_required_attr_simple(ctx, part, im->width, im->height,
+                                                       EXR_COMPRESSION_ZIP)) == EXR_ERR_SUCCESS;
+    for (int c = 0; ok && c < im->nchannels; c++) {
+        exr_pixel_type_t t = im->ch[c].type == AB_PIX_HALF ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
+        ok = (rv = exr_add_channel(ctx, part, im->ch[c].name, t, EXR_PERCEPTUALLY_LOGARITHMIC, 1,
+                                   1)) == EXR_ERR_SUCCESS;
+    }
+    if (ok)
+        ok = (rv = exr_set_zip_compression_level(ctx, part, 6)) == EXR_ERR_SUCCESS;
+    if (ok)
+        ok = (rv = exr_write_header(ctx)) == EXR_ERR_SUCCESS;
+    int32_t nchunks = 0, lines = 0;
+    if (ok)
+        ok = (rv = exr_get_chunk_count(ctx, part, &nchunks)) == EXR_ERR_SUCCESS &&
+             (rv = exr_get_scanlines_per_chunk(ctx, part, &lines)) == EXR_ERR_SUCCESS;
+    exr_encode_pipeline_t enc = EXR_ENCODE_PIPELINE_INITIALIZER;
+    bool enc_init = false;
+    for (int32_t k = 0; ok && k < nchunks; k++) {
+        int y = k * lines;
+        exr_chunk_info_t ci;
+        ok = (rv = exr_write_scanline_chunk_info(ctx, part, y, &ci)) == EXR_ERR_SUCCESS;
+        if (!ok)
+            break;
+        if (!enc_init) {
+            ok = (rv = exr_encoding_initialize(ctx, part, &ci, &enc)) == EXR_ERR_SUCCESS;
+            enc_init = ok;
+        } else {
+            ok = (rv = exr_encoding_update(ctx, part, &ci, &enc)) == EXR_ERR_SUCCESS;
+        }
+        for (int c = 0; ok && c < enc.channel_count; c++) {
+            exr_coding_channel_info_t *cc = &enc.channels[c];
+            int idx = ab_image_find(im, cc->channel_name);
+            if (idx < 0) {
+                ok = false;
+                rv = EXR_ERR_INVALID_ARGUMENT;
+                break;
+            }
+            int bpe = im->ch[idx].type == AB_PIX_HALF ? 2 : 4;
+            cc->user_bytes_per_element = (int16_t)bpe;
+            cc->user_data_type = im->ch[idx].type == AB_PIX_HALF ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
+            cc->user_pixel_stride = bpe;
+            cc->user_line_stride = bpe * im->width;
+            cc->encode_from_ptr =
+                (const uint8_t *)im->ch[idx].data + (size_t)(ci.start_y) * (size_t)im->width * (size_t)bpe;
+        }
+        if (ok && k == 0)
+            ok = (rv = exr_encoding_choose_default_routines(ctx, part, &enc)) == EXR_ERR_SUCCESS;
+        if (ok)
+            ok = (rv = exr_encoding_run(ctx, part, &enc)) == EXR_ERR_SUCCESS;
+    }
+    if (enc_init)
+        exr_encoding_destroy(ctx, &enc);
+    exr_result_t frv = ctx ? exr_finish(&ctx) : EXR_ERR_SUCCESS;
+    if (ok && frv != EXR_ERR_SUCCESS) {
+        ok = false;
+        rv = frv;
+    }
+    exr_msg_sink = NULL;
+    if (!ok || mf.failed) {
+        ab_mem_free(mf.buf);
+        if (mf.failed && rv == EXR_ERR_SUCCESS)
+            rv = EXR_ERR_OUT_OF_MEMORY;
+        return exr_fail(err, NULL, rv, &msg, "cannot encode EXR");
+    }
+    *bytes = mf.buf;
+    *len = mf.len;
+    return true;
+}
+
+bool ab_exr_write(ab_out *out, const ab_image *im, ab_err *err)
+{
+    unsigned char *b;
+    size_t n;
+    if (!ab_exr_encode(im, &b, &n, err))
+        return false;
+    bool ok = ab_out_write(out, b, n, err);
+    ab_mem_free(b);
+    return ok;
+}
+
+/* Binds every channel of one decoded chunk to the image (by name) at
+ * pixel (x0, y0) and runs the decoder. */
+static exr_result_t decode_chunk(exr_context_t ctx, exr_chunk_info_t *ci, exr_decode_pipeline_t *dec,
+                                 bool *dec_init, ab_image *im, int x0, int y0)
+{
+    exr_result_t rv;
+    if (!*dec_init) {
+        rv = exr_decoding_initialize(ctx, 0, ci, dec);
+        if (rv != EXR_ERR_SUCCESS)
+            return rv;
+        *dec_init = true;
+    } else {
+        rv = exr_decoding_update(ctx, 0, ci, dec);
+        if (rv != EXR_ERR_SUCCESS)
+            return rv;
+    }
+    for (int c = 0; c < dec->channel_count; c++) {
+        exr_coding_channel_info_t *cc = &dec->channels[c];
+        int idx = ab_image_find(im, cc->channel_name);
+        if (idx < 0)
+            return EXR_ERR_INVALID_ARGUMENT;
+        int bpe = im->ch[idx].type == AB_PIX_HALF ? 2 : 4;
+        cc->user_bytes_per_element = (int16_t)bpe;
+        cc->user_data_type = im->ch[idx].type == AB_PIX_HALF ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
+        cc->user_pixel_stride = bpe;
+        cc->user_line_stride = bpe * im->width;
+        cc->decode_to_ptr = (uint8_t *)im->ch[idx].data +
+                            ((size_t)y0 * (size_t)im->width + (size_t)x0) * (size_t)bpe;
+    }
+    rv = exr_decoding_choose_default_routines(ctx, 0, dec);
+    if (rv != EXR_ERR_SUCCESS)
+        return rv;
+    return exr_decoding_run(ctx, 0, dec);
+}
+
+bool ab_exr_read(const void *bytes, size_t len, const char *path, ab_image *im, ab_err *err)
+{
+    memset(im, 0, sizeof *im);
+    if (!ab_image_is_exr(bytes, len))
+        return ab_err_set(err, AB_E_SYNTAX, path, 0, 0, "not an OpenEXR file (bad magic number)");
+    memread mr = {bytes, len};
+    exr_msg msg = {{0}};
+    exr_msg_sink = &msg;
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = exr_on_error;
+    init.alloc_fn = exr_alloc;
+    init.free_fn = exr_free;
+    init.user_data = &mr;
+    init.read_fn = mem_read;
+    init.size_fn = mem_size;
+    init.max_image_width = AB_IMAGE_MAX_SIDE;
+    init.max_image_height = AB_IMAGE_MAX_SIDE;
+    init.flags = EXR_CONTEXT_FLAG_DISABLE_CHUNK_RECONSTRUCTION;
+    exr_context_t ctx = NULL;
+    exr_result_t rv = exr_start_read(&ctx, path ? path : "memory.exr", &init);
+    if (rv != EXR_ERR_SUCCESS) {
+        exr_msg_sink = NULL;
+        if (ctx)
+            exr_finish(&ctx);
+        return exr_fail(err, path, rv, &msg, "cannot read EXR");
+    }
+    bool ok = true;
+    const char *why = NULL;
+    int nparts = 0;
+    exr_storage_t storage = EXR_STORAGE_SCANLINE;
+    exr_attr_box2i_t dw;
+    const exr_attr_chlist_t *chl = NULL;
+    if ((rv = exr_get_count(ctx, &nparts)) != EXR_ERR_SUCCESS ||
+        (rv = exr_get_storage(ctx, 0, &storage)) != EXR_ERR_SUCCESS ||
+        (rv = exr_get_data_window(ctx, 0, &dw)) != EXR_ERR_SUCCESS ||
+        (rv = exr_get_channels(ctx, 0, &chl)) != EXR_ERR_SUCCESS)
+        ok = false;
+    if (ok && nparts != 1)
+        why = "multi-part EXR files are not supported";
+    else if (ok && storage != EXR_STORAGE_SCANLINE && storage != EXR_STORAGE_TILED)
+        why = "deep EXR files are not supported";
+    if (ok && !why) {
+        int64_t w = (int64_t)dw.max.x - dw.min.x + 1, h = (int64_t)dw.max.y - dw.min.y + 1;
+        if (w <= 0 || h <= 0 || w > AB_IMAGE_MAX_SIDE || h > AB_IMAGE_MAX_SIDE) {
+            why = "data window size is outside the supported range";
+        } else if (!ab_image_init(im, (int)w, (int)h, err)) {
+            ok = false;
+        }
+    }
+    for (int c = 0; ok && !why && c < chl->num_channels; c++) {
+        const exr_attr_chlist_entry_t *e = &chl->entries[c];
+        if (e->x_sampling != 1 || e->y_sampling != 1)
+            why = "subsampled channels are not supported";
+        else if (e->pixel_type != EXR_PIXEL_HALF && e->pixel_type != EXR_PIXEL_FLOAT)
+            why = "UINT channels are not supported";
+        else if (ab_image_add(im, e->name.str,
+                              e->pixel_type == EXR_PIXEL_HALF ? AB_PIX_HALF : AB_PIX_FLOAT,
+                              err) < 0)
+            ok = false;
+    }
+    exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
+    bool dec_init = false;
+    if (ok && !why && storage == EXR_STORAGE_SCANLINE) {
+        int32_t lines = 0;
+        ok = (rv = exr_get_scanlines_per_chunk(ctx, 0, &lines)) == EXR_ERR_SUCCESS && lines > 0;
+        for (int64_t y = dw.min.y; ok && y <= dw.max.y; y += lines) {
+            exr_chunk_info_t ci;
+            ok = (rv = exr_read_scanline_chunk_info(ctx, 0, (int)y, &ci)) == EXR_ERR_SUCCESS;
+            if (ok)
+                ok = (rv = decode_chunk(ctx, &ci, &dec, &dec_init, im, 0,
+                                        ci.start_y - dw.min.y)) == EXR_ERR_SUCCESS;
+        }
+    } else if (ok && !why) {
+        int32_t tw = 0, th = 0;
+        ok = (rv = exr_get_tile_sizes(ctx, 0, 0, 0, &tw, &th)) == EXR_ERR_SUCCESS && tw > 0 &&
+             th > 0;
+        int ntx = ok ? (im->width + tw - 1) / tw : 0, nty = ok ? (im->height + th - 1) / th : 0;
+        for (int ty = 0; ok && ty < nty; ty++)
+            for (int tx = 0; ok && tx < ntx; tx++) {
+                exr_chunk_info_t ci;
+                ok = (rv = exr_read_tile_chunk_info(ctx, 0, tx, ty, 0, 0, &ci)) == EXR_ERR_SUCCESS;
+                if (ok)
+                    ok = (rv = decode_chunk(ctx, &ci, &dec, &dec_init, im, tx * tw, ty * th)) ==
+                         EXR_ERR_SUCCESS;
+            }
+    }
+    if (dec_init)
+        exr_decoding_destroy(ctx, &dec);
+    exr_finish(&ctx);
+    exr_msg_sink = NULL;
+    if (why) {
+        ab_image_free(im);
+        return ab_err_set(err, AB_E_UNSUPPORTED, path, 0, 0, "%s", why);
+    }
+    if (!ok) {
+        ab_image_free(im);
+        if (err && err->code != AB_E_OK)
+            return false;
+        return exr_fail(err, path, rv, &msg, "cannot read EXR");
+    }
+    return true;
+}
+
+bool ab_exr_read_file(const char *path, ab_image *im, ab_err *err)
+{
+    char *b;
+    size_t n;
+    memset(im, 0, sizeof *im);
+    if (!ab_file_read(path, AB_IO_MAX_FILE, &b, &n, err))
+        return false;
+    bool ok = ab_exr_read(b, n, path, im, err);
+    ab_mem_free(b);
+    return ok;
+}
+
+/* ---- PNG --------------------------------------------------------------- */
+
+typedef struct {
+    unsigned char *buf;
+    size_t len, cap;
+    int failed;
+} growbuf;
+
+static void png_sink(void *ctx, void *data, int size)
+{
+    growbuf *g = ctx;
+    if (g->failed || size <= 0)
+        return;
+    if (g->len + (size_t)size > g->cap) {
+        size_t ncap = g->cap ? g->cap : 1 << 14;
+        while (ncap < g->len + (size_t)size)
+            ncap *= 2;
+        unsigned char *nb = ab_mem_realloc(g->buf, ncap);
+        if (!nb) {
+            g->failed = 1;
+            return;
+        }
+        g->buf = nb;
+        g->cap = ncap;
+    }
+    memcpy(g->buf + g->len, data, (size_t)size);
+    g->len += (size_t)size;
+}
+
+bool ab_png_encode(const ab_image8 *im, unsigned char **bytes, size_t *len, ab_err *err)
+{
+    *bytes = NULL;
+    *len = 0;
+    if (!im->data || im->width <= 0 || im->height <= 0 || im->channels < 1 || im->channels > 4)
+        return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "PNG image has no pixels");
+    growbuf g = {0};
+    int ok = stbi_write_png_to_func(png_sink, &g, im->width, im->height, im->channels, im->data,
+                                    im->width * im->channels);
+    if (!ok || g.failed) {
+        ab_mem_free(g.buf);
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "cannot encode PNG (out of memory)");
+    }
+    *bytes = g.buf;
+    *len = g.len;
+    return true;
+}
+
+bool ab_png_write(ab_out *out, const ab_image8 *im, ab_err *err)
+{
+    unsigned char *b;
+    size_t n;
+    if (!ab_png_encode(im, &b, &n, err))
+        return false;
+    bool ok = ab_out_write(out, b, n, err);
+    ab_mem_free(b);
+    return ok;
+}
+
+bool ab_png_read(const void *bytes, size_t len, const char *path, ab_image8 *im, ab_err *err)
+{
+    memset(im, 0, sizeof *im);
+    if (!ab_image_is_png(bytes, len))
+        return ab_err_set(err, AB_E_SYNTAX, path, 0, 0, "not a PNG file (bad signature)");
+    if (len > (size_t)0x7fffffff)
+        return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "PNG file too large");
+    int w = 0, h = 0, comp = 0;
+    if (!stbi_info_from_memory(bytes, (int)len, &w, &h, &comp))
+        return ab_err_set(err, AB_E_SYNTAX, path, 0, 0, "cannot read PNG: %s", stbi_failure_reason());
+    if (w <= 0 || h <= 0 || w > AB_IMAGE_MAX_SIDE || h > AB_IMAGE_MAX_SIDE)
+        return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "PNG size %dx%d is outside 1..%d", w, h,
+                          AB_IMAGE_MAX_SIDE);
+    unsigned char *px = stbi_load_from_memory(bytes, (int)len, &w, &h, &comp, 0);
+    if (!px)
+        return ab_err_set(err, AB_E_SYNTAX, path, 0, 0, "cannot read PNG: %s", stbi_failure_reason());
+    im->width = w;
+    im->height = h;
+    im->channels = comp;
+    im->data = px;
+    return true;
+}
+
+bool ab_png_read_file(const char *path, ab_image8 *im, ab_err *err)
+{
+    char *b;
+    size_t n;
+    memset(im, 0, sizeof *im);
+    if (!ab_file_read(path, AB_IO_MAX_FILE, &b, &n, err))
+        return false;
+    bool ok = ab_png_read(b, n, path, im, err);
+    ab_mem_free(b);
+    return ok;
+}
