@@ -1,0 +1,123 @@
+#include "core/interp.h"
+
+#include <strings.h>
+
+static const char *const ease_names[AB_EASE_COUNT] = {"linear", "cosine", "spring"};
+
+static double spring_raw(double decay, double frequency, double u)
+{
+    return 1.0 - exp(-u / decay) * cos(frequency * u);
+}
+
+ab_ease ab_ease_default(void)
+{
+    ab_ease e = {AB_EASE_COSINE, AB_EASE_SPRING_DECAY, AB_EASE_SPRING_FREQUENCY, 1.0};
+    return e;
+}
+
+bool ab_ease_make(ab_ease_kind kind, double decay, double frequency, ab_ease *out, ab_err *err)
+{
+    if ((unsigned)kind >= AB_EASE_COUNT)
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "unknown interpolation %d", (int)kind);
+    ab_ease e = {kind, decay, frequency, 1.0};
+    if (kind == AB_EASE_SPRING) {
+        if (!(decay > 0) || !isfinite(decay))
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "spring decay must be a positive finite number (got %g)", decay);
+        if (!isfinite(frequency))
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "spring frequency must be finite");
+        double end = spring_raw(decay, frequency, 1.0);
+        if (!(end >= AB_EASE_SPRING_MIN_END))
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "spring curve 1 - e^(-t/%g) cos(%g t) is %.3g at t = 1: it must be "
+                              "positive (at least %g) to end at 1",
+                              decay, frequency, end, AB_EASE_SPRING_MIN_END);
+        e.inv_end = 1.0 / end;
+    }
+    *out = e;
+    return true;
+}
+
+double ab_ease_eval(const ab_ease *e, double u)
+{
+    if (!(u > 0.0))
+        return 0.0;
+    if (u >= 1.0)
+        return 1.0;
+    switch (e->kind) {
+    case AB_EASE_LINEAR:
+        return u;
+    case AB_EASE_SPRING:
+        return spring_raw(e->decay, e->frequency, u) * e->inv_end;
+    case AB_EASE_COSINE:
+    case AB_EASE_COUNT:
+        break;
+    }
+    return 0.5 * (1.0 - cos(AB_PI * u));
+}
+
+const char *ab_ease_name(ab_ease_kind k)
+{
+    return (unsigned)k < AB_EASE_COUNT ? ease_names[k] : "?";
+}
+
+bool ab_ease_parse(const char *s, ab_ease_kind *out)
+{
+    for (int k = 0; k < AB_EASE_COUNT; k++) {
+        if (strcasecmp(s, ease_names[k]) == 0) {
+            *out = (ab_ease_kind)k;
+            return true;
+        }
+    }
+    return false;
+}
+
+ab_quat ab_interp_slerp(ab_quat a, ab_quat b, double t)
+{
+    if (t == 0.0)
+        return a;
+    if (t == 1.0)
+        return b;
+    double d = ab_quat_dot(a, b);
+    double sign = 1.0;
+    if (d < 0.0) { /* q and -q are one rotation: take the shorter arc */
+        d = -d;
+        sign = -1.0;
+    }
+    double wa, wb;
+    if (!(d < 1.0 - 1e-8)) {
+        /* Under 1.4e-4 rad apart: lerp differs from slerp by ~1e-12 and
+         * sin(theta) would be too small to divide by. */
+        wa = 1.0 - t;
+        wb = t;
+    } else {
+        double theta = acos(d);
+        double s = sqrt(1.0 - d * d); /* sin(theta) */
+        double st = sin(t * theta), ct = cos(t * theta);
+        /* sin((1-t) theta) = sin(theta) cos(t theta) - cos(theta) sin(t theta) */
+        wb = st / s;
+        wa = ct - d * wb;
+    }
+    wb *= sign;
+    return ab_quat_norm((ab_quat){wa * a.x + wb * b.x, wa * a.y + wb * b.y, wa * a.z + wb * b.z,
+                                  wa * a.w + wb * b.w});
+}
+
+ab_xform ab_interp_xform(ab_xform a, ab_xform b, double f)
+{
+    if (f == 0.0)
+        return a;
+    if (f == 1.0)
+        return b;
+    ab_xform o;
+    o.t = ab_v3_lerp(a.t, b.t, f);
+    o.r = ab_interp_slerp(a.r, b.r, f);
+    o.s = ab_v3_lerp(a.s, b.s, f);
+    return o;
+}
+
+void ab_interp_pose(int n, const ab_xform *a, const ab_xform *b, double f, ab_xform *out)
+{
+    for (int i = 0; i < n; i++)
+        out[i] = ab_interp_xform(a[i], b[i], f);
+}
