@@ -1,0 +1,249 @@
+#include "core/convert.h"
+
+#include <string.h>
+
+bool ab_convert_validate(const ab_clip *in, const ab_convert_opts *o, ab_err *err)
+{
+    if (in->frames < 1 || !(in->frame_time > 0) || !isfinite(in->frame_time))
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "the clip has no frames to convert");
+    if (o->frames) {
+        if (o->nframes < 1)
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "the frame selection is empty");
+        long step = o->nframes > 1 ? o->frames[1] - o->frames[0] : 1;
+        if (step < 1)
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "the frame selection must be increasing (a slice a:b or a:b:step)");
+        for (long i = 0; i < o->nframes; i++) {
+            if (o->frames[i] < 0 || o->frames[i] >= in->frames)
+                return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                                  "frame %ld is outside the clip (%ld frames)", o->frames[i],
+                                  in->frames);
+            if (i > 0 && o->frames[i] - o->frames[i - 1] != step)
+                return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                                  "the frame selection must be evenly spaced (a slice a:b or a:b:step)");
+        }
+    }
+    if (o->scale != 0 && !(o->scale > 0 && isfinite(o->scale)))
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "scale must be positive and finite");
+    if (o->resample && (o->fps.num <= 0 || o->fps.den <= 0))
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "the frame rate must be positive");
+    if (o->reorder && (unsigned)o->order >= AB_ORDER_COUNT)
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "unknown rotation order");
+    if ((unsigned)o->axes > AB_AXES_Y2Z || (unsigned)o->layout > AB_LAYOUT_ALL)
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "unknown axes or channel layout");
+    return true;
+}
+
+/* The output channel list of joint j (see the header for the rules). */
+static void out_channels(const ab_joint *j, const ab_convert_opts *o, uint8_t chan[6],
+                         uint8_t *nchan)
+{
+    uint8_t pos[6], rot[6];
+    int npos = 0, nrot = 0;
+    for (int c = 0; c < j->nchan; c++) {
+        if (j->chan[c] <= AB_CH_ZPOS)
+            pos[npos++] = j->chan[c];
+        else
+            rot[nrot++] = j->chan[c];
+    }
+    bool recompute = o->reorder || o->resample || o->axes != AB_AXES_KEEP;
+    ab_order own = ab_joint_order(j, AB_ORDER_ZYX);
+    ab_order ord = o->reorder ? o->order : own;
+    int want_pos, want_rot;
+    switch (o->layout) {
+    case AB_LAYOUT_ROOT_ONLY:
+        want_pos = j->parent < 0 ? 3 : 0;
+        want_rot = 3;
+        break;
+    case AB_LAYOUT_ALL:
+        want_pos = want_rot = 3;
+        break;
+    default:
+        want_pos = npos > 0 && npos < 3 && o->axes != AB_AXES_KEEP ? 3 : npos;
+        want_rot = nrot > 0 && nrot < 3 && recompute ? 3 : nrot;
+        break;
+    }
+    bool same_pos = want_pos == npos;
+    bool same_rot = want_rot == nrot && (nrot < 3 || ord == own);
+    if (same_pos && same_rot) {
+        memcpy(chan, j->chan, j->nchan);
+        *nchan = j->nchan;
+        return;
+    }
+    int n = 0;
+    if (same_pos) {
+        memcpy(chan, pos, (size_t)npos);
+        n = npos;
+    } else {
+        for (int a = 0; a < want_pos; a++)
+            chan[n++] = (uint8_t)(AB_CH_XPOS + a);
+    }
+    if (same_rot) {
+        memcpy(chan + n, rot, (size_t)nrot);
+        n += nrot;
+    } else {
+        for (int k = 0; k < want_rot; k++)
+            chan[n++] = (uint8_t)(AB_CH_XROT + ab_order_axis(ord, k));
+    }
+    *nchan = (uint8_t)n;
+}
+
+/* The trimmed source: a view when the step is 1, else a copy. */
+static bool trim(ab_convert *c, const ab_clip *in, const ab_convert_opts *o, ab_arena *a,
+                 long *step, ab_err *err)
+{
+    c->src = *in;
+    *step = 1;
+    if (!o->frames)
+        return true;
+    *step = o->nframes > 1 ? o->frames[1] - o->frames[0] : 1;
+    c->src.frames = o->nframes;
+    c->src.declared_frames = o->nframes;
+    c->src.frame_time = in->frame_time * (double)*step;
+    if (*step == 1) {
+        c->src.values = ab_clip_frame(in, o->frames[0]);
+        return true;
+    }
+    size_t nch = (size_t)in->skel.nchannels;
+    double *v = ab_arena_array(a, (size_t)o->nframes * (nch ? nch : 1), sizeof *v);
+    if (!v)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory trimming the clip");
+    for (long i = 0; i < o->nframes; i++)
+        memcpy(v + (size_t)i * nch, ab_clip_frame(in, o->frames[i]), nch * sizeof *v);
+    c->src.values = v;
+    return true;
+}
+
+/* The local pose of output frame k before channel encoding. Returns whether
+ * it falls exactly on source frame *f. */
+static bool pose_at(ab_convert *c, long k, long *f)
+{
+    double u = 0;
+    if (c->opts.resample)
+        ab_resample_at(&c->plan, k, f, &u);
+    else
+        *f = k;
+    if (u == 0)
+        ab_pose_from_channels(&c->src.skel, ab_clip_frame(&c->src, *f), c->local);
+    else
+        ab_clip_sample(&c->src, ((double)*f + u) * c->src.frame_time, c->local, c->scratch);
+    int n = c->src.skel.count;
+    ab_axes_apply(c->opts.axes, c->local, n);
+    for (int i = 0; i < n; i++)
+        c->local[i].t = ab_v3_scale(c->local[i].t, c->opts.scale);
+    return u == 0;
+}
+
+/* Root-only drops position channels of other joints: their first output
+ * translation becomes the OFFSET; warn when the source values move. */
+static void fold_positions(ab_convert *c, const char *path, ab_err *err)
+{
+    const ab_skel *in = &c->src.skel;
+    long f0;
+    pose_at(c, 0, &f0);
+    for (int i = 0; i < in->count; i++) {
+        const ab_joint *j = &in->joints[i];
+        if (j->parent < 0 || !ab_joint_has_pos(j))
+            continue;
+        c->skel.joints[i].offset = c->local[i].t;
+        double dev = 0;
+        const double *first = ab_clip_frame(&c->src, 0) + j->first_chan;
+        for (long f = 1; f < c->src.frames; f++) {
+            const double *v = ab_clip_frame(&c->src, f) + j->first_chan;
+            for (int ch = 0; ch < j->nchan; ch++)
+                if (j->chan[ch] <= AB_CH_ZPOS && fabs(v[ch] - first[ch]) > dev)
+                    dev = fabs(v[ch] - first[ch]);
+        }
+        dev *= c->opts.scale;
+        if (dev > AB_CONVERT_POS_TOL)
+            ab_warn(err, path, 0, 0,
+                    "joint '%s': its position channels vary by up to %g; --channels root-only "
+                    "keeps the first frame's value as its OFFSET, so the motion changes",
+                    j->name, dev);
+    }
+}
+
+bool ab_convert_begin(ab_convert *c, const ab_clip *in, const ab_convert_opts *o, ab_arena *a,
+                      ab_err *err)
+{
+    memset(c, 0, sizeof *c);
+    if (!ab_convert_validate(in, o, err))
+        return false;
+    c->opts = *o;
+    if (c->opts.scale == 0)
+        c->opts.scale = 1.0;
+    c->in = in;
+    long step;
+    if (!trim(c, in, o, a, &step, err))
+        return false;
+    if (o->resample) {
+        ab_rate src_rate;
+        bool known = ab_rate_from_frame_time(in->frame_time, &src_rate);
+        if (known && __builtin_mul_overflow(src_rate.den, step, &src_rate.den))
+            known = false;
+        if (!ab_resample_plan(&c->plan, c->src.frames, c->src.frame_time,
+                              known ? &src_rate : NULL, o->fps, err))
+            return false;
+        c->frames = c->plan.frames;
+        c->frame_time = c->plan.frame_time;
+    } else {
+        c->frames = c->src.frames;
+        c->frame_time = c->src.frame_time;
+    }
+
+    const ab_skel *s = &in->skel;
+    size_t n = (size_t)(s->count > 0 ? s->count : 1);
+    if (!ab_skel_copy(a, s, &c->skel, err))
+        return false;
+    c->local = ab_arena_array(a, n, sizeof *c->local);
+    c->scratch = ab_arena_array(a, n, sizeof *c->scratch);
+    c->copy = ab_arena_array(a, n, sizeof *c->copy);
+    if (!c->local || !c->scratch || !c->copy)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory converting the clip");
+    for (int i = 0; i < s->count; i++) {
+        const ab_joint *j = &s->joints[i];
+        ab_joint *oj = &c->skel.joints[i];
+        oj->offset = ab_v3_scale(ab_axes_vec(o->axes, j->offset), c->opts.scale);
+        if (j->end_site) {
+            oj->nchan = 0;
+            c->copy[i] = false;
+            continue;
+        }
+        out_channels(j, o, oj->chan, &oj->nchan);
+        c->copy[i] = o->axes == AB_AXES_KEEP && oj->nchan == j->nchan &&
+                     memcmp(oj->chan, j->chan, j->nchan) == 0;
+    }
+    ab_skel_index_channels(&c->skel);
+    c->prev = ab_arena_array(a, (size_t)(c->skel.nchannels > 0 ? c->skel.nchannels : 1),
+                             sizeof *c->prev);
+    if (!c->prev)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory converting the clip");
+    if (o->layout == AB_LAYOUT_ROOT_ONLY)
+        fold_positions(c, o->path, err);
+    return true;
+}
+
+bool ab_convert_frame(ab_convert *c, double *values, ab_err *err)
+{
+    if (c->next >= c->frames)
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "all %ld output frames were already made",
+                          c->frames);
+    long f;
+    bool exact = pose_at(c, c->next++, &f);
+    ab_pose_to_channels(&c->skel, c->local, c->have_prev ? c->prev : NULL, values);
+    if (exact) {
+        const double *src = ab_clip_frame(&c->src, f);
+        for (int i = 0; i < c->skel.count; i++) {
+            if (!c->copy[i])
+                continue;
+            const ab_joint *j = &c->src.skel.joints[i];
+            const double *v = src + j->first_chan;
+            double *d = values + c->skel.joints[i].first_chan;
+            for (int ch = 0; ch < j->nchan; ch++)
+                d[ch] = j->chan[ch] <= AB_CH_ZPOS ? v[ch] * c->opts.scale : v[ch];
+        }
+    }
+    memcpy(c->prev, values, (size_t)c->skel.nchannels * sizeof *values);
+    c->have_prev = true;
+    return true;
+}

@@ -1,0 +1,89 @@
+/* Re-encoding a clip: trim, resample, rotate the up axis, scale, and write
+ * the motion with another rotation order or channel layout. A job in the
+ * DESIGN sense: options in, an output skeleton and frames out.
+ *
+ * The pipeline for output frame k: the source instant from the resampling
+ * plan -> local pose (slerp/lerp between frames when the instant falls
+ * between two) -> world rotation by --axes (translations A t, rotations
+ * A R A^-1) -> uniform scale of every translation -> channel values of the
+ * output skeleton, each rotation re-expressed exactly in the joint's output
+ * order with the previous output frame's angles as the hint, so curves stay
+ * continuous.
+ *
+ * A joint whose output channels are its input channels and whose rotation is
+ * not turned by --axes copies its values when the output frame falls on a
+ * source frame (position values scaled): --order keep with no other change
+ * writes back exactly the numbers it read.
+ *
+ * Output layout per joint (End Sites carry no channels):
+ *   KEEP      each joint's own channels, in its own sequence, unless
+ *             rotations are recomputed (--order, --fps, --axes) and the joint
+ *             has one or two rotation channels: then it gets all three (a
+ *             recomputed rotation needs them), and with --axes a joint with
+ *             one or two position channels gets all three too. A joint whose
+ *             channel set changes is written as positions X Y Z, then its
+ *             rotations.
+ *   ROOT_ONLY roots get Xposition Yposition Zposition + three rotations;
+ *             other joints three rotations. A non-root joint's position
+ *             channels are dropped: the first output frame's translation
+ *             becomes its OFFSET, with a warning when the source values vary
+ *             by more than AB_CONVERT_POS_TOL (the motion then changes).
+ *   ALL       six channels on every joint.
+ * Rotation order: the joint's own (KEEP; a joint without rotation channels
+ * gets ZYX) or the one asked for. */
+#ifndef AB_CONVERT_H
+#define AB_CONVERT_H
+
+#include "core/axes.h"
+#include "core/clip.h"
+#include "core/resample.h"
+
+typedef enum { AB_LAYOUT_KEEP, AB_LAYOUT_ROOT_ONLY, AB_LAYOUT_ALL } ab_layout;
+
+/* Variation (file units, after scaling) of a dropped position channel that
+ * still counts as constant. Default: 1e-5 (BVH writers print 6 decimals). */
+#define AB_CONVERT_POS_TOL 1e-5
+
+typedef struct ab_convert_opts {
+    /* Source frames to keep: increasing and evenly spaced (a slice). NULL
+     * keeps every frame (default). A step s > 1 multiplies the frame time
+     * by s. Applied before resampling. */
+    const long *frames;
+    long nframes;
+    bool reorder;       /* false keeps each joint's order (default) */
+    ab_order order;     /* when reorder */
+    bool resample;      /* false keeps the source frames (default) */
+    ab_rate fps;        /* when resample */
+    double scale;       /* > 0; 0 means 1 (default) */
+    ab_axes axes;       /* Default: AB_AXES_KEEP */
+    ab_layout layout;   /* Default: AB_LAYOUT_KEEP */
+    const char *path;   /* source name for warnings (may be NULL) */
+} ab_convert_opts;
+
+typedef struct ab_convert {
+    ab_convert_opts opts;
+    ab_clip src;          /* the trimmed source (a view or a copy in the arena) */
+    ab_resample plan;
+    ab_skel skel;         /* the output skeleton */
+    long frames;          /* output frames */
+    double frame_time;    /* output seconds per frame */
+    /* internals */
+    const ab_clip *in;
+    ab_xform *local, *scratch;
+    double *prev;
+    bool have_prev;
+    long next;
+    bool *copy;           /* per joint: values may be copied on exact frames */
+} ab_convert;
+
+/* Checks the options against the clip (frame list, scale, rate). */
+bool ab_convert_validate(const ab_clip *in, const ab_convert_opts *o, ab_err *err);
+/* Validates, plans, and builds the output skeleton in arena a (which must
+ * outlive the job; `in` too). Warnings go to err's sink. */
+bool ab_convert_begin(ab_convert *c, const ab_clip *in, const ab_convert_opts *o, ab_arena *a,
+                      ab_err *err);
+/* The next output frame's channel values (c->skel.nchannels of them); call
+ * it c->frames times in order. */
+bool ab_convert_frame(ab_convert *c, double *values, ab_err *err);
+
+#endif
