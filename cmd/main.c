@@ -7,6 +7,10 @@
 
 static const ab_command commands[] = {
     /* name        entry            one-line summary */
+    {"info",      cmd_info,        "joints, channels, frames, frame rate and extent of a file"},
+    {"positions", cmd_positions,   "world-space joint positions as JSON"},
+    {"convert",   cmd_convert,     "re-encode a BVH: rotation order, fps, trim, scale, axes, channels"},
+    {"diff",      cmd_diff,        "compare world positions of two BVH files (exit as cmp)"},
     {NULL, NULL, NULL},
 };
 

@@ -1,0 +1,206 @@
+/* anim-bake convert: re-encodes a BVH clip (rotation order, frame rate,
+ * trimming, scale, up axis, channel layout, precision) through the streaming
+ * BVH writer. The work itself is core/convert.c. */
+#include <getopt.h>
+#include <string.h>
+
+#include "cmd/cli.h"
+#include "cmd/commands.h"
+#include "core/bvh.h"
+#include "core/convert.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: anim-bake convert IN.bvh -o OUT.bvh [--order keep|XYZ|XZY|YXZ|YZX|ZXY|ZYX]\n"
+            "                 [--fps N] [--frames a:b] [--scale S] [--axes z2y|y2z]\n"
+            "                 [--channels keep|root-only|all] [--precision N] [-q]\n"
+            "\n"
+            "Reads IN, transforms the motion and writes OUT atomically ('-' = standard\n"
+            "input / output). With no option but -o the file is written back unchanged\n"
+            "to the printed precision.\n"
+            "\n"
+            "  -o, --output FILE    the BVH to write (required)\n"
+            "  --order ORDER        re-express every rotation in ORDER (default keep:\n"
+            "                       each joint's own order)\n"
+            "  --fps N              resample to N frames per second (integer or\n"
+            "                       rational, 30000/1001); slerp between frames\n"
+            "  --frames a:b[:step]  keep source frames a..b-1 (0-based, before --fps)\n"
+            "  --scale S            multiply OFFSETs and position channels by S > 0\n"
+            "  --axes z2y|y2z       rotate the motion from Z-up to Y-up or back\n"
+            "  --channels LAYOUT    keep (default), root-only (6 on the root, 3 rotations\n"
+            "                       elsewhere), all (6 on every joint)\n"
+            "  --precision N        digits after the decimal point, 0..15 (default 6)\n"
+            "  -q, --quiet          no warnings\n"
+            "  -h, --help           this help\n");
+}
+
+/* A trim selection must be one slice (or one index) with a positive step;
+ * the frames it names are checked after reading. */
+static bool trim_spec_ok(const char *s)
+{
+    if (!ab_frames_check(s) || strchr(s, ','))
+        return false;
+    const char *c1 = strchr(s, ':');
+    const char *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
+    if (c2 && c2[1]) {
+        long step;
+        if (!ab_cli_long(c2 + 1, 1, 1000000000L, &step))
+            return false;
+    }
+    return true;
+}
+
+static bool write_clip(ab_out *out, ab_convert *cv, int precision, ab_arena *a, ab_err *err)
+{
+    ab_bvh_write_opts wo = {precision, 1};
+    ab_bvh_writer w;
+    double *values = ab_arena_array(a, (size_t)(cv->skel.nchannels > 0 ? cv->skel.nchannels : 1),
+                                    sizeof *values);
+    if (!values)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+    if (!ab_bvh_writer_begin(&w, out, &cv->skel, cv->frames, cv->frame_time, &wo, err))
+        return false;
+    for (long k = 0; k < cv->frames; k++) {
+        if (!ab_convert_frame(cv, values, err) || !ab_bvh_writer_frame(&w, values, err)) {
+            ab_bvh_writer_discard(&w);
+            return false;
+        }
+    }
+    return ab_bvh_writer_end(&w, err);
+}
+
+int cmd_convert(int argc, char **argv)
+{
+    enum { O_ORDER = 256, O_FPS, O_FRAMES, O_SCALE, O_AXES, O_CHANNELS, O_PRECISION };
+    static const struct option longopts[] = {
+        {"output", required_argument, NULL, 'o'},
+        {"order", required_argument, NULL, O_ORDER},
+        {"fps", required_argument, NULL, O_FPS},
+        {"frames", required_argument, NULL, O_FRAMES},
+        {"scale", required_argument, NULL, O_SCALE},
+        {"axes", required_argument, NULL, O_AXES},
+        {"channels", required_argument, NULL, O_CHANNELS},
+        {"precision", required_argument, NULL, O_PRECISION},
+        {"quiet", no_argument, NULL, 'q'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    ab_convert_opts co;
+    memset(&co, 0, sizeof co);
+    const char *outpath = NULL, *frames = NULL;
+    long precision = 6;
+    int opt;
+    optind = 1;
+    while ((opt = getopt_long(argc, argv, "o:qh", longopts, NULL)) != -1) {
+        switch (opt) {
+        case 'o':
+            outpath = optarg;
+            break;
+        case O_ORDER:
+            if (strcmp(optarg, "keep") == 0)
+                co.reorder = false;
+            else if (ab_order_parse(optarg, &co.order))
+                co.reorder = true;
+            else
+                return ab_cli_usage_error("convert",
+                                          "--order wants keep, XYZ, XZY, YXZ, YZX, ZXY or ZYX, "
+                                          "not '%s'", optarg);
+            break;
+        case O_FPS:
+            if (!ab_rate_parse(optarg, &co.fps))
+                return ab_cli_usage_error("convert",
+                                          "--fps wants a positive rate (60, 30000/1001), not '%s'",
+                                          optarg);
+            co.resample = true;
+            break;
+        case O_FRAMES:
+            if (!trim_spec_ok(optarg))
+                return ab_cli_usage_error("convert",
+                                          "--frames wants one slice a:b[:step] (step > 0), not '%s'",
+                                          optarg);
+            frames = optarg;
+            break;
+        case O_SCALE:
+            if (!ab_cli_double(optarg, 0, HUGE_VAL, &co.scale) || !(co.scale > 0))
+                return ab_cli_usage_error("convert", "--scale wants a number > 0, not '%s'",
+                                          optarg);
+            break;
+        case O_AXES:
+            if (!ab_axes_parse(optarg, &co.axes))
+                return ab_cli_usage_error("convert", "--axes wants z2y, y2z or keep, not '%s'",
+                                          optarg);
+            break;
+        case O_CHANNELS:
+            if (strcmp(optarg, "keep") == 0)
+                co.layout = AB_LAYOUT_KEEP;
+            else if (strcmp(optarg, "root-only") == 0)
+                co.layout = AB_LAYOUT_ROOT_ONLY;
+            else if (strcmp(optarg, "all") == 0)
+                co.layout = AB_LAYOUT_ALL;
+            else
+                return ab_cli_usage_error("convert",
+                                          "--channels wants keep, root-only or all, not '%s'",
+                                          optarg);
+            break;
+        case O_PRECISION:
+            if (!ab_cli_long(optarg, 0, 15, &precision))
+                return ab_cli_usage_error("convert", "--precision wants 0..15, not '%s'", optarg);
+            break;
+        case 'q':
+            ab_cli_quiet = true;
+            break;
+        case 'h':
+            usage(stdout);
+            return AB_EXIT_OK;
+        default:
+            return ab_cli_usage_error("convert", "unknown option");
+        }
+    }
+    if (argc - optind != 1)
+        return ab_cli_usage_error("convert", argc - optind < 1 ? "missing IN.bvh"
+                                                               : "expected one IN.bvh");
+    if (!outpath)
+        return ab_cli_usage_error("convert", "missing -o OUT.bvh");
+    const char *inpath = argv[optind];
+    co.path = inpath;
+
+    ab_err err;
+    ab_cli_err_init(&err);
+    ab_arena arena;
+    ab_arena_init(&arena);
+    ab_clip clip;
+    ab_frames fr = {NULL, 0};
+    ab_convert cv;
+    ab_out out;
+    int rc = AB_EXIT_FAIL;
+    if (!ab_bvh_read_file(inpath, &arena, &clip, &err))
+        goto done;
+    if (frames) {
+        if (!ab_frames_resolve(frames, clip.frames, &fr, &err)) {
+            if (!err.path[0])
+                snprintf(err.path, sizeof err.path, "%s", inpath);
+            goto done;
+        }
+        co.frames = fr.index;
+        co.nframes = fr.count;
+    }
+    if (!ab_convert_begin(&cv, &clip, &co, &arena, &err)) {
+        if (!err.path[0])
+            snprintf(err.path, sizeof err.path, "%s", inpath);
+        goto done;
+    }
+    if (!ab_out_open(&out, outpath, &err))
+        goto done;
+    if (!write_clip(&out, &cv, (int)precision, &arena, &err) || !ab_out_commit(&out, &err)) {
+        ab_out_abort(&out);
+        goto done;
+    }
+    rc = AB_EXIT_OK;
+done:
+    if (rc != AB_EXIT_OK)
+        ab_cli_fail(&err);
+    ab_frames_free(&fr);
+    ab_arena_free(&arena);
+    return rc;
+}
