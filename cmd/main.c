@@ -11,6 +11,8 @@ static const ab_command commands[] = {
     {"positions", cmd_positions,   "world-space joint positions as JSON"},
     {"convert",   cmd_convert,     "re-encode a BVH: rotation order, fps, trim, scale, axes, channels"},
     {"diff",      cmd_diff,        "compare world positions of two BVH files (exit as cmp)"},
+    {"config",    cmd_config,      "check a character folder, or list every configuration element"},
+    {"play",      cmd_play,        "play a script of actions through the timeline into a BVH"},
     {NULL, NULL, NULL},
 };
 

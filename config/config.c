@@ -652,9 +652,12 @@ static int load_pose_file(loader *L, const char *written, int line, int col)
         return -1;
     }
     /* OFFSET differences of matched joints, End Sites included when both
-     * have them. */
+     * have them; a pose's root translation is its own, so roots do not
+     * count. */
     for (int j = 0; j < R->count; j++) {
         int p = map[j];
+        if (p >= 0 && P->joints[p].parent < 0)
+            continue;
         if (p < 0 && R->joints[j].end_site) {
             p = ab_skel_find(P, R->joints[j].name);
             if (p >= 0 && !P->joints[p].end_site)

@@ -2,15 +2,20 @@
 // into plain C structs in an ab_arena. Byte offsets come from pugixml's
 // in-place pointers (each name and value starts where it starts in the
 // input) and become line:col through a table of newline offsets.
-#include "config/xml.h"
-
-#include <pugixml.hpp>
-
 #include <string.h>
 
 #include <new>
 
+#include <pugixml.hpp>
+
+// The core headers are plain C without extern "C" guards of their own.
+extern "C" {
+#include "core/arena.h"
+#include "core/err.h"
 #include "core/io.h"
+}
+
+#include "config/xml.h"
 
 namespace {
 

@@ -1,0 +1,262 @@
+/* anim-bake config: check a character folder; print the configuration
+ * reference (generated from the tables the readers validate against). */
+#include <getopt.h>
+#include <math.h>
+#include <string.h>
+
+#include "cmd/cli.h"
+#include "cmd/commands.h"
+#include "config/config.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: anim-bake config check [DIR] [--model FILE] [--skeleton FILE] [-q]\n"
+            "       anim-bake config reference\n"
+            "\n"
+            "check      loads a character folder (bones.cfg, actions.cfg, keyframes/) and\n"
+            "           reports every problem as path:line:col; prints what it found: the\n"
+            "           rest skeleton, aliases, dynamic bones, pose files, standalone\n"
+            "           keyframes and actions. Without DIR: the embedded default character.\n"
+            "           Exit 1 when there is an error; warnings alone (such as OFFSET\n"
+            "           differences between pose files) exit 0.\n"
+            "reference  every element and attribute of bones.cfg and actions.cfg, with\n"
+            "           its type, default and meaning\n"
+            "\n"
+            "  --model FILE     rigged model whose skeleton is the rest skeleton\n"
+            "  --skeleton FILE  BVH whose hierarchy is the rest skeleton\n"
+            "  -q, --quiet      no warnings\n"
+            "  -h, --help       this help\n");
+}
+
+static void print_error(void *user, const ab_err *e)
+{
+    int *count = user;
+    (*count)++;
+    ab_cli_fail(e);
+}
+
+static void print_ease(const ab_ease *e)
+{
+    printf("%s", ab_ease_name(e->kind));
+    if (e->kind == AB_EASE_SPRING)
+        printf(" (a %g, w %g)", e->decay, e->frequency);
+}
+
+static void print_action(const ab_character *ch, int i)
+{
+    const ab_char_action *ca = &ch->actions[i];
+    const ab_action *a = &ca->act;
+    printf("  %s%s: %s, blend in %g s ", a->name, i == ch->default_action ? " (default)" : "",
+           a->cancelable ? "cancelable" : "not cancelable", a->blend_in);
+    print_ease(&a->blend_ease);
+    if (ca->file >= 0 || ca->model_clip >= 0) {
+        double total = 0;
+        for (int k = 0; k < a->nkeys; k++)
+            total += a->keys[k].time;
+        printf(", clip %s: %d frames, %g s\n",
+               ca->file >= 0 ? ch->files[ca->file].path : ch->model->clips[ca->model_clip].name,
+               a->nkeys, total);
+        return;
+    }
+    printf(", %d keyframe%s:", a->nkeys, a->nkeys == 1 ? "" : "s");
+    for (int k = 0; k < a->nkeys; k++) {
+        printf(" %s %g s ", a->keys[k].label, a->keys[k].time);
+        print_ease(&a->keys[k].ease);
+        if (k + 1 < a->nkeys)
+            putchar(',');
+    }
+    putchar('\n');
+}
+
+static void print_summary(const ab_character *ch)
+{
+    const ab_skel *s = &ch->rest;
+    int joints = ab_skel_joint_count(s);
+    printf("character: %s\n", ch->dir);
+    printf("rest skeleton: %s (%s): %d joints, %d End Sites, %d channels\n", ch->rest_source,
+           ch->rest_how, joints, s->count - joints, s->nchannels);
+    if (ch->model)
+        printf("model: %s: %d clips\n", ch->model_path, ch->model->nclips);
+    int naliased = 0;
+    for (int j = 0; j < s->count; j++)
+        naliased += ch->alias[j] != NULL;
+    printf("aliases: %d\n", naliased);
+    int ndyn = ab_character_dynamic(ch, NULL, 0);
+    printf("dynamic bones (no alias): %d", ndyn);
+    for (int j = 0; j < s->count; j++)
+        if (!s->joints[j].end_site && !ch->alias[j])
+            printf(" %s", s->joints[j].name);
+    putchar('\n');
+    printf("pose files: %d\n", ch->nfiles);
+    for (int i = 0; i < ch->nfiles; i++) {
+        const ab_char_file *f = &ch->files[i];
+        printf("  %s: %ld frame%s", f->path, f->nframes, f->nframes == 1 ? "" : "s");
+        if (f->offset_diffs)
+            printf(", %d OFFSETs differ from the rest skeleton (up to %.6g, joint %s)",
+                   f->offset_diffs, f->max_offset_diff, f->max_offset_joint);
+        putchar('\n');
+    }
+    printf("standalone keyframes: %d\n", ch->nposes);
+    for (int i = 0; i < ch->nposes; i++) {
+        const ab_char_pose *p = &ch->poses[i];
+        printf("  %s: %s, time %g s, ", p->name, ch->files[p->file].path, p->time);
+        print_ease(&p->ease);
+        putchar('\n');
+    }
+    printf("actions: %d\n", ch->nactions);
+    for (int i = 0; i < ch->nactions; i++)
+        print_action(ch, i);
+}
+
+static int config_check(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"model", required_argument, NULL, 'm'},
+        {"skeleton", required_argument, NULL, 's'},
+        {"quiet", no_argument, NULL, 'q'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    ab_char_opts o = {0};
+    int opt;
+    optind = 1;
+    while ((opt = getopt_long(argc, argv, "qh", longopts, NULL)) != -1) {
+        switch (opt) {
+        case 'm':
+            o.model = optarg;
+            break;
+        case 's':
+            o.skeleton = optarg;
+            break;
+        case 'q':
+            ab_cli_quiet = true;
+            break;
+        case 'h':
+            usage(stdout);
+            return AB_EXIT_OK;
+        default:
+            return ab_cli_usage_error("config", "unknown option");
+        }
+    }
+    if (argc - optind > 1)
+        return ab_cli_usage_error("config", "expected at most one DIR");
+    const char *dir = argc - optind == 1 ? argv[optind] : NULL;
+    int errors = 0;
+    o.flags = AB_CHAR_WARN_OFFSETS;
+    o.on_error = print_error;
+    o.user = &errors;
+    ab_err err;
+    ab_cli_err_init(&err);
+    ab_arena arena;
+    ab_arena_init(&arena);
+    ab_character ch;
+    bool ok = ab_character_load(dir, &o, &arena, &ch, &err);
+    if (ok)
+        print_summary(&ch);
+    else if (errors == 0)
+        ab_cli_fail(&err); /* an error that did not go through the sink */
+    fflush(stdout);
+    if (!ok || err.warnings)
+        ab_cli_note("%s: %d error%s, %d warning%s", ch.dir, errors ? errors : !ok,
+                    (errors ? errors : !ok) == 1 ? "" : "s", err.warnings,
+                    err.warnings == 1 ? "" : "s");
+    ab_arena_free(&arena);
+    return ok ? AB_EXIT_OK : AB_EXIT_FAIL;
+}
+
+static const char *type_name(ab_xs_type t)
+{
+    switch (t) {
+    case AB_XS_STRING:
+        return "text";
+    case AB_XS_NAME:
+        return "name";
+    case AB_XS_PATH:
+        return "path";
+    case AB_XS_BOOL:
+        return "true|false";
+    case AB_XS_NUMBER:
+        return "number";
+    case AB_XS_CHOICE:
+        return "choice";
+    }
+    return "?";
+}
+
+static void print_attr(const ab_xs_attr *a)
+{
+    printf("    %s=", a->name);
+    if (a->type == AB_XS_CHOICE)
+        printf("%s", a->choices);
+    else
+        printf("%s", type_name(a->type));
+    if (a->type == AB_XS_NUMBER) {
+        bool lo = isfinite(a->lo), hi = isfinite(a->hi);
+        if (lo)
+            printf(" %s %g", a->lo_open ? ">" : ">=", a->lo);
+        if (hi)
+            printf("%s<= %g", lo ? ", " : " ", a->hi);
+        if (a->unit)
+            printf(" (%s)", a->unit);
+    }
+    if (a->required)
+        printf("  required");
+    else if (a->def)
+        printf("  default: %s", a->def);
+    else if (a->def_doc)
+        printf("  default: %s", a->def_doc);
+    printf("\n        %s\n", a->doc);
+}
+
+static int config_reference(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    int opt;
+    optind = 1;
+    while ((opt = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        if (opt == 'h') {
+            usage(stdout);
+            return AB_EXIT_OK;
+        }
+        return ab_cli_usage_error("config", "unknown option");
+    }
+    if (optind != argc)
+        return ab_cli_usage_error("config", "reference takes no arguments");
+    int n;
+    const ab_xs_schema *const *schemas = ab_config_schemas(&n);
+    printf("Element and attribute names match case-insensitively.\n");
+    for (int i = 0; i < n; i++) {
+        const ab_xs_schema *s = schemas[i];
+        printf("\n%s: %s\n", s->file, s->doc);
+        for (const ab_xs_elem *e = s->elems; e->name; e++) {
+            if (e->parent)
+                printf("  <%s> in <%s>: %s\n", e->name, e->parent, e->doc);
+            else
+                printf("  <%s> (root): %s\n", e->name, e->doc);
+            if (!e->attrs[0].name)
+                printf("    (no attributes)\n");
+            for (const ab_xs_attr *a = e->attrs; a->name; a++)
+                print_attr(a);
+        }
+    }
+    return fflush(stdout) == 0 ? AB_EXIT_OK : AB_EXIT_FAIL;
+}
+
+int cmd_config(int argc, char **argv)
+{
+    if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+        usage(stdout);
+        return AB_EXIT_OK;
+    }
+    if (argc < 2)
+        return ab_cli_usage_error("config", "missing subcommand (check or reference)");
+    if (strcmp(argv[1], "check") == 0)
+        return config_check(argc - 1, argv + 1);
+    if (strcmp(argv[1], "reference") == 0)
+        return config_reference(argc - 1, argv + 1);
+    return ab_cli_usage_error("config", "unknown subcommand '%s' (check or reference)", argv[1]);
+}
