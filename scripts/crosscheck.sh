@@ -1,0 +1,80 @@
+#!/bin/sh
+# Cross-checks what `anim-bake convert` writes with three independent BVH
+# readers (Blender, three.js, Assimp; ../shared/tools/crosscheck).
+#   make crosscheck            (BUILD selects the binary; default build/)
+# For the CMU clip converted to every rotation order and to --fps 60, it
+# writes anim-bake's own positions of the output, runs cross_check.sh on the
+# output with them, and checks anim-bake against each reader within 1e-4
+# units (and against the source clip's positions at coinciding frames).
+# The first run installs Blender and three.js (setup.sh): several minutes.
+# Results: $BUILD/crosscheck/summary.txt. Exit 0 when every pair agrees.
+set -u
+BUILD=${BUILD:-build}
+BIN=$PWD/$BUILD/anim-bake
+SHARED=${AB_SHARED:-$(cd .. && pwd)/shared}
+CC_DIR=$SHARED/tools/crosscheck
+SRC=$SHARED/testdata/cmu/01_01_first240.bvh
+OUT=$PWD/$BUILD/crosscheck
+TOL=1e-4
+PY=python3; [ -x /usr/bin/python3 ] && PY=/usr/bin/python3
+
+for f in "$BIN" "$SRC" "$CC_DIR/cross_check.sh" "$CC_DIR/compare_positions.py"; do
+  [ -e "$f" ] || { echo "crosscheck: missing $f" >&2; exit 2; }
+done
+echo "crosscheck: setting up the readers (Blender, three.js, Assimp)..."
+sh "$CC_DIR/setup.sh" > /dev/null || { echo "crosscheck: setup.sh failed" >&2; exit 2; }
+rm -rf "$OUT"
+mkdir -p "$OUT"
+summary=$OUT/summary.txt
+: > "$summary"
+rc=0
+
+# compare A.json B.json LABEL: one summary line, fails above TOL
+compare() {
+  line=$("$PY" "$CC_DIR/compare_positions.py" "$1" "$2" --tol "$TOL" --joints-only --json)
+  st=$?
+  printf '%s\n' "$line" | "$PY" -c '
+import json, sys
+r = json.loads(sys.stdin.read())
+print("%-14s %-22s max %.3g at frame %s joint %s (%d frames, %d points)%s" % (
+    sys.argv[1], sys.argv[2], r["max_euclid_diff"], r["worst_frame"], r["worst_joint"],
+    r["frames_compared"], r["points_compared"], "" if sys.argv[3] == "0" else "  FAIL"))' \
+    "$3" "$4" "$st" | tee -a "$summary"
+  [ "$st" -eq 0 ] || rc=1
+}
+
+"$BIN" positions "$SRC" --frames all -o "$OUT/source.json" || exit 2
+for v in XYZ XZY YXZ YZX ZXY ZYX fps60; do
+  case $v in
+    fps60) opts="--fps 60" ;;
+    *) opts="--order $v" ;;
+  esac
+  f=$OUT/cmu_$v.bvh
+  mine=$OUT/cmu_$v.mine.json
+  # shellcheck disable=SC2086
+  "$BIN" convert "$SRC" $opts -o "$f" || { echo "convert $opts failed" | tee -a "$summary"; rc=1; continue; }
+  "$BIN" positions "$f" --frames all -o "$mine" || { rc=1; continue; }
+  echo "== cmu_$v ($opts)" | tee -a "$summary"
+  sh "$CC_DIR/cross_check.sh" "$f" all "$OUT/$v" "$mine" > "$OUT/$v.log" 2>&1
+  st=$?
+  [ "$st" -eq 0 ] || { echo "cross_check.sh exit $st (see $OUT/$v.log)" | tee -a "$summary"; rc=1; }
+  for tool in blender three assimp; do
+    j=$OUT/$v/cmu_$v.$tool.json
+    if [ -s "$j" ]; then compare "$mine" "$j" "$v" "anim-bake:$tool"; else
+      echo "$v: no $tool output" | tee -a "$summary"; rc=1; fi
+  done
+  # The converted motion against the source, at the source's own times.
+  if [ "$v" = fps60 ]; then
+    "$PY" -c '
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["frames"] = {str(int(k) * 2): v for k, v in d["frames"].items()}
+json.dump(d, open(sys.argv[2], "w"))' "$mine" "$OUT/fps60.as-source.json"
+    compare "$OUT/fps60.as-source.json" "$OUT/source.json" "$v" "converted:source"
+  else
+    compare "$mine" "$OUT/source.json" "$v" "converted:source"
+  fi
+done
+echo "summary: $summary"
+[ "$rc" -eq 0 ] && echo "crosscheck: every pair agrees within $TOL" || echo "crosscheck: FAILED"
+exit $rc
