@@ -47,7 +47,7 @@ for k, (label, ang) in enumerate([("front", 0), ("front_left", 45), ("left", 90)
     a = math.radians(ang)
     d = (math.sin(a), 0.0, math.cos(a))  # 0 deg = +Z (front), 90 = +X (left)
     name = "skirt_" + label
-    JOINTS.append((name, "hips", (round(0.13 * d[0], 4), -0.04, round(0.13 * d[2], 4)), "ZXY"))
+    JOINTS.append((name, "hips", (round(0.17 * d[0], 4), -0.04, round(0.17 * d[2], 4)), "ZXY"))
     END_SITES[name] = (round(0.05 * d[0], 4), -0.27, round(0.05 * d[2], 4))
 
 ARM_DOWN = 72.0  # degrees from the T-pose to hanging arms
