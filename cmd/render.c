@@ -1,0 +1,511 @@
+/* anim-bake render: draw a character posed by a BVH, offscreen, to PNG and
+ * EXR frames. Everything that can be checked is checked before the first
+ * file is written; a failure later removes the frames this run wrote. */
+#include <errno.h>
+#include <getopt.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "cmd/cli.h"
+#include "cmd/commands.h"
+#include "core/bvh.h"
+#include "core/model.h"
+#include "render/camera.h"
+#include "render/deferred.h"
+#include "render/figure.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: anim-bake render MOTION.bvh [--model FILE] [--bones]\n"
+            "         [--frames SEL] [--size WxH] [--camera follow|orbit|fixed:X,Y,Z:TX,TY,TZ]\n"
+            "         [--fov DEG] [--effects all|none|LIST] [--exposure E]\n"
+            "         [--png PATTERN] [--exr PATTERN] [--aov LIST] [--up y|z] [-q]\n"
+            "\n"
+            "Renders the motion offscreen (OSMesa, deferred shading) to 8-bit sRGB PNG\n"
+            "and/or half-float HDR EXR frames. PATTERN holds one %%d (e.g. out/%%04d.png),\n"
+            "replaced by the source frame index; '-' writes a single frame to standard\n"
+            "output. At least one of --png and --exr is needed.\n"
+            "\n"
+            "  --model FILE    a rigged model (FBX, glTF, Collada, .X) posed by the motion\n"
+            "  --bones         draw the skeleton even for the default character\n"
+            "  --frames SEL    frames to render, e.g. 0:300:10, mid, last (default all)\n"
+            "  --size WxH      image size, 1..%d each (default 640x480)\n"
+            "  --camera MODE   follow (default), orbit, or fixed:eye:target in the\n"
+            "                  motion's own axes and units\n"
+            "  --fov DEG       vertical field of view, %g..%g (default %g)\n"
+            "  --effects LIST  all (default), none, or shadows,ssao,bloom,motion-blur,god-rays\n"
+            "  --exposure E    linear exposure before tonemapping, > 0 (default 1)\n"
+            "  --aov LIST      extra EXR channels: depth,normal,velocity\n"
+            "  --up y|z        the bare motion's up axis (default y)\n"
+            "  -q, --quiet     no warnings or progress\n"
+            "  -h, --help      this help\n",
+            AB_RENDER_MAX_SIDE, AB_CAMERA_FOV_MIN, AB_CAMERA_FOV_MAX, AB_CAMERA_FOV_DEFAULT);
+}
+
+#define CMD "render"
+
+/* An output name pattern: text with at most one %d conversion (flags 0,
+ * width up to 3 digits) and %% for a percent sign. */
+typedef struct {
+    const char *pat;
+    bool has_d;
+} pattern;
+
+static bool pattern_check(const char *s, pattern *p)
+{
+    p->pat = s;
+    p->has_d = false;
+    if (!*s)
+        return false;
+    for (const char *c = s; *c; c++) {
+        if (*c != '%')
+            continue;
+        c++;
+        if (*c == '%')
+            continue;
+        while (*c == '0')
+            c++;
+        int digits = 0;
+        while (*c >= '0' && *c <= '9') {
+            c++;
+            digits++;
+        }
+        if (digits > 3 || *c != 'd' || p->has_d)
+            return false;
+        p->has_d = true;
+    }
+    return true;
+}
+
+static bool pattern_format(const pattern *p, long frame, char *out, size_t size)
+{
+    size_t n = 0;
+    for (const char *c = p->pat; *c; c++) {
+        char piece[64];
+        int len;
+        if (*c != '%') {
+            piece[0] = *c;
+            len = 1;
+        } else if (c[1] == '%') {
+            piece[0] = '%';
+            len = 1;
+            c++;
+        } else {
+            const char *start = c;
+            c++;
+            while (*c != 'd')
+                c++;
+            char spec[16];
+            snprintf(spec, sizeof spec, "%.*sld", (int)(c - start), start);
+            len = snprintf(piece, sizeof piece, spec, frame);
+        }
+        if (len < 0 || n + (size_t)len >= size)
+            return false;
+        memcpy(out + n, piece, (size_t)len);
+        n += (size_t)len;
+    }
+    out[n] = '\0';
+    return true;
+}
+
+/* Creates the folders above `path` that do not exist yet. */
+static bool make_parents(const char *path, ab_err *err)
+{
+    char buf[1024];
+    if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf)
+        return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "output path too long");
+    char *slash = strrchr(buf, '/');
+    if (!slash || slash == buf)
+        return true;
+    *slash = '\0';
+    for (char *p = buf + 1; *p; p++) {
+        if (*p != '/')
+            continue;
+        *p = '\0';
+        if (mkdir(buf, 0777) != 0 && errno != EEXIST)
+            return ab_err_set(err, AB_E_IO, buf, 0, 0, "cannot create folder: %s", strerror(errno));
+        *p = '/';
+    }
+    if (mkdir(buf, 0777) != 0 && errno != EEXIST)
+        return ab_err_set(err, AB_E_IO, buf, 0, 0, "cannot create folder: %s", strerror(errno));
+    return true;
+}
+
+/* Files this run has put in place, removed again if a later frame fails. */
+typedef struct {
+    char (*path)[1024];
+    long n, cap;
+} written;
+
+static bool written_add(written *w, const char *path)
+{
+    if (w->n == w->cap) {
+        long nc = w->cap ? w->cap * 2 : 64;
+        char(*np)[1024] = ab_mem_realloc(w->path, (size_t)nc * sizeof *np);
+        if (!np)
+            return false;
+        w->path = np;
+        w->cap = nc;
+    }
+    snprintf(w->path[w->n++], sizeof w->path[0], "%s", path);
+    return true;
+}
+
+static void written_undo(written *w)
+{
+    for (long i = 0; i < w->n; i++)
+        if (strcmp(w->path[i], "-") != 0)
+            unlink(w->path[i]);
+    w->n = 0;
+}
+
+static bool write_png(const char *path, const ab_image8 *im, written *w, ab_err *err)
+{
+    ab_out o;
+    if (!ab_out_open(&o, path, err))
+        return false;
+    if (!ab_png_write(&o, im, err)) {
+        ab_out_abort(&o);
+        return false;
+    }
+    if (!ab_out_commit(&o, err))
+        return false;
+    if (!written_add(w, path))
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+    return true;
+}
+
+static bool write_exr(const char *path, const ab_image *im, written *w, ab_err *err)
+{
+    ab_out o;
+    if (!ab_out_open(&o, path, err))
+        return false;
+    if (!ab_exr_write(&o, im, err)) {
+        ab_out_abort(&o);
+        return false;
+    }
+    if (!ab_out_commit(&o, err))
+        return false;
+    if (!written_add(w, path))
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+    return true;
+}
+
+static bool parse_size(const char *s, int *w, int *h)
+{
+    const char *x = strchr(s, 'x');
+    if (!x)
+        return false;
+    char a[32];
+    size_t la = (size_t)(x - s);
+    if (la == 0 || la >= sizeof a)
+        return false;
+    memcpy(a, s, la);
+    a[la] = '\0';
+    long lw, lh;
+    if (!ab_cli_long(a, 1, 1L << 30, &lw) || !ab_cli_long(x + 1, 1, 1L << 30, &lh))
+        return false;
+    *w = (int)lw;
+    *h = (int)lh;
+    return true;
+}
+
+typedef struct {
+    const char *motion, *model;
+    const char *frames;
+    int width, height;
+    ab_camera_spec cam;
+    ab_render_settings rs;
+    unsigned aovs;
+    pattern png, exr;
+    bool want_png, want_exr, bones, up_given;
+    ab_axes up;
+} options;
+
+/* Everything between reading the inputs and the last frame. */
+static int render(const options *op, ab_err *err)
+{
+    ab_arena arena;
+    ab_arena_init(&arena);
+    ab_clip clip;
+    ab_model model;
+    ab_figure fig;
+    memset(&fig, 0, sizeof fig);
+    ab_frames frames = {NULL, 0};
+    ab_renderer *r = NULL;
+    ab_mesh ground;
+    memset(&ground, 0, sizeof ground);
+    float *mats = NULL, *prev = NULL;
+    written w = {NULL, 0, 0};
+    ab_image8 ldr;
+    ab_image hdr;
+    memset(&ldr, 0, sizeof ldr);
+    memset(&hdr, 0, sizeof hdr);
+    int rc = AB_EXIT_FAIL;
+
+    if (!ab_bvh_read_file(op->motion, &arena, &clip, err))
+        goto done;
+    if (!ab_frames_resolve(op->frames, clip.frames, &frames, err)) {
+        ab_err_context(err, "while selecting frames of %s", op->motion);
+        goto done;
+    }
+    if (frames.count > 1 && ((op->want_png && !op->png.has_d) || (op->want_exr && !op->exr.has_d))) {
+        rc = ab_cli_usage_error(CMD, "%ld frames selected: the output name needs a %%d",
+                                frames.count);
+        goto done;
+    }
+    bool ok;
+    if (op->model) {
+        if (op->up_given)
+            ab_warn(err, NULL, 0, 0, "--up is ignored with --model: the model brings its axes");
+        ok = ab_model_load(op->model, NULL, &arena, &model, err) &&
+             ab_figure_model(&fig, &clip, &model, &arena, err);
+        if (!ok)
+            ab_err_context(err, "while fitting %s to the model", op->motion);
+    } else if (!op->bones && ab_figure_is_default(&clip)) {
+        ok = ab_figure_body(&fig, &clip, op->up, &arena, err);
+    } else {
+        ok = ab_figure_bones(&fig, &clip, op->up, &arena, err);
+    }
+    if (!ok)
+        goto done;
+
+    /* Ground: 30 figure heights around the whole motion. */
+    double H = fig.height;
+    ab_v3 cmid = ab_v3_scale(ab_v3_add(fig.clip_min, fig.clip_max), 0.5);
+    double half = 30.0 * H + 0.5 * ab_v3_dist(fig.clip_min, fig.clip_max);
+    const float ground_col[4] = {0.42f, 0.42f, 0.40f, 1.0f};
+    if (!ab_mesh_add_ground(&ground, cmid.x, cmid.z, fig.ground, half, ground_col, err))
+        goto done;
+
+    r = ab_renderer_create(&op->rs, err);
+    if (!r)
+        goto done;
+    int gmesh = ab_renderer_add_mesh(r, &ground, err);
+    int fmesh = gmesh >= 0 ? ab_renderer_add_mesh(r, &fig.mesh, err) : -1;
+    if (fmesh < 0)
+        goto done;
+    size_t nm = (size_t)(1 + fig.nmats);
+    mats = ab_mem_alloc(nm * 16 * sizeof(float));
+    prev = ab_mem_alloc(nm * 16 * sizeof(float));
+    if (!mats || !prev) {
+        ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for joint matrices");
+        goto done;
+    }
+    memset(mats, 0, 16 * sizeof(float));
+    memset(prev, 0, 16 * sizeof(float));
+    ab_draw draws[2] = {{gmesh, 0, false}, {fmesh, 0, true}};
+    ab_camera_spec cam = op->cam;
+    if (cam.mode == AB_CAM_FIXED) {
+        ab_axes toworld = op->model ? AB_AXES_KEEP : op->up;
+        cam.eye = ab_axes_vec(toworld, cam.eye);
+        cam.target = ab_axes_vec(toworld, cam.target);
+    }
+
+    /* Output folders, once everything has been checked. */
+    char path[1024];
+    for (int k = 0; k < 2; k++) {
+        bool want = k == 0 ? op->want_png : op->want_exr;
+        const pattern *pt = k == 0 ? &op->png : &op->exr;
+        if (want && strcmp(pt->pat, "-") != 0 &&
+            (!pattern_format(pt, frames.index[0], path, sizeof path) || !make_parents(path, err)))
+            goto fail;
+    }
+
+    for (long i = 0; i < frames.count; i++) {
+        long f = frames.index[i];
+        ab_v3 root, proot;
+        ab_figure_pose(&fig, f, mats, &root);
+        ab_figure_pose(&fig, f > 0 ? f - 1 : 0, prev, &proot);
+        ab_camera_subject sub = {root, fig.clip_min, fig.clip_max, H, fig.ground, f, clip.frames};
+        ab_camera_subject psub = sub;
+        psub.root = proot;
+        psub.frame = f > 0 ? f - 1 : 0;
+        ab_frame fr;
+        memset(&fr, 0, sizeof fr);
+        fr.matrices = mats;
+        fr.prev_matrices = prev;
+        fr.nmatrices = (int)nm;
+        fr.draws = draws;
+        fr.ndraws = 2;
+        ab_camera_view(&cam, &sub, op->width, op->height, &fr.view);
+        ab_camera_view(&cam, &psub, op->width, op->height, &fr.prev_view);
+        fr.light = ab_lighting_default();
+        fr.shadow_center = root;
+        fr.shadow_radius = 1.2 * H;
+        fr.scale = H;
+        fr.checker_size = 0.5 * H;
+        if (!ab_renderer_draw(r, &fr, err))
+            goto fail;
+        if (op->want_png) {
+            if (!ab_renderer_read_ldr(r, &ldr, err) ||
+                !pattern_format(&op->png, f, path, sizeof path) || !write_png(path, &ldr, &w, err))
+                goto fail;
+            ab_image8_free(&ldr);
+            ab_cli_note("frame %ld -> %s", f, path);
+        }
+        if (op->want_exr) {
+            if (!ab_renderer_read_hdr(r, op->aovs, &hdr, err) ||
+                !pattern_format(&op->exr, f, path, sizeof path) || !write_exr(path, &hdr, &w, err))
+                goto fail;
+            ab_image_free(&hdr);
+            ab_cli_note("frame %ld -> %s", f, path);
+        }
+    }
+    ab_cli_note("rendered %ld frame%s at %dx%d (%s)", frames.count, frames.count == 1 ? "" : "s",
+                op->width, op->height, ab_renderer_name(r));
+    rc = AB_EXIT_OK;
+    goto done;
+fail:
+    if (err->code == AB_E_OK)
+        ab_err_set(err, AB_E_FAILED, NULL, 0, 0, "cannot format an output name");
+    if (w.n > 0)
+        ab_err_context(err, "while rendering; the %ld file%s written by this run were removed",
+                       w.n, w.n == 1 ? "" : "s");
+    written_undo(&w);
+done:
+    if (rc == AB_EXIT_FAIL && err->code != AB_E_OK)
+        ab_cli_fail(err);
+    ab_image8_free(&ldr);
+    ab_image_free(&hdr);
+    ab_mem_free(w.path);
+    ab_mem_free(mats);
+    ab_mem_free(prev);
+    ab_renderer_destroy(r);
+    ab_mesh_free(&ground);
+    ab_figure_free(&fig);
+    ab_frames_free(&frames);
+    ab_arena_free(&arena);
+    return rc;
+}
+
+int cmd_render(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"model", required_argument, NULL, 'm'},   {"bones", no_argument, NULL, 'B'},
+        {"frames", required_argument, NULL, 'f'},  {"size", required_argument, NULL, 's'},
+        {"camera", required_argument, NULL, 'c'},  {"fov", required_argument, NULL, 'v'},
+        {"effects", required_argument, NULL, 'e'}, {"exposure", required_argument, NULL, 'x'},
+        {"png", required_argument, NULL, 'p'},     {"exr", required_argument, NULL, 'r'},
+        {"aov", required_argument, NULL, 'a'},     {"up", required_argument, NULL, 'u'},
+        {"quiet", no_argument, NULL, 'q'},         {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
+    options op;
+    memset(&op, 0, sizeof op);
+    op.frames = "all";
+    op.width = 640;
+    op.height = 480;
+    ab_camera_parse("follow", &op.cam);
+    op.rs.effects = AB_FX_ALL;
+    op.rs.exposure = 1.0f;
+    op.up = AB_AXES_KEEP;
+    double fov = AB_CAMERA_FOV_DEFAULT;
+    char bad[64];
+    int c;
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, ":qh", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'm':
+            op.model = optarg;
+            break;
+        case 'B':
+            op.bones = true;
+            break;
+        case 'f':
+            if (!ab_frames_check(optarg))
+                return ab_cli_usage_error(CMD, "malformed frame selection '%s'", optarg);
+            op.frames = optarg;
+            break;
+        case 's':
+            if (!parse_size(optarg, &op.width, &op.height))
+                return ab_cli_usage_error(CMD, "malformed --size '%s' (WIDTHxHEIGHT, both >= 1)",
+                                          optarg);
+            if (op.width > AB_RENDER_MAX_SIDE || op.height > AB_RENDER_MAX_SIDE)
+                return ab_cli_usage_error(CMD, "--size %s is too large (at most %d on each side)",
+                                          optarg, AB_RENDER_MAX_SIDE);
+            break;
+        case 'c': {
+            double keep = op.cam.fov_deg;
+            if (!ab_camera_parse(optarg, &op.cam))
+                return ab_cli_usage_error(
+                    CMD, "malformed --camera '%s' (follow, orbit or fixed:X,Y,Z:TX,TY,TZ)", optarg);
+            op.cam.fov_deg = keep;
+            break;
+        }
+        case 'v':
+            if (!ab_cli_double(optarg, AB_CAMERA_FOV_MIN, AB_CAMERA_FOV_MAX, &fov))
+                return ab_cli_usage_error(CMD, "--fov must be a number of degrees in %g..%g",
+                                          AB_CAMERA_FOV_MIN, AB_CAMERA_FOV_MAX);
+            break;
+        case 'e':
+            if (!ab_fx_parse(optarg, &op.rs.effects, bad, sizeof bad))
+                return ab_cli_usage_error(CMD, "unknown effect '%s' (all, none, shadows, ssao, "
+                                               "bloom, motion-blur, god-rays)",
+                                          bad);
+            break;
+        case 'x': {
+            double e;
+            if (!ab_cli_double(optarg, 1e-6, 1e6, &e))
+                return ab_cli_usage_error(CMD, "--exposure must be a number in 1e-6..1e6");
+            op.rs.exposure = (float)e;
+            break;
+        }
+        case 'p':
+            if (!pattern_check(optarg, &op.png))
+                return ab_cli_usage_error(CMD, "malformed --png name '%s' (one %%d at most)",
+                                          optarg);
+            op.want_png = true;
+            break;
+        case 'r':
+            if (!pattern_check(optarg, &op.exr))
+                return ab_cli_usage_error(CMD, "malformed --exr name '%s' (one %%d at most)",
+                                          optarg);
+            op.want_exr = true;
+            break;
+        case 'a':
+            if (!ab_aov_parse(optarg, &op.aovs, bad, sizeof bad))
+                return ab_cli_usage_error(CMD, "unknown AOV '%s' (depth, normal, velocity)", bad);
+            break;
+        case 'u':
+            if (strcmp(optarg, "y") == 0 || strcmp(optarg, "Y") == 0)
+                op.up = AB_AXES_KEEP;
+            else if (strcmp(optarg, "z") == 0 || strcmp(optarg, "Z") == 0)
+                op.up = AB_AXES_Z2Y;
+            else
+                return ab_cli_usage_error(CMD, "--up must be y or z");
+            op.up_given = true;
+            break;
+        case 'q':
+            ab_cli_quiet = true;
+            break;
+        case 'h':
+            usage(stdout);
+            return AB_EXIT_OK;
+        case ':':
+            return ab_cli_usage_error(CMD, "option '%s' needs a value", argv[optind - 1]);
+        default:
+            return ab_cli_usage_error(CMD, "unknown option '%s'", argv[optind - 1]);
+        }
+    }
+    if (optind != argc - 1)
+        return ab_cli_usage_error(CMD, optind >= argc ? "a MOTION.bvh is needed"
+                                                      : "one MOTION.bvh only");
+    op.motion = argv[optind];
+    if (!op.want_png && !op.want_exr)
+        return ab_cli_usage_error(CMD, "nothing to write: give --png and/or --exr");
+    if (op.want_png && op.want_exr && strcmp(op.png.pat, "-") == 0 &&
+        strcmp(op.exr.pat, "-") == 0)
+        return ab_cli_usage_error(CMD, "--png and --exr cannot both write to standard output");
+    if (op.aovs && !op.want_exr)
+        return ab_cli_usage_error(CMD, "--aov needs --exr (AOVs are EXR channels)");
+    op.cam.fov_deg = fov;
+    op.rs.width = op.width;
+    op.rs.height = op.height;
+    ab_err err;
+    ab_cli_err_init(&err);
+    return render(&op, &err);
+}

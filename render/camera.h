@@ -1,0 +1,80 @@
+/* Cameras: how `--camera follow|orbit|fixed:x,y,z:tx,ty,tz` and `--fov`
+ * turn into view and projection matrices, and the sun's shadow camera.
+ *
+ * The render world is Y-up, in the figure's units; cmd/ converts fixed
+ * camera coordinates from the motion's axes (--up z) before they get here.
+ * Matrices are 4x4, column-major (as GL takes them), computed in double
+ * and handed to GL as float. Projection: OpenGL clip space (z in -1..1).
+ *
+ *   follow  looks at the figure's root (its height fixed at half the figure
+ *           above the ground, so the picture does not bob) from direction
+ *           (sin 30 deg, 0, cos 30 deg) raised 12 degrees: in front of a
+ *           figure that faces +Z, a little toward its left hand; at the
+ *           distance where 1.2 figure heights fill the smaller field of view.
+ *   orbit   circles the centre of the whole clip's bounding box once over
+ *           the clip (angle 2 pi frame / frames, starting where follow
+ *           looks from), far enough to keep the whole motion in view.
+ *   fixed   the given eye and target.
+ * The up direction is +Y (+Z when looking straight up or down). */
+#ifndef AB_RENDER_CAMERA_H
+#define AB_RENDER_CAMERA_H
+
+#include <stdbool.h>
+
+#include "core/vecmath.h"
+
+/* --fov range in degrees (vertical field of view). Default: 50 */
+#define AB_CAMERA_FOV_DEFAULT 50.0
+#define AB_CAMERA_FOV_MIN 1.0
+#define AB_CAMERA_FOV_MAX 170.0
+
+typedef enum { AB_CAM_FOLLOW, AB_CAM_ORBIT, AB_CAM_FIXED } ab_cam_mode;
+
+typedef struct ab_camera_spec {
+    ab_cam_mode mode;
+    ab_v3 eye, target; /* fixed only */
+    double fov_deg;    /* vertical. Default: 50 */
+} ab_camera_spec;
+
+/* Parses "follow", "orbit" or "fixed:x,y,z:tx,ty,tz" (finite numbers, eye
+ * and target apart). fov is left at the default. */
+bool ab_camera_parse(const char *s, ab_camera_spec *out);
+
+/* What the camera looks at, in world space. */
+typedef struct ab_camera_subject {
+    ab_v3 root;           /* the figure's root joint at this frame */
+    ab_v3 clip_min, clip_max; /* every joint over the whole clip */
+    double height;        /* the figure's standing height, > 0 */
+    double ground;        /* height of the ground plane */
+    long frame, frames;   /* source frame index and clip length */
+} ab_camera_subject;
+
+typedef struct ab_view {
+    double view[16], proj[16], viewproj[16], inv_viewproj[16], inv_proj[16];
+    ab_v3 eye, forward; /* forward: unit view direction */
+    double znear, zfar;
+    double fov_deg;
+    int width, height;
+} ab_view;
+
+/* 4x4 helpers (column-major: m[col * 4 + row]). */
+void ab_m4_identity(double m[16]);
+void ab_m4_mul(const double a[16], const double b[16], double out[16]);
+/* General inverse; false (out = identity) when singular. */
+bool ab_m4_inverse(const double m[16], double out[16]);
+void ab_m4_to_float(const double m[16], float out[16]);
+
+/* A perspective view from eye to target. */
+void ab_view_look(ab_v3 eye, ab_v3 target, double fov_deg, int width, int height, double znear,
+                  double zfar, ab_view *out);
+/* The camera for one frame. */
+void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int width, int height,
+                    ab_view *out);
+/* An orthographic sun camera looking along -sun_dir that holds the sphere
+ * (center, radius); depth covers 4 radii each way so tall casters fit. */
+void ab_view_sun(ab_v3 sun_dir, ab_v3 center, double radius, ab_view *out);
+/* Pixel position (x right, y down, in pixels) of a world direction seen
+ * from far away (the sun), and whether it lies in front of the camera. */
+bool ab_view_project_dir(const ab_view *v, ab_v3 dir, double *x, double *y);
+
+#endif

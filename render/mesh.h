@@ -1,0 +1,68 @@
+/* Triangle meshes on the CPU side, ready for upload, and the procedural
+ * shapes the renderer draws: ground plane, boxes, spheres, capsules and
+ * octahedral bones.
+ *
+ * Every vertex carries up to 4 joint influences (indices into the matrix
+ * set of its draw, weights summing to 1). Procedural shapes are bound
+ * rigidly (weight 1) to the joint passed in; joint 0 of every draw is the
+ * identity, so static geometry uses joint 0. Colours are linear albedo;
+ * color[3] is the amount of ground checker pattern (0 = none).
+ * Arrays grow through ab_mem_realloc; free with ab_mesh_free. Triangles
+ * are counter-clockwise seen from outside (the renderer does not cull, it
+ * flips the normal of back faces, so inconsistent files still shade). */
+#ifndef AB_RENDER_MESH_H
+#define AB_RENDER_MESH_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/err.h"
+#include "core/vecmath.h"
+
+/* Vertices per mesh (32-bit indices, and a limit on what one draw costs). */
+#define AB_MESH_MAX_VERTICES (1L << 24)
+
+typedef struct ab_vertex {
+    float pos[3];
+    float nrm[3];
+    float color[4];
+    uint16_t joint[4];
+    float weight[4];
+} ab_vertex;
+
+typedef struct ab_mesh {
+    ab_vertex *v;
+    uint32_t *idx;
+    size_t nv, ni;         /* vertices; indices (3 per triangle) */
+    size_t cap_v, cap_i;
+} ab_mesh;
+
+void ab_mesh_free(ab_mesh *m);
+/* Appends one vertex / one triangle (indices relative to the whole mesh). */
+bool ab_mesh_vertex(ab_mesh *m, const ab_vertex *v, ab_err *err);
+bool ab_mesh_tri(ab_mesh *m, uint32_t a, uint32_t b, uint32_t c, ab_err *err);
+/* Largest joint index used plus one (0 for an empty mesh). */
+int ab_mesh_joint_span(const ab_mesh *m);
+/* Bounding box of the vertex positions (zero for an empty mesh). */
+void ab_mesh_bounds(const ab_mesh *m, ab_v3 *min, ab_v3 *max);
+
+/* A horizontal square (normal +Y) at height y, centred on (cx, cz). */
+bool ab_mesh_add_ground(ab_mesh *m, double cx, double cz, double y, double half,
+                        const float color[4], ab_err *err);
+/* A box with half extents `half`, turned by `rot`, around `center`. */
+bool ab_mesh_add_box(ab_mesh *m, ab_v3 center, ab_v3 half, ab_quat rot, const float color[4],
+                     int joint, ab_err *err);
+/* A smooth sphere (UV sphere, `rings` >= 3 rings of 2*rings segments). */
+bool ab_mesh_add_sphere(ab_mesh *m, ab_v3 center, double radius, int rings,
+                        const float color[4], int joint, ab_err *err);
+/* A smooth capsule from a to b of the given radius (a sphere when a == b). */
+bool ab_mesh_add_capsule(ab_mesh *m, ab_v3 a, ab_v3 b, double radius, int rings,
+                         const float color[4], int joint, ab_err *err);
+/* A flat-shaded octahedral bone in its own unit space: from the origin to
+ * (0, 1, 0), widest (0.1 across) at y = 0.1, as animation tools draw
+ * bones; a joint matrix that scales uniformly by the bone length and turns
+ * +Y onto the bone places it. */
+bool ab_mesh_add_bone(ab_mesh *m, const float color[4], int joint, ab_err *err);
+
+#endif
