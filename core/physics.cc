@@ -1,0 +1,1495 @@
+// Bullet behind the plain C interface of core/physics.h.
+//
+// Bullet is built in float; the C side is double. Values are validated in
+// double, converted once at the boundary, and results are converted back
+// and recomputed in double where that is exact (ray hit points).
+// Every extern "C" function runs its body through guard(), which turns any
+// C++ exception into an ab_err, so none crosses the boundary.
+
+// vecmath.h uses C99 compound literals, which ISO C++ lacks (g++ accepts them).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpedantic"
+extern "C" {
+#include "core/arena.h"
+#include "core/physics.h"
+}
+#pragma GCC diagnostic pop
+
+#include <btBulletDynamicsCommon.h>
+#include <BulletCollision/CollisionShapes/btEmptyShape.h>
+#include <BulletDynamics/ConstraintSolver/btGeneric6DofSpring2Constraint.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <memory>
+#include <new>
+#include <vector>
+
+namespace {
+
+// Collision groups (Bullet filter bits). See the header for who meets whom.
+enum : int {
+    G_STATIC = 1 << 0,
+    G_KINEMATIC = 1 << 1,
+    G_DYNAMIC = 1 << 2,
+    G_QUERY = 1 << 3,
+};
+const int M_STATIC = G_DYNAMIC | G_QUERY;
+const int M_KINEMATIC = G_DYNAMIC | G_QUERY;
+const int M_DYNAMIC = G_STATIC | G_KINEMATIC | G_QUERY;
+
+// Character sweeps: at most this many slides per pass.
+const int SLIDE_ITERATIONS = 4;
+// Penetration recovery pushes per move.
+const int RECOVER_ITERATIONS = 4;
+
+inline btVector3 bv(ab_v3 v) { return btVector3(btScalar(v.x), btScalar(v.y), btScalar(v.z)); }
+inline ab_v3 av(const btVector3 &v) { return ab_v3{v.x(), v.y(), v.z()}; }
+inline btQuaternion bq(ab_quat q)
+{
+    return btQuaternion(btScalar(q.x), btScalar(q.y), btScalar(q.z), btScalar(q.w));
+}
+inline ab_quat aq(const btQuaternion &q) { return ab_quat{q.x(), q.y(), q.z(), q.w()}; }
+
+inline ab_v3 v3(double x, double y, double z) { return ab_v3{x, y, z}; }
+inline ab_v3 add(ab_v3 a, ab_v3 b) { return v3(a.x + b.x, a.y + b.y, a.z + b.z); }
+inline ab_v3 sub(ab_v3 a, ab_v3 b) { return v3(a.x - b.x, a.y - b.y, a.z - b.z); }
+inline ab_v3 scale(ab_v3 a, double s) { return v3(a.x * s, a.y * s, a.z * s); }
+inline double dot(ab_v3 a, ab_v3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline double len(ab_v3 a) { return std::sqrt(dot(a, a)); }
+inline ab_v3 cross(ab_v3 a, ab_v3 b)
+{
+    return v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+inline ab_v3 norm_or(ab_v3 a, ab_v3 fallback)
+{
+    double l = len(a);
+    return l > 1e-12 && std::isfinite(l) ? scale(a, 1.0 / l) : fallback;
+}
+
+// A zero quaternion means identity; others are normalised (inputs are
+// checked finite before this).
+ab_quat quat_in(ab_quat q)
+{
+    double l2 = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
+    if (!(l2 > 1e-24))
+        return ab_quat{0, 0, 0, 1};
+    double inv = 1.0 / std::sqrt(l2);
+    return ab_quat{q.x * inv, q.y * inv, q.z * inv, q.w * inv};
+}
+
+btTransform xf(ab_v3 p, ab_quat q) { return btTransform(bq(quat_in(q)), bv(p)); }
+
+// ---------------------------------------------------------------- checks
+
+struct Bad {
+}; // thrown by the checks after ab_err is filled; caught by guard()
+
+[[noreturn]] __attribute__((format(printf, 3, 4))) void fail(ab_err *e, ab_errcode code,
+                                                              const char *fmt, ...)
+{
+    char msg[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    ab_err_set(e, code, NULL, 0, 0, "physics: %s", msg);
+    throw Bad();
+}
+
+void need_finite(ab_err *e, const char *what, double v)
+{
+    if (!std::isfinite(v))
+        fail(e, AB_E_NUMBER, "%s is not a finite number", what);
+    if (std::fabs(v) > AB_PHYS_MAX_VALUE)
+        fail(e, AB_E_RANGE, "%s is beyond %g", what, AB_PHYS_MAX_VALUE);
+}
+void need_range(ab_err *e, const char *what, double v, double lo, double hi)
+{
+    if (!std::isfinite(v))
+        fail(e, AB_E_NUMBER, "%s is not a finite number", what);
+    if (!(v >= lo && v <= hi))
+        fail(e, AB_E_RANGE, "%s must be in [%g, %g]", what, lo, hi);
+}
+void need_v3(ab_err *e, const char *what, ab_v3 v)
+{
+    need_finite(e, what, v.x);
+    need_finite(e, what, v.y);
+    need_finite(e, what, v.z);
+}
+void need_quat(ab_err *e, const char *what, ab_quat q)
+{
+    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z) || !std::isfinite(q.w))
+        fail(e, AB_E_NUMBER, "%s is not a finite quaternion", what);
+    if (std::fabs(q.x) > 1e150 || std::fabs(q.y) > 1e150 || std::fabs(q.z) > 1e150 ||
+        std::fabs(q.w) > 1e150)
+        fail(e, AB_E_RANGE, "%s is too large to normalise", what);
+}
+void need_ptr(ab_err *e, const char *what, const void *p)
+{
+    if (!p)
+        fail(e, AB_E_USAGE, "%s is NULL", what);
+}
+
+template <class F> bool guard(ab_err *e, F body)
+{
+    try {
+        body();
+        return true;
+    } catch (const Bad &) {
+        return false;
+    } catch (const std::bad_alloc &) {
+        return ab_err_set(e, AB_E_NOMEM, NULL, 0, 0, "physics: out of memory");
+    } catch (...) {
+        return ab_err_set(e, AB_E_FAILED, NULL, 0, 0, "physics: internal error");
+    }
+}
+
+int query_mask(ab_err *e, unsigned mask)
+{
+    if (mask & ~AB_PHYS_ALL)
+        fail(e, AB_E_RANGE, "%s has bits outside AB_PHYS_ALL", "query mask");
+    if (mask == 0)
+        mask = AB_PHYS_STATIC;
+    int m = 0;
+    if (mask & AB_PHYS_STATIC)
+        m |= G_STATIC;
+    if (mask & AB_PHYS_KINEMATIC)
+        m |= G_KINEMATIC;
+    if (mask & AB_PHYS_DYNAMIC)
+        m |= G_DYNAMIC;
+    return m;
+}
+
+// ---------------------------------------------------------------- objects
+
+struct Object {
+    ab_phys_kind kind = AB_PHYS_STATIC;
+    int id = 0;
+    int handle = -1;
+    std::unique_ptr<btCollisionShape> shape;
+    std::unique_ptr<btCollisionObject> obj; // a btRigidBody for bodies
+    // Meshes: the copied data behind the Bullet mesh interface.
+    std::vector<btScalar> verts;
+    std::vector<int> tris;
+    std::unique_ptr<btTriangleIndexVertexArray> iface;
+    // Bodies: shape frame in the body frame (the Bullet body sits at the
+    // shape frame, so the centre of mass is the shape centre).
+    btTransform local = btTransform::getIdentity();
+    bool anchor = false;
+    std::unique_ptr<btGeneric6DofSpring2Constraint> joint;
+
+    btRigidBody *body() const { return static_cast<btRigidBody *>(obj.get()); }
+};
+
+} // namespace
+
+struct ab_phys_character {
+    ab_phys_world *w = nullptr;
+    std::unique_ptr<btCapsuleShape> shape;
+    double radius = 0, height = 0, step_h = 0, cos_slope = 0, tan_slope = 0, skin = 0;
+    ab_v3 foot{0, 0, 0};
+    double vy = 0; // integrated vertical speed while airborne
+    ab_phys_character_state st{};
+};
+
+struct ab_phys_world {
+    std::unique_ptr<btDefaultCollisionConfiguration> config;
+    std::unique_ptr<btCollisionDispatcher> dispatcher;
+    std::unique_ptr<btDbvtBroadphase> broadphase;
+    std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
+    std::unique_ptr<btDiscreteDynamicsWorld> world;
+    std::vector<std::unique_ptr<Object>> objects;
+    std::vector<std::unique_ptr<ab_phys_character>> characters;
+    double step = AB_PHYS_STEP_DEFAULT;
+    int up_axis = 1;
+    ab_v3 up{0, 1, 0};
+    ab_v3 gravity{0, -AB_PHYS_GRAVITY_DEFAULT, 0};
+    double margin = AB_PHYS_MARGIN_DEFAULT;
+    long ticks = 0;
+    std::vector<ab_phys_contact> scratch;
+
+    ~ab_phys_world()
+    {
+        // Constraints, then objects, leave the world before it goes;
+        // members then die in reverse order (world before solver etc.).
+        if (world) {
+            for (auto &o : objects)
+                if (o->joint)
+                    world->removeConstraint(o->joint.get());
+            for (auto it = objects.rbegin(); it != objects.rend(); ++it) {
+                Object &o = **it;
+                if (o.kind == AB_PHYS_STATIC)
+                    world->removeCollisionObject(o.obj.get());
+                else
+                    world->removeRigidBody(o.body());
+            }
+        }
+        world.reset();
+    }
+};
+
+namespace {
+
+Object &object_at(const ab_phys_world *w, int handle, ab_err *e)
+{
+    if (handle < 0 || handle >= (int)w->objects.size()) {
+        char what[64];
+        snprintf(what, sizeof what, "handle %d", handle);
+        fail(e, AB_E_UNKNOWN, "%s names no object", what);
+    }
+    return *w->objects[(size_t)handle];
+}
+
+Object &body_at(const ab_phys_world *w, int handle, ab_err *e)
+{
+    Object &o = object_at(w, handle, e);
+    if (o.kind == AB_PHYS_STATIC) {
+        char what[64];
+        snprintf(what, sizeof what, "handle %d", handle);
+        fail(e, AB_E_MISMATCH, "%s is a static object, not a body", what);
+    }
+    return o;
+}
+
+void material_in(ab_err *e, const ab_phys_material *m, btCollisionObject *obj)
+{
+    double f = AB_PHYS_FRICTION_DEFAULT, r = AB_PHYS_RESTITUTION_DEFAULT;
+    if (m->set) {
+        need_range(e, "friction", m->friction, 0, 100);
+        need_range(e, "restitution", m->restitution, 0, 1);
+        f = m->friction;
+        r = m->restitution;
+    }
+    obj->setFriction(btScalar(f));
+    obj->setRestitution(btScalar(r));
+}
+
+void check_material(ab_err *e, const ab_phys_material *m)
+{
+    if (m->set) {
+        need_range(e, "friction", m->friction, 0, 100);
+        need_range(e, "restitution", m->restitution, 0, 1);
+    }
+}
+
+double box_margin(const ab_phys_world *w, ab_v3 h)
+{
+    double m = std::min(std::min(h.x, h.y), h.z) * 0.25;
+    return std::min(w->margin, m);
+}
+
+void check_shape(ab_err *e, const ab_phys_shape *s, bool allow_none)
+{
+    need_v3(e, "shape offset", s->offset);
+    need_quat(e, "shape rotation", s->rotation);
+    switch (s->type) {
+    case AB_PHYS_SHAPE_NONE:
+        if (!allow_none)
+            fail(e, AB_E_RANGE, "%s needs a sphere, capsule or box", "shape");
+        break;
+    case AB_PHYS_SHAPE_SPHERE:
+        need_range(e, "sphere radius", s->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        break;
+    case AB_PHYS_SHAPE_CAPSULE:
+        need_range(e, "capsule radius", s->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        need_range(e, "capsule half_height", s->half_height, 0, AB_PHYS_MAX_VALUE);
+        break;
+    case AB_PHYS_SHAPE_BOX:
+        need_range(e, "box half_extents.x", s->half_extents.x, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        need_range(e, "box half_extents.y", s->half_extents.y, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        need_range(e, "box half_extents.z", s->half_extents.z, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        break;
+    default:
+        fail(e, AB_E_RANGE, "%s type is unknown", "shape");
+    }
+}
+
+std::unique_ptr<btCollisionShape> make_shape(const ab_phys_world *w, const ab_phys_shape *s)
+{
+    switch (s->type) {
+    case AB_PHYS_SHAPE_SPHERE:
+        return std::unique_ptr<btCollisionShape>(new btSphereShape(btScalar(s->radius)));
+    case AB_PHYS_SHAPE_CAPSULE:
+        return std::unique_ptr<btCollisionShape>(
+            new btCapsuleShape(btScalar(s->radius), btScalar(2.0 * s->half_height)));
+    case AB_PHYS_SHAPE_BOX: {
+        std::unique_ptr<btBoxShape> b(new btBoxShape(bv(s->half_extents)));
+        b->setMargin(btScalar(box_margin(w, s->half_extents)));
+        return std::unique_ptr<btCollisionShape>(b.release());
+    }
+    default:
+        return std::unique_ptr<btCollisionShape>(new btEmptyShape());
+    }
+}
+
+// Adds a finished object: reserve first so nothing after the Bullet call
+// can throw.
+int push_object(ab_phys_world *w, std::unique_ptr<Object> o, int group, int mask)
+{
+    w->objects.reserve(w->objects.size() + 1);
+    o->handle = (int)w->objects.size();
+    o->obj->setUserIndex(o->handle);
+    if (o->kind == AB_PHYS_STATIC)
+        w->world->addCollisionObject(o->obj.get(), group, mask);
+    else
+        w->world->addRigidBody(o->body(), group, mask);
+    w->objects.push_back(std::move(o));
+    return w->objects.back()->handle;
+}
+
+const Object *object_of(const ab_phys_world *w, const btCollisionObject *obj)
+{
+    int h = obj->getUserIndex();
+    if (h < 0 || h >= (int)w->objects.size())
+        return nullptr;
+    const Object *o = w->objects[(size_t)h].get();
+    return o->obj.get() == obj ? o : nullptr;
+}
+
+// ---------------------------------------------------------------- queries
+
+// Closest ray hit with a total order: equal fractions go to the lower
+// handle. Bullet only offers hits strictly closer than m_closestHitFraction,
+// so that is kept one float above the best fraction.
+struct RayCallback : btCollisionWorld::RayResultCallback {
+    const ab_phys_world *w;
+    btScalar best = 2;
+    int best_handle = -1;
+    btVector3 best_normal{0, 0, 0};
+    explicit RayCallback(const ab_phys_world *world) : w(world) {}
+    btScalar addSingleResult(btCollisionWorld::LocalRayResult &r, bool normal_in_world) override
+    {
+        const Object *o = object_of(w, r.m_collisionObject);
+        if (o) {
+            int h = o->handle;
+            if (r.m_hitFraction < best || (r.m_hitFraction == best && h < best_handle)) {
+                best = r.m_hitFraction;
+                best_handle = h;
+                best_normal = normal_in_world
+                                  ? r.m_hitNormalLocal
+                                  : r.m_collisionObject->getWorldTransform().getBasis() *
+                                        r.m_hitNormalLocal;
+                m_collisionObject = r.m_collisionObject;
+            }
+        }
+        m_closestHitFraction = best < 1 ? std::nextafter(best, btScalar(2)) : btScalar(1);
+        return m_closestHitFraction;
+    }
+};
+
+struct ContactCallback : btCollisionWorld::ContactResultCallback {
+    const ab_phys_world *w;
+    const btCollisionObject *self;
+    std::vector<ab_phys_contact> *out;
+    double limit;  // keep contacts with Bullet distance <= limit
+    double offset; // added to the Bullet distance when reporting
+    ContactCallback(const ab_phys_world *world, const btCollisionObject *s,
+                    std::vector<ab_phys_contact> *o, double lim, double off)
+        : w(world), self(s), out(o), limit(lim), offset(off)
+    {
+    }
+    btScalar addSingleResult(btManifoldPoint &cp, const btCollisionObjectWrapper *w0, int, int,
+                             const btCollisionObjectWrapper *w1, int, int) override
+    {
+        const btCollisionObject *o0 = w0->getCollisionObject();
+        const btCollisionObject *o1 = w1->getCollisionObject();
+        const btCollisionObject *other;
+        ab_v3 n, p;
+        if (o0 == self) {
+            other = o1;
+            n = av(cp.m_normalWorldOnB);
+            p = av(cp.m_positionWorldOnB);
+        } else {
+            other = o0;
+            n = scale(av(cp.m_normalWorldOnB), -1);
+            p = av(cp.m_positionWorldOnA);
+        }
+        double d = cp.getDistance();
+        const Object *o = object_of(w, other);
+        if (!o || !(d <= limit) || !std::isfinite(d) || !ab_v3_finite(p))
+            return 0;
+        ab_v3 nn = norm_or(n, w->up);
+        ab_phys_contact c;
+        c.point = p;
+        c.normal = nn;
+        c.distance = d + offset;
+        c.handle = o->handle;
+        c.id = o->id;
+        c.kind = o->kind;
+        out->push_back(c);
+        return 0;
+    }
+};
+
+bool contact_less(const ab_phys_contact &a, const ab_phys_contact &b)
+{
+    if (a.distance != b.distance)
+        return a.distance < b.distance;
+    if (a.handle != b.handle)
+        return a.handle < b.handle;
+    const double ka[6] = {a.point.x, a.point.y, a.point.z, a.normal.x, a.normal.y, a.normal.z};
+    const double kb[6] = {b.point.x, b.point.y, b.point.z, b.normal.x, b.normal.y, b.normal.z};
+    for (int i = 0; i < 6; i++)
+        if (ka[i] != kb[i])
+            return ka[i] < kb[i];
+    return false;
+}
+
+// Runs contactTest for `obj` and leaves the sorted contacts in w->scratch.
+void collect_contacts(ab_phys_world *w, btCollisionObject *obj, int mask, double limit,
+                      double offset)
+{
+    w->scratch.clear();
+    ContactCallback cb(w, obj, &w->scratch, limit, offset);
+    cb.m_collisionFilterGroup = G_QUERY;
+    cb.m_collisionFilterMask = mask;
+    w->world->contactTest(obj, cb);
+    std::sort(w->scratch.begin(), w->scratch.end(), contact_less);
+}
+
+void copy_contacts(const ab_phys_world *w, ab_phys_contact *out, int cap, int *count)
+{
+    int n = (int)std::min<size_t>(w->scratch.size(), (size_t)0x7fffffff);
+    if (count)
+        *count = n;
+    int k = std::min(n, cap);
+    for (int i = 0; i < k; i++)
+        out[i] = w->scratch[(size_t)i];
+}
+
+void deepest_of(const ab_phys_world *w, double *depth, ab_phys_contact *deepest)
+{
+    double d = 0;
+    ab_phys_contact best{};
+    best.handle = best.id = -1;
+    if (!w->scratch.empty() && w->scratch[0].distance < 0) {
+        best = w->scratch[0];
+        d = -best.distance;
+    }
+    if (depth)
+        *depth = d;
+    if (deepest)
+        *deepest = best;
+}
+
+// ---------------------------------------------------------------- character
+
+struct SweepHit {
+    bool hit = false;
+    double fraction = 1;
+    ab_v3 normal{0, 0, 0};
+    int handle = -1;
+};
+
+struct SweepCallback : btCollisionWorld::ConvexResultCallback {
+    const ab_phys_world *w;
+    btVector3 dir;
+    SweepHit res;
+    SweepCallback(const ab_phys_world *world, const btVector3 &d) : w(world), dir(d)
+    {
+        m_collisionFilterGroup = G_QUERY;
+        m_collisionFilterMask = G_STATIC;
+    }
+    btScalar addSingleResult(btCollisionWorld::LocalConvexResult &r, bool normal_in_world) override
+    {
+        btVector3 n = normal_in_world
+                          ? r.m_hitNormalLocal
+                          : r.m_hitCollisionObject->getWorldTransform().getBasis() *
+                                r.m_hitNormalLocal;
+        // Surfaces the motion leaves or grazes do not stop it.
+        if (!(n.dot(dir) < btScalar(-1e-4)))
+            return m_closestHitFraction;
+        const Object *o = object_of(w, r.m_hitCollisionObject);
+        if (!o)
+            return m_closestHitFraction;
+        m_closestHitFraction = r.m_hitFraction;
+        res.hit = true;
+        res.fraction = r.m_hitFraction;
+        res.normal = av(n);
+        res.handle = o->handle;
+        return r.m_hitFraction;
+    }
+};
+
+inline ab_v3 centre_of(const ab_phys_character *c, ab_v3 foot)
+{
+    return add(foot, scale(c->w->up, c->height * 0.5));
+}
+
+SweepHit sweep(const ab_phys_character *c, ab_v3 from, ab_v3 to)
+{
+    ab_v3 d = sub(to, from);
+    double l = len(d);
+    SweepHit none;
+    if (!(l > 1e-9))
+        return none;
+    btVector3 dir = bv(scale(d, 1.0 / l));
+    SweepCallback cb(c->w, dir);
+    btTransform a(btQuaternion::getIdentity(), bv(from));
+    btTransform b(btQuaternion::getIdentity(), bv(to));
+    c->w->world->convexSweepTest(c->shape.get(), a, b, cb);
+    if (cb.res.hit) {
+        cb.res.normal = norm_or(cb.res.normal, scale(d, -1.0 / l));
+        cb.res.fraction = std::min(1.0, std::max(0.0, cb.res.fraction));
+    }
+    return cb.res;
+}
+
+enum SlideMode { SLIDE_HORIZONTAL, SLIDE_VERTICAL };
+
+struct SlideInfo {
+    int hits = 0;
+    bool blocked = false; // horizontal: hit a steep surface
+    bool landed = false;  // vertical: stopped on walkable ground going down
+    ab_v3 ground_normal{0, 0, 0};
+    int ground_handle = -1;
+    int nclip = 0;
+    ab_v3 clip[SLIDE_ITERATIONS]; // planes hit (vertical pass), for the velocity
+};
+
+// How far to stop short of a hit along `dir` so the gap to the plane with
+// normal n grows by the skin: never more than the distance moved.
+double back_off(const ab_phys_character *c, ab_v3 dir, ab_v3 n, double along)
+{
+    double into = -dot(dir, n);
+    double b = into > 1e-6 ? c->skin / into : along;
+    return std::min(b, along);
+}
+
+// Moves the capsule centre by `disp`, sliding along what it hits.
+ab_v3 slide(const ab_phys_character *c, ab_v3 pos, ab_v3 disp, SlideMode mode, SlideInfo *info)
+{
+    const ab_v3 up = c->w->up;
+    ab_v3 planes[SLIDE_ITERATIONS];
+    int np = 0;
+    ab_v3 rem = disp;
+    for (int it = 0; it < SLIDE_ITERATIONS; it++) {
+        double l = len(rem);
+        if (!(l > 1e-9))
+            break;
+        ab_v3 dir = scale(rem, 1.0 / l);
+        SweepHit h = sweep(c, pos, add(pos, rem));
+        if (!h.hit) {
+            pos = add(pos, rem);
+            break;
+        }
+        info->hits++;
+        double along = h.fraction * l;
+        ab_v3 n = h.normal;
+        bool walkable = dot(n, up) >= c->cos_slope;
+        if (mode == SLIDE_VERTICAL && walkable && dot(dir, up) < 0) {
+            pos = add(pos, scale(dir, along - back_off(c, dir, n, along)));
+            info->landed = true;
+            info->ground_normal = n;
+            info->ground_handle = h.handle;
+            break;
+        }
+        if (mode == SLIDE_HORIZONTAL && !walkable) {
+            // Walls are slid along horizontally, never climbed.
+            ab_v3 flat = sub(n, scale(up, dot(n, up)));
+            if (len(flat) > 1e-6)
+                n = norm_or(flat, n);
+            info->blocked = true;
+        }
+        if (mode == SLIDE_VERTICAL && info->nclip < SLIDE_ITERATIONS)
+            info->clip[info->nclip++] = n;
+        double moved = along - back_off(c, dir, n, along);
+        pos = add(pos, scale(dir, moved));
+        // All that is left (the backed-off part too) slides along the plane.
+        rem = scale(dir, l - moved);
+        double into = dot(rem, n);
+        if (into < 0)
+            rem = sub(rem, scale(n, into));
+        // In a crease of two planes, move along their common line.
+        for (int k = 0; k < np; k++) {
+            if (dot(rem, planes[k]) < -1e-12) {
+                ab_v3 line = cross(planes[k], n);
+                double ll = len(line);
+                if (ll < 1e-6) {
+                    rem = v3(0, 0, 0);
+                } else {
+                    line = scale(line, 1.0 / ll);
+                    rem = scale(line, dot(rem, line));
+                }
+                break;
+            }
+        }
+        planes[np++] = n;
+    }
+    return pos;
+}
+
+// Straight sweep without sliding; returns the distance moved (stops short
+// of a hit by the skin).
+double probe(const ab_phys_character *c, ab_v3 pos, ab_v3 dir, double dist, SweepHit *hit)
+{
+    SweepHit h = sweep(c, pos, add(pos, scale(dir, dist)));
+    if (hit)
+        *hit = h;
+    if (!h.hit)
+        return dist;
+    double along = h.fraction * dist;
+    return std::max(0.0, along - back_off(c, dir, h.normal, along));
+}
+
+// Pushes the capsule out of static geometry it overlaps or nearly touches,
+// back to the skin gap. Sweeps that start closer than Bullet's own stopping
+// distance (0.001) report a hit at once for any motion with the slightest
+// component into the surface, so the gap is restored before moving.
+ab_v3 recover(ab_phys_character *c, ab_v3 centre)
+{
+    ab_phys_world *w = c->w;
+    for (int it = 0; it < RECOVER_ITERATIONS; it++) {
+        btCollisionObject probe_obj;
+        probe_obj.setCollisionShape(c->shape.get());
+        probe_obj.setWorldTransform(btTransform(btQuaternion::getIdentity(), bv(centre)));
+        collect_contacts(w, &probe_obj, G_STATIC, c->skin, 0.0);
+        if (w->scratch.empty() || !(w->scratch[0].distance < 0.5 * c->skin))
+            break;
+        const ab_phys_contact &near = w->scratch[0];
+        centre = add(centre, scale(near.normal, c->skin - near.distance));
+    }
+    return centre;
+}
+
+void ground_probe(ab_phys_character *c)
+{
+    SweepHit h;
+    ab_v3 centre = centre_of(c, c->foot);
+    probe(c, centre, scale(c->w->up, -1), c->step_h + 2 * c->skin, &h);
+    bool walkable = h.hit && dot(h.normal, c->w->up) >= c->cos_slope;
+    ab_phys_character_state &s = c->st;
+    s.position = c->foot;
+    s.velocity = v3(0, 0, 0);
+    s.vertical_speed = 0;
+    s.grounded = walkable;
+    s.landed = false;
+    s.impact_speed = 0;
+    s.blocked = false;
+    s.ground_normal = walkable ? h.normal : c->w->up;
+    s.ground_handle = walkable ? h.handle : -1;
+    s.ground_id = walkable ? c->w->objects[(size_t)h.handle]->id : -1;
+    s.air_time = 0;
+    c->vy = 0;
+}
+
+struct GroundMove {
+    ab_v3 pos{0, 0, 0};
+    bool supported = false; // walkable ground found below
+    bool slid = false;      // the horizontal motion hit something
+    bool blocked = false;   // ... and something steep
+    int handle = -1;
+    ab_v3 normal{0, 0, 0};
+};
+
+// A grounded move: lift by up to `lift`, the horizontal motion with
+// sliding, then down by what was risen plus step_h plus the slope's rise.
+// Without walkable ground in reach it ends at the height it started from.
+GroundMove ground_move(const ab_phys_character *c, ab_v3 pos, ab_v3 dh, double lift)
+{
+    const ab_v3 up = c->w->up;
+    GroundMove r;
+    ab_v3 p = pos;
+    if (lift > 0)
+        p = add(pos, scale(up, probe(c, pos, up, lift, nullptr)));
+    SlideInfo hi;
+    p = slide(c, p, dh, SLIDE_HORIZONTAL, &hi);
+    r.slid = hi.hits > 0;
+    r.blocked = hi.blocked;
+    double rise = dot(sub(p, pos), up);
+    double down = std::max(0.0, rise) + c->step_h + len(dh) * c->tan_slope;
+    SweepHit h;
+    double moved = probe(c, p, scale(up, -1), down, &h);
+    if (h.hit && dot(h.normal, up) >= c->cos_slope) {
+        r.pos = sub(p, scale(up, moved));
+        r.supported = true;
+        r.handle = h.handle;
+        r.normal = h.normal;
+    } else {
+        r.pos = sub(p, scale(up, std::min(moved, std::max(0.0, rise))));
+    }
+    return r;
+}
+
+void character_move(ab_phys_character *c, ab_v3 vel, double jump)
+{
+    ab_phys_world *w = c->w;
+    const ab_v3 up = w->up;
+    const double dt = w->step;
+    const double g = dot(w->gravity, up); // signed acceleration along up
+    ab_phys_character_state &s = c->st;
+    ab_v3 start_foot = c->foot;
+    ab_v3 pos = recover(c, centre_of(c, c->foot));
+    ab_v3 dh = scale(sub(vel, scale(up, dot(vel, up))), dt);
+    bool grounded = s.grounded;
+    s.landed = false;
+    s.impact_speed = 0;
+    s.blocked = false;
+    if (grounded && jump > 0) {
+        grounded = false;
+        c->vy = jump;
+    }
+    int ground_handle = -1;
+    ab_v3 ground_normal = up;
+    if (grounded) {
+        // First with a step up; when that slid along something, also
+        // without, and keep the one that got further on supported ground
+        // (a step up at a wall taller than the step finds only the wall's
+        // top edge below it).
+        GroundMove a = ground_move(c, pos, dh, c->step_h);
+        GroundMove m = a;
+        if (a.slid || !a.supported) {
+            GroundMove b = ground_move(c, pos, dh, 0);
+            double pa = dot(sub(a.pos, pos), dh), pb = dot(sub(b.pos, pos), dh);
+            if (!a.supported || (b.supported && pb > pa + 1e-12))
+                m = b;
+        }
+        pos = m.pos;
+        s.blocked = m.blocked;
+        if (m.supported) {
+            ground_handle = m.handle;
+            ground_normal = m.normal;
+        } else {
+            grounded = false;
+            c->vy = 0;
+        }
+        s.air_time = 0;
+    } else {
+        SlideInfo hi;
+        pos = slide(c, pos, dh, SLIDE_HORIZONTAL, &hi);
+        s.blocked = hi.blocked;
+        double v0 = c->vy;
+        double dz = v0 * dt + 0.5 * g * dt * dt;
+        SlideInfo vi;
+        ab_v3 before = pos;
+        pos = slide(c, pos, scale(up, dz), SLIDE_VERTICAL, &vi);
+        s.air_time += dt;
+        if (vi.landed) {
+            double fallen = dot(sub(pos, before), up); // <= 0
+            double v2 = v0 * v0 + 2.0 * g * fallen;
+            s.landed = true;
+            s.impact_speed = std::sqrt(std::max(0.0, v2));
+            grounded = true;
+            c->vy = 0;
+            ground_handle = vi.ground_handle;
+            ground_normal = vi.ground_normal;
+            s.air_time = 0;
+        } else {
+            ab_v3 vv = scale(up, v0 + g * dt);
+            for (int i = 0; i < vi.nclip; i++) {
+                double into = dot(vv, vi.clip[i]);
+                if (into < 0)
+                    vv = sub(vv, scale(vi.clip[i], into));
+            }
+            c->vy = dot(vv, up);
+        }
+    }
+    c->foot = sub(pos, scale(up, c->height * 0.5));
+    s.position = c->foot;
+    s.velocity = scale(sub(c->foot, start_foot), 1.0 / dt);
+    s.grounded = grounded;
+    s.vertical_speed = grounded ? 0 : c->vy;
+    s.ground_normal = grounded ? norm_or(ground_normal, up) : up;
+    s.ground_handle = grounded ? ground_handle : -1;
+    s.ground_id = grounded && ground_handle >= 0 ? w->objects[(size_t)ground_handle]->id : -1;
+}
+
+void check_finite_bodies(ab_phys_world *w, ab_err *e)
+{
+    for (auto &op : w->objects) {
+        if (op->kind != AB_PHYS_DYNAMIC)
+            continue;
+        btRigidBody *b = op->body();
+        const btTransform &t = b->getWorldTransform();
+        btQuaternion q = t.getRotation();
+        const btScalar vals[13] = {
+            t.getOrigin().x(),         t.getOrigin().y(),         t.getOrigin().z(),
+            q.x(),                     q.y(),                     q.z(),
+            q.w(),                     b->getLinearVelocity().x(), b->getLinearVelocity().y(),
+            b->getLinearVelocity().z(), b->getAngularVelocity().x(), b->getAngularVelocity().y(),
+            b->getAngularVelocity().z()};
+        for (btScalar v : vals)
+            if (!std::isfinite(v) || std::fabs(v) > btScalar(1e18)) {
+                char what[64];
+                snprintf(what, sizeof what, "dynamic body %d", op->handle);
+                fail(e, AB_E_FAILED, "%s diverged (transform or velocity not finite)", what);
+            }
+    }
+}
+
+} // namespace
+
+// ====================================================================== C API
+
+extern "C" {
+
+bool ab_phys_world_create(const ab_phys_world_desc *desc, ab_phys_world **out, ab_err *err)
+{
+    if (out)
+        *out = nullptr;
+    void *mem = nullptr;
+    bool ok = guard(err, [&] {
+        need_ptr(err, "out", out);
+        ab_phys_world_desc d{};
+        if (desc)
+            d = *desc;
+        if (d.up != 0 && d.up != 1 && d.up != 2)
+            fail(err, AB_E_RANGE, "%s must be 1 (Y) or 2 (Z)", "up axis");
+        need_v3(err, "gravity", d.gravity);
+        if (d.step != 0)
+            need_range(err, "step", d.step, 1e-6, 1);
+        if (d.solver_iterations != 0 && (d.solver_iterations < 1 || d.solver_iterations > 1000))
+            fail(err, AB_E_RANGE, "%s must be in [1, 1000]", "solver_iterations");
+        if (d.margin != 0)
+            need_range(err, "margin", d.margin, 1e-6, 1e3);
+        mem = ab_mem_alloc(sizeof(ab_phys_world));
+        if (!mem)
+            throw std::bad_alloc();
+        ab_phys_world *w = new (mem) ab_phys_world();
+        try {
+            w->up_axis = d.up == 2 ? 2 : 1;
+            w->up = w->up_axis == 2 ? v3(0, 0, 1) : v3(0, 1, 0);
+            w->step = d.step != 0 ? d.step : AB_PHYS_STEP_DEFAULT;
+            w->margin = d.margin != 0 ? d.margin : AB_PHYS_MARGIN_DEFAULT;
+            if (d.weightless)
+                w->gravity = v3(0, 0, 0);
+            else if (d.gravity.x == 0 && d.gravity.y == 0 && d.gravity.z == 0)
+                w->gravity = scale(w->up, -AB_PHYS_GRAVITY_DEFAULT);
+            else
+                w->gravity = d.gravity;
+            w->config.reset(new btDefaultCollisionConfiguration());
+            w->dispatcher.reset(new btCollisionDispatcher(w->config.get()));
+            w->broadphase.reset(new btDbvtBroadphase());
+            w->solver.reset(new btSequentialImpulseConstraintSolver());
+            w->world.reset(new btDiscreteDynamicsWorld(w->dispatcher.get(), w->broadphase.get(),
+                                                       w->solver.get(), w->config.get()));
+            w->world->setGravity(bv(w->gravity));
+            w->world->getSolverInfo().m_numIterations =
+                d.solver_iterations ? d.solver_iterations : AB_PHYS_ITERATIONS_DEFAULT;
+            w->scratch.reserve(64);
+        } catch (...) {
+            w->~ab_phys_world();
+            throw;
+        }
+        *out = w;
+    });
+    if (!ok && mem && !(out && *out))
+        ab_mem_free(mem);
+    return ok;
+}
+
+void ab_phys_world_destroy(ab_phys_world *w)
+{
+    if (!w)
+        return;
+    try {
+        w->~ab_phys_world();
+    } catch (...) {
+    }
+    ab_mem_free(w);
+}
+
+double ab_phys_world_step_length(const ab_phys_world *w) { return w->step; }
+ab_v3 ab_phys_world_up(const ab_phys_world *w) { return w->up; }
+ab_v3 ab_phys_world_gravity(const ab_phys_world *w) { return w->gravity; }
+long ab_phys_world_ticks(const ab_phys_world *w) { return w->ticks; }
+int ab_phys_object_count(const ab_phys_world *w) { return (int)w->objects.size(); }
+
+bool ab_phys_object_info(const ab_phys_world *w, int handle, ab_phys_kind *kind, int *id,
+                         ab_err *err)
+{
+    return guard(err, [&] {
+        const Object &o = object_at(w, handle, err);
+        if (kind)
+            *kind = o.kind;
+        if (id)
+            *id = o.id;
+    });
+}
+
+bool ab_phys_step(ab_phys_world *w, ab_err *err)
+{
+    return guard(err, [&] {
+        btScalar dt = btScalar(w->step);
+        w->world->stepSimulation(dt, 1, dt);
+        w->ticks++;
+        check_finite_bodies(w, err);
+    });
+}
+
+// ------------------------------------------------------------ static geometry
+
+bool ab_phys_add_box(ab_phys_world *w, const ab_phys_box *box, int *handle, ab_err *err)
+{
+    return guard(err, [&] {
+        need_ptr(err, "box", box);
+        need_range(err, "box half_extents.x", box->half_extents.x, AB_PHYS_MIN_SIZE,
+                   AB_PHYS_MAX_VALUE);
+        need_range(err, "box half_extents.y", box->half_extents.y, AB_PHYS_MIN_SIZE,
+                   AB_PHYS_MAX_VALUE);
+        need_range(err, "box half_extents.z", box->half_extents.z, AB_PHYS_MIN_SIZE,
+                   AB_PHYS_MAX_VALUE);
+        need_v3(err, "box position", box->position);
+        need_quat(err, "box rotation", box->rotation);
+        check_material(err, &box->material);
+        std::unique_ptr<Object> o(new Object());
+        o->kind = AB_PHYS_STATIC;
+        o->id = box->id;
+        std::unique_ptr<btBoxShape> s(new btBoxShape(bv(box->half_extents)));
+        s->setMargin(btScalar(box_margin(w, box->half_extents)));
+        o->shape.reset(s.release());
+        o->obj.reset(new btCollisionObject());
+        o->obj->setCollisionShape(o->shape.get());
+        o->obj->setWorldTransform(xf(box->position, box->rotation));
+        material_in(err, &box->material, o->obj.get());
+        int h = push_object(w, std::move(o), G_STATIC, M_STATIC);
+        if (handle)
+            *handle = h;
+    });
+}
+
+bool ab_phys_add_plane(ab_phys_world *w, const ab_phys_plane *plane, int *handle, ab_err *err)
+{
+    return guard(err, [&] {
+        need_ptr(err, "plane", plane);
+        need_v3(err, "plane normal", plane->normal);
+        need_finite(err, "plane constant", plane->constant);
+        check_material(err, &plane->material);
+        double l = len(plane->normal);
+        if (!(l > 1e-9))
+            fail(err, AB_E_RANGE, "%s is the zero vector", "plane normal");
+        ab_v3 n = scale(plane->normal, 1.0 / l);
+        std::unique_ptr<Object> o(new Object());
+        o->kind = AB_PHYS_STATIC;
+        o->id = plane->id;
+        o->shape.reset(new btStaticPlaneShape(bv(n), btScalar(plane->constant)));
+        o->obj.reset(new btCollisionObject());
+        o->obj->setCollisionShape(o->shape.get());
+        o->obj->setWorldTransform(btTransform::getIdentity());
+        material_in(err, &plane->material, o->obj.get());
+        int h = push_object(w, std::move(o), G_STATIC, M_STATIC);
+        if (handle)
+            *handle = h;
+    });
+}
+
+bool ab_phys_add_mesh(ab_phys_world *w, const ab_phys_mesh *mesh, int *handle, ab_err *err)
+{
+    return guard(err, [&] {
+        need_ptr(err, "mesh", mesh);
+        const int limit = 1 << 24;
+        if (mesh->nvertices < 3 || mesh->nvertices > limit)
+            fail(err, AB_E_RANGE, "%s must be in [3, %g]", "mesh vertex count", (double)limit);
+        if (mesh->ntriangles < 1 || mesh->ntriangles > limit)
+            fail(err, AB_E_RANGE, "%s must be in [1, %g]", "mesh triangle count", (double)limit);
+        need_ptr(err, "mesh vertices", mesh->vertices);
+        need_ptr(err, "mesh indices", mesh->indices);
+        need_v3(err, "mesh position", mesh->position);
+        need_quat(err, "mesh rotation", mesh->rotation);
+        need_v3(err, "mesh scale", mesh->scale);
+        check_material(err, &mesh->material);
+        ab_v3 sc = mesh->scale;
+        if (sc.x == 0 && sc.y == 0 && sc.z == 0)
+            sc = v3(1, 1, 1);
+        if (sc.x == 0 || sc.y == 0 || sc.z == 0)
+            fail(err, AB_E_RANGE, "%s has a zero component", "mesh scale");
+        std::unique_ptr<Object> o(new Object());
+        o->kind = AB_PHYS_STATIC;
+        o->id = mesh->id;
+        o->verts.resize((size_t)mesh->nvertices * 3);
+        for (int i = 0; i < mesh->nvertices; i++) {
+            ab_v3 v = v3(mesh->vertices[3 * i] * sc.x, mesh->vertices[3 * i + 1] * sc.y,
+                         mesh->vertices[3 * i + 2] * sc.z);
+            need_v3(err, "mesh vertex (scaled)", v);
+            o->verts[(size_t)3 * i] = btScalar(v.x);
+            o->verts[(size_t)3 * i + 1] = btScalar(v.y);
+            o->verts[(size_t)3 * i + 2] = btScalar(v.z);
+        }
+        o->tris.reserve((size_t)mesh->ntriangles * 3);
+        for (int t = 0; t < mesh->ntriangles; t++) {
+            const int *ix = mesh->indices + 3 * (size_t)t;
+            for (int k = 0; k < 3; k++)
+                if (ix[k] < 0 || ix[k] >= mesh->nvertices) {
+                    char what[64];
+                    snprintf(what, sizeof what, "mesh triangle %d", t);
+                    fail(err, AB_E_RANGE, "%s has a vertex index outside [0, %g)", what,
+                         (double)mesh->nvertices);
+                }
+            // Slivers and repeated vertices give Bullet zero normals: drop them
+            // (judged in float, as Bullet will see them).
+            const btScalar *p0 = &o->verts[(size_t)3 * ix[0]];
+            const btScalar *p1 = &o->verts[(size_t)3 * ix[1]];
+            const btScalar *p2 = &o->verts[(size_t)3 * ix[2]];
+            ab_v3 a = v3(p0[0], p0[1], p0[2]), b = v3(p1[0], p1[1], p1[2]),
+                  c = v3(p2[0], p2[1], p2[2]);
+            ab_v3 e1 = sub(b, a), e2 = sub(c, a), e3 = sub(c, b);
+            double emax = std::max(dot(e1, e1), std::max(dot(e2, e2), dot(e3, e3)));
+            double area2 = len(cross(e1, e2));
+            if (!(emax > 0) || !(area2 > 1e-6 * emax))
+                continue;
+            o->tris.push_back(ix[0]);
+            o->tris.push_back(ix[1]);
+            o->tris.push_back(ix[2]);
+        }
+        if (o->tris.empty())
+            fail(err, AB_E_RANGE, "%s has no triangle of nonzero area", "mesh");
+        o->iface.reset(new btTriangleIndexVertexArray((int)(o->tris.size() / 3), o->tris.data(),
+                                                      3 * (int)sizeof(int), mesh->nvertices,
+                                                      o->verts.data(),
+                                                      3 * (int)sizeof(btScalar)));
+        std::unique_ptr<btBvhTriangleMeshShape> s(
+            new btBvhTriangleMeshShape(o->iface.get(), true, true));
+        s->setMargin(btScalar(w->margin));
+        o->shape.reset(s.release());
+        o->obj.reset(new btCollisionObject());
+        o->obj->setCollisionShape(o->shape.get());
+        o->obj->setWorldTransform(xf(mesh->position, mesh->rotation));
+        material_in(err, &mesh->material, o->obj.get());
+        int h = push_object(w, std::move(o), G_STATIC, M_STATIC);
+        if (handle)
+            *handle = h;
+    });
+}
+
+int ab_phys_mesh_triangles(const ab_phys_world *w, int handle)
+{
+    if (handle < 0 || handle >= (int)w->objects.size())
+        return -1;
+    const Object &o = *w->objects[(size_t)handle];
+    return o.iface ? (int)(o.tris.size() / 3) : -1;
+}
+
+// ------------------------------------------------------------------- bodies
+
+ab_phys_joint ab_phys_joint_default(void)
+{
+    ab_phys_joint j{};
+    j.set = true;
+    j.lower[0] = -0.5;
+    j.lower[1] = -0.1;
+    j.lower[2] = 0;
+    j.upper[0] = 0.35;
+    j.upper[1] = 0.1;
+    j.upper[2] = 0;
+    j.stiffness[0] = j.stiffness[1] = 50;
+    j.damping[0] = j.damping[1] = 5;
+    return j;
+}
+
+namespace {
+
+btTransform shape_local(const ab_phys_shape *s)
+{
+    if (s->type == AB_PHYS_SHAPE_NONE)
+        return btTransform::getIdentity();
+    return xf(s->offset, s->rotation);
+}
+
+btTransform body_frame(const Object &o)
+{
+    return o.obj->getWorldTransform() * o.local.inverse();
+}
+
+void check_joint(ab_err *e, const ab_phys_joint *j)
+{
+    static const char *const names[3] = {"joint X", "joint Y", "joint Z"};
+    const double lim[3] = {AB_PI, AB_PI / 2, AB_PI};
+    for (int i = 0; i < 3; i++) {
+        char what[64];
+        snprintf(what, sizeof what, "%s lower limit", names[i]);
+        need_range(e, what, j->lower[i], -lim[i], lim[i]);
+        snprintf(what, sizeof what, "%s upper limit", names[i]);
+        need_range(e, what, j->upper[i], -lim[i], lim[i]);
+        if (j->lower[i] > j->upper[i])
+            fail(e, AB_E_RANGE, "%s lower limit is above its upper limit", names[i]);
+        snprintf(what, sizeof what, "%s stiffness", names[i]);
+        need_range(e, what, j->stiffness[i], 0, 1e6);
+        snprintf(what, sizeof what, "%s damping", names[i]);
+        need_range(e, what, j->damping[i], 0, 1e6);
+    }
+}
+
+} // namespace
+
+bool ab_phys_add_kinematic(ab_phys_world *w, const ab_phys_kinematic_desc *desc, int *handle,
+                           ab_err *err)
+{
+    return guard(err, [&] {
+        need_ptr(err, "kinematic desc", desc);
+        check_shape(err, &desc->shape, true);
+        need_v3(err, "kinematic position", desc->position);
+        need_quat(err, "kinematic rotation", desc->rotation);
+        check_material(err, &desc->material);
+        std::unique_ptr<Object> o(new Object());
+        o->kind = AB_PHYS_KINEMATIC;
+        o->id = desc->id;
+        o->anchor = desc->shape.type == AB_PHYS_SHAPE_NONE;
+        o->local = shape_local(&desc->shape);
+        o->shape = make_shape(w, &desc->shape);
+        btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, o->shape.get());
+        ci.m_startWorldTransform = xf(desc->position, desc->rotation) * o->local;
+        std::unique_ptr<btRigidBody> b(new btRigidBody(ci));
+        b->setCollisionFlags(b->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+        b->setActivationState(DISABLE_DEACTIVATION);
+        o->obj.reset(b.release());
+        material_in(err, &desc->material, o->obj.get());
+        bool anchor = o->anchor;
+        int h = push_object(w, std::move(o), anchor ? 0 : G_KINEMATIC, anchor ? 0 : M_KINEMATIC);
+        if (handle)
+            *handle = h;
+    });
+}
+
+static bool kinematic_set(ab_phys_world *w, int handle, ab_v3 position, ab_quat rotation,
+                          bool teleport, ab_err *err)
+{
+    return guard(err, [&] {
+        Object &o = body_at(w, handle, err);
+        if (o.kind != AB_PHYS_KINEMATIC) {
+            char what[64];
+            snprintf(what, sizeof what, "handle %d", handle);
+            fail(err, AB_E_MISMATCH, "%s is not a kinematic body", what);
+        }
+        need_v3(err, "kinematic position", position);
+        need_quat(err, "kinematic rotation", rotation);
+        btTransform t = xf(position, rotation) * o.local;
+        btRigidBody *b = o.body();
+        b->setWorldTransform(t);
+        if (teleport) {
+            b->setInterpolationWorldTransform(t);
+            b->setLinearVelocity(btVector3(0, 0, 0));
+            b->setAngularVelocity(btVector3(0, 0, 0));
+            b->setInterpolationLinearVelocity(btVector3(0, 0, 0));
+            b->setInterpolationAngularVelocity(btVector3(0, 0, 0));
+        }
+        w->world->updateSingleAabb(b);
+    });
+}
+
+bool ab_phys_kinematic_move(ab_phys_world *w, int handle, ab_v3 position, ab_quat rotation,
+                            ab_err *err)
+{
+    return kinematic_set(w, handle, position, rotation, false, err);
+}
+
+bool ab_phys_kinematic_teleport(ab_phys_world *w, int handle, ab_v3 position, ab_quat rotation,
+                                ab_err *err)
+{
+    return kinematic_set(w, handle, position, rotation, true, err);
+}
+
+bool ab_phys_add_dynamic(ab_phys_world *w, const ab_phys_dynamic_desc *desc, int *handle,
+                         ab_err *err)
+{
+    return guard(err, [&] {
+        need_ptr(err, "dynamic desc", desc);
+        Object &parent = body_at(w, desc->parent, err);
+        check_shape(err, &desc->shape, false);
+        need_range(err, "mass", desc->mass, 1e-9, AB_PHYS_MAX_VALUE);
+        need_v3(err, "dynamic position", desc->position);
+        need_quat(err, "dynamic rotation", desc->rotation);
+        need_range(err, "linear_damping", desc->linear_damping, 0, 1);
+        need_range(err, "angular_damping", desc->angular_damping, 0, 1);
+        check_material(err, &desc->material);
+        ab_phys_joint j = desc->joint.set ? desc->joint : ab_phys_joint_default();
+        check_joint(err, &j);
+
+        std::unique_ptr<Object> o(new Object());
+        o->kind = AB_PHYS_DYNAMIC;
+        o->id = desc->id;
+        o->local = shape_local(&desc->shape);
+        o->shape = make_shape(w, &desc->shape);
+        btVector3 inertia(0, 0, 0);
+        o->shape->calculateLocalInertia(btScalar(desc->mass), inertia);
+        btTransform frame = xf(desc->position, desc->rotation);
+        btRigidBody::btRigidBodyConstructionInfo ci(btScalar(desc->mass), nullptr,
+                                                    o->shape.get(), inertia);
+        ci.m_startWorldTransform = frame * o->local;
+        ci.m_linearDamping = btScalar(desc->linear_damping);
+        ci.m_angularDamping = btScalar(desc->angular_damping);
+        std::unique_ptr<btRigidBody> b(new btRigidBody(ci));
+        b->setActivationState(DISABLE_DEACTIVATION);
+        o->obj.reset(b.release());
+        material_in(err, &desc->material, o->obj.get());
+
+        // The joint frame is the body frame at creation, fixed in both bodies.
+        btRigidBody *pb = parent.body();
+        btTransform in_a = pb->getWorldTransform().inverse() * frame;
+        btTransform in_b = o->local.inverse();
+        o->joint.reset(new btGeneric6DofSpring2Constraint(*pb, *o->body(), in_a, in_b, RO_XYZ));
+        btGeneric6DofSpring2Constraint *c = o->joint.get();
+        for (int i = 0; i < 3; i++)
+            c->setLimit(i, 0, 0);
+        for (int i = 0; i < 3; i++) {
+            c->setLimit(3 + i, btScalar(j.lower[i]), btScalar(j.upper[i]));
+            bool spring = j.stiffness[i] > 0 || j.damping[i] > 0;
+            c->enableSpring(3 + i, spring);
+            if (spring) {
+                // Bullet's stiffness limiter would cut the reference's 50 to
+                // about 37 at 60 Hz for a skirt capsule; the spring is a
+                // semi-implicit one, stable far beyond that, so it acts as
+                // given. The damping limiter stays on.
+                c->setStiffness(3 + i, btScalar(j.stiffness[i]), false);
+                c->setDamping(3 + i, btScalar(j.damping[i]));
+                c->setEquilibriumPoint(3 + i, 0);
+            }
+        }
+        w->objects.reserve(w->objects.size() + 1);
+        int h = push_object(w, std::move(o), G_DYNAMIC, M_DYNAMIC);
+        w->world->addConstraint(w->objects.back()->joint.get(), true);
+        if (handle)
+            *handle = h;
+    });
+}
+
+bool ab_phys_body_transform(const ab_phys_world *w, int handle, ab_v3 *position,
+                            ab_quat *rotation, ab_err *err)
+{
+    return guard(err, [&] {
+        const Object &o = body_at(w, handle, err);
+        btTransform t = body_frame(o);
+        if (position)
+            *position = av(t.getOrigin());
+        if (rotation)
+            *rotation = quat_in(aq(t.getRotation()));
+    });
+}
+
+bool ab_phys_body_velocity(const ab_phys_world *w, int handle, ab_v3 *linear, ab_v3 *angular,
+                           ab_err *err)
+{
+    return guard(err, [&] {
+        const Object &o = body_at(w, handle, err);
+        if (linear)
+            *linear = av(o.body()->getLinearVelocity());
+        if (angular)
+            *angular = av(o.body()->getAngularVelocity());
+    });
+}
+
+bool ab_phys_body_angles(const ab_phys_world *w, int handle, double angles[3], ab_err *err)
+{
+    return guard(err, [&] {
+        need_ptr(err, "angles", angles);
+        const Object &o = body_at(w, handle, err);
+        if (!o.joint) {
+            char what[64];
+            snprintf(what, sizeof what, "handle %d", handle);
+            fail(err, AB_E_MISMATCH, "%s is not a dynamic body", what);
+        }
+        btGeneric6DofSpring2Constraint *c = o.joint.get();
+        c->calculateTransforms();
+        for (int i = 0; i < 3; i++)
+            angles[i] = c->getAngle(i);
+    });
+}
+
+// ------------------------------------------------------------------ queries
+
+bool ab_phys_ray(const ab_phys_world *w, ab_v3 from, ab_v3 to, unsigned mask, ab_phys_hit *hit,
+                 ab_err *err)
+{
+    return guard(err, [&] {
+        need_ptr(err, "hit", hit);
+        need_v3(err, "ray start", from);
+        need_v3(err, "ray end", to);
+        int m = query_mask(err, mask);
+        ab_phys_hit r{};
+        r.handle = r.id = -1;
+        ab_v3 d = sub(to, from);
+        double l = len(d);
+        if (l > 1e-9) {
+            RayCallback cb(w);
+            cb.m_collisionFilterGroup = G_QUERY;
+            cb.m_collisionFilterMask = m;
+            w->world->rayTest(bv(from), bv(to), cb);
+            if (cb.best_handle >= 0 && cb.best <= 1) {
+                const Object &o = *w->objects[(size_t)cb.best_handle];
+                double f = std::max(0.0, std::min(1.0, (double)cb.best));
+                ab_v3 n = norm_or(av(cb.best_normal), scale(d, -1.0 / l));
+                if (dot(n, d) > 0)
+                    n = scale(n, -1);
+                r.found = true;
+                r.fraction = f;
+                r.distance = f * l;
+                r.point = add(from, scale(d, f));
+                r.normal = n;
+                r.handle = o.handle;
+                r.id = o.id;
+                r.kind = o.kind;
+            }
+        }
+        *hit = r;
+    });
+}
+
+bool ab_phys_sphere_query(ab_phys_world *w, ab_v3 centre, double radius, unsigned mask,
+                          ab_phys_contact *out, int cap, int *count, ab_err *err)
+{
+    if (count)
+        *count = 0;
+    return guard(err, [&] {
+        need_v3(err, "sphere centre", centre);
+        need_range(err, "sphere radius", radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        if (cap < 0)
+            fail(err, AB_E_RANGE, "%s is negative", "contact capacity");
+        if (cap > 0)
+            need_ptr(err, "contact array", out);
+        int m = query_mask(err, mask);
+        btSphereShape sphere{btScalar(radius)};
+        btCollisionObject obj;
+        obj.setCollisionShape(&sphere);
+        obj.setWorldTransform(btTransform(btQuaternion::getIdentity(), bv(centre)));
+        collect_contacts(w, &obj, m, 0.0, radius);
+        copy_contacts(w, out, cap, count);
+    });
+}
+
+namespace {
+
+void shape_query(ab_phys_world *w, ab_err *err, const ab_phys_shape *shape, ab_v3 position,
+                 ab_quat rotation, unsigned mask)
+{
+    need_ptr(err, "shape", shape);
+    check_shape(err, shape, false);
+    need_v3(err, "shape position", position);
+    need_quat(err, "shape rotation", rotation);
+    int m = query_mask(err, mask);
+    std::unique_ptr<btCollisionShape> s = make_shape(w, shape);
+    btCollisionObject obj;
+    obj.setCollisionShape(s.get());
+    obj.setWorldTransform(xf(position, rotation) * shape_local(shape));
+    collect_contacts(w, &obj, m, 0.0, 0.0);
+}
+
+} // namespace
+
+bool ab_phys_shape_contacts(ab_phys_world *w, const ab_phys_shape *shape, ab_v3 position,
+                            ab_quat rotation, unsigned mask, ab_phys_contact *out, int cap,
+                            int *count, ab_err *err)
+{
+    if (count)
+        *count = 0;
+    return guard(err, [&] {
+        if (cap < 0)
+            fail(err, AB_E_RANGE, "%s is negative", "contact capacity");
+        if (cap > 0)
+            need_ptr(err, "contact array", out);
+        shape_query(w, err, shape, position, rotation, mask);
+        copy_contacts(w, out, cap, count);
+    });
+}
+
+bool ab_phys_penetration(ab_phys_world *w, const ab_phys_shape *shape, ab_v3 position,
+                         ab_quat rotation, unsigned mask, double *depth,
+                         ab_phys_contact *deepest, ab_err *err)
+{
+    return guard(err, [&] {
+        shape_query(w, err, shape, position, rotation, mask);
+        deepest_of(w, depth, deepest);
+    });
+}
+
+bool ab_phys_body_penetration(ab_phys_world *w, int handle, unsigned mask, double *depth,
+                              ab_phys_contact *deepest, ab_err *err)
+{
+    return guard(err, [&] {
+        Object &o = body_at(w, handle, err);
+        int m = query_mask(err, mask);
+        w->scratch.clear();
+        if (!o.anchor)
+            collect_contacts(w, o.obj.get(), m, 0.0, 0.0);
+        deepest_of(w, depth, deepest);
+    });
+}
+
+// ---------------------------------------------------------------- character
+
+bool ab_phys_character_add(ab_phys_world *w, const ab_phys_character_desc *desc,
+                           ab_phys_character **out, ab_err *err)
+{
+    if (out)
+        *out = nullptr;
+    return guard(err, [&] {
+        need_ptr(err, "out", out);
+        need_ptr(err, "character desc", desc);
+        need_range(err, "character radius", desc->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        need_range(err, "character height", desc->height, 2 * desc->radius, AB_PHYS_MAX_VALUE);
+        need_v3(err, "character position", desc->position);
+        if (desc->step_height != 0)
+            need_range(err, "character step_height", desc->step_height, 0, desc->height * 0.5);
+        if (desc->max_slope != 0)
+            need_range(err, "character max_slope", desc->max_slope, 1e-3, AB_PI / 2 - 1e-3);
+        if (desc->skin != 0)
+            need_range(err, "character skin", desc->skin, 1e-6, desc->radius * 0.5);
+        std::unique_ptr<ab_phys_character> c(new ab_phys_character());
+        c->w = w;
+        c->radius = desc->radius;
+        c->height = desc->height;
+        c->step_h = desc->step_height != 0 ? desc->step_height : 0.5 * desc->radius;
+        double slope = desc->max_slope != 0 ? desc->max_slope : AB_PI / 4;
+        c->cos_slope = std::cos(slope);
+        c->tan_slope = std::min(10.0, std::tan(slope));
+        c->skin = desc->skin != 0 ? desc->skin : std::max(0.002, 0.01 * desc->radius);
+        c->skin = std::min(c->skin, 0.5 * desc->radius);
+        btScalar r = btScalar(desc->radius);
+        btScalar cyl = btScalar(desc->height - 2 * desc->radius);
+        if (w->up_axis == 2)
+            c->shape.reset(new btCapsuleShapeZ(r, cyl));
+        else
+            c->shape.reset(new btCapsuleShape(r, cyl));
+        c->foot = desc->position;
+        ground_probe(c.get());
+        w->characters.reserve(w->characters.size() + 1);
+        *out = c.get();
+        w->characters.push_back(std::move(c));
+    });
+}
+
+bool ab_phys_character_move(ab_phys_world *w, ab_phys_character *c, ab_v3 velocity,
+                            double jump_speed, ab_phys_character_state *state, ab_err *err)
+{
+    return guard(err, [&] {
+        need_ptr(err, "character", c);
+        if (c->w != w)
+            fail(err, AB_E_MISMATCH, "%s belongs to another world", "character");
+        need_v3(err, "character velocity", velocity);
+        need_range(err, "jump speed", jump_speed, 0, AB_PHYS_MAX_VALUE);
+        ab_v3 foot = c->foot;
+        double vy = c->vy;
+        ab_phys_character_state st = c->st;
+        character_move(c, velocity, jump_speed);
+        if (!ab_v3_finite(c->st.position) || !ab_v3_finite(c->st.velocity) ||
+            !std::isfinite(c->vy) || std::fabs(c->vy) > AB_PHYS_MAX_VALUE) {
+            c->foot = foot;
+            c->vy = vy;
+            c->st = st;
+            fail(err, AB_E_FAILED, "%s state is not finite", "character");
+        }
+        if (state)
+            *state = c->st;
+    });
+}
+
+void ab_phys_character_get(const ab_phys_character *c, ab_phys_character_state *state)
+{
+    *state = c->st;
+}
+
+bool ab_phys_character_teleport(ab_phys_world *w, ab_phys_character *c, ab_v3 position,
+                                ab_err *err)
+{
+    return guard(err, [&] {
+        need_ptr(err, "character", c);
+        if (c->w != w)
+            fail(err, AB_E_MISMATCH, "%s belongs to another world", "character");
+        need_v3(err, "character position", position);
+        c->foot = position;
+        ground_probe(c);
+    });
+}
+
+} // extern "C"
