@@ -999,15 +999,12 @@ static size_t fmt_fixed(double v, int prec, char *o)
         memcpy(o, t, n);
         return n;
     }
+    /* |v| * 10^prec >= 2^52: never rounds to zero, so no sign to drop. */
     int n = snprintf(o, WSLACK, "%.*f", prec, v);
     if (n < 0)
         n = 0;
     if ((size_t)n >= WSLACK)
         n = WSLACK - 1;
-    if (o[0] == '-' && strspn(o + 1, "0.") == (size_t)n - 1) {
-        memmove(o, o + 1, (size_t)n - 1);
-        n--;
-    }
     return (size_t)n;
 }
 

@@ -161,4 +161,20 @@ static inline void sb_add(sbuf *s, const char *fmt, ...)
     }
 }
 
+/* n copies of byte c. */
+static inline void sb_fill(sbuf *s, char c, size_t n)
+{
+    if (s->cap - s->n < n + 1 || !s->p) {
+        size_t ncap = s->cap ? s->cap : 4096;
+        while (ncap < s->n + n + 1)
+            ncap *= 2;
+        s->p = realloc(s->p, ncap);
+        assert_non_null(s->p);
+        s->cap = ncap;
+    }
+    memset(s->p + s->n, c, n);
+    s->n += n;
+    s->p[s->n] = '\0';
+}
+
 #endif
