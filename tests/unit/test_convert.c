@@ -423,6 +423,41 @@ static void test_extent_and_diff(void **state)
     ab_arena_free(&a);
 }
 
+/* Every allocation of a conversion (and of the world-position scratch)
+ * failing in turn gives a clean NOMEM, never a crash. */
+static void test_allocation_failures(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_clip in;
+    make_clip(&a, &in, 37, false);
+    long pick[2] = {1, 3};
+    ab_convert_opts co = {.frames = pick, .nframes = 2, .resample = true, .fps = {240, 1},
+                          .layout = AB_LAYOUT_ROOT_ONLY};
+    for (long k = 0;; k++) {
+        ab_arena work;
+        ab_arena_init(&work);
+        ab_err err;
+        memset(&err, 0, sizeof err);
+        ab_convert cv;
+        ab_v3 lo, hi;
+        ab_mem_fail_after(k);
+        bool ok = ab_convert_begin(&cv, &in, &co, &work, &err) &&
+                  ab_worldpos_extent(&in, &work, &lo, &hi, &err);
+        long used = ab_mem_count();
+        ab_mem_fail_after(-1);
+        ab_arena_free(&work);
+        if (ok) {
+            assert_true(k >= used);
+            break;
+        }
+        assert_int_equal(err.code, AB_E_NOMEM);
+        assert_true(k < 1000);
+    }
+    ab_arena_free(&a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -436,6 +471,7 @@ int main(void)
         cmocka_unit_test(test_validate_rejects),
         cmocka_unit_test(test_hint_keeps_angles_continuous),
         cmocka_unit_test(test_extent_and_diff),
+        cmocka_unit_test(test_allocation_failures),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
