@@ -7,6 +7,10 @@
 # output with them, and checks anim-bake against each reader within 1e-4
 # units (and against the source clip's positions at coinciding frames).
 # The first run installs Blender and three.js (setup.sh): several minutes.
+# For each order it also records Blender's own baseline: Blender exports the
+# source in that order and reads its export back ("blender-self", against
+# anim-bake's positions of the source); that line is information only, it
+# shows how far Blender's float32 import itself strays for the order.
 # Results: $BUILD/crosscheck/summary.txt. Exit 0 when every pair agrees.
 set -u
 BUILD=${BUILD:-build}
@@ -29,7 +33,8 @@ summary=$OUT/summary.txt
 : > "$summary"
 rc=0
 
-# compare A.json B.json LABEL: one summary line, fails above TOL
+# compare A.json B.json LABEL PAIR [info]: one summary line; fails above TOL
+# unless the fifth argument says the line is information only
 compare() {
   line=$("$PY" "$CC_DIR/compare_positions.py" "$1" "$2" --tol "$TOL" --joints-only --json)
   st=$?
@@ -38,9 +43,18 @@ import json, sys
 r = json.loads(sys.stdin.read())
 print("%-14s %-22s max %.3g at frame %s joint %s (%d frames, %d points)%s" % (
     sys.argv[1], sys.argv[2], r["max_euclid_diff"], r["worst_frame"], r["worst_joint"],
-    r["frames_compared"], r["points_compared"], "" if sys.argv[3] == "0" else "  FAIL"))' \
-    "$3" "$4" "$st" | tee -a "$summary"
-  [ "$st" -eq 0 ] || rc=1
+    r["frames_compared"], r["points_compared"],
+    "" if sys.argv[3] == "0" else "  above tol (information)" if sys.argv[4] == "info" else "  FAIL"))' \
+    "$3" "$4" "$st" "${5:-}" | tee -a "$summary"
+  [ "$st" -eq 0 ] || [ "${5:-}" = info ] || rc=1
+}
+
+# blender_self ORDER DIR: Blender exports the source in ORDER and reads it back
+blender_self() {
+  bl="blender -b --factory-startup --python-exit-code 3 --python $CC_DIR/blender_bvh_positions.py --"
+  $bl --in "$SRC" --frames 0 --export "$2/blender_$1.bvh" --export-rotate-mode "$1" > "$2/blender_self.log" 2>&1 &&
+    $bl --in "$2/blender_$1.bvh" --frames all --out "$2/blender_self.json" >> "$2/blender_self.log" 2>&1 &&
+    compare "$2/blender_self.json" "$OUT/source.json" "$1" "blender-self(info)" info
 }
 
 "$BIN" positions "$SRC" --frames all -o "$OUT/source.json" || exit 2
@@ -73,6 +87,7 @@ json.dump(d, open(sys.argv[2], "w"))' "$mine" "$OUT/fps60.as-source.json"
     compare "$OUT/fps60.as-source.json" "$OUT/source.json" "$v" "converted:source"
   else
     compare "$mine" "$OUT/source.json" "$v" "converted:source"
+    blender_self "$v" "$OUT/$v" || echo "$v: Blender's own export failed (see $OUT/$v/blender_self.log)" | tee -a "$summary"
   fi
 done
 echo "summary: $summary"
