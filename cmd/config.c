@@ -93,8 +93,9 @@ static void print_summary(const ab_character *ch)
         const ab_char_file *f = &ch->files[i];
         printf("  %s: %ld frame%s", f->path, f->nframes, f->nframes == 1 ? "" : "s");
         if (f->offset_diffs)
-            printf(", %d OFFSETs differ from the rest skeleton (up to %.6g, joint %s)",
-                   f->offset_diffs, f->max_offset_diff, f->max_offset_joint);
+            printf(", %d OFFSET%s differ%s from the rest skeleton (up to %.6g, joint %s)",
+                   f->offset_diffs, f->offset_diffs == 1 ? "" : "s",
+                   f->offset_diffs == 1 ? "s" : "", f->max_offset_diff, f->max_offset_joint);
         putchar('\n');
     }
     printf("standalone keyframes: %d\n", ch->nposes);

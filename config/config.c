@@ -235,13 +235,14 @@ static void ease_from_values(const ab_xs_elem *spec, const ab_xs_value *v, const
         out->decay = id->num;
     if (iw->text && (iw->attr || !inherit))
         out->freq = iw->num;
-    if (id->attr) {
-        out->line = id->line;
-        out->col = id->col;
-    }
+    /* A rejected spring is reported at its decay, else its frequency. */
     if (iw->attr) {
         out->line = iw->line;
         out->col = iw->col;
+    }
+    if (id->attr) {
+        out->line = id->line;
+        out->col = id->col;
     }
     out->any_spring_attr = id->attr || iw->attr;
 }
@@ -317,9 +318,11 @@ static bool read_action(const ab_xml_doc *doc, const ab_xml_elem *e, const ab_xs
     memset(act, 0, sizeof *act);
     act->line = e->line;
     act->col = e->col;
-    if (!ab_xs_read(doc, e, spec, v, d))
-        return false;
+    /* Bad attributes do not stop the keyframes from being checked. */
+    bool attrs_ok = ab_xs_read(doc, e, spec, v, d);
     act->name = ab_xs_get(spec, v, "name")->text;
+    if (!act->name)
+        act->name = "?";
     act->cancelable = ab_xs_get(spec, v, "cancelable")->flag;
     act->blend_in = ab_xs_get(spec, v, "interpolation_duration")->num;
     const ab_xs_value *path = ab_xs_get(spec, v, "path"), *clip = ab_xs_get(spec, v, "clip");
@@ -335,8 +338,11 @@ static bool read_action(const ab_xml_doc *doc, const ab_xml_elem *e, const ab_xs
     }
     ease_src es;
     ease_from_values(spec, v, NULL, &es, e->line, e->col);
-    if (!make_ease(&es, doc->path, &act->ease, d))
-        return false;
+    if (attrs_ok && !make_ease(&es, doc->path, &act->ease, d))
+        attrs_ok = false;
+    if (!attrs_ok) /* check the keyframes against the defaults */
+        es = (ease_src){AB_EASE_COSINE, AB_EASE_SPRING_DECAY, AB_EASE_SPRING_FREQUENCY, e->line,
+                        e->col, false};
     if (act->path && act->clip)
         return ab_diag_error(d, AB_E_SYNTAX, doc->path, clip->line, clip->col,
                              "action '%s' has both path= and clip=: it takes one clip",

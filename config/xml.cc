@@ -19,6 +19,8 @@ extern "C" {
 
 namespace {
 
+bool is_ws(char ch) { return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n'; }
+
 void *xml_alloc(size_t n) { return ab_mem_alloc(n); }
 void xml_free(void *p) { ab_mem_free(p); }
 
@@ -85,7 +87,19 @@ bool fail_at(Ctx &c, ab_errcode code, const char *p, long adjust, const char *wh
                       limit);
 }
 
-bool is_ws(char ch) { return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n'; }
+// The first byte of a text piece that is not white space, read from the
+// untouched input (the parsed copy may have been compacted).
+void locate_text(const Ctx &c, const char *p, int *line, int *col)
+{
+    size_t off;
+    if (!offset_of(c, p, &off)) {
+        *line = *col = 0;
+        return;
+    }
+    while (off < c.len && is_ws(c.orig[off]))
+        off++;
+    locate_offset(c, off, line, col);
+}
 
 bool all_ws(const char *s)
 {
@@ -189,14 +203,7 @@ bool copy_elem(Ctx &c, pugi::xml_node n, ab_xml_elem *out, const ab_xml_elem *pa
         text[at] = '\0';
         out->text = text;
         out->text_len = text_len;
-        // Point at the first byte that is not white space, read from the
-        // untouched input (the parsed copy may have been compacted).
-        size_t off;
-        if (offset_of(c, first_text, &off)) {
-            while (off < c.len && is_ws(c.orig[off]))
-                off++;
-            locate_offset(c, off, &out->text_line, &out->text_col);
-        }
+        locate_text(c, first_text, &out->text_line, &out->text_col);
     }
     if (nchildren > 0) {
         ab_xml_elem *kids = (ab_xml_elem *)ab_arena_array(c.a, (size_t)nchildren, sizeof *kids);
@@ -309,9 +316,12 @@ bool parse_impl(Ctx &c, ab_xml_doc *out)
 
     pugi::xml_document doc;
     pugi::xml_parse_result r =
-        doc.load_buffer_inplace(c.buf, c.buflen, pugi::parse_default, pugi::encoding_utf8);
+        doc.load_buffer_inplace(c.buf, c.buflen, pugi::parse_default | pugi::parse_fragment,
+                              pugi::encoding_utf8);
     if (r.status == pugi::status_out_of_memory)
         return ab_err_set(c.err, AB_E_NOMEM, c.path, 0, 0, "out of memory parsing XML");
+    if (r.status == pugi::status_no_document_element)
+        return ab_err_set(c.err, AB_E_SYNTAX, c.path, 1, 1, "no root element");
     if (r.status != pugi::status_ok) {
         int line, col;
         size_t off = r.offset > 0 ? (size_t)r.offset : 0;
@@ -331,7 +341,7 @@ bool parse_impl(Ctx &c, ab_xml_doc *out)
             root = n;
         } else if ((n.type() == pugi::node_pcdata && !all_ws(n.value())) ||
                    n.type() == pugi::node_cdata) {
-            locate_ptr(c, n.value(), 0, &line, &col);
+            locate_text(c, n.value(), &line, &col);
             return ab_err_set(c.err, AB_E_SYNTAX, c.path, line, col,
                               "text outside the root element");
         }

@@ -1,0 +1,470 @@
+/* The character configuration: every error with its code and line:col
+ * (files under testdata/config), the readers' values and defaults, pose
+ * mapping onto one rest skeleton, the reference protagonist, the embedded
+ * default character, masks, allocation failures. */
+#include "tests/unit/unit.h"
+
+#include "config/config.h"
+#include "core/io.h"
+
+static const char *root_path(const char *rel)
+{
+    static char buf[4][1024];
+    static int slot;
+    const char *root = getenv("AB_ROOT");
+    char *b = buf[slot++ & 3];
+    snprintf(b, sizeof buf[0], "%s/%s", root ? root : ".", rel);
+    return b;
+}
+
+typedef struct expect {
+    const char *file;
+    ab_errcode code;
+    int line, col;
+} expect;
+
+static void check_diag(const char *what, const ab_err *err, const expect *x)
+{
+    if (err->code != x->code || err->line != x->line || err->col != x->col)
+        fail_msg("%s: got %s at %d:%d (%s), expected %s at %d:%d", what,
+                 ab_err_code_name(err->code), err->line, err->col, err->msg,
+                 ab_err_code_name(x->code), x->line, x->col);
+}
+
+static void test_actions_errors(void **state)
+{
+    (void)state;
+    static const expect cases[] = {
+        {"malformed.cfg", AB_E_SYNTAX, 4, 2},
+        {"unknown_element.cfg", AB_E_UNKNOWN, 5, 2},
+        {"unknown_attribute.cfg", AB_E_UNKNOWN, 2, 19},
+        {"number_abc.cfg", AB_E_NUMBER, 3, 29},
+        {"number_huge.cfg", AB_E_RANGE, 2, 19},
+        {"time_negative.cfg", AB_E_RANGE, 2, 29},
+        {"duplicate_action.cfg", AB_E_DUPLICATE, 8, 3},
+        {"empty_action.cfg", AB_E_SYNTAX, 5, 2},
+        {"bad_bool.cfg", AB_E_SYNTAX, 2, 19},
+        {"bad_interpolation.cfg", AB_E_UNKNOWN, 3, 29},
+        {"bad_spring.cfg", AB_E_RANGE, 4, 29},
+        {"missing_path.cfg", AB_E_SYNTAX, 3, 3},
+        {"duplicate_attribute.cfg", AB_E_DUPLICATE, 3, 40},
+        {"wrong_root.cfg", AB_E_UNKNOWN, 2, 1},
+        {"text_inside.cfg", AB_E_SYNTAX, 4, 3},
+        {"doctype.cfg", AB_E_UNSUPPORTED, 2, 1},
+        {"clip_and_keys.cfg", AB_E_SYNTAX, 3, 3},
+        {"no_actions.cfg", AB_E_SYNTAX, 1, 1},
+        {"duplicate_standalone.cfg", AB_E_DUPLICATE, 3, 2},
+        {"empty_path.cfg", AB_E_SYNTAX, 3, 13},
+        {"nested_keyframe.cfg", AB_E_UNKNOWN, 3, 29},
+        {"crlf_number.cfg", AB_E_NUMBER, 3, 29},
+        {"bom_range.cfg", AB_E_RANGE, 2, 20},
+        {"many_errors.cfg", AB_E_SYNTAX, 2, 19},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char rel[256];
+        snprintf(rel, sizeof rel, "testdata/config/actions/%s", cases[i].file);
+        const char *path = root_path(rel);
+        char *bytes;
+        size_t len;
+        ab_err err;
+        memset(&err, 0, sizeof err);
+        if (!ab_file_read(path, AB_IO_MAX_FILE, &bytes, &len, &err))
+            fail_msg("%s: %s", path, err.msg);
+        ab_arena a;
+        ab_arena_init(&a);
+        ab_actions_cfg cfg;
+        ab_diag d = {&err, NULL, NULL, 0};
+        assert_false(ab_actions_cfg_read(bytes, len, path, &a, &cfg, &d));
+        check_diag(cases[i].file, &err, &cases[i]);
+        assert_string_equal(err.path, path);
+        if (strcmp(cases[i].file, "many_errors.cfg") == 0)
+            assert_int_equal(d.errors, 3); /* every problem, not just the first */
+        else
+            assert_int_equal(d.errors, 1);
+        ab_mem_free(bytes);
+        ab_arena_free(&a);
+    }
+}
+
+static void test_bones_errors(void **state)
+{
+    (void)state;
+    static const expect cases[] = {
+        {"duplicate_bone.cfg", AB_E_DUPLICATE, 4, 8},
+        {"duplicate_alias.cfg", AB_E_DUPLICATE, 3, 23},
+        {"missing_alias.cfg", AB_E_SYNTAX, 3, 2},
+        {"unknown_element.cfg", AB_E_UNKNOWN, 3, 2},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char rel[256];
+        snprintf(rel, sizeof rel, "testdata/config/bones/%s", cases[i].file);
+        const char *path = root_path(rel);
+        char *bytes;
+        size_t len;
+        ab_err err;
+        memset(&err, 0, sizeof err);
+        assert_true(ab_file_read(path, AB_IO_MAX_FILE, &bytes, &len, &err));
+        ab_arena a;
+        ab_arena_init(&a);
+        ab_bones_cfg cfg;
+        ab_diag d = {&err, NULL, NULL, 0};
+        assert_false(ab_bones_cfg_read(bytes, len, path, &a, &cfg, &d));
+        check_diag(cases[i].file, &err, &cases[i]);
+        ab_mem_free(bytes);
+        ab_arena_free(&a);
+    }
+}
+
+/* Loader errors: each folder under testdata/config/chars. The path the
+ * error names ends with `file`. */
+static void test_character_errors(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *dir, *file;
+        ab_errcode code;
+        int line, col;
+    } cases[] = {
+        {"missing_file", "actions.cfg", AB_E_IO, 4, 13},
+        {"missing_skeleton", "actions.cfg", AB_E_IO, 1, 19},
+        {"mismatch_names", "actions.cfg", AB_E_MISMATCH, 6, 24},
+        {"mismatch_structure", "actions.cfg", AB_E_MISMATCH, 3, 12},
+        {"unknown_bone", "bones.cfg", AB_E_UNKNOWN, 3, 8},
+        {"unknown_default", "actions.cfg", AB_E_UNKNOWN, 1, 19},
+        {"clip_without_model", "actions.cfg", AB_E_UNKNOWN, 5, 22},
+        {"no_bones", "bones.cfg", AB_E_IO, 0, 0},
+        /* An error inside a pose file is located in that file. */
+        {"broken_pose", "broken.bvh", AB_E_NUMBER, 12, 20},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char rel[256];
+        snprintf(rel, sizeof rel, "testdata/config/chars/%s", cases[i].dir);
+        ab_arena a;
+        ab_arena_init(&a);
+        ab_character ch;
+        ab_err err;
+        memset(&err, 0, sizeof err);
+        assert_false(ab_character_load(root_path(rel), NULL, &a, &ch, &err));
+        expect x = {cases[i].dir, cases[i].code, cases[i].line, cases[i].col};
+        check_diag(cases[i].dir, &err, &x);
+        size_t pl = strlen(err.path), fl = strlen(cases[i].file);
+        if (pl < fl || strcmp(err.path + pl - fl, cases[i].file) != 0)
+            fail_msg("%s: error names %s, expected ...%s", cases[i].dir, err.path,
+                     cases[i].file);
+        ab_arena_free(&a);
+    }
+}
+
+static void count_warning(void *user, const char *path, int line, int col, const char *msg)
+{
+    (void)msg;
+    int *n = user;
+    n[0]++;
+    n[1] = line;
+    n[2] = col;
+    assert_non_null(strstr(path, "actions.cfg"));
+}
+
+static void test_good_character(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    int warned[3] = {0, 0, 0};
+    err.warn = count_warning;
+    err.warn_user = warned;
+    ab_char_opts o = {0};
+    o.flags = AB_CHAR_WARN_OFFSETS;
+    if (!ab_character_load(root_path("testdata/config/good"), &o, &a, &ch, &err))
+        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    /* skeleton= picks the rest skeleton; names matched case-insensitively. */
+    assert_string_equal(ch.rest_how, "skeleton=");
+    assert_non_null(strstr(ch.rest_source, "rest.bvh"));
+    assert_int_equal(ch.rest.count, 6);
+    /* The one OFFSET difference (offsets.bvh, spine 0.5 -> 0.6) warns at the
+     * keyframe naming it. */
+    assert_int_equal(warned[0], 1);
+    assert_int_equal(warned[1], 15);
+    assert_int_equal(warned[2], 13);
+    /* Aliases; head has none: dynamic. */
+    int hips = ab_skel_find(&ch.rest, "hips"), spine = ab_skel_find(&ch.rest, "spine");
+    int head = ab_skel_find(&ch.rest, "head"), arm = ab_skel_find(&ch.rest, "arm");
+    assert_int_equal(ab_character_find_alias(&ch, "HIP"), hips);
+    assert_int_equal(ab_character_find_alias(&ch, "R_HAND"), arm);
+    assert_int_equal(ab_character_find_alias(&ch, "hip"), -1);
+    int dyn[8];
+    assert_int_equal(ab_character_dynamic(&ch, dyn, 8), 1);
+    assert_int_equal(dyn[0], head);
+    /* Standalone keyframes: named after the file unless name= is given. */
+    assert_int_equal(ch.nposes, 2);
+    int bend = ab_character_find_pose(&ch, "bend");
+    assert_int_equal(ab_character_find_pose(&ch, "neutral"), 1);
+    assert_int_equal(bend, 0);
+    assert_near(ch.poses[bend].time, 0.5, 0);
+    assert_int_equal(ch.poses[bend].ease.kind, AB_EASE_COSINE);
+    assert_near(ch.poses[1].time, 1.0, 0); /* default time */
+    assert_int_equal(ch.poses[1].ease.kind, AB_EASE_LINEAR);
+    /* The mapped bend pose: the root's translation from the file, every
+     * other translation from the rest skeleton, rotations from the file
+     * (ZXY channels: Z 0, X 0, Y 90 on the hips). */
+    const ab_xform *p = ch.poses[bend].pose;
+    assert_near(p[hips].t.x, 0.5, 1e-15);
+    assert_near(p[hips].t.y, 0.9, 1e-15);
+    assert_near(p[hips].t.z, 0.1, 1e-15);
+    ab_quat ry = ab_quat_axis_angle(ab_v3_make(0, 1, 0), AB_PI / 2);
+    assert_near(fabs(ab_quat_dot(p[hips].r, ry)), 1.0, 1e-14);
+    ab_quat rz = ab_quat_axis_angle(ab_v3_make(0, 0, 1), 10 * AB_DEG2RAD);
+    assert_near(fabs(ab_quat_dot(p[spine].r, rz)), 1.0, 1e-14);
+    assert_near(p[spine].t.y, 0.5, 0);
+    /* offsets.bvh's spine OFFSET (0.6) is replaced by the rest's (0.5). */
+    int lean = ab_character_find_action(&ch, "lean");
+    assert_true(lean >= 0);
+    assert_near(ch.actions[lean].act.keys[0].pose[spine].t.y, 0.5, 0);
+    /* Actions and defaults. */
+    assert_int_equal(ch.nactions, 4);
+    const ab_action *ab = &ch.actions[ab_character_find_action(&ch, "bend")].act;
+    assert_true(ab->cancelable);
+    assert_near(ab->blend_in, 0.25, 0);
+    assert_int_equal(ab->blend_ease.kind, AB_EASE_SPRING);
+    assert_near(ab->blend_ease.decay, 0.5, 0);
+    assert_near(ab->blend_ease.frequency, 6, 0);
+    assert_int_equal(ab->nkeys, 2);
+    assert_int_equal(ab->keys[0].ease.kind, AB_EASE_SPRING); /* inherited */
+    assert_near(ab->keys[0].ease.decay, 0.5, 0);
+    assert_int_equal(ab->keys[1].ease.kind, AB_EASE_LINEAR);
+    assert_near(ab->keys[1].time, 0.0, 0);
+    const ab_action *idle = ab_character_fallback(&ch);
+    assert_string_equal(idle->name, "idle"); /* default= */
+    assert_false(idle->cancelable);          /* cancelable defaults to false */
+    assert_near(idle->blend_in, 0.3, 0);     /* interpolation_duration 0.3 */
+    assert_near(idle->keys[0].time, 1.0, 0); /* time 1.0 */
+    assert_int_equal(idle->blend_ease.kind, AB_EASE_COSINE);
+    /* path=: every frame of the clip, at its frame time, linearly. */
+    const ab_char_action *swing = &ch.actions[ab_character_find_action(&ch, "swing")];
+    assert_int_equal(swing->act.nkeys, 3);
+    assert_true(swing->file >= 0);
+    for (int k = 0; k < 3; k++) {
+        assert_near(swing->act.keys[k].time, 0.1, 1e-15);
+        assert_int_equal(swing->act.keys[k].ease.kind, AB_EASE_LINEAR);
+    }
+    ab_quat rz45 = ab_quat_axis_angle(ab_v3_make(0, 0, 1), 45 * AB_DEG2RAD);
+    assert_near(fabs(ab_quat_dot(swing->act.keys[1].pose[spine].r, rz45)), 1.0, 1e-14);
+    /* Every pose file once, however often it is named. */
+    assert_int_equal(ch.nfiles, 4);
+
+    /* Masks by alias. */
+    double mask[6];
+    assert_true(ab_character_mask(&ch, "HIP,R_HAND", mask, &err));
+    for (int j = 0; j < ch.rest.count; j++)
+        assert_true(mask[j] == (j == hips || j == arm ? 1.0 : 0.0));
+    ab_err e2;
+    memset(&e2, 0, sizeof e2);
+    assert_false(ab_character_mask(&ch, "HIP,NOPE", mask, &e2));
+    assert_int_equal(e2.code, AB_E_UNKNOWN);
+    memset(&e2, 0, sizeof e2);
+    assert_false(ab_character_mask(&ch, "HIP,,R_HAND", mask, &e2));
+    assert_int_equal(e2.code, AB_E_SYNTAX);
+    ab_arena_free(&a);
+}
+
+static void test_skeleton_option_overrides(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    ab_char_opts o = {0};
+    o.skeleton = root_path("testdata/config/good/keyframes/offsets.bvh");
+    assert_true(ab_character_load(root_path("testdata/config/good"), &o, &a, &ch, &err));
+    assert_string_equal(ch.rest_how, "--skeleton");
+    int spine = ab_skel_find(&ch.rest, "spine");
+    /* Now every pose uses offsets.bvh's spine OFFSET. */
+    assert_near(ch.poses[0].pose[spine].t.y, 0.6, 0);
+    ab_arena_free(&a);
+}
+
+static void test_errors_reported_as_found(void **state)
+{
+    (void)state;
+    /* The sink sees each error; err keeps the first. */
+    const char *text = "<Animation_config>\n"
+                       "  <Action name=\"a\" cancelable=\"maybe\"><Keyframe path=\"x\" time=\"q\"/>"
+                       "</Action>\n"
+                       "  <Oops/>\n"
+                       "</Animation_config>\n";
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_actions_cfg cfg;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    ab_diag d = {&err, NULL, NULL, 0};
+    assert_false(ab_actions_cfg_read(text, strlen(text), "mem.cfg", &a, &cfg, &d));
+    assert_int_equal(d.errors, 3);
+    assert_int_equal(err.code, AB_E_SYNTAX);
+    assert_int_equal(err.line, 2);
+    assert_int_equal(err.col, 20);
+    ab_arena_free(&a);
+}
+
+static void test_protagonist(void **state)
+{
+    (void)state;
+    UNIT_SHARED_OR_SKIP(dir, "thesis/animations/protagonist/actions.cfg");
+    char path[1024];
+    snprintf(path, sizeof path, "%s", dir);
+    *strrchr(path, '/') = '\0';
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    ab_char_opts o = {0};
+    o.flags = AB_CHAR_WARN_OFFSETS;
+    if (!ab_character_load(path, &o, &a, &ch, &err))
+        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    assert_string_equal(ch.rest_how, "first keyframe");
+    assert_non_null(strstr(ch.rest_source, "walk_slowest_right.bvh"));
+    assert_int_equal(ab_skel_joint_count(&ch.rest), 19);
+    /* 19 aliases, no dynamic bone without the model. */
+    assert_int_equal(ab_character_dynamic(&ch, NULL, 0), 0);
+    assert_true(ab_character_find_alias(&ch, "R_HAND") >= 0);
+    /* The six standalone keyframes, named after their files. */
+    static const char *const standalone[] = {"walk_slowest_right", "walk_slowest_left",
+                                             "run_fastest_right", "run_fastest_left",
+                                             "fall_absorption_lowest",
+                                             "fall_absorption_highest"};
+    assert_int_equal(ch.nposes, 6);
+    for (int i = 0; i < 6; i++)
+        assert_string_equal(ch.poses[i].name, standalone[i]);
+    /* Actions with the reference's settings. */
+    assert_int_equal(ch.nactions, 6);
+    const ab_action *jump = &ch.actions[ab_character_find_action(&ch, "jump")].act;
+    assert_false(jump->cancelable);
+    assert_near(jump->blend_in, 0.05, 0);
+    assert_int_equal(jump->nkeys, 2);
+    const ab_action *stand = ab_character_fallback(&ch);
+    assert_string_equal(stand->name, "stand"); /* the first action */
+    assert_near(stand->blend_in, 0.3, 0);      /* the default */
+    /* OFFSET differences: walk_right and walk_left only, one warning each. */
+    int diffs = 0;
+    for (int i = 0; i < ch.nfiles; i++) {
+        const char *base = strrchr(ch.files[i].path, '/') + 1;
+        bool walk = strcmp(base, "walk_right.bvh") == 0 || strcmp(base, "walk_left.bvh") == 0;
+        assert_true(walk == (ch.files[i].offset_diffs > 0));
+        diffs += ch.files[i].offset_diffs > 0;
+    }
+    assert_int_equal(diffs, 2);
+    assert_int_equal(err.warnings, 2);
+    /* The stand pose's hip stands where stand.bvh puts it. */
+    int hip = ab_skel_find(&ch.rest, "hip");
+    const ab_xform *sp = stand->keys[0].pose;
+    assert_near(sp[hip].t.x, -0.864981, 1e-12);
+    assert_near(sp[hip].t.y, 4.043977, 1e-12);
+    assert_near(sp[hip].t.z, 28.938713, 1e-12);
+    /* Crouch and fall_absorption_lowest are the same file content. */
+    int low = ab_character_find_pose(&ch, "fall_absorption_lowest");
+    const ab_action *crouch = &ch.actions[ab_character_find_action(&ch, "crouch")].act;
+    assert_memory_equal(ch.poses[low].pose, crouch->keys[0].pose,
+                        sizeof(ab_xform) * (size_t)ch.rest.count);
+    ab_arena_free(&a);
+}
+
+static void test_protagonist_with_model(void **state)
+{
+    (void)state;
+    UNIT_SHARED_OR_SKIP(cfg, "thesis/animations/protagonist/actions.cfg");
+    UNIT_SHARED_OR_SKIP(model, "thesis/models/protagonist.fbx");
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s", cfg);
+    *strrchr(dir, '/') = '\0';
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    ab_char_opts o = {0};
+    o.model = model;
+    if (!ab_character_load(dir, &o, &a, &ch, &err))
+        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    assert_string_equal(ch.rest_how, "model");
+    assert_int_equal(ab_skel_joint_count(&ch.rest), 27);
+    /* The 8 skirt bones have no alias: dynamic. */
+    int dyn[32];
+    int n = ab_character_dynamic(&ch, dyn, 32);
+    assert_int_equal(n, 8);
+    for (int i = 0; i < n; i++)
+        assert_non_null(strstr(ch.rest.joints[dyn[i]].name, "Skirt"));
+    /* Model joints the poses lack keep the bind pose. */
+    const ab_action *stand = ab_character_fallback(&ch);
+    for (int i = 0; i < n; i++)
+        assert_memory_equal(&stand->keys[0].pose[dyn[i]], &ch.rest_pose[dyn[i]],
+                            sizeof(ab_xform));
+    ab_arena_free(&a);
+}
+
+static void test_embedded_default(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    if (!ab_character_load(NULL, NULL, &a, &ch, &err))
+        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    assert_string_equal(ab_character_fallback(&ch)->name, "stand");
+    assert_int_equal(ab_character_dynamic(&ch, NULL, 0), 8);
+    assert_true(ab_character_find_action(&ch, "wave") >= 0);
+    assert_true(ab_character_find_pose(&ch, "wave") >= 0);
+    ab_arena_free(&a);
+}
+
+static void test_allocation_failures(void **state)
+{
+    (void)state;
+    const char *dir = root_path("testdata/config/good");
+    ab_mem_fail_after(-1);
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    assert_true(ab_character_load(dir, NULL, &a, &ch, &err));
+    long total = ab_mem_count();
+    ab_arena_free(&a);
+    assert_true(total > 10);
+    for (long k = 0; k < total; k++) {
+        ab_arena_init(&a);
+        memset(&err, 0, sizeof err);
+        ab_mem_fail_after(k);
+        bool ok = ab_character_load(dir, NULL, &a, &ch, &err);
+        ab_mem_fail_after(-1);
+        if (ok)
+            fail_msg("allocation %ld of %ld failed but the load succeeded", k, total);
+        if (err.code != AB_E_NOMEM)
+            fail_msg("allocation %ld: %s (%s)", k, ab_err_code_name(err.code), err.msg);
+        ab_arena_free(&a);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_actions_errors),
+        cmocka_unit_test(test_bones_errors),
+        cmocka_unit_test(test_character_errors),
+        cmocka_unit_test(test_good_character),
+        cmocka_unit_test(test_skeleton_option_overrides),
+        cmocka_unit_test(test_errors_reported_as_found),
+        cmocka_unit_test(test_protagonist),
+        cmocka_unit_test(test_protagonist_with_model),
+        cmocka_unit_test(test_embedded_default),
+        cmocka_unit_test(test_allocation_failures),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
