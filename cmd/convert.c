@@ -6,6 +6,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/convert.h"
 
@@ -92,7 +93,8 @@ int cmd_convert(int argc, char **argv)
     long precision = 6;
     int opt;
     optind = 1;
-    while ((opt = getopt_long(argc, argv, "o:qh", longopts, NULL)) != -1) {
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":o:qh", longopts, NULL)) != -1) {
         switch (opt) {
         case 'o':
             outpath = optarg;
@@ -154,7 +156,7 @@ int cmd_convert(int argc, char **argv)
             usage(stdout);
             return AB_EXIT_OK;
         default:
-            return ab_cli_usage_error("convert", "unknown option");
+            return ab_opt_fail("convert", opt, argv, longopts);
         }
     }
     if (argc - optind != 1)

@@ -8,6 +8,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/jsonw.h"
 #include "core/posdiff.h"
@@ -139,7 +140,8 @@ static int diff_bvh(int argc, char **argv)
     bool json = false;
     int opt;
     optind = 1;
-    while ((opt = getopt_long(argc, argv, "qh", longopts, NULL)) != -1) {
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":qh", longopts, NULL)) != -1) {
         switch (opt) {
         case 't':
             if (!ab_cli_double(optarg, 0, HUGE_VAL, &tol))
@@ -155,7 +157,7 @@ static int diff_bvh(int argc, char **argv)
             usage(stdout);
             return AB_EXIT_OK;
         default:
-            return ab_cli_usage_error("diff", "unknown option");
+            return ab_opt_fail("diff", opt, argv, longopts);
         }
     }
     if (argc - optind != 2)

@@ -7,6 +7,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/jsonw.h"
 #include "core/resample.h"
@@ -239,7 +240,8 @@ int cmd_info(int argc, char **argv)
     bool json = false;
     int opt;
     optind = 1;
-    while ((opt = getopt_long(argc, argv, "qh", longopts, NULL)) != -1) {
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":qh", longopts, NULL)) != -1) {
         switch (opt) {
         case 'j':
             json = true;
@@ -251,7 +253,7 @@ int cmd_info(int argc, char **argv)
             usage(stdout);
             return AB_EXIT_OK;
         default:
-            return ab_cli_usage_error("info", "unknown option");
+            return ab_opt_fail("info", opt, argv, longopts);
         }
     }
     if (argc - optind != 1)

@@ -5,6 +5,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/jsonw.h"
 #include "core/worldpos.h"
@@ -138,7 +139,8 @@ int cmd_positions(int argc, char **argv)
     const char *frames = NULL, *outpath = "-";
     int opt;
     optind = 1;
-    while ((opt = getopt_long(argc, argv, "f:o:qh", longopts, NULL)) != -1) {
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":f:o:qh", longopts, NULL)) != -1) {
         switch (opt) {
         case 'f':
             if (!ab_frames_check(optarg))
@@ -155,7 +157,7 @@ int cmd_positions(int argc, char **argv)
             usage(stdout);
             return AB_EXIT_OK;
         default:
-            return ab_cli_usage_error("positions", "unknown option");
+            return ab_opt_fail("positions", opt, argv, longopts);
         }
     }
     if (argc - optind != 1)

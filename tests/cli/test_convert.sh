@@ -79,6 +79,10 @@ case "$OUT" in *usage:*) _ok "--help prints usage" ;; *) _notok "--help prints u
 # Usage errors: exit 2 and nothing written.
 S=$T/small.bvh O=$T/u.bvh
 expect_exit 2 "unknown option" ab convert "$S" -o "$O" --bogus
+case "$ERR" in *"unknown option '--bogus'"*) _ok "the unknown option is named" ;; *) _notok "the unknown option is named" "$ERR" ;; esac
+expect_exit 2 "an option without its value" ab convert "$S" -o "$O" --fps
+case "$ERR" in *"option '--fps' needs a value"*) _ok "the option missing its value is named" ;; *) _notok "the option missing its value is named" "$ERR" ;; esac
+expect_exit 2 "a flag given a value" ab convert "$S" -o "$O" --quiet=1
 expect_exit 2 "missing -o" ab convert "$S"
 expect_exit 2 "missing input" ab convert -o "$O"
 expect_exit 2 "two inputs" ab convert "$S" "$S" -o "$O"
