@@ -1,0 +1,97 @@
+#!/bin/sh
+# anim-bake config: check on the reference character (standalone keyframes,
+# OFFSET warnings, the model's dynamic skirt bones), located errors, the
+# reference listing, usage errors.
+. tests/cli/lib.sh
+
+PROT=$(need_shared thesis/animations/protagonist/actions.cfg)
+FBX=$(need_shared thesis/models/protagonist.fbx)
+CFG=$AB_ROOT/testdata/config
+
+expect_exit 0 "--help exits 0" ab config --help
+case "$OUT" in *usage:*check*reference*) _ok "--help prints usage" ;; *) _notok "--help prints usage" "$OUT" ;; esac
+expect_exit 0 "check --help exits 0" ab config check --help
+expect_exit 2 "no subcommand is a usage error" ab config
+expect_exit 2 "an unknown subcommand is a usage error" ab config verify
+expect_exit 2 "an unknown option is a usage error" ab config check --bogus "$CFG/good"
+expect_exit 2 "two folders are a usage error" ab config check "$CFG/good" "$CFG/good"
+expect_exit 2 "reference takes no arguments" ab config reference extra
+
+ok_if "check a good character" ab config check "$CFG/good"
+for want in "rest skeleton: " "(skeleton=): 4 joints, 2 End Sites, 15 channels" "aliases: 3" \
+            "dynamic bones (no alias): 1 head" "standalone keyframes: 2" "neutral: " \
+            "bend: cancelable, blend in 0.25 s spring (a 0.5, w 6)" "idle (default): not cancelable" \
+            "swing: cancelable" "3 frames, 0.3 s"; do
+  case "$OUT" in *"$want"*) _ok "check shows '$want'" ;; *) _notok "check shows '$want'" "$OUT" ;; esac
+done
+case "$ERR" in *"$CFG/good/actions.cfg:15:13: warning: "*offsets.bvh*"OFFSETs of 1 joint differ"*)
+  _ok "an OFFSET difference is a located warning" ;; *) _notok "an OFFSET difference is a located warning" "$ERR" ;; esac
+expect_exit 0 "-q silences warnings" ab config check -q "$CFG/good"
+check "nothing on stderr with -q" test -z "$ERR"
+
+# Every loader error is exit 1 at its file:line:col.
+for c in "missing_file actions.cfg:4:13" "missing_skeleton actions.cfg:1:19" \
+         "mismatch_names actions.cfg:6:24" "mismatch_structure actions.cfg:3:12" \
+         "unknown_bone bones.cfg:3:8" "unknown_default actions.cfg:1:19" \
+         "clip_without_model actions.cfg:5:22"; do
+  d=${c%% *} loc=${c#* }
+  expect_exit 1 "$d is exit 1" ab config check "$CFG/chars/$d"
+  expect_diag "$d is reported at $loc" "$CFG/chars/$d/$loc"
+done
+expect_exit 1 "a folder without bones.cfg is exit 1" ab config check "$CFG/chars/no_bones"
+expect_diag "the missing bones.cfg is named" "$CFG/chars/no_bones/bones.cfg"
+expect_exit 1 "a missing folder is exit 1" ab config check "$T/nowhere"
+# Several problems in one file: all reported in one run.
+mkdir -p "$T/many"
+cp "$CFG/good/bones.cfg" "$T/many/"
+cp "$CFG/actions/many_errors.cfg" "$T/many/actions.cfg"
+expect_exit 1 "a file with three errors is exit 1" ab config check "$T/many"
+check "all three errors are reported" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 3
+expect_diag "the bad boolean" "$T/many/actions.cfg:2:19"
+expect_diag "the bad number" "$T/many/actions.cfg:3:29"
+expect_diag "the unknown attribute" "$T/many/actions.cfg:5:19"
+
+ok_if "check the embedded default character" ab config check
+case "$OUT" in *"dynamic bones (no alias): 8 skirt_"*) _ok "the default's skirt bones are dynamic" ;;
+  *) _notok "the default's skirt bones are dynamic" "$OUT" ;; esac
+
+ok_if "config reference" ab config reference
+for want in "<Bones> (root)" "<Bone> in <Bones>" "<Animation_config> (root)" \
+            "<Keyframe> in <Animation_config>" "<Action> in <Animation_config>" "<Keyframe> in <Action>" \
+            "cancelable=true|false  default: false" "interpolation_duration=number >= 0 (s)  default: 0.3" \
+            "time=number >= 0 (s)  default: 1.0" "interpolation=linear|cosine|spring  default: cosine" \
+            "spring_decay=number > 0  default: 1" "spring_frequency=number >= 0 (rad)  default: 8" \
+            "default=name  default: the first action" "skeleton=path" "alias=name  required"; do
+  case "$OUT" in *"$want"*) _ok "reference lists '$want'" ;; *) _notok "reference lists '$want'" "$OUT" ;; esac
+done
+
+if [ -z "$PROT" ]; then
+  skip_test "check the reference character" "no ../shared/testdata"
+else
+  P=$(dirname "$PROT")
+  ok_if "check the reference character (warnings only: exit 0)" ab config check "$P"
+  for want in "rest skeleton: $P/keyframes/walk_slowest_right.bvh (first keyframe): 19 joints" \
+              "standalone keyframes: 6" "  walk_slowest_right: " "  run_fastest_left: " \
+              "  fall_absorption_highest: " "jump: not cancelable, blend in 0.05 s" \
+              "stand (default): cancelable" "dynamic bones (no alias): 0"; do
+    case "$OUT" in *"$want"*) _ok "check shows '$want'" ;; *) _notok "check shows '$want'" "$OUT" ;; esac
+  done
+  check "two OFFSET warnings (walk_right, walk_left)" test "$(printf '%s\n' "$ERR" | grep -c 'warning: .*OFFSETs')" -eq 2
+  case "$ERR" in *"actions.cfg:33:13: warning: "*walk_right.bvh*) _ok "the walk_right warning is located" ;;
+    *) _notok "the walk_right warning is located" "$ERR" ;; esac
+  case "$ERR" in *"actions.cfg:34:13: warning: "*walk_left.bvh*) _ok "the walk_left warning is located" ;;
+    *) _notok "the walk_left warning is located" "$ERR" ;; esac
+  if [ -z "$FBX" ]; then
+    skip_test "check with the model" "no protagonist.fbx"
+  else
+    ok_if "check with --model protagonist.fbx" ab config check "$P" --model "$FBX"
+    case "$OUT" in *"dynamic bones (no alias): 8"*) _ok "the model has 8 dynamic bones" ;;
+      *) _notok "the model has 8 dynamic bones" "$OUT" ;; esac
+    for b in lSkirt rSkirt rfSkirt fSkirt lfSkirt lbSkirt bSkirt rbSkirt; do
+      case "$OUT" in *"dynamic bones"*" $b"*) _ok "$b is dynamic" ;; *) _notok "$b is dynamic" "$OUT" ;; esac
+    done
+    case "$OUT" in *"(model): 27 joints"*) _ok "the model's 27 joints are the rest skeleton" ;;
+      *) _notok "the model's 27 joints are the rest skeleton" "$OUT" ;; esac
+  fi
+fi
+echo "1..$_n"
