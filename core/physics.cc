@@ -17,6 +17,7 @@ extern "C" {
 
 #include <btBulletDynamicsCommon.h>
 #include <BulletCollision/CollisionShapes/btEmptyShape.h>
+#include <BulletCollision/NarrowPhaseCollision/btRaycastCallback.h>
 #include <BulletDynamics/ConstraintSolver/btGeneric6DofSpring2Constraint.h>
 
 #include <algorithm>
@@ -902,6 +903,7 @@ bool ab_phys_object_info(const ab_phys_world *w, int handle, ab_phys_kind *kind,
                          ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         const Object &o = object_at(w, handle, err);
         if (kind)
             *kind = o.kind;
@@ -913,10 +915,16 @@ bool ab_phys_object_info(const ab_phys_world *w, int handle, ab_phys_kind *kind,
 bool ab_phys_step(ab_phys_world *w, ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         btScalar dt = btScalar(w->step);
         w->world->stepSimulation(dt, 1, dt);
         w->ticks++;
         check_finite_bodies(w, err);
+        // Bullet refreshes bounding boxes before it integrates; queries
+        // right after the step must see the bodies where they are now.
+        for (auto &o : w->objects)
+            if (o->kind == AB_PHYS_DYNAMIC)
+                w->world->updateSingleAabb(o->obj.get());
     });
 }
 
@@ -925,6 +933,7 @@ bool ab_phys_step(ab_phys_world *w, ab_err *err)
 bool ab_phys_add_box(ab_phys_world *w, const ab_phys_box *box, int *handle, ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "box", box);
         need_range(err, "box half_extents.x", box->half_extents.x, AB_PHYS_MIN_SIZE,
                    AB_PHYS_MAX_VALUE);
@@ -954,6 +963,7 @@ bool ab_phys_add_box(ab_phys_world *w, const ab_phys_box *box, int *handle, ab_e
 bool ab_phys_add_plane(ab_phys_world *w, const ab_phys_plane *plane, int *handle, ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "plane", plane);
         need_v3(err, "plane normal", plane->normal);
         need_finite(err, "plane constant", plane->constant);
@@ -979,6 +989,7 @@ bool ab_phys_add_plane(ab_phys_world *w, const ab_phys_plane *plane, int *handle
 bool ab_phys_add_mesh(ab_phys_world *w, const ab_phys_mesh *mesh, int *handle, ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "mesh", mesh);
         const int limit = 1 << 24;
         if (mesh->nvertices < 3 || mesh->nvertices > limit)
@@ -1118,6 +1129,7 @@ bool ab_phys_add_kinematic(ab_phys_world *w, const ab_phys_kinematic_desc *desc,
                            ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "kinematic desc", desc);
         check_shape(err, &desc->shape, true);
         need_v3(err, "kinematic position", desc->position);
@@ -1147,6 +1159,7 @@ static bool kinematic_set(ab_phys_world *w, int handle, ab_v3 position, ab_quat 
                           bool teleport, ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         Object &o = body_at(w, handle, err);
         if (o.kind != AB_PHYS_KINEMATIC) {
             char what[64];
@@ -1185,6 +1198,7 @@ bool ab_phys_add_dynamic(ab_phys_world *w, const ab_phys_dynamic_desc *desc, int
                          ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "dynamic desc", desc);
         Object &parent = body_at(w, desc->parent, err);
         check_shape(err, &desc->shape, false);
@@ -1249,6 +1263,7 @@ bool ab_phys_body_transform(const ab_phys_world *w, int handle, ab_v3 *position,
                             ab_quat *rotation, ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         const Object &o = body_at(w, handle, err);
         btTransform t = body_frame(o);
         if (position)
@@ -1262,6 +1277,7 @@ bool ab_phys_body_velocity(const ab_phys_world *w, int handle, ab_v3 *linear, ab
                            ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         const Object &o = body_at(w, handle, err);
         if (linear)
             *linear = av(o.body()->getLinearVelocity());
@@ -1273,6 +1289,7 @@ bool ab_phys_body_velocity(const ab_phys_world *w, int handle, ab_v3 *linear, ab
 bool ab_phys_body_angles(const ab_phys_world *w, int handle, double angles[3], ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "angles", angles);
         const Object &o = body_at(w, handle, err);
         if (!o.joint) {
@@ -1293,6 +1310,7 @@ bool ab_phys_ray(const ab_phys_world *w, ab_v3 from, ab_v3 to, unsigned mask, ab
                  ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "hit", hit);
         need_v3(err, "ray start", from);
         need_v3(err, "ray end", to);
@@ -1305,6 +1323,9 @@ bool ab_phys_ray(const ab_phys_world *w, ab_v3 from, ab_v3 to, unsigned mask, ab
             RayCallback cb(w);
             cb.m_collisionFilterGroup = G_QUERY;
             cb.m_collisionFilterMask = m;
+            // The default subsimplex cast stops up to ~0.005 short on
+            // round shapes; the GJK cast is accurate to Bullet's 0.001.
+            cb.m_flags = btTriangleRaycastCallback::kF_UseGjkConvexCastRaytest;
             w->world->rayTest(bv(from), bv(to), cb);
             if (cb.best_handle >= 0 && cb.best <= 1) {
                 const Object &o = *w->objects[(size_t)cb.best_handle];
@@ -1332,6 +1353,7 @@ bool ab_phys_sphere_query(ab_phys_world *w, ab_v3 centre, double radius, unsigne
     if (count)
         *count = 0;
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_v3(err, "sphere centre", centre);
         need_range(err, "sphere radius", radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
         if (cap < 0)
@@ -1374,6 +1396,7 @@ bool ab_phys_shape_contacts(ab_phys_world *w, const ab_phys_shape *shape, ab_v3 
     if (count)
         *count = 0;
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         if (cap < 0)
             fail(err, AB_E_RANGE, "%s is negative", "contact capacity");
         if (cap > 0)
@@ -1388,6 +1411,7 @@ bool ab_phys_penetration(ab_phys_world *w, const ab_phys_shape *shape, ab_v3 pos
                          ab_phys_contact *deepest, ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         shape_query(w, err, shape, position, rotation, mask);
         deepest_of(w, depth, deepest);
     });
@@ -1397,6 +1421,7 @@ bool ab_phys_body_penetration(ab_phys_world *w, int handle, unsigned mask, doubl
                               ab_phys_contact *deepest, ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         Object &o = body_at(w, handle, err);
         int m = query_mask(err, mask);
         w->scratch.clear();
@@ -1414,6 +1439,7 @@ bool ab_phys_character_add(ab_phys_world *w, const ab_phys_character_desc *desc,
     if (out)
         *out = nullptr;
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "out", out);
         need_ptr(err, "character desc", desc);
         need_range(err, "character radius", desc->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
@@ -1453,6 +1479,7 @@ bool ab_phys_character_move(ab_phys_world *w, ab_phys_character *c, ab_v3 veloci
                             double jump_speed, ab_phys_character_state *state, ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "character", c);
         if (c->w != w)
             fail(err, AB_E_MISMATCH, "%s belongs to another world", "character");
@@ -1483,6 +1510,7 @@ bool ab_phys_character_teleport(ab_phys_world *w, ab_phys_character *c, ab_v3 po
                                 ab_err *err)
 {
     return guard(err, [&] {
+        need_ptr(err, "world", w);
         need_ptr(err, "character", c);
         if (c->w != w)
             fail(err, AB_E_MISMATCH, "%s belongs to another world", "character");

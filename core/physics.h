@@ -6,8 +6,9 @@
  * (ab_v3, ab_quat) and are converted here. Every entry point validates its
  * inputs: a NaN or infinite number gives AB_E_NUMBER, a size, mass or limit
  * out of range AB_E_RANGE, an unknown handle AB_E_UNKNOWN, a handle of the
- * wrong kind AB_E_MISMATCH, a failed allocation AB_E_NOMEM; nothing is changed
- * by a call that fails.
+ * wrong kind AB_E_MISMATCH, a NULL world or required pointer AB_E_USAGE, a
+ * failed allocation AB_E_NOMEM; nothing is changed by a call that fails. The
+ * getters without an ab_err need a valid, non-NULL world.
  *
  * Determinism: one btDiscreteDynamicsWorld with the sequential impulse
  * solver, no threads, and exactly one fixed tick per ab_phys_step. The same
@@ -129,7 +130,9 @@ bool ab_phys_step(ab_phys_world *w, ab_err *err);
 
 /* ------------------------------------------------------ static geometry */
 
-/* Surface response. A zeroed struct (set = false) means the defaults. */
+/* Surface response. A zeroed struct (set = false) means the defaults. Where
+ * two surfaces meet, Bullet multiplies their frictions and their
+ * restitutions. */
 typedef struct ab_phys_material {
     bool set;           /* false: friction 0.8 and restitution 0.2 */
     double friction;    /* >= 0, at most 100 */
@@ -231,8 +234,13 @@ bool ab_phys_kinematic_teleport(ab_phys_world *w, int handle, ab_v3 position, ab
  * creation (fixed in both bodies from then on), rotation order XYZ. Linear
  * motion is locked. Angles are about the joint frame's X, Y, Z; a zero angle
  * on every axis is the pose at creation, which is also where the springs
- * pull back to. A zeroed struct (set = false) means the reference skirt's
- * values:
+ * pull back to. Springs act with the stiffness given: Bullet's stiffness
+ * limiter, which would cut the reference's 50 to about 37 for a skirt
+ * capsule at 60 Hz, is off (keep stiffness * step^2 / I below ~1, I the
+ * body's moment of inertia about the joint, for a stable spring); its
+ * damping limiter stays on. Limits are constraints of the same strength as
+ * contacts: a kinematic body pushing a dynamic one past its limits wins.
+ * A zeroed struct (set = false) means the reference skirt's values:
  *   lower     = (-0.5, -0.1, 0) rad     upper  = (0.35, 0.1, 0) rad
  *   stiffness = (50, 50, 0) per rad     damping = (5, 5, 0) per rad/s
  * i.e. X in [-0.5, 0.35], Y in [-0.1, 0.1], Z locked, springs on X and Y. */
@@ -296,8 +304,11 @@ typedef struct ab_phys_hit {
 
 /* Closest hit of the segment from -> to among the kinds in `mask` (0 =
  * static only). Triangles are hit from either side. A ray that starts
- * inside a box or sphere does not hit that object. from == to hits
- * nothing. Ties in distance go to the lower handle. */
+ * inside a box, sphere or capsule does not hit that object. from == to hits
+ * nothing. Ties in distance go to the lower handle. Accuracy: planes, boxes
+ * and triangles to float precision; round shapes (bodies) to about 0.002
+ * units (Bullet's GJK cast). Bodies are seen where the last step (or the
+ * last kinematic move) put them. */
 bool ab_phys_ray(const ab_phys_world *w, ab_v3 from, ab_v3 to, unsigned mask, ab_phys_hit *hit,
                  ab_err *err);
 
@@ -316,7 +327,9 @@ typedef struct ab_phys_contact {
 
 /* Surfaces within `radius` of `centre` (a temporary btSphereShape through
  * contactTest) among the kinds in `mask` (0 = static only): one contact per
- * box, plane or sphere in reach and one per mesh triangle in reach.
+ * box, plane or body in reach and one per mesh triangle in reach (so a flat
+ * mesh wall can give several, each the closest point of its triangle; the
+ * first is the closest point of the wall).
  * *count receives the number found; the first min(count, cap) of them,
  * sorted by distance, then handle, then point and normal coordinates, go to
  * out (which may be NULL when cap is 0). */
@@ -351,10 +364,12 @@ typedef struct ab_phys_character_desc {
     double height;      /* whole capsule, caps included, >= 2 * radius */
     ab_v3 position;     /* foot point: the lowest point of the capsule */
     /* Highest ledge walked onto without a jump, and the deepest drop
-     * followed down without falling, units, in [0, height - 2 * radius
-     * + radius]. Default: 0.5 * radius. */
+     * followed down without falling (plus the slope allowance, see
+     * ab_phys_character_move), units, in [0, height / 2].
+     * Default (0): 0.5 * radius; pass a tiny value for none. */
     double step_height;
-    /* Steepest walkable slope, radians, in (0, pi/2). Default: 45 deg. */
+    /* Steepest walkable slope, radians, in [0.001, pi/2 - 0.001].
+     * Default (0): 45 deg. */
     double max_slope;
     /* Gap kept to surfaces, units, in (0, radius / 2]. Default: 0.01 *
      * radius, at least 0.002 (Bullet's sweeps stop within 0.001 units). */
@@ -383,23 +398,33 @@ bool ab_phys_character_add(ab_phys_world *w, const ab_phys_character_desc *desc,
 
 /* One tick of the world's step length. `velocity` is the desired velocity;
  * its up component is ignored (the controller owns vertical motion); the
- * character follows it on the ground and in the air. `jump_speed` > 0 while
- * grounded takes off with that speed along up (ignored in the air; 0 = no
- * jump). Per tick:
- *   - a capsule overlapping static geometry is first pushed out;
+ * character follows it on the ground and in the air (full air control).
+ * `jump_speed` > 0 while grounded takes off with that speed along up
+ * (ignored in the air; 0 = no jump). Falls use the gravity's component
+ * along up. "Walkable" means a contact normal within max_slope of up.
+ * Per tick:
+ *   - the capsule is first pushed out of static geometry it overlaps or
+ *     nearly touches, back to the skin gap (it rests `skin` above boxes and
+ *     planes, skin + margin above meshes);
  *   - grounded: sweep up by step_height, sweep the horizontal motion with
- *     sliding along walls (steep normals are flattened so walls are never
- *     climbed; walkable slopes are followed), then sweep down by the step
- *     height raised plus step_height plus the slope's rise: a walkable hit
- *     keeps it grounded there (stepping up small steps and following slopes
- *     and small drops); no walkable hit returns it to its height and it
- *     starts falling with zero vertical speed;
+ *     sliding (steep normals are flattened to horizontal, so walls are slid
+ *     along and never climbed; walkable slopes are followed; in a corner it
+ *     stops), then sweep down by the height gained plus step_height plus
+ *     |motion| * tan(max_slope). A walkable hit keeps it grounded there:
+ *     it steps onto ledges up to step_height, follows slopes, and follows
+ *     drops that small without a landing. When the lifted move slid along
+ *     something (or found no ground) the same move is also tried without
+ *     the lift, and the one that got further on walkable ground wins. No
+ *     walkable ground in reach: it stays at its height and starts falling
+ *     with zero vertical speed. At a ledge the round bottom follows the
+ *     edge down until the contact normal passes max_slope (r (1 - cos 45)
+ *     below the top by default), and falls from there;
  *   - airborne: the horizontal motion with sliding, then the vertical
  *     motion of constant acceleration (exact for one tick: v t + g t^2 / 2);
  *     a walkable hit going down lands it, with impact_speed from
  *     v^2 = v0^2 + 2 g s over the distance s fallen in the tick, so a drop
- *     of h from rest lands at sqrt(2 g h); a steep hit slides along it, a
- *     ceiling stops the rise.
+ *     of h from rest lands at sqrt(2 g h); a steep hit slides along it
+ *     (removing the speed into it), a ceiling stops the rise.
  * state (may be NULL) receives the result, as ab_phys_character_get. */
 bool ab_phys_character_move(ab_phys_world *w, ab_phys_character *c, ab_v3 velocity,
                             double jump_speed, ab_phys_character_state *state, ab_err *err);

@@ -1,6 +1,8 @@
 /* Bullet shim: character controller, queries, dynamic bones, determinism. */
 #include "tests/unit/unit.h"
 
+#include <unistd.h>
+
 #include "core/arena.h"
 #include "core/physics.h"
 
@@ -615,6 +617,16 @@ static void test_skirt_spring(void **state)
     ab_v3 lin, angv;
     assert_true(ab_phys_body_velocity(r.w, r.bone, &lin, &angv, &err));
     assert_true(ab_v3_len(angv) < 0.01);
+    /* Queries see the body where the step left it. */
+    ab_v3 centre = ab_v3_add(ab_v3_make(0.2, 1, 0),
+                             ab_quat_rotate(skirt_rotation(30 * AB_DEG2RAD - rest), ab_v3_make(0, 0.3, 0)));
+    ab_phys_hit hit;
+    assert_true(ab_phys_ray(r.w, ab_v3_add(centre, ab_v3_make(0, 0, 1)),
+                            ab_v3_add(centre, ab_v3_make(0, 0, -1)), AB_PHYS_DYNAMIC, &hit, &err));
+    assert_true(hit.found);
+    assert_int_equal(hit.handle, r.bone);
+    assert_int_equal(hit.id, 101);
+    assert_near(hit.point.z, 0.15, 2e-3);
     /* The joint holds the bone's top at the hip's (0.2, 1, 0). */
     ab_v3 p;
     ab_quat q;
@@ -839,6 +851,35 @@ static void test_determinism(void **state)
     free(b);
 }
 
+/* The same scene in another process (another heap layout, ASLR) gives the
+ * same bits: this binary run with AB_PHYS_DUMP_STEPS set writes its results
+ * to stdout instead of running the tests (see main). */
+static void test_determinism_across_processes(void **state)
+{
+    (void)state;
+    enum { STEPS = 300, CAP = STEPS * 120 };
+    char self[1024];
+    ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+    if (len <= 0)
+        skip();
+    self[len] = 0;
+    char cmd[1200];
+    snprintf(cmd, sizeof cmd, "AB_PHYS_DUMP_STEPS=%d '%s'", STEPS, self);
+    double *a = calloc(CAP, sizeof *a), *b = calloc(CAP, sizeof *b);
+    assert_non_null(a);
+    assert_non_null(b);
+    int na = 0;
+    run_scene(STEPS, a, CAP, &na);
+    FILE *p = popen(cmd, "r");
+    assert_non_null(p);
+    size_t nb = fread(b, sizeof *b, CAP, p);
+    assert_int_equal(pclose(p), 0);
+    assert_int_equal((int)nb, na);
+    assert_memory_equal(a, b, (size_t)na * sizeof *a);
+    free(a);
+    free(b);
+}
+
 static void test_long_run_finite(void **state)
 {
     (void)state;
@@ -853,6 +894,155 @@ static void test_long_run_finite(void **state)
     for (int i = 0; i < CAP; i++)
         assert_true(isfinite(out[i]));
     free(out);
+}
+
+/* A small OBJ reader for the level (v and f lines; faces fanned into
+ * triangles; v/vt/vn and negative indices). */
+typedef struct obj_mesh {
+    double *v;
+    int *ix;
+    int nv, nt;
+} obj_mesh;
+
+static bool obj_read(const char *path, obj_mesh *m)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return false;
+    int cap_v = 1024, cap_t = 1024;
+    m->v = malloc(sizeof(double) * 3 * cap_v);
+    m->ix = malloc(sizeof(int) * 3 * cap_t);
+    m->nv = m->nt = 0;
+    char line[1024];
+    while (fgets(line, sizeof line, f)) {
+        if (line[0] == 'v' && line[1] == ' ') {
+            if (m->nv == cap_v) {
+                cap_v *= 2;
+                m->v = realloc(m->v, sizeof(double) * 3 * cap_v);
+            }
+            double *p = m->v + 3 * m->nv;
+            if (sscanf(line + 2, "%lf %lf %lf", &p[0], &p[1], &p[2]) == 3)
+                m->nv++;
+        } else if (line[0] == 'f' && line[1] == ' ') {
+            int face[64], n = 0;
+            char *q = line + 2;
+            while (n < 64) {
+                char *end;
+                long k = strtol(q, &end, 10);
+                if (end == q)
+                    break;
+                face[n++] = (int)(k < 0 ? m->nv + k : k - 1);
+                q = end;
+                while (*q && *q != ' ' && *q != '\t' && *q != '\n')
+                    q++;
+            }
+            for (int i = 1; i + 1 < n; i++) {
+                if (m->nt == cap_t) {
+                    cap_t *= 2;
+                    m->ix = realloc(m->ix, sizeof(int) * 3 * cap_t);
+                }
+                int *t = m->ix + 3 * m->nt++;
+                t[0] = face[0];
+                t[1] = face[i];
+                t[2] = face[i + 1];
+            }
+        }
+    }
+    fclose(f);
+    return m->nv > 0 && m->nt > 0;
+}
+
+/* The reference level (testRoomLedge.obj at scale 0.5, triangle-mesh
+ * collision, as the reference placed it) with a capsule of the reference
+ * character's proportions (3.2 units tall, radius 0.5, step height 0.25).
+ * Along z = 0 from the origin: flat floor at y = -0.1346, a small wedge at
+ * x ~ 18 (its ramp faces -x), a second wedge whose 0.377 high vertical face
+ * (x = 59.02) faces -x, and a platform 2.49 above the floor from x ~ 65.4
+ * with a raised rim at its edge. */
+static void test_reference_level(void **state)
+{
+    (void)state;
+    UNIT_SHARED_OR_SKIP(path, "thesis/models/testRoomLedge.obj");
+    obj_mesh om = {0};
+    assert_true(obj_read(path, &om));
+    ab_phys_world *w = world_new();
+    ab_err err = {0};
+    ab_phys_mesh m = {.vertices = om.v, .nvertices = om.nv, .indices = om.ix,
+                      .ntriangles = om.nt, .scale = {0.5, 0.5, 0.5}, .id = 1};
+    int mh = -1;
+    assert_true(ab_phys_add_mesh(w, &m, &mh, &err));
+    free(om.v);
+    free(om.ix);
+    assert_true(ab_phys_mesh_triangles(w, mh) > 6000);
+    ab_phys_hit hit;
+    assert_true(ab_phys_ray(w, ab_v3_make(0, 50, 0), ab_v3_make(0, -50, 0), 0, &hit, &err));
+    assert_true(hit.found);
+    assert_near(hit.point.y, -0.1346, 1e-3);
+    assert_near(hit.normal.y, 1, 1e-4);
+    double floor_y = hit.point.y;
+    assert_true(ab_phys_ray(w, ab_v3_make(50, 0, 0), ab_v3_make(70, 0, 0), 0, &hit, &err));
+    assert_near(hit.point.x, 59.02, 0.01);
+    assert_near(hit.normal.x, -1, 1e-3);
+
+    ab_phys_character_desc cd = {.radius = 0.5, .height = 3.2, .position = {0, floor_y, 0}};
+    ab_phys_character *c = NULL;
+    assert_true(ab_phys_character_add(w, &cd, &c, &err));
+    ab_phys_shape body = {.type = AB_PHYS_SHAPE_CAPSULE, .radius = 0.5, .half_height = 1.1};
+    ab_phys_character_state s;
+    ab_phys_character_get(c, &s);
+    assert_true(s.grounded);
+    /* Walk +x at the reference walk speed: over the first wedge, then
+     * stopped by the second one's face. */
+    double top = floor_y;
+    for (int i = 0; i < 720; i++) {
+        assert_true(ab_phys_character_move(w, c, ab_v3_make(7.5, 0, 0), 0, &s, &err));
+        if (s.position.y > top)
+            top = s.position.y;
+        if (i % 4 == 0) {
+            double depth = -1;
+            assert_true(ab_phys_penetration(w, &body, ab_v3_add(s.position, ab_v3_make(0, 1.6, 0)),
+                                            ab_quat_identity(), 0, &depth, NULL, &err));
+            assert_true(depth < 0.005);
+        }
+    }
+    assert_true(top > floor_y + 0.3);
+    assert_true(s.grounded);
+    assert_true(s.blocked);
+    assert_near(s.position.x, 59.02 - 0.5, 0.02);
+    /* It rides the mesh margin (0.01) plus its skin (0.005) above the
+     * triangles. */
+    assert_near(s.position.y, floor_y + 0.015, 0.002);
+
+    /* From the platform, walk -x over its rim and off: the first landing
+     * (on the second wedge's slope) comes at sqrt(2 g drop). */
+    assert_true(ab_phys_character_teleport(w, c, ab_v3_make(75, 2.3524, 0), &err));
+    ab_phys_character_get(c, &s);
+    assert_true(s.grounded);
+    int landings = 0;
+    double impact = 0, last_ground = 0, drop = 0;
+    for (int i = 0; i < 240; i++) {
+        ab_phys_character_state prev = s;
+        assert_true(ab_phys_character_move(w, c, ab_v3_make(-7.5, 0, 0), 0, &s, &err));
+        if (prev.grounded && !s.grounded)
+            last_ground = prev.position.y;
+        if (s.landed && ++landings == 1) {
+            impact = s.impact_speed;
+            drop = last_ground - s.position.y;
+        }
+        if (i % 4 == 0) {
+            double depth = -1;
+            assert_true(ab_phys_penetration(w, &body, ab_v3_add(s.position, ab_v3_make(0, 1.6, 0)),
+                                            ab_quat_identity(), 0, &depth, NULL, &err));
+            assert_true(depth < 0.005);
+        }
+    }
+    assert_true(landings >= 1);
+    assert_true(drop > 2.0);
+    assert_near(impact, sqrt(2 * G * drop), 0.02 * sqrt(2 * G * drop));
+    assert_true(s.grounded);
+    assert_near(s.position.y, floor_y + 0.015, 0.002);
+    assert_true(s.position.x < 50);
+    ab_phys_world_destroy(w);
 }
 
 static void test_bad_inputs(void **state)
@@ -1009,6 +1199,18 @@ static void test_bad_inputs(void **state)
 
 int main(void)
 {
+    const char *dump = getenv("AB_PHYS_DUMP_STEPS");
+    if (dump) {
+        int steps = atoi(dump), n = 0, cap = steps * 120;
+        double *out = calloc((size_t)cap, sizeof *out);
+        if (!out || steps <= 0)
+            return 1;
+        run_scene(steps, out, cap, &n);
+        if (n > cap || fwrite(out, sizeof *out, (size_t)n, stdout) != (size_t)n)
+            return 1;
+        free(out);
+        return 0;
+    }
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_world_settings),
         cmocka_unit_test(test_walk_on_plane),
@@ -1023,7 +1225,9 @@ int main(void)
         cmocka_unit_test(test_skirt_spring),
         cmocka_unit_test(test_skirt_filtering),
         cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_determinism_across_processes),
         cmocka_unit_test(test_long_run_finite),
+        cmocka_unit_test(test_reference_level),
         cmocka_unit_test(test_bad_inputs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
