@@ -13,6 +13,7 @@ static const ab_command commands[] = {
     {"diff",      cmd_diff,        "compare world positions of two BVH files (exit as cmp)"},
     {"config",    cmd_config,      "check a character folder, or list every configuration element"},
     {"play",      cmd_play,        "play a script of actions through the timeline into a BVH"},
+    {"bake",      cmd_bake,        "bake a scripted walk through a collision scene to BVH"},
     {"render",    cmd_render,      "draw a posed character offscreen to PNG and EXR frames"},
     {NULL, NULL, NULL},
 };

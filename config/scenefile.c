@@ -41,10 +41,12 @@ static const ab_xs_attr character_attrs[] = {
      .doc = "rigged model whose skeleton is the rest skeleton"},
     {.name = "scale", .type = AB_XS_NUMBER, .def = "1", .lo = 0, .lo_open = true, .hi = 1e9,
      .doc = "scene units per character unit"},
+    {.name = "up", .type = AB_XS_CHOICE, .def = "y", .choices = "y|z",
+     .doc = "the character's own up axis (a Z-up character faces -Y, a Y-up one +Z)"},
     {.name = "position", .type = AB_XS_STRING, .def = "0 0 0",
      .doc = "where the character's feet stand at the start" VEC_DOC},
     {.name = "heading", .type = AB_XS_NUMBER, .def = "0", .lo = -1e6, .hi = 1e6, .unit = "deg",
-     .doc = "initial heading about the up axis; 0 faces +Z (Y up) or +Y (Z up)"},
+     .doc = "initial heading about the up axis; 0 faces +Z (Y up) or -Y (Z up)"},
     {.name = NULL},
 };
 static const ab_xs_attr none_attrs[] = {{.name = NULL}};
@@ -535,6 +537,7 @@ static bool read_root(reader *r)
     }
     s->character = "";
     s->character_scale = 1;
+    s->character_up = 1;
 
     /* Count first so the arrays are allocated once. */
     int nobj = 0, nsteps = 0, ncharacter = 0;
@@ -573,6 +576,8 @@ static bool read_root(reader *r)
             if (!s->character || (mdl->text && !s->model))
                 return nomem(r);
             s->character_scale = num_or(spec, cv, "scale", 1);
+            const ab_xs_value *cup = get(spec, cv, "up");
+            s->character_up = cup->text && cup->choice == 1 ? 2 : 1;
             ok &= parse_vec(r, get(spec, cv, "position"), &s->start);
             s->start_heading = num_or(spec, cv, "heading", 0) * AB_DEG2RAD;
             if (e->nchildren > 0)

@@ -190,6 +190,13 @@ void ab_jsonw_null(ab_jsonw *w)
 
 void ab_jsonw_newline(ab_jsonw *w) { putc_(w, '\n'); }
 
+void ab_jsonw_record_end(ab_jsonw *w)
+{
+    putc_(w, '\n');
+    if (w->depth == 0)
+        w->first[0] = true;
+}
+
 bool ab_jsonw_end(ab_jsonw *w, ab_err *err)
 {
     if (!w->failed && w->depth != 0) {

@@ -51,6 +51,9 @@ void ab_jsonw_bool(ab_jsonw *w, bool v);
 void ab_jsonw_null(ab_jsonw *w);
 /* A line break (whitespace only). */
 void ab_jsonw_newline(ab_jsonw *w);
+/* Ends a JSON Lines record: a line break after a complete top-level value,
+ * so the next value starts a document of its own (no comma). */
+void ab_jsonw_record_end(ab_jsonw *w);
 /* Flushes the rest, checks that every object and array was closed, frees
  * the buffer. False (with err) after any failure. */
 bool ab_jsonw_end(ab_jsonw *w, ab_err *err);

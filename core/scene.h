@@ -88,6 +88,7 @@ typedef struct ab_scene {
     const char *character;       /* config directory, resolved; "" = embedded default */
     const char *model;           /* optional rigged model for the character */
     double character_scale;      /* scene units per character unit. Default: 1 */
+    int character_up;            /* the character's own up axis: 1 = Y, 2 = Z. Default: 1 */
     ab_v3 start;                 /* where the character stands at t = 0 */
     double start_heading;        /* radians about the up axis */
     ab_scene_object *objects;

@@ -28,5 +28,9 @@
 
 	<Features>
 		<Locomotion walk_speed="1.2" run_speed="4.0" step_time="0.55" step_time_run="0.3"/>
+		<!-- A 0.6 m drop lands at about 3.4 m/s: a crouch of about 0.6. -->
+		<Landing scale="0.17"/>
+		<!-- A short skirt: slim bodies that clear the legs. -->
+		<Skirt radius="0.03" half_height="0.1"/>
 	</Features>
 </Scene>

@@ -1,0 +1,127 @@
+/* The bake: a character walks a scripted path through a collision scene,
+ * simulated with Bullet on a fixed step, and every frame's procedural pose
+ * (walk/run blend, landing crouch, ducking, touching walls, planted feet,
+ * physics-driven dynamic bones, all IK through FABRIK) goes to a sink.
+ *
+ * Spaces. The character has its own axes and units (those of its poses):
+ * `up` says which axis is up, and it faces +Z when Y is up or -Y when Z is
+ * up (as Blender exports). The scene has its own; C = (rotation A from the
+ * character's up axis to the scene's, uniform scale scene->character_scale)
+ * maps character space into scene space. Output poses are local poses of
+ * the character's rest skeleton in character space, the root joint carrying
+ * the walk's path and heading: FK of an output pose with C above the root
+ * gives scene positions (ab_bake_scene_root). Every length in a report is
+ * in scene units.
+ *
+ * Stages, each its own module: the walker (script + character controller,
+ * core/walker.h), the gait (base pose: timeline, walk/run cycle, landing
+ * crouch, core/gait.h), reach (procedural IK targets: duck, touch, feet,
+ * core/reach.h), FABRIK (core/fabrik.h) and the skirt (dynamic bones,
+ * core/skirt.h). core/bake.c runs them in that order every frame.
+ *
+ * Determinism: physics runs single-threaded on the scene's fixed step, and
+ * the output samples it at the output rate; the same job gives the same
+ * frames bit for bit. Memory does not grow with the length of the script:
+ * frames go to the sink as they are made. */
+#ifndef AB_BAKE_H
+#define AB_BAKE_H
+
+#include "core/clip.h"
+#include "core/limits.h"
+#include "core/scene.h"
+#include "core/timeline.h"
+
+/* What the bake needs of a character, in core types (cmd/ fills it from a
+ * loaded character directory). */
+typedef struct ab_bake_character {
+    const ab_skel *skel;          /* rest skeleton; its root has position channels */
+    const ab_xform *rest;         /* local rest pose */
+    const char *const *alias;     /* per joint: alias, or NULL for a dynamic bone */
+    int up;                       /* 1 = Y up, 2 = Z up */
+    /* Standalone poses (skel->count local transforms); NULL = not available:
+     * walk[0]/run[0] have the right foot forward, [1] the left. */
+    const ab_xform *walk[2], *run[2];
+    const ab_xform *crouch_high, *crouch_low; /* landing: small and big falls */
+    const ab_action *stand;       /* the timeline's fallback (required) */
+    const ab_action *land;        /* played on landing; may be NULL */
+    const ab_action *jump;        /* played on take-off; may be NULL */
+    const ab_action *actions;     /* everything <Play> may name */
+    int nactions;
+    const ab_joint_limit *limits; /* NULL, or skel->count entries */
+} ab_bake_character;
+
+/* Aliases the bake looks up. */
+enum { AB_BAKE_LEFT = 0, AB_BAKE_RIGHT = 1 };
+
+/* One output frame and its report. */
+typedef struct ab_bake_frame {
+    long index;
+    double time;                /* seconds */
+    const ab_xform *local;      /* output pose (character space) */
+    const ab_xform *model;      /* scene-space model transforms of every joint */
+    /* Walker. */
+    ab_v3 position, velocity;   /* feet point, scene space */
+    double speed;               /* horizontal */
+    double heading;             /* radians */
+    bool grounded;
+    int script_step;            /* index of the running script step, -1 when done */
+    /* Gait. */
+    double run_factor;          /* walk/run blend */
+    double cycle_weight;        /* weight of the walk/run cycle over the timeline pose */
+    double crouch;              /* landing crouch weight */
+    double landing_factor;      /* of the last landing (0 until one) */
+    double fall_height;         /* of the last landing: highest point of the fall - landing */
+    /* Reach. */
+    double head_clearance;      /* ceiling above the head top, before ducking; -1 = none */
+    double duck;                /* how far the head is lowered */
+    double hips_drop;
+    struct {
+        double weight;          /* 0..1 */
+        bool contact;           /* a surface in reach on this side */
+        ab_v3 target;
+        double gap;             /* hand capsule to the touched surface; -1 without contact */
+        double ik_error;
+        int object;             /* index of the touched scene object, or -1 */
+    } hand[2];
+    struct {
+        bool planted;
+        ab_v3 target;
+        double ground;          /* ground height under the foot (up component) */
+        double height;          /* the ankle's height above the ground after IK */
+        double ik_error;
+    } foot[2];
+    int ik_iterations;
+    /* Skirt: joint angles about the joint frame's X, Y, Z (radians). */
+    int nskirt;
+    const int *skirt_joints;
+    const double (*skirt_angles)[3];
+    double skirt_leg_gap;       /* smallest gap between a skirt body and a leg; 1e9 none */
+    /* Deepest penetration of a body part into static geometry. */
+    double penetration;
+    const char *penetration_part;
+} ab_bake_frame;
+
+typedef bool (*ab_bake_sink)(void *user, const ab_bake_frame *frame, ab_err *err);
+
+typedef struct ab_bake_job {
+    const ab_scene *scene;
+    const ab_bake_character *ch;
+    ab_rate fps;               /* output rate. Default (0/0): the scene's step rate */
+    double max_seconds;        /* a script still running after this fails. Default: 3600 */
+    ab_bake_sink sink;         /* receives every frame in order */
+    void *user;
+} ab_bake_job;
+
+bool ab_bake_validate(const ab_bake_job *job, ab_err *err);
+/* How many frames the job produces (runs the walker alone: the script's
+ * timing does not depend on the procedural stages). */
+bool ab_bake_count_frames(const ab_bake_job *job, long *frames, ab_err *err);
+/* Runs the whole bake, calling the sink once per frame. */
+bool ab_bake_run(const ab_bake_job *job, ab_err *err);
+
+/* The transform C above the root (character space -> scene space). */
+ab_xform ab_bake_scene_root(const ab_scene *scene, const ab_bake_character *ch);
+/* Standing height of the character in scene units (FK of its stand pose). */
+double ab_bake_height(const ab_scene *scene, const ab_bake_character *ch);
+
+#endif

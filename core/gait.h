@@ -1,0 +1,66 @@
+/* The gait: the base pose of every frame before procedural corrections.
+ *
+ *   timeline pose   the character's actions (stand when idle, Play, jump,
+ *                   land), through the action timeline;
+ *   cycle pose      the walk/run cycle: two keys (right foot forward, left
+ *                   foot forward), each the walk pose blended toward the run
+ *                   pose by the run factor clamp((v - walk_speed) /
+ *                   (run_speed - walk_speed)), cosine-eased from one key to
+ *                   the other; the phase advances by one key per step time,
+ *                   which shortens from step_time to step_time_run with the
+ *                   run factor;
+ *   landing crouch  on touch-down at fall speed v, factor = v * landing_scale
+ *                   (at most 1); below landing_min nothing happens, else the
+ *                   crouch pose (crouch_high blended toward crouch_low by the
+ *                   factor) comes in over 0.06 s and eases out over
+ *                   0.25 + 0.35 factor seconds, and the land action plays.
+ * base = lerp(timeline, cycle, cycle weight), then lerp(base, crouch, crouch
+ * weight). The cycle weight follows the speed (full from 0.15 H/s), the run
+ * factor is smoothed; every weight moves smoothly (no pops). */
+#ifndef AB_GAIT_H
+#define AB_GAIT_H
+
+#include "core/bake.h"
+
+typedef struct ab_gait {
+    const ab_bake_character *ch;
+    const ab_bake_features *f;
+    int n;
+    double height;
+    ab_timeline tl;
+    double phase;          /* [0, 2): 0..1 right foot planted, 1..2 left */
+    double run_factor;     /* smoothed */
+    double cycle_weight;   /* smoothed */
+    double crouch;         /* current crouch weight */
+    double crouch_factor;  /* of the running crouch */
+    double crouch_t;       /* seconds since the landing; < 0 when none runs */
+    double landing_factor; /* of the last landing */
+    double fall_height;
+    ab_xform *key[2], *cycle, *crouch_pose, *tl_pose;
+} ab_gait;
+
+bool ab_gait_init(ab_gait *g, const ab_bake_character *ch, const ab_bake_features *f,
+                  double height, ab_arena *a, ab_err *err);
+void ab_gait_free(ab_gait *g);
+/* Starts an action by name (Play), or the jump / land actions. */
+bool ab_gait_play(ab_gait *g, const ab_action *act, ab_err *err);
+/* A touch-down at `impact_speed` after a fall of `fall_height`. */
+bool ab_gait_landed(ab_gait *g, double impact_speed, double fall_height, ab_err *err);
+/* Advances by dt at horizontal speed `speed` and writes the base pose. */
+void ab_gait_update(ab_gait *g, double speed, double dt, ab_xform *out);
+/* Which foot carries the weight: AB_BAKE_LEFT / AB_BAKE_RIGHT while the
+ * cycle leads (weight over one half), -1 for both (standing). */
+int ab_gait_stance(const ab_gait *g);
+/* Progress of the current step, 0..1 (the swing foot's progress). */
+double ab_gait_step_progress(const ab_gait *g);
+
+/* Exponential approach of x to target with time constant tau (tau <= 0:
+ * jump). Every procedural weight moves this way. */
+static inline double ab_smooth(double x, double target, double dt, double tau)
+{
+    if (!(tau > 0))
+        return target;
+    return x + (target - x) * (1.0 - exp(-dt / tau));
+}
+
+#endif

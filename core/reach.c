@@ -1,0 +1,493 @@
+#include "core/reach.h"
+
+#include <string.h>
+
+#include "core/gait.h"
+
+static int find_alias(const ab_bake_character *ch, const char *alias)
+{
+    for (int i = 0; i < ch->skel->count; i++)
+        if (ch->alias[i] && strcmp(ch->alias[i], alias) == 0)
+            return i;
+    return -1;
+}
+
+/* The joint's first child (an End Site or the next bone), or -1. */
+static int first_child(const ab_skel *s, int j)
+{
+    for (int i = j + 1; i < s->count; i++)
+        if (s->joints[i].parent == j)
+            return i;
+    return -1;
+}
+
+static double up_of(const ab_reach *r, ab_v3 p) { return ab_v3_dot(p, r->up); }
+
+/* A frame's rotation from two directions: `a` exactly, `b` as near as it
+ * can be perpendicular to a. Columns a, b', a x b'. */
+static void frame_of(ab_v3 a, ab_v3 b, double m[3][3])
+{
+    a = ab_v3_norm_or(a, ab_v3_make(1, 0, 0));
+    b = ab_v3_sub(b, ab_v3_scale(a, ab_v3_dot(a, b)));
+    b = ab_v3_norm_or(b, ab_v3_any_perp(a));
+    ab_v3 c = ab_v3_cross(a, b);
+    ab_v3 cols[3] = {a, b, c};
+    for (int k = 0; k < 3; k++) {
+        m[0][k] = cols[k].x;
+        m[1][k] = cols[k].y;
+        m[2][k] = cols[k].z;
+    }
+}
+
+/* The rotation taking local directions (la, lb) onto (wa, wb). */
+static ab_quat align(ab_v3 la, ab_v3 lb, ab_v3 wa, ab_v3 wb)
+{
+    double fl[3][3], fw[3][3], m[3][3];
+    frame_of(la, lb, fl);
+    frame_of(wa, wb, fw);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            m[i][j] = fw[i][0] * fl[j][0] + fw[i][1] * fl[j][1] + fw[i][2] * fl[j][2];
+    return ab_quat_from_mat3((const double(*)[3])m);
+}
+
+static int add_effector(ab_reach *r, int slot, int joint, int chain)
+{
+    r->eff_slot[slot] = -1;
+    if (joint < 0)
+        return -1;
+    ab_fabrik_effector *e = &r->eff[r->neff];
+    memset(e, 0, sizeof *e);
+    e->joint = joint;
+    e->weight = 1;
+    e->chain = chain;
+    e->orient = ab_quat_identity();
+    r->eff_slot[slot] = r->neff;
+    return r->neff++;
+}
+
+bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_features *f,
+                   const ab_xform *scene_root, double height, ab_v3 up, ab_arena *a, ab_err *err)
+{
+    memset(r, 0, sizeof *r);
+    const ab_skel *s = ch->skel;
+    r->ch = ch;
+    r->f = f;
+    r->n = s->count;
+    r->height = height;
+    r->up = up;
+    r->root = 0;
+    r->head = find_alias(ch, "HEAD");
+    r->head_top = r->head >= 0 ? first_child(s, r->head) : -1;
+    static const char *const hands[2] = {"L_HAND", "R_HAND"}, *const elbows[2] = {"L_L_ARM", "R_L_ARM"},
+                             *const shoulders[2] = {"L_U_ARM", "R_U_ARM"},
+                             *const feet[2] = {"L_FOOT", "R_FOOT"}, *const knees[2] = {"L_L_LEG", "R_L_LEG"},
+                             *const thighs[2] = {"L_U_LEG", "R_U_LEG"};
+    for (int k = 0; k < 2; k++) {
+        r->hand[k] = find_alias(ch, hands[k]);
+        r->hand_tip[k] = r->hand[k] >= 0 ? first_child(s, r->hand[k]) : -1;
+        r->elbow[k] = find_alias(ch, elbows[k]);
+        r->shoulder[k] = find_alias(ch, shoulders[k]);
+        r->foot[k] = find_alias(ch, feet[k]);
+        r->foot_tip[k] = r->foot[k] >= 0 ? first_child(s, r->foot[k]) : -1;
+        r->knee[k] = find_alias(ch, knees[k]);
+        r->thigh[k] = find_alias(ch, thighs[k]);
+    }
+    r->model = ab_arena_array(a, (size_t)r->n, sizeof(ab_xform));
+    r->solved = ab_arena_array(a, (size_t)r->n, sizeof(ab_xform));
+    if (!r->model || !r->solved)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the IK stage");
+
+    /* Limb lengths and hand frames from the rest pose, in scene space. */
+    ab_pose_to_model(s, ch->rest, scene_root, r->model);
+    bool arms = true, legs = true;
+    for (int k = 0; k < 2; k++) {
+        arms &= r->hand[k] >= 0 && r->elbow[k] >= 0 && r->shoulder[k] >= 0 &&
+                s->joints[r->hand[k]].parent == r->elbow[k] &&
+                s->joints[r->elbow[k]].parent == r->shoulder[k];
+        legs &= r->foot[k] >= 0 && r->knee[k] >= 0 && r->thigh[k] >= 0 &&
+                s->joints[r->foot[k]].parent == r->knee[k] &&
+                s->joints[r->knee[k]].parent == r->thigh[k];
+        if (arms)
+            r->arm_len[k] = ab_v3_dist(r->model[r->shoulder[k]].t, r->model[r->elbow[k]].t) +
+                            ab_v3_dist(r->model[r->elbow[k]].t, r->model[r->hand[k]].t);
+        if (legs)
+            r->leg_len[k] = ab_v3_dist(r->model[r->thigh[k]].t, r->model[r->knee[k]].t) +
+                            ab_v3_dist(r->model[r->knee[k]].t, r->model[r->foot[k]].t);
+        if (arms) {
+            /* Palm: down in the rest pose (a T-pose), across the bone. */
+            int h = r->hand[k];
+            ab_v3 tip = r->hand_tip[k] >= 0 ? r->model[r->hand_tip[k]].t
+                                           : ab_v3_add(r->model[h].t,
+                                                       ab_v3_sub(r->model[h].t, r->model[r->elbow[k]].t));
+            ab_quat inv = ab_quat_conj(r->model[h].r);
+            r->hand_bone[k] = ab_quat_rotate(inv, ab_v3_sub(tip, r->model[h].t));
+            r->hand_palm[k] = ab_quat_rotate(inv, ab_v3_scale(up, -1));
+        }
+    }
+    r->hand_radius = 0.015 * height;
+    /* The rest pose faces the character's forward (+Z, or -Y when Z is up),
+     * carried into the scene by C. */
+    r->rest_forward = ab_quat_rotate(scene_root->r, ch->up == 2 ? ab_v3_make(0, -1, 0)
+                                                                : ab_v3_make(0, 0, 1));
+    for (int k = 0; k < 2; k++)
+        r->rest_foot_rot[k] = r->foot[k] >= 0 ? r->model[r->foot[k]].r : ab_quat_identity();
+    r->duck_on = f->duck && r->head >= 0 && r->head_top >= 0;
+    r->touch_on = f->touch && arms;
+    r->feet_on = f->feet && legs;
+    if (f->duck && !r->duck_on)
+        ab_warn(err, NULL, 0, 0, "ducking is off: the character has no HEAD alias with a child");
+    if (f->touch && !r->touch_on)
+        ab_warn(err, NULL, 0, 0,
+                "touching walls is off: the character lacks L_/R_ U_ARM, L_ARM and HAND aliases "
+                "on a shoulder-elbow-hand chain");
+    if (f->feet && !r->feet_on)
+        ab_warn(err, NULL, 0, 0,
+                "feet planting is off: the character lacks L_/R_ U_LEG, L_LEG and FOOT aliases "
+                "on a hip-knee-ankle chain");
+
+    /* One job for every frame: the structure never changes. */
+    if (r->feet_on) {
+        add_effector(r, AB_REACH_FOOT_L, r->foot[0], 2);
+        add_effector(r, AB_REACH_FOOT_R, r->foot[1], 2);
+    } else {
+        r->eff_slot[AB_REACH_FOOT_L] = r->eff_slot[AB_REACH_FOOT_R] = -1;
+    }
+    if (r->touch_on) {
+        add_effector(r, AB_REACH_HAND_L, r->hand[0], 2);
+        add_effector(r, AB_REACH_HAND_R, r->hand[1], 2);
+    } else {
+        r->eff_slot[AB_REACH_HAND_L] = r->eff_slot[AB_REACH_HAND_R] = -1;
+    }
+    if (r->duck_on)
+        add_effector(r, AB_REACH_HEAD, r->head, 3);
+    else
+        r->eff_slot[AB_REACH_HEAD] = -1;
+    for (int k = 0; k < 2; k++) {
+        if (r->feet_on)
+            r->poles[r->npoles++] = (ab_fabrik_pole){r->knee[k], ab_v3_make(0, 0, 0)};
+        if (r->touch_on)
+            r->poles[r->npoles++] = (ab_fabrik_pole){r->elbow[k], ab_v3_make(0, 0, 0)};
+    }
+    if (r->neff == 0)
+        return true;
+    /* Targets at the rest positions, poles in front: valid values for the plan. */
+    for (int e = 0; e < r->neff; e++)
+        r->eff[e].target = r->model[r->eff[e].joint].t;
+    for (int p = 0; p < r->npoles; p++)
+        r->poles[p].target = ab_v3_add(r->model[r->poles[p].joint].t, ab_v3_scale(up, 0.01 * height));
+    ab_fabrik_job job;
+    memset(&job, 0, sizeof job);
+    job.skel = s;
+    job.pose = ch->rest;
+    job.root = scene_root;
+    job.effectors = r->eff;
+    job.neffectors = r->neff;
+    job.limits = ch->limits;
+    job.nlimits = ch->limits ? s->count : 0;
+    job.poles = r->poles;
+    job.npoles = r->npoles;
+    job.out_pose = r->solved;
+    job.out_count = r->n;
+    if (!ab_fabrik_plan_build(&job, a, &r->plan, err))
+        return ab_err_context(err, "setting up the IK of the bake");
+    return true;
+}
+
+/* Ceiling above point p within the duck ray: its up coordinate, or +inf. */
+static bool ceiling(const ab_reach *r, ab_phys_world *w, ab_v3 p, double *c, ab_err *err)
+{
+    ab_phys_hit hit;
+    *c = INFINITY;
+    if (!ab_phys_ray(w, p, ab_v3_add(p, ab_v3_scale(r->up, r->f->duck_ray)), 0, &hit, err))
+        return false;
+    if (hit.found)
+        *c = up_of(r, hit.point);
+    return true;
+}
+
+/* How far the head must come down now (0 when it clears everything). */
+static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v3 forward,
+                      double speed, double *now, double *ahead, double *clearance, ab_err *err)
+{
+    /* From just below the head (its parent joint, the neck): a ray that starts
+     * inside an obstacle would not see it. */
+    int below = r->ch->skel->joints[r->head].parent;
+    ab_v3 head = model[below >= 0 ? below : r->head].t;
+    double top = up_of(r, model[r->head_top].t);
+    double c;
+    *now = *ahead = 0;
+    *clearance = -1;
+    if (!ceiling(r, w, head, &c, err))
+        return false;
+    if (isfinite(c)) {
+        *clearance = c - top;
+        *now = fmax(0, top + r->f->duck_margin - c);
+    }
+    for (int k = 1; k <= 3; k++) {
+        double dist = speed * r->f->duck_lookahead * k / 3.0;
+        if (dist <= 1e-9)
+            break;
+        if (!ceiling(r, w, ab_v3_add(head, ab_v3_scale(forward, dist)), &c, err))
+            return false;
+        if (isfinite(c))
+            *ahead = fmax(*ahead, top + r->f->duck_margin - c);
+    }
+    *ahead = fmax(*ahead, *now);
+    return true;
+}
+
+/* The best wall contact for side k (0 left, 1 right) and the hand goal on
+ * it. False in *found when nothing is in reach. */
+static bool touch_goal(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v3 feet,
+                       ab_v3 forward, int k, bool *found, ab_v3 *goal, ab_quat *goal_rot,
+                       int *object, ab_err *err)
+{
+    enum { MAXC = 64 };
+    ab_phys_contact c[MAXC];
+    int count = 0;
+    *found = false;
+    ab_v3 centre = ab_v3_add(feet, ab_v3_scale(r->up, r->f->touch_height));
+    if (!ab_phys_sphere_query(w, centre, r->f->touch_radius, 0, c, MAXC, &count, err))
+        return false;
+    if (count > MAXC)
+        count = MAXC;
+    ab_v3 left = ab_v3_norm_or(ab_v3_cross(r->up, forward), ab_v3_make(1, 0, 0));
+    ab_v3 side = k == 0 ? left : ab_v3_scale(left, -1);
+    ab_v3 shoulder = model[r->shoulder[k]].t;
+    double reach = 0.95 * r->arm_len[k];
+    double best = INFINITY;
+    int pick = -1;
+    for (int i = 0; i < count; i++) {
+        if (ab_v3_dot(ab_v3_scale(c[i].normal, -1), side) <= r->f->touch_side_dot)
+            continue;
+        /* In reach when the surface's plane is: the hand goes to the part of
+         * it nearest the shoulder, not to the sphere's closest point. */
+        double d = fabs(ab_v3_dot(ab_v3_sub(shoulder, c[i].point), c[i].normal));
+        if (d < reach && d < best) {
+            best = d;
+            pick = i;
+        }
+    }
+    if (pick < 0)
+        return true;
+    ab_v3 n = c[pick].normal;
+    /* Aim a little ahead of and below the shoulder, then find the wall there. */
+    ab_v3 spot = ab_v3_add(shoulder, ab_v3_add(ab_v3_scale(forward, 0.3 * r->arm_len[k]),
+                                               ab_v3_scale(r->up, -0.15 * r->arm_len[k])));
+    ab_v3 on_plane = ab_v3_sub(spot, ab_v3_scale(n, ab_v3_dot(ab_v3_sub(spot, c[pick].point), n)));
+    ab_phys_hit hit;
+    ab_v3 from = ab_v3_add(on_plane, ab_v3_scale(n, 0.2 * r->height));
+    if (!ab_phys_ray(w, from, ab_v3_sub(on_plane, ab_v3_scale(n, 0.2 * r->height)), 0, &hit, err))
+        return false;
+    ab_v3 point = c[pick].point;
+    if (hit.found && hit.handle == c[pick].handle) {
+        point = hit.point;
+        n = hit.normal;
+    }
+    ab_v3 target = ab_v3_add(point, ab_v3_scale(n, r->hand_radius * 1.15));
+    if (ab_v3_dist(target, shoulder) >= reach)
+        return true;
+    /* Palm onto the wall, fingers along it, ahead and slightly up. */
+    ab_v3 along = ab_v3_sub(forward, ab_v3_scale(n, ab_v3_dot(forward, n)));
+    along = ab_v3_norm_or(ab_v3_add(along, ab_v3_scale(r->up, 0.4)), r->up);
+    ab_quat rot = align(r->hand_bone[k], r->hand_palm[k], along, ab_v3_scale(n, -1));
+    *goal = target;
+    *goal_rot = rot;
+    *object = c[pick].id;
+    *found = true;
+    return true;
+}
+
+bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
+                    ab_v3 forward, double speed, int stance, double progress, bool grounded,
+                    double dt, ab_bake_frame *rep, ab_err *err)
+{
+    const ab_skel *s = r->ch->skel;
+    const ab_bake_features *f = r->f;
+    double tau = f->smooth_time;
+    double to_char = 1.0 / scene_root->s.x; /* scene lengths -> character units */
+    ab_v3 up_char = ab_quat_rotate(ab_quat_conj(scene_root->r), r->up);
+    ab_pose_to_model(s, local, scene_root, r->model);
+    ab_v3 feet = rep->position;
+
+    /* 1. How low must the hips go: ducking and reaching the ground. */
+    double now = 0, ahead = 0, clearance = -1;
+    if (r->duck_on && !duck_need(r, world, r->model, forward, speed, &now, &ahead, &clearance, err))
+        return false;
+    double attack = tau * 0.5, release = tau * 2.0;
+    r->duck = ab_smooth(r->duck, ahead, dt, ahead > r->duck ? attack : release);
+    r->duck = fmax(r->duck, now);
+    rep->head_clearance = clearance;
+    rep->duck = r->duck;
+
+    double ground[2] = {0, 0};
+    ab_v3 gnormal[2] = {r->up, r->up};
+    bool has_ground[2] = {false, false};
+    double need_drop = 0;
+    r->feet_weight = ab_smooth(r->feet_weight, grounded ? 1.0 : 0.0, dt, tau);
+    for (int k = 0; k < 2 && r->feet_on; k++) {
+        ab_v3 ankle = r->model[r->foot[k]].t;
+        ab_v3 from = ab_v3_add(ankle, ab_v3_scale(r->up, f->foot_ray_up));
+        ab_phys_hit hit;
+        if (!ab_phys_ray(world, from, ab_v3_sub(from, ab_v3_scale(r->up, f->foot_ray_down)), 0, &hit,
+                         err))
+            return false;
+        /* Ground far below the feet (past a ledge) is not for standing on. */
+        if (!hit.found || up_of(r, hit.point) < up_of(r, feet) - 0.1 * r->height)
+            continue;
+        has_ground[k] = true;
+        ground[k] = up_of(r, hit.point);
+        gnormal[k] = hit.normal;
+        bool planted = stance < 0 || stance == k;
+        if (planted) {
+            /* Hips high enough that the straight leg cannot reach: lower them. */
+            ab_v3 want = ab_v3_add(ankle, ab_v3_scale(r->up, ground[k] + f->foot_offset - up_of(r, ankle)));
+            double d = ab_v3_dist(want, r->model[r->thigh[k]].t);
+            double excess = d - 0.995 * r->leg_len[k];
+            if (excess > need_drop)
+                need_drop = excess;
+        }
+    }
+    need_drop = fmin(need_drop, 0.2 * r->height) * r->feet_weight;
+    r->feet_drop = fmax(ab_smooth(r->feet_drop, need_drop, dt, tau), need_drop);
+    double drop = 0.5 * r->duck + r->feet_drop;
+    rep->hips_drop = drop;
+    if (drop > 0) {
+        local[r->root].t = ab_v3_sub(local[r->root].t, ab_v3_scale(up_char, drop * to_char));
+        ab_pose_to_model(s, local, scene_root, r->model);
+    }
+    if (r->neff == 0)
+        return true;
+
+    /* 2. Targets. Unused effectors aim where the pose has them (no work). */
+    ab_v3 left = ab_v3_norm_or(ab_v3_cross(r->up, forward), ab_v3_make(1, 0, 0));
+    ab_quat heading = ab_quat_from_to(r->rest_forward, forward);
+    for (int e = 0; e < r->neff; e++) {
+        r->eff[e].target = r->model[r->eff[e].joint].t;
+        r->eff[e].has_orient = 0;
+    }
+    for (int k = 0; k < 2 && r->feet_on; k++) {
+        ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
+        ab_v3 ankle = r->model[r->foot[k]].t;
+        rep->foot[k].planted = false;
+        rep->foot[k].ground = has_ground[k] ? ground[k] : NAN;
+        if (has_ground[k]) {
+            bool planted = stance < 0 || stance == k;
+            double h = up_of(r, ankle) - ground[k];
+            ab_quat orient = r->model[r->foot[k]].r;
+            double dh;
+            if (planted) {
+                /* Flat on the ground: the rest pose's foot, turned with the
+                 * body's heading and tilted onto the slope. */
+                ab_quat flat = ab_quat_mul(heading, r->rest_foot_rot[k]);
+                ab_quat tilt = ab_quat_from_to(r->up, gnormal[k]);
+                orient = ab_quat_slerp(orient, ab_quat_mul(tilt, flat), r->feet_weight);
+                dh = f->foot_offset - h;
+            } else {
+                /* The swinging foot: its animated height, but clear of the
+                 * ground at the ankle and at the toes. */
+                double lift = f->foot_offset + 0.2 * f->foot_swing_lift * sin(AB_PI * progress);
+                dh = fmax(0, lift - h);
+                if (r->foot_tip[k] >= 0) {
+                    double toe = up_of(r, r->model[r->foot_tip[k]].t) - ground[k];
+                    dh = fmax(dh, 0.005 * r->height - toe);
+                }
+            }
+            e->target = ab_v3_add(ankle, ab_v3_scale(r->up, dh * r->feet_weight));
+            e->has_orient = 1;
+            e->orient = orient;
+            rep->foot[k].planted = planted && r->feet_weight > 0.5;
+        }
+        rep->foot[k].target = e->target;
+    }
+    for (int k = 0; k < 2 && r->touch_on; k++) {
+        bool found = false;
+        ab_v3 goal;
+        ab_quat goal_rot;
+        int object = -1;
+        if (!touch_goal(r, world, r->model, feet, forward, k, &found, &goal, &goal_rot, &object, err))
+            return false;
+        if (found) {
+            r->hand_goal[k] = goal;
+            r->hand_goal_rot[k] = goal_rot;
+            r->hand_has_goal[k] = true;
+        }
+        double bt = f->touch_blend_time / 3.0;
+        r->hand_w[k] = ab_smooth(r->hand_w[k], found ? 1.0 : 0.0, dt, bt);
+        if (r->hand_w[k] < 1e-4 && !found) {
+            r->hand_w[k] = 0;
+            r->hand_has_goal[k] = false;
+        }
+        rep->hand[k].weight = r->hand_w[k];
+        rep->hand[k].contact = found;
+        rep->hand[k].object = found ? object : -1;
+        rep->hand[k].gap = -1;
+        rep->hand[k].target = r->model[r->hand[k]].t;
+        if (r->hand_has_goal[k] && r->hand_w[k] > 0) {
+            ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_HAND_L + k]];
+            e->target = ab_v3_lerp(r->model[r->hand[k]].t, r->hand_goal[k], r->hand_w[k]);
+            e->has_orient = 1;
+            e->orient = ab_quat_slerp(r->model[r->hand[k]].r, r->hand_goal_rot[k], r->hand_w[k]);
+            rep->hand[k].target = e->target;
+        }
+    }
+    if (r->duck_on) {
+        ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_HEAD]];
+        double lower = 0.5 * r->duck; /* the hips took the other half */
+        if (lower > 0) {
+            e->target = ab_v3_add(r->model[r->head].t,
+                                  ab_v3_add(ab_v3_scale(r->up, -lower), ab_v3_scale(forward, 0.5 * lower)));
+            e->has_orient = 1;
+            e->orient = r->model[r->head].r;
+        }
+    }
+    /* Knees bend forward, elbows down and back. */
+    int p = 0;
+    for (int k = 0; k < 2; k++) {
+        if (r->feet_on)
+            r->poles[p++].target = ab_v3_add(r->model[r->knee[k]].t, ab_v3_scale(forward, r->height));
+        if (r->touch_on)
+            r->poles[p++].target = ab_v3_add(
+                r->model[r->elbow[k]].t,
+                ab_v3_add(ab_v3_scale(r->up, -0.5 * r->height),
+                          ab_v3_add(ab_v3_scale(forward, -0.3 * r->height),
+                                    ab_v3_scale(left, (k == 0 ? 0.2 : -0.2) * r->height))));
+    }
+
+    /* 3. Solve. */
+    ab_fabrik_stats stats;
+    ab_fabrik_job job;
+    memset(&job, 0, sizeof job);
+    job.skel = s;
+    job.pose = local;
+    job.root = scene_root;
+    job.effectors = r->eff;
+    job.neffectors = r->neff;
+    job.limits = r->ch->limits;
+    job.nlimits = r->ch->limits ? s->count : 0;
+    job.poles = r->poles;
+    job.npoles = r->npoles;
+    job.iterations = f->ik_iterations;
+    job.tolerance = (f->ik_tolerance > 0 ? f->ik_tolerance : AB_FABRIK_DEFAULT_TOLERANCE) *
+                    scene_root->s.x;
+    job.out_pose = local;
+    job.out_count = r->n;
+    job.out_error = r->err_out;
+    job.out_reached = r->reached;
+    job.out_neffectors = AB_REACH_EFFECTORS;
+    job.out_stats = &stats;
+    if (!ab_fabrik_run(&job, r->plan, err))
+        return ab_err_context(err, "solving the frame's IK");
+    rep->ik_iterations = stats.iterations;
+    ab_pose_to_model(s, local, scene_root, r->model);
+    for (int k = 0; k < 2; k++) {
+        if (r->feet_on) {
+            rep->foot[k].ik_error = r->err_out[r->eff_slot[AB_REACH_FOOT_L + k]];
+            rep->foot[k].height = has_ground[k] ? up_of(r, r->model[r->foot[k]].t) - ground[k] : NAN;
+        }
+        if (r->touch_on)
+            rep->hand[k].ik_error = r->err_out[r->eff_slot[AB_REACH_HAND_L + k]];
+    }
+    return true;
+}

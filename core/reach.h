@@ -1,0 +1,93 @@
+/* Reach: the procedural IK targets of a frame, and the FABRIK solve.
+ *
+ * Ducking. A ray goes up from the head joint (duck_ray long), and more from
+ * points ahead on the path (at 1/3, 2/3 and all of duck_lookahead seconds
+ * of travel), so the duck starts before the obstacle. Where a ceiling lies
+ * less than duck_margin above the top of the head, the head must come down
+ * by the difference: the hips drop by half of it and the head effector is
+ * lowered by the other half (and leans forward by a quarter), its model
+ * rotation kept so the skull stays upright. The amount eases in and out,
+ * but never falls below what the ceiling over the head needs right now.
+ *
+ * Touching walls. A sphere (touch_radius, centred touch_height above the
+ * feet) collects static surfaces. Per side, a contact counts when the
+ * direction from the character to it, against its normal, points that way
+ * (dot with the side vector > touch_side_dot) and it is within 0.95 of the
+ * arm's length from that shoulder; the nearest one wins. The hand target is
+ * the wall point nearest to a spot a little ahead of and below the shoulder,
+ * refined by a ray, pushed out by the hand's capsule radius; the palm lies
+ * flat on the wall (the rest pose's palm, which faces down in a T-pose,
+ * turned onto the wall, fingers along the wall ahead). Only that side's hand
+ * reaches, never the other; its weight eases in and out over
+ * touch_blend_time, and a hand that loses its wall glides back from where
+ * it was.
+ *
+ * Feet. A ray per foot from foot_ray_up above the ankle, foot_ray_down
+ * long, finds the ground. The planted foot's ankle goes to the ground +
+ * foot_offset (its foot turned onto the ground's slope), the swinging foot
+ * keeps its animated height but at least foot_offset + a lift that peaks at
+ * mid-swing. When a planted foot cannot reach the ground with the hips where
+ * they are, the hips come down too. Feet let go while airborne.
+ *
+ * All of it is one FABRIK job built once (feet, hands and head effectors;
+ * knee and elbow poles); an effector whose target is where the pose already
+ * has it costs nothing. */
+#ifndef AB_REACH_H
+#define AB_REACH_H
+
+#include "core/bake.h"
+#include "core/fabrik.h"
+#include "core/physics.h"
+
+enum { AB_REACH_FOOT_L, AB_REACH_FOOT_R, AB_REACH_HAND_L, AB_REACH_HAND_R, AB_REACH_HEAD,
+       AB_REACH_EFFECTORS };
+
+typedef struct ab_reach {
+    const ab_bake_character *ch;
+    const ab_bake_features *f;
+    int n;
+    double height;
+    ab_v3 up;
+    /* Joints (-1 when the character lacks them). */
+    int root, head, head_top;
+    int hand[2], hand_tip[2], elbow[2], shoulder[2];
+    int foot[2], foot_tip[2], knee[2], thigh[2];
+    ab_v3 rest_forward;         /* the rest pose's facing direction, scene space */
+    ab_quat rest_foot_rot[2];   /* the feet's model rotations at rest (flat) */
+    double arm_len[2], leg_len[2];
+    bool duck_on, touch_on, feet_on;
+    /* Hand frames in the hand joint's local space at rest: bone and palm. */
+    ab_v3 hand_bone[2], hand_palm[2];
+    double hand_radius;
+    /* State. */
+    double duck, feet_drop, feet_weight;
+    double hand_w[2];
+    ab_v3 hand_goal[2];
+    ab_quat hand_goal_rot[2];
+    bool hand_has_goal[2];
+    /* The solver. */
+    ab_fabrik_effector eff[AB_REACH_EFFECTORS];
+    int eff_slot[AB_REACH_EFFECTORS]; /* index in eff[], -1 when not used */
+    int neff;
+    ab_fabrik_pole poles[4];
+    int npoles;
+    ab_fabrik_plan *plan;
+    double err_out[AB_REACH_EFFECTORS];
+    unsigned char reached[AB_REACH_EFFECTORS];
+    ab_xform *model, *solved;
+} ab_reach;
+
+/* Finds the joints by alias (HEAD, L_HAND, ... ) and turns off, with a
+ * warning, each feature whose joints the character lacks. */
+bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_features *f,
+                   const ab_xform *scene_root, double height, ab_v3 up, ab_arena *a, ab_err *err);
+
+/* One frame. local: the base pose with the root placed (in/out: the hips
+ * drop and the IK result are written back). forward: the facing direction
+ * and speed along it; stance/progress from the gait; grounded from the
+ * walker. Fills the reach part of the frame report. */
+bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
+                    ab_v3 forward, double speed, int stance, double progress, bool grounded,
+                    double dt, ab_bake_frame *report, ab_err *err);
+
+#endif

@@ -1,0 +1,171 @@
+#include "core/skirt.h"
+
+#include <string.h>
+
+static int first_child(const ab_skel *s, int j)
+{
+    for (int i = j + 1; i < s->count; i++)
+        if (s->joints[i].parent == j)
+            return i;
+    return -1;
+}
+
+static int find_alias(const ab_bake_character *ch, const char *alias)
+{
+    for (int i = 0; i < ch->skel->count; i++)
+        if (ch->alias[i] && strcmp(ch->alias[i], alias) == 0)
+            return i;
+    return -1;
+}
+
+/* A capsule lying along the bone from a joint to `tip` (model positions),
+ * in the joint's body frame. */
+static ab_phys_shape bone_capsule(ab_xform joint, ab_v3 tip, double radius)
+{
+    ab_v3 b = ab_quat_rotate(ab_quat_conj(joint.r), ab_v3_sub(tip, joint.t));
+    double len = ab_v3_len(b);
+    ab_phys_shape sh;
+    memset(&sh, 0, sizeof sh);
+    sh.type = AB_PHYS_SHAPE_CAPSULE;
+    sh.radius = radius;
+    sh.half_height = fmax(0.0, 0.5 * len - radius);
+    sh.offset = ab_v3_scale(b, 0.5);
+    sh.rotation = ab_quat_from_to(ab_v3_make(0, 1, 0), ab_v3_norm_or(b, ab_v3_make(0, 1, 0)));
+    return sh;
+}
+
+bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_features *f,
+                   ab_phys_world *w, const ab_xform *model, ab_v3 left, double height, ab_err *err)
+{
+    memset(k, 0, sizeof *k);
+    const ab_skel *s = ch->skel;
+    if (!f->skirt)
+        return true;
+    k->leg_radius = 0.025 * height;
+    static const char *const legs[4] = {"L_U_LEG", "L_L_LEG", "R_U_LEG", "R_L_LEG"};
+    for (int i = 0; i < 4; i++) {
+        int j = find_alias(ch, legs[i]);
+        int c = j >= 0 ? first_child(s, j) : -1;
+        if (c < 0)
+            continue;
+        ab_phys_kinematic_desc d;
+        memset(&d, 0, sizeof d);
+        d.shape = bone_capsule(model[j], model[c].t, k->leg_radius);
+        d.position = model[j].t;
+        d.rotation = model[j].r;
+        d.id = -2 - j;
+        if (!ab_phys_add_kinematic(w, &d, &k->leg_body[k->nlegs], err))
+            return ab_err_context(err, "adding the legs the skirt collides with");
+        k->leg_joint[k->nlegs] = j;
+        k->leg_child[k->nlegs++] = c;
+    }
+    for (int j = 0; j < s->count; j++) {
+        const ab_joint *jt = &s->joints[j];
+        int tip = first_child(s, j);
+        if (ch->alias[j] || jt->end_site || jt->parent < 0 || tip < 0)
+            continue;
+        if (k->n == AB_SKIRT_MAX)
+            return ab_err_set(err, AB_E_LIMIT, NULL, 0, 0,
+                              "more than %d dynamic bones (joints without an alias)", AB_SKIRT_MAX);
+        int i = k->n++;
+        k->joint[i] = j;
+        k->parent[i] = jt->parent;
+        /* One anchor per parent joint. */
+        k->anchor[i] = -1;
+        for (int q = 0; q < i; q++)
+            if (k->parent[q] == jt->parent)
+                k->anchor[i] = k->anchor[q];
+        if (k->anchor[i] < 0) {
+            ab_phys_kinematic_desc d;
+            memset(&d, 0, sizeof d);
+            d.shape.type = AB_PHYS_SHAPE_NONE;
+            d.position = model[jt->parent].t;
+            d.rotation = model[jt->parent].r;
+            d.id = -1000 - jt->parent;
+            if (!ab_phys_add_kinematic(w, &d, &k->anchor[i], err))
+                return ab_err_context(err, "anchoring the dynamic bones");
+        }
+        /* Joint frame: Z up the bone, X the character's left. */
+        ab_v3 bone = ab_v3_sub(model[tip].t, model[j].t);
+        double len = ab_v3_len(bone);
+        ab_v3 z = ab_v3_norm_or(ab_v3_scale(bone, -1), ab_v3_make(0, 1, 0));
+        ab_v3 x = ab_v3_sub(left, ab_v3_scale(z, ab_v3_dot(left, z)));
+        x = ab_v3_norm_or(x, ab_v3_any_perp(z));
+        ab_v3 y = ab_v3_cross(z, x);
+        double m[3][3] = {{x.x, y.x, z.x}, {x.y, y.y, z.y}, {x.z, y.z, z.z}};
+        ab_quat rf = ab_quat_from_mat3((const double(*)[3])m);
+        k->offset[i] = ab_quat_mul(ab_quat_conj(model[j].r), rf);
+        ab_phys_dynamic_desc d;
+        memset(&d, 0, sizeof d);
+        d.parent = k->anchor[i];
+        d.shape.type = AB_PHYS_SHAPE_CAPSULE;
+        d.shape.radius = f->skirt_radius;
+        d.shape.half_height = f->skirt_half_height;
+        d.shape.offset = ab_v3_make(0, 0, -0.5 * len);
+        d.shape.rotation = ab_quat_axis_angle(ab_v3_make(1, 0, 0), AB_PI / 2);
+        d.mass = f->skirt_mass;
+        d.position = model[j].t;
+        d.rotation = rf;
+        d.joint.set = true;
+        d.joint.lower[0] = f->skirt_x_min;
+        d.joint.upper[0] = f->skirt_x_max;
+        d.joint.lower[1] = f->skirt_y_min;
+        d.joint.upper[1] = f->skirt_y_max;
+        d.joint.stiffness[0] = d.joint.stiffness[1] = f->skirt_stiffness;
+        d.joint.damping[0] = d.joint.damping[1] = f->skirt_damping;
+        d.material.set = true;
+        d.material.friction = 0.8;
+        d.material.restitution = 0.2;
+        d.id = -1 - j;
+        if (!ab_phys_add_dynamic(w, &d, &k->body[i], err)) {
+            ab_err_context(err, "adding dynamic bone '%s'", jt->name);
+            return false;
+        }
+    }
+    return true;
+}
+
+bool ab_skirt_frame(ab_skirt *k, ab_phys_world *w, const ab_xform *model, int ticks,
+                    ab_xform *local, ab_err *err)
+{
+    if (k->n == 0)
+        return true;
+    bool (*place)(ab_phys_world *, int, ab_v3, ab_quat, ab_err *) =
+        k->started ? ab_phys_kinematic_move : ab_phys_kinematic_teleport;
+    for (int i = 0; i < k->n; i++) {
+        bool shared = false;
+        for (int q = 0; q < i; q++)
+            shared |= k->anchor[q] == k->anchor[i];
+        if (!shared && !place(w, k->anchor[i], model[k->parent[i]].t, model[k->parent[i]].r, err))
+            return false;
+    }
+    for (int i = 0; i < k->nlegs; i++)
+        if (!place(w, k->leg_body[i], model[k->leg_joint[i]].t, model[k->leg_joint[i]].r, err))
+            return false;
+    k->started = true;
+    for (int t = 0; t < ticks; t++)
+        if (!ab_phys_step(w, err))
+            return ab_err_context(err, "simulating the dynamic bones");
+    for (int i = 0; i < k->n; i++) {
+        ab_quat rb;
+        if (!ab_phys_body_transform(w, k->body[i], NULL, &rb, err) ||
+            !ab_phys_body_angles(w, k->body[i], k->angles[i], err))
+            return false;
+        ab_quat rj = ab_quat_mul(rb, ab_quat_conj(k->offset[i]));
+        local[k->joint[i]].r = ab_quat_norm(ab_quat_mul(ab_quat_conj(model[k->parent[i]].r), rj));
+    }
+    return true;
+}
+
+bool ab_skirt_leg_gap(ab_skirt *k, ab_phys_world *w, double *gap, ab_err *err)
+{
+    *gap = 1e9;
+    for (int i = 0; i < k->n; i++) {
+        double depth;
+        if (!ab_phys_body_penetration(w, k->body[i], AB_PHYS_KINEMATIC, &depth, NULL, err))
+            return false;
+        if (-depth < *gap)
+            *gap = -depth;
+    }
+    return true;
+}
