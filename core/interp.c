@@ -72,52 +72,106 @@ bool ab_ease_parse(const char *s, ab_ease_kind *out)
     return false;
 }
 
+/* Slerp in two steps: what depends on the endpoints only (done once per
+ * blend by the timeline), then what depends on t. ab_interp_slerp runs both,
+ * so every path gives the same bits. */
+static void rot_init(ab_interp_seg *s, ab_quat a, ab_quat b)
+{
+    double d = ab_quat_dot(a, b);
+    s->sign = 1.0;
+    if (d < 0.0) { /* q and -q are one rotation: take the shorter arc */
+        d = -d;
+        s->sign = -1.0;
+    }
+    s->d = d;
+    s->lerp = !(d < 1.0 - 1e-8);
+    if (s->lerp) {
+        /* Under 1.4e-4 rad apart: lerp differs from slerp by ~1e-12 and
+         * sin(theta) would be too small to divide by. */
+        s->theta = 0.0;
+        s->inv_sin = 0.0;
+    } else {
+        s->theta = acos(d);
+        s->inv_sin = 1.0 / sqrt(1.0 - d * d); /* 1 / sin(theta) */
+    }
+}
+
+static ab_quat rot_eval(const ab_interp_seg *s, ab_quat a, ab_quat b, double t)
+{
+    double wa, wb;
+    if (s->lerp) {
+        wa = 1.0 - t;
+        wb = t;
+    } else {
+        /* sin((1-t) theta) = sin(theta) cos(t theta) - cos(theta) sin(t theta) */
+        double st = sin(t * s->theta), ct = cos(t * s->theta);
+        wb = st * s->inv_sin;
+        wa = ct - s->d * wb;
+    }
+    wb *= s->sign;
+    return ab_quat_norm((ab_quat){wa * a.x + wb * b.x, wa * a.y + wb * b.y, wa * a.z + wb * b.z,
+                                  wa * a.w + wb * b.w});
+}
+
 ab_quat ab_interp_slerp(ab_quat a, ab_quat b, double t)
 {
     if (t == 0.0)
         return a;
     if (t == 1.0)
         return b;
-    double d = ab_quat_dot(a, b);
-    double sign = 1.0;
-    if (d < 0.0) { /* q and -q are one rotation: take the shorter arc */
-        d = -d;
-        sign = -1.0;
+    ab_interp_seg s;
+    rot_init(&s, a, b);
+    return rot_eval(&s, a, b, t);
+}
+
+static inline void xform_eval(const ab_interp_seg *s, const ab_xform *a, const ab_xform *b,
+                              double f, ab_xform *out)
+{
+    if (f == 0.0) {
+        *out = *a;
+        return;
     }
-    double wa, wb;
-    if (!(d < 1.0 - 1e-8)) {
-        /* Under 1.4e-4 rad apart: lerp differs from slerp by ~1e-12 and
-         * sin(theta) would be too small to divide by. */
-        wa = 1.0 - t;
-        wb = t;
-    } else {
-        double theta = acos(d);
-        double s = sqrt(1.0 - d * d); /* sin(theta) */
-        double st = sin(t * theta), ct = cos(t * theta);
-        /* sin((1-t) theta) = sin(theta) cos(t theta) - cos(theta) sin(t theta) */
-        wb = st / s;
-        wa = ct - d * wb;
+    if (f == 1.0) {
+        *out = *b;
+        return;
     }
-    wb *= sign;
-    return ab_quat_norm((ab_quat){wa * a.x + wb * b.x, wa * a.y + wb * b.y, wa * a.z + wb * b.z,
-                                  wa * a.w + wb * b.w});
+    ab_xform o;
+    o.t = ab_v3_lerp(a->t, b->t, f);
+    o.r = rot_eval(s, a->r, b->r, f);
+    o.s = ab_v3_lerp(a->s, b->s, f);
+    *out = o;
 }
 
 ab_xform ab_interp_xform(ab_xform a, ab_xform b, double f)
 {
-    if (f == 0.0)
-        return a;
-    if (f == 1.0)
-        return b;
     ab_xform o;
-    o.t = ab_v3_lerp(a.t, b.t, f);
-    o.r = ab_interp_slerp(a.r, b.r, f);
-    o.s = ab_v3_lerp(a.s, b.s, f);
+    ab_interp_seg s;
+    if (f != 0.0 && f != 1.0)
+        rot_init(&s, a.r, b.r);
+    xform_eval(&s, &a, &b, f, &o);
     return o;
 }
 
 void ab_interp_pose(int n, const ab_xform *a, const ab_xform *b, double f, ab_xform *out)
 {
+    bool ends = f == 0.0 || f == 1.0;
+    for (int i = 0; i < n; i++) {
+        ab_interp_seg s;
+        if (!ends)
+            rot_init(&s, a[i].r, b[i].r);
+        xform_eval(&s, &a[i], &b[i], f, &out[i]);
+    }
+}
+
+void ab_interp_prepare(int n, const ab_xform *a, const ab_xform *b, ab_interp_seg *seg)
+{
     for (int i = 0; i < n; i++)
-        out[i] = ab_interp_xform(a[i], b[i], f);
+        rot_init(&seg[i], a[i].r, b[i].r);
+}
+
+void ab_interp_prepared(int n, const ab_xform *a, const ab_xform *b, const ab_interp_seg *seg,
+                        double f, ab_xform *out)
+{
+    for (int i = 0; i < n; i++)
+        xform_eval(&seg[i], &a[i], &b[i], f, &out[i]);
 }

@@ -62,4 +62,20 @@ ab_xform ab_interp_xform(ab_xform a, ab_xform b, double f);
 /* n joints: out[i] = interp(a[i], b[i], f). out may alias a or b. */
 void ab_interp_pose(int n, const ab_xform *a, const ab_xform *b, double f, ab_xform *out);
 
+/* The same in two steps for a blend sampled many times (the timeline's):
+ * ab_interp_prepare does what depends on the endpoints only (one acos per
+ * joint), ab_interp_prepared the rest for each f. The results are the
+ * bits ab_interp_pose gives. seg holds n entries; a and b must not change
+ * between the two calls. */
+typedef struct ab_interp_seg {
+    double d;        /* |cos| of the angle between the rotations */
+    double theta;    /* that angle */
+    double inv_sin;  /* 1 / sin(theta) */
+    double sign;     /* -1 when b is on the other hemisphere */
+    int lerp;        /* too close for slerp: lerp, then normalise */
+} ab_interp_seg;
+void ab_interp_prepare(int n, const ab_xform *a, const ab_xform *b, ab_interp_seg *seg);
+void ab_interp_prepared(int n, const ab_xform *a, const ab_xform *b, const ab_interp_seg *seg,
+                        double f, ab_xform *out);
+
 #endif

@@ -36,9 +36,10 @@ bool ab_timeline_init(ab_timeline *tl, int njoints, const ab_action *fallback, a
         return false;
     tl->njoints = njoints;
     tl->fallback = fallback;
+    tl->seg = ab_mem_alloc(sizeof *tl->seg * (size_t)njoints);
     for (int i = 0; i < 2; i++) {
         tl->snap[i] = ab_mem_alloc(sizeof(ab_xform) * (size_t)njoints);
-        if (!tl->snap[i]) {
+        if (!tl->snap[i] || !tl->seg) {
             ab_timeline_free(tl);
             return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the timeline");
         }
@@ -68,6 +69,7 @@ void ab_timeline_free(ab_timeline *tl)
     ab_mem_free(tl->q);
     ab_mem_free(tl->snap[0]);
     ab_mem_free(tl->snap[1]);
+    ab_mem_free(tl->seg);
     memset(tl, 0, sizeof *tl);
 }
 
@@ -128,9 +130,32 @@ static bool holds(const ab_timeline *tl, const ab_tl_entry *e)
     return fb->nkeys == 1 || fallback_cycle(fb) < AB_TIMELINE_MIN_CYCLE;
 }
 
+/* Prepares the interpolation of the current blend once, for every sample
+ * until the next arrival or play. */
+static void prepare_blend(ab_timeline *tl)
+{
+    if (tl->count < 2)
+        return;
+    const ab_xform *from = entry(tl, 0)->pose, *to = entry(tl, 1)->pose;
+    if (tl->seg_ok && tl->seg_from == from && tl->seg_to == to)
+        return;
+    ab_interp_prepare(tl->njoints, from, to, tl->seg);
+    tl->seg_from = from;
+    tl->seg_to = to;
+    tl->seg_ok = true;
+}
+
+static void settle_queue(ab_timeline *tl);
+
 /* Pops every entry whose blend is complete; appends the fallback when the
  * queue runs out. */
 static void settle(ab_timeline *tl)
+{
+    settle_queue(tl);
+    prepare_blend(tl);
+}
+
+static void settle_queue(ab_timeline *tl)
 {
     for (;;) {
         if (tl->count == 0)
@@ -190,7 +215,12 @@ void ab_timeline_sample(const ab_timeline *tl, ab_xform *local)
             memcpy(local, from->pose, sizeof *local * (size_t)n);
         return;
     }
-    ab_interp_pose(n, from->pose, entry(tl, 1)->pose, blend_factor(tl, NULL), local);
+    const ab_xform *to = entry(tl, 1)->pose;
+    double f = blend_factor(tl, NULL);
+    if (tl->seg_ok && tl->seg_from == from->pose && tl->seg_to == to)
+        ab_interp_prepared(n, from->pose, to, tl->seg, f, local);
+    else
+        ab_interp_pose(n, from->pose, to, f, local);
 }
 
 void ab_timeline_status(const ab_timeline *tl, ab_tl_status *st)
@@ -253,6 +283,7 @@ bool ab_timeline_play(ab_timeline *tl, const ab_action *act, ab_err *err)
         tl->elapsed = 0.0;
     }
     tl->plays++;
+    tl->seg_ok = false; /* a snapshot buffer may have new contents */
     settle(tl);
     return true;
 }

@@ -81,6 +81,9 @@ typedef struct ab_timeline {
     double elapsed;          /* seconds since "from" was reached */
     ab_xform *snap[2];       /* snapshot buffers: the queue refers to at most one */
     int snap_next;
+    ab_interp_seg *seg;      /* the current blend, prepared (njoints) */
+    const ab_xform *seg_from, *seg_to;
+    bool seg_ok;
     long plays;              /* actions played so far */
 } ab_timeline;
 
