@@ -170,12 +170,13 @@ struct Object {
     ab_phys_kind kind = AB_PHYS_STATIC;
     int id = 0;
     int handle = -1;
-    std::unique_ptr<btCollisionShape> shape;
-    std::unique_ptr<btCollisionObject> obj; // a btRigidBody for bodies
+    // Declared so that each member dies before what it points into.
     // Meshes: the copied data behind the Bullet mesh interface.
     std::vector<btScalar> verts;
     std::vector<int> tris;
     std::unique_ptr<btTriangleIndexVertexArray> iface;
+    std::unique_ptr<btCollisionShape> shape;
+    std::unique_ptr<btCollisionObject> obj; // a btRigidBody for bodies
     // Bodies: shape frame in the body frame (the Bullet body sits at the
     // shape frame, so the centre of mass is the shape centre).
     btTransform local = btTransform::getIdentity();

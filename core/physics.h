@@ -26,7 +26,8 @@
  *   dynamic    simulated bodies (dynamic bones such as a skirt), each hung
  *              from a parent body by a 6-DoF spring joint.
  * Characters (ab_phys_character) are not objects: they are swept capsules
- * that collide with static objects only, and queries never see them.
+ * that collide with static objects only (bodies pass through them), and
+ * queries never see them.
  *
  * Collision filtering (Bullet groups and masks, fixed):
  *   static     touches dynamic bodies;
@@ -54,11 +55,12 @@ extern "C" {
 #endif
 
 /* Largest absolute coordinate, size or speed accepted (Bullet computes in
- * float: beyond this, steps of a unit are lost). */
+ * float, whose steps at 1e6 are already 0.06 units). */
 #define AB_PHYS_MAX_VALUE 1e6
 /* Smallest radius, half extent or character height accepted. */
 #define AB_PHYS_MIN_SIZE 1e-4
-/* Defaults (the reference system's values). */
+/* Defaults: step, gravity, friction and restitution are the reference
+ * system's values. */
 #define AB_PHYS_STEP_DEFAULT (1.0 / 60.0)
 #define AB_PHYS_GRAVITY_DEFAULT 9.8
 #define AB_PHYS_FRICTION_DEFAULT 0.8

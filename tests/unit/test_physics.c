@@ -360,6 +360,46 @@ static void test_jump(void **state)
     ab_phys_world_destroy(w);
 }
 
+/* The same controller in a Z-up world: walks, steps off a ledge, lands. */
+static void test_z_up(void **state)
+{
+    (void)state;
+    ab_err err = {0};
+    ab_phys_world_desc wd = {.up = 2};
+    ab_phys_world *w = NULL;
+    assert_true(ab_phys_world_create(&wd, &w, &err));
+    ab_phys_plane p = {.normal = {0, 0, 1}, .constant = 0, .id = 1};
+    assert_true(ab_phys_add_plane(w, &p, NULL, &err));
+    double h = 1.0;
+    add_box(w, ab_v3_make(-5, 0, h / 2), ab_v3_make(5, 5, h / 2), 2);
+    ab_phys_character *c = char_new(w, ab_v3_make(-2, 0, h));
+    ab_phys_character_state s, prev;
+    ab_phys_character_get(c, &s);
+    assert_true(s.grounded);
+    assert_near(s.ground_normal.z, 1, 1e-5);
+    double last_ground = h, impact = 0;
+    int landings = 0;
+    for (int i = 0; i < 240; i++) {
+        prev = s;
+        s = move(w, c, ab_v3_make(1.5, 0, 5.0 /* up part ignored */));
+        if (prev.grounded && !s.grounded)
+            last_ground = prev.position.z;
+        if (s.landed) {
+            landings++;
+            impact = s.impact_speed;
+        }
+        if (s.grounded && s.position.x < -0.5)
+            assert_near(s.position.z, h, 0.01);
+    }
+    assert_int_equal(landings, 1);
+    assert_true(s.grounded);
+    assert_near(s.position.z, 0, 0.01);
+    assert_near(s.position.y, 0, 1e-6);
+    assert_near(s.position.x, -2 + 1.5 * 4, 0.01);
+    assert_near(impact, sqrt(2 * G * last_ground), 0.01 * sqrt(2 * G * last_ground));
+    ab_phys_world_destroy(w);
+}
+
 static void test_ray(void **state)
 {
     (void)state;
@@ -1219,6 +1259,7 @@ int main(void)
         cmocka_unit_test(test_step_up),
         cmocka_unit_test(test_slope),
         cmocka_unit_test(test_jump),
+        cmocka_unit_test(test_z_up),
         cmocka_unit_test(test_ray),
         cmocka_unit_test(test_sphere_query),
         cmocka_unit_test(test_penetration),
