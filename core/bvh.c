@@ -6,9 +6,16 @@
  * diagnostic at a 1-based line:col. The frame data loop is the hot path: it
  * reads numbers with Clinger's fast path and falls back to strtod, so a value
  * is always exactly what strtod would give. */
+/* MAP_POPULATE is a Linux extension; it is only a hint here. */
+#define _DEFAULT_SOURCE 1
+
 #include "core/bvh.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -76,44 +83,24 @@ static inline numres parse_number(ab_arena *a, const char *p, const char *e, dou
         neg = *p == '-';
         p++;
     }
+    /* Every digit goes into m; more than 19 of them (leading zeros
+     * included) may wrap m, and such tokens go to strtod anyway. */
     uint64_t m = 0;
-    int nd = 0;       /* significant digits seen (leading zeros excluded) */
-    long exp10 = 0;
-    bool any = false;
-    while (p < e && is_digit((unsigned char)*p)) {
-        unsigned d = (unsigned)(*p - '0');
-        any = true;
-        if (nd < 19) {
-            if (m != 0 || d != 0) {
-                m = m * 10 + d;
-                nd++;
-            }
-        } else {
-            nd++;
-        }
-        p++;
-    }
+    const char *ds = p;
+    while (p < e && is_digit((unsigned char)*p))
+        m = m * 10 + (unsigned)(*p++ - '0');
+    size_t nint = (size_t)(p - ds), nfrac = 0;
     if (p < e && *p == '.') {
-        p++;
-        while (p < e && is_digit((unsigned char)*p)) {
-            unsigned d = (unsigned)(*p - '0');
-            any = true;
-            if (nd < 19) {
-                if (m != 0 || d != 0) {
-                    m = m * 10 + d;
-                    nd++;
-                }
-                exp10--;
-            } else {
-                nd++;
-            }
-            p++;
-        }
+        const char *fs = ++p;
+        while (p < e && is_digit((unsigned char)*p))
+            m = m * 10 + (unsigned)(*p++ - '0');
+        nfrac = (size_t)(p - fs);
     }
-    if (!any) {
+    if (nint + nfrac == 0) {
         *endp = p;
         return NUM_BAD;
     }
+    long exp10 = nfrac > 100000000 ? -100000000 : -(long)nfrac;
     if (p < e && (*p == 'e' || *p == 'E')) {
         p++;
         bool eneg = false;
@@ -136,13 +123,15 @@ static inline numres parse_number(ab_arena *a, const char *p, const char *e, dou
     *endp = p;
     if (p < e && !is_space((unsigned char)*p))
         return NUM_BAD;
+    if (nint + nfrac > 19)
+        return slow_number(a, s, p, out);
     if (m == 0) {
         /* Every digit was zero: strtod gives a signed zero whatever the
          * exponent says. */
         *out = neg ? -0.0 : 0.0;
         return NUM_OK;
     }
-    if (nd <= 19 && m <= ((uint64_t)1 << 53) && exp10 >= -22 && exp10 <= 22) {
+    if (m <= ((uint64_t)1 << 53) && exp10 >= -22 && exp10 <= 22) {
         /* Clinger: both operands are exact doubles, so one IEEE operation
          * gives the correctly rounded result, the same as strtod. */
         double v = (double)m;
@@ -942,9 +931,40 @@ bool ab_bvh_read(const char *bytes, size_t len, const char *path, ab_arena *a, a
 
 bool ab_bvh_read_file(const char *path, ab_arena *a, ab_clip *out, ab_err *err)
 {
+    memset(out, 0, sizeof *out);
+    /* A regular file is mapped rather than copied: no second copy of a
+     * large clip in memory, and (with MAP_POPULATE) no page fault per 4 KiB
+     * of it. Standard input, pipes and devices are read into memory. */
+    int fd = strcmp(path, "-") == 0 ? -1 : open(path, O_RDONLY);
+    struct stat st;
+    if (fd >= 0 && fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) {
+        if ((unsigned long long)st.st_size > AB_IO_MAX_FILE) {
+            close(fd);
+            return ab_err_set(err, AB_E_LIMIT, path, 0, 0,
+                              "file is %lld bytes, larger than the limit of %zu",
+                              (long long)st.st_size, AB_IO_MAX_FILE);
+        }
+        size_t len = (size_t)st.st_size;
+        if (len == 0) {
+            close(fd);
+            return ab_bvh_read("", 0, path, a, out, err);
+        }
+        int flags = MAP_PRIVATE;
+#ifdef MAP_POPULATE
+        flags |= MAP_POPULATE;
+#endif
+        void *m = mmap(NULL, len, PROT_READ, flags, fd, 0);
+        close(fd);
+        if (m != MAP_FAILED) {
+            bool ok = ab_bvh_read(m, len, path, a, out, err);
+            munmap(m, len);
+            return ok;
+        }
+    } else if (fd >= 0) {
+        close(fd);
+    }
     char *bytes;
     size_t len;
-    memset(out, 0, sizeof *out);
     if (!ab_file_read(path, AB_IO_MAX_FILE, &bytes, &len, err))
         return false;
     bool ok = ab_bvh_read(bytes, len, path, a, out, err);

@@ -40,6 +40,9 @@
  * warnings (extra frame lines) go to err's sink. */
 bool ab_bvh_read(const char *bytes, size_t len, const char *path, ab_arena *a, ab_clip *out,
                  ab_err *err);
+/* Reads `path` ("-" for standard input). A regular file is mapped into
+ * memory for the read (so it must not shrink meanwhile); anything else is
+ * read through ab_file_read. Diagnostics name `path`. */
 bool ab_bvh_read_file(const char *path, ab_arena *a, ab_clip *out, ab_err *err);
 
 /* Pass NULL for the defaults. */
