@@ -738,9 +738,24 @@ static bool load_model(loader *L, const char *path, int line, int col, const cha
             return missing_file(L, &e, cfg, line, col, "model");
         return ab_diag_forward(L->d, &e, cfg ? "reading the model named in bones.cfg" : NULL);
     }
+    /* Joint names and channels as BVH holds them; the OFFSETs are the bind
+     * pose's joint-to-joint vectors in model space, so that with identity
+     * rest rotations FK gives the bind pose's joint positions. */
     ab_skel bs;
     if (!ab_model_bvh_skel(m, 0, L->a, &bs, &e))
         return ab_diag_forward(L->d, &e, "making the model's rest skeleton");
+    size_t n = (size_t)m->skel.count;
+    ab_xform *local = ab_arena_array(L->a, n, sizeof *local);
+    ch->model_bind = ab_arena_array(L->a, n, sizeof *ch->model_bind);
+    if (!local || !ch->model_bind)
+        return nomem(L->d, cfg);
+    ab_pose_rest(&m->skel, local);
+    ab_pose_to_model(&m->skel, local, NULL, ch->model_bind);
+    for (size_t i = 0; i < n; i++) {
+        int p = bs.joints[i].parent;
+        bs.joints[i].offset =
+            p < 0 ? ch->model_bind[i].t : ab_v3_sub(ch->model_bind[i].t, ch->model_bind[p].t);
+    }
     ch->model = m;
     ch->model_path = path;
     return set_rest(L, &bs, path, "model");
@@ -888,38 +903,42 @@ static bool model_clip_action(loader *L, const ab_cfg_action *c, ab_char_action 
                              "the model has no clip '%s' (it has: %s)", c->clip,
                              used ? list : "none");
     }
-    ab_clip clip;
+    /* Each frame: the model's own FK, then every joint's model-space
+     * rotation relative to the bind pose (the rest skeleton's frame), so
+     * joint positions are the model's exactly. */
+    const ab_model *m = ch->model;
+    long nframes;
+    double ft;
     ab_err e;
     memset(&e, 0, sizeof e);
-    if (!ab_model_clip_to_clip(ch->model, idx, (ab_rate){0, 1}, 0, L->a, &clip, &e))
-        return ab_diag_forward(L->d, &e, "converting a model clip");
-    /* The clip's skeleton is the model's, like the rest skeleton: map by
-     * name all the same (translations of non-roots from the rest). */
-    int *map = ab_arena_array(L->a, (size_t)ch->rest.count, sizeof *map);
-    ab_xform *local = ab_arena_array(L->a, (size_t)clip.skel.count, sizeof *local);
-    size_t cells;
-    if (!map || !local || !ab_mul_size((size_t)clip.frames, (size_t)ch->rest.count, &cells))
+    if (!ab_model_clip_frames(m, idx, (ab_rate){0, 1}, &nframes, &ft, &e))
+        return ab_diag_forward(L->d, &e, "reading a model clip");
+    size_t n = (size_t)m->skel.count, cells;
+    ab_xform *local = ab_arena_array(L->a, n, sizeof *local);
+    ab_xform *glob = ab_arena_array(L->a, n, sizeof *glob);
+    ab_quat *delta = ab_arena_array(L->a, n, sizeof *delta);
+    if (!local || !glob || !delta || !ab_mul_size((size_t)nframes, n, &cells))
         return nomem(L->d, cfg);
     ab_xform *frames = ab_arena_array(L->a, cells, sizeof *frames);
     if (!frames)
         return nomem(L->d, cfg);
-    for (int j = 0; j < ch->rest.count; j++)
-        map[j] = ab_skel_find(&clip.skel, ch->rest.joints[j].name);
-    for (long f = 0; f < clip.frames; f++) {
-        ab_pose_from_channels(&clip.skel, ab_clip_frame(&clip, f), local);
-        ab_xform *out = frames + (size_t)f * (size_t)ch->rest.count;
-        for (int j = 0; j < ch->rest.count; j++) {
+    double seconds = ab_model_clip_seconds(&m->clips[idx]);
+    for (long f = 0; f < nframes; f++) {
+        double t = (double)f * ft;
+        ab_model_clip_sample(m, idx, t < seconds ? t : seconds, local, NULL);
+        ab_pose_to_model(&m->skel, local, NULL, glob);
+        ab_xform *out = frames + (size_t)f * n;
+        for (size_t j = 0; j < n; j++) {
+            int p = m->skel.joints[j].parent;
+            delta[j] = ab_quat_norm(ab_quat_mul(glob[j].r, ab_quat_conj(ch->model_bind[j].r)));
             out[j] = ch->rest_pose[j];
-            int p = map[j];
+            out[j].r = p < 0 ? delta[j] : ab_quat_norm(ab_quat_mul(ab_quat_conj(delta[p]), delta[j]));
             if (p < 0)
-                continue;
-            out[j].r = ab_quat_norm(local[p].r);
-            if (clip.skel.joints[p].parent < 0)
-                out[j].t = local[p].t;
+                out[j].t = glob[j].t;
         }
     }
     ca->model_clip = idx;
-    return clip_keys(L, ca, frames, clip.frames, clip.frame_time, c->clip);
+    return clip_keys(L, ca, frames, nframes, ft, c->clip);
 }
 
 static bool build_actions(loader *L)

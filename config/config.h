@@ -27,9 +27,14 @@
  *
  * The rest skeleton, in this order of precedence:
  *   1. a model (ab_char_opts.model, else model= on <Bones>): the model's
- *      skeleton as BVH holds it (ab_model_bvh_skel, model space: rest
- *      rotations identity, offsets the bind pose's joint-to-joint vectors),
- *      so its rest pose is the bind pose; model joints a pose lacks keep it;
+ *      joints (names and channels as ab_model_bvh_skel gives them) with
+ *      identity rest rotations and, as OFFSETs, the bind pose's
+ *      joint-to-joint vectors in model space, so its rest pose is the bind
+ *      pose; model joints a pose lacks keep it. A model clip (clip=) maps
+ *      each joint's model-space rotation relative to the bind pose, so its
+ *      joint positions are the model's own, up to the clip's translations
+ *      of non-root joints, which are not used (as for pose files; nor is
+ *      motion of nodes above the skeleton root);
  *   2. a BVH file: ab_char_opts.skeleton, else skeleton= on the root;
  *   3. the first pose file in document order.
  * Every pose maps onto it by joint name: a pose contributes each joint's
@@ -203,6 +208,7 @@ typedef struct ab_character {
     int default_action;         /* the stand fallback: default=, else the first action */
     const char *model_path;     /* NULL without a model */
     ab_model *model;            /* NULL without a model */
+    ab_xform *model_bind;       /* with a model: its joints' bind pose in model space */
 } ab_character;
 
 /* Loads a character folder; dir NULL loads the embedded default character

@@ -407,6 +407,68 @@ static void test_protagonist_with_model(void **state)
     ab_arena_free(&a);
 }
 
+static void test_model_clips(void **state)
+{
+    (void)state;
+    UNIT_SHARED_OR_SKIP(model, "thesis/models/protagonist.fbx");
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    ab_char_opts o = {0};
+    o.model = model;
+    if (!ab_character_load(root_path("testdata/config/model_clips"), &o, &a, &ch, &err))
+        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    const ab_char_action *kick = &ch.actions[ab_character_find_action(&ch, "kick")];
+    const ab_model *m = ch.model;
+    int idx = ab_model_clip_find(m, "skeleton|kick1");
+    assert_int_equal(kick->model_clip, idx);
+    /* 64 ticks at 60 ticks/s: 65 frames of 1/60 s. */
+    assert_int_equal(kick->act.nkeys, 65);
+    assert_near(kick->act.keys[0].time, 1.0 / 60.0, 1e-15);
+    assert_int_equal(kick->act.keys[3].ease.kind, AB_EASE_LINEAR);
+    /* Every frame puts the joints where the model's own FK does, up to the
+     * clip's own (1e-4 unit) translations of non-root joints, which are not
+     * used: bone lengths stay the bind pose's. */
+    int n = ch.rest.count;
+    ab_xform *local = ab_arena_array(&a, (size_t)n, sizeof *local);
+    ab_xform *mine = ab_arena_array(&a, (size_t)n, sizeof *mine);
+    ab_xform *theirs = ab_arena_array(&a, (size_t)n, sizeof *theirs);
+    double worst = 0;
+    for (int f = 0; f < kick->act.nkeys; f += 8) {
+        ab_pose_to_model(&ch.rest, kick->act.keys[f].pose, NULL, mine);
+        ab_model_clip_sample(m, idx, f / 60.0, local, NULL);
+        ab_pose_to_model(&m->skel, local, NULL, theirs);
+        for (int j = 0; j < n; j++) {
+            double d = ab_v3_dist(mine[j].t, theirs[j].t);
+            worst = d > worst ? d : worst;
+        }
+    }
+    assert_true(worst < 1e-3);
+    assert_true(worst > 0);
+    for (int j = 1; j < n; j++) {
+        int p = ch.rest.joints[j].parent;
+        ab_pose_to_model(&ch.rest, kick->act.keys[40].pose, NULL, mine);
+        assert_near(ab_v3_dist(mine[j].t, mine[p].t), ab_v3_len(ch.rest.joints[j].offset), 1e-9);
+    }
+    /* The rest pose is the bind pose. */
+    ab_pose_to_model(&ch.rest, ch.rest_pose, NULL, mine);
+    for (int j = 0; j < n; j++)
+        assert_true(ab_v3_dist(mine[j].t, ch.model_bind[j].t) < 1e-9);
+    ab_arena_free(&a);
+
+    /* An unknown clip names the clips there are. */
+    ab_arena_init(&a);
+    memset(&err, 0, sizeof err);
+    assert_false(ab_character_load(root_path("testdata/config/chars/unknown_clip"), &o, &a, &ch,
+                                   &err));
+    expect x = {"unknown_clip", AB_E_UNKNOWN, 3, 22};
+    check_diag("unknown_clip", &err, &x);
+    assert_non_null(strstr(err.msg, "skeleton|Push"));
+    ab_arena_free(&a);
+}
+
 static void test_embedded_default(void **state)
 {
     (void)state;
@@ -463,6 +525,7 @@ int main(void)
         cmocka_unit_test(test_errors_reported_as_found),
         cmocka_unit_test(test_protagonist),
         cmocka_unit_test(test_protagonist_with_model),
+        cmocka_unit_test(test_model_clips),
         cmocka_unit_test(test_embedded_default),
         cmocka_unit_test(test_allocation_failures),
     };
