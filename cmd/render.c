@@ -299,11 +299,18 @@ static int render(const options *op, ab_err *err)
     memset(prev, 0, 16 * sizeof(float));
     ab_draw draws[2] = {{gmesh, 0, false}, {fmesh, 0, true}};
     ab_camera_spec cam = op->cam;
-    if (cam.mode == AB_CAM_FIXED) {
-        ab_axes toworld = op->model ? AB_AXES_KEEP : op->up;
-        cam.eye = ab_axes_vec(toworld, cam.eye);
-        cam.target = ab_axes_vec(toworld, cam.target);
+    if (cam.mode == AB_CAM_FIXED && op->model) { /* the motion's space is the model's */
+        cam.eye = ab_xform_point(fig.world, cam.eye);
+        cam.target = ab_xform_point(fig.world, cam.target);
+    } else if (cam.mode == AB_CAM_FIXED) {
+        cam.eye = ab_axes_vec(op->up, cam.eye);
+        cam.target = ab_axes_vec(op->up, cam.target);
     }
+
+    /* The sun keeps its place relative to the figure's front. */
+    ab_lighting light = ab_lighting_default();
+    double face = atan2(fig.facing.x, fig.facing.z);
+    light.sun_dir = ab_quat_rotate(ab_quat_axis_angle(ab_v3_make(0, 1, 0), face), light.sun_dir);
 
     /* Output folders, once everything has been checked. */
     char path[1024];
@@ -320,7 +327,8 @@ static int render(const options *op, ab_err *err)
         ab_v3 root, proot;
         ab_figure_pose(&fig, f, mats, &root);
         ab_figure_pose(&fig, f > 0 ? f - 1 : 0, prev, &proot);
-        ab_camera_subject sub = {root, fig.clip_min, fig.clip_max, H, fig.ground, f, clip.frames};
+        ab_camera_subject sub = {root,       fig.clip_min, fig.clip_max, H,
+                                 fig.facing, fig.ground,   f,            clip.frames};
         ab_camera_subject psub = sub;
         psub.root = proot;
         psub.frame = f > 0 ? f - 1 : 0;
@@ -333,7 +341,7 @@ static int render(const options *op, ab_err *err)
         fr.ndraws = 2;
         ab_camera_view(&cam, &sub, op->width, op->height, &fr.view);
         ab_camera_view(&cam, &psub, op->width, op->height, &fr.prev_view);
-        fr.light = ab_lighting_default();
+        fr.light = light;
         fr.shadow_center = root;
         fr.shadow_radius = 1.2 * H;
         fr.scale = H;

@@ -184,7 +184,10 @@ void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int 
     /* Half-angle tangent of the narrower field of view. */
     double tv = tan(fov * AB_DEG2RAD * 0.5);
     double t = aspect < 1.0 ? tv * aspect : tv;
-    double az = 30.0 * AB_DEG2RAD, el = 12.0 * AB_DEG2RAD;
+    double face = 0.0;
+    if (fabs(s->facing.x) + fabs(s->facing.z) > 1e-9)
+        face = atan2(s->facing.x, s->facing.z);
+    double az = face + 30.0 * AB_DEG2RAD, el = 12.0 * AB_DEG2RAD;
     ab_v3 eye, target;
     double reach; /* how far the scene extends around the target */
     if (spec->mode == AB_CAM_FIXED) {
@@ -193,7 +196,7 @@ void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int 
         reach = ab_v3_dist(s->clip_min, s->clip_max) + H;
     } else if (spec->mode == AB_CAM_FOLLOW) {
         target = ab_v3_make(s->root.x, s->ground + 0.5 * H, s->root.z);
-        double d = 0.6 * H / t;
+        double d = 0.7 * H / t;
         eye = ab_v3_add(target, ab_v3_scale(ab_v3_make(sin(az) * cos(el), sin(el),
                                                         cos(az) * cos(el)), d));
         reach = 2.0 * H;
@@ -202,7 +205,7 @@ void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int 
         target = ab_v3_make(c.x, s->ground + 0.5 * H, c.z);
         double rx = 0.5 * (s->clip_max.x - s->clip_min.x), rz = 0.5 * (s->clip_max.z - s->clip_min.z);
         double r = sqrt(rx * rx + rz * rz);
-        double d = (0.6 * H + r) / t;
+        double d = (0.7 * H + r) / t;
         double a = az + (s->frames > 0 ? 2.0 * AB_PI * (double)s->frame / (double)s->frames : 0.0);
         eye = ab_v3_add(target,
                         ab_v3_scale(ab_v3_make(sin(a) * cos(el), sin(el), cos(a) * cos(el)), d));

@@ -7,10 +7,10 @@
  * and handed to GL as float. Projection: OpenGL clip space (z in -1..1).
  *
  *   follow  looks at the figure's root (its height fixed at half the figure
- *           above the ground, so the picture does not bob) from direction
- *           (sin 30 deg, 0, cos 30 deg) raised 12 degrees: in front of a
- *           figure that faces +Z, a little toward its left hand; at the
- *           distance where 1.2 figure heights fill the smaller field of view.
+ *           above the ground, so the picture does not bob) from in front of
+ *           the figure (its facing at the clip's first frame), 30 degrees
+ *           toward its left hand and 12 degrees up, at the distance where
+ *           1.4 figure heights fill the smaller field of view.
  *   orbit   circles the centre of the whole clip's bounding box once over
  *           the clip (angle 2 pi frame / frames, starting where follow
  *           looks from), far enough to keep the whole motion in view.
@@ -45,6 +45,7 @@ typedef struct ab_camera_subject {
     ab_v3 root;           /* the figure's root joint at this frame */
     ab_v3 clip_min, clip_max; /* every joint over the whole clip */
     double height;        /* the figure's standing height, > 0 */
+    ab_v3 facing;         /* the figure's front (horizontal unit); 0 = +Z */
     double ground;        /* height of the ground plane */
     long frame, frames;   /* source frame index and clip length */
 } ab_camera_subject;

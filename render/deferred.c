@@ -137,14 +137,23 @@ double ab_now_ms(void)
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
 
+double ab_cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
 void ab_pass_end(ab_renderer *r, ab_pass pass, double *t0)
 {
     if (!r->s.timing)
         return;
     glFinish();
-    double t = ab_now_ms();
+    double t = ab_now_ms(), c = ab_cpu_ms();
     r->times[pass] += t - *t0;
+    r->cpu[pass] += c - r->cpu0;
     *t0 = t;
+    r->cpu0 = c;
 }
 
 bool ab_target_make(ab_target *t, int w, int h, GLenum internal, GLenum format, GLenum type,
@@ -315,6 +324,7 @@ void ab_renderer_destroy(ab_renderer *r)
 const char *ab_renderer_name(const ab_renderer *r) { return r->gl.renderer; }
 
 const double *ab_renderer_timings(const ab_renderer *r) { return r->times; }
+const double *ab_renderer_cpu_timings(const ab_renderer *r) { return r->cpu; }
 
 int ab_renderer_add_mesh(ab_renderer *r, const ab_mesh *m, ab_err *err)
 {
@@ -490,9 +500,11 @@ static void pass_light(ab_renderer *r, const ab_frame *f, const ab_view *sun, GL
 bool ab_renderer_draw(ab_renderer *r, const ab_frame *f, ab_err *err)
 {
     memset(r->times, 0, sizeof r->times);
+    memset(r->cpu, 0, sizeof r->cpu);
     if (!upload_joints(r, f, err))
         return false;
     double t0 = ab_now_ms();
+    r->cpu0 = ab_cpu_ms();
     glDisable(GL_CULL_FACE);
     glDisable(GL_BLEND);
     ab_view sun;

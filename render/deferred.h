@@ -61,8 +61,8 @@
  * longest streak in pixels. */
 #define AB_MOTION_SHUTTER 0.5f
 #define AB_MOTION_MAX_PX 40.0f
-/* Shadow map size. Default: 2048 */
-#define AB_SHADOW_SIZE 2048
+/* Shadow map size (it covers only the figure's surroundings). Default: 1024 */
+#define AB_SHADOW_SIZE 1024
 
 /* "all", "none" or a comma list of shadows, ssao, bloom, motion-blur,
  * god-rays. On failure `bad` receives the offending item. */
@@ -148,7 +148,10 @@ bool ab_renderer_draw(ab_renderer *r, const ab_frame *f, ab_err *err);
 bool ab_renderer_read_ldr(ab_renderer *r, ab_image8 *im, ab_err *err);
 /* The HDR frame: half R, G, B, A plus the AOVs asked for (im initialised). */
 bool ab_renderer_read_hdr(ab_renderer *r, unsigned aovs, ab_image *im, ab_err *err);
-/* Milliseconds of each pass of the last frame (0 without settings.timing). */
+/* Milliseconds of each pass of the last frame (0 without settings.timing):
+ * wall-clock time, and CPU time of the whole process (llvmpipe's threads
+ * included), which does not depend on what else the machine is running. */
 const double *ab_renderer_timings(const ab_renderer *r);
+const double *ab_renderer_cpu_timings(const ab_renderer *r);
 
 #endif

@@ -152,6 +152,33 @@ static const float *side_color(const ab_skel *s, int j)
     return side < 0 ? COL_LEFT : side > 0 ? COL_RIGHT : COL_MID;
 }
 
+/* The horizontal direction a figure faces, from the joints named as left
+ * and right: forward = (left - right) x up. */
+static ab_v3 facing_of(const ab_xform *x, int n, const char *(*name)(const void *, int),
+                       const void *ctx)
+{
+    ab_v3 l = {0, 0, 0}, r = {0, 0, 0};
+    int nl = 0, nr = 0;
+    for (int j = 0; j < n; j++) {
+        int s = side_of(name(ctx, j));
+        if (s < 0) {
+            l = ab_v3_add(l, x[j].t);
+            nl++;
+        } else if (s > 0) {
+            r = ab_v3_add(r, x[j].t);
+            nr++;
+        }
+    }
+    if (!nl || !nr)
+        return ab_v3_make(0, 0, 1);
+    ab_v3 lat = ab_v3_sub(ab_v3_scale(l, 1.0 / nl), ab_v3_scale(r, 1.0 / nr));
+    ab_v3 fwd = ab_v3_cross(lat, ab_v3_make(0, 1, 0));
+    fwd.y = 0;
+    return ab_v3_norm_or(fwd, ab_v3_make(0, 0, 1));
+}
+
+static const char *skel_name(const void *ctx, int j) { return ((const ab_skel *)ctx)->joints[j].name; }
+
 /* ---- common setup ------------------------------------------------------------ */
 
 static bool setup(ab_figure *f, const ab_clip *clip, ab_axes up, ab_arena *a, ab_err *err)
@@ -170,16 +197,12 @@ static bool setup(ab_figure *f, const ab_clip *clip, ab_axes up, ab_arena *a, ab
     return true;
 }
 
-/* Height from the rest pose, clip bounds, and the ground under the lowest
- * point: the lowest joint over the clip, less how far the mesh reaches
- * below the lowest joint at rest. */
-static void finish_bounds(ab_figure *f, const ab_v3 *rest_joints_min, double rest_mesh_min_y)
+/* Clip bounds and the facing at frame 0 (BONES and BODY). */
+static void finish_bounds(ab_figure *f)
 {
+    clip_pose(f, 0, f->model);
+    f->facing = facing_of(f->model, f->clip->skel.count, skel_name, &f->clip->skel);
     clip_bounds(f, &f->clip_min, &f->clip_max);
-    double margin = rest_joints_min->y - rest_mesh_min_y;
-    if (!isfinite(margin))
-        margin = 0;
-    f->ground = f->clip_min.y - margin;
 }
 
 static void rest_world(ab_figure *f, ab_v3 *mn, ab_v3 *mx)
@@ -192,6 +215,43 @@ static void rest_world(ab_figure *f, ab_v3 *mn, ab_v3 *mx)
     *mn = *mx = f->model[0].t;
     for (int j = 0; j < s->count; j++)
         grow(mn, mx, f->model[j].t);
+}
+
+static void pose_any(ab_figure *f, long frame, float *out, ab_v3 *root);
+
+/* The ground goes under the lowest vertex the figure reaches: the mesh is
+ * skinned (heights only) at up to AB_FIGURE_GROUND_SAMPLES frames spread
+ * evenly over the clip, first and last included. */
+static bool ground_from_mesh(ab_figure *f, ab_arena *a, ab_err *err)
+{
+    float *m = ab_arena_array(a, (size_t)(1 + f->nmats) * 16, sizeof(float));
+    if (!m)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the figure");
+    long frames = f->clip->frames;
+    long samples = frames < AB_FIGURE_GROUND_SAMPLES ? frames : AB_FIGURE_GROUND_SAMPLES;
+    bool first = true;
+    double low = 0;
+    for (long k = 0; k < samples; k++) {
+        long fr = samples > 1 ? (long)((double)k * (double)(frames - 1) / (double)(samples - 1) + 0.5) : 0;
+        pose_any(f, fr, m, NULL);
+        for (size_t v = 0; v < f->mesh.nv; v++) {
+            const ab_vertex *vx = &f->mesh.v[v];
+            double y = 0;
+            for (int i = 0; i < 4; i++) {
+                if (!(vx->weight[i] > 0))
+                    continue;
+                const float *q = m + (size_t)vx->joint[i] * 16;
+                y += vx->weight[i] * ((double)q[1] * vx->pos[0] + (double)q[5] * vx->pos[1] +
+                                      (double)q[9] * vx->pos[2] + (double)q[13]);
+            }
+            if (isfinite(y) && (first || y < low)) {
+                low = y;
+                first = false;
+            }
+        }
+    }
+    f->ground = first ? f->clip_min.y : low;
+    return true;
 }
 
 /* ---- bones ----------------------------------------------------------------- */
@@ -224,7 +284,9 @@ bool ab_figure_bones(ab_figure *f, const ab_clip *clip, ab_axes up, ab_arena *a,
                                 1 + f->nseg + k, err))
             goto fail;
     f->nmats = f->nseg + f->nsph;
-    finish_bounds(f, &rmin, rmin.y - f->sph_radius);
+    finish_bounds(f);
+    if (!ground_from_mesh(f, a, err))
+        goto fail;
     return true;
 fail:
     ab_mesh_free(&f->mesh);
@@ -363,9 +425,9 @@ bool ab_figure_body(ab_figure *f, const ab_clip *clip, ab_axes up, ab_arena *a, 
                              err))
         goto fail;
     f->nmats = s->count;
-    ab_v3 mmin, mmax;
-    ab_mesh_bounds(&f->mesh, &mmin, &mmax);
-    finish_bounds(f, &rmin, mmin.y);
+    finish_bounds(f);
+    if (!ground_from_mesh(f, a, err))
+        goto fail;
     return true;
 fail:
     ab_mesh_free(&f->mesh);
@@ -415,19 +477,18 @@ static void pose_model(ab_figure *fg, long fr)
     ab_pose_to_model(&c->skel, fg->local, NULL, fg->model);
     const ab_skel *ms = &fg->mdl->skel;
     for (int j = 0; j < ms->count; j++) {
-        const ab_joint *jt = &ms->joints[j];
-        int p = jt->parent;
+        int p = ms->joints[j].parent;
         ab_xform px = p >= 0 ? fg->mpose[p] : ab_xform_identity();
         ab_xform o;
         int b = fg->map[j];
-        o.s = ab_v3_mul(px.s, jt->rest_scale);
+        const ab_xform *bl = &fg->bind_local[j];
+        o.s = ab_v3_mul(px.s, bl->s);
         o.r = b >= 0 ? ab_quat_norm(ab_quat_mul(fg->model[b].r, fg->rest_model[j].r))
-                     : ab_quat_norm(ab_quat_mul(px.r, jt->rest_rot));
+                     : ab_quat_norm(ab_quat_mul(px.r, bl->r));
         if (j == fg->mdl_root && b >= 0)
             o.t = ab_v3_scale(fg->model[b].t, fg->mscale);
         else
-            o.t = p >= 0 ? ab_v3_add(px.t, ab_quat_rotate(px.r, ab_v3_mul(px.s, jt->offset)))
-                         : jt->offset;
+            o.t = p >= 0 ? ab_v3_add(px.t, ab_quat_rotate(px.r, ab_v3_mul(px.s, bl->t))) : bl->t;
         fg->mpose[j] = o;
     }
 }
@@ -453,9 +514,11 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m, ab_ar
     f->map = ab_arena_array(a, (size_t)n, sizeof(int));
     f->rest_model = ab_arena_array(a, (size_t)n, sizeof(ab_xform));
     f->mpose = ab_arena_array(a, (size_t)n, sizeof(ab_xform));
+    f->bind_local = ab_arena_array(a, (size_t)n, sizeof(ab_xform));
     int *inv = ab_arena_array(a, (size_t)bs->count, sizeof(int));
     ab_xform *ml = ab_arena_array(a, (size_t)n, sizeof(ab_xform));
-    if (!f->map || !f->rest_model || !f->mpose || !inv || !ml)
+    ab_model_m4 *skin = ab_arena_array(a, (size_t)n, sizeof(ab_model_m4));
+    if (!skin || !f->map || !f->rest_model || !f->mpose || !f->bind_local || !inv || !ml)
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the figure");
     for (int b = 0; b < bs->count; b++)
         inv[b] = -1;
@@ -495,9 +558,40 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m, ab_ar
         if (am < 0 && f->mdl_root < 0)
             f->mdl_root = j;
     }
-    /* Rest poses and the size ratio. */
+    /* The bind pose: joint j's model transform when the skin was bound is
+     * to_model * inverse(inv_bind[j]) of a bound mesh; the node tree's rest
+     * pose where that matrix is singular. */
     ab_pose_rest(ms, ml);
     ab_pose_to_model(ms, ml, NULL, f->rest_model);
+    const ab_model_mesh *bm = NULL;
+    for (int i = 0; i < m->nmeshes && !bm; i++)
+        if (m->meshes[i].binding != AB_MODEL_STATIC)
+            bm = &m->meshes[i];
+    for (int j = 0; j < n; j++) {
+        ab_model_m4 ib, bj;
+        if (!ab_model_m4_inverse(&bm->inv_bind[j], &ib))
+            continue;
+        bj = ab_model_m4_mul(&bm->to_model, &ib);
+        ab_xform x;
+        ab_model_m4_decompose(&bj, &x);
+        if (ab_v3_finite(x.t) && ab_v3_finite(x.s))
+            f->rest_model[j] = x;
+    }
+    for (int j = 0; j < n; j++) {
+        int p = ms->joints[j].parent;
+        ab_xform x = f->rest_model[j];
+        if (p >= 0) {
+            const ab_xform *px = &f->rest_model[p];
+            ab_quat ir = ab_quat_conj(px->r);
+            ab_v3 d = ab_quat_rotate(ir, ab_v3_sub(x.t, px->t));
+            x.t = ab_v3_make(px->s.x != 0 ? d.x / px->s.x : 0, px->s.y != 0 ? d.y / px->s.y : 0,
+                             px->s.z != 0 ? d.z / px->s.z : 0);
+            x.r = ab_quat_norm(ab_quat_mul(ir, x.r));
+            x.s = ab_v3_make(px->s.x != 0 ? x.s.x / px->s.x : 1, px->s.y != 0 ? x.s.y / px->s.y : 1,
+                             px->s.z != 0 ? x.s.z / px->s.z : 1);
+        }
+        f->bind_local[j] = x;
+    }
     ab_pose_rest(bs, f->local);
     ab_pose_to_model(bs, f->local, NULL, f->model);
     double em = extent(f->rest_model, n), eb = extent(f->model, bs->count);
@@ -518,7 +612,15 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m, ab_ar
         const ab_model_mesh *mm = &m->meshes[i];
         uint32_t base = (uint32_t)f->mesh.nv;
         const float *col = mm->has_color ? mm->color : COL_MODEL;
+        /* Where the vertices are at bind, as drawn: skinned with the bind
+         * pose (a mesh's to_model can disagree with its own skin). */
         ab_model_m4 tw = ab_model_m4_mul(&W, &mm->to_model);
+        if (mm->binding != AB_MODEL_STATIC)
+            for (int j = 0; j < n; j++) {
+                ab_model_m4 bj = ab_model_m4_from_xform(f->rest_model[j]);
+                ab_model_m4 wj = ab_model_m4_mul(&W, &bj);
+                skin[j] = ab_model_m4_mul(&wj, &mm->inv_bind[j]);
+            }
         for (long v = 0; v < mm->nverts; v++) {
             ab_vertex vx;
             memset(&vx, 0, sizeof vx);
@@ -540,7 +642,14 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m, ab_ar
             }
             if (!ab_mesh_vertex(&f->mesh, &vx, err))
                 goto fail;
-            ab_v3 wp = ab_model_m4_point(&tw, ab_v3_make(vx.pos[0], vx.pos[1], vx.pos[2]));
+            ab_v3 pv = ab_v3_make(vx.pos[0], vx.pos[1], vx.pos[2]), wp = {0, 0, 0};
+            if (mm->binding == AB_MODEL_STATIC)
+                wp = ab_model_m4_point(&tw, pv);
+            else
+                for (int k = 0; k < 4; k++)
+                    if (mm->weights[v * 4 + k] > 0)
+                        wp = ab_v3_add(wp, ab_v3_scale(ab_model_m4_point(&skin[mm->joints[v * 4 + k]], pv),
+                                                       mm->weights[v * 4 + k]));
             if (first) {
                 mmin = mmax = wp;
                 first = false;
@@ -563,13 +672,14 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m, ab_ar
         goto fail;
     }
     f->nmats = slot - 1;
-    f->height = rest_height(mmin, mmax);
+    /* The bind pose need not stand along +Y (files from .X lie along Z):
+     * the largest extent is the height (a T-pose's span is about it). */
+    ab_v3 ext = ab_v3_sub(mmax, mmin);
+    f->height = fmax(ext.x, fmax(ext.y, ext.z));
+    if (!(f->height > 1e-9) || !isfinite(f->height))
+        f->height = 1.0;
     /* Clip bounds from the model's posed joints, in world space. */
-    ab_v3 jmin = {0, 0, 0}, jmax = {0, 0, 0}, rjmin = ab_xform_point(f->world, f->rest_model[0].t);
-    for (int j = 0; j < n; j++) {
-        ab_v3 p = ab_xform_point(f->world, f->rest_model[j].t);
-        rjmin.y = p.y < rjmin.y ? p.y : rjmin.y;
-    }
+    ab_v3 jmin = {0, 0, 0}, jmax = {0, 0, 0};
     first = true;
     for (long fr = 0; fr < clip->frames; fr++) {
         pose_model(f, fr);
@@ -586,8 +696,12 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m, ab_ar
     }
     f->clip_min = jmin;
     f->clip_max = jmax;
-    double margin = rjmin.y - mmin.y;
-    f->ground = jmin.y - (isfinite(margin) ? margin : 0);
+    pose_model(f, 0);
+    for (int j = 0; j < n; j++)
+        ml[j].t = ab_xform_point(f->world, f->mpose[j].t);
+    f->facing = facing_of(ml, n, skel_name, ms);
+    if (!ground_from_mesh(f, a, err))
+        goto fail;
     return true;
 fail:
     ab_mesh_free(&f->mesh);
@@ -619,7 +733,7 @@ static void pose_model_matrices(ab_figure *f, float *out)
 
 /* ---- posing --------------------------------------------------------------------- */
 
-void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root)
+static void pose_any(ab_figure *f, long frame, float *out, ab_v3 *root)
 {
     if (f->kind == AB_FIGURE_MODEL) {
         pose_model(f, frame);
@@ -640,6 +754,11 @@ void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root)
     const ab_skel *s = &f->clip->skel;
     for (int j = 0; j < s->count; j++)
         xform_to_m4f(ab_xform_mul(f->model[j], f->rest_inv[j]), out + (size_t)(1 + j) * 16);
+}
+
+void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root)
+{
+    pose_any(f, frame, out, root);
 }
 
 void ab_figure_free(ab_figure *f) { ab_mesh_free(&f->mesh); }

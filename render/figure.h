@@ -14,8 +14,8 @@
  *
  * Each figure has one mesh whose joint slot k (1..nmats) takes matrix k of
  * the frame's set; slot 0 is the renderer's identity. The ground is not
- * part of the figure: `ground` says where it goes (under the lowest point
- * the figure reaches in the whole clip). */
+ * part of the figure: `ground` says where it goes (under the lowest vertex
+ * the figure reaches in the clip, see AB_FIGURE_GROUND_SAMPLES). */
 #ifndef AB_RENDER_FIGURE_H
 #define AB_RENDER_FIGURE_H
 
@@ -23,6 +23,9 @@
 #include "core/clip.h"
 #include "core/model.h"
 #include "render/mesh.h"
+
+/* Frames the ground height is measured at (evenly spread). */
+#define AB_FIGURE_GROUND_SAMPLES 256
 
 typedef enum { AB_FIGURE_BONES, AB_FIGURE_BODY, AB_FIGURE_MODEL } ab_figure_kind;
 
@@ -35,6 +38,9 @@ typedef struct ab_figure {
     double height;     /* standing height (rest pose extent along world Y), > 0 */
     double ground;     /* world Y of the ground plane */
     ab_v3 clip_min, clip_max; /* joint positions over the whole clip, world */
+    ab_v3 facing;      /* horizontal unit vector the figure faces at frame 0:
+                          from its right-side joints to its left-side ones (by
+                          name) turned about +Y; +Z when names tell no side */
     /* Working memory (arena). */
     ab_xform *local, *model, *rest_inv;
     int nseg;          /* BONES: segments (joint index of each segment's child) */
@@ -48,7 +54,8 @@ typedef struct ab_figure {
     int mdl_root;      /* model joint that takes the BVH root's translation, or -1 */
     double mscale;     /* model units per BVH unit for the root translation */
     ab_xform world;    /* model space -> world */
-    ab_xform *rest_model; /* model joints' rest transforms in model space */
+    ab_xform *rest_model; /* model joints' bind transforms in model space */
+    ab_xform *bind_local; /* the same relative to the parent joint */
     ab_xform *mpose;   /* model joints posed, model space */
     int nmatched;
 } ab_figure;
@@ -61,7 +68,10 @@ bool ab_figure_bones(ab_figure *f, const ab_clip *clip, ab_axes up, ab_arena *a,
 bool ab_figure_body(ab_figure *f, const ab_clip *clip, ab_axes up, ab_arena *a, ab_err *err);
 /* Poses model `m` with the clip. Model joints map to BVH joints by name
  * (exactly, else ignoring case and a "prefix:" namespace); a model joint
- * without a BVH joint keeps its bind pose relative to its parent. For a
+ * without a BVH joint keeps its bind pose relative to its parent. The bind
+ * pose is the one the skin was bound in (the first bound mesh's inverse
+ * bind matrices), not the node tree's rest transforms, which files often
+ * leave at some animation frame. For a
  * mapped joint the BVH's rotation from its rest pose (world axes) is put on
  * top of the bone's rest orientation (model space = the BVH's space, as
  * Blender writes BVH), bone lengths stay the model's, and the highest mapped

@@ -316,7 +316,7 @@ bool ab_exr_encode(const ab_image *im, unsigned char **bytes, size_t *len, ab_er
                                    1)) == EXR_ERR_SUCCESS;
     }
     if (ok)
-        ok = (rv = exr_set_zip_compression_level(ctx, part, 6)) == EXR_ERR_SUCCESS;
+        ok = (rv = exr_set_zip_compression_level(ctx, part, 4)) == EXR_ERR_SUCCESS;
     if (ok)
         ok = (rv = exr_write_header(ctx)) == EXR_ERR_SUCCESS;
     int32_t nchunks = 0, lines = 0;
@@ -574,6 +574,8 @@ bool ab_png_encode(const ab_image8 *im, unsigned char **bytes, size_t *len, ab_e
     if (!im->data || im->width <= 0 || im->height <= 0 || im->channels < 1 || im->channels > 4)
         return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "PNG image has no pixels");
     growbuf g = {0};
+    /* zlib level 5: a third faster than stb's default 8, files ~5% larger. */
+    stbi_write_png_compression_level = 5;
     int ok = stbi_write_png_to_func(png_sink, &g, im->width, im->height, im->channels, im->data,
                                     im->width * im->channels);
     if (!ok || g.failed) {

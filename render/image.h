@@ -7,7 +7,7 @@
  * allocation-failure hook reaches it; free with ab_image_free /
  * ab_image8_free (safe on a zeroed or half-built image).
  *
- * EXR files are written with ZIP compression (16 scanlines per chunk),
+ * EXR files are written with ZIP compression (16 scanlines per chunk, level 4),
  * increasing line order, no extra attributes: same image, same bytes.
  * OpenEXR stores channels sorted by name (A, B, G, R, ...); reading binds
  * them by name, so channel order in memory is the file's sorted order. */
@@ -78,7 +78,7 @@ bool ab_exr_write(ab_out *out, const ab_image *im, ab_err *err);
 bool ab_exr_read(const void *bytes, size_t len, const char *path, ab_image *im, ab_err *err);
 bool ab_exr_read_file(const char *path, ab_image *im, ab_err *err);
 
-/* PNG: 8 bits per channel, default stb compression. */
+/* PNG: 8 bits per channel, zlib level 5. */
 bool ab_png_encode(const ab_image8 *im, unsigned char **bytes, size_t *len, ab_err *err);
 bool ab_png_write(ab_out *out, const ab_image8 *im, ab_err *err);
 /* Reads any PNG stb_image reads (16-bit files come back as 8 bits). */

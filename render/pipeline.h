@@ -43,7 +43,8 @@ struct ab_renderer {
         p_gauss, p_comp;
     float ssao_kernel[16][3], ssao_rot[16][3];
     float gauss[9];
-    double times[AB_PASS_COUNT];
+    double times[AB_PASS_COUNT], cpu[AB_PASS_COUNT];
+    double cpu0;
     ab_view view; /* of the last frame drawn, for the depth AOV */
     bool drawn;
 };
@@ -62,6 +63,7 @@ void ab_fullscreen(ab_renderer *r, GLuint p, GLuint fb, int w, int h);
  * restarts the clock. */
 void ab_pass_end(ab_renderer *r, ab_pass pass, double *t0);
 double ab_now_ms(void);
+double ab_cpu_ms(void);
 
 bool ab_target_make(ab_target *t, int w, int h, GLenum internal, GLenum format, GLenum type,
                     GLenum filter, const char *what, ab_err *err);

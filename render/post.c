@@ -33,10 +33,10 @@ static void make_kernels(ab_renderer *r)
     uint32_t s = 0x2545F491u;
     for (int i = 0; i < 16; i++) {
         /* A direction in the upper hemisphere, pushed toward the centre so
-         * near occluders count more. */
+         * near occluders count more (the shader uses the first 12). */
         double x = rng(&s) * 2 - 1, y = rng(&s) * 2 - 1, z = rng(&s) * 0.9 + 0.1;
         ab_v3 d = ab_v3_norm_or(ab_v3_make(x, y, z), ab_v3_make(0, 0, 1));
-        double t = (double)(i + 1) / 16.0;
+        double t = (double)(i + 1) / 12.0;
         double len = 0.1 + 0.9 * t * t;
         d = ab_v3_scale(d, len);
         r->ssao_kernel[i][0] = (float)d.x;
@@ -115,7 +115,7 @@ GLuint ab_post_ssao(ab_renderer *r, const ab_frame *f)
     ab_um4(p, "u_proj", f->view.proj);
     ab_um4(p, "u_inv_proj", f->view.inv_proj);
     ab_um4(p, "u_view", f->view.view);
-    glUniform3fv(glGetUniformLocation(p, "u_kernel"), 16, &r->ssao_kernel[0][0]);
+    glUniform3fv(glGetUniformLocation(p, "u_kernel"), 12, &r->ssao_kernel[0][0]);
     glUniform3fv(glGetUniformLocation(p, "u_rot"), 16, &r->ssao_rot[0][0]);
     double scale = f->scale > 0 ? f->scale : 1.0;
     ab_u1f(p, "u_radius", (float)(SSAO_RADIUS * scale));

@@ -46,12 +46,13 @@ float shadow(vec3 p, vec3 n)
     vec3 q = l.xyz / l.w * 0.5 + 0.5;
     if (q.x <= 0.0 || q.x >= 1.0 || q.y <= 0.0 || q.y >= 1.0 || q.z >= 1.0)
         return 1.0;
-    // 3x3 taps of 2x2 hardware PCF: a 4x4 texel footprint.
-    float s = 0.0;
-    for (int y = -1; y <= 1; y++)
-        for (int x = -1; x <= 1; x++)
-            s += texture(u_shadow, vec3(q.xy + vec2(x, y) * u_shadow_texel, q.z));
-    return s / 9.0;
+    // 2x2 taps of 2x2 hardware PCF half a texel apart: a 3x3 texel footprint.
+    vec2 o = 0.5 * u_shadow_texel;
+    float s = texture(u_shadow, vec3(q.xy + vec2(-o.x, -o.y), q.z)) +
+              texture(u_shadow, vec3(q.xy + vec2(o.x, -o.y), q.z)) +
+              texture(u_shadow, vec3(q.xy + vec2(-o.x, o.y), q.z)) +
+              texture(u_shadow, vec3(q.xy + vec2(o.x, o.y), q.z));
+    return s * 0.25;
 }
 
 void main()

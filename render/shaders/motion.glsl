@@ -6,7 +6,7 @@ void main() { gl_Position = ab_fullscreen(v_uv); }
 #endif
 
 #ifdef FRAGMENT
-#define AB_MOTION_SAMPLES 16
+#define AB_MOTION_SAMPLES 8
 uniform sampler2D u_color;
 uniform sampler2D u_velocity;
 uniform sampler2D u_depth;

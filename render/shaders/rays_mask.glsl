@@ -30,7 +30,7 @@ void main()
     vec3 d = normalize(h.xyz / h.w - u_eye);
     float s = max(dot(d, u_sun_dir), 0.0);
     // The disk plus a glow that falls off over a few degrees.
-    float glow = pow(s, 600.0) + (s > u_sun_cos ? 4.0 : 0.0);
+    float glow = 0.5 * pow(s, 120.0) + (s > u_sun_cos ? 4.0 : 0.0);
     o_color = vec4(u_sun_color * glow, 1.0);
 }
 #endif

@@ -6,7 +6,7 @@ void main() { gl_Position = ab_fullscreen(v_uv); }
 #endif
 
 #ifdef FRAGMENT
-#define AB_SSAO_SAMPLES 16
+#define AB_SSAO_SAMPLES 12
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;
 uniform mat4 u_proj;
@@ -20,27 +20,45 @@ uniform float u_power;
 in vec2 v_uv;
 layout(location = 0) out vec4 o_ao;
 
-vec3 view_pos(vec2 uv)
+// The view-space position of the full-resolution texel under uv, rebuilt
+// at that texel's centre (not at uv: on surfaces seen at a grazing angle the
+// difference would put the point off the surface and make it occlude itself).
+vec3 view_pos(vec2 uv, out float z)
 {
-    float z = texture(u_depth, uv).r;
-    vec4 h = u_inv_proj * vec4(uv * 2.0 - 1.0, z * 2.0 - 1.0, 1.0);
+    vec2 size = vec2(textureSize(u_depth, 0));
+    ivec2 t = clamp(ivec2(uv * size), ivec2(0), ivec2(size) - 1);
+    z = texelFetch(u_depth, t, 0).r;
+    vec2 c = (vec2(t) + 0.5) / size;
+    vec4 h = u_inv_proj * vec4(c * 2.0 - 1.0, z * 2.0 - 1.0, 1.0);
     return h.xyz / h.w;
 }
 
 void main()
 {
-    float z = texture(u_depth, v_uv).r;
+    float z;
+    vec3 p = view_pos(v_uv, z);
     if (z >= 1.0) {
         o_ao = vec4(1.0);
         return;
     }
-    vec3 p = view_pos(v_uv);
+    // Far away the kernel shrinks below a pixel: nothing to resolve there,
+    // only depth noise. Fade out between 3 and 1.5 pixels of radius.
+    float r_px = u_radius * u_proj[1][1] / max(-p.z, 1e-6) * 0.5 * float(textureSize(u_depth, 0).y);
+    float fade = clamp((r_px - 1.5) / 1.5, 0.0, 1.0);
+    if (fade <= 0.0) {
+        o_ao = vec4(1.0);
+        return;
+    }
     vec3 n = normalize(mat3(u_view) * texture(u_normal, v_uv).xyz);
     ivec2 pix = ivec2(gl_FragCoord.xy) & 3;
     vec3 r = u_rot[pix.y * 4 + pix.x];
     vec3 t = normalize(r - n * dot(r, n));
     vec3 b = cross(n, t);
     mat3 tbn = mat3(t, b, n);
+    // Depth steps between neighbouring texels grow with distance and with
+    // how obliquely the surface is seen; the comparison must not count them.
+    float px_world = -p.z * 2.0 / (u_proj[1][1] * float(textureSize(u_depth, 0).y));
+    float bias = u_bias + 1.5 * px_world / max(dot(n, normalize(-p)), 0.08);
     float occ = 0.0;
     for (int i = 0; i < AB_SSAO_SAMPLES; i++) {
         vec3 s = p + tbn * u_kernel[i] * u_radius;
@@ -48,11 +66,12 @@ void main()
         vec2 uv = c.xy / c.w * 0.5 + 0.5;
         if (uv.x < 0.0 || uv.x > 1.0 || uv.y < 0.0 || uv.y > 1.0)
             continue;
-        float sz = view_pos(uv).z;
+        float zs;
+        float sz = view_pos(uv, zs).z;
         float range = smoothstep(0.0, 1.0, u_radius / max(abs(p.z - sz), 1e-6));
-        occ += (sz >= s.z + u_bias ? 1.0 : 0.0) * range;
+        occ += (sz >= s.z + bias ? 1.0 : 0.0) * range;
     }
-    float ao = clamp(1.0 - occ / float(AB_SSAO_SAMPLES), 0.0, 1.0);
+    float ao = clamp(1.0 - fade * occ / float(AB_SSAO_SAMPLES), 0.0, 1.0);
     o_ao = vec4(pow(ao, u_power));
 }
 #endif
