@@ -8,6 +8,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/diff_image.h"
 #include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/jsonw.h"
@@ -202,6 +203,8 @@ static const struct {
     int (*run)(int argc, char **argv);
 } kinds[] = {
     {".bvh", diff_bvh},
+    {".png", ab_cmd_diff_images},
+    {".exr", ab_cmd_diff_images},
 };
 
 static bool has_ext(const char *s, const char *ext)
