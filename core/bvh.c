@@ -422,7 +422,7 @@ static bool read_name(rd *r, const char **s, size_t *n)
     const char *start = p, *last = p;
     while (p < e && *p != '\n' && *p != '\r') {
         unsigned char c = (unsigned char)*p;
-        if (c == ' ' || c == '\t' || c == '\v' || c == '\f') {
+        if (c == ' ' || c == '\t') {
             p++;
             continue;
         }
