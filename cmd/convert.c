@@ -6,6 +6,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/model_cmds.h"
 #include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/convert.h"
@@ -73,6 +74,8 @@ static bool write_clip(ab_out *out, ab_convert *cv, int precision, ab_arena *a, 
 
 int cmd_convert(int argc, char **argv)
 {
+    if (ab_model_cmd_wants_convert(argc, argv)) /* clips of a rigged model */
+        return ab_model_cmd_convert(argc, argv);
     enum { O_ORDER = 256, O_FPS, O_FRAMES, O_SCALE, O_AXES, O_CHANNELS, O_PRECISION };
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},

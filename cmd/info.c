@@ -7,6 +7,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/model_cmds.h"
 #include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/jsonw.h"
@@ -216,6 +217,8 @@ static const struct {
     info_fn run;
 } readers[] = {
     {".bvh", info_bvh},
+    {".fbx", ab_model_cmd_info}, {".gltf", ab_model_cmd_info}, {".glb", ab_model_cmd_info},
+    {".dae", ab_model_cmd_info}, {".x", ab_model_cmd_info},
 };
 
 static info_fn reader_for(const char *path)

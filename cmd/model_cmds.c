@@ -1,0 +1,477 @@
+/* Model files for info and convert: the clips a rigged model carries, and
+ * each one as BVH (core/model.c bakes it; this file picks, names and writes
+ * the clips). */
+#include "cmd/model_cmds.h"
+
+#include <errno.h>
+#include <math.h>
+#include <getopt.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+
+#include "cmd/cli.h"
+#include "cmd/options.h"
+#include "core/bvh.h"
+#include "core/jsonw.h"
+#include "core/model.h"
+
+static const char *const model_exts[] = {".fbx", ".gltf", ".glb", ".dae", ".x"};
+
+bool ab_model_cmd_is_model(const char *path)
+{
+    size_t n = strlen(path);
+    for (size_t i = 0; i < sizeof model_exts / sizeof model_exts[0]; i++) {
+        size_t e = strlen(model_exts[i]);
+        if (n > e && strcasecmp(path + n - e, model_exts[i]) == 0)
+            return true;
+    }
+    return false;
+}
+
+static bool load(const char *path, ab_arena *a, ab_model *m, ab_err *err)
+{
+    ab_model_opts o = {AB_MODEL_NO_MESHES};
+    return ab_model_load(path, &o, a, m, err);
+}
+
+static void rate_text(double fps, char *buf, size_t size)
+{
+    double r = floor(fps + 0.5);
+    if (fabs(fps - r) < 1e-9)
+        snprintf(buf, size, "%.0f", r);
+    else
+        snprintf(buf, size, "%.9g", fps);
+}
+
+int ab_model_cmd_info(const char *path, bool json)
+{
+    ab_err err;
+    ab_cli_err_init(&err);
+    ab_arena arena;
+    ab_arena_init(&arena);
+    ab_model m;
+    int rc = AB_EXIT_FAIL;
+    if (!load(path, &arena, &m, &err)) {
+        ab_cli_fail(&err);
+        goto done;
+    }
+    const ab_skel *s = &m.skel;
+    if (!json) {
+        printf("file: %s\n", path);
+        printf("format: %s\n", m.format && m.format[0] ? m.format : "model");
+        printf("joints: %d", s->count);
+        if (s->count > 0)
+            printf(", skeleton root %s", s->joints[0].name);
+        putchar('\n');
+        if (m.unit_m > 0)
+            printf("units: %.9g m per unit\n", m.unit_m);
+        if (m.up_axis >= 0)
+            printf("up axis: %c%c\n", m.up_sign < 0 ? '-' : '+', "XYZ"[m.up_axis]);
+        printf("clips: %d\n", m.nclips);
+    }
+    ab_out out;
+    ab_jsonw w;
+    if (json) {
+        if (!ab_out_open(&out, "-", &err) || !ab_jsonw_init(&w, &out, &err)) {
+            ab_cli_fail(&err);
+            goto done;
+        }
+        ab_jsonw_obj_begin(&w);
+        ab_jsonw_key(&w, "tool");
+        ab_jsonw_str(&w, "anim-bake");
+        ab_jsonw_key(&w, "file");
+        ab_jsonw_str(&w, path);
+        ab_jsonw_key(&w, "format");
+        ab_jsonw_str(&w, m.format ? m.format : "");
+        ab_jsonw_key(&w, "joint_count");
+        ab_jsonw_int(&w, s->count);
+        ab_jsonw_key(&w, "joints");
+        ab_jsonw_arr_begin(&w);
+        for (int j = 0; j < s->count; j++)
+            ab_jsonw_str(&w, s->joints[j].name);
+        ab_jsonw_arr_end(&w);
+        ab_jsonw_key(&w, "clips");
+        ab_jsonw_arr_begin(&w);
+    }
+    for (int c = 0; c < m.nclips; c++) {
+        const ab_model_clip *mc = &m.clips[c];
+        long frames;
+        double ft;
+        if (!ab_model_clip_frames(&m, c, (ab_rate){0, 1}, &frames, &ft, &err)) {
+            if (json)
+                ab_jsonw_discard(&w);
+            ab_cli_fail(&err);
+            goto done;
+        }
+        double fps = 1.0 / ft;
+        if (json) {
+            ab_jsonw_obj_begin(&w);
+            ab_jsonw_key(&w, "name");
+            ab_jsonw_str(&w, mc->name);
+            ab_jsonw_key(&w, "frames");
+            ab_jsonw_int(&w, frames);
+            ab_jsonw_key(&w, "fps");
+            ab_jsonw_num(&w, fps);
+            ab_jsonw_key(&w, "ticks");
+            ab_jsonw_num(&w, mc->duration);
+            ab_jsonw_key(&w, "ticks_per_second");
+            ab_jsonw_num(&w, mc->ticks_per_second);
+            ab_jsonw_key(&w, "ticks_per_second_defaulted");
+            ab_jsonw_bool(&w, mc->tps_defaulted);
+            ab_jsonw_key(&w, "duration");
+            ab_jsonw_num(&w, ab_model_clip_seconds(mc));
+            ab_jsonw_obj_end(&w);
+        } else {
+            char r[32];
+            rate_text(fps, r, sizeof r);
+            printf("  %s: %ld frames at %s fps (%.9g ticks at %.9g ticks/s%s, %.9g s)\n", mc->name,
+                   frames, r, mc->duration, mc->ticks_per_second,
+                   mc->tps_defaulted ? ", the file said 0" : "", ab_model_clip_seconds(mc));
+        }
+    }
+    if (json) {
+        ab_jsonw_arr_end(&w);
+        ab_jsonw_obj_end(&w);
+        ab_jsonw_newline(&w);
+        if (!ab_jsonw_end(&w, &err) || !ab_out_commit(&out, &err)) {
+            ab_cli_fail(&err);
+            goto done;
+        }
+    }
+    rc = fflush(stdout) == 0 ? AB_EXIT_OK : AB_EXIT_FAIL;
+done:
+    ab_arena_free(&arena);
+    return rc;
+}
+
+static bool takes_value(const char *opt)
+{
+    static const char *const with_value[] = {"-o",      "--output", "--order", "--fps",
+                                             "--frames", "--scale",  "--axes",  "--channels",
+                                             "--precision", "--clip", "--positions"};
+    for (size_t i = 0; i < sizeof with_value / sizeof with_value[0]; i++)
+        if (strcmp(opt, with_value[i]) == 0)
+            return true;
+    return false;
+}
+
+bool ab_model_cmd_wants_convert(int argc, char **argv)
+{
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--") == 0)
+            return i + 1 < argc && ab_model_cmd_is_model(argv[i + 1]);
+        if (argv[i][0] == '-' && argv[i][1]) {
+            if (takes_value(argv[i]))
+                i++;
+            continue;
+        }
+        return ab_model_cmd_is_model(argv[i]);
+    }
+    return false;
+}
+
+static void convert_usage(FILE *f)
+{
+    fprintf(f,
+            "usage: anim-bake convert MODEL --clip NAME -o OUT.bvh [--fps RATE] [--file-axes]\n"
+            "                 [--positions FILE.json] [--precision N] [-q]\n"
+            "       anim-bake convert MODEL --clip all -o DIR/ [--fps RATE] [--file-axes] [-q]\n"
+            "\n"
+            "Writes a clip of a rigged model (FBX, glTF, Collada, .X) as BVH: the model's\n"
+            "skeleton with root position and ZYX rotations, joint positions equal to the\n"
+            "model's. 'anim-bake info MODEL' lists the clips. To re-encode further, pipe\n"
+            "the result through 'anim-bake convert - ...'.\n"
+            "\n"
+            "  --clip NAME|all      the clip to write; all: every clip, one file each in DIR,\n"
+            "                       named after the clip (characters other than letters,\n"
+            "                       digits, '.', '-' and '_' become '_')\n"
+            "  -o, --output PATH    the BVH to write ('-' = standard output), or DIR/\n"
+            "  --fps RATE           sample at RATE (integer or ratio); default the native\n"
+            "                       rate, one frame per tick\n"
+            "  --file-axes          the file's axes (every node above the skeleton root\n"
+            "                       applied); default the skeleton's own (model) space\n"
+            "  --positions FILE     also write the joint positions the model itself gives\n"
+            "                       for each frame, as crosscheck JSON (one clip only)\n"
+            "  --precision N        digits after the decimal point, 0..15 (default 6)\n"
+            "  -q, --quiet          no warnings\n"
+            "  -h, --help           this help\n");
+}
+
+/* A file name from a clip name; unique among the names given so far. */
+static void clip_file_name(const char *clip, char names[][256], int nnames, char *out,
+                           size_t size)
+{
+    char base[200];
+    size_t n = 0;
+    for (const char *p = clip; *p && n + 1 < sizeof base; p++) {
+        char c = *p;
+        bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                  c == '.' || c == '-' || c == '_';
+        base[n++] = ok ? c : '_';
+    }
+    base[n] = '\0';
+    if (n == 0 || strcmp(base, ".") == 0 || strcmp(base, "..") == 0)
+        snprintf(base, sizeof base, "clip");
+    snprintf(out, size, "%s", base);
+    for (int k = 2;; k++) {
+        bool taken = false;
+        for (int i = 0; i < nnames && !taken; i++)
+            taken = strcmp(names[i], out) == 0;
+        if (!taken)
+            return;
+        snprintf(out, size, "%s.%d", base, k);
+    }
+}
+
+static bool write_bvh(const char *path, const ab_clip *clip, int precision, ab_err *err)
+{
+    ab_out out;
+    ab_bvh_write_opts wo = {precision, 1};
+    if (!ab_out_open(&out, path, err))
+        return false;
+    if (!ab_bvh_write_clip(&out, clip, &wo, err)) {
+        ab_out_abort(&out);
+        return false;
+    }
+    return ab_out_commit(&out, err);
+}
+
+/* The positions the model's own sampling and FK give at each frame. */
+static bool write_positions(const char *path, const ab_model *m, int clip, long frames, double ft,
+                            bool file_axes, const char *model_path, ab_arena *a, ab_err *err)
+{
+    const ab_skel *s = &m->skel;
+    ab_xform *local = ab_arena_array(a, (size_t)s->count, sizeof *local);
+    ab_xform *model = ab_arena_array(a, (size_t)s->count, sizeof *model);
+    if (!local || !model)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+    ab_model_m4 root_inv;
+    bool have_inv = ab_model_m4_inverse(&m->root_m4, &root_inv);
+    ab_out out;
+    ab_jsonw w;
+    if (!ab_out_open(&out, path, err))
+        return false;
+    if (!ab_jsonw_init(&w, &out, err)) {
+        ab_out_abort(&out);
+        return false;
+    }
+    ab_jsonw_obj_begin(&w);
+    ab_jsonw_key(&w, "tool");
+    ab_jsonw_str(&w, "anim-bake");
+    ab_jsonw_key(&w, "file");
+    ab_jsonw_str(&w, model_path);
+    ab_jsonw_key(&w, "clip");
+    ab_jsonw_str(&w, m->clips[clip].name);
+    ab_jsonw_key(&w, "axes");
+    ab_jsonw_str(&w, file_axes ? "file" : "model");
+    ab_jsonw_key(&w, "frame_time");
+    ab_jsonw_num(&w, ft);
+    ab_jsonw_key(&w, "frames");
+    ab_jsonw_obj_begin(&w);
+    double seconds = ab_model_clip_seconds(&m->clips[clip]);
+    for (long f = 0; f < frames; f++) {
+        double t = (double)f * ft;
+        ab_xform chain, rel;
+        ab_model_clip_sample(m, clip, t < seconds ? t : seconds, local, &chain);
+        const ab_xform *root = NULL;
+        if (file_axes) {
+            root = &chain;
+        } else if (m->clips[clip].chain_animated && have_inv) {
+            ab_model_m4 cm = ab_model_m4_from_xform(chain);
+            ab_model_m4 d = ab_model_m4_mul(&root_inv, &cm);
+            ab_model_m4_decompose(&d, &rel);
+            root = &rel;
+        }
+        ab_pose_to_model(s, local, root, model);
+        char key[32];
+        snprintf(key, sizeof key, "%ld", f);
+        ab_jsonw_key(&w, key);
+        ab_jsonw_obj_begin(&w);
+        for (int j = 0; j < s->count; j++) {
+            char name[512];
+            /* BVH names: white space becomes '_' (as ab_model_bvh_skel does). */
+            snprintf(name, sizeof name, "%s", s->joints[j].name);
+            for (char *p = name; *p; p++)
+                if (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r' || *p == '\v' ||
+                    *p == '\f')
+                    *p = '_';
+            ab_jsonw_key(&w, name);
+            ab_jsonw_arr_begin(&w);
+            ab_jsonw_num(&w, model[j].t.x);
+            ab_jsonw_num(&w, model[j].t.y);
+            ab_jsonw_num(&w, model[j].t.z);
+            ab_jsonw_arr_end(&w);
+        }
+        ab_jsonw_obj_end(&w);
+        ab_jsonw_record_end(&w);
+    }
+    ab_jsonw_obj_end(&w);
+    ab_jsonw_obj_end(&w);
+    ab_jsonw_newline(&w);
+    if (!ab_jsonw_end(&w, err)) {
+        ab_out_abort(&out);
+        return false;
+    }
+    return ab_out_commit(&out, err);
+}
+
+int ab_model_cmd_convert(int argc, char **argv)
+{
+    enum { O_CLIP = 256, O_FPS, O_FILE_AXES, O_POSITIONS, O_PRECISION };
+    static const struct option longopts[] = {
+        {"clip", required_argument, NULL, O_CLIP},
+        {"output", required_argument, NULL, 'o'},
+        {"fps", required_argument, NULL, O_FPS},
+        {"file-axes", no_argument, NULL, O_FILE_AXES},
+        {"positions", required_argument, NULL, O_POSITIONS},
+        {"precision", required_argument, NULL, O_PRECISION},
+        {"quiet", no_argument, NULL, 'q'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *clip_name = NULL, *outpath = NULL, *positions = NULL;
+    ab_rate rate = {0, 1};
+    unsigned flags = 0;
+    long precision = 6;
+    int opt;
+    optind = 1;
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":o:qh", longopts, NULL)) != -1) {
+        switch (opt) {
+        case O_CLIP:
+            clip_name = optarg;
+            break;
+        case 'o':
+            outpath = optarg;
+            break;
+        case O_FPS:
+            if (!ab_rate_parse(optarg, &rate))
+                return ab_cli_usage_error("convert",
+                                          "--fps wants a positive rate (60, 30000/1001), not '%s'",
+                                          optarg);
+            break;
+        case O_FILE_AXES:
+            flags |= AB_MODEL_FILE_AXES;
+            break;
+        case O_POSITIONS:
+            positions = optarg;
+            break;
+        case O_PRECISION:
+            if (!ab_cli_long(optarg, 0, 15, &precision))
+                return ab_cli_usage_error("convert", "--precision wants 0..15, not '%s'", optarg);
+            break;
+        case 'q':
+            ab_cli_quiet = true;
+            break;
+        case 'h':
+            convert_usage(stdout);
+            return AB_EXIT_OK;
+        default:
+            if (opt == '?' && optind > 0 && argv[optind - 1][0] == '-' &&
+                argv[optind - 1][1] == '-' && !strchr(argv[optind - 1], '='))
+                return ab_cli_usage_error("convert",
+                                          "option '%s' is not available for model files: "
+                                          "convert the clip to BVH, then pipe it through "
+                                          "'anim-bake convert - ...'",
+                                          argv[optind - 1]);
+            return ab_opt_fail("convert", opt, argv, longopts);
+        }
+    }
+    if (argc - optind != 1)
+        return ab_cli_usage_error("convert", argc - optind < 1 ? "missing MODEL"
+                                                               : "expected one MODEL");
+    if (!clip_name)
+        return ab_cli_usage_error("convert", "a model file needs --clip NAME (or all); "
+                                  "'anim-bake info %s' lists the clips", argv[optind]);
+    if (!outpath)
+        return ab_cli_usage_error("convert", "missing -o OUT.bvh");
+    bool all = strcmp(clip_name, "all") == 0;
+    if (all && positions)
+        return ab_cli_usage_error("convert", "--positions takes one clip, not all");
+    const char *inpath = argv[optind];
+
+    ab_err err;
+    ab_cli_err_init(&err);
+    ab_arena arena;
+    ab_arena_init(&arena);
+    ab_model m;
+    int rc = AB_EXIT_FAIL;
+    char (*names)[256] = NULL;
+    if (!load(inpath, &arena, &m, &err))
+        goto fail;
+    int first = 0, last = m.nclips;
+    if (!all) {
+        first = ab_model_clip_find(&m, clip_name);
+        if (first < 0) {
+            char list[600] = "";
+            size_t used = 0;
+            for (int i = 0; i < m.nclips && used + 1 < sizeof list; i++) {
+                int wn = snprintf(list + used, sizeof list - used, "%s%s", i ? ", " : "",
+                                  m.clips[i].name);
+                if (wn > 0)
+                    used += (size_t)wn < sizeof list - used ? (size_t)wn : sizeof list - used - 1;
+            }
+            ab_err_set(&err, AB_E_UNKNOWN, inpath, 0, 0, "no clip '%s' (the clips: %s)",
+                       clip_name, used ? list : "none");
+            goto fail;
+        }
+        last = first + 1;
+    } else {
+        size_t n = strlen(outpath);
+        struct stat st;
+        bool is_dir = stat(outpath, &st) == 0 && S_ISDIR(st.st_mode);
+        if (!is_dir && (n == 0 || outpath[n - 1] != '/')) {
+            rc = ab_cli_usage_error("convert", "--clip all writes one file per clip: -o DIR/");
+            goto done;
+        }
+        if (!is_dir && mkdir(outpath, 0777) != 0) {
+            ab_err_set(&err, AB_E_IO, outpath, 0, 0, "cannot make the folder: %s",
+                       strerror(errno));
+            goto fail;
+        }
+        if (m.nclips == 0) {
+            ab_err_set(&err, AB_E_RANGE, inpath, 0, 0, "the model has no clips");
+            goto fail;
+        }
+        names = ab_mem_alloc(sizeof *names * (size_t)m.nclips);
+        if (!names) {
+            ab_err_set(&err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+            goto fail;
+        }
+    }
+    for (int c = first; c < last; c++) {
+        ab_arena_mark mark = ab_arena_save(&arena);
+        ab_clip clip;
+        if (!ab_model_clip_to_clip(&m, c, rate, flags, &arena, &clip, &err)) {
+            ab_err_context(&err, "converting clip '%s'", m.clips[c].name);
+            goto fail;
+        }
+        char path[1400];
+        if (all) {
+            clip_file_name(m.clips[c].name, names, c, names[c], sizeof names[c]);
+            size_t n = strlen(outpath);
+            snprintf(path, sizeof path, "%s%s%s.bvh", outpath, outpath[n - 1] == '/' ? "" : "/",
+                     names[c]);
+        } else {
+            snprintf(path, sizeof path, "%s", outpath);
+        }
+        if (!write_bvh(path, &clip, (int)precision, &err))
+            goto fail;
+        if (positions && !write_positions(positions, &m, c, clip.frames, clip.frame_time,
+                                          (flags & AB_MODEL_FILE_AXES) != 0, inpath, &arena,
+                                          &err))
+            goto fail;
+        if (all)
+            ab_cli_note("%s: %s, %ld frames", path, m.clips[c].name, clip.frames);
+        ab_arena_restore(&arena, mark);
+    }
+    rc = AB_EXIT_OK;
+    goto done;
+fail:
+    rc = ab_cli_fail(&err);
+done:
+    ab_mem_free(names);
+    ab_arena_free(&arena);
+    return rc;
+}

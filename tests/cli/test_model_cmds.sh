@@ -1,0 +1,72 @@
+#!/bin/sh
+# Model files in info and convert: the reference protagonist.fbx's embedded
+# clips listed, converted to BVH (one, and all into a folder), and read back
+# to the joint positions computed from the FBX directly.
+. tests/cli/lib.sh
+
+FBX=$(need_shared thesis/models/protagonist.fbx)
+PY=python3; [ -x /usr/bin/python3 ] && PY=/usr/bin/python3
+CMP=$AB_SHARED/tools/crosscheck/compare_positions.py
+# same_positions A.json B.json TOL: the crosscheck comparer, its report as TAP comments.
+same_positions() {
+  _out=$("$PY" "$CMP" "$1" "$2" --tol "$3" 2>&1); _rc=$?
+  printf '%s\n' "$_out" | sed 's/^/# /'
+  return $_rc
+}
+
+if [ -z "$FBX" ]; then
+  skip_test "model clips" "no ../shared/testdata"
+  echo "1..$_n"
+  exit 0
+fi
+
+ok_if "info lists the model's clips" ab info "$FBX"
+for want in "joints: 27, skeleton root hip" "clips: 10" \
+            "skeleton|kick1: 65 frames at 60 fps (64 ticks at 60 ticks/s" \
+            "boxing1: 229 frames at 60 fps" "skeleton|Walktostop: 202 frames"; do
+  case "$OUT" in *"$want"*) _ok "info shows '$want'" ;; *) _notok "info shows '$want'" "$OUT" ;; esac
+done
+if command -v "$PY" > /dev/null 2>&1; then
+  ab info --json "$FBX" > "$T/info.json"
+  check "info --json has every clip with frames and rate" $PY - "$T/info.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["joint_count"] == 27 and len(d["joints"]) == 27 and d["joints"][0] == "hip"
+c = {x["name"]: x for x in d["clips"]}
+assert len(c) == 10
+k = c["skeleton|kick1"]
+assert k["frames"] == 65 and k["fps"] == 60 and k["ticks"] == 64 and k["ticks_per_second"] == 60
+assert abs(k["duration"] - 64 / 60) < 1e-12
+PY
+fi
+
+expect_exit 2 "a model needs --clip" ab convert "$FBX" -o "$T/x.bvh"
+expect_exit 2 "BVH-only options are usage errors for models" ab convert "$FBX" --clip boxing1 --order XYZ -o "$T/x.bvh"
+expect_exit 2 "--clip all needs a folder" ab convert "$FBX" --clip all -o "$T/x.bvh"
+expect_exit 1 "an unknown clip is exit 1" ab convert "$FBX" --clip kick -o "$T/x.bvh"
+case "$ERR" in *"no clip 'kick'"*"skeleton|kick1"*) _ok "the error lists the clips" ;; *) _notok "the error lists the clips" "$ERR" ;; esac
+check "a failed convert leaves no file" test ! -e "$T/x.bvh"
+
+ok_if "convert one clip with the model's own positions" ab convert "$FBX" --clip "skeleton|kick1" \
+  -o "$T/kick.bvh" --positions "$T/kick.model.json"
+run ab info "$T/kick.bvh"
+case "$OUT" in *"joints: 27 (and 0 End Sites)"*"frames: 65 read, 65 declared"*"(60 fps)"*)
+  _ok "the BVH has the model's joints and frames" ;; *) _notok "the BVH has the model's joints and frames" "$OUT" ;; esac
+if command -v "$PY" > /dev/null 2>&1 && [ -f "$CMP" ]; then
+  ab positions "$T/kick.bvh" --frames all -o "$T/kick.bvh.json" 2>/dev/null
+  check "the BVH reads back to the FBX's joint positions (1e-3)" same_positions "$T/kick.model.json" "$T/kick.bvh.json" 1e-3
+  ok_if "convert in the file's axes" ab convert "$FBX" --clip boxing1 --file-axes --fps 30 \
+    -o "$T/box.bvh" --positions "$T/box.model.json"
+  ab positions "$T/box.bvh" --frames all -o "$T/box.bvh.json" 2>/dev/null
+  check "file axes at 30 fps read back to the FBX's positions (1e-3)" same_positions "$T/box.model.json" "$T/box.bvh.json" 1e-3
+else
+  skip_test "positions read back" "no python3 or crosscheck tools"
+fi
+
+ok_if "convert every clip into a folder" ab convert "$FBX" --clip all -o "$T/clips/"
+check "ten files" test "$(ls "$T/clips" | wc -l)" -eq 10
+for f in boxing1 skeleton_boxing1 skeleton_kick1 protagonist_kick1 skeleton_Walktostop; do
+  check "$f.bvh was written" test -s "$T/clips/$f.bvh"
+done
+check "the files are the same clips" cmp -s "$T/clips/skeleton_kick1.bvh" "$T/kick.bvh"
+echo "1..$_n"
