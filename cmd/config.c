@@ -6,6 +6,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/options.h"
 #include "config/config.h"
 
 static void usage(FILE *f)
@@ -122,7 +123,8 @@ static int config_check(int argc, char **argv)
     ab_char_opts o = {0};
     int opt;
     optind = 1;
-    while ((opt = getopt_long(argc, argv, "qh", longopts, NULL)) != -1) {
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":qh", longopts, NULL)) != -1) {
         switch (opt) {
         case 'm':
             o.model = optarg;
@@ -137,7 +139,7 @@ static int config_check(int argc, char **argv)
             usage(stdout);
             return AB_EXIT_OK;
         default:
-            return ab_cli_usage_error("config", "unknown option");
+            return ab_opt_fail("config", opt, argv, longopts);
         }
     }
     if (argc - optind > 1)
@@ -218,12 +220,13 @@ static int config_reference(int argc, char **argv)
     };
     int opt;
     optind = 1;
-    while ((opt = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
         if (opt == 'h') {
             usage(stdout);
             return AB_EXIT_OK;
         }
-        return ab_cli_usage_error("config", "unknown option");
+        return ab_opt_fail("config", opt, argv, longopts);
     }
     if (optind != argc)
         return ab_cli_usage_error("config", "reference takes no arguments");

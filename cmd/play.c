@@ -7,6 +7,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/options.h"
 #include "config/config.h"
 #include "core/blend.h"
 #include "core/bvh.h"
@@ -449,7 +450,8 @@ int cmd_play(int argc, char **argv)
     po.layers = layers;
     int rc = -1, opt;
     optind = 1;
-    while (rc < 0 && (opt = getopt_long(argc, argv, "o:qh", longopts, NULL)) != -1) {
+    opterr = 0;
+    while (rc < 0 && (opt = getopt_long(argc, argv, ":o:qh", longopts, NULL)) != -1) {
         switch (opt) {
         case 'S':
             po.script = optarg;
@@ -496,7 +498,7 @@ int cmd_play(int argc, char **argv)
             rc = AB_EXIT_OK;
             break;
         default:
-            rc = ab_cli_usage_error("play", "unknown option");
+            rc = ab_opt_fail("play", opt, argv, longopts);
             break;
         }
     }
