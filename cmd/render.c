@@ -363,8 +363,9 @@ static int render(const options *op, ab_err *err)
             ab_cli_note("frame %ld -> %s", f, path);
         }
     }
-    ab_cli_note("rendered %ld frame%s at %dx%d (%s)", frames.count, frames.count == 1 ? "" : "s",
-                op->width, op->height, ab_renderer_name(r));
+    ab_cli_note("rendered %ld frame%s at %dx%d on %s, OpenGL %s", frames.count,
+                frames.count == 1 ? "" : "s", op->width, op->height, ab_renderer_name(r),
+                ab_renderer_version(r));
     rc = AB_EXIT_OK;
     goto done;
 fail:

@@ -322,6 +322,7 @@ void ab_renderer_destroy(ab_renderer *r)
 }
 
 const char *ab_renderer_name(const ab_renderer *r) { return r->gl.renderer; }
+const char *ab_renderer_version(const ab_renderer *r) { return r->gl.version; }
 
 const double *ab_renderer_timings(const ab_renderer *r) { return r->times; }
 const double *ab_renderer_cpu_timings(const ab_renderer *r) { return r->cpu; }

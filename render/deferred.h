@@ -140,6 +140,8 @@ ab_renderer *ab_renderer_create(const ab_render_settings *s, ab_err *err);
 void ab_renderer_destroy(ab_renderer *r);
 /* The GL_RENDERER string (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"). */
 const char *ab_renderer_name(const ab_renderer *r);
+/* The GL_VERSION string (e.g. "4.5 (Core Profile) Mesa 22.3.6"). */
+const char *ab_renderer_version(const ab_renderer *r);
 /* Uploads a mesh; returns its handle (>= 0) or -1 with err set. */
 int ab_renderer_add_mesh(ab_renderer *r, const ab_mesh *m, ab_err *err);
 /* Renders every pass of one frame. */

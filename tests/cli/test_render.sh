@@ -1,0 +1,151 @@
+#!/bin/sh
+# anim-bake render and the image branch of anim-bake diff: usage errors,
+# bad input (exit 1, nothing written), outputs (PNG size and channels, EXR
+# that exrinfo accepts, AOV channels, determinism, standard output,
+# atomicity), and the golden images (tests/golden/).
+. tests/cli/lib.sh
+. tests/golden/golden.sh
+golden_env
+
+R=$AB_ROOT
+STAND=$R/config/default/keyframes/stand.bvh
+WALK=$R/config/default/keyframes/walk_slowest_left.bvh
+CMU=$(need_shared cmu/01_01_first240.bvh)
+PROT=$(need_shared thesis/models/protagonist.fbx)
+OBST=$(need_shared thesis/models/obstacle.obj)
+KEYS=$(need_shared thesis/animations/protagonist/keyframes/stand.bvh)
+
+# Nothing at all under a folder (files or temporaries).
+empty_dir() { [ ! -e "$1" ] || [ -z "$(ls -A "$1")" ]; }
+# Big-endian 32-bit number at a byte offset of a file.
+be32() { od -An -tu1 -j "$2" -N4 "$1" | awk '{print $1 * 16777216 + $2 * 65536 + $3 * 256 + $4}'; }
+
+# ---- usage errors (exit 2), before anything is read ----------------------
+expect_exit 0 "--help exits 0" ab render --help
+case "$OUT" in *"usage: anim-bake render"*) _ok "--help prints usage" ;; *) _notok "--help prints usage" "$OUT" ;; esac
+expect_exit 2 "no motion" ab render --png "$T/u/a.png"
+expect_exit 2 "no output" ab render "$STAND"
+expect_exit 2 "unknown option" ab render "$STAND" --png "$T/u/a.png" --glow
+expect_exit 2 "unknown effect" ab render "$STAND" --png "$T/u/a.png" --effects ssao,glow
+case "$ERR" in *"unknown effect 'glow'"*) _ok "the unknown effect is named" ;; *) _notok "the unknown effect is named" "$ERR" ;; esac
+expect_exit 2 "size 0" ab render "$STAND" --png "$T/u/a.png" --size 0x10
+expect_exit 2 "size without x" ab render "$STAND" --png "$T/u/a.png" --size 640
+expect_exit 2 "size beyond 4096" ab render "$STAND" --png "$T/u/a.png" --size 5000x100
+expect_exit 2 "huge size" ab render "$STAND" --png "$T/u/a.png" --size 100000x100000
+expect_exit 2 "bad camera" ab render "$STAND" --png "$T/u/a.png" --camera fixed:1,2:0,0,0
+expect_exit 2 "fov 0" ab render "$STAND" --png "$T/u/a.png" --fov 0
+expect_exit 2 "exposure 0" ab render "$STAND" --png "$T/u/a.png" --exposure 0
+expect_exit 2 "unknown AOV" ab render "$STAND" --exr "$T/u/a.exr" --aov albedo
+expect_exit 2 "AOV without --exr" ab render "$STAND" --png "$T/u/a.png" --aov depth
+expect_exit 2 "up axis x" ab render "$STAND" --png "$T/u/a.png" --up x
+expect_exit 2 "two %d in a name" ab render "$STAND" --png "$T/u/%d_%d.png"
+expect_exit 2 "malformed frames" ab render "$STAND" --png "$T/u/a.png" --frames 1:2:0
+expect_exit 2 "both outputs on stdout" ab render "$STAND" --png - --exr -
+check "usage errors write nothing" empty_dir "$T/u"
+
+# ---- bad input (exit 1), nothing written ---------------------------------------
+expect_exit 1 "missing motion" ab render "$T/none.bvh" --png "$T/b/a.png"
+expect_diag "missing motion names the file" "$T/none.bvh"
+printf 'HIERARCHY\nROOT a\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xrotation\n' > "$T/bad.bvh"
+expect_exit 1 "malformed motion" ab render "$T/bad.bvh" --png "$T/b/a.png"
+expect_exit 1 "frame outside the clip" ab render "$STAND" --frames 5 --png "$T/b/%d.png"
+case "$ERR" in *"outside the clip"*) _ok "frame error says why" ;; *) _notok "frame error says why" "$ERR" ;; esac
+expect_exit 1 "frame range outside the clip" ab render "$STAND" --frames 3:9 --png "$T/b/%d.png"
+expect_exit 2 "several frames need a %d" ab render "$WALK" --frames 0,0 --png "$T/b/a.png"
+if [ -n "$OBST" ]; then
+  expect_exit 1 "model with no skin" ab render "$STAND" --model "$OBST" --png "$T/b/a.png"
+  case "$ERR" in *"no skin"*) _ok "no-skin error says why" ;; *) _notok "no-skin error says why" "$ERR" ;; esac
+else
+  skip_test "model with no skin" "no shared test data"
+fi
+if [ -n "$PROT" ]; then
+  expect_exit 1 "motion that does not fit the model" ab render "$R/testdata/golden/bcn_pose.bvh" --model "$PROT" --png "$T/b/a.png"
+  case "$ERR" in *"does not fit the model"*) _ok "misfit error says why" ;; *) _notok "misfit error says why" "$ERR" ;; esac
+  # A motion whose joint 'hip' sits under another joint than in the model.
+  printf 'HIERARCHY\nROOT chest\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n\tJOINT hip\n\t{\n\t\tOFFSET 0 -5 0\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 -5 0\n\t\t}\n\t}\n}\nMOTION\nFrames: 1\nFrame Time: 0.04\n0 0 0 0 0 0 0 0 0\n' > "$T/swap.bvh"
+  expect_exit 1 "contradicting hierarchies" ab render "$T/swap.bvh" --model "$PROT" --png "$T/b/a.png"
+  case "$ERR" in *"'chest' is under"*|*"'hip' is under"*) _ok "hierarchy error names the joint" ;; *) _notok "hierarchy error names the joint" "$ERR" ;; esac
+  expect_exit 1 "missing model" ab render "$STAND" --model "$T/none.fbx" --png "$T/b/a.png"
+else
+  skip_test "motion that does not fit the model" "no shared test data"
+fi
+check "bad input writes nothing" empty_dir "$T/b"
+
+# ---- outputs ------------------------------------------------------------------------
+ok_if "render PNG and EXR with AOVs" ab render "$WALK" --size 64x48 --effects all \
+  --png "$T/o/f%03d.png" --exr "$T/o/f%03d.exr" --aov depth,normal,velocity
+check "PNG written (folder created)" test -f "$T/o/f000.png"
+check "PNG is 64x48" sh -c "[ $(be32 "$T/o/f000.png" 16) -eq 64 ] && [ $(be32 "$T/o/f000.png" 20) -eq 48 ]"
+check "PNG is 8-bit RGB" sh -c "[ \"$(od -An -tu1 -j 24 -N2 "$T/o/f000.png" | tr -s ' ')\" = ' 8 2' ]"
+if command -v exrinfo > /dev/null 2>&1; then
+  run exrinfo -s "$T/o/f000.exr"
+  if [ "$RC" -eq 0 ]; then _ok "exrinfo -s accepts the EXR"; else _notok "exrinfo -s accepts the EXR" "$OUT" "$ERR"; fi
+  for ch in "'A': half" "'R': half" "'Z': float" "'normal.X': half" "'normal.Z': half" "'velocity.Y': half" "64 x 48"; do
+    case "$OUT" in *"$ch"*) _ok "EXR has $ch" ;; *) _notok "EXR has $ch" "$OUT" ;; esac
+  done
+else
+  skip_test "exrinfo -s accepts the EXR" "exrinfo (Debian package openexr) not installed"
+fi
+ok_if "same input, same bytes" ab render "$WALK" --size 64x48 --effects all \
+  --png "$T/o2/f%03d.png" --exr "$T/o2/f%03d.exr" --aov depth,normal,velocity
+check "PNG bytes repeat" cmp -s "$T/o/f000.png" "$T/o2/f000.png"
+check "EXR bytes repeat" cmp -s "$T/o/f000.exr" "$T/o2/f000.exr"
+check "no temporary files left" sh -c "! ls '$T/o' | grep -q tmp"
+ab render "$STAND" -q --size 32x32 --png - > "$T/stdout.png"
+check "--png - writes a PNG to standard output" sh -c "[ $(be32 "$T/stdout.png" 16) -eq 32 ] && od -An -c -N4 '$T/stdout.png' | grep -q 'P   N   G'"
+ok_if "--up z, a fixed camera and no effects" ab render "$STAND" -q --size 32x32 --up z --effects none \
+  --camera fixed:0,-4,1:0,0,1 --fov 40 --exposure 0.5 --png "$T/z.png"
+if [ -n "$CMU" ]; then
+  ok_if "several frames of a clip" ab render "$CMU" -q --size 32x24 --frames 0:30:10 --camera orbit --png "$T/m/%04d.png"
+  check "one file per source frame" sh -c "[ \"$(ls "$T/m" | tr '\n' ' ')\" = '0000.png 0010.png 0020.png ' ]"
+  # A frame that cannot be written: the frames before it are removed again.
+  mkdir -p "$T/a/0010.png/x"
+  expect_exit 1 "a failing frame fails the run" ab render "$CMU" -q --size 32x24 --frames 0:20:10 --png "$T/a/%04d.png"
+  check "frames already written were removed" sh -c "[ \"$(ls "$T/a")\" = '0010.png' ]"
+  case "$ERR" in *"were removed"*) _ok "the failure says the frames were removed" ;; *) _notok "the failure says the frames were removed" "$ERR" ;; esac
+else
+  skip_test "several frames of a clip" "no shared test data"
+fi
+
+# ---- diff on images ---------------------------------------------------------------
+cp "$T/o/f000.png" "$T/d1.png"
+expect_exit 0 "diff: identical PNGs" ab diff "$T/o/f000.png" "$T/d1.png"
+expect_exit 1 "diff: different PNGs" ab diff "$T/o/f000.png" "$T/z.png"
+case "$OUT" in *"differ"*) _ok "diff says they differ" ;; *) _notok "diff says they differ" "$OUT" ;; esac
+ab render "$WALK" -q --size 64x48 --effects all --exposure 1.02 --png "$T/d2.png"
+expect_exit 1 "diff: a slight exposure change differs exactly" ab diff "$T/o/f000.png" "$T/d2.png"
+expect_exit 0 "diff: within --max 255" ab diff "$T/o/f000.png" "$T/d2.png" --max 255
+expect_exit 1 "diff: --percent 0 fails" ab diff "$T/o/f000.png" "$T/d2.png" --max 255 --percent 0
+expect_exit 0 "diff: --psnr 20 passes" ab diff "$T/o/f000.png" "$T/d2.png" --psnr 20
+expect_exit 1 "diff: --psnr 200 fails" ab diff "$T/o/f000.png" "$T/d2.png" --psnr 200
+expect_exit 1 "diff: --json" ab diff "$T/o/f000.png" "$T/d2.png" --json --heatmap "$T/hm.png"
+case "$OUT" in *'"pass":false'*'"width":64'*'"psnr":'*) _ok "diff --json has the metrics" ;; *) _notok "diff --json has the metrics" "$OUT" ;; esac
+check "diff --heatmap writes an RGB PNG" sh -c "[ $(be32 "$T/hm.png" 16) -eq 64 ]"
+expect_exit 0 "diff: identical EXRs with --abs 0" ab diff "$T/o/f000.exr" "$T/o2/f000.exr" --abs 0
+ab render "$WALK" -q --size 64x48 --effects all --exr "$T/e.exr"
+expect_exit 1 "diff: EXRs with different channels differ" ab diff "$T/o/f000.exr" "$T/e.exr"
+expect_exit 1 "diff: different sizes differ" ab diff "$T/o/f000.png" "$T/stdout.png"
+expect_exit 2 "diff: PNG against EXR is trouble" ab diff "$T/o/f000.png" "$T/e.exr"
+expect_exit 2 "diff: missing image is trouble" ab diff "$T/o/f000.png" "$T/none.png"
+expect_exit 2 "diff: bad threshold" ab diff "$T/o/f000.png" "$T/d1.png" --max -1
+expect_exit 2 "diff: not an image" ab diff "$STAND.png" "$T/d1.png"
+
+# ---- golden images ---------------------------------------------------------------------
+golden_case() {
+  name=$1 needs=$2; shift 2
+  if [ "$needs" != - ] && [ -z "$(need_shared "$needs")" ]; then
+    skip_test "golden $name" "no shared test data"
+    return
+  fi
+  if ! r=$(golden_render "$T/g_$name.png" "$@" 2> "$T/g.err"); then
+    _notok "golden $name" "render failed" "$(cat "$T/g.err")"
+    return
+  fi
+  if golden_compare "$name" "$T/g_$name.png" "$r"; then
+    _ok "golden $name"
+  else
+    _notok "golden $name" "$GOLDEN_WHY"
+  fi
+}
+golden_each golden_case
+echo "1..$_n"
