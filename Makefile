@@ -133,6 +133,10 @@ lint:
 crosscheck: $(BIN)
 	@BUILD=$(BUILD) sh scripts/crosscheck.sh
 
+# Re-renders testdata/golden/*.png (never run by CI; look at them before committing).
+golden-update: $(BIN)
+	@BUILD=$(BUILD) sh scripts/golden-update.sh
+
 install: $(BIN)
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/man/man1 $(DESTDIR)$(PREFIX)/share/man/man5
 	install -m 755 $(BIN) $(DESTDIR)$(PREFIX)/bin/anim-bake
