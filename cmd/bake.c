@@ -141,7 +141,9 @@ static void write_report(const sink *s, const ab_bake_frame *f)
     put_num(j, "crouch", f->crouch);
     put_num(j, "landing_factor", f->landing_factor);
     put_num(j, "fall_height", f->fall_height);
+    put_num(j, "height", f->height);
     put_num(j, "head_clearance", f->head_clearance);
+    put_num(j, "head_gap", f->head_gap);
     put_num(j, "duck", f->duck);
     put_num(j, "hips_drop", f->hips_drop);
     ab_jsonw_key(j, "hands");
@@ -173,6 +175,7 @@ static void write_report(const sink *s, const ab_bake_frame *f)
         put_v3(j, "target", f->foot[k].target);
         put_num(j, "ground", f->foot[k].ground);
         put_num(j, "height", f->foot[k].height);
+        put_num(j, "ground_gap", f->foot[k].ground_gap);
         put_num(j, "ik_error", f->foot[k].ik_error);
         ab_jsonw_obj_end(j);
     }

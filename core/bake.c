@@ -211,6 +211,10 @@ static double part_radius(const bake *b, int j)
 static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
 {
     const ab_skel *s = b->ch->skel;
+    fr->height = b->height;
+    fr->head_gap = NAN;
+    if (b->reach.duck_on && !ab_reach_head_clearance(&b->reach, b->world, b->model, &fr->head_gap, err))
+        return false;
     fr->penetration = 0;
     fr->penetration_part = NULL;
     for (int j = 0; j < s->count; j++) {
@@ -219,20 +223,19 @@ static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
             continue; /* bones from the hips sit inside the pelvis */
         if (!b->ch->alias[j] && !s->joints[j].end_site)
             continue; /* dynamic bones are measured by the skirt */
-        ab_v3 a = b->model[p].t, c = b->model[j].t, d = ab_v3_sub(c, a);
-        double len = ab_v3_len(d), r = part_radius(b, j) * b->height;
-        ab_phys_shape sh;
-        memset(&sh, 0, sizeof sh);
-        sh.type = AB_PHYS_SHAPE_CAPSULE;
-        sh.radius = r;
-        sh.half_height = 0.5 * len;
-        double depth;
-        ab_quat rot = ab_quat_from_to(ab_v3_make(0, 1, 0), ab_v3_norm_or(d, ab_v3_make(0, 1, 0)));
-        if (!ab_phys_penetration(b->world, &sh, ab_v3_lerp(a, c, 0.5), rot, 0, &depth, NULL, err))
-            return false;
-        if (depth > fr->penetration) {
-            fr->penetration = depth;
-            fr->penetration_part = s->joints[p].name;
+        /* Spheres along the bone: their signed distances are exact where a
+         * thin capsule's contact query can pick a wrong face. */
+        ab_v3 a = b->model[p].t, c = b->model[j].t;
+        double r = part_radius(b, j) * b->height;
+        for (int q = 0; q <= 4; q++) {
+            ab_phys_contact hit[4];
+            int n = 0;
+            if (!ab_phys_sphere_query(b->world, ab_v3_lerp(a, c, q / 4.0), r, 0, hit, 4, &n, err))
+                return false;
+            if (n > 0 && r - hit[0].distance > fr->penetration) {
+                fr->penetration = r - hit[0].distance;
+                fr->penetration_part = s->joints[p].name;
+            }
         }
     }
     for (int k = 0; k < 2; k++) {
@@ -385,6 +388,7 @@ static bool setup(bake *b, const ab_bake_job *job, bool walker_only, ab_err *err
     wd.weightless = ab_v3_len(b->scene->gravity) == 0;
     wd.step = 1.0 / (double)b->scene->step_rate;
     wd.up = b->scene->up;
+    wd.solver_iterations = 30; /* the skirt's joints hold their limits against the legs */
     ab_v3 up = scene_up(b->scene);
     bool ok = ab_phys_world_create(&wd, &b->world, err) && add_statics(b, err) &&
               ab_walker_init(&b->walker, b->scene, b->world, b->height,

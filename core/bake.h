@@ -72,7 +72,9 @@ typedef struct ab_bake_frame {
     double landing_factor;      /* of the last landing (0 until one) */
     double fall_height;         /* of the last landing: highest point of the fall - landing */
     /* Reach. */
-    double head_clearance;      /* ceiling above the head top, before ducking; -1 = none */
+    double height;              /* the character's standing height H */
+    double head_clearance;      /* ceiling above the head top before ducking; NaN = none */
+    double head_gap;            /* the same after ducking (the final pose); NaN = none */
     double duck;                /* how far the head is lowered */
     double hips_drop;
     struct {
@@ -88,6 +90,7 @@ typedef struct ab_bake_frame {
         ab_v3 target;
         double ground;          /* ground height under the foot (up component) */
         double height;          /* the ankle's height above the ground after IK */
+        double ground_gap;      /* height - foot_offset: 0 for a foot exactly planted */
         double ik_error;
     } foot[2];
     int ik_iterations;

@@ -45,7 +45,7 @@ bool ab_gait_landed(ab_gait *g, double impact_speed, double fall_height, ab_err 
 /* The crouch envelope: quick in, hold, eased out; longer for harder falls. */
 static double crouch_envelope(double t, double factor)
 {
-    const double in = 0.06, hold = 0.05;
+    const double in = 0.12, hold = 0.05;
     double out = 0.25 + 0.35 * factor;
     if (t < 0)
         return 0;

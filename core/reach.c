@@ -126,6 +126,8 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
         }
     }
     r->hand_radius = 0.015 * height;
+    r->feet_weight = 1; /* the bake starts standing on the ground */
+    r->plant_w[0] = r->plant_w[1] = 1;
     /* The rest pose faces the character's forward (+Z, or -Y when Z is up),
      * carried into the scene by C. */
     r->rest_forward = ab_quat_rotate(scene_root->r, ch->up == 2 ? ab_v3_make(0, -1, 0)
@@ -206,24 +208,34 @@ static bool ceiling(const ab_reach *r, ab_phys_world *w, ab_v3 p, double *c, ab_
     return true;
 }
 
+bool ab_reach_head_clearance(const ab_reach *r, ab_phys_world *w, const ab_xform *model,
+                             double *clearance, ab_err *err)
+{
+    /* From just below the head (its parent joint, the neck): a ray that starts
+     * inside an obstacle would not see it. */
+    int below = r->ch->skel->joints[r->head].parent;
+    double c;
+    *clearance = NAN;
+    if (!ceiling(r, w, model[below >= 0 ? below : r->head].t, &c, err))
+        return false;
+    if (isfinite(c))
+        *clearance = c - up_of(r, model[r->head_top].t);
+    return true;
+}
+
 /* How far the head must come down now (0 when it clears everything). */
 static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v3 forward,
                       double speed, double *now, double *ahead, double *clearance, ab_err *err)
 {
-    /* From just below the head (its parent joint, the neck): a ray that starts
-     * inside an obstacle would not see it. */
     int below = r->ch->skel->joints[r->head].parent;
     ab_v3 head = model[below >= 0 ? below : r->head].t;
     double top = up_of(r, model[r->head_top].t);
     double c;
     *now = *ahead = 0;
-    *clearance = -1;
-    if (!ceiling(r, w, head, &c, err))
+    if (!ab_reach_head_clearance(r, w, model, clearance, err))
         return false;
-    if (isfinite(c)) {
-        *clearance = c - top;
-        *now = fmax(0, top + r->f->duck_margin - c);
-    }
+    if (isfinite(*clearance))
+        *now = fmax(0, r->f->duck_margin - *clearance);
     for (int k = 1; k <= 3; k++) {
         double dist = speed * r->f->duck_lookahead * k / 3.0;
         if (dist <= 1e-9)
@@ -312,7 +324,7 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
     ab_v3 feet = rep->position;
 
     /* 1. How low must the hips go: ducking and reaching the ground. */
-    double now = 0, ahead = 0, clearance = -1;
+    double now = 0, ahead = 0, clearance = NAN;
     if (r->duck_on && !duck_need(r, world, r->model, forward, speed, &now, &ahead, &clearance, err))
         return false;
     double attack = tau * 0.5, release = tau * 2.0;
@@ -325,7 +337,8 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
     ab_v3 gnormal[2] = {r->up, r->up};
     bool has_ground[2] = {false, false};
     double need_drop = 0;
-    r->feet_weight = ab_smooth(r->feet_weight, grounded ? 1.0 : 0.0, dt, tau);
+    /* Feet let go gradually in the air and hold the ground at once on landing. */
+    r->feet_weight = grounded ? 1.0 : ab_smooth(r->feet_weight, 0.0, dt, 0.3 * tau);
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_v3 ankle = r->model[r->foot[k]].t;
         ab_v3 from = ab_v3_add(ankle, ab_v3_scale(r->up, f->foot_ray_up));
@@ -341,12 +354,17 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
         gnormal[k] = hit.normal;
         bool planted = stance < 0 || stance == k;
         if (planted) {
-            /* Hips high enough that the straight leg cannot reach: lower them. */
+            /* Hips too high for the leg to reach the ground: lower them by the
+             * delta with |want - (thigh - delta up)| = 0.995 of the leg. */
             ab_v3 want = ab_v3_add(ankle, ab_v3_scale(r->up, ground[k] + f->foot_offset - up_of(r, ankle)));
-            double d = ab_v3_dist(want, r->model[r->thigh[k]].t);
-            double excess = d - 0.995 * r->leg_len[k];
-            if (excess > need_drop)
-                need_drop = excess;
+            ab_v3 v = ab_v3_sub(want, r->model[r->thigh[k]].t);
+            double a = ab_v3_dot(v, r->up), reach = 0.995 * r->leg_len[k];
+            double h2 = ab_v3_len2(v) - a * a;
+            if (ab_v3_len(v) > reach) {
+                double delta = h2 < reach * reach ? -sqrt(reach * reach - h2) - a : -a;
+                if (delta > need_drop)
+                    need_drop = delta;
+            }
         }
     }
     need_drop = fmin(need_drop, 0.2 * r->height) * r->feet_weight;
@@ -375,29 +393,34 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
         if (has_ground[k]) {
             bool planted = stance < 0 || stance == k;
             double h = up_of(r, ankle) - ground[k];
-            ab_quat orient = r->model[r->foot[k]].r;
-            double dh;
-            if (planted) {
-                /* Flat on the ground: the rest pose's foot, turned with the
-                 * body's heading and tilted onto the slope. */
-                ab_quat flat = ab_quat_mul(heading, r->rest_foot_rot[k]);
-                ab_quat tilt = ab_quat_from_to(r->up, gnormal[k]);
-                orient = ab_quat_slerp(orient, ab_quat_mul(tilt, flat), r->feet_weight);
-                dh = f->foot_offset - h;
-            } else {
-                /* The swinging foot: its animated height, but clear of the
-                 * ground at the ankle and at the toes. */
-                double lift = f->foot_offset + 0.2 * f->foot_swing_lift * sin(AB_PI * progress);
-                dh = fmax(0, lift - h);
-                if (r->foot_tip[k] >= 0) {
-                    double toe = up_of(r, r->model[r->foot_tip[k]].t) - ground[k];
-                    dh = fmax(dh, 0.005 * r->height - toe);
-                }
+            /* Planting eases in and out (a quarter of a step's smoothing) so
+             * the switch from one foot to the other never pops. */
+            r->plant_w[k] = ab_smooth(r->plant_w[k], planted ? 1.0 : 0.0, dt, 0.25 * tau);
+            double pw = r->plant_w[k];
+            /* Planted: flat on the ground, the rest pose's foot turned with the
+             * body's heading and tilted onto the slope, the ankle at
+             * foot_offset. */
+            ab_quat flat = ab_quat_mul(ab_quat_from_to(r->up, gnormal[k]),
+                                       ab_quat_mul(heading, r->rest_foot_rot[k]));
+            /* Swinging: the animated height, but the ankle clear of the ground
+             * by the lift. Planting blends toward the ankle at foot_offset. */
+            double lift = f->foot_offset + 0.2 * f->foot_swing_lift * sin(AB_PI * progress);
+            double swing_dh = fmax(0, lift - h);
+            double pwg = pw * r->feet_weight;
+            double dh = swing_dh + (f->foot_offset - h - swing_dh) * pwg;
+            ab_quat orient = ab_quat_slerp(r->model[r->foot[k]].r, flat, pwg);
+            /* Whatever the blend, the toes stay above the ground: where the
+             * toe lands with this orientation decides the last lift. */
+            if (r->foot_tip[k] >= 0) {
+                ab_v3 toe_local = ab_quat_rotate(ab_quat_conj(r->model[r->foot[k]].r),
+                                                 ab_v3_sub(r->model[r->foot_tip[k]].t, ankle));
+                double toe = h + dh + up_of(r, ab_quat_rotate(orient, toe_local));
+                dh += fmax(0, 0.005 * r->height - toe);
             }
-            e->target = ab_v3_add(ankle, ab_v3_scale(r->up, dh * r->feet_weight));
+            e->target = ab_v3_add(ankle, ab_v3_scale(r->up, dh));
             e->has_orient = 1;
             e->orient = orient;
-            rep->foot[k].planted = planted && r->feet_weight > 0.5;
+            rep->foot[k].planted = pw > 0.99 && r->feet_weight > 0.99;
         }
         rep->foot[k].target = e->target;
     }
@@ -480,11 +503,22 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
     if (!ab_fabrik_run(&job, r->plan, err))
         return ab_err_context(err, "solving the frame's IK");
     rep->ik_iterations = stats.iterations;
+    /* Effectors already at their targets leave their group untouched, so
+     * the end bones' orientations are set here for every effector that
+     * asks for one (an end joint's rotation changes nothing above it). */
+    ab_pose_to_model(s, local, scene_root, r->model);
+    for (int e = 0; e < r->neff; e++) {
+        int j = r->eff[e].joint, p = s->joints[j].parent;
+        if (!r->eff[e].has_orient || p < 0)
+            continue;
+        local[j].r = ab_quat_norm(ab_quat_mul(ab_quat_conj(r->model[p].r), r->eff[e].orient));
+    }
     ab_pose_to_model(s, local, scene_root, r->model);
     for (int k = 0; k < 2; k++) {
         if (r->feet_on) {
             rep->foot[k].ik_error = r->err_out[r->eff_slot[AB_REACH_FOOT_L + k]];
             rep->foot[k].height = has_ground[k] ? up_of(r, r->model[r->foot[k]].t) - ground[k] : NAN;
+            rep->foot[k].ground_gap = rep->foot[k].height - f->foot_offset;
         }
         if (r->touch_on)
             rep->hand[k].ik_error = r->err_out[r->eff_slot[AB_REACH_HAND_L + k]];

@@ -61,6 +61,7 @@ typedef struct ab_reach {
     double hand_radius;
     /* State. */
     double duck, feet_drop, feet_weight;
+    double plant_w[2];          /* how planted each foot is, 0..1 */
     double hand_w[2];
     ab_v3 hand_goal[2];
     ab_quat hand_goal_rot[2];
@@ -89,5 +90,10 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
 bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
                     ab_v3 forward, double speed, int stance, double progress, bool grounded,
                     double dt, ab_bake_frame *report, ab_err *err);
+
+/* The ceiling's height above the top of the head in pose `model` (a ray up
+ * from the head's parent joint); NaN when there is none within duck_ray. */
+bool ab_reach_head_clearance(const ab_reach *r, ab_phys_world *w, const ab_xform *model,
+                             double *clearance, ab_err *err);
 
 #endif

@@ -41,7 +41,7 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
     const ab_skel *s = ch->skel;
     if (!f->skirt)
         return true;
-    k->leg_radius = 0.025 * height;
+    k->leg_radius = 0.02 * height;
     static const char *const legs[4] = {"L_U_LEG", "L_L_LEG", "R_U_LEG", "R_L_LEG"};
     for (int i = 0; i < 4; i++) {
         int j = find_alias(ch, legs[i]);
@@ -53,6 +53,10 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
         d.shape = bone_capsule(model[j], model[c].t, k->leg_radius);
         d.position = model[j].t;
         d.rotation = model[j].r;
+        /* Frictionless: a leg pushes the skirt aside without twisting it. */
+        d.material.set = true;
+        d.material.friction = 0;
+        d.material.restitution = 0;
         d.id = -2 - j;
         if (!ab_phys_add_kinematic(w, &d, &k->leg_body[k->nlegs], err))
             return ab_err_context(err, "adding the legs the skirt collides with");
@@ -101,7 +105,11 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
         d.shape.type = AB_PHYS_SHAPE_CAPSULE;
         d.shape.radius = f->skirt_radius;
         d.shape.half_height = f->skirt_half_height;
-        d.shape.offset = ab_v3_make(0, 0, -0.5 * len);
+        /* The body ends at the bone's tip; a bone longer than the body
+         * leaves the part next to its joint (where it cannot swing away from
+         * a leg) without collision. */
+        double reach = f->skirt_half_height + f->skirt_radius;
+        d.shape.offset = ab_v3_make(0, 0, -fmax(0.5 * len, len - reach));
         d.shape.rotation = ab_quat_axis_angle(ab_v3_make(1, 0, 0), AB_PI / 2);
         d.mass = f->skirt_mass;
         d.position = model[j].t;

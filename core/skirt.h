@@ -1,7 +1,7 @@
 /* The skirt: dynamic bones (rest joints without an alias) driven by Bullet.
  *
  * Each dynamic bone gets a capsule body (skirt_radius, skirt_half_height,
- * skirt_mass) along the bone, hung from a kinematic anchor that follows its
+ * skirt_mass) along the bone, ending at its tip, hung from a kinematic anchor that follows its
  * parent joint, by a 6-DoF spring joint: linear motion locked, rotation
  * about the joint frame's X in [skirt_x_min, skirt_x_max] and Y in
  * [skirt_y_min, skirt_y_max], Z locked, springs (skirt_stiffness,
@@ -9,7 +9,7 @@
  * frame's Z runs up the bone (from its tip to its joint), X is the
  * character's left, Y completes it: X swings the bone forward and back, Y
  * sideways, as the reference system set its skirt up. The thighs and shins
- * are kinematic capsules (0.025 H) the skirt collides with, as it does with
+ * are kinematic capsules (0.02 H) the skirt collides with, as it does with
  * the scene. Only the bodies' rotations drive the bones: their positions
  * stay where the skeleton puts them, so the skirt never stretches. */
 #ifndef AB_SKIRT_H

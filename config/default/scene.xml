@@ -30,7 +30,8 @@
 		<Locomotion walk_speed="1.2" run_speed="4.0" step_time="0.55" step_time_run="0.3"/>
 		<!-- A 0.6 m drop lands at about 3.4 m/s: a crouch of about 0.6. -->
 		<Landing scale="0.17"/>
-		<!-- A short skirt: slim bodies that clear the legs. -->
-		<Skirt radius="0.03" half_height="0.1"/>
+		<!-- A short skirt: slim bodies, free enough to let the legs through. -->
+		<Skirt radius="0.03" half_height="0.07"
+		       x_min="-0.9" x_max="0.9" y_min="-0.4" y_max="0.4"/>
 	</Features>
 </Scene>

@@ -1,0 +1,117 @@
+#!/usr/bin/env python3
+"""Checks a bake report (JSON Lines from `anim-bake bake --report`) against the
+assertions of the bake: lengths relative to the character's standing height H.
+
+    bake_check.py REPORT.jsonl CHECK...
+
+Checks (each prints one TAP line; the exit status is 1 if any fails):
+    head        the head never enters an obstacle it ducks under (head_gap >= 0)
+    ducked      the character ducked at least once (duck > 0.05 H)
+    touch       a touching hand ends within 0.005 H of its wall; left hand only
+    touch-any   some hand touched a wall for at least 0.5 s
+    penetrate   no body part penetrates static geometry by more than 0.01 H
+    feet        planted feet stay within 0.005 H of the ground
+    skirt[:XMIN,XMAX,YMIN,YMAX]  skirt joints within the limits (+0.02 rad, Z locked) and out of the legs
+    runblend    the walk/run factor grows with speed
+    smooth      no procedural weight jumps by more than 0.25 from one frame to the next
+    landed      a landing happened (prints its factor and crouch)
+"""
+import json
+import sys
+
+
+def load(path):
+    with open(path) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def tap(n, ok, name, detail):
+    print("%s %d - %s%s" % ("ok" if ok else "not ok", n, name, (" # " + detail) if detail else ""))
+    return ok
+
+
+def main():
+    rows = load(sys.argv[1])
+    checks = sys.argv[2:]
+    H = rows[0]["height"]
+    ok_all = True
+    for n, c in enumerate(checks, 1):
+        ok, detail = True, ""
+        if c == "head":
+            gaps = [r["head_gap"] for r in rows if r["head_gap"] is not None]
+            worst = min(gaps) if gaps else float("inf")
+            ok, detail = worst >= 0, "smallest gap above the head %.4f" % worst
+        elif c == "ducked":
+            d = max(r["duck"] for r in rows)
+            ok, detail = d > 0.05 * H, "deepest duck %.3f (%.2f H)" % (d, d / H)
+        elif c in ("touch", "touch-any"):
+            side_frames = {s: [r for r in rows if r["hands"][s]["weight"] > 0.999] for s in ("left", "right")}
+            frames = side_frames["left"] + side_frames["right"]
+            gaps = [abs(r["hands"][s]["gap"]) for s in ("left", "right") for r in side_frames[s]
+                    if r["hands"][s]["gap"] is not None]
+            worst = max(gaps) if gaps else float("inf")
+            dt = rows[1]["time"] - rows[0]["time"] if len(rows) > 1 else 0
+            ok = len(frames) * dt >= 0.5 and worst <= 0.005 * H
+            if c == "touch":
+                ok = ok and not side_frames["right"] and max(r["hands"]["right"]["weight"] for r in rows) == 0
+            detail = "%d touching frames, worst gap %.4f (%.4f H), right-hand frames %d" % (
+                len(frames), worst, worst / H, len(side_frames["right"]))
+        elif c == "penetrate":
+            worst = max(rows, key=lambda r: r["penetration"])
+            ok = worst["penetration"] <= 0.01 * H
+            detail = "deepest %.4f (%.4f H) by %s at frame %d" % (
+                worst["penetration"], worst["penetration"] / H, worst["penetration_part"], worst["frame"])
+        elif c == "feet":
+            worst, where = 0.0, None
+            count = 0
+            for r in rows:
+                for s in ("left", "right"):
+                    f = r["feet"][s]
+                    if f["planted"] and f["ground_gap"] is not None:
+                        count += 1
+                        if abs(f["ground_gap"]) > worst:
+                            worst, where = abs(f["ground_gap"]), (r["frame"], s)
+            ok = count > 0 and worst <= 0.005 * H
+            detail = "%d planted foot-frames, worst %.4f (%.4f H) at %s" % (count, worst, worst / H, where)
+        elif c.startswith("skirt"):
+            # skirt[:XMIN,XMAX,YMIN,YMAX]: the scene's limits (default: the reference's)
+            lim = [float(x) for x in c.split(":")[1].split(",")] if ":" in c else [-0.5, 0.35, -0.1, 0.1]
+            lo = (lim[0] - 0.02, lim[2] - 0.02)
+            hi = (lim[1] + 0.02, lim[3] + 0.02)
+            bad = [(r["frame"], k, a) for r in rows for k, a in r["skirt"].items()
+                   if not (lo[0] <= a[0] <= hi[0] and lo[1] <= a[1] <= hi[1] and abs(a[2]) <= 0.02)]
+            gap = min(r["skirt_leg_gap"] for r in rows if r["skirt_leg_gap"] is not None)
+            ok = not bad and gap >= -0.01 * H
+            detail = "%d out-of-limit samples %s, deepest leg overlap %.4f (%.4f H)" % (
+                len(bad), bad[:2], -gap, -gap / H)
+        elif c == "runblend":
+            moving = [r for r in rows if r["grounded"] and r["speed"] > 0.5]
+            moving.sort(key=lambda r: r["speed"])
+            part = max(1, len(moving) // 10)
+            slow = sum(r["run_factor"] for r in moving[:part]) / part
+            fast = sum(r["run_factor"] for r in moving[-part:]) / part
+            ok = fast > slow + 0.3
+            detail = "mean run factor %.3f at the slowest tenth, %.3f at the fastest" % (slow, fast)
+        elif c == "smooth":
+            worst, where = 0.0, None
+            for a, b in zip(rows, rows[1:]):
+                pairs = [(a["cycle_weight"], b["cycle_weight"], "cycle"), (a["crouch"], b["crouch"], "crouch")]
+                pairs += [(a["hands"][s]["weight"], b["hands"][s]["weight"], s + " hand") for s in ("left", "right")]
+                for x, y, name in pairs:
+                    if abs(y - x) > worst:
+                        worst, where = abs(y - x), (b["frame"], name)
+            ok = worst <= 0.25
+            detail = "largest frame-to-frame change %.3f at %s" % (worst, where)
+        elif c == "landed":
+            f = max(r["landing_factor"] for r in rows)
+            cr = max(r["crouch"] for r in rows)
+            ok = f > 0
+            detail = "landing factor %.3f, crouch weight %.3f" % (f, cr)
+        else:
+            ok, detail = False, "unknown check"
+        ok_all &= tap(n, ok, c, detail)
+    return 0 if ok_all else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
