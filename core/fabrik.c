@@ -1,0 +1,1061 @@
+#include "core/fabrik.h"
+
+#include <string.h>
+
+#include "core/rotfit.h"
+
+/* A sub-base's fit inside the passes stops once its Newton step is below
+ * this (radians); what is left is of the order of its square, and the
+ * steps shrink as the solve converges (the fit starts from the rotation of
+ * the previous pass). */
+#define FIT_STEP_TOL 0.05
+
+/* Broyden updates kept (see accel_update). */
+#define ACCEL_PAIRS 16
+
+/* Squared lengths below this are zero when normalising. */
+#define EPS2 (AB_EPS_LEN * AB_EPS_LEN)
+
+/* Forward-pass kinds. */
+enum { FW_LEAF, FW_ONE, FW_MULTI };
+/* Backward-pass kinds. */
+enum { BW_LEAF, BW_FAST, BW_ONE, BW_MULTI };
+
+/* One solver joint. Nodes are grouped (groups in anchor order) and, within
+ * a group, in skeleton order, so parents come first: the backward pass is a
+ * forward loop and the forward pass a reverse one. */
+typedef struct fab_node {
+    int joint;  /* skeleton index */
+    int parent; /* node index of the parent, -1 for the group's anchor */
+    int kid0;   /* first child node in plan->kids */
+    int nkids;  /* children on a chain */
+    int kid;    /* the only child when nkids == 1, else -1 */
+    int own;    /* effectors on this joint */
+    int pole;   /* index into job->poles, or -1 */
+    int limit;  /* index into plan->frames, or -1 */
+    int track;  /* the backward pass keeps this joint's rotation current */
+    int group;
+    unsigned char fw, bw;
+    unsigned char rest_id; /* rest rotation is the identity */
+} fab_node;
+
+typedef struct fab_group {
+    int start, end; /* node range; start is the anchor */
+    int single;     /* one chain, one effector at its end */
+    int eff0, neff; /* its effectors, in plan->geff */
+    int own0, nown; /* its nodes with effectors, in plan->own_nodes */
+} fab_group;
+
+struct ab_fabrik_plan {
+    const ab_skel *skel;
+    int count;
+    int neff;
+    int *eff_joint, *eff_chain, *eff_node;
+    const ab_joint_limit *limits;
+    int nlimits;
+    int npoles;
+    int *pole_joint;
+    int nnodes;
+    fab_node *nodes;
+    int *kids;
+    int ngroups;
+    fab_group *groups;
+    int *geff;      /* effector indices by group */
+    int *own_nodes; /* nodes with effectors by group */
+    int maxown;
+    int nfk;
+    int *fk;         /* joints whose model transform is needed, in skeleton order */
+    int *joint_node; /* skeleton index -> node, or -1 */
+    ab_limit_frame *frames;
+    int maxkids;
+    int nsub;
+    int *sub;
+    /* workspace, reused by every run */
+    ab_xform *model;
+    ab_v3 *P, *F, *B, *Bm, *Din, *T, *Tf, *E;
+    double *len, *W, *Tw;
+    ab_quat *R, *Rin;
+    ab_v3 *fa, *fv;
+    double *fw;
+    double *err;
+    ab_v3 *U, *D; /* Broyden pairs: H = I + sum_j U_j D_j^T */
+    int nbr;      /* pairs held */
+    ab_v3 *vdf, *vde, *vres, *vstep;
+};
+
+static const ab_v3 zero3 = {0, 0, 0};
+
+/* ---------------------------------------------------------------- validation */
+
+static bool xform_finite(const ab_xform *x)
+{
+    return ab_v3_finite(x->t) && ab_v3_finite(x->s) && isfinite(x->r.x) && isfinite(x->r.y) &&
+           isfinite(x->r.z) && isfinite(x->r.w);
+}
+
+static bool quat_usable(ab_quat q)
+{
+    if (!(isfinite(q.x) && isfinite(q.y) && isfinite(q.z) && isfinite(q.w)))
+        return false;
+    return ab_quat_dot(q, q) > AB_EPS_LEN;
+}
+
+/* What may change from one run of a plan to the next. */
+static bool validate_frame(const ab_fabrik_job *job, const ab_fabrik_plan *p, ab_err *err)
+{
+    const ab_skel *s = job->skel;
+    if (!job->pose)
+        return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "ik: no input pose");
+    if (!job->out_pose || job->out_count < s->count)
+        return ab_err_set(err, AB_E_USAGE, NULL, 0, 0,
+                          "ik: output pose needs %d entries, has %d", s->count,
+                          job->out_pose ? job->out_count : 0);
+    /* With a plan, the joints the solver reads; without, all of them. */
+    int nj = p ? p->nfk : s->count;
+    for (int k = 0; k < nj; k++) {
+        int i = p ? p->fk[k] : k;
+        if (!xform_finite(&job->pose[i]))
+            return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0,
+                              "ik: input pose of joint '%s' is not finite", s->joints[i].name);
+    }
+    if (job->root && !xform_finite(job->root))
+        return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0, "ik: root transform is not finite");
+    for (int e = 0; e < job->neffectors; e++) {
+        const ab_fabrik_effector *f = &job->effectors[e];
+        if (!ab_v3_finite(f->target))
+            return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0,
+                              "effector %d: target is not finite", e);
+        if (f->has_orient && !quat_usable(f->orient))
+            return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0,
+                              "effector %d: orientation is not a finite nonzero quaternion", e);
+        if (!(isfinite(f->weight) && f->weight >= 0))
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "effector %d: weight %g is not a finite value >= 0", e, f->weight);
+    }
+    for (int k = 0; k < job->npoles; k++)
+        if (!ab_v3_finite(job->poles[k].target))
+            return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0, "pole %d: target is not finite", k);
+    if (job->iterations < 0 || job->iterations > AB_FABRIK_MAX_ITERATIONS)
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "ik: iteration cap %d not in 0..%d",
+                          job->iterations, AB_FABRIK_MAX_ITERATIONS);
+    if (!(isfinite(job->tolerance) && job->tolerance >= 0))
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                          "ik: tolerance %g is not a finite value >= 0", job->tolerance);
+    if ((job->out_error || job->out_reached) && job->out_neffectors < job->neffectors)
+        return ab_err_set(err, AB_E_USAGE, NULL, 0, 0,
+                          "ik: per-effector outputs need %d entries, have %d", job->neffectors,
+                          job->out_neffectors);
+    return true;
+}
+
+/* What a plan is built from. */
+static bool validate_structure(const ab_fabrik_job *job, ab_err *err)
+{
+    const ab_skel *s = job->skel;
+    if (!s || !s->joints || s->count <= 0)
+        return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "ik: no skeleton");
+    for (int i = 0; i < s->count; i++) {
+        int p = s->joints[i].parent;
+        if (p >= i || p < -1)
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "ik: joint '%s' comes before its parent", s->joints[i].name);
+    }
+    if (job->neffectors < 0)
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "ik: negative effector count");
+    if (job->neffectors > 0 && !job->effectors)
+        return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "ik: effector array missing");
+    for (int e = 0; e < job->neffectors; e++) {
+        const ab_fabrik_effector *f = &job->effectors[e];
+        if (f->joint < 0 || f->joint >= s->count)
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "effector %d: joint index %d out of range", e, f->joint);
+        if (s->joints[f->joint].parent < 0)
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "effector %d: joint '%s' is a root and has no bone to move "
+                              "(place the root in the input pose)",
+                              e, s->joints[f->joint].name);
+        if (f->chain < 0)
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "effector %d: chain length %d < 0",
+                              e, f->chain);
+    }
+    if (job->limits) {
+        if (job->nlimits != s->count)
+            return ab_err_set(err, AB_E_USAGE, NULL, 0, 0,
+                              "ik: %d joint limits for %d joints", job->nlimits, s->count);
+        for (int i = 0; i < s->count; i++)
+            if (!ab_limit_check(&job->limits[i], i, err))
+                return false;
+    }
+    if (job->npoles < 0)
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "ik: negative pole count");
+    if (job->npoles > 0 && !job->poles)
+        return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "ik: pole array missing");
+    for (int k = 0; k < job->npoles; k++)
+        if (job->poles[k].joint < 0 || job->poles[k].joint >= s->count)
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "pole %d: joint index %d out of range", k, job->poles[k].joint);
+    return true;
+}
+
+bool ab_fabrik_validate(const ab_fabrik_job *job, ab_err *err)
+{
+    return validate_structure(job, err) && validate_frame(job, NULL, err);
+}
+
+/* ---------------------------------------------------------------- plan */
+
+#define ALLOC(ptr, n)                                                                        \
+    do {                                                                                     \
+        size_t n_ = (size_t)(n);                                                             \
+        (ptr) = ab_arena_array(a, n_ > 0 ? n_ : 1, sizeof *(ptr));                           \
+        if (!(ptr))                                                                          \
+            return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory planning ik");     \
+    } while (0)
+
+/* The rest direction of joint j's bone in its parent's frame: toward the
+ * child on a chain, else the first child. */
+static ab_v3 rest_bone(const ab_skel *s, int j, int child)
+{
+    if (child < 0)
+        for (int c = j + 1; c < s->count; c++)
+            if (s->joints[c].parent == j) {
+                child = c;
+                break;
+            }
+    if (child < 0)
+        return zero3;
+    const ab_joint *jj = &s->joints[j];
+    return ab_quat_rotate(jj->rest_rot, ab_v3_mul(jj->rest_scale, s->joints[child].offset));
+}
+
+static bool quat_is_identity(ab_quat q)
+{
+    return q.x == 0 && q.y == 0 && q.z == 0 && q.w == 1;
+}
+
+bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan **out,
+                          ab_err *err)
+{
+    if (!ab_fabrik_validate(job, err))
+        return false;
+    const ab_skel *s = job->skel;
+    int n = s->count;
+    ab_fabrik_plan *p = ab_arena_alloc(a, sizeof *p);
+    if (!p)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory planning ik");
+    p->skel = s;
+    p->count = n;
+    p->neff = job->neffectors;
+    p->limits = job->limits;
+    p->nlimits = job->nlimits;
+    p->npoles = job->npoles;
+    ALLOC(p->eff_joint, p->neff);
+    ALLOC(p->eff_chain, p->neff);
+    ALLOC(p->eff_node, p->neff);
+    ALLOC(p->pole_joint, p->npoles);
+    ALLOC(p->joint_node, n);
+
+    unsigned char *on, *act, *need;
+    int *anchor, *gid, *owncount, *effgroup;
+    ALLOC(on, n);
+    ALLOC(act, n);
+    ALLOC(need, n);
+    ALLOC(anchor, n);
+    ALLOC(gid, n);
+    ALLOC(owncount, n);
+    ALLOC(effgroup, p->neff);
+
+    /* Bones on a chain: on[j] means the bone parent(j) -> j. */
+    for (int e = 0; e < p->neff; e++) {
+        const ab_fabrik_effector *f = &job->effectors[e];
+        p->eff_joint[e] = f->joint;
+        p->eff_chain[e] = f->chain;
+        owncount[f->joint]++;
+        int j = f->joint, left = f->chain;
+        while (s->joints[j].parent >= 0 && (f->chain == 0 || left > 0)) {
+            on[j] = 1;
+            j = s->joints[j].parent;
+            left--;
+        }
+    }
+    for (int j = 0; j < n; j++)
+        if (on[j]) {
+            act[j] = 1;
+            act[s->joints[j].parent] = 1;
+        }
+    /* Groups in anchor order; nodes by (group, joint). */
+    int ngroups = 0, nnodes = 0;
+    for (int j = 0; j < n; j++) {
+        p->joint_node[j] = -1;
+        if (!act[j])
+            continue;
+        nnodes++;
+        if (!on[j]) {
+            anchor[j] = j;
+            gid[j] = ngroups++;
+        } else {
+            anchor[j] = anchor[s->joints[j].parent];
+            gid[j] = gid[anchor[j]];
+        }
+    }
+    p->nnodes = nnodes;
+    p->ngroups = ngroups;
+    ALLOC(p->nodes, nnodes);
+    ALLOC(p->groups, ngroups);
+    ALLOC(p->kids, nnodes);
+    {
+        int *gcount;
+        ALLOC(gcount, ngroups + 1);
+        for (int j = 0; j < n; j++)
+            if (act[j])
+                gcount[gid[j] + 1]++;
+        for (int g = 0; g < ngroups; g++)
+            gcount[g + 1] += gcount[g];
+        for (int g = 0; g < ngroups; g++) {
+            p->groups[g].start = gcount[g];
+            p->groups[g].end = gcount[g + 1];
+        }
+        for (int j = 0; j < n; j++) {
+            if (!act[j])
+                continue;
+            int i = gcount[gid[j]]++;
+            p->joint_node[j] = i;
+            fab_node *nd = &p->nodes[i];
+            nd->joint = j;
+            nd->parent = on[j] ? p->joint_node[s->joints[j].parent] : -1;
+            nd->own = owncount[j];
+            nd->pole = -1;
+            nd->limit = -1;
+            nd->group = gid[j];
+            nd->rest_id = quat_is_identity(s->joints[j].rest_rot);
+        }
+    }
+    /* Children lists: nodes are in skeleton order within a group, so a
+     * node's children follow it. */
+    {
+        int k = 0;
+        for (int i = 0; i < nnodes; i++) {
+            fab_node *nd = &p->nodes[i];
+            nd->kid0 = k;
+            for (int c = i + 1; c < p->groups[nd->group].end; c++)
+                if (p->nodes[c].parent == i)
+                    p->kids[k++] = c;
+            nd->nkids = k - nd->kid0;
+            nd->kid = nd->nkids == 1 ? p->kids[nd->kid0] : -1;
+            if (nd->nkids > p->maxkids)
+                p->maxkids = nd->nkids;
+            if (nd->nkids >= 2)
+                p->nsub++;
+        }
+    }
+    ALLOC(p->sub, p->nsub);
+    {
+        int k = 0;
+        for (int i = 0; i < nnodes; i++)
+            if (p->nodes[i].nkids >= 2)
+                p->sub[k++] = p->nodes[i].joint;
+        for (int x = 1; x < k; x++) /* ascending skeleton order */
+            for (int y = x; y > 0 && p->sub[y - 1] > p->sub[y]; y--) {
+                int t = p->sub[y];
+                p->sub[y] = p->sub[y - 1];
+                p->sub[y - 1] = t;
+            }
+    }
+    /* Effectors and effector nodes by group. */
+    ALLOC(p->geff, p->neff);
+    ALLOC(p->own_nodes, nnodes);
+    for (int e = 0; e < p->neff; e++) {
+        p->eff_node[e] = p->joint_node[p->eff_joint[e]];
+        effgroup[e] = p->nodes[p->eff_node[e]].group;
+    }
+    {
+        int k = 0, o = 0;
+        for (int g = 0; g < ngroups; g++) {
+            fab_group *gr = &p->groups[g];
+            gr->eff0 = k;
+            for (int e = 0; e < p->neff; e++)
+                if (effgroup[e] == g)
+                    p->geff[k++] = e;
+            gr->neff = k - gr->eff0;
+            gr->own0 = o;
+            int leaves = 0, branch = 0, inner_own = 0;
+            for (int i = gr->start; i < gr->end; i++) {
+                const fab_node *nd = &p->nodes[i];
+                if (nd->own)
+                    p->own_nodes[o++] = i;
+                if (nd->nkids == 0)
+                    leaves++;
+                else if (nd->own)
+                    inner_own = 1;
+                if (nd->nkids >= 2)
+                    branch = 1;
+            }
+            gr->nown = o - gr->own0;
+            if (gr->nown > p->maxown)
+                p->maxown = gr->nown;
+            gr->single = leaves == 1 && !branch && !inner_own && gr->neff == 1;
+        }
+    }
+    /* Poles: the middle of two bones on one chain. */
+    for (int k = 0; k < p->npoles; k++) {
+        int j = job->poles[k].joint;
+        p->pole_joint[k] = j;
+        int i = p->joint_node[j];
+        if (i < 0 || p->nodes[i].parent < 0 || p->nodes[i].nkids != 1 ||
+            p->nodes[p->nodes[i].parent].nkids != 1)
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "pole %d: joint '%s' is not the middle joint of two bones on one "
+                              "chain",
+                              k, s->joints[j].name);
+        if (p->nodes[i].pole >= 0)
+            return ab_err_set(err, AB_E_DUPLICATE, NULL, 0, 0,
+                              "pole %d: joint '%s' already has a pole", k, s->joints[j].name);
+        p->nodes[i].pole = k;
+    }
+    /* Limits of solved joints. */
+    if (job->limits) {
+        int nf = 0;
+        for (int i = 0; i < nnodes; i++)
+            if (job->limits[p->nodes[i].joint].type != AB_LIMIT_NONE)
+                nf++;
+        ALLOC(p->frames, nf);
+        nf = 0;
+        for (int i = 0; i < nnodes; i++) {
+            fab_node *nd = &p->nodes[i];
+            const ab_joint_limit *l = &job->limits[nd->joint];
+            if (l->type == AB_LIMIT_NONE)
+                continue;
+            int child = nd->nkids ? p->nodes[p->kids[nd->kid0]].joint : -1;
+            if (!ab_limit_prepare(l, rest_bone(s, nd->joint, child), nd->joint, &p->frames[nf],
+                                  err))
+                return ab_err_context(err, "while reading the limit of joint '%s'",
+                                      s->joints[nd->joint].name);
+            nd->limit = nf++;
+        }
+    }
+    /* Which rotations the backward pass must keep current: a sub-base's
+     * (its fit starts from it), a limited joint's, and the parent of a
+     * limited joint with a bone on a chain (the limit is in its frame). */
+    for (int i = 0; i < nnodes; i++) {
+        fab_node *nd = &p->nodes[i];
+        if (nd->nkids >= 2 || (nd->nkids >= 1 && nd->limit >= 0))
+            nd->track = 1;
+        for (int k = 0; k < nd->nkids; k++) {
+            const fab_node *kid = &p->nodes[p->kids[nd->kid0 + k]];
+            if (kid->limit >= 0 && kid->nkids > 0)
+                nd->track = 1;
+        }
+    }
+    for (int i = 0; i < nnodes; i++) {
+        fab_node *nd = &p->nodes[i];
+        nd->fw = nd->nkids == 0 ? FW_LEAF : nd->nkids == 1 ? FW_ONE : FW_MULTI;
+        if (nd->nkids == 0)
+            nd->bw = BW_LEAF;
+        else if (nd->nkids >= 2)
+            nd->bw = BW_MULTI;
+        else
+            nd->bw = nd->track || p->nodes[nd->kid].pole >= 0 ? BW_ONE : BW_FAST;
+    }
+    /* Forward kinematics only where the solver looks. */
+    for (int j = 0; j < n; j++)
+        need[j] = act[j];
+    for (int j = n - 1; j >= 0; j--)
+        if (need[j] && s->joints[j].parent >= 0)
+            need[s->joints[j].parent] = 1;
+    for (int j = 0; j < n; j++)
+        p->nfk += need[j];
+    ALLOC(p->fk, p->nfk);
+    {
+        int k = 0;
+        for (int j = 0; j < n; j++)
+            if (need[j])
+                p->fk[k++] = j;
+    }
+    ALLOC(p->model, n);
+    ALLOC(p->P, nnodes);
+    ALLOC(p->F, nnodes);
+    ALLOC(p->B, nnodes);
+    ALLOC(p->Bm, nnodes);
+    ALLOC(p->Din, nnodes);
+    ALLOC(p->T, nnodes);
+    ALLOC(p->Tf, nnodes);
+    ALLOC(p->E, nnodes);
+    ALLOC(p->len, nnodes);
+    ALLOC(p->W, nnodes);
+    ALLOC(p->Tw, nnodes);
+    ALLOC(p->R, nnodes);
+    ALLOC(p->Rin, nnodes);
+    ALLOC(p->fa, p->maxkids);
+    ALLOC(p->fv, p->maxkids);
+    ALLOC(p->fw, p->maxkids);
+    ALLOC(p->err, p->neff);
+    {
+        size_t hn;
+        if (!ab_mul_size((size_t)p->maxown, ACCEL_PAIRS, &hn))
+            return ab_err_set(err, AB_E_LIMIT, NULL, 0, 0, "ik: too many effectors");
+        ALLOC(p->U, hn);
+        ALLOC(p->D, hn);
+        ALLOC(p->vdf, p->maxown);
+        ALLOC(p->vde, p->maxown);
+        ALLOC(p->vres, p->maxown);
+        ALLOC(p->vstep, p->maxown);
+    }
+    *out = p;
+    return true;
+}
+
+int ab_fabrik_plan_groups(const ab_fabrik_plan *p) { return p->ngroups; }
+
+int ab_fabrik_plan_subbases(const ab_fabrik_plan *p, int *joints, int max)
+{
+    for (int k = 0; k < p->nsub && k < max; k++)
+        joints[k] = p->sub[k];
+    return p->nsub;
+}
+
+static bool plan_matches(const ab_fabrik_plan *p, const ab_fabrik_job *job, ab_err *err)
+{
+    if (job->skel != p->skel || !job->skel || job->skel->count != p->count)
+        return ab_err_set(err, AB_E_MISMATCH, NULL, 0, 0,
+                          "ik: plan was built for another skeleton");
+    if (job->neffectors != p->neff || job->npoles != p->npoles)
+        return ab_err_set(err, AB_E_MISMATCH, NULL, 0, 0,
+                          "ik: plan was built for %d effectors and %d poles", p->neff, p->npoles);
+    if ((p->neff > 0 && !job->effectors) || (p->npoles > 0 && !job->poles))
+        return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "ik: effector or pole array missing");
+    for (int e = 0; e < p->neff; e++)
+        if (job->effectors[e].joint != p->eff_joint[e] ||
+            job->effectors[e].chain != p->eff_chain[e])
+            return ab_err_set(err, AB_E_MISMATCH, NULL, 0, 0,
+                              "effector %d: joint or chain differs from the plan's", e);
+    for (int k = 0; k < p->npoles; k++)
+        if (job->poles[k].joint != p->pole_joint[k])
+            return ab_err_set(err, AB_E_MISMATCH, NULL, 0, 0,
+                              "pole %d: joint differs from the plan's", k);
+    if (job->limits != p->limits || job->nlimits != p->nlimits)
+        return ab_err_set(err, AB_E_MISMATCH, NULL, 0, 0, "ik: limits differ from the plan's");
+    return true;
+}
+
+/* ---------------------------------------------------------------- solving */
+
+typedef struct fab_run {
+    ab_fabrik_plan *p;
+    const ab_fabrik_job *job;
+    const ab_xform *pose;
+    ab_quat root_r;
+    double tol;
+} fab_run;
+
+/* Model rotation of the parent of node i (solved, or as forward kinematics
+ * puts it). */
+static ab_quat parent_rot(const fab_run *r, int i)
+{
+    const ab_fabrik_plan *p = r->p;
+    const fab_node *nd = &p->nodes[i];
+    if (nd->parent >= 0)
+        return p->R[nd->parent];
+    int pj = p->skel->joints[nd->joint].parent;
+    return pj >= 0 ? p->model[pj].r : r->root_r;
+}
+
+/* Model rotation that keeps node i's local rotation under its (new) parent. */
+static ab_quat keep_local(const fab_run *r, int i)
+{
+    return ab_quat_mul(parent_rot(r, i), r->pose[r->p->nodes[i].joint].r);
+}
+
+/* Node i's model rotation q limited; *changed tells whether it moved. */
+static ab_quat apply_limit(const fab_run *r, int i, ab_quat q, bool *changed)
+{
+    const ab_fabrik_plan *p = r->p;
+    const fab_node *nd = &p->nodes[i];
+    ab_quat par = parent_rot(r, i);
+    ab_quat d = ab_quat_mul(ab_quat_conj(par), q);
+    ab_quat rest = p->skel->joints[nd->joint].rest_rot;
+    if (!nd->rest_id)
+        d = ab_quat_mul(d, ab_quat_conj(rest));
+    d = ab_quat_norm(d);
+    ab_quat c = ab_limit_clamp(&p->frames[nd->limit], d);
+    *changed = c.x != d.x || c.y != d.y || c.z != d.z || c.w != d.w;
+    if (!*changed)
+        return q;
+    ab_quat m = ab_quat_mul(par, c);
+    if (!nd->rest_id)
+        m = ab_quat_mul(m, rest);
+    return ab_quat_norm(m);
+}
+
+/* Where node A (i) should aim its child B (c, which carries a pole): B's
+ * forward position turned about the line from A to C into the pole's
+ * half-plane. */
+static ab_v3 pole_aim(const fab_run *r, int i, int c)
+{
+    const ab_fabrik_plan *p = r->p;
+    int d = p->nodes[c].kid;
+    ab_v3 pa = p->P[i];
+    ab_v3 u = ab_v3_sub(p->F[d], pa);
+    double ul = ab_v3_len(u);
+    double l1 = p->len[c], l2 = p->len[d];
+    if (!(ul > AB_EPS_LEN))
+        return p->F[c];
+    u = ab_v3_scale(u, 1.0 / ul);
+    ab_v3 pv = ab_v3_sub(r->job->poles[p->nodes[c].pole].target, pa);
+    ab_v3 pp = ab_v3_sub(pv, ab_v3_scale(u, ab_v3_dot(pv, u)));
+    double pl = ab_v3_len(pp);
+    if (!(pl > 1e-9 * (l1 + l2) && pl > AB_EPS_LEN))
+        return p->F[c]; /* pole on the limb's line: no plane to choose */
+    pp = ab_v3_scale(pp, 1.0 / pl);
+    ab_v3 w = ab_v3_sub(p->F[c], pa);
+    double along = ab_v3_dot(w, u);
+    double wl = ab_v3_len(ab_v3_sub(w, ab_v3_scale(u, along)));
+    if (!(wl > 1e-6 * (l1 + l2))) {
+        /* A straight limb stays straight under FABRIK: bend it as the
+         * triangle of its two bones over the distance to C would. */
+        double x = (ul * ul + l1 * l1 - l2 * l2) / (2.0 * ul);
+        double h2 = l1 * l1 - x * x;
+        along = x;
+        wl = h2 > 0 ? sqrt(h2) : 0.0;
+    }
+    return ab_v3_add(pa, ab_v3_add(ab_v3_scale(u, along), ab_v3_scale(pp, wl)));
+}
+
+static void forward_pass(fab_run *r, const fab_group *g)
+{
+    ab_fabrik_plan *p = r->p;
+    const fab_node *nodes = p->nodes;
+    ab_v3 *P = p->P, *F = p->F;
+    for (int i = g->end - 1; i > g->start; i--) {
+        const fab_node *nd = &nodes[i];
+        ab_v3 prop;
+        double ws;
+        if (nd->fw == FW_LEAF) {
+            F[i] = p->Tf[i];
+            continue;
+        }
+        if (nd->fw == FW_ONE) {
+            /* The joint is drawn toward where it was, at its bone's length
+             * from its child. */
+            int c = nd->kid;
+            ab_v3 d = ab_v3_sub(P[i], F[c]);
+            double d2 = ab_v3_len2(d), l = p->len[c];
+            if (d2 > EPS2)
+                prop = ab_v3_add(F[c], ab_v3_scale(d, l / sqrt(d2)));
+            else if (l > 0)
+                prop = ab_v3_add(F[c], ab_v3_sub(P[i], P[c]));
+            else
+                prop = F[c];
+            ws = p->W[c];
+        } else {
+            /* Each child chain proposes where the sub-base would be if the
+             * body kept its rotation; the sub-base takes their weighted
+             * centroid. */
+            ab_v3 sum = zero3;
+            ws = 0.0;
+            for (int k = 0; k < nd->nkids; k++) {
+                int c = p->kids[nd->kid0 + k];
+                ab_v3 q = ab_v3_sub(F[c], p->Bm[c]);
+                sum = ab_v3_add(sum, ab_v3_scale(q, p->W[c]));
+                ws += p->W[c];
+            }
+            prop = ab_v3_scale(sum, 1.0 / ws);
+        }
+        if (nd->own) {
+            double tw = p->Tw[i];
+            F[i] = ab_v3_scale(ab_v3_add(ab_v3_scale(prop, ws), ab_v3_scale(p->Tf[i], tw)),
+                               1.0 / (ws + tw));
+        } else {
+            F[i] = prop;
+        }
+    }
+}
+
+/* Unit direction from P[i] toward `want`; when they coincide, the bone's
+ * current direction, then its input one. */
+static ab_v3 aim_dir(const ab_fabrik_plan *p, int i, int c, ab_v3 want, double *dist)
+{
+    ab_v3 d = ab_v3_sub(want, p->P[i]);
+    double d2 = ab_v3_len2(d);
+    if (d2 > EPS2) {
+        double l = sqrt(d2);
+        *dist = l;
+        return ab_v3_scale(d, 1.0 / l);
+    }
+    *dist = 0.0;
+    if (p->len[c] > 0)
+        return ab_v3_scale(ab_v3_sub(p->P[c], p->P[i]), 1.0 / p->len[c]);
+    return p->Din[i];
+}
+
+static void backward_pass(fab_run *r, const fab_group *g)
+{
+    ab_fabrik_plan *p = r->p;
+    const fab_node *nodes = p->nodes;
+    ab_v3 *P = p->P, *F = p->F;
+    for (int i = g->start; i < g->end; i++) {
+        const fab_node *nd = &nodes[i];
+        switch (nd->bw) {
+        case BW_LEAF:
+            break;
+        case BW_FAST: {
+            int c = nd->kid;
+            ab_v3 d = ab_v3_sub(F[c], P[i]);
+            double d2 = ab_v3_len2(d), l = p->len[c];
+            if (d2 > EPS2) {
+                P[c] = ab_v3_add(P[i], ab_v3_scale(d, l / sqrt(d2)));
+            } else {
+                double dist;
+                P[c] = ab_v3_add(P[i], ab_v3_scale(aim_dir(p, i, c, P[c], &dist), l));
+            }
+            break;
+        }
+        case BW_ONE: {
+            int c = nd->kid;
+            ab_v3 want = nodes[c].pole >= 0 ? pole_aim(r, i, c) : F[c];
+            double dist;
+            ab_v3 dir = aim_dir(p, i, c, want, &dist);
+            if (!nd->track) {
+                P[c] = ab_v3_add(P[i], ab_v3_scale(dir, p->len[c]));
+                break;
+            }
+            ab_quat q = p->len[c] > 0 ? ab_quat_mul(ab_quat_from_to(p->Din[i], dir), p->Rin[i])
+                                      : keep_local(r, i);
+            bool changed = false;
+            if (nd->limit >= 0)
+                q = apply_limit(r, i, q, &changed);
+            p->R[i] = q;
+            P[c] = changed ? ab_v3_add(P[i], ab_quat_rotate(q, p->B[c]))
+                           : ab_v3_add(P[i], ab_v3_scale(dir, p->len[c]));
+            break;
+        }
+        default: { /* BW_MULTI: the rigid body's best-fit rotation */
+            int m = nd->nkids;
+            for (int k = 0; k < m; k++) {
+                int c = p->kids[nd->kid0 + k];
+                p->fa[k] = p->Bm[c];
+                p->fv[k] = ab_v3_sub(F[c], P[i]);
+                p->fw[k] = p->W[c];
+            }
+            ab_quat dq = ab_rotfit_tol(p->fa, p->fv, p->fw, m, FIT_STEP_TOL);
+            ab_quat q = ab_quat_norm(ab_quat_mul(dq, p->R[i]));
+            bool changed = false;
+            if (nd->limit >= 0)
+                q = apply_limit(r, i, q, &changed);
+            p->R[i] = q;
+            for (int k = 0; k < m; k++) {
+                int c = p->kids[nd->kid0 + k];
+                p->Bm[c] = ab_quat_rotate(q, p->B[c]);
+                P[c] = ab_v3_add(P[i], p->Bm[c]);
+            }
+            break;
+        }
+        }
+    }
+}
+
+/* Errors of the group's effectors; returns their sum, sets *all when every
+ * one is within tolerance. */
+static double group_errors(fab_run *r, const fab_group *g, bool *all)
+{
+    ab_fabrik_plan *p = r->p;
+    const ab_fabrik_effector *eff = r->job->effectors;
+    double sum = 0.0;
+    bool ok = true;
+    for (int k = 0; k < g->neff; k++) {
+        int e = p->geff[g->eff0 + k];
+        double d = ab_v3_dist(p->P[p->eff_node[e]], eff[e].target);
+        p->err[e] = d;
+        sum += d;
+        ok = ok && d <= r->tol;
+    }
+    *all = ok;
+    return sum;
+}
+
+/* Effector acceleration. FABRIK converges linearly, and slowly when a chain
+ * is nearly straight (its end answers a pull along the chain far less than
+ * one across it) or when sub-bases average their children's pulls. The
+ * group keeps an inverse Broyden estimate H of how its effector joints'
+ * positions (stacked) answer the points their forward pass
+ * aims at (aim - before -> after - before), and the next forward pass aims
+ * at before + H (target - before): a secant step on the aim, so the chains
+ * land on the real targets. H = I + sum U_j D_j^T is kept as its updates
+ * (ACCEL_PAIRS at most, then it restarts). The step is kept within
+ * (1 + trust) times the remaining error; H restarts as the identity (plain
+ * FABRIK) after an iteration that makes no progress, and trust shrinks each
+ * time. */
+#define ACCEL_TRUST 30.0
+
+static void accel_reset(ab_fabrik_plan *p, const fab_group *g)
+{
+    p->nbr = 0;
+    for (int k = 0; k < g->nown; k++) {
+        int i = p->own_nodes[g->own0 + k];
+        p->E[i] = p->P[i];
+        p->Tf[i] = p->T[i];
+    }
+}
+
+/* y = H x, vectors of m points */
+static void accel_apply(const ab_fabrik_plan *p, int m, const ab_v3 *x, ab_v3 *y)
+{
+    for (int k = 0; k < m; k++)
+        y[k] = x[k];
+    for (int j = 0; j < p->nbr; j++) {
+        const ab_v3 *u = p->U + (size_t)j * m, *d = p->D + (size_t)j * m;
+        double s = 0.0;
+        for (int k = 0; k < m; k++)
+            s += ab_v3_dot(d[k], x[k]);
+        for (int k = 0; k < m; k++)
+            y[k] = ab_v3_add(y[k], ab_v3_scale(u[k], s));
+    }
+}
+
+static void accel_update(ab_fabrik_plan *p, const fab_group *g, double trust)
+{
+    int m = g->nown;
+    ab_v3 *df = p->vdf, *de = p->vde, *res = p->vres, *st = p->vstep;
+    const int *own = p->own_nodes + g->own0;
+    double dd = 0.0, rr = 0.0;
+    for (int k = 0; k < m; k++) {
+        int i = own[k];
+        df[k] = ab_v3_sub(p->Tf[i], p->E[i]);
+        de[k] = ab_v3_sub(p->P[i], p->E[i]);
+        res[k] = ab_v3_sub(p->T[i], p->P[i]);
+        dd += ab_v3_len2(de[k]);
+        rr += ab_v3_len2(res[k]);
+    }
+    if (dd > EPS2) {
+        /* H += (df - H de) de^T / (de . de) */
+        if (p->nbr == ACCEL_PAIRS)
+            p->nbr = 0;
+        ab_v3 *u = p->U + (size_t)p->nbr * m, *d = p->D + (size_t)p->nbr * m;
+        accel_apply(p, m, de, st);
+        double inv = 1.0 / dd;
+        for (int k = 0; k < m; k++) {
+            u[k] = ab_v3_sub(df[k], st[k]);
+            d[k] = ab_v3_scale(de[k], inv);
+        }
+        p->nbr++;
+    }
+    accel_apply(p, m, res, st);
+    double sl = 0.0;
+    for (int k = 0; k < m; k++)
+        sl += ab_v3_len2(st[k]);
+    double cap2 = (1.0 + trust) * (1.0 + trust) * rr, f = 1.0;
+    if (!(sl <= cap2))
+        f = sl > 0 && isfinite(sl) ? sqrt(cap2 / sl) : 0.0;
+    for (int k = 0; k < m; k++) {
+        int i = own[k];
+        ab_v3 step = f > 0 ? ab_v3_scale(st[k], f) : res[k];
+        p->E[i] = p->P[i];
+        p->Tf[i] = ab_v3_add(p->P[i], step);
+    }
+}
+
+static void fk_joint(fab_run *r, int j)
+{
+    const ab_fabrik_plan *p = r->p;
+    int pj = p->skel->joints[j].parent;
+    if (pj >= 0)
+        p->model[j] = ab_xform_mul(p->model[pj], r->pose[j]);
+    else
+        p->model[j] = r->job->root ? ab_xform_mul(*r->job->root, r->pose[j]) : r->pose[j];
+}
+
+/* Final rotations of the group's nodes, output local rotations, and the
+ * solved model transforms for groups below. */
+static void finish_group(fab_run *r, const fab_group *g)
+{
+    ab_fabrik_plan *p = r->p;
+    const ab_fabrik_job *job = r->job;
+    for (int i = g->start; i < g->end; i++) {
+        const fab_node *nd = &p->nodes[i];
+        if (nd->nkids == 1 && !nd->track) {
+            int c = nd->kid;
+            if (p->len[c] > 0) {
+                double dist;
+                ab_v3 dir = aim_dir(p, i, c, p->P[c], &dist);
+                if (dist == 0.0)
+                    dir = p->Din[i];
+                p->R[i] = ab_quat_mul(ab_quat_from_to(p->Din[i], dir), p->Rin[i]);
+            } else {
+                p->R[i] = keep_local(r, i);
+            }
+        } else if (nd->nkids == 0) {
+            const ab_quat *o = NULL;
+            for (int k = 0; k < g->neff && !o; k++) {
+                int e = p->geff[g->eff0 + k];
+                if (p->eff_node[e] == i && job->effectors[e].has_orient)
+                    o = &job->effectors[e].orient;
+            }
+            if (o) {
+                bool changed;
+                p->R[i] = ab_quat_norm(*o);
+                if (nd->limit >= 0)
+                    p->R[i] = apply_limit(r, i, p->R[i], &changed);
+            } else {
+                p->R[i] = keep_local(r, i);
+            }
+        }
+        int j = nd->joint;
+        job->out_pose[j].r = ab_quat_norm(ab_quat_mul(ab_quat_conj(parent_rot(r, i)), p->R[i]));
+        p->model[j].t = p->P[i];
+        p->model[j].r = p->R[i];
+    }
+}
+
+static int solve_group(fab_run *r, int gi)
+{
+    ab_fabrik_plan *p = r->p;
+    const fab_group *g = &p->groups[gi];
+    const ab_skel *s = p->skel;
+    double reach = 0.0;
+    for (int i = g->start; i < g->end; i++) {
+        const fab_node *nd = &p->nodes[i];
+        int j = nd->joint;
+        p->P[i] = p->model[j].t;
+        p->R[i] = p->Rin[i] = p->model[j].r;
+        if (nd->parent >= 0) {
+            p->B[i] = ab_v3_mul(p->model[s->joints[j].parent].s, r->pose[j].t);
+            p->len[i] = ab_v3_len(p->B[i]);
+            reach += p->len[i];
+        } else {
+            p->B[i] = zero3;
+            p->len[i] = 0.0;
+        }
+    }
+    for (int i = g->start; i < g->end; i++) {
+        const fab_node *nd = &p->nodes[i];
+        p->Bm[i] = nd->parent >= 0 ? ab_v3_sub(p->P[i], p->P[nd->parent]) : zero3;
+        if (nd->nkids >= 1) {
+            int c = p->kids[nd->kid0];
+            ab_v3 d = ab_v3_sub(p->P[c], p->P[i]);
+            p->Din[i] = p->len[c] > 0 ? ab_v3_norm_or(d, zero3) : zero3;
+        } else {
+            p->Din[i] = zero3;
+        }
+    }
+    bool all;
+    double sum = group_errors(r, g, &all);
+    if (all)
+        return 0;
+    int cap = r->job->iterations ? r->job->iterations : AB_FABRIK_DEFAULT_ITERATIONS;
+    int it;
+    if (g->single && ab_v3_dist(p->T[g->end - 1], p->P[g->start]) >= reach) {
+        /* Out of reach: every bone aims at the target. */
+        for (int i = g->start + 1; i < g->end; i++)
+            p->F[i] = p->T[g->end - 1];
+        backward_pass(r, g);
+        group_errors(r, g, &all);
+        it = 1;
+    } else {
+        accel_reset(p, g);
+        bool accel = false;
+        double trust = ACCEL_TRUST;
+        for (it = 1; it <= cap; it++) {
+            forward_pass(r, g);
+            backward_pass(r, g);
+            double now = group_errors(r, g, &all);
+            if (all)
+                break;
+            /* No progress: a plain iteration that gains less than tol/100
+             * ends the solve; an accelerated one falls back to plain and
+             * shrinks the step allowed from then on. */
+            bool stalled = sum - now < 0.01 * r->tol;
+            if (stalled && !accel)
+                break;
+            if (stalled) {
+                trust *= 0.25;
+                accel_reset(p, g);
+            } else {
+                accel_update(p, g, trust);
+            }
+            accel = !stalled;
+            sum = now;
+        }
+        if (it > cap)
+            it = cap;
+    }
+    finish_group(r, g);
+    return it;
+}
+
+bool ab_fabrik_run(const ab_fabrik_job *job, ab_fabrik_plan *p, ab_err *err)
+{
+    if (!plan_matches(p, job, err) || !validate_frame(job, p, err))
+        return false;
+    const ab_skel *s = p->skel;
+    fab_run r = {p, job, job->pose, job->root ? job->root->r : ab_quat_identity(),
+                 job->tolerance > 0 ? job->tolerance : AB_FABRIK_DEFAULT_TOLERANCE};
+    if (job->out_pose != job->pose)
+        memcpy(job->out_pose, job->pose, (size_t)s->count * sizeof *job->out_pose);
+    /* In place (out_pose == pose) the solver reads only input entries it
+     * has not written: a group writes its own joints' rotations last. */
+    for (int k = 0; k < p->nfk; k++)
+        fk_joint(&r, p->fk[k]);
+    /* Targets per node (the weighted mean of the effectors on its joint)
+     * and the weight under each node. */
+    for (int i = 0; i < p->nnodes; i++) {
+        p->T[i] = zero3;
+        p->Tw[i] = 0.0;
+    }
+    for (int e = 0; e < p->neff; e++) {
+        const ab_fabrik_effector *f = &job->effectors[e];
+        double w = f->weight > 0 ? f->weight : 1.0;
+        int i = p->eff_node[e];
+        p->T[i] = ab_v3_add(p->T[i], ab_v3_scale(f->target, w));
+        p->Tw[i] += w;
+    }
+    for (int i = p->nnodes - 1; i >= 0; i--) {
+        const fab_node *nd = &p->nodes[i];
+        if (nd->own)
+            p->T[i] = ab_v3_scale(p->T[i], 1.0 / p->Tw[i]);
+        double w = p->Tw[i];
+        for (int k = 0; k < nd->nkids; k++)
+            w += p->W[p->kids[nd->kid0 + k]];
+        p->W[i] = w;
+    }
+    int iters = 0;
+    for (int g = 0; g < p->ngroups; g++) {
+        if (g > 0) {
+            /* Joints below a solved group move with it. */
+            for (int k = 0; k < p->nfk; k++) {
+                int j = p->fk[k], i = p->joint_node[j];
+                if (i < 0 || p->nodes[i].group >= g)
+                    fk_joint(&r, j);
+            }
+        }
+        int it = solve_group(&r, g);
+        if (it > iters)
+            iters = it;
+    }
+    int reached = 0;
+    double maxe = 0.0;
+    for (int e = 0; e < p->neff; e++) {
+        double d = p->err[e];
+        bool ok = d <= r.tol;
+        reached += ok;
+        if (d > maxe)
+            maxe = d;
+        if (job->out_error)
+            job->out_error[e] = d;
+        if (job->out_reached)
+            job->out_reached[e] = ok;
+    }
+    if (job->out_stats) {
+        job->out_stats->iterations = iters;
+        job->out_stats->reached = reached;
+        job->out_stats->max_error = maxe;
+    }
+    return true;
+}
+
+bool ab_fabrik_solve(const ab_fabrik_job *job, ab_arena *scratch, ab_err *err)
+{
+    ab_arena_mark m = ab_arena_save(scratch);
+    ab_fabrik_plan *p;
+    bool ok = ab_fabrik_plan_build(job, scratch, &p, err) && ab_fabrik_run(job, p, err);
+    ab_arena_restore(scratch, m);
+    return ok;
+}

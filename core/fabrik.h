@@ -1,0 +1,163 @@
+/* FABRIK inverse kinematics (Forward And Backward Reaching IK, Aristidou and
+ * Lasenby 2011) on a skeleton, with several end effectors, joint limits and
+ * pole targets.
+ *
+ * A job names the inputs (skeleton, local pose, effectors, limits, poles,
+ * options) and the outputs (local pose, per-effector error and reached
+ * flag, stats). ab_fabrik_plan_build turns the job's structure (which joints
+ * carry effectors, their chain lengths, the limits, which joints carry
+ * poles) into a plan: the chains, sub-bases and a workspace sized once.
+ * ab_fabrik_run then solves one pose with it and never allocates, so a bake
+ * builds one plan and runs it every frame, changing the pose, targets,
+ * orientations, weights and pole positions in between. ab_fabrik_solve does
+ * both at once in a scratch arena.
+ *
+ * Space: targets, orientations and poles are in model space: the space
+ * ab_pose_to_model computes with `root` applied (the positions `anim-bake
+ * positions` prints: the BVH's own axes and units, root translation
+ * included). A target is where the effector joint's ORIGIN goes (R_HAND's
+ * target moves the wrist). Units are the skeleton's.
+ *
+ * Chains and sub-bases. Effector e pulls the bones from its joint up
+ * `chain` bones (0: up to the root); the bones pulled by any effector are
+ * "on a chain" and their joints are the solver's. The top joint of a set of
+ * connected chains is its anchor: its position stays where the pose (and
+ * any chain solved above it) puts it, its rotation is solved. A joint with
+ * chains in two or more child subtrees is a sub-base; sub-bases nest (both
+ * hands, both feet and the head give sub-bases at chest and hip). Joints
+ * off every chain (side branches) keep their local transforms, so they move
+ * rigidly with their parent. Groups of chains that do not touch are solved
+ * one after another, parents first.
+ *
+ * One iteration = a forward pass (from the effectors to the anchor: each
+ * chain is pulled to its target; a sub-base goes to the weighted centroid of
+ * the positions its child chains propose, each child chain's weight being
+ * the sum of its effectors' weights) and a backward pass (from the anchor
+ * out: every bone is laid back at its length, joint limits and poles
+ * applied). A sub-base and its children are one rigid body: in the backward
+ * pass its rotation is the least-squares best fit to where its child chains
+ * want their first joints (core/rotfit.h), so the offsets between its
+ * children never change (no chest->neck or chest->collar collapse). The
+ * loop stops when every effector is within tolerance (reached), when the
+ * summed error improves by less than tolerance/100 in an iteration (no
+ * progress: conflicting or unreachable targets), or at the iteration cap.
+ * A group whose effectors are all within tolerance at the start is not
+ * touched: 0 iterations, its joints' local transforms bit-for-bit the input.
+ * A group made of a single chain whose target lies at or beyond the chain's
+ * full reach from the anchor is stretched straight toward it in one pass
+ * (as far as limits allow) and stops there (1 iteration).
+ *
+ * Rotations. A solved joint with one child on a chain takes the minimal
+ * rotation from its input bone direction to its solved one, applied on top
+ * of its input model rotation, so twist about the bone survives; a sub-base
+ * takes its best-fit rotation. An effector joint with no chain below it
+ * keeps its local rotation (it turns with its parent), unless the effector
+ * gives an orientation: then its model rotation becomes that orientation
+ * (limited by the joint's limit, if any). Only rotations change: local
+ * translations and scales stay as the input has them, so bone lengths are
+ * exact, and forward kinematics of the output reproduces the solved joint
+ * positions (to rounding).
+ *
+ * Limits (core/limits.h) apply to the solved joints (those the solver
+ * rotates) inside every backward pass, so the result satisfies them;
+ * limits of other joints are not looked at. A pole on joint B (a knee or
+ * elbow: B on a chain with exactly one child C on it and its parent A on it
+ * too) turns B about the line from A to C, in every backward pass, so that
+ * A, B, C and the pole lie in one plane with B on the pole's side.
+ *
+ * Degenerate input gives finite output, never NaN: a zero-length bone keeps
+ * its joint's rotation as the input has it (local, if the joint has no other
+ * bone on a chain); a target on a joint or on the anchor, or effectors that
+ * share a target, are solved like any other; normalising a zero vector
+ * falls back to the bone's previous direction. Effectors on one joint pull
+ * toward the weighted mean of their targets. NaN or Inf anywhere in the
+ * inputs is rejected by validation (AB_E_NUMBER). */
+#ifndef AB_FABRIK_H
+#define AB_FABRIK_H
+
+#include "core/limits.h"
+#include "core/skel.h"
+
+#define AB_FABRIK_DEFAULT_ITERATIONS 16
+#define AB_FABRIK_DEFAULT_TOLERANCE 1e-3
+/* Largest iteration cap accepted. */
+#define AB_FABRIK_MAX_ITERATIONS 100000
+
+typedef struct ab_fabrik_effector {
+    int joint;        /* skeleton index of the joint whose origin is pulled; not a root */
+    ab_v3 target;     /* model space */
+    int has_orient;   /* nonzero: `orient` is the joint's model rotation wanted */
+    ab_quat orient;   /* model space, any nonzero length (normalised) */
+    double weight;    /* pull in a sub-base's centroid, >= 0. Default: 1 */
+    int chain;        /* bones pulled from the joint upward, >= 0; 0 or more than
+                         the joint's depth = up to the root. Default: 0 */
+} ab_fabrik_effector;
+
+typedef struct ab_fabrik_pole {
+    int joint;        /* the middle joint (knee, elbow) */
+    ab_v3 target;     /* model space */
+} ab_fabrik_pole;
+
+typedef struct ab_fabrik_stats {
+    int iterations;   /* iterations of the busiest group; 0 when nothing moved */
+    int reached;      /* effectors within tolerance at the end */
+    double max_error; /* largest effector distance from its target at the end */
+} ab_fabrik_stats;
+
+typedef struct ab_fabrik_job {
+    /* Inputs (read only; the caller owns them). */
+    const ab_skel *skel;
+    const ab_xform *pose;        /* input local pose, skel->count entries */
+    const ab_xform *root;        /* transform above every root joint; NULL = identity */
+    const ab_fabrik_effector *effectors;
+    int neffectors;              /* 0 is allowed: the output is the input */
+    const ab_joint_limit *limits; /* NULL or nlimits == skel->count entries */
+    int nlimits;
+    const ab_fabrik_pole *poles;
+    int npoles;
+    int iterations;              /* cap, 0..AB_FABRIK_MAX_ITERATIONS. Default: 16 */
+    double tolerance;            /* reach distance in skeleton units, >= 0. Default: 1e-3 */
+
+    /* Outputs (caller-owned storage). */
+    ab_xform *out_pose;          /* out_count >= skel->count entries; may be `pose` itself */
+    int out_count;
+    double *out_error;           /* NULL or out_neffectors >= neffectors: distance per effector */
+    unsigned char *out_reached;  /* NULL or out_neffectors >= neffectors: 1 within tolerance */
+    int out_neffectors;
+    ab_fabrik_stats *out_stats;  /* NULL or filled */
+} ab_fabrik_job;
+
+/* The solver's precomputed chains and its workspace (opaque). */
+typedef struct ab_fabrik_plan ab_fabrik_plan;
+
+/* Checks the job: counts, indices, finite values (targets, orientations,
+ * weights, poles, pose), option ranges and limit values. AB_E_NUMBER for
+ * NaN/Inf, AB_E_RANGE for values out of range, AB_E_USAGE for missing
+ * arrays. The message names the effector, pole or joint by index. */
+bool ab_fabrik_validate(const ab_fabrik_job *job, ab_err *err);
+
+/* Validates the job and builds the plan for its structure in arena a (the
+ * plan lives as long as the arena). A pole on a joint that is not the middle
+ * of two bones on one chain, or a limit with no axis to use, fails here
+ * (AB_E_RANGE). */
+bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan **out,
+                          ab_err *err);
+
+/* Validates the job, checks that its structure matches the plan's (same
+ * skeleton, effector joints and chains, limits array, pole joints: else
+ * AB_E_MISMATCH) and solves. No allocation. On failure the outputs are not
+ * written. */
+bool ab_fabrik_run(const ab_fabrik_job *job, ab_fabrik_plan *plan, ab_err *err);
+
+/* Builds a plan in `scratch`, runs it, and gives the memory back to the
+ * arena (its first block stays, so calls after the first do not allocate
+ * from the heap when the plan fits in it). */
+bool ab_fabrik_solve(const ab_fabrik_job *job, ab_arena *scratch, ab_err *err);
+
+/* Plan facts for tests and diagnostics. */
+int ab_fabrik_plan_groups(const ab_fabrik_plan *p);     /* separately solved groups */
+/* Writes up to max skeleton indices of the sub-bases (joints with chains in
+ * two or more child subtrees), ascending; returns how many there are. */
+int ab_fabrik_plan_subbases(const ab_fabrik_plan *p, int *joints, int max);
+
+#endif

@@ -1,0 +1,299 @@
+#include "core/limits.h"
+
+static const ab_v3 zero3 = {0, 0, 0};
+
+static ab_quat quat_neg(ab_quat q) { return (ab_quat){-q.x, -q.y, -q.z, -q.w}; }
+
+/* Angular distance between two angles, through the shorter way round. */
+static double wrap_dist(double a, double b) { return fabs(remainder(a - b, 2.0 * AB_PI)); }
+
+/* Distance of angle a from the range [lo, hi] (0 inside), on the circle. */
+static double range_dist(double a, double lo, double hi)
+{
+    if (a >= lo && a <= hi)
+        return 0.0;
+    double dl = wrap_dist(a, lo), dh = wrap_dist(a, hi);
+    return dl < dh ? dl : dh;
+}
+
+void ab_quat_swing_twist(ab_quat q, ab_v3 axis, ab_quat *swing, ab_quat *twist)
+{
+    if (q.w < 0)
+        q = quat_neg(q);
+    double p = q.x * axis.x + q.y * axis.y + q.z * axis.z;
+    double l2 = p * p + q.w * q.w;
+    ab_quat t;
+    if (l2 < 1e-24) {
+        t = ab_quat_identity(); /* a half turn of the axis: no twist to speak of */
+    } else {
+        double inv = 1.0 / sqrt(l2);
+        t = (ab_quat){axis.x * p * inv, axis.y * p * inv, axis.z * p * inv, q.w * inv};
+    }
+    ab_quat s = ab_quat_mul(q, ab_quat_conj(t));
+    if (s.w < 0)
+        s = quat_neg(s);
+    *swing = s;
+    *twist = t;
+}
+
+bool ab_limit_check(const ab_joint_limit *l, int index, ab_err *err)
+{
+    const double pi = AB_PI * (1.0 + 1e-12);
+    switch (l->type) {
+    case AB_LIMIT_NONE:
+        return true;
+    case AB_LIMIT_BALL:
+        if (!ab_v3_finite(l->axis) || !ab_v3_finite(l->up))
+            return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0,
+                              "limit of joint %d: axis is not finite", index);
+        for (int k = 0; k < 4; k++)
+            if (!(l->cone[k] >= 0.0 && l->cone[k] <= pi))
+                return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                                  "limit of joint %d: cone half-angle %d is %g, not in [0, pi]",
+                                  index, k, l->cone[k]);
+        if (l->twist && !(l->twist_min >= -pi && l->twist_max <= pi &&
+                          l->twist_min <= l->twist_max))
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "limit of joint %d: twist range [%g, %g] is not within [-pi, pi]",
+                              index, l->twist_min, l->twist_max);
+        return true;
+    case AB_LIMIT_HINGE:
+        if (!ab_v3_finite(l->axis))
+            return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0,
+                              "limit of joint %d: axis is not finite", index);
+        if (!(ab_v3_len(l->axis) > AB_EPS_LEN))
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "limit of joint %d: a hinge needs an axis", index);
+        if (!(l->min >= -pi && l->max <= pi && l->min <= l->max))
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "limit of joint %d: hinge range [%g, %g] is not within [-pi, pi]",
+                              index, l->min, l->max);
+        return true;
+    }
+    return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "limit of joint %d: unknown type %d", index,
+                      (int)l->type);
+}
+
+static void half_angle(double a, double *s, double *c)
+{
+    *s = sin(0.5 * a);
+    *c = cos(0.5 * a);
+}
+
+bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_frame *out,
+                      ab_err *err)
+{
+    if (!ab_limit_check(l, index, err))
+        return false;
+    ab_limit_frame f = {0};
+    f.type = l->type;
+    f.bone = ab_v3_norm_or(bone, zero3);
+    if (l->type == AB_LIMIT_NONE) {
+        *out = f;
+        return true;
+    }
+    f.axis = ab_v3_norm_or(l->axis, f.bone);
+    if (!(ab_v3_len2(f.axis) > 0.5))
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                          "limit of joint %d: no axis given and the joint has no bone to take "
+                          "it from",
+                          index);
+    if (l->type == AB_LIMIT_BALL) {
+        ab_v3 up = ab_v3_sub(l->up, ab_v3_scale(f.axis, ab_v3_dot(l->up, f.axis)));
+        f.up = ab_v3_len(up) > 1e-9 ? ab_v3_scale(up, 1.0 / ab_v3_len(up))
+                                    : ab_v3_any_perp(f.axis);
+        f.side = ab_v3_cross(f.axis, f.up);
+        double inner = AB_PI;
+        for (int k = 0; k < 4; k++) {
+            f.cone[k] = l->cone[k] > AB_PI ? AB_PI : l->cone[k];
+            if (f.cone[k] < inner)
+                inner = f.cone[k];
+        }
+        f.cos_inner = cos(0.5 * inner);
+        f.twist = l->twist != 0;
+        if (f.twist) {
+            f.tw_min = l->twist_min < -AB_PI ? -AB_PI : l->twist_min;
+            f.tw_max = l->twist_max > AB_PI ? AB_PI : l->twist_max;
+            half_angle(f.tw_min, &f.smin, &f.cmin);
+            half_angle(f.tw_max, &f.smax, &f.cmax);
+        }
+    } else {
+        f.tw_min = l->min < -AB_PI ? -AB_PI : l->min;
+        f.tw_max = l->max > AB_PI ? AB_PI : l->max;
+        half_angle(f.tw_min, &f.smin, &f.cmin);
+        half_angle(f.tw_max, &f.smax, &f.cmax);
+        f.qmin = (ab_quat){f.axis.x * f.smin, f.axis.y * f.smin, f.axis.z * f.smin, f.cmin};
+        f.qmax = (ab_quat){f.axis.x * f.smax, f.axis.y * f.smax, f.axis.z * f.smax, f.cmax};
+    }
+    *out = f;
+    return true;
+}
+
+/* For a rotation t about `axis` (t.w >= 0): 0 when its angle is in the
+ * frame's [tw_min, tw_max], else -1 (nearer the low end) or +1. Trig only
+ * runs when the angle is outside. */
+static int range_side(const ab_limit_frame *f, ab_quat t)
+{
+    double p = t.x * f->axis.x + t.y * f->axis.y + t.z * f->axis.z;
+    /* half-angle h in [-pi/2, pi/2]: h >= hmin <=> sin(h - hmin) >= 0 */
+    bool lo_ok = p * f->cmin - t.w * f->smin >= 0.0;
+    bool hi_ok = p * f->cmax - t.w * f->smax <= 0.0;
+    if (lo_ok && hi_ok)
+        return 0;
+    double a = 2.0 * atan2(p, t.w);
+    return wrap_dist(a, f->tw_min) <= wrap_dist(a, f->tw_max) ? -1 : 1;
+}
+
+static ab_quat end_rotation(const ab_limit_frame *f, int side)
+{
+    double s = side < 0 ? f->smin : f->smax, c = side < 0 ? f->cmin : f->cmax;
+    return (ab_quat){f->axis.x * s, f->axis.y * s, f->axis.z * s, c};
+}
+
+static double clampd(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
+
+/* The swing's tilt as an angle vector (x, y) on (side, up); false when the
+ * swing is (nearly) the identity. */
+static bool swing_tilt(const ab_limit_frame *f, ab_quat s, double *phi, double *ex, double *ey)
+{
+    ab_v3 v = {s.x, s.y, s.z};
+    double sl = ab_v3_len(v);
+    if (!(sl > 1e-15))
+        return false;
+    ab_v3 e = ab_v3_scale(ab_v3_cross(v, f->axis), 1.0 / sl);
+    *phi = 2.0 * atan2(sl, s.w);
+    *ex = ab_v3_dot(e, f->side);
+    *ey = ab_v3_dot(e, f->up);
+    return true;
+}
+
+/* The largest swing angle the cone allows along tilt direction (ex, ey). */
+static double cone_reach(const ab_limit_frame *f, double ex, double ey)
+{
+    double cx = ex >= 0 ? f->cone[AB_CONE_SIDE] : f->cone[AB_CONE_OTHER];
+    double cy = ey >= 0 ? f->cone[AB_CONE_UP] : f->cone[AB_CONE_DOWN];
+    const double tiny = 1e-12;
+    if ((cx <= 0 && fabs(ex) > tiny) || (cy <= 0 && fabs(ey) > tiny))
+        return 0.0;
+    double s = 0.0;
+    if (cx > 0)
+        s += (ex / cx) * (ex / cx);
+    if (cy > 0)
+        s += (ey / cy) * (ey / cy);
+    return s > 0 ? 1.0 / sqrt(s) : AB_PI;
+}
+
+static ab_quat clamp_ball(const ab_limit_frame *f, ab_quat d)
+{
+    ab_quat s, t;
+    ab_quat_swing_twist(d, f->axis, &s, &t);
+    bool changed = false;
+    if (f->twist) {
+        int side = range_side(f, t);
+        if (side) {
+            t = end_rotation(f, side);
+            changed = true;
+        }
+    }
+    double phi, ex, ey;
+    if (s.w < f->cos_inner && swing_tilt(f, s, &phi, &ex, &ey)) {
+        double reach = cone_reach(f, ex, ey);
+        if (phi > reach) {
+            double px = phi * ex, py = phi * ey;
+            double cx = ex >= 0 ? f->cone[AB_CONE_SIDE] : f->cone[AB_CONE_OTHER];
+            double cy = ey >= 0 ? f->cone[AB_CONE_UP] : f->cone[AB_CONE_DOWN];
+            if (cx > 0 && cy > 0) {
+                px *= reach / phi;
+                py *= reach / phi;
+            } else {
+                /* A shut side: the nearest allowed tilt lies on the open line. */
+                px = cx > 0 ? clampd(px, -cx, cx) : 0.0;
+                py = cy > 0 ? clampd(py, -cy, cy) : 0.0;
+            }
+            double np = sqrt(px * px + py * py);
+            if (np > 0) {
+                ab_v3 e = ab_v3_scale(ab_v3_add(ab_v3_scale(f->side, px), ab_v3_scale(f->up, py)),
+                                      1.0 / np);
+                s = ab_quat_axis_angle(ab_v3_cross(f->axis, e), np);
+            } else {
+                s = ab_quat_identity();
+            }
+            changed = true;
+        }
+    }
+    return changed ? ab_quat_norm(ab_quat_mul(s, t)) : d;
+}
+
+static ab_quat clamp_hinge(const ab_limit_frame *f, ab_quat d)
+{
+    ab_v3 h = f->axis;
+    ab_quat q;
+    bool aimed = false;
+    ab_v3 b0 = ab_v3_sub(f->bone, ab_v3_scale(h, ab_v3_dot(f->bone, h)));
+    double b0l = ab_v3_len(b0);
+    if (b0l > 1e-6) {
+        /* The hinge angle that brings the bone nearest to where D sends it. */
+        ab_v3 bd = ab_quat_rotate(d, f->bone);
+        ab_v3 dp = ab_v3_sub(bd, ab_v3_scale(h, ab_v3_dot(bd, h)));
+        double dl = ab_v3_len(dp);
+        if (dl > 1e-9) {
+            ab_v3 u = ab_v3_scale(b0, 1.0 / b0l), w = ab_v3_scale(dp, 1.0 / dl);
+            double c = ab_v3_dot(u, w);
+            if (c < -1.0 + 1e-12) {
+                q = (ab_quat){h.x, h.y, h.z, 0.0};
+            } else {
+                ab_v3 x = ab_v3_cross(u, w);
+                q = ab_quat_norm((ab_quat){x.x, x.y, x.z, 1.0 + c});
+            }
+            aimed = true;
+        }
+    }
+    if (!aimed) {
+        ab_quat s;
+        ab_quat_swing_twist(d, h, &s, &q);
+    }
+    if (q.w < 0)
+        q = quat_neg(q);
+    int side = range_side(f, q);
+    return side ? end_rotation(f, side) : q;
+}
+
+ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d)
+{
+    switch (f->type) {
+    case AB_LIMIT_BALL:
+        return clamp_ball(f, d);
+    case AB_LIMIT_HINGE:
+        return clamp_hinge(f, d);
+    default:
+        return d;
+    }
+}
+
+double ab_limit_excess(const ab_limit_frame *f, ab_quat d)
+{
+    ab_quat s, t;
+    double ex = 0.0;
+    if (f->type == AB_LIMIT_BALL) {
+        ab_quat_swing_twist(d, f->axis, &s, &t);
+        double phi, tx, ty;
+        if (swing_tilt(f, s, &phi, &tx, &ty)) {
+            double over = phi - cone_reach(f, tx, ty);
+            if (over > ex)
+                ex = over;
+        }
+        if (f->twist) {
+            double a = 2.0 * atan2(ab_v3_dot((ab_v3){t.x, t.y, t.z}, f->axis), t.w);
+            double over = range_dist(a, f->tw_min, f->tw_max);
+            if (over > ex)
+                ex = over;
+        }
+    } else if (f->type == AB_LIMIT_HINGE) {
+        ab_quat_swing_twist(d, f->axis, &s, &t);
+        double off = ab_quat_angle(s);
+        double a = 2.0 * atan2(ab_v3_dot((ab_v3){t.x, t.y, t.z}, f->axis), t.w);
+        double over = range_dist(a, f->tw_min, f->tw_max);
+        ex = off > over ? off : over;
+    }
+    return ex;
+}

@@ -1,0 +1,110 @@
+/* Joint limits: cones (circular and elliptical), hinges and twist ranges.
+ *
+ * A limit constrains a joint's rotation relative to its rest rotation,
+ * expressed in the parent's frame (the frame in which the joint's OFFSET and
+ * rest rotation are written; for BVH, whose rest rotations are identity, the
+ * joint's local rotation itself):
+ *
+ *     D = local.r * conj(rest_rot)          (identity at rest)
+ *
+ * All axes below are in that frame and all angles in radians.
+ *
+ * BALL: D is split into swing * twist about `axis` (the cone's centre,
+ * normally the bone's direction at rest). The swing tilts the axis by an
+ * angle phi toward some direction e perpendicular to it; with the tilt
+ * written as the angle vector (x, y) = phi * (e.side, e.up), where
+ * side = axis x up, the joint is inside its cone when
+ *
+ *     (x / cone_x)^2 + (y / cone_y)^2 <= 1
+ *
+ * with cone_y = cone[AB_CONE_UP] for y >= 0 and cone[AB_CONE_DOWN] below,
+ * cone_x = cone[AB_CONE_SIDE] for x >= 0 and cone[AB_CONE_OTHER] below: one
+ * quarter ellipse per quadrant, as in the FABRIK paper (equal angles give a
+ * circular cone; an angle of pi leaves that direction free). A half-angle of
+ * 0 shuts its side: with both sides of one axis at 0 the bone moves in one
+ * plane only. When `twist` is set, the twist angle about `axis` (in (-pi,
+ * pi], right-hand rule) stays in [twist_min, twist_max].
+ *
+ * HINGE: D must be a rotation about `axis` by an angle in [min, max] (0 at
+ * rest, right-hand rule); every other component of the rotation is removed.
+ *
+ * Clamping projects: a swing outside its cone is pulled back radially (its
+ * direction kept, its angle cut to the boundary; a shut side moves the tilt
+ * onto the open line), a twist or hinge angle outside its range goes to the
+ * nearer end, and a hinge keeps the angle that best aims the bone. */
+#ifndef AB_LIMITS_H
+#define AB_LIMITS_H
+
+#include "core/err.h"
+#include "core/vecmath.h"
+
+typedef enum ab_limit_type {
+    AB_LIMIT_NONE = 0, /* unconstrained */
+    AB_LIMIT_BALL,     /* cone + optional twist range */
+    AB_LIMIT_HINGE,    /* one axis, angle range */
+} ab_limit_type;
+
+enum { AB_CONE_UP = 0, AB_CONE_SIDE = 1, AB_CONE_DOWN = 2, AB_CONE_OTHER = 3 };
+
+typedef struct ab_joint_limit {
+    ab_limit_type type;
+    /* BALL: centre of the cone; HINGE: the hinge axis. Parent's frame, any
+     * length. Zero = the bone's direction at rest (rest_rot * child OFFSET,
+     * taking the child the solver moves, else the first child); a HINGE
+     * needs it. */
+    ab_v3 axis;
+    /* BALL: the direction of cone[AB_CONE_UP], perpendicular to axis (its
+     * component along axis is dropped). Zero = ab_v3_any_perp(axis). */
+    ab_v3 up;
+    /* BALL: half-angles in [0, pi] toward +up, +side, -up, -side. */
+    double cone[4];
+    /* BALL: nonzero limits the twist to [twist_min, twist_max] within
+     * [-pi, pi]; zero leaves the twist free. */
+    int twist;
+    double twist_min, twist_max;
+    /* HINGE: angle range within [-pi, pi], min <= max. */
+    double min, max;
+} ab_joint_limit;
+
+/* A limit made ready for use: unit axes and precomputed half-angle terms.
+ * Build it with ab_limit_prepare; the fields are read-only afterwards. */
+typedef struct ab_limit_frame {
+    ab_limit_type type;
+    ab_v3 axis, up, side; /* unit; side = axis x up */
+    ab_v3 bone;           /* unit bone direction at rest, or zero */
+    double cone[4];
+    double cos_inner;     /* cos(smallest cone half-angle / 2): inside without trig */
+    int twist;
+    double tw_min, tw_max;
+    /* sin and cos of the half-angles of the twist / hinge range ends */
+    double smin, cmin, smax, cmax;
+    ab_quat qmin, qmax; /* HINGE: rotations at the range ends */
+} ab_limit_frame;
+
+/* Checks a limit's values (finite, in range, known type). `index` names it
+ * in the message ("limit of joint %d"). */
+bool ab_limit_check(const ab_joint_limit *l, int index, ab_err *err);
+
+/* Resolves axes: `bone` is the bone's rest direction in the parent's frame
+ * (any length; zero when the joint has no child or a zero-length one). False
+ * with AB_E_RANGE when the limit needs an axis that neither it nor the bone
+ * gives. */
+bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_frame *out,
+                      ab_err *err);
+
+/* The rotation nearest to D (see the projection rules above) that the limit
+ * allows. D must be a unit quaternion; the result is unit. */
+ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d);
+
+/* How far D lies outside the limit, in radians (0 inside): the largest of
+ * the swing's angle beyond the cone boundary in its direction, the twist's
+ * distance from its range, and for a hinge the off-axis rotation angle and
+ * the angle's distance from its range. */
+double ab_limit_excess(const ab_limit_frame *f, ab_quat d);
+
+/* Splits unit q into swing * twist with twist about unit `axis` and swing
+ * about an axis perpendicular to it. When q turns `axis` by pi the twist is
+ * the identity. Both results are unit with w >= 0. */
+void ab_quat_swing_twist(ab_quat q, ab_v3 axis, ab_quat *swing, ab_quat *twist);
+
+#endif
