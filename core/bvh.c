@@ -980,6 +980,38 @@ bool ab_bvh_read_file(const char *path, ab_arena *a, ab_clip *out, ab_err *err)
 #define WSLACK 512
 #define WMAX_PRECISION 17
 
+static const uint64_t pow10_u64[20] = {1ull,
+                                        10ull,
+                                        100ull,
+                                        1000ull,
+                                        10000ull,
+                                        100000ull,
+                                        1000000ull,
+                                        10000000ull,
+                                        100000000ull,
+                                        1000000000ull,
+                                        10000000000ull,
+                                        100000000000ull,
+                                        1000000000000ull,
+                                        10000000000000ull,
+                                        100000000000000ull,
+                                        1000000000000000ull,
+                                        10000000000000000ull,
+                                        100000000000000000ull,
+                                        1000000000000000000ull,
+                                        10000000000000000000ull};
+
+static const char digit_pairs[201] = "00010203040506070809"
+                                     "10111213141516171819"
+                                     "20212223242526272829"
+                                     "30313233343536373839"
+                                     "40414243444546474849"
+                                     "50515253545556575859"
+                                     "60616263646566676869"
+                                     "70717273747576777879"
+                                     "80818283848586878889"
+                                     "90919293949596979899";
+
 /* Fixed-point text of finite v with `prec` decimals, as "%.*f" prints it
  * (exact value, ties to even) except that a value that rounds to zero is
  * never printed with a minus sign. Returns the length (no NUL). */
@@ -1001,23 +1033,37 @@ static size_t fmt_fixed(double v, int prec, char *o)
             rr -= 1;
         int64_t q = (int64_t)rr;
         uint64_t u = q < 0 ? (uint64_t)(-q) : (uint64_t)q;
-        char tmp[48];
-        char *t = tmp + sizeof tmp;
-        for (int k = 0; k < prec; k++) {
-            *--t = (char)('0' + u % 10);
-            u /= 10;
+        uint64_t ip = u / pow10_u64[prec], fp = u % pow10_u64[prec];
+        int ni = 1;
+        while (ni < 20 && ip >= pow10_u64[ni])
+            ni++;
+        size_t len = (size_t)(q < 0) + (size_t)ni + (prec > 0 ? 1 + (size_t)prec : 0);
+        /* Digits from the right, two at a time, straight into o. */
+        char *w = o + len;
+        int k = prec;
+        for (; k >= 2; k -= 2) {
+            w -= 2;
+            memcpy(w, digit_pairs + (fp % 100) * 2, 2);
+            fp /= 100;
         }
+        if (k == 1)
+            *--w = (char)('0' + fp);
         if (prec > 0)
-            *--t = '.';
-        do {
-            *--t = (char)('0' + u % 10);
-            u /= 10;
-        } while (u);
+            *--w = '.';
+        while (ip >= 100) {
+            w -= 2;
+            memcpy(w, digit_pairs + (ip % 100) * 2, 2);
+            ip /= 100;
+        }
+        if (ip >= 10) {
+            w -= 2;
+            memcpy(w, digit_pairs + ip * 2, 2);
+        } else {
+            *--w = (char)('0' + ip);
+        }
         if (q < 0)
-            *--t = '-';
-        size_t n = (size_t)(tmp + sizeof tmp - t);
-        memcpy(o, t, n);
-        return n;
+            *--w = '-';
+        return len;
     }
     /* |v| * 10^prec >= 2^52: never rounds to zero, so no sign to drop. */
     int n = snprintf(o, WSLACK, "%.*f", prec, v);
