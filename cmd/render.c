@@ -10,6 +10,8 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "config/config.h"
+#include "config/scenefile.h"
 #include "core/bvh.h"
 #include "core/model.h"
 #include "render/camera.h"
@@ -19,7 +21,8 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: anim-bake render MOTION.bvh [--model FILE] [--bones]\n"
+            "usage: anim-bake render MOTION.bvh [--model FILE] [--config DIR] [--scene FILE]\n"
+            "         [--bones]\n"
             "         [--frames SEL] [--size WxH] [--camera follow|orbit|fixed:X,Y,Z:TX,TY,TZ]\n"
             "         [--fov DEG] [--effects all|none|LIST] [--exposure E]\n"
             "         [--png PATTERN] [--exr PATTERN] [--aov LIST] [--up y|z] [-q]\n"
@@ -30,6 +33,8 @@ static void usage(FILE *f)
             "output. At least one of --png and --exr is needed.\n"
             "\n"
             "  --model FILE    a rigged model (FBX, glTF, Collada, .X) posed by the motion\n"
+            "  --config DIR    a character folder: its model and bone aliases\n"
+            "  --scene FILE    a bake scene: its planes, boxes and meshes, and its character\n"
             "  --bones         draw the skeleton even for the default character\n"
             "  --frames SEL    frames to render, e.g. 0:300:10, mid, last (default all)\n"
             "  --size WxH      image size, 1..%d each (default 640x480)\n"
@@ -223,7 +228,111 @@ typedef struct {
     pattern png, exr;
     bool want_png, want_exr, bones, up_given;
     ab_axes up;
+    const char *config, *scene;
 } options;
+
+static const float COL_BOX[4] = {0.62f, 0.56f, 0.48f, 0.0f};
+static const float COL_SCENE_MESH[4] = {0.58f, 0.58f, 0.60f, 0.0f};
+static const float COL_GROUND[4] = {0.42f, 0.42f, 0.40f, 1.0f};
+
+/* Scene space -> the motion's space (the character's axes and units, as
+ * `anim-bake bake` writes by default) -> the figure's world. */
+typedef struct {
+    const ab_scene *sc;
+    const ab_figure *fig;
+    ab_axes to_char;
+    double inv_scale;
+} scene_map;
+
+static ab_v3 scene_point(const scene_map *m, ab_v3 q)
+{
+    ab_v3 p = ab_v3_scale(ab_axes_vec(m->to_char, q), m->inv_scale);
+    return ab_figure_motion_point(m->fig, p);
+}
+
+static ab_v3 scene_dir(const scene_map *m, ab_v3 d)
+{
+    return ab_v3_norm_or(ab_figure_motion_dir(m->fig, ab_axes_vec(m->to_char, d)),
+                         ab_v3_make(0, 1, 0));
+}
+
+/* A flat triangle of scene geometry, already in world space. */
+static bool flat_tri(ab_mesh *g, ab_v3 a, ab_v3 b, ab_v3 c, const float col[4], ab_err *err)
+{
+    ab_v3 n = ab_v3_norm_or(ab_v3_cross(ab_v3_sub(b, a), ab_v3_sub(c, a)), ab_v3_make(0, 1, 0));
+    ab_v3 p[3] = {a, b, c};
+    uint32_t base = (uint32_t)g->nv;
+    for (int k = 0; k < 3; k++) {
+        ab_vertex v;
+        memset(&v, 0, sizeof v);
+        v.pos[0] = (float)p[k].x;
+        v.pos[1] = (float)p[k].y;
+        v.pos[2] = (float)p[k].z;
+        v.nrm[0] = (float)n.x;
+        v.nrm[1] = (float)n.y;
+        v.nrm[2] = (float)n.z;
+        memcpy(v.color, col, sizeof v.color);
+        v.weight[0] = 1.0f;
+        if (!ab_mesh_vertex(g, &v, err))
+            return false;
+    }
+    return ab_mesh_tri(g, base, base + 1, base + 2, err);
+}
+
+/* The scene's planes, boxes and meshes as one static mesh (world space).
+ * Planes become squares `half` across around the point of the plane
+ * nearest the middle of the motion. Returns the number of planes. */
+static bool scene_geometry(const scene_map *m, ab_v3 mid, double half, ab_mesh *g, int *planes,
+                           ab_err *err)
+{
+    *planes = 0;
+    for (int i = 0; i < m->sc->nobjects; i++) {
+        const ab_scene_object *o = &m->sc->objects[i];
+        if (o->kind == AB_SHAPE_PLANE) {
+            ab_v3 n = scene_dir(m, o->normal), c = scene_point(m, o->position);
+            ab_v3 q = ab_v3_sub(mid, ab_v3_scale(n, ab_v3_dot(ab_v3_sub(mid, c), n)));
+            ab_v3 u = ab_v3_any_perp(n), w = ab_v3_cross(n, u);
+            ab_v3 k[4];
+            for (int s = 0; s < 4; s++)
+                k[s] = ab_v3_add(q, ab_v3_add(ab_v3_scale(u, (s == 1 || s == 2) ? half : -half),
+                                              ab_v3_scale(w, s >= 2 ? half : -half)));
+            if (!flat_tri(g, k[0], k[1], k[2], COL_GROUND, err) ||
+                !flat_tri(g, k[0], k[2], k[3], COL_GROUND, err))
+                return false;
+            ++*planes;
+        } else if (o->kind == AB_SHAPE_BOX) {
+            /* Eight corners through the mapping, six faces of two triangles. */
+            ab_v3 cn[8];
+            for (int c = 0; c < 8; c++) {
+                ab_v3 l = ab_v3_make((c & 1) ? o->half_extents.x : -o->half_extents.x,
+                                     (c & 2) ? o->half_extents.y : -o->half_extents.y,
+                                     (c & 4) ? o->half_extents.z : -o->half_extents.z);
+                cn[c] = scene_point(m, ab_v3_add(o->position, ab_quat_rotate(o->rotation, l)));
+            }
+            static const int face[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+            for (int f = 0; f < 6; f++)
+                if (!flat_tri(g, cn[face[f][0]], cn[face[f][1]], cn[face[f][2]], COL_BOX, err) ||
+                    !flat_tri(g, cn[face[f][0]], cn[face[f][2]], cn[face[f][3]], COL_BOX, err))
+                    return false;
+        } else {
+            for (int t = 0; t < o->ntriangles; t++) {
+                ab_v3 v[3];
+                for (int k = 0; k < 3; k++) {
+                    int vi = o->indices[t * 3 + k];
+                    if (vi < 0 || vi >= o->nvertices)
+                        return ab_err_set(err, AB_E_RANGE, o->mesh_path, 0, 0,
+                                          "scene mesh '%s' has a bad triangle", o->name);
+                    const double *q = o->vertices + (size_t)vi * 3;
+                    v[k] = scene_point(m, ab_v3_make(q[0], q[1], q[2]));
+                }
+                if (!flat_tri(g, v[0], v[1], v[2], COL_SCENE_MESH, err))
+                    return false;
+            }
+        }
+    }
+    return true;
+}
 
 /* Everything between reading the inputs and the last frame. */
 static int render(const options *op, ab_err *err)
@@ -249,7 +358,7 @@ static int render(const options *op, ab_err *err)
     if (!ab_bvh_read_file(op->motion, &arena, &clip, err))
         goto done;
     if (!ab_frames_resolve(op->frames, clip.frames, &frames, err)) {
-        ab_err_context(err, "while selecting frames of %s", op->motion);
+        ab_err_context(err, "selecting frames of %s", op->motion);
         goto done;
     }
     if (frames.count > 1 && ((op->want_png && !op->png.has_d) || (op->want_exr && !op->exr.has_d))) {
@@ -257,28 +366,92 @@ static int render(const options *op, ab_err *err)
                                 frames.count);
         goto done;
     }
-    bool ok;
-    if (op->model) {
+    /* The scene, then the character (the scene may name one), then the
+     * figure: a model (--model, the character's, the scene's), else the
+     * default character's body, else the bones. */
+    ab_scene scene;
+    ab_diag diag = {err, NULL, NULL, 0};
+    if (op->scene && !ab_scene_read_file(op->scene, &arena, &scene, &diag))
+        goto done;
+    ab_axes up = op->up;
+    if (op->scene) {
         if (op->up_given)
-            ab_warn(err, NULL, 0, 0, "--up is ignored with --model: the model brings its axes");
-        ok = ab_model_load(op->model, NULL, &arena, &model, err) &&
-             ab_figure_model(&fig, &clip, &model, &arena, err);
+            ab_warn(err, NULL, 0, 0, "--up is ignored with --scene: the character's up axis is "
+                                     "the scene's <Character up>");
+        up = scene.character_up == 2 ? AB_AXES_Z2Y : AB_AXES_KEEP;
+    }
+    const char *model_path = op->model;
+    const char *char_dir = op->config;
+    if (op->scene && !model_path && !char_dir && scene.model && scene.model[0])
+        model_path = scene.model;
+    if (op->scene && !char_dir && scene.character && scene.character[0])
+        char_dir = scene.character;
+    ab_character ch;
+    memset(&ch, 0, sizeof ch);
+    ab_figure_alias *aliases = NULL;
+    int naliases = 0;
+    if (char_dir) {
+        ab_char_opts co;
+        memset(&co, 0, sizeof co);
+        co.model = model_path;
+        if (!ab_character_load(char_dir, &co, &arena, &ch, err))
+            goto done;
+        naliases = ch.bones.nbones;
+        aliases = ab_arena_array(&arena, (size_t)naliases + 1, sizeof *aliases);
+        if (!aliases) {
+            ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+            goto done;
+        }
+        for (int i = 0; i < naliases; i++) {
+            aliases[i].bone = ch.bones.bones[i].bone;
+            aliases[i].alias = ch.bones.bones[i].alias;
+        }
+    }
+    /* The character loader reads its model for the skeleton only: load the
+     * meshes here. */
+    if (!model_path && ch.model_path)
+        model_path = ch.model_path;
+    const ab_model *mdl = NULL;
+    if (model_path) {
+        if (!ab_model_load(model_path, NULL, &arena, &model, err))
+            goto done;
+        mdl = &model;
+    }
+    bool ok;
+    if (mdl) {
+        if (op->up_given && !op->scene)
+            ab_warn(err, NULL, 0, 0, "--up is ignored with a model: the model brings its axes");
+        ok = ab_figure_model(&fig, &clip, mdl, aliases, naliases, &arena, err);
         if (!ok)
-            ab_err_context(err, "while fitting %s to the model", op->motion);
+            ab_err_context(err, "fitting %s to the model", op->motion);
     } else if (!op->bones && ab_figure_is_default(&clip)) {
-        ok = ab_figure_body(&fig, &clip, op->up, &arena, err);
+        ok = ab_figure_body(&fig, &clip, up, &arena, err);
     } else {
-        ok = ab_figure_bones(&fig, &clip, op->up, &arena, err);
+        ok = ab_figure_bones(&fig, &clip, up, &arena, err);
     }
     if (!ok)
         goto done;
 
-    /* Ground: 30 figure heights around the whole motion. */
+    /* Ground: 30 figure heights around the whole motion, unless the scene
+     * has planes of its own. */
     double H = fig.height;
     ab_v3 cmid = ab_v3_scale(ab_v3_add(fig.clip_min, fig.clip_max), 0.5);
     double half = 30.0 * H + 0.5 * ab_v3_dist(fig.clip_min, fig.clip_max);
-    const float ground_col[4] = {0.42f, 0.42f, 0.40f, 1.0f};
-    if (!ab_mesh_add_ground(&ground, cmid.x, cmid.z, fig.ground, half, ground_col, err))
+    int planes = 0;
+    if (op->scene) {
+        ab_axes to_char = AB_AXES_KEEP;
+        if (scene.up == 2 && scene.character_up != 2)
+            to_char = AB_AXES_Z2Y;
+        else if (scene.up != 2 && scene.character_up == 2)
+            to_char = AB_AXES_Y2Z;
+        double cs = scene.character_scale > 0 ? scene.character_scale : 1.0;
+        scene_map sm = {&scene, &fig, to_char, 1.0 / cs};
+        if (!scene_geometry(&sm, cmid, half, &ground, &planes, err)) {
+            ab_err_context(err, "building the scene %s", op->scene);
+            goto done;
+        }
+    }
+    if (!planes && !ab_mesh_add_ground(&ground, cmid.x, cmid.z, fig.ground, half, COL_GROUND, err))
         goto done;
 
     r = ab_renderer_create(&op->rs, err);
@@ -297,14 +470,12 @@ static int render(const options *op, ab_err *err)
     }
     memset(mats, 0, 16 * sizeof(float));
     memset(prev, 0, 16 * sizeof(float));
-    ab_draw draws[2] = {{gmesh, 0, false}, {fmesh, 0, true}};
+    /* Scene objects cast shadows; the plain ground does not need to. */
+    ab_draw draws[2] = {{gmesh, 0, op->scene != NULL}, {fmesh, 0, true}};
     ab_camera_spec cam = op->cam;
-    if (cam.mode == AB_CAM_FIXED && op->model) { /* the motion's space is the model's */
-        cam.eye = ab_xform_point(fig.world, cam.eye);
-        cam.target = ab_xform_point(fig.world, cam.target);
-    } else if (cam.mode == AB_CAM_FIXED) {
-        cam.eye = ab_axes_vec(op->up, cam.eye);
-        cam.target = ab_axes_vec(op->up, cam.target);
+    if (cam.mode == AB_CAM_FIXED) { /* given in the motion's own space */
+        cam.eye = ab_figure_motion_point(&fig, cam.eye);
+        cam.target = ab_figure_motion_point(&fig, cam.target);
     }
 
     /* The sun keeps its place relative to the figure's front. */
@@ -325,12 +496,14 @@ static int render(const options *op, ab_err *err)
     for (long i = 0; i < frames.count; i++) {
         long f = frames.index[i];
         ab_v3 root, proot;
-        ab_figure_pose(&fig, f, mats, &root);
         ab_figure_pose(&fig, f > 0 ? f - 1 : 0, prev, &proot);
-        ab_camera_subject sub = {root,       fig.clip_min, fig.clip_max, H,
-                                 fig.facing, fig.ground,   f,            clip.frames};
+        double pfeet = ab_figure_feet(&fig);
+        ab_figure_pose(&fig, f, mats, &root);
+        ab_camera_subject sub = {root,       fig.clip_min, fig.clip_max, H, fig.facing,
+                                 fig.ground, ab_figure_feet(&fig), f, clip.frames};
         ab_camera_subject psub = sub;
         psub.root = proot;
+        psub.feet = pfeet;
         psub.frame = f > 0 ? f - 1 : 0;
         ab_frame fr;
         memset(&fr, 0, sizeof fr);
@@ -372,7 +545,7 @@ fail:
     if (err->code == AB_E_OK)
         ab_err_set(err, AB_E_FAILED, NULL, 0, 0, "cannot format an output name");
     if (w.n > 0)
-        ab_err_context(err, "while rendering; the %ld file%s written by this run were removed",
+        ab_err_context(err, "rendering; the %ld file%s written by this run were removed",
                        w.n, w.n == 1 ? "" : "s");
     written_undo(&w);
 done:
@@ -395,6 +568,7 @@ int cmd_render(int argc, char **argv)
 {
     static const struct option longopts[] = {
         {"model", required_argument, NULL, 'm'},   {"bones", no_argument, NULL, 'B'},
+        {"config", required_argument, NULL, 'C'},  {"scene", required_argument, NULL, 'S'},
         {"frames", required_argument, NULL, 'f'},  {"size", required_argument, NULL, 's'},
         {"camera", required_argument, NULL, 'c'},  {"fov", required_argument, NULL, 'v'},
         {"effects", required_argument, NULL, 'e'}, {"exposure", required_argument, NULL, 'x'},
@@ -423,6 +597,12 @@ int cmd_render(int argc, char **argv)
             break;
         case 'B':
             op.bones = true;
+            break;
+        case 'C':
+            op.config = optarg;
+            break;
+        case 'S':
+            op.scene = optarg;
             break;
         case 'f':
             if (!ab_frames_check(optarg))

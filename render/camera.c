@@ -187,7 +187,7 @@ void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int 
     double face = 0.0;
     if (fabs(s->facing.x) + fabs(s->facing.z) > 1e-9)
         face = atan2(s->facing.x, s->facing.z);
-    double az = face + 30.0 * AB_DEG2RAD, el = 12.0 * AB_DEG2RAD;
+    double az = face - 30.0 * AB_DEG2RAD, el = 12.0 * AB_DEG2RAD;
     ab_v3 eye, target;
     double reach; /* how far the scene extends around the target */
     if (spec->mode == AB_CAM_FIXED) {
@@ -195,7 +195,7 @@ void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int 
         target = spec->target;
         reach = ab_v3_dist(s->clip_min, s->clip_max) + H;
     } else if (spec->mode == AB_CAM_FOLLOW) {
-        target = ab_v3_make(s->root.x, s->ground + 0.5 * H, s->root.z);
+        target = ab_v3_make(s->root.x, s->feet + 0.5 * H, s->root.z);
         double d = 0.7 * H / t;
         eye = ab_v3_add(target, ab_v3_scale(ab_v3_make(sin(az) * cos(el), sin(el),
                                                         cos(az) * cos(el)), d));

@@ -6,10 +6,11 @@
  * Matrices are 4x4, column-major (as GL takes them), computed in double
  * and handed to GL as float. Projection: OpenGL clip space (z in -1..1).
  *
- *   follow  looks at the figure's root (its height fixed at half the figure
- *           above the ground, so the picture does not bob) from in front of
+ *   follow  looks at the figure's root, at half the figure's height above
+ *           its lowest joint (the planted foot, so the picture hardly bobs
+ *           while walking and follows steps up and down), from in front of
  *           the figure (its facing at the clip's first frame), 30 degrees
- *           toward its left hand and 12 degrees up, at the distance where
+ *           toward its right hand and 12 degrees up, at the distance where
  *           1.4 figure heights fill the smaller field of view.
  *   orbit   circles the centre of the whole clip's bounding box once over
  *           the clip (angle 2 pi frame / frames, starting where follow
@@ -47,6 +48,7 @@ typedef struct ab_camera_subject {
     double height;        /* the figure's standing height, > 0 */
     ab_v3 facing;         /* the figure's front (horizontal unit); 0 = +Z */
     double ground;        /* height of the ground plane */
+    double feet;          /* the figure's lowest joint at this frame (follow) */
     long frame, frames;   /* source frame index and clip length */
 } ab_camera_subject;
 

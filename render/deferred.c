@@ -76,7 +76,7 @@ ab_lighting ab_lighting_default(void)
 {
     ab_lighting l;
     memset(&l, 0, sizeof l);
-    l.sun_dir = ab_v3_norm_or(ab_v3_make(-0.5, 0.7, 0.5), ab_v3_make(0, 1, 0));
+    l.sun_dir = ab_v3_norm_or(ab_v3_make(0.5, 0.7, 0.5), ab_v3_make(0, 1, 0));
     const float sun[3] = {1.35f, 1.28f, 1.17f};
     const float sky[3] = {0.22f, 0.26f, 0.34f};
     const float ground[3] = {0.12f, 0.11f, 0.10f};
@@ -281,7 +281,7 @@ ab_renderer *ab_renderer_create(const ab_render_settings *s, ab_err *err)
     if (ok)
         ok = ab_gl_check(err, "creating the render targets");
     if (!ok) {
-        ab_err_context(err, "while setting up the renderer (%dx%d)", r->w, r->h);
+        ab_err_context(err, "setting up the renderer (%dx%d)", r->w, r->h);
         ab_renderer_destroy(r);
         return NULL;
     }

@@ -79,8 +79,8 @@ typedef struct ab_render_settings {
 } ab_render_settings;
 
 /* Light and sky (world space, Y up, linear HDR). ab_lighting_default()
- * gives the sun from the front right above a figure facing +Z
- * (so the follow camera sees its shadow fall to the left). */
+ * gives the sun from the front left above a figure facing +Z
+ * (the follow camera looks from the front right and sees the shadow). */
 typedef struct ab_lighting {
     ab_v3 sun_dir;        /* toward the sun, unit */
     float sun_color[3];   /* irradiance on a surface facing the sun */

@@ -493,8 +493,8 @@ static void pose_model(ab_figure *fg, long fr)
     }
 }
 
-bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m, ab_arena *a,
-                     ab_err *err)
+bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m,
+                     const ab_figure_alias *aliases, int naliases, ab_arena *a, ab_err *err)
 {
     if (!setup(f, clip, AB_AXES_KEEP, a, err))
         return false;
@@ -524,6 +524,9 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m, ab_ar
         inv[b] = -1;
     for (int j = 0; j < n; j++) {
         int b = find_bvh_joint(bs, ms->joints[j].name);
+        for (int k = 0; b < 0 && k < naliases; k++)
+            if (aliases[k].bone && aliases[k].alias && strcmp(aliases[k].bone, ms->joints[j].name) == 0)
+                b = find_bvh_joint(bs, aliases[k].alias);
         if (b >= 0 && inv[b] >= 0)
             b = -1; /* a second model joint of that name keeps its bind pose */
         f->map[j] = b;
@@ -759,6 +762,34 @@ static void pose_any(ab_figure *f, long frame, float *out, ab_v3 *root)
 void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root)
 {
     pose_any(f, frame, out, root);
+}
+
+double ab_figure_feet(const ab_figure *f)
+{
+    double low = 0;
+    bool first = true;
+    int n = f->kind == AB_FIGURE_MODEL ? f->mdl->skel.count : f->clip->skel.count;
+    for (int j = 0; j < n; j++) {
+        double y = f->kind == AB_FIGURE_MODEL ? ab_xform_point(f->world, f->mpose[j].t).y
+                                              : f->model[j].t.y;
+        if (isfinite(y) && (first || y < low)) {
+            low = y;
+            first = false;
+        }
+    }
+    return low;
+}
+
+ab_v3 ab_figure_motion_point(const ab_figure *f, ab_v3 p)
+{
+    if (f->kind == AB_FIGURE_MODEL)
+        return ab_xform_point(f->world, ab_v3_scale(p, f->mscale));
+    return ab_quat_rotate(f->up, p);
+}
+
+ab_v3 ab_figure_motion_dir(const ab_figure *f, ab_v3 d)
+{
+    return ab_quat_rotate(f->kind == AB_FIGURE_MODEL ? f->world.r : f->up, d);
 }
 
 void ab_figure_free(ab_figure *f) { ab_mesh_free(&f->mesh); }

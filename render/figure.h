@@ -79,13 +79,28 @@ bool ab_figure_body(ab_figure *f, const ab_clip *clip, ab_axes up, ab_arena *a, 
  * skeletons' rest heights. Errors (MISMATCH, with names): no skinned or
  * rigid mesh ("model has no skin"), no joint name in common, or a mapped
  * joint whose nearest mapped ancestor differs between the two hierarchies. */
-bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m, ab_arena *a,
-                     ab_err *err);
+typedef struct ab_figure_alias {
+    const char *bone, *alias; /* a model joint and another name the motion may use for it */
+} ab_figure_alias;
+/* aliases (may be NULL, n 0): a model joint with no motion joint of its own
+ * name takes the motion joint named like its alias (a character's
+ * bones.cfg). */
+bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m,
+                     const ab_figure_alias *aliases, int naliases, ab_arena *a, ab_err *err);
+
+/* Where a point / direction of the motion's space is drawn: turned by `up`
+ * for BONES and BODY; for MODEL scaled like the root translation and taken
+ * through the model's world transform. */
+ab_v3 ab_figure_motion_point(const ab_figure *f, ab_v3 p);
+ab_v3 ab_figure_motion_dir(const ab_figure *f, ab_v3 d);
 
 /* Matrices for frame `frame` (clamped to the clip): out gets (1 + nmats)
  * column-major 4x4 floats (slot 0 is left alone); root gets the world
  * position of the root joint (may be NULL). */
 void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root);
+/* World height of the lowest joint of the frame ab_figure_pose posed last
+ * (where the follow camera keeps the feet). */
+double ab_figure_feet(const ab_figure *f);
 void ab_figure_free(ab_figure *f);
 
 #endif

@@ -69,7 +69,7 @@ static bool scene_load(scene *s, ab_arena *a, ab_clip *clip, ab_model *model, ab
     if (f) {
         fclose(f);
         ok = ab_bvh_read_file(bvh, a, clip, err) && ab_model_load(fbx, NULL, a, model, err) &&
-             ab_figure_model(&s->fig, clip, model, a, err);
+             ab_figure_model(&s->fig, clip, model, NULL, 0, a, err);
         printf("figure: protagonist.fbx posed by stand.bvh\n");
     } else {
         const struct ab_embedded_file *e = ab_embedded_find("config/default/keyframes/stand.bvh");
@@ -100,8 +100,8 @@ static void frame_for(scene *s, long i, long n, int w, int h, const ab_draw *dra
     fr->ndraws = 2;
     ab_camera_spec cam;
     ab_camera_parse("orbit", &cam);
-    ab_camera_subject sub = {root, s->fig.clip_min, s->fig.clip_max, s->fig.height,
-                             s->fig.facing, s->fig.ground, i, n};
+    ab_camera_subject sub = {root,          s->fig.clip_min, s->fig.clip_max,     s->fig.height,
+                             s->fig.facing, s->fig.ground,   ab_figure_feet(&s->fig), i, n};
     ab_camera_view(&cam, &sub, w, h, &fr->view);
     sub.frame = i > 0 ? i - 1 : 0;
     ab_camera_view(&cam, &sub, w, h, &fr->prev_view);

@@ -107,6 +107,27 @@ else
   skip_test "several frames of a clip" "no shared test data"
 fi
 
+# ---- scenes and characters -------------------------------------------------------------
+ok_if "--scene draws the scene's objects" ab render "$STAND" -q --size 48x48 --scene "$R/config/default/scene.xml" --png "$T/s1.png"
+ab render "$STAND" -q --size 48x48 --png "$T/s0.png"
+check "the scene changes the picture" sh -c "! cmp -s '$T/s0.png' '$T/s1.png'"
+printf '<Scene unit="1" up="y">\n\t<Static>\n\t\t<Box name="b" position="0 0 0" size="1 oops 1"/>\n\t</Static>\n</Scene>\n' > "$T/bad_scene.xml"
+expect_exit 1 "a bad scene is bad input" ab render "$STAND" --scene "$T/bad_scene.xml" --png "$T/b2/a.png"
+expect_diag "the scene error has a location" "$T/bad_scene.xml:3:34"
+expect_exit 1 "a missing character folder is bad input" ab render "$STAND" --config "$T/nochar" --png "$T/b2/a.png"
+check "bad scenes and characters write nothing" empty_dir "$T/b2"
+ok_if "--config with the default character" ab render "$STAND" -q --size 48x48 --config "$R/config/default" --png "$T/c0.png"
+check "the default character folder draws what the bare motion draws" cmp -s "$T/c0.png" "$T/s0.png"
+PDIR=$(need_shared thesis/animations/protagonist/bones.cfg)
+if [ -n "$PROT" ] && [ -n "$PDIR" ]; then
+  # Joints named by the character's aliases (R_COLLAR, R_U_ARM) pose the model's rCollar and rShldr.
+  printf 'HIERARCHY\nROOT R_COLLAR\n{\n\tOFFSET 0 0 30\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n\tJOINT R_U_ARM\n\t{\n\t\tOFFSET 0 0 5\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 0 5\n\t\t}\n\t}\n}\nMOTION\nFrames: 1\nFrame Time: 0.04\n0 0 30 0 0 0 0 30 0\n' > "$T/alias.bvh"
+  expect_exit 1 "alias names alone do not fit the model" ab render "$T/alias.bvh" --model "$PROT" --png "$T/b3/a.png"
+  ok_if "--config maps alias names onto the model" ab render "$T/alias.bvh" -q --size 48x48 --config "$(dirname "$PDIR")" --model "$PROT" --png "$T/al.png"
+else
+  skip_test "--config maps alias names onto the model" "no shared test data"
+fi
+
 # ---- diff on images ---------------------------------------------------------------
 cp "$T/o/f000.png" "$T/d1.png"
 expect_exit 0 "diff: identical PNGs" ab diff "$T/o/f000.png" "$T/d1.png"

@@ -91,11 +91,11 @@ static void render(unsigned fx, cam_kind cam, const float *cur, const float *pre
         ab_camera_spec spec;
         ab_camera_parse("follow", &spec);
         ab_camera_subject sub = {ab_v3_make(0, 0.95, 0), S.fig.clip_min, S.fig.clip_max,
-                                 S.fig.height, S.fig.facing, S.fig.ground, 0, 1};
+                                 S.fig.height, S.fig.facing, S.fig.ground, S.fig.ground, 0, 1};
         ab_camera_view(&spec, &sub, W, H, &f.view);
     } else if (cam == CAM_SUN) {
         /* Looking up past the figure into the sun. */
-        ab_v3 eye = ab_v3_make(1.5, 0.8, -2.5);
+        ab_v3 eye = ab_v3_make(-1.5, 0.8, -2.5);
         ab_view_look(eye, ab_v3_add(head, ab_v3_scale(f.light.sun_dir, 2.0)), 50, W, H, 0.05, 200,
                      &f.view);
     } else {
@@ -366,7 +366,7 @@ static void test_exposure(void **state)
     ab_camera_spec spec;
     ab_camera_parse("follow", &spec);
     ab_camera_subject sub = {ab_v3_make(0, 0.95, 0), S.fig.clip_min, S.fig.clip_max, S.fig.height,
-                             S.fig.facing, S.fig.ground, 0, 1};
+                             S.fig.facing, S.fig.ground, S.fig.ground, 0, 1};
     ab_camera_view(&spec, &sub, W, H, &f.view);
     f.prev_view = f.view;
     f.shadow_center = ab_v3_make(0, 0.9, 0);
