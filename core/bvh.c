@@ -1286,8 +1286,7 @@ bool ab_bvh_writer_begin(ab_bvh_writer *w, ab_out *out, const ab_skel *skel, lon
         if (opts->precision < 0 || opts->precision > WMAX_PRECISION)
             return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "precision %d is not 0 to %d",
                               opts->precision, WMAX_PRECISION);
-        if (opts->precision)
-            w->opts.precision = opts->precision;
+        w->opts.precision = opts->precision;
         w->opts.indent_tabs = opts->indent_tabs != 0;
     }
     if (!skel || skel->count <= 0)

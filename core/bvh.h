@@ -45,9 +45,10 @@ bool ab_bvh_read(const char *bytes, size_t len, const char *path, ab_arena *a, a
  * read through ab_file_read. Diagnostics name `path`. */
 bool ab_bvh_read_file(const char *path, ab_arena *a, ab_clip *out, ab_err *err);
 
-/* Pass NULL for the defaults. */
+/* Pass NULL for the defaults. Both fields are taken as given (0 decimals
+ * writes whole numbers), so set both. */
 typedef struct ab_bvh_write_opts {
-    int precision; /* digits after the decimal point, 1..17; 0 means the default. Default: 6 */
+    int precision; /* digits after the decimal point, 0..17. Default: 6 */
     int indent_tabs; /* 1: indent with tabs (default), 0: two spaces. Default: 1 */
 } ab_bvh_write_opts;
 

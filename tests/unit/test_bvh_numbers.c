@@ -235,7 +235,7 @@ static void test_fixed_point_matches_printf(void **state)
     const long n = 6 * 4000;
     double *v = malloc(sizeof *v * (size_t)n);
     uint64_t rng = 1234;
-    for (int prec = 1; prec <= 17; prec++) {
+    for (int prec = 0; prec <= 17; prec++) {
         for (long i = 0; i < n; i++) {
             uint64_t r = unit_rng_next(&rng);
             double x;
@@ -277,6 +277,7 @@ static void test_no_negative_zero(void **state)
     free(text);
     check_written(v, 12, 6);
     check_written(v, 12, 3);
+    check_written(v, 12, 0);
 }
 
 int main(void)

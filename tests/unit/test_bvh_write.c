@@ -46,16 +46,20 @@ static void round_trip_file(const char *src, int prec)
     ab_arena_init(&a);
     ab_clip c, back, again;
     read_ok(src, &a, &c, NULL);
+    /* prec < 0: NULL options, the defaults (6 decimals, tabs). */
     ab_bvh_write_opts o = {prec, 1};
+    const ab_bvh_write_opts *op = prec < 0 ? NULL : &o;
+    if (prec < 0)
+        prec = 6;
     const char *p1 = temp_path("rt1.bvh"), *p2 = temp_path("rt2.bvh"), *p3 = temp_path("rt3.bvh");
-    write_ok(p1, &c, &o);
-    write_ok(p2, &c, &o);
+    write_ok(p1, &c, op);
+    write_ok(p2, &c, op);
     /* Deterministic: the same clip gives the same bytes. */
     assert_true(same_file(p1, p2));
     read_ok(p1, &a, &back, NULL);
     assert_round_trip(&c, &back, prec);
     /* Writing what was read back reproduces the file exactly. */
-    write_ok(p3, &back, &o);
+    write_ok(p3, &back, op);
     assert_true(same_file(p1, p3));
     read_ok(p3, &a, &again, NULL);
     /* Positions (what the round trip is for) agree closely too. */
@@ -65,7 +69,7 @@ static void round_trip_file(const char *src, int prec)
         frame_positions(&c, f, pa);
         frame_positions(&again, f, pb);
         for (int i = 0; i < c.skel.count; i++)
-            assert_true(ab_v3_dist(pa[i], pb[i]) < (prec >= 6 ? 1e-4 : 0.1));
+            assert_true(ab_v3_dist(pa[i], pb[i]) < (prec >= 6 ? 1e-4 : prec >= 2 ? 0.1 : 3));
     }
     free(pa);
     free(pb);
@@ -79,9 +83,10 @@ static void test_round_trip_cmu(void **state)
 {
     (void)state;
     UNIT_SHARED_OR_SKIP(src, "cmu/01_01_first240.bvh");
-    round_trip_file(src, 0); /* default: 6 decimals */
+    round_trip_file(src, -1); /* defaults */
     round_trip_file(src, 6);
     round_trip_file(src, 3);
+    round_trip_file(src, 0);
     round_trip_file(src, 10);
     UNIT_SHARED_OR_SKIP(yxz, "blender-exported/01_01_first240_blender_YXZ.bvh");
     round_trip_file(yxz, 6);
@@ -131,13 +136,15 @@ static void test_header_text(void **state)
     const char *top = "HIERARCHY\nROOT mixamorig:Hips\n{\n";
     assert_memory_equal(t, top, strlen(top));
     free(t);
-    /* Two-space indentation on request, frame time 0.04 stays "0.04". */
+    /* Two-space indentation on request, frame time 0.04 stays "0.04";
+     * precision 0 writes whole numbers. */
     c.frame_time = 0.04;
     ab_bvh_write_opts o = {0, 0};
     write_ok(path, &c, &o);
     t = slurp(path, &len);
     assert_null(strchr(t, '\t'));
-    assert_non_null(strstr(t, "\n  JOINT mixamorig:Left Arm\n  {\n    OFFSET 1.000000"));
+    assert_non_null(strstr(t, "\n  JOINT mixamorig:Left Arm\n  {\n    OFFSET 1 0 0\n"));
+    assert_non_null(strstr(t, "\n1 2 3 90 0 0 0 0 0 0 0 0 0 0 0\n"));
     assert_non_null(strstr(t, "\nFrame Time: 0.04\n"));
     free(t);
     remove(path);
