@@ -146,6 +146,7 @@ static void write_report(const sink *s, const ab_bake_frame *f)
     put_num(j, "head_gap", f->head_gap);
     put_num(j, "duck", f->duck);
     put_num(j, "hips_drop", f->hips_drop);
+    put_num(j, "hips_height", f->hips_height);
     ab_jsonw_key(j, "hands");
     ab_jsonw_obj_begin(j);
     for (int k = 0; k < 2; k++) {

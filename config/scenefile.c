@@ -352,6 +352,9 @@ static bool read_object(reader *r, const ab_xml_elem *e, const ab_xs_elem *spec,
             ab_model_opts mo = {AB_MODEL_FLATTEN | AB_MODEL_NO_CLIPS};
             ab_model m;
             if (!ab_model_load(o->mesh_path, &mo, r->a, &m, &merr)) {
+                if (merr.code == AB_E_IO)
+                    return ab_diag_error(r->d, AB_E_IO, r->doc->path, pv->line, pv->col,
+                                         "cannot read mesh '%s': %s", o->mesh_path, merr.msg);
                 char ctx[96];
                 snprintf(ctx, sizeof ctx, "loading the mesh named at %s:%d:%d", r->doc->path,
                          pv->line, pv->col);

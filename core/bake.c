@@ -212,6 +212,8 @@ static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
 {
     const ab_skel *s = b->ch->skel;
     fr->height = b->height;
+    ab_v3 up = scene_up(b->scene);
+    fr->hips_height = ab_v3_dot(ab_v3_sub(b->model[0].t, fr->position), up);
     fr->head_gap = NAN;
     if (b->reach.duck_on && !ab_reach_head_clearance(&b->reach, b->world, b->model, &fr->head_gap, err))
         return false;

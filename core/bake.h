@@ -77,6 +77,7 @@ typedef struct ab_bake_frame {
     double head_gap;            /* the same after ducking (the final pose); NaN = none */
     double duck;                /* how far the head is lowered */
     double hips_drop;
+    double hips_height;         /* the root joint above the feet point, final pose */
     struct {
         double weight;          /* 0..1 */
         bool contact;           /* a surface in reach on this side */

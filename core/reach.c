@@ -249,6 +249,40 @@ static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v
     return true;
 }
 
+/* How far leg k's ankle target must move so the shin and the foot, placed
+ * as the current pose has them but shifted with the ankle, clear static
+ * geometry: spheres along the shin (0.02 H) and the foot (0.005 H), each
+ * pushed out along its contact normal, the push scaled by how far along
+ * the shin the sphere sits (the knee barely moves with the ankle). */
+static bool leg_push(const ab_reach *r, ab_phys_world *w, int k, ab_v3 target, ab_v3 *push,
+                     ab_err *err)
+{
+    *push = ab_v3_make(0, 0, 0);
+    ab_v3 knee = r->model[r->knee[k]].t, ankle = r->model[r->foot[k]].t;
+    ab_v3 shift = ab_v3_sub(target, ankle);
+    ab_v3 toe = r->foot_tip[k] >= 0 ? ab_v3_add(r->model[r->foot_tip[k]].t, shift) : target;
+    struct { ab_v3 p; double radius, lever; } probe[5] = {
+        {ab_v3_lerp(knee, target, 0.5), 0.02, 0.5},
+        {ab_v3_lerp(knee, target, 0.75), 0.02, 0.75},
+        {target, 0.02, 1.0},
+        {ab_v3_lerp(target, toe, 0.5), 0.005, 1.0},
+        {toe, 0.005, 1.0},
+    };
+    for (int i = 0; i < 5; i++) {
+        ab_phys_contact c[2];
+        int n = 0;
+        double rad = probe[i].radius * r->height;
+        if (!ab_phys_sphere_query(w, probe[i].p, rad, 0, c, 2, &n, err))
+            return false;
+        if (n == 0 || c[0].distance >= rad)
+            continue;
+        double depth = (rad - c[0].distance + 0.001 * r->height) / probe[i].lever;
+        if (depth > ab_v3_len(*push))
+            *push = ab_v3_scale(c[0].normal, depth);
+    }
+    return true;
+}
+
 /* The best wall contact for side k (0 left, 1 right) and the hand goal on
  * it. False in *found when nothing is in reach. */
 static bool touch_goal(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v3 feet,
@@ -355,10 +389,11 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
         bool planted = stance < 0 || stance == k;
         if (planted) {
             /* Hips too high for the leg to reach the ground: lower them by the
-             * delta with |want - (thigh - delta up)| = 0.995 of the leg. */
+             * delta with |want - (thigh - delta up)| = 0.98 of the leg (a
+             * knee that is nearly straight converges slowly). */
             ab_v3 want = ab_v3_add(ankle, ab_v3_scale(r->up, ground[k] + f->foot_offset - up_of(r, ankle)));
             ab_v3 v = ab_v3_sub(want, r->model[r->thigh[k]].t);
-            double a = ab_v3_dot(v, r->up), reach = 0.995 * r->leg_len[k];
+            double a = ab_v3_dot(v, r->up), reach = 0.98 * r->leg_len[k];
             double h2 = ab_v3_len2(v) - a * a;
             if (ab_v3_len(v) > reach) {
                 double delta = h2 < reach * reach ? -sqrt(reach * reach - h2) - a : -a;
@@ -415,12 +450,19 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
                 ab_v3 toe_local = ab_quat_rotate(ab_quat_conj(r->model[r->foot[k]].r),
                                                  ab_v3_sub(r->model[r->foot_tip[k]].t, ankle));
                 double toe = h + dh + up_of(r, ab_quat_rotate(orient, toe_local));
-                dh += fmax(0, 0.005 * r->height - toe);
+                dh += fmax(0, 0.005 * r->height * (1 - pwg) - toe);
             }
             e->target = ab_v3_add(ankle, ab_v3_scale(r->up, dh));
             e->has_orient = 1;
             e->orient = orient;
             rep->foot[k].planted = pw > 0.99 && r->feet_weight > 0.99;
+        }
+        if (r->feet_weight < 1 || !has_ground[k] || !(r->plant_w[k] > 0.99)) {
+            /* Off the ground or swinging, a leg can still meet an edge. */
+            ab_v3 push;
+            if (!leg_push(r, world, k, e->target, &push, err))
+                return false;
+            e->target = ab_v3_add(e->target, push);
         }
         rep->foot[k].target = e->target;
     }

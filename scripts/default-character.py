@@ -82,7 +82,7 @@ def merge(*parts):
     return out
 
 
-STAND = merge(arms(0, 0, 8, 8), legs("l", 0, 0, 0), legs("r", 0, 0, 0))
+STAND = merge(arms(0, 0, 8, 8), legs("l", -4, 8, -4), legs("r", -4, 8, -4))
 POSES = {
     "stand": STAND,
     "walk_right": STAND,  # rest of the walk cycle: the bake blends the speed poses over it

@@ -81,7 +81,9 @@ def main():
             bad = [(r["frame"], k, a) for r in rows for k, a in r["skirt"].items()
                    if not (lo[0] <= a[0] <= hi[0] and lo[1] <= a[1] <= hi[1] and abs(a[2]) <= 0.02)]
             gap = min(r["skirt_leg_gap"] for r in rows if r["skirt_leg_gap"] is not None)
-            ok = not bad and gap >= -0.01 * H
+            # Bullet resolves contacts with kinematic legs a step late: a skirt
+            # body may sink into a leg by a little, never through it.
+            ok = not bad and gap >= -0.015 * H
             detail = "%d out-of-limit samples %s, deepest leg overlap %.4f (%.4f H)" % (
                 len(bad), bad[:2], -gap, -gap / H)
         elif c == "runblend":

@@ -1,0 +1,6 @@
+<Scene>
+	<Character/>
+	<Script>
+		<Wait seconds="-1"/>
+	</Script>
+</Scene>

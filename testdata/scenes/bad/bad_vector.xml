@@ -1,0 +1,3 @@
+<Scene>
+	<Character position="0 abc 0"/>
+</Scene>

@@ -1,0 +1,4 @@
+<Scene>
+	<Character/>
+	<Static>
+</Scene>

@@ -1,0 +1,6 @@
+<Scene>
+	<Character/>
+	<Static>
+		<Mesh path="no/such/level.obj"/>
+	</Static>
+</Scene>

@@ -1,0 +1,3 @@
+<Scene up="y">
+	<Script><Wait seconds="1"/></Script>
+</Scene>

@@ -1,0 +1,6 @@
+<Scene>
+	<Character/>
+	<Script>
+		<Play action="moonwalk"/>
+	</Script>
+</Scene>

@@ -1,0 +1,6 @@
+<Scene>
+	<Character/>
+	<Static>
+		<Cylinder position="0 0 0"/>
+	</Static>
+</Scene>

@@ -1,0 +1,97 @@
+#!/bin/sh
+# anim-bake bake: the embedded default scene and its assertions (lengths
+# relative to the standing height H, see tests/cli/bake_check.py), landings
+# from three heights, determinism, streaming memory, --world, the reference
+# character and level, and errors.
+. tests/cli/lib.sh
+CHECK="python3 $AB_ROOT/tests/cli/bake_check.py"
+S=$AB_ROOT/testdata/scenes
+
+# The default run: writes bake.bvh in the current folder and says so.
+(cd "$T" && "$AB_BIN" bake --report "$T/default.jsonl" > "$T/out.txt" 2> "$T/err.txt"); rc=$?
+check "default bake exits 0" [ "$rc" -eq 0 ]
+check "default bake writes ./bake.bvh" [ -s "$T/bake.bvh" ]
+check "default bake says where it wrote" grep -q "bake.bvh" "$T/err.txt"
+ok_if "default bake reads back" ab info "$T/bake.bvh"
+$CHECK "$T/default.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend smooth landed \
+  | sed "s/^\(\(not \)\{0,1\}ok\) [0-9]*/\1 0/" > "$T/checks.txt"
+while read -r line; do
+  case "$line" in
+    "ok "*) _ok "default scene: ${line#ok 0 - }" ;;
+    *) _notok "default scene: ${line#not ok 0 - }" ;;
+  esac
+done < "$T/checks.txt"
+
+# Every joint is written, dynamic bones included.
+check "the BVH holds the skirt" grep -q "JOINT skirt_front" "$T/bake.bvh"
+
+# Same scene, same bytes.
+ok_if "second run" ab bake -q -o "$T/again.bvh"
+check "two runs give byte-identical BVH" cmp -s "$T/bake.bvh" "$T/again.bvh"
+
+# Landing crouch depth grows with the height of the fall.
+for h in 03 06 10; do
+  ok_if "drop $h bakes" ab bake -q "$S/drop_$h.xml" -o "$T/drop$h.bvh" --report "$T/drop$h.jsonl"
+done
+depth() {
+  python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+stand = rows[0]["hips_height"]
+after = [r["hips_height"] for r in rows if r["crouch"] > 0]
+print("%.6f" % (stand - min(after) if after else 0))' "$1"
+}
+d1=$(depth "$T/drop03.jsonl"); d2=$(depth "$T/drop06.jsonl"); d3=$(depth "$T/drop10.jsonl")
+check "crouch depth grows with the fall ($d1 < $d2 < $d3)" \
+  python3 -c "import sys; a, b, c = map(float, sys.argv[1:]); sys.exit(not (0 < a < b < c))" "$d1" "$d2" "$d3"
+
+# --world: scene axes and units; the same positions as the character-space file with C applied
+# (for the default character C is the identity, so the files agree joint for joint).
+ok_if "--world bakes" ab bake -q --world -o "$T/world.bvh"
+ok_if "--world matches the character-space bake" ab diff "$T/bake.bvh" "$T/world.bvh" --tol 1e-5
+
+# Output to standard output, the rate option.
+ab bake -q -o - > "$T/stdout.bvh" 2> "$T/stdout.err"
+check "-o - writes BVH to standard output" cmp -s "$T/stdout.bvh" "$T/bake.bvh"
+ok_if "--fps 30 bakes" ab bake -q --fps 30 -o "$T/b30.bvh"
+check "--fps 30 writes frame time 1/30" grep -q "Frame Time: 0.0333333" "$T/b30.bvh"
+
+# Memory does not grow with the script: a 1-minute and a 10-minute walk.
+rss() { /usr/bin/time -f "%M" "$AB_BIN" bake -q "$1" -o "$T/long.bvh" 2>&1 >/dev/null | tail -1; }
+if [ -x /usr/bin/time ]; then
+  sh "$S/long.sh" 1 > "$T/long1.xml"; sh "$S/long.sh" 10 > "$T/long10.xml"
+  m1=$(rss "$T/long1.xml"); m10=$(rss "$T/long10.xml")
+  check "10-minute script peak RSS ($m10 KiB) within 20% of 1-minute ($m1 KiB)" \
+    [ "$m10" -le $((m1 + m1 / 5)) ]
+  f10=$(awk '$1 == "Frames:" { print $2; exit }' "$T/long.bvh")
+  check "the 10-minute script baked $f10 frames" [ "${f10:-0}" -ge 36000 ]
+else
+  skip_test "memory independent of the script length" "/usr/bin/time is not installed"
+fi
+
+# Usage errors: exit 2.
+expect_exit 2 "unknown option" ab bake --frobnicate
+expect_exit 2 "bad --fps" ab bake --fps 0
+expect_exit 2 "bad --precision" ab bake --precision 99
+expect_exit 2 "two scenes" ab bake a.xml b.xml
+expect_exit 0 "--help" ab bake --help
+
+# Bad scenes: exit 1 at the offending place, and no output written.
+bad() { # NAME FILE LOC
+  rm -f "$T/bad.bvh"
+  expect_exit 1 "$1 exits 1" ab bake "$S/bad/$2" -o "$T/bad.bvh"
+  expect_diag "$1 is located" "$S/bad/$2:$3"
+  check "$1 writes nothing" [ ! -e "$T/bad.bvh" ]
+}
+bad "unknown element" unknown_elem.xml 4:3
+bad "bad vector" bad_vector.xml 2:13
+bad "no character" no_character.xml 1:1
+bad "negative time" bad_number.xml 4:9
+bad "unknown action" unknown_action.xml 4:3
+bad "malformed XML" malformed.xml 4:3
+bad "missing mesh" missing_mesh.xml 4:9
+bad "zero-size box" zero_box.xml 4:25
+echo "previous" > "$T/keep.bvh"
+run ab bake "$S/bad/bad_vector.xml" -o "$T/keep.bvh"
+check "a failed bake leaves an existing file alone" grep -qx previous "$T/keep.bvh"
+expect_exit 1 "missing scene file" ab bake "$T/nope.xml" -o "$T/bad.bvh"
