@@ -13,9 +13,6 @@
 
 #include <errno.h>
 #include <fcntl.h>
-#include <sys/mman.h>
-#include <sys/stat.h>
-#include <unistd.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -23,6 +20,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 /* ------------------------------------------------------------------ */
 /* Numbers                                                             */
@@ -39,7 +39,10 @@ static inline bool is_space(unsigned char c)
     return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
 }
 
-static inline bool is_digit(unsigned char c) { return (unsigned)(c - '0') < 10u; }
+static inline bool is_digit(unsigned char c)
+{
+    return (unsigned)(c - '0') < 10u;
+}
 
 /* strtod on [s, e), which the caller has checked is a plain decimal number.
  * A token too long for the stack buffer is copied into scratch space of
@@ -154,7 +157,10 @@ typedef struct rd {
     ab_arena *a;
 } rd;
 
-static int clamp_int(long v) { return v > INT_MAX ? INT_MAX : (int)v; }
+static int clamp_int(long v)
+{
+    return v > INT_MAX ? INT_MAX : (int)v;
+}
 
 static void locate(const rd *r, const char *at, int *line, int *col)
 {
@@ -241,7 +247,8 @@ static inline const char *skip_blank(const char *p, const char *e)
 {
     while (p < e) {
         char c = *p;
-        if (c == ' ' || c == '\t' || c == '\v' || c == '\f' || (c == '\r' && p + 1 < e && p[1] == '\n'))
+        if (c == ' ' || c == '\t' || c == '\v' || c == '\f' ||
+            (c == '\r' && p + 1 < e && p[1] == '\n'))
             p++;
         else
             break;
@@ -249,7 +256,10 @@ static inline const char *skip_blank(const char *p, const char *e)
     return p;
 }
 
-static inline bool at_eol(const char *p, const char *e) { return p >= e || *p == '\n' || *p == '\r'; }
+static inline bool at_eol(const char *p, const char *e)
+{
+    return p >= e || *p == '\n' || *p == '\r';
+}
 
 /* Steps over the line end at r->p (which skip_blank left there). */
 static inline void eat_eol(rd *r)
@@ -345,8 +355,8 @@ static bool line_number(rd *r, const char *what, double *out)
         return cut_fail(r, p);
     if (res != NUM_OK) {
         char b[128];
-        return rfail(r, p, AB_E_NUMBER, res == NUM_NONFINITE ? "%s %s is not a finite number"
-                                                             : "bad number %s for %s",
+        return rfail(r, p, AB_E_NUMBER,
+                     res == NUM_NONFINITE ? "%s %s is not a finite number" : "bad number %s for %s",
                      show(r, p, b, sizeof b), what);
     }
     r->p = endp;
@@ -429,8 +439,8 @@ static bool read_name(rd *r, const char **s, size_t *n)
         if (c < 0x20 || c == 0x7f)
             return rfail(r, p, AB_E_SYNTAX, "control character \\x%02x in a joint name", c);
         if (c == '{' || c == '}')
-            return rfail(r, p, AB_E_SYNTAX,
-                         "'%c' in a joint name (the brace goes on its own line)", c);
+            return rfail(r, p, AB_E_SYNTAX, "'%c' in a joint name (the brace goes on its own line)",
+                         c);
         last = ++p;
         if ((size_t)(last - start) > AB_BVH_MAX_NAME)
             return rfail(r, start, AB_E_LIMIT, "joint name longer than %d bytes", AB_BVH_MAX_NAME);
@@ -515,8 +525,8 @@ static bool read_channels(rd *r, ab_joint *j)
         while (q < e && !is_space((unsigned char)*q))
             q++;
         int c = channel_from(w, (size_t)(q - w));
-        static const char *const chan_words[] = {"xposition", "yposition", "zposition",
-                                                 "xrotation", "yrotation", "zrotation", NULL};
+        static const char *const chan_words[] = {"xposition", "yposition", "zposition", "xrotation",
+                                                 "yrotation", "zrotation", NULL};
         if (c < 0 && cut_inside(r, w, chan_words, true))
             return cut_fail(r, w);
         if (c < 0)
@@ -743,7 +753,8 @@ static bool read_frame_count(rd *r, long *out)
         return rfail(r, p, AB_E_NUMBER, "frame count %s is not a whole number",
                      show(r, p, b, sizeof b));
     if (neg || n < 1)
-        return rfail(r, p, AB_E_RANGE, "frame count %s must be at least 1", show(r, p, b, sizeof b));
+        return rfail(r, p, AB_E_RANGE, "frame count %s must be at least 1",
+                     show(r, p, b, sizeof b));
     if (big)
         return rfail(r, p, AB_E_RANGE, "frame count %s is too large", show(r, p, b, sizeof b));
     r->p = q;
@@ -981,25 +992,25 @@ bool ab_bvh_read_file(const char *path, ab_arena *a, ab_clip *out, ab_err *err)
 #define WMAX_PRECISION 17
 
 static const uint64_t pow10_u64[20] = {1ull,
-                                        10ull,
-                                        100ull,
-                                        1000ull,
-                                        10000ull,
-                                        100000ull,
-                                        1000000ull,
-                                        10000000ull,
-                                        100000000ull,
-                                        1000000000ull,
-                                        10000000000ull,
-                                        100000000000ull,
-                                        1000000000000ull,
-                                        10000000000000ull,
-                                        100000000000000ull,
-                                        1000000000000000ull,
-                                        10000000000000000ull,
-                                        100000000000000000ull,
-                                        1000000000000000000ull,
-                                        10000000000000000000ull};
+                                       10ull,
+                                       100ull,
+                                       1000ull,
+                                       10000ull,
+                                       100000ull,
+                                       1000000ull,
+                                       10000000ull,
+                                       100000000ull,
+                                       1000000000ull,
+                                       10000000000ull,
+                                       100000000000ull,
+                                       1000000000000ull,
+                                       10000000000000ull,
+                                       100000000000000ull,
+                                       1000000000000000ull,
+                                       10000000000000000ull,
+                                       100000000000000000ull,
+                                       1000000000000000000ull,
+                                       10000000000000000000ull};
 
 static const char digit_pairs[201] = "00010203040506070809"
                                      "10111213141516171819"
@@ -1106,7 +1117,10 @@ static bool wput(ab_bvh_writer *w, const char *s, size_t n, ab_err *err)
     return true;
 }
 
-static bool wputs(ab_bvh_writer *w, const char *s, ab_err *err) { return wput(w, s, strlen(s), err); }
+static bool wputs(ab_bvh_writer *w, const char *s, ab_err *err)
+{
+    return wput(w, s, strlen(s), err);
+}
 
 static bool windent(ab_bvh_writer *w, int depth, ab_err *err)
 {
@@ -1178,7 +1192,9 @@ static bool writer_plan(ab_bvh_writer *w, const ab_skel *s, ab_err *err)
         if (j->end_site && (j->nchan != 0 || head[i] >= 0 || j->parent < 0))
             return ab_err_set(err, AB_E_UNSUPPORTED, NULL, 0, 0,
                               "End Site '%s' has %s: BVH cannot write that", j->name,
-                              j->nchan ? "channels" : head[i] >= 0 ? "children" : "no parent");
+                              j->nchan       ? "channels"
+                              : head[i] >= 0 ? "children"
+                                             : "no parent");
         if (!j->end_site && !writable_name(j->name))
             return ab_err_set(err, AB_E_UNSUPPORTED, NULL, 0, 0,
                               "joint name '%.64s' cannot be written to BVH (empty, longer than "
@@ -1242,8 +1258,8 @@ static bool write_hierarchy(ab_bvh_writer *w, ab_err *err)
         if (j->end_site) {
             if (!wputs(w, "End Site\n", err))
                 return false;
-        } else if (!wputs(w, j->parent < 0 ? "ROOT " : "JOINT ", err) ||
-                   !wputs(w, j->name, err) || !wputs(w, "\n", err)) {
+        } else if (!wputs(w, j->parent < 0 ? "ROOT " : "JOINT ", err) || !wputs(w, j->name, err) ||
+                   !wputs(w, "\n", err)) {
             return false;
         }
         if (!windent(w, depth[i], err) || !wputs(w, "{\n", err))
@@ -1260,7 +1276,8 @@ static bool write_hierarchy(ab_bvh_writer *w, ab_err *err)
             char line[96];
             int len = snprintf(line, sizeof line, "CHANNELS %d", j->nchan);
             for (int c = 0; c < j->nchan; c++)
-                len += snprintf(line + len, sizeof line - (size_t)len, " %s", chan_names[j->chan[c]]);
+                len +=
+                    snprintf(line + len, sizeof line - (size_t)len, " %s", chan_names[j->chan[c]]);
             if (!windent(w, depth[i] + 1, err) || !wput(w, line, (size_t)len, err) ||
                 !wputs(w, "\n", err))
                 return false;

@@ -48,7 +48,7 @@ bool ab_bvh_read_file(const char *path, ab_arena *a, ab_clip *out, ab_err *err);
 /* Pass NULL for the defaults. Both fields are taken as given (0 decimals
  * writes whole numbers), so set both. */
 typedef struct ab_bvh_write_opts {
-    int precision; /* digits after the decimal point, 0..17. Default: 6 */
+    int precision;   /* digits after the decimal point, 0..17. Default: 6 */
     int indent_tabs; /* 1: indent with tabs (default), 0: two spaces. Default: 1 */
 } ab_bvh_write_opts;
 
@@ -72,9 +72,9 @@ typedef struct ab_bvh_writer {
     const ab_skel *skel;
     ab_bvh_write_opts opts;
     long frames_expected, frames_written;
-    char *buf;          /* formatting buffer */
+    char *buf; /* formatting buffer */
     size_t cap, used;
-    int *order;         /* write order and scratch, from ab_mem_alloc */
+    int *order; /* write order and scratch, from ab_mem_alloc */
 } ab_bvh_writer;
 
 /* Checks the skeleton (ab_skel_validate, writable names, End Sites without

@@ -131,7 +131,7 @@ static void json_positions(const char *path, pos_fn fn, void *user)
 
 typedef struct oracle {
     const ab_clip *clip;
-    ab_v3 *pos;   /* frames x joints, ours */
+    ab_v3 *pos; /* frames x joints, ours */
     long matched;
     double worst;
 } oracle;
@@ -430,10 +430,18 @@ static void reference_positions(const ab_clip *c, long f, ab_v3 *pos)
         for (int k = 0; k < j->nchan; k++) {
             double x = v[j->first_chan + k];
             switch (j->chan[k]) {
-            case AB_CH_XPOS: t.x = x; break;
-            case AB_CH_YPOS: t.y = x; break;
-            case AB_CH_ZPOS: t.z = x; break;
-            default: r = m3_mul(r, m3_axis(j->chan[k] - AB_CH_XROT, x)); break;
+            case AB_CH_XPOS:
+                t.x = x;
+                break;
+            case AB_CH_YPOS:
+                t.y = x;
+                break;
+            case AB_CH_ZPOS:
+                t.z = x;
+                break;
+            default:
+                r = m3_mul(r, m3_axis(j->chan[k] - AB_CH_XROT, x));
+                break;
             }
         }
         if (j->parent < 0) {
@@ -714,11 +722,12 @@ static void test_many_frames(void **state)
     (void)state;
     const long frames = 100000;
     sbuf s = {0};
-    sb_add(&s, "HIERARCHY\nROOT R\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition "
-               "Zposition Zrotation Yrotation Xrotation\n\tJOINT C\n\t{\n\t\tOFFSET 0 1 0\n"
-               "\t\tCHANNELS 3 Zrotation Yrotation Xrotation\n\t}\n}\nMOTION\nFrames: %ld\n"
-               "Frame Time: 0.008333\n",
-               frames);
+    sb_add(&s,
+           "HIERARCHY\nROOT R\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition "
+           "Zposition Zrotation Yrotation Xrotation\n\tJOINT C\n\t{\n\t\tOFFSET 0 1 0\n"
+           "\t\tCHANNELS 3 Zrotation Yrotation Xrotation\n\t}\n}\nMOTION\nFrames: %ld\n"
+           "Frame Time: 0.008333\n",
+           frames);
     double *want = malloc(sizeof *want * (size_t)frames * 9);
     uint64_t rng = 42;
     for (long f = 0; f < frames; f++) {
@@ -751,10 +760,11 @@ static void test_storage_grows(void **state)
     (void)state;
     const long frames = 5000;
     sbuf s = {0};
-    sb_add(&s, "HIERARCHY\nROOT R\n{\n\tOFFSET 0 0 0\n\tCHANNELS 2 Xposition Yposition\n"
-               "\tEnd Site\n\t{\n\t\tOFFSET 0 1 0\n\t}\n}\nMOTION\nFrames: %ld\n"
-               "Frame Time: 1\n",
-               frames);
+    sb_add(&s,
+           "HIERARCHY\nROOT R\n{\n\tOFFSET 0 0 0\n\tCHANNELS 2 Xposition Yposition\n"
+           "\tEnd Site\n\t{\n\t\tOFFSET 0 1 0\n\t}\n}\nMOTION\nFrames: %ld\n"
+           "Frame Time: 1\n",
+           frames);
     sb_add(&s, "1.000000000000000000000000000000000000000000000000000000000000000000000000 "
                "2.000000000000000000000000000000000000000000000000000000000000000000000000\n");
     for (long f = 1; f < frames; f++)

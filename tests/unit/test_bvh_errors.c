@@ -171,7 +171,10 @@ static void test_binary_input(void **state)
     uint64_t rng = 7;
     for (size_t i = 0; i < sizeof bin; i++)
         bin[i] = (unsigned char)unit_rng_next(&rng);
-    memcpy(bin, "\x7f" "ELF\x02\x01\x01\x00", 8);
+    memcpy(bin,
+           "\x7f"
+           "ELF\x02\x01\x01\x00",
+           8);
     expect_fail((const char *)bin, sizeof bin, AB_E_SYNTAX, 1, 1, &a);
     /* A NUL inside a joint name. */
     const char nul[] = "HIERARCHY\nROOT Hi\0ps\n{\n";
@@ -305,10 +308,8 @@ static void test_allocation_failures(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_bad_files),
-        cmocka_unit_test(test_joint_limits),
-        cmocka_unit_test(test_binary_input),
-        cmocka_unit_test(test_huge_garbage_fails_fast),
+        cmocka_unit_test(test_bad_files),           cmocka_unit_test(test_joint_limits),
+        cmocka_unit_test(test_binary_input),        cmocka_unit_test(test_huge_garbage_fails_fast),
         cmocka_unit_test(test_allocation_failures),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -227,7 +227,8 @@ static void test_bad_writer_input(void **state)
     ab_skel s;
     assert_true(ab_skel_copy(&a, &c.skel, &s, &(ab_err){0}));
     /* Names the reader would not give back. */
-    static const char *const bad_names[] = {"", " Lead", "Trail\t", "Br{ace", "New\nline", "Ctl\x01"};
+    static const char *const bad_names[] = {"",       " Lead",     "Trail\t",
+                                            "Br{ace", "New\nline", "Ctl\x01"};
     const char *spine = s.joints[1].name;
     for (size_t k = 0; k < sizeof bad_names / sizeof bad_names[0]; k++) {
         s.joints[1].name = bad_names[k];
@@ -273,9 +274,8 @@ static void test_any_joint_order(void **state)
     }
     j[4].end_site = 1;
     j[0].nchan = 6;
-    memcpy(j[0].chan, (uint8_t[]){AB_CH_XPOS, AB_CH_YPOS, AB_CH_ZPOS, AB_CH_YROT, AB_CH_XROT,
-                                  AB_CH_ZROT},
-           6);
+    memcpy(j[0].chan,
+           (uint8_t[]){AB_CH_XPOS, AB_CH_YPOS, AB_CH_ZPOS, AB_CH_YROT, AB_CH_XROT, AB_CH_ZROT}, 6);
     ab_clip c = {0};
     c.skel.count = 5;
     c.skel.joints = j;
