@@ -35,6 +35,7 @@ typedef struct fab_node {
     int limit;  /* index into plan->frames, or -1 */
     int track;  /* the backward pass keeps this joint's rotation current */
     int group;
+    int hinge_kid; /* its child on the chain has a hinge and a bone on the chain */
     unsigned char fw, bw;
     unsigned char rest_id; /* rest rotation is the identity */
 } fab_node;
@@ -445,6 +446,12 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
             if (kid->limit >= 0 && kid->nkids > 0)
                 nd->track = 1;
         }
+        if (nd->nkids == 1) {
+            const fab_node *kid = &p->nodes[nd->kid];
+            nd->hinge_kid = kid->limit >= 0 && kid->nkids == 1 &&
+                            p->frames[kid->limit].type == AB_LIMIT_HINGE &&
+                            ab_v3_len2(p->frames[kid->limit].bone) > 0.5;
+        }
     }
     for (int i = 0; i < nnodes; i++) {
         fab_node *nd = &p->nodes[i];
@@ -586,6 +593,66 @@ static ab_quat apply_limit(const fab_run *r, int i, ab_quat q, bool *changed)
     return ab_quat_norm(m);
 }
 
+/* A hinge on child c only bends in the plane normal to its axis, and that
+ * plane turns with joint i: the minimal rotation of i never turns it toward
+ * where c's own child wants to go. So i takes, on top of q, the twist about
+ * its bone (direction dir) that puts the forward-pass direction of c's bone
+ * on the hinge's cone (its plane, when the bone is square to the axis); of
+ * the two such twists, the one whose bend the
+ * hinge's range allows (else the nearer to it), then the smaller. */
+static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
+{
+    const ab_fabrik_plan *p = r->p;
+    const ab_limit_frame *fr = &p->frames[p->nodes[c].limit];
+    int d = p->nodes[c].kid;
+    ab_v3 pc = ab_v3_add(p->P[i], ab_v3_scale(dir, p->len[c]));
+    ab_v3 e = ab_v3_sub(p->F[d], pc);
+    double el = ab_v3_len(e);
+    if (!(el > AB_EPS_LEN))
+        return q;
+    e = ab_v3_scale(e, 1.0 / el);
+    ab_v3 a = ab_quat_rotate(q, fr->axis);
+    ab_v3 apar = ab_v3_scale(dir, ab_v3_dot(a, dir));
+    ab_v3 aperp = ab_v3_sub(a, apar);
+    ab_v3 b = ab_v3_cross(dir, aperp);
+    double A = ab_v3_dot(aperp, e), B = ab_v3_dot(b, e), C = ab_v3_dot(apar, e);
+    double R2 = A * A + B * B;
+    if (!(R2 > 1e-12))
+        return q; /* the hinge axis lies along the bone: twisting changes nothing */
+    /* The bone may lean along the hinge axis: then its direction keeps
+     * that component, and e must too. */
+    double lean = ab_v3_dot(fr->bone, fr->axis);
+    double phi0 = atan2(B, A), c0 = (lean - C) / sqrt(R2);
+    double cand[2];
+    int nc;
+    if (c0 >= 1.0) {
+        cand[0] = phi0, nc = 1;
+    } else if (c0 <= -1.0) {
+        cand[0] = phi0 + AB_PI, nc = 1;
+    } else {
+        double h = acos(c0);
+        cand[0] = phi0 + h, cand[1] = phi0 - h, nc = 2;
+    }
+    ab_quat best = q;
+    double best_miss = INFINITY, best_tw = INFINITY;
+    for (int k = 0; k < nc; k++) {
+        double psi = remainder(cand[k], 2.0 * AB_PI);
+        ab_quat t = ab_quat_mul(ab_quat_axis_angle(dir, psi), q);
+        /* How far c's bone, limited, stays from e under this twist: aim it
+         * along e (in i's frame), clamp, compare (1 - cos of the miss). */
+        ab_v3 eloc = ab_quat_rotate(ab_quat_conj(t), e);
+        ab_quat dc = ab_limit_clamp(fr, ab_quat_from_to(fr->bone, eloc));
+        double miss = 1.0 - ab_v3_dot(ab_quat_rotate(dc, fr->bone), eloc);
+        double tw = fabs(psi);
+        if (miss < best_miss - 1e-12 || (fabs(miss - best_miss) <= 1e-12 && tw < best_tw)) {
+            best = t;
+            best_miss = miss;
+            best_tw = tw;
+        }
+    }
+    return ab_quat_norm(best);
+}
+
 /* Where node A (i) should aim its child B (c, which carries a pole): B's
  * forward position turned about the line from A to C into the pole's
  * half-plane. */
@@ -620,6 +687,27 @@ static ab_v3 pole_aim(const fab_run *r, int i, int c)
     return ab_v3_add(pa, ab_v3_add(ab_v3_scale(u, along), ab_v3_scale(pp, wl)));
 }
 
+/* The forward pass applies limits too (as in the FABRIK paper), in the
+ * frame the parent had after the last backward pass: the bone from the
+ * proposed position of joint i to its child's forward position fc is
+ * turned into i's limit (as the minimal rotation from rest would need),
+ * and i moves instead of the child. */
+static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 prop, double l)
+{
+    const ab_fabrik_plan *p = r->p;
+    const ab_limit_frame *fr = &p->frames[p->nodes[i].limit];
+    if (!(ab_v3_len2(fr->bone) > 0.5))
+        return prop;
+    ab_quat par = parent_rot(r, i);
+    ab_v3 b = ab_quat_rotate(ab_quat_conj(par), ab_v3_scale(ab_v3_sub(fc, prop), 1.0 / l));
+    ab_quat d = ab_quat_from_to(fr->bone, ab_v3_norm_or(b, fr->bone));
+    ab_quat c = ab_limit_clamp(fr, d);
+    if (c.x == d.x && c.y == d.y && c.z == d.z && c.w == d.w)
+        return prop;
+    ab_v3 nb = ab_quat_rotate(par, ab_quat_rotate(c, fr->bone));
+    return ab_v3_sub(fc, ab_v3_scale(nb, l));
+}
+
 static void forward_pass(fab_run *r, const fab_group *g)
 {
     ab_fabrik_plan *p = r->p;
@@ -645,6 +733,8 @@ static void forward_pass(fab_run *r, const fab_group *g)
                 prop = ab_v3_add(F[c], ab_v3_sub(P[i], P[c]));
             else
                 prop = F[c];
+            if (nd->limit >= 0 && l > 0)
+                prop = limit_forward(r, i, F[c], prop, l);
             ws = p->W[c];
         } else {
             /* Each child chain proposes where the sub-base would be if the
@@ -720,6 +810,8 @@ static void backward_pass(fab_run *r, const fab_group *g)
             }
             ab_quat q = p->len[c] > 0 ? ab_quat_mul(ab_quat_from_to(p->Din[i], dir), p->Rin[i])
                                       : keep_local(r, i);
+            if (nd->hinge_kid && p->len[c] > 0)
+                q = hinge_twist(r, i, c, q, dir);
             bool changed = false;
             if (nd->limit >= 0)
                 q = apply_limit(r, i, q, &changed);
