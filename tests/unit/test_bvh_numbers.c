@@ -349,6 +349,13 @@ static void test_no_negative_zero(void **state)
     check_written(v, 12, 0);
 }
 
+static int cleanup(void **state)
+{
+    (void)state;
+    rmdir(temp_dir());
+    return 0;
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -358,5 +365,5 @@ int main(void)
         cmocka_unit_test(test_fixed_point_matches_printf),
         cmocka_unit_test(test_no_negative_zero),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return cmocka_run_group_tests(tests, NULL, cleanup);
 }
