@@ -720,7 +720,7 @@ static ab_model_m4 bind_space_file(const ctx *c, int node, unsigned src)
 }
 
 /* The bind pose from the inverse bind matrices: a bone's model transform at
- * bind time is to_model * offset^-1 (the first mesh instance that binds it
+ * bind time is bind_space * offset^-1 (the first mesh instance that binds it
  * wins); joints no mesh binds keep their node transform relative to their
  * parent. */
 static bool build_bind(ctx *c)
@@ -1245,6 +1245,11 @@ static bool build_clip(ctx *c, int ci, int *chain_pos)
     cl->duration = an->mDuration;
     cl->tps_defaulted = !(an->mTicksPerSecond > 0);
     cl->ticks_per_second = cl->tps_defaulted ? AB_MODEL_DEFAULT_TPS : an->mTicksPerSecond;
+    /* Assimp derives a BVH's rate from its frame time in float (120.00048);
+     * a rate that close to a whole number is that number. */
+    double whole = round(cl->ticks_per_second);
+    if (whole > 0 && fabs(cl->ticks_per_second - whole) <= 1e-5 * whole)
+        cl->ticks_per_second = whole;
     if (an->mNumChannels > AB_MODEL_MAX_NODES)
         return fail(c, AB_E_LIMIT, "clip '%s' has %u channels (at most %d)", name,
                     an->mNumChannels, AB_MODEL_MAX_NODES);

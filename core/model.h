@@ -83,7 +83,9 @@
  *
  * ---- Clips (aiAnimation) ------------------------------------------------------
  * Times are ticks. ticks_per_second 0 in the file means 25 (Assimp's
- * documented default; tps_defaulted tells). glTF files come with 1000
+ * documented default; tps_defaulted tells); a rate within 1e-5 (relative) of
+ * a whole number is taken as that number (Assimp computes a BVH's rate from
+ * its frame time in float: 120.00048). glTF files come with 1000
  * ticks/s (milliseconds), so their "native" rate is 1000 fps: pass a rate.
  * Sampling lerps positions and scales and slerps (shortest path) rotations
  * between the keys around the time, holds the first / last key outside them,
@@ -128,7 +130,9 @@
 #define AB_MODEL_DEFAULT_TPS 25.0
 /* A non-root joint gets position channels in ab_model_clip_to_clip when the
  * clip moves it farther than this times the rest skeleton's extent from its
- * rest offset. */
+ * rest offset (so baked joint positions stay within about 1e-4 of the model's
+ * for crosschecks; a clip that scales a bone, like the protagonist's hip keys
+ * at 0.99992 on one axis, gives the joints below it position channels). */
 #define AB_MODEL_POS_REL_TOL 1e-6
 
 /* Load flags (ab_model_opts.flags). */
@@ -166,7 +170,7 @@ typedef struct ab_model_mesh {
     float *pos;           /* 3 per vertex, mesh space */
     float *nrm;           /* 3 per vertex, unit; NULL when there are none */
     float *uv;            /* 2 per vertex (first UV set, as Assimp gives it), or NULL */
-    uint32_t *idx;        /* 3 per triangle, counter-clockwise as in the file */
+    uint32_t *idx;        /* 3 per triangle, in the file's winding */
     ab_model_binding binding;
     uint16_t *joints;     /* 4 per vertex (joint indices; unused slots 0), NULL if STATIC */
     float *weights;       /* 4 per vertex, descending, sum 1; NULL if STATIC */
@@ -243,7 +247,7 @@ typedef struct ab_model {
     int *chain;           /* nodes above the skeleton root, scene root first */
     /* The bind pose as local transforms (skel.count; NULL when empty), from
      * the inverse bind matrices: bone j's bind model transform is
-     * to_model * offset^-1 of the first mesh instance binding it; joints
+     * bind_space * offset^-1 of the first mesh instance binding it; joints
      * that no mesh binds keep their node transform relative to their parent.
      * Files often pose their nodes away from the bind pose (the reference
      * protagonist's nodes hold a frame of motion; Blender FBX exports hold
@@ -286,9 +290,10 @@ int ab_model_clip_find(const ab_model *m, const char *name);
 /* Clip length in seconds (duration / ticks_per_second). */
 double ab_model_clip_seconds(const ab_model_clip *c);
 
-/* The clip's local pose at t seconds (clamped to [0, duration]): local gets
- * skel.count transforms. root (may be NULL) gets the root chain's transform
- * at that time (root_xform when the clip does not animate the chain). */
+/* The clip's local pose at t seconds (clamped to [0, duration]; clip must be
+ * a valid index): local gets skel.count transforms. root (may be NULL) gets
+ * the root chain's transform at that time (root_xform when the clip does not
+ * animate the chain). */
 void ab_model_clip_sample(const ab_model *m, int clip, double t, ab_xform *local, ab_xform *root);
 
 /* Frames and frame time of a clip at `rate` (num 0: the native rate, one

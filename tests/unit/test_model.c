@@ -9,6 +9,45 @@
 
 #define TESTMODELS "/usr/share/assimp/models"
 
+/* Assimp 5.2.5's FBX importer leaks 12,768 bytes (378 allocations) reading
+ * RobotExpressive_blender.fbx, with nothing but aiImportFile(path, 0) and
+ * aiReleaseImport. Under LeakSanitizer that one import runs with leak
+ * detection paused, so the rest of the run is still checked. */
+#if defined(__SANITIZE_ADDRESS__)
+#define UNIT_LSAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define UNIT_LSAN 1
+#endif
+#endif
+#ifdef UNIT_LSAN
+#include <sanitizer/lsan_interface.h>
+#endif
+#ifdef UNIT_LSAN
+static bool assimp_leaks(const char *path)
+{
+    return strstr(path, "RobotExpressive_blender.fbx") != NULL;
+}
+#endif
+static void lsan_pause(const char *path)
+{
+#ifdef UNIT_LSAN
+    if (assimp_leaks(path))
+        __lsan_disable();
+#else
+    (void)path;
+#endif
+}
+static void lsan_resume(const char *path)
+{
+#ifdef UNIT_LSAN
+    if (assimp_leaks(path))
+        __lsan_enable();
+#else
+    (void)path;
+#endif
+}
+
 static int count_warnings;
 static void on_warn(void *user, const char *path, int line, int col, const char *msg)
 {
@@ -28,7 +67,10 @@ static void load_ok(const char *path, unsigned flags, ab_arena *a, ab_model *m)
     ab_err e;
     err_init(&e);
     ab_model_opts o = {flags};
-    if (!ab_model_load(path, &o, a, m, &e)) {
+    lsan_pause(path);
+    bool ok = ab_model_load(path, &o, a, m, &e);
+    lsan_resume(path);
+    if (!ok) {
         char buf[2048];
         fail_msg("%s", ab_err_format(&e, buf, sizeof buf));
     }
@@ -646,6 +688,72 @@ static void test_clip_to_clip(void **state)
     ab_arena_free(&a);
 }
 
+/* One joint position from the crosscheck oracle JSON ({"frames":{"F":{"NAME":
+ * [x,y,z],...},...}}); false when absent. */
+static bool oracle_pos(const char *json, long frame, const char *name, ab_v3 *out)
+{
+    const char *fr = strstr(json, "\"frames\":{");
+    char key[320];
+    snprintf(key, sizeof key, "\"%ld\":{", frame);
+    const char *p = fr ? strstr(fr, key) : NULL;
+    const char *end = p ? strchr(p, '}') : NULL;
+    snprintf(key, sizeof key, "\"%s\":[", name);
+    const char *q = p ? strstr(p, key) : NULL;
+    if (!q || q > end)
+        return false;
+    return sscanf(q + strlen(key), "%lf,%lf,%lf", &out->x, &out->y, &out->z) == 3;
+}
+
+/* A BVH read through Assimp (no skin: its skeleton mesh's bones), baked at
+ * its native rate, against the crosscheck's Assimp oracle: joint positions
+ * the Python evaluator computed from Assimp's own scene. */
+static void test_bvh_through_assimp(void **state)
+{
+    (void)state;
+    UNIT_SHARED_OR_SKIP(path, "cmu/01_01_first240.bvh");
+    UNIT_SHARED_OR_SKIP(opath, "cmu/01_01_first240.assimp.json");
+    size_t jlen;
+    char *json = read_all(opath, &jlen);
+    json[jlen] = '\0';
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_model m;
+    load_ok(path, 0, &a, &m);
+    assert_string_equal(m.skel.joints[0].name, "Hips");
+    assert_int_equal(m.nclips, 1);
+    assert_near(m.clips[0].ticks_per_second, 120, 1e-9);
+    ab_clip bc;
+    ab_err e;
+    err_init(&e);
+    assert_true(ab_model_clip_to_clip(&m, 0, (ab_rate){0, 1}, AB_MODEL_FILE_AXES, &a, &bc, &e));
+    assert_int_equal(bc.frames, 240);
+    int n = bc.skel.count;
+    ab_xform *local = calloc((size_t)n, sizeof *local), *model = calloc((size_t)n, sizeof *model);
+    long frames[] = {0, 1, 77, 120, 239};
+    int compared = 0;
+    for (size_t i = 0; i < sizeof frames / sizeof *frames; i++) {
+        ab_pose_from_channels(&bc.skel, ab_clip_frame(&bc, frames[i]), local);
+        ab_pose_to_model(&bc.skel, local, NULL, model);
+        for (int j = 0; j < n; j++) {
+            char name[300];
+            const char *jn = bc.skel.joints[j].name;
+            if (strncmp(jn, "EndSite_", 8) == 0)
+                snprintf(name, sizeof name, "%s.End", jn + 8);
+            else
+                snprintf(name, sizeof name, "%s", jn);
+            ab_v3 want;
+            assert_true(oracle_pos(json, frames[i], name, &want));
+            if (!(ab_v3_dist(model[j].t, want) < 1e-4))
+                fail_msg("frame %ld %s: %g %g %g vs %g %g %g", frames[i], name, model[j].t.x,
+                         model[j].t.y, model[j].t.z, want.x, want.y, want.z);
+            compared++;
+        }
+    }
+    assert_int_equal(compared, 5 * 38);
+    free(local), free(model), free(json);
+    ab_arena_free(&a);
+}
+
 /* The BVH rest skeleton: identity rest rotations, FK to the joints' node
  * positions (the exact matrix products), in model and in file space. */
 static void test_bvh_skel(void **state)
@@ -1241,6 +1349,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_clip_untracked_rest),
         cmocka_unit_test(test_clip_to_clip),
         cmocka_unit_test(test_bvh_skel),
+        cmocka_unit_test(test_bvh_through_assimp),
         cmocka_unit_test(test_scene_flatten),
         cmocka_unit_test(test_scene_flatten_transforms),
         cmocka_unit_test(test_x_fixture_weights),
