@@ -83,6 +83,11 @@ static bool load_character(const ab_scene *sc, ab_arena *a, baked_char *b, ab_er
     bc->jump = action_named(b, "jump");
     bc->actions = b->actions;
     bc->nactions = ch->nactions;
+    ab_v3 *tip = ab_arena_array(a, (size_t)ch->rest.count, sizeof *tip);
+    if (!tip)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+    ab_bake_find_tips(&ch->rest, ch->nfiles > 0 ? &ch->files[0].skel : NULL, tip);
+    bc->tip = tip;
     if (!bc->walk[0] || !bc->walk[1])
         ab_warn(err, ch->actions_path, 0, 0,
                 "no walk_slowest_right/left standalone keyframes: the walk cycle is off");

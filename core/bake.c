@@ -187,22 +187,17 @@ static void place_root(bake *b, const ab_xform *base_root, ab_xform *out)
 
 /* ------------------------------------------------------------ measuring */
 
-/* Radius of the capsule standing for the bone ending at joint j, as a
- * fraction of the height: thin feet (the sole meets the ground), a head
- * sphere, a torso, limbs. */
+/* Radius of the capsule standing for joint j's bone, as a fraction of the
+ * height: thin feet (the sole meets the ground), the head, the torso, limbs. */
 static double part_radius(const bake *b, int j)
 {
-    const char *a = b->ch->alias[j];
-    int p = b->ch->skel->joints[j].parent;
-    const char *pa = p >= 0 ? b->ch->alias[p] : NULL;
-    if (pa && (strcmp(pa, "L_FOOT") == 0 || strcmp(pa, "R_FOOT") == 0))
-        return 0.004;
-    if (pa && strcmp(pa, "HEAD") == 0)
-        return 0.05;
-    if (pa && (strcmp(pa, "L_HAND") == 0 || strcmp(pa, "R_HAND") == 0))
-        return 0.012;
-    if (a && (strcmp(a, "CHEST") == 0 || strcmp(a, "NECK") == 0 || strcmp(a, "ABDOMEN") == 0))
-        return 0.05;
+    static const struct { const char *alias; double r; } parts[] = {
+        {"L_FOOT", 0.004}, {"R_FOOT", 0.004}, {"HEAD", 0.05},   {"L_HAND", 0.012},
+        {"R_HAND", 0.012}, {"CHEST", 0.05},   {"NECK", 0.03},   {"ABDOMEN", 0.05},
+    };
+    for (size_t i = 0; i < sizeof parts / sizeof parts[0]; i++)
+        if (strcmp(b->ch->alias[j], parts[i].alias) == 0)
+            return parts[i].r;
     return 0.02;
 }
 
@@ -219,16 +214,15 @@ static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
         return false;
     fr->penetration = 0;
     fr->penetration_part = NULL;
-    for (int j = 0; j < s->count; j++) {
-        int p = s->joints[j].parent;
-        if (p <= 0 || !b->ch->alias[p])
-            continue; /* bones from the hips sit inside the pelvis */
-        if (!b->ch->alias[j] && !s->joints[j].end_site)
-            continue; /* dynamic bones are measured by the skirt */
+    for (int j = 1; j < s->count; j++) {
+        /* Each aliased joint's bone, from it to its tip (bones from the hips
+         * sit inside the pelvis; dynamic bones are the skirt's). */
+        if (!b->ch->alias[j] || s->joints[j].end_site)
+            continue;
+        ab_v3 a = b->model[j].t, c = ab_bake_tip(b->ch, b->model, j);
+        double r = part_radius(b, j) * b->height;
         /* Spheres along the bone: their signed distances are exact where a
          * thin capsule's contact query can pick a wrong face. */
-        ab_v3 a = b->model[p].t, c = b->model[j].t;
-        double r = part_radius(b, j) * b->height;
         for (int q = 0; q <= 4; q++) {
             ab_phys_contact hit[4];
             int n = 0;
@@ -236,7 +230,7 @@ static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
                 return false;
             if (n > 0 && r - hit[0].distance > fr->penetration) {
                 fr->penetration = r - hit[0].distance;
-                fr->penetration_part = s->joints[p].name;
+                fr->penetration_part = s->joints[j].name;
             }
         }
     }
@@ -261,6 +255,29 @@ static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
 }
 
 /* ---------------------------------------------------------------- setup */
+
+void ab_bake_find_tips(const ab_skel *s, const ab_skel *poses, ab_v3 *tip)
+{
+    for (int j = 0; j < s->count; j++) {
+        tip[j] = ab_v3_make(0, 0, 0);
+        int child = -1;
+        for (int i = j + 1; i < s->count && child < 0; i++)
+            if (s->joints[i].parent == j)
+                child = i;
+        if (child >= 0) {
+            tip[j] = s->joints[child].offset;
+            continue;
+        }
+        int pj = poses ? ab_skel_find(poses, s->joints[j].name) : -1;
+        for (int i = pj + 1; pj >= 0 && i < poses->count; i++)
+            if (poses->joints[i].parent == pj && poses->joints[i].end_site) {
+                tip[j] = poses->joints[i].offset;
+                break;
+            }
+        if (ab_v3_len(tip[j]) == 0)
+            tip[j] = ab_v3_scale(s->joints[j].offset, 0.5);
+    }
+}
 
 ab_xform ab_bake_scene_root(const ab_scene *scene, const ab_bake_character *ch)
 {
@@ -287,8 +304,9 @@ double ab_bake_height(const ab_scene *scene, const ab_bake_character *ch)
     ab_pose_to_model(s, pose, &root, model);
     for (int i = 0; i < s->count; i++) {
         double h = ab_v3_dot(model[i].t, up);
-        lo = fmin(lo, h);
-        hi = fmax(hi, h);
+        double t = ch->tip ? ab_v3_dot(ab_bake_tip(ch, model, i), up) : h;
+        lo = fmin(lo, fmin(h, t));
+        hi = fmax(hi, fmax(h, t));
     }
     ab_mem_free(model);
     return hi > lo ? hi - lo : 0;
@@ -298,7 +316,7 @@ bool ab_bake_validate(const ab_bake_job *job, ab_err *err)
 {
     const ab_scene *sc = job->scene;
     const ab_bake_character *ch = job->ch;
-    if (!sc || !ch || !ch->skel || !ch->rest || !ch->alias || !job->sink)
+    if (!sc || !ch || !ch->skel || !ch->rest || !ch->alias || !ch->tip || !job->sink)
         return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "bake job without a scene, character or sink");
     if (!ch->stand || ch->stand->nkeys < 1)
         return ab_err_set(err, AB_E_USAGE, NULL, 0, 0, "the character has no stand action");

@@ -48,7 +48,22 @@ typedef struct ab_bake_character {
     const ab_action *actions;     /* everything <Play> may name */
     int nactions;
     const ab_joint_limit *limits; /* NULL, or skel->count entries */
+    /* Per joint: where its bone ends, in its own frame (the End Site's or the
+     * first child's OFFSET); see ab_bake_find_tips. */
+    const ab_v3 *tip;
 } ab_bake_character;
+
+/* Fills tip[j] for every joint of s: the first child's OFFSET (an End Site's
+ * included); for a leaf joint (models have no End Sites) the End Site under
+ * the joint of the same name in `poses` (a pose file's skeleton, may be
+ * NULL), else the joint's own OFFSET direction at half its length. */
+void ab_bake_find_tips(const ab_skel *s, const ab_skel *poses, ab_v3 *tip);
+
+/* Where joint j's bone ends, in the space of `model`. */
+static inline ab_v3 ab_bake_tip(const ab_bake_character *ch, const ab_xform *model, int j)
+{
+    return ab_xform_point(model[j], ch->tip[j]);
+}
 
 /* Aliases the bake looks up. */
 enum { AB_BAKE_LEFT = 0, AB_BAKE_RIGHT = 1 };

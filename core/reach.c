@@ -12,15 +12,6 @@ static int find_alias(const ab_bake_character *ch, const char *alias)
     return -1;
 }
 
-/* The joint's first child (an End Site or the next bone), or -1. */
-static int first_child(const ab_skel *s, int j)
-{
-    for (int i = j + 1; i < s->count; i++)
-        if (s->joints[i].parent == j)
-            return i;
-    return -1;
-}
-
 static double up_of(const ab_reach *r, ab_v3 p) { return ab_v3_dot(p, r->up); }
 
 /* A frame's rotation from two directions: `a` exactly, `b` as near as it
@@ -78,18 +69,15 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
     r->up = up;
     r->root = 0;
     r->head = find_alias(ch, "HEAD");
-    r->head_top = r->head >= 0 ? first_child(s, r->head) : -1;
     static const char *const hands[2] = {"L_HAND", "R_HAND"}, *const elbows[2] = {"L_L_ARM", "R_L_ARM"},
                              *const shoulders[2] = {"L_U_ARM", "R_U_ARM"},
                              *const feet[2] = {"L_FOOT", "R_FOOT"}, *const knees[2] = {"L_L_LEG", "R_L_LEG"},
                              *const thighs[2] = {"L_U_LEG", "R_U_LEG"};
     for (int k = 0; k < 2; k++) {
         r->hand[k] = find_alias(ch, hands[k]);
-        r->hand_tip[k] = r->hand[k] >= 0 ? first_child(s, r->hand[k]) : -1;
         r->elbow[k] = find_alias(ch, elbows[k]);
         r->shoulder[k] = find_alias(ch, shoulders[k]);
         r->foot[k] = find_alias(ch, feet[k]);
-        r->foot_tip[k] = r->foot[k] >= 0 ? first_child(s, r->foot[k]) : -1;
         r->knee[k] = find_alias(ch, knees[k]);
         r->thigh[k] = find_alias(ch, thighs[k]);
     }
@@ -117,9 +105,7 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
         if (arms) {
             /* Palm: down in the rest pose (a T-pose), across the bone. */
             int h = r->hand[k];
-            ab_v3 tip = r->hand_tip[k] >= 0 ? r->model[r->hand_tip[k]].t
-                                           : ab_v3_add(r->model[h].t,
-                                                       ab_v3_sub(r->model[h].t, r->model[r->elbow[k]].t));
+            ab_v3 tip = ab_bake_tip(ch, r->model, h);
             ab_quat inv = ab_quat_conj(r->model[h].r);
             r->hand_bone[k] = ab_quat_rotate(inv, ab_v3_sub(tip, r->model[h].t));
             r->hand_palm[k] = ab_quat_rotate(inv, ab_v3_scale(up, -1));
@@ -134,11 +120,11 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
                                                                 : ab_v3_make(0, 0, 1));
     for (int k = 0; k < 2; k++)
         r->rest_foot_rot[k] = r->foot[k] >= 0 ? r->model[r->foot[k]].r : ab_quat_identity();
-    r->duck_on = f->duck && r->head >= 0 && r->head_top >= 0;
+    r->duck_on = f->duck && r->head > 0;
     r->touch_on = f->touch && arms;
     r->feet_on = f->feet && legs;
     if (f->duck && !r->duck_on)
-        ab_warn(err, NULL, 0, 0, "ducking is off: the character has no HEAD alias with a child");
+        ab_warn(err, NULL, 0, 0, "ducking is off: the character has no HEAD alias below its root");
     if (f->touch && !r->touch_on)
         ab_warn(err, NULL, 0, 0,
                 "touching walls is off: the character lacks L_/R_ U_ARM, L_ARM and HAND aliases "
@@ -219,7 +205,7 @@ bool ab_reach_head_clearance(const ab_reach *r, ab_phys_world *w, const ab_xform
     if (!ceiling(r, w, model[below >= 0 ? below : r->head].t, &c, err))
         return false;
     if (isfinite(c))
-        *clearance = c - up_of(r, model[r->head_top].t);
+        *clearance = c - up_of(r, ab_bake_tip(r->ch, model, r->head));
     return true;
 }
 
@@ -229,7 +215,7 @@ static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v
 {
     int below = r->ch->skel->joints[r->head].parent;
     ab_v3 head = model[below >= 0 ? below : r->head].t;
-    double top = up_of(r, model[r->head_top].t);
+    double top = up_of(r, ab_bake_tip(r->ch, model, r->head));
     double c;
     *now = *ahead = 0;
     if (!ab_reach_head_clearance(r, w, model, clearance, err))
@@ -260,7 +246,7 @@ static bool leg_push(const ab_reach *r, ab_phys_world *w, int k, ab_v3 target, a
     *push = ab_v3_make(0, 0, 0);
     ab_v3 knee = r->model[r->knee[k]].t, ankle = r->model[r->foot[k]].t;
     ab_v3 shift = ab_v3_sub(target, ankle);
-    ab_v3 toe = r->foot_tip[k] >= 0 ? ab_v3_add(r->model[r->foot_tip[k]].t, shift) : target;
+    ab_v3 toe = ab_v3_add(ab_bake_tip(r->ch, r->model, r->foot[k]), shift);
     struct { ab_v3 p; double radius, lever; } probe[5] = {
         {ab_v3_lerp(knee, target, 0.5), 0.02, 0.5},
         {ab_v3_lerp(knee, target, 0.75), 0.02, 0.75},
@@ -446,9 +432,9 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
             ab_quat orient = ab_quat_slerp(r->model[r->foot[k]].r, flat, pwg);
             /* Whatever the blend, the toes stay above the ground: where the
              * toe lands with this orientation decides the last lift. */
-            if (r->foot_tip[k] >= 0) {
+            {
                 ab_v3 toe_local = ab_quat_rotate(ab_quat_conj(r->model[r->foot[k]].r),
-                                                 ab_v3_sub(r->model[r->foot_tip[k]].t, ankle));
+                                                 ab_v3_sub(ab_bake_tip(r->ch, r->model, r->foot[k]), ankle));
                 double toe = h + dh + up_of(r, ab_quat_rotate(orient, toe_local));
                 dh += fmax(0, 0.005 * r->height * (1 - pwg) - toe);
             }

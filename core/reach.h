@@ -49,9 +49,9 @@ typedef struct ab_reach {
     double height;
     ab_v3 up;
     /* Joints (-1 when the character lacks them). */
-    int root, head, head_top;
-    int hand[2], hand_tip[2], elbow[2], shoulder[2];
-    int foot[2], foot_tip[2], knee[2], thigh[2];
+    int root, head;
+    int hand[2], elbow[2], shoulder[2];
+    int foot[2], knee[2], thigh[2];
     ab_v3 rest_forward;         /* the rest pose's facing direction, scene space */
     ab_quat rest_foot_rot[2];   /* the feet's model rotations at rest (flat) */
     double arm_len[2], leg_len[2];

@@ -2,14 +2,6 @@
 
 #include <string.h>
 
-static int first_child(const ab_skel *s, int j)
-{
-    for (int i = j + 1; i < s->count; i++)
-        if (s->joints[i].parent == j)
-            return i;
-    return -1;
-}
-
 static int find_alias(const ab_bake_character *ch, const char *alias)
 {
     for (int i = 0; i < ch->skel->count; i++)
@@ -45,12 +37,11 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
     static const char *const legs[4] = {"L_U_LEG", "L_L_LEG", "R_U_LEG", "R_L_LEG"};
     for (int i = 0; i < 4; i++) {
         int j = find_alias(ch, legs[i]);
-        int c = j >= 0 ? first_child(s, j) : -1;
-        if (c < 0)
+        if (j < 0)
             continue;
         ab_phys_kinematic_desc d;
         memset(&d, 0, sizeof d);
-        d.shape = bone_capsule(model[j], model[c].t, k->leg_radius);
+        d.shape = bone_capsule(model[j], ab_bake_tip(ch, model, j), k->leg_radius);
         d.position = model[j].t;
         d.rotation = model[j].r;
         /* Frictionless: a leg pushes the skirt aside without twisting it. */
@@ -60,13 +51,11 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
         d.id = -2 - j;
         if (!ab_phys_add_kinematic(w, &d, &k->leg_body[k->nlegs], err))
             return ab_err_context(err, "adding the legs the skirt collides with");
-        k->leg_joint[k->nlegs] = j;
-        k->leg_child[k->nlegs++] = c;
+        k->leg_joint[k->nlegs++] = j;
     }
     for (int j = 0; j < s->count; j++) {
         const ab_joint *jt = &s->joints[j];
-        int tip = first_child(s, j);
-        if (ch->alias[j] || jt->end_site || jt->parent < 0 || tip < 0)
+        if (ch->alias[j] || jt->end_site || jt->parent < 0)
             continue;
         if (k->n == AB_SKIRT_MAX)
             return ab_err_set(err, AB_E_LIMIT, NULL, 0, 0,
@@ -90,7 +79,7 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
                 return ab_err_context(err, "anchoring the dynamic bones");
         }
         /* Joint frame: Z up the bone, X the character's left. */
-        ab_v3 bone = ab_v3_sub(model[tip].t, model[j].t);
+        ab_v3 bone = ab_v3_sub(ab_bake_tip(ch, model, j), model[j].t);
         double len = ab_v3_len(bone);
         ab_v3 z = ab_v3_norm_or(ab_v3_scale(bone, -1), ab_v3_make(0, 1, 0));
         ab_v3 x = ab_v3_sub(left, ab_v3_scale(z, ab_v3_dot(left, z)));

@@ -28,7 +28,7 @@ typedef struct ab_skirt {
     ab_quat offset[AB_SKIRT_MAX];   /* joint model rotation -> body rotation */
     double angles[AB_SKIRT_MAX][3];
     int nlegs;
-    int leg_joint[4], leg_child[4], leg_body[4];
+    int leg_joint[4], leg_body[4];
     double leg_radius;
     bool started;
 } ab_skirt;
