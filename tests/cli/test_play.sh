@@ -159,6 +159,22 @@ else
     skip_test "peak RSS independent of duration" "no /usr/bin/time"
   fi
 fi
+# --skeleton: the rest skeleton (and so every OFFSET written) comes from it.
+ok_if "--skeleton picks the rest skeleton" ab play "$GOOD" --skeleton "$GOOD/keyframes/offsets.bvh" \
+  --script "bend@0" --duration 0.5 --fps 10 -o "$T/sk.bvh"
+check "the spine OFFSET is the --skeleton file's" sh -c "grep -A2 'JOINT spine' '$T/sk.bvh' | grep -q 'OFFSET 0.000000 0.600000 0.000000'"
+ab play "$GOOD" --script "bend@0" --duration 0.5 --fps 10 -o "$T/nosk.bvh" 2>/dev/null
+check "without it, skeleton= (rest.bvh)" sh -c "grep -A2 'JOINT spine' '$T/nosk.bvh' | grep -q 'OFFSET 0.000000 0.500000 0.000000'"
+FBX=$(need_shared thesis/models/protagonist.fbx)
+if [ -n "$FBX" ]; then
+  ok_if "--model: actions made of the model's clips" ab play "$AB_ROOT/testdata/config/model_clips" \
+    --model "$FBX" --script "kick@0 box@0.5" --duration 1 --fps 30 -o "$T/model.bvh"
+  run ab info "$T/model.bvh"
+  case "$OUT" in *"joints: 27 (and 0 End Sites)"*"frames: 31 read"*) _ok "the output has the model's 27 joints" ;;
+    *) _notok "the output has the model's 27 joints" "$OUT" ;; esac
+else
+  skip_test "--model" "no protagonist.fbx"
+fi
 ok_if "the embedded default character plays with a wave layer" ab play --script "walk@0 stand@1" \
   --duration 2 --layer wave:0.8:mask=R_COLLAR,R_U_ARM,R_L_ARM,R_HAND -o "$T/default.bvh"
 echo "1..$_n"
