@@ -168,7 +168,8 @@ typedef struct ab_model_mesh {
     int source;           /* index of the mesh in the file */
     long nverts, ntris;
     float *pos;           /* 3 per vertex, mesh space */
-    float *nrm;           /* 3 per vertex, unit; NULL when there are none */
+    float *nrm;           /* 3 per vertex, unit (zero where only degenerate triangles or
+                             no triangle touch the vertex); NULL when there are none */
     float *uv;            /* 2 per vertex (first UV set, as Assimp gives it), or NULL */
     uint32_t *idx;        /* 3 per triangle, in the file's winding */
     ab_model_binding binding;
@@ -275,7 +276,9 @@ typedef struct ab_model {
 /* Loads a model file. opts may be NULL (defaults). A file that cannot be
  * opened is an IO error, an empty one TRUNCATED; a file Assimp refuses is
  * SYNTAX (UNSUPPORTED when no importer knows the format) with Assimp's
- * message. */
+ * message. "-" is not special here: Assimp picks the importer by name and
+ * may open files beside the model, so standard input goes through
+ * ab_model_load_bytes with the format's extension. */
 bool ab_model_load(const char *path, const ab_model_opts *opts, ab_arena *a, ab_model *out,
                    ab_err *err);
 /* The same from memory (aiImportFileFromMemory; for fuzzing and tests).
