@@ -31,7 +31,9 @@ bool ab_model_cmd_is_model(const char *path)
 
 static bool load(const char *path, ab_arena *a, ab_model *m, ab_err *err)
 {
-    ab_model_opts o = {AB_MODEL_NO_MESHES};
+    /* The bind pose is the BVH's rest (the file's nodes may hold a frame of
+     * motion instead). */
+    ab_model_opts o = {AB_MODEL_NO_MESHES | AB_MODEL_BIND_REST};
     return ab_model_load(path, &o, a, m, err);
 }
 
@@ -244,7 +246,8 @@ static bool write_positions(const char *path, const ab_model *m, int clip, long 
     const ab_skel *s = &m->skel;
     ab_xform *local = ab_arena_array(a, (size_t)s->count, sizeof *local);
     ab_xform *model = ab_arena_array(a, (size_t)s->count, sizeof *model);
-    if (!local || !model)
+    ab_model_m4 *mats = ab_arena_array(a, (size_t)s->count, sizeof *mats);
+    if (!local || !model || !mats)
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
     ab_model_m4 root_inv;
     bool have_inv = ab_model_m4_inverse(&m->root_m4, &root_inv);
@@ -283,7 +286,14 @@ static bool write_positions(const char *path, const ab_model *m, int clip, long 
             ab_model_m4_decompose(&d, &rel);
             root = &rel;
         }
-        ab_pose_to_model(s, local, root, model);
+        /* The model's own FK: full matrix products, as its meshes compose. */
+        ab_model_m4 rm = ab_model_m4_from_xform(root ? *root : ab_xform_identity());
+        for (int j = 0; j < s->count; j++) {
+            int p = s->joints[j].parent;
+            ab_model_m4 lm = ab_model_m4_from_xform(local[j]);
+            mats[j] = ab_model_m4_mul(p < 0 ? &rm : &mats[p], &lm);
+            model[j].t = ab_v3_make(mats[j].m[0][3], mats[j].m[1][3], mats[j].m[2][3]);
+        }
         char key[32];
         snprintf(key, sizeof key, "%ld", f);
         ab_jsonw_key(&w, key);

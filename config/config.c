@@ -720,6 +720,19 @@ static bool set_rest(loader *L, const ab_skel *s, const char *source, const char
     return true;
 }
 
+/* The model's own forward kinematics, by full matrix products (as Assimp
+ * and the model's meshes compose transforms), each joint's model transform
+ * decomposed into glob. */
+static void model_fk(const ab_model *m, const ab_xform *local, ab_model_m4 *mats, ab_xform *glob)
+{
+    for (int j = 0; j < m->skel.count; j++) {
+        int p = m->skel.joints[j].parent;
+        ab_model_m4 lm = ab_model_m4_from_xform(local[j]);
+        mats[j] = p < 0 ? lm : ab_model_m4_mul(&mats[p], &lm);
+        ab_model_m4_decompose(&mats[j], &glob[j]);
+    }
+}
+
 static bool load_model(loader *L, const char *path, int line, int col, const char *cfg)
 {
     ab_character *ch = L->ch;
@@ -732,25 +745,27 @@ static bool load_model(loader *L, const char *path, int line, int col, const cha
         e.warn = L->d->err->warn;
         e.warn_user = L->d->err->warn_user;
     }
-    ab_model_opts mo = {AB_MODEL_NO_MESHES};
+    ab_model_opts mo = {AB_MODEL_NO_MESHES | AB_MODEL_BIND_REST};
     if (!ab_model_load(path, &mo, L->a, m, &e)) {
         if (e.code == AB_E_IO && cfg)
             return missing_file(L, &e, cfg, line, col, "model");
         return ab_diag_forward(L->d, &e, cfg ? "reading the model named in bones.cfg" : NULL);
     }
-    /* Joint names and channels as BVH holds them; the OFFSETs are the bind
-     * pose's joint-to-joint vectors in model space, so that with identity
-     * rest rotations FK gives the bind pose's joint positions. */
+    /* The skeleton as BVH holds it (names, channels), with the bind pose
+     * (the model's rest with AB_MODEL_BIND_REST) as model-space
+     * joint-to-joint OFFSETs and identity rest rotations, so zero rotations
+     * are the bind pose. */
     ab_skel bs;
     if (!ab_model_bvh_skel(m, 0, L->a, &bs, &e))
         return ab_diag_forward(L->d, &e, "making the model's rest skeleton");
     size_t n = (size_t)m->skel.count;
     ab_xform *local = ab_arena_array(L->a, n, sizeof *local);
+    ab_model_m4 *mats = ab_arena_array(L->a, n, sizeof *mats);
     ch->model_bind = ab_arena_array(L->a, n, sizeof *ch->model_bind);
-    if (!local || !ch->model_bind)
+    if (!local || !mats || !ch->model_bind)
         return nomem(L->d, cfg);
     ab_pose_rest(&m->skel, local);
-    ab_pose_to_model(&m->skel, local, NULL, ch->model_bind);
+    model_fk(m, local, mats, ch->model_bind);
     for (size_t i = 0; i < n; i++) {
         int p = bs.joints[i].parent;
         bs.joints[i].offset =
@@ -916,8 +931,9 @@ static bool model_clip_action(loader *L, const ab_cfg_action *c, ab_char_action 
     size_t n = (size_t)m->skel.count, cells;
     ab_xform *local = ab_arena_array(L->a, n, sizeof *local);
     ab_xform *glob = ab_arena_array(L->a, n, sizeof *glob);
+    ab_model_m4 *mats = ab_arena_array(L->a, n, sizeof *mats);
     ab_quat *delta = ab_arena_array(L->a, n, sizeof *delta);
-    if (!local || !glob || !delta || !ab_mul_size((size_t)nframes, n, &cells))
+    if (!local || !glob || !mats || !delta || !ab_mul_size((size_t)nframes, n, &cells))
         return nomem(L->d, cfg);
     ab_xform *frames = ab_arena_array(L->a, cells, sizeof *frames);
     if (!frames)
@@ -926,7 +942,7 @@ static bool model_clip_action(loader *L, const ab_cfg_action *c, ab_char_action 
     for (long f = 0; f < nframes; f++) {
         double t = (double)f * ft;
         ab_model_clip_sample(m, idx, t < seconds ? t : seconds, local, NULL);
-        ab_pose_to_model(&m->skel, local, NULL, glob);
+        model_fk(m, local, mats, glob);
         ab_xform *out = frames + (size_t)f * n;
         for (size_t j = 0; j < n; j++) {
             int p = m->skel.joints[j].parent;

@@ -428,25 +428,34 @@ static void test_model_clips(void **state)
     assert_int_equal(kick->act.nkeys, 65);
     assert_near(kick->act.keys[0].time, 1.0 / 60.0, 1e-15);
     assert_int_equal(kick->act.keys[3].ease.kind, AB_EASE_LINEAR);
-    /* Every frame puts the joints where the model's own FK does, up to the
-     * clip's own (1e-4 unit) translations of non-root joints, which are not
-     * used: bone lengths stay the bind pose's. */
+    /* Every frame puts the joints where the model's own (matrix) FK does,
+     * up to what keeps bone lengths the bind pose's: the clip's translations
+     * of non-root joints and its slight scaling of the hip (0.99992) are not
+     * used. Within 1e-4 of the skeleton's extent. */
     int n = ch.rest.count;
+    double extent = 0;
+    for (int j = 0; j < n; j++)
+        extent = fmax(extent, ab_v3_dist(ch.model_bind[j].t, ch.model_bind[0].t));
     ab_xform *local = ab_arena_array(&a, (size_t)n, sizeof *local);
     ab_xform *mine = ab_arena_array(&a, (size_t)n, sizeof *mine);
-    ab_xform *theirs = ab_arena_array(&a, (size_t)n, sizeof *theirs);
+    ab_model_m4 *mats = ab_arena_array(&a, (size_t)n, sizeof *mats);
     double worst = 0;
     for (int f = 0; f < kick->act.nkeys; f += 8) {
         ab_pose_to_model(&ch.rest, kick->act.keys[f].pose, NULL, mine);
         ab_model_clip_sample(m, idx, f / 60.0, local, NULL);
-        ab_pose_to_model(&m->skel, local, NULL, theirs);
+        for (int j = 0; j < n; j++) { /* the model's matrix FK */
+            int p = m->skel.joints[j].parent;
+            ab_model_m4 lm = ab_model_m4_from_xform(local[j]);
+            mats[j] = p < 0 ? lm : ab_model_m4_mul(&mats[p], &lm);
+        }
         for (int j = 0; j < n; j++) {
-            double d = ab_v3_dist(mine[j].t, theirs[j].t);
+            ab_v3 theirs = {mats[j].m[0][3], mats[j].m[1][3], mats[j].m[2][3]};
+            double d = ab_v3_dist(mine[j].t, theirs);
             worst = d > worst ? d : worst;
         }
     }
-    assert_true(worst < 1e-3);
-    assert_true(worst > 0);
+    assert_true(extent > 30 && extent < 100);
+    assert_true(worst < 1e-4 * extent);
     for (int j = 1; j < n; j++) {
         int p = ch.rest.joints[j].parent;
         ab_pose_to_model(&ch.rest, kick->act.keys[40].pose, NULL, mine);
