@@ -11,6 +11,7 @@
 #include "core/bake.h"
 #include "core/bvh.h"
 #include "core/jsonw.h"
+#include "core/modeltips.h"
 
 static void usage(FILE *f)
 {
@@ -86,7 +87,22 @@ static bool load_character(const ab_scene *sc, ab_arena *a, baked_char *b, ab_er
     ab_v3 *tip = ab_arena_array(a, (size_t)ch->rest.count, sizeof *tip);
     if (!tip)
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
-    ab_bake_find_tips(&ch->rest, ch->nfiles > 0 ? &ch->files[0].skel : NULL, tip);
+    /* A model's leaf bones are measured on its skin (the character loader
+     * reads the skeleton only). */
+    ab_v3 *skin = NULL;
+    if (ch->model_path) {
+        ab_model_opts mo = {AB_MODEL_NO_CLIPS};
+        ab_model full;
+        skin = ab_arena_array(a, (size_t)ch->rest.count, sizeof *skin);
+        if (!skin)
+            return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+        if (!ab_model_load(ch->model_path, &mo, a, &full, err) ||
+            !ab_model_leaf_tips(&full, a, skin, err))
+            return false;
+        if (full.skel.count != ch->rest.count)
+            skin = NULL;
+    }
+    ab_bake_find_tips(&ch->rest, ch->nfiles > 0 ? &ch->files[0].skel : NULL, skin, tip);
     bc->tip = tip;
     if (!bc->walk[0] || !bc->walk[1])
         ab_warn(err, ch->actions_path, 0, 0,

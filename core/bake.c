@@ -256,7 +256,7 @@ static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
 
 /* ---------------------------------------------------------------- setup */
 
-void ab_bake_find_tips(const ab_skel *s, const ab_skel *poses, ab_v3 *tip)
+void ab_bake_find_tips(const ab_skel *s, const ab_skel *poses, const ab_v3 *skin, ab_v3 *tip)
 {
     for (int j = 0; j < s->count; j++) {
         tip[j] = ab_v3_make(0, 0, 0);
@@ -274,6 +274,8 @@ void ab_bake_find_tips(const ab_skel *s, const ab_skel *poses, ab_v3 *tip)
                 tip[j] = poses->joints[i].offset;
                 break;
             }
+        if (ab_v3_len(tip[j]) == 0 && skin)
+            tip[j] = skin[j];
         if (ab_v3_len(tip[j]) == 0)
             tip[j] = ab_v3_scale(s->joints[j].offset, 0.5);
     }

@@ -56,8 +56,10 @@ typedef struct ab_bake_character {
 /* Fills tip[j] for every joint of s: the first child's OFFSET (an End Site's
  * included); for a leaf joint (models have no End Sites) the End Site under
  * the joint of the same name in `poses` (a pose file's skeleton, may be
- * NULL), else the joint's own OFFSET direction at half its length. */
-void ab_bake_find_tips(const ab_skel *s, const ab_skel *poses, ab_v3 *tip);
+ * NULL), else skin[j] when it is not zero (from the model's skin,
+ * ab_model_leaf_tips; skin may be NULL), else the joint's own OFFSET
+ * direction at half its length. */
+void ab_bake_find_tips(const ab_skel *s, const ab_skel *poses, const ab_v3 *skin, ab_v3 *tip);
 
 /* Where joint j's bone ends, in the space of `model`. */
 static inline ab_v3 ab_bake_tip(const ab_bake_character *ch, const ab_xform *model, int j)

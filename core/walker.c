@@ -11,7 +11,7 @@ ab_phys_character_desc ab_walker_capsule(const ab_scene *scene, double height)
     d.radius = 0.12 * height;
     d.height = 0.55 * height;
     d.position = scene->start;
-    d.step_height = 0.08 * height;
+    d.step_height = 0.12 * height; /* a kerb or a stair, not a table */
     return d;
 }
 

@@ -95,3 +95,30 @@ echo "previous" > "$T/keep.bvh"
 run ab bake "$S/bad/bad_vector.xml" -o "$T/keep.bvh"
 check "a failed bake leaves an existing file alone" grep -qx previous "$T/keep.bvh"
 expect_exit 1 "missing scene file" ab bake "$T/nope.xml" -o "$T/bad.bvh"
+
+# The reference character (protagonist.fbx with its BVH poses and actions.cfg)
+# in the reference level at the reference placement. What differs from the
+# reference engine and why:
+#   - all poses map onto the model's skeleton (the engine mixed BVH and FBX
+#     offsets, so bone lengths changed while blending);
+#   - the controller steps up kerbs of 0.12 H; the engine's character could
+#     not step onto the obstacle's platform, so the walk starts on it;
+#   - IK stops on tolerance (1e-3 character units) with a cap of 16, not at
+#     10 iterations and 0.005 / 0.1 units;
+#   - the skirt is not asserted here: the model's skirt bones hug the thighs,
+#     so the reference's skirt bodies (capsules r 0.15, h 0.6) start inside the
+#     legs and are pushed past their limits; the default scene asserts the skirt.
+if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
+  ok_if "reference scene bakes" ab bake -q "$S/thesis.xml" -o "$T/thesis.bvh" --report "$T/thesis.jsonl"
+  $CHECK "$T/thesis.jsonl" head ducked penetrate feet smooth \
+    | sed "s/^\(\(not \)\{0,1\}ok\) [0-9]*/\1 0/" > "$T/tchecks.txt"
+  while read -r line; do
+    case "$line" in
+      "ok "*) _ok "reference scene: ${line#ok 0 - }" ;;
+      *) _notok "reference scene: ${line#not ok 0 - }" ;;
+    esac
+  done < "$T/tchecks.txt"
+  check "reference BVH holds the 8 skirt bones" [ "$(grep -c 'JOINT .*Skirt' "$T/thesis.bvh")" -eq 8 ]
+else
+  skip_test "reference scene" "../shared/testdata is not there"
+fi
