@@ -40,11 +40,14 @@ void main()
     }
     if (len > u_max_px)
         v *= u_max_px / len;
-    vec2 duv = v / size;
+    // Nearest-texel taps: on llvmpipe a bilinear half-float fetch costs
+    // about four plain ones, and 8 taps over a streak hide the difference.
+    vec2 c = vec2(pix) + 0.5;
+    ivec2 hi = ivec2(size) - 1;
     vec3 sum = vec3(0.0);
     for (int i = 0; i < AB_MOTION_SAMPLES; i++) {
         float t = (float(i) + 0.5) / float(AB_MOTION_SAMPLES) - 0.5;
-        sum += texture(u_color, v_uv - duv * t).rgb;
+        sum += texelFetch(u_color, clamp(ivec2(floor(c - v * t)), ivec2(0), hi), 0).rgb;
     }
     o_color = vec4(sum / float(AB_MOTION_SAMPLES), c0.a);
 }
