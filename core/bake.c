@@ -1,6 +1,7 @@
 #include "core/bake.h"
 
 #include <string.h>
+#include <time.h>
 
 #include "core/axes.h"
 #include "core/gait.h"
@@ -37,6 +38,17 @@ static ab_v3 scene_up(const ab_scene *sc);
 static ab_v3 forward_of(const bake *b);
 static bool measure(bake *b, ab_bake_frame *fr, ab_err *err);
 
+/* Adds the time since *t0 to *acc (when timing) and restarts the clock. */
+static void lap(const ab_bake_job *job, double *acc, struct timespec *t0)
+{
+    if (!job->stats)
+        return;
+    struct timespec t1;
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    *acc += (double)(t1.tv_sec - t0->tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0->tv_nsec);
+    *t0 = t1;
+}
+
 /* The bake, one frame at a time: walker -> gait -> reach + FABRIK -> skirt
  * -> sink. */
 bool ab_bake_run(const ab_bake_job *job, ab_err *err)
@@ -46,11 +58,18 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err)
         return false;
     bool ok = true;
     double dt = (double)b.fps.den / (double)b.fps.num;
+    ab_bake_stats none, *st_t = job->stats ? job->stats : &none;
+    struct timespec t0;
+    if (job->stats) {
+        memset(job->stats, 0, sizeof *job->stats);
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+    }
     for (long k = 0; ok; k++) {
         ab_bake_frame fr;
         memset(&fr, 0, sizeof fr);
         int ticks = 0;
         ok = walk_ticks(&b, k, &ticks, err);               /* script + controller */
+        lap(job, &st_t->walker, &t0);
         if (!ok)
             break;
         const ab_phys_character_state *st = &b.walker.st;
@@ -65,6 +84,7 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err)
 
         ab_gait_update(&b.gait, b.walker.speed, k ? dt : 0, b.local);   /* base pose */
         place_root(&b, &b.local[0], &b.local[0]);
+        lap(job, &st_t->gait, &t0);
         fr.run_factor = b.gait.run_factor;
         fr.cycle_weight = b.gait.cycle_weight;
         fr.crouch = b.gait.crouch;
@@ -74,6 +94,7 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err)
         ok = ab_reach_frame(&b.reach, b.world, &b.root, b.local, forward_of(&b), b.walker.speed,
                             ab_gait_stance(&b.gait), ab_gait_step_progress(&b.gait),
                             st->grounded, k ? dt : 0, &fr, err);  /* procedural IK */
+        lap(job, &st_t->reach, &t0);
         if (!ok)
             break;
         ab_pose_to_model(b.ch->skel, b.local, &b.root, b.model);
@@ -81,12 +102,17 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err)
         if (!ok)
             break;
         ab_pose_to_model(b.ch->skel, b.local, &b.root, b.model);
+        lap(job, &st_t->skirt, &t0);
         fr.local = b.local;
         fr.model = b.model;
         fr.nskirt = b.skirt.n;
         fr.skirt_joints = b.skirt.joint;
         fr.skirt_angles = (const double(*)[3])b.skirt.angles;
-        ok = measure(&b, &fr, err) && job->sink(job->user, &fr, err);
+        ok = job->no_measure || measure(&b, &fr, err);
+        lap(job, &st_t->measure, &t0);
+        ok = ok && job->sink(job->user, &fr, err);
+        lap(job, &st_t->sink, &t0);
+        st_t->frames++;
         if (ab_walker_done(&b.walker))
             break;
         if ((double)k * dt > b.job->max_seconds) {

@@ -124,6 +124,17 @@ typedef struct ab_bake_frame {
 
 typedef bool (*ab_bake_sink)(void *user, const ab_bake_frame *frame, ab_err *err);
 
+/* Seconds spent per stage over a run (for benchmarks). */
+typedef struct ab_bake_stats {
+    double walker;   /* script + character controller (physics sweeps) */
+    double gait;     /* timeline, walk/run cycle, crouch: sampling and interpolation */
+    double reach;    /* rays, sphere queries and the FABRIK solve */
+    double skirt;    /* dynamic bodies: kinematic moves and Bullet steps */
+    double measure;  /* the report's penetration and gap queries */
+    double sink;     /* writing (BVH and report) */
+    long frames;
+} ab_bake_stats;
+
 typedef struct ab_bake_job {
     const ab_scene *scene;
     const ab_bake_character *ch;
@@ -131,6 +142,8 @@ typedef struct ab_bake_job {
     double max_seconds;        /* a script still running after this fails. Default: 3600 */
     ab_bake_sink sink;         /* receives every frame in order */
     void *user;
+    bool no_measure;           /* skip the report-only queries (penetration, gaps) */
+    ab_bake_stats *stats;      /* NULL, or filled with time per stage */
 } ab_bake_job;
 
 bool ab_bake_validate(const ab_bake_job *job, ab_err *err);

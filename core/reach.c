@@ -536,10 +536,10 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
      * asks for one (an end joint's rotation changes nothing above it). */
     ab_pose_to_model(s, local, scene_root, r->model);
     for (int e = 0; e < r->neff; e++) {
-        int j = r->eff[e].joint, p = s->joints[j].parent;
-        if (!r->eff[e].has_orient || p < 0)
+        int j = r->eff[e].joint, up = s->joints[j].parent;
+        if (!r->eff[e].has_orient || up < 0)
             continue;
-        local[j].r = ab_quat_norm(ab_quat_mul(ab_quat_conj(r->model[p].r), r->eff[e].orient));
+        local[j].r = ab_quat_norm(ab_quat_mul(ab_quat_conj(r->model[up].r), r->eff[e].orient));
     }
     ab_pose_to_model(s, local, scene_root, r->model);
     for (int k = 0; k < 2; k++) {

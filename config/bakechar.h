@@ -1,0 +1,25 @@
+/* A scene's character, loaded and handed to the bake in core types.
+ *
+ * Loads the character directory the scene names (the embedded default when
+ * it names none) with the scene's model, and fills an ab_bake_character:
+ * the rest skeleton and pose, aliases, the character's up axis (from the
+ * scene), the semi-procedural poses by their reference names
+ * (walk_slowest_right/left, run_fastest_right/left,
+ * fall_absorption_highest/lowest), the stand (default=), land and jump
+ * actions, and every bone's tip (End Sites, the pose files' End Sites, the
+ * model's skin). */
+#ifndef AB_BAKECHAR_H
+#define AB_BAKECHAR_H
+
+#include "config/config.h"
+#include "core/bake.h"
+
+typedef struct ab_baked_char {
+    ab_character ch;
+    ab_bake_character bc;
+    ab_action *actions;
+} ab_baked_char;
+
+bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, ab_err *err);
+
+#endif
