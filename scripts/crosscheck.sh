@@ -1,6 +1,6 @@
 #!/bin/sh
-# Cross-checks what `anim-bake convert` writes with three independent BVH
-# readers (Blender, three.js, Assimp; ../shared/tools/crosscheck).
+# Cross-checks what `anim-bake convert` and `anim-bake bake` write with three
+# independent BVH readers (Blender, three.js, Assimp; ../shared/tools/crosscheck).
 #   make crosscheck            (BUILD selects the binary; default build/)
 # For the CMU clip converted to every rotation order and to --fps 60, it
 # writes anim-bake's own positions of the output, runs cross_check.sh on the
@@ -90,6 +90,22 @@ json.dump(d, open(sys.argv[2], "w"))' "$mine" "$OUT/fps60.as-source.json"
     blender_self "$v" "$OUT/$v" || echo "$v: Blender's own export failed (see $OUT/$v/blender_self.log)" | tee -a "$summary"
   fi
 done
+# What the bake writes (the default scene, every joint including the skirt)
+# and what play writes (the reference character's queue), every frame.
+bake_mine=$OUT/bake.mine.json
+if "$BIN" bake -q -o "$OUT/bake.bvh" && "$BIN" positions "$OUT/bake.bvh" --frames all -o "$bake_mine"; then
+  echo "== bake (default scene)" | tee -a "$summary"
+  sh "$CC_DIR/cross_check.sh" "$OUT/bake.bvh" all "$OUT/bake" "$bake_mine" > "$OUT/bake.log" 2>&1 ||
+    { echo "cross_check.sh failed on the bake (see $OUT/bake.log)" | tee -a "$summary"; rc=1; }
+  for tool in blender three assimp; do
+    j=$OUT/bake/bake.$tool.json
+    if [ -s "$j" ]; then compare "$bake_mine" "$j" bake "anim-bake:$tool"; else
+      echo "bake: no $tool output" | tee -a "$summary"; rc=1; fi
+  done
+else
+  echo "bake failed" | tee -a "$summary"; rc=1
+fi
+
 echo "summary: $summary"
 [ "$rc" -eq 0 ] && echo "crosscheck: every pair agrees within $TOL" || echo "crosscheck: FAILED"
 exit $rc
