@@ -436,7 +436,6 @@ static bool setup(bake *b, const ab_bake_job *job, bool walker_only, ab_err *err
     wd.weightless = ab_v3_len(b->scene->gravity) == 0;
     wd.step = 1.0 / (double)b->scene->step_rate;
     wd.up = b->scene->up;
-    wd.solver_iterations = 30; /* the skirt's joints hold their limits against the legs */
     ab_v3 up = scene_up(b->scene);
     bool ok = ab_phys_world_create(&wd, &b->world, err) && add_statics(b, err) &&
               ab_walker_init(&b->walker, b->scene, b->world, b->height,
