@@ -1,7 +1,7 @@
 /* Benchmark of the bake: frames per second of the embedded default scene
  * with every feature on, and time per stage (walker = script + controller,
  * gait = sampling + interpolation, reach = rays + FABRIK, skirt = Bullet
- * bodies, write = BVH formatting to memory). Best of 5 runs, one core. */
+ * bodies, write = channels and BVH text to /dev/null). Best of 5 runs, one core. */
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -13,23 +13,16 @@
 typedef struct sink {
     const ab_skel *skel;
     double *values, *prev;
-    char *text;
-    size_t cap;
-    size_t bytes;
+    ab_bvh_writer w;
 } sink;
 
-/* Formats each frame's channels as the BVH writer would, into memory. */
+/* Channels and BVH text of each frame, as `anim-bake bake` writes them. */
 static bool on_frame(void *user, const ab_bake_frame *f, ab_err *err)
 {
     sink *s = user;
-    (void)err;
     ab_pose_to_channels(s->skel, f->local, f->index ? s->prev : NULL, s->values);
     memcpy(s->prev, s->values, sizeof(double) * (size_t)s->skel->nchannels);
-    size_t n = 0;
-    for (int c = 0; c < s->skel->nchannels && n + 32 < s->cap; c++)
-        n += (size_t)snprintf(s->text + n, s->cap - n, "%.6f ", s->values[c]);
-    s->bytes += n;
-    return true;
+    return ab_bvh_writer_frame(&s->w, s->values, err);
 }
 
 static double now(void)
@@ -54,15 +47,27 @@ int main(void)
         return 1;
     }
     static double values[4096], prev[4096];
-    static char text[1 << 16];
-    sink s = {bc.bc.skel, values, prev, text, sizeof text, 0};
+    sink s = {bc.bc.skel, values, prev, {0}};
+    long frames = 0;
+    ab_bake_job count = {&scene, &bc.bc, {0, 0}, 3600.0, on_frame, &s, true, NULL};
+    if (!ab_bake_count_frames(&count, &frames, &err))
+        return 1;
+    /* The BVH goes to /dev/null through the real writer. */
+    ab_out devnull;
+    memset(&devnull, 0, sizeof devnull);
+    devnull.f = fopen("/dev/null", "wb");
+    devnull.is_stdout = 1;
+    if (!devnull.f)
+        return 1;
     ab_bake_stats st, best;
     double best_total = 1e30;
     memset(&best, 0, sizeof best);
     for (int run = 0; run < 5; run++) {
         ab_bake_job job = {&scene, &bc.bc, {0, 0}, 3600.0, on_frame, &s, true, &st};
         double t0 = now();
-        if (!ab_bake_run(&job, &err)) {
+        if (!ab_bvh_writer_begin(&s.w, &devnull, s.skel, frames, 1.0 / (double)scene.step_rate, NULL,
+                                 &err) ||
+            !ab_bake_run(&job, &err) || !ab_bvh_writer_end(&s.w, &err)) {
             char buf[1024];
             fprintf(stderr, "bench_bake: %s", ab_err_format(&err, buf, sizeof buf));
             return 1;
@@ -83,11 +88,12 @@ int main(void)
         {"gait (timeline, cycle, crouch)", best.gait},
         {"reach (rays, sphere queries, FABRIK)", best.reach},
         {"skirt (Bullet bodies)", best.skirt},
-        {"write (channels + text)", best.sink},
+        {"write (channels + BVH text)", best.sink},
     };
     for (size_t i = 0; i < sizeof stage / sizeof stage[0]; i++)
         printf("  %-40s %7.1f us/frame  %5.1f%%\n", stage[i].name,
                1e6 * stage[i].t / (double)best.frames, 100.0 * stage[i].t / best_total);
+    fclose(devnull.f);
     ab_arena_free(&a);
     return 0;
 }
