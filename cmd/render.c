@@ -21,8 +21,7 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: anim-bake render MOTION.bvh [--model FILE] [--config DIR] [--scene FILE]\n"
-            "         [--bones]\n"
+            "usage: anim-bake render MOTION.bvh [--model FILE] [--config DIR] [--scene FILE] [--bones]\n"
             "         [--frames SEL] [--size WxH] [--camera follow|orbit|fixed:X,Y,Z:TX,TY,TZ]\n"
             "         [--fov DEG] [--effects all|none|LIST] [--exposure E]\n"
             "         [--png PATTERN] [--exr PATTERN] [--aov LIST] [--up y|z] [-q]\n"
