@@ -8,6 +8,7 @@
 #include "cmd/commands.h"
 #include "cmd/options.h"
 #include "config/config.h"
+#include "config/scenefile.h"
 
 static void usage(FILE *f)
 {
@@ -212,6 +213,21 @@ static void print_attr(const ab_xs_attr *a)
     printf("\n        %s\n", a->doc);
 }
 
+static void print_schema(const ab_xs_schema *s)
+{
+    printf("\n%s: %s\n", s->file, s->doc);
+    for (const ab_xs_elem *e = s->elems; e->name; e++) {
+        if (e->parent)
+            printf("  <%s> in <%s>: %s\n", e->name, e->parent, e->doc);
+        else
+            printf("  <%s> (root): %s\n", e->name, e->doc);
+        if (!e->attrs[0].name)
+            printf("    (no attributes)\n");
+        for (const ab_xs_attr *a = e->attrs; a->name; a++)
+            print_attr(a);
+    }
+}
+
 static int config_reference(int argc, char **argv)
 {
     static const struct option longopts[] = {
@@ -233,20 +249,9 @@ static int config_reference(int argc, char **argv)
     int n;
     const ab_xs_schema *const *schemas = ab_config_schemas(&n);
     printf("Element and attribute names match case-insensitively.\n");
-    for (int i = 0; i < n; i++) {
-        const ab_xs_schema *s = schemas[i];
-        printf("\n%s: %s\n", s->file, s->doc);
-        for (const ab_xs_elem *e = s->elems; e->name; e++) {
-            if (e->parent)
-                printf("  <%s> in <%s>: %s\n", e->name, e->parent, e->doc);
-            else
-                printf("  <%s> (root): %s\n", e->name, e->doc);
-            if (!e->attrs[0].name)
-                printf("    (no attributes)\n");
-            for (const ab_xs_attr *a = e->attrs; a->name; a++)
-                print_attr(a);
-        }
-    }
+    for (int i = 0; i < n; i++)
+        print_schema(schemas[i]);
+    print_schema(ab_scene_schema());
     return fflush(stdout) == 0 ? AB_EXIT_OK : AB_EXIT_FAIL;
 }
 
