@@ -653,9 +653,11 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
     return ab_quat_norm(best);
 }
 
-/* Where node A (i) should aim its child B (c, which carries a pole): B's
- * forward position turned about the line from A to C into the pole's
- * half-plane. */
+/* Where node A (i) should put its child B (c, which carries a pole): where
+ * the triangle of B's two bones over the distance from A to the forward
+ * position of C (B's child) puts B in the half-plane of the pole, so the
+ * limb bends toward the pole and the pair is solved exactly for this A and
+ * C. A pole on the line A-C leaves the plane free: B's forward position. */
 static ab_v3 pole_aim(const fab_run *r, int i, int c)
 {
     const ab_fabrik_plan *p = r->p;
@@ -671,20 +673,15 @@ static ab_v3 pole_aim(const fab_run *r, int i, int c)
     ab_v3 pp = ab_v3_sub(pv, ab_v3_scale(u, ab_v3_dot(pv, u)));
     double pl = ab_v3_len(pp);
     if (!(pl > 1e-9 * (l1 + l2) && pl > AB_EPS_LEN))
-        return p->F[c]; /* pole on the limb's line: no plane to choose */
+        return p->F[c];
     pp = ab_v3_scale(pp, 1.0 / pl);
-    ab_v3 w = ab_v3_sub(p->F[c], pa);
-    double along = ab_v3_dot(w, u);
-    double wl = ab_v3_len(ab_v3_sub(w, ab_v3_scale(u, along)));
-    if (!(wl > 1e-6 * (l1 + l2))) {
-        /* A straight limb stays straight under FABRIK: bend it as the
-         * triangle of its two bones over the distance to C would. */
-        double x = (ul * ul + l1 * l1 - l2 * l2) / (2.0 * ul);
-        double h2 = l1 * l1 - x * x;
-        along = x;
-        wl = h2 > 0 ? sqrt(h2) : 0.0;
-    }
-    return ab_v3_add(pa, ab_v3_add(ab_v3_scale(u, along), ab_v3_scale(pp, wl)));
+    double x = (ul * ul + l1 * l1 - l2 * l2) / (2.0 * ul);
+    if (x > l1)
+        x = l1; /* out of reach: straight toward C */
+    else if (x < -l1)
+        x = -l1;
+    double h2 = l1 * l1 - x * x;
+    return ab_v3_add(pa, ab_v3_add(ab_v3_scale(u, x), ab_v3_scale(pp, h2 > 0 ? sqrt(h2) : 0.0)));
 }
 
 /* The forward pass applies limits too (as in the FABRIK paper), in the
@@ -1121,6 +1118,22 @@ bool ab_fabrik_run(const ab_fabrik_job *job, ab_fabrik_plan *p, ab_err *err)
         int it = solve_group(&r, g);
         if (it > iters)
             iters = it;
+    }
+    if (job->out_positions) {
+        for (int j = 0; j < s->count; j++) {
+            int i = p->joint_node[j];
+            if (i >= 0) {
+                job->out_positions[j] = p->P[i];
+                continue;
+            }
+            int pj = s->joints[j].parent;
+            if (pj >= 0)
+                p->model[j] = ab_xform_mul(p->model[pj], job->out_pose[j]);
+            else
+                p->model[j] = job->root ? ab_xform_mul(*job->root, job->out_pose[j])
+                                        : job->out_pose[j];
+            job->out_positions[j] = p->model[j].t;
+        }
     }
     int reached = 0;
     double maxe = 0.0;

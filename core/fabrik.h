@@ -121,6 +121,9 @@ typedef struct ab_fabrik_job {
     /* Outputs (caller-owned storage). */
     ab_xform *out_pose;          /* out_count >= skel->count entries; may be `pose` itself */
     int out_count;
+    ab_v3 *out_positions;        /* NULL or out_count entries: model-space joint positions
+                                    after the solve (the solver's own for the joints it
+                                    solves, forward kinematics of out_pose for the rest) */
     double *out_error;           /* NULL or out_neffectors >= neffectors: distance per effector */
     unsigned char *out_reached;  /* NULL or out_neffectors >= neffectors: 1 within tolerance */
     int out_neffectors;

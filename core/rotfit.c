@@ -62,6 +62,15 @@ static bool solve_pd3(const double h[6], double eps, ab_v3 g, ab_v3 *x)
     return true;
 }
 
+/* Is H + shift I positive definite? (Sylvester's leading minors.) */
+static bool pd3(const double h[6], double shift)
+{
+    double a = h[0] + shift, b = h[1] + shift, c = h[2] + shift, d = h[3], e = h[4], f = h[5];
+    double m2 = a * b - d * d;
+    double det = a * (b * c - f * f) + d * (e * f - d * c) + e * (d * f - b * e);
+    return a > 0 && m2 > 0 && det > 0;
+}
+
 /* Newton from q; false when a step loses ground or it does not settle. The
  * step uses the true Hessian tr(M) I - sym(M) where it is positive definite
  * (quadratic convergence even when the fit leaves residuals) and the bound
@@ -70,7 +79,9 @@ static bool newton(double S[3][3], double bound, ab_quat *q, int maxit, double s
 {
     fit_eval e;
     fit_evaluate(S, bound, *q, &e);
-    double eps = 1e-12 * bound;
+    /* Regularised: a direction the data does not determine gets no turn
+     * from rounding noise in the gradient. */
+    double eps = 1e-6 * bound;
     for (int it = 0; it < maxit; it++) {
         if (ab_v3_len2(e.g) <= 1e-30 * bound * bound)
             return true;
@@ -78,7 +89,9 @@ static bool newton(double S[3][3], double bound, ab_quat *q, int maxit, double s
         for (int k = 0; k < 6; k++)
             ht[k] = e.h[k] + (k < 3 ? shift : 0.0);
         ab_v3 om;
-        bool exact = solve_pd3(ht, 0.0, e.g, &om) && ab_v3_len2(om) < 1.0;
+        /* exact Newton only where the Hessian is well clear of singular
+         * (smallest eigenvalue above eps: ht - eps I positive definite) */
+        bool exact = pd3(ht, -eps) && solve_pd3(ht, 0.0, e.g, &om) && ab_v3_len2(om) < 1.0;
         if (!exact && !solve_pd3(e.h, eps, e.g, &om))
             return true; /* nothing left to turn */
         double o2 = ab_v3_len2(om);

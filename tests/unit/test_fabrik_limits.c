@@ -1,0 +1,455 @@
+/* Joint-limit math (core/limits.h) and the best-fit rotation (core/rotfit.h)
+ * that the FABRIK solver builds on. */
+#include "tests/unit/unit.h"
+
+#include "core/limits.h"
+#include "core/rotfit.h"
+
+static uint64_t rng = 0x243F6A8885A308D3ull;
+
+static ab_v3 rand_unit(void)
+{
+    double z = unit_rng_uniform(&rng, -1, 1), t = unit_rng_uniform(&rng, 0, 2 * AB_PI);
+    double r = sqrt(1 - z * z);
+    return ab_v3_make(r * cos(t), r * sin(t), z);
+}
+
+static ab_quat rand_rot(double max_angle)
+{
+    return ab_quat_axis_angle(rand_unit(), unit_rng_uniform(&rng, 0, max_angle));
+}
+
+/* Angle between two rotations (q and -q are the same). */
+static double rot_dist(ab_quat a, ab_quat b)
+{
+    return ab_quat_angle(ab_quat_mul(ab_quat_conj(a), b));
+}
+
+/* ------------------------------------------------------------- rotfit */
+
+/* Independent reference: Horn's 4x4 matrix diagonalised by Jacobi sweeps;
+ * the eigenvector of the largest eigenvalue is the best rotation. */
+static ab_quat reference_fit(const ab_v3 *a, const ab_v3 *v, const double *w, int n)
+{
+    double S[3][3] = {{0}};
+    for (int i = 0; i < n; i++) {
+        double aa[3] = {a[i].x, a[i].y, a[i].z}, vv[3] = {v[i].x, v[i].y, v[i].z};
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++)
+                S[r][c] += w[i] * aa[r] * vv[c];
+    }
+    double N[4][4] = {
+        {S[0][0] + S[1][1] + S[2][2], S[1][2] - S[2][1], S[2][0] - S[0][2], S[0][1] - S[1][0]},
+        {S[1][2] - S[2][1], S[0][0] - S[1][1] - S[2][2], S[0][1] + S[1][0], S[2][0] + S[0][2]},
+        {S[2][0] - S[0][2], S[0][1] + S[1][0], -S[0][0] + S[1][1] - S[2][2], S[1][2] + S[2][1]},
+        {S[0][1] - S[1][0], S[2][0] + S[0][2], S[1][2] + S[2][1], -S[0][0] - S[1][1] + S[2][2]},
+    };
+    double V[4][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
+    for (int sweep = 0; sweep < 60; sweep++)
+        for (int p = 0; p < 4; p++)
+            for (int q = p + 1; q < 4; q++) {
+                if (fabs(N[p][q]) < 1e-300)
+                    continue;
+                double th = 0.5 * atan2(2 * N[p][q], N[q][q] - N[p][p]);
+                double c = cos(th), s = sin(th);
+                for (int k = 0; k < 4; k++) {
+                    double x = N[k][p], y = N[k][q];
+                    N[k][p] = c * x - s * y;
+                    N[k][q] = s * x + c * y;
+                }
+                for (int k = 0; k < 4; k++) {
+                    double x = N[p][k], y = N[q][k];
+                    N[p][k] = c * x - s * y;
+                    N[q][k] = s * x + c * y;
+                }
+                for (int k = 0; k < 4; k++) {
+                    double x = V[k][p], y = V[k][q];
+                    V[k][p] = c * x - s * y;
+                    V[k][q] = s * x + c * y;
+                }
+            }
+    int best = 0;
+    for (int k = 1; k < 4; k++)
+        if (N[k][k] > N[best][best])
+            best = k;
+    return ab_quat_norm((ab_quat){V[1][best], V[2][best], V[3][best], V[0][best]});
+}
+
+static void test_rotfit_recovers_exact_rotation(void **state)
+{
+    (void)state;
+    for (int t = 0; t < 500; t++) {
+        int n = 2 + t % 5;
+        ab_v3 a[8], v[8];
+        double w[8];
+        ab_quat R = rand_rot(t % 3 == 0 ? AB_PI : 1.0);
+        for (int i = 0; i < n; i++) {
+            a[i] = ab_v3_scale(rand_unit(), unit_rng_uniform(&rng, 0.5, 10));
+            v[i] = ab_quat_rotate(R, a[i]);
+            w[i] = unit_rng_uniform(&rng, 0.2, 3);
+        }
+        ab_quat q = ab_rotfit(a, v, w, n);
+        assert_true(rot_dist(q, R) < 1e-8);
+        assert_near(ab_quat_dot(q, q), 1.0, 1e-12);
+    }
+}
+
+static void test_rotfit_is_the_least_squares_optimum(void **state)
+{
+    (void)state;
+    for (int t = 0; t < 500; t++) {
+        int n = 2 + t % 6;
+        ab_v3 a[8], v[8];
+        double w[8];
+        ab_quat R = rand_rot(AB_PI);
+        for (int i = 0; i < n; i++) {
+            a[i] = ab_v3_scale(rand_unit(), unit_rng_uniform(&rng, 0.5, 5));
+            /* noisy, and some far off: the fit is a compromise */
+            ab_v3 noise = ab_v3_scale(rand_unit(), unit_rng_uniform(&rng, 0, 2.5));
+            v[i] = ab_v3_add(ab_quat_rotate(R, a[i]), noise);
+            w[i] = unit_rng_uniform(&rng, 0.1, 2);
+        }
+        ab_quat q = ab_rotfit(a, v, w, n);
+        ab_quat ref = reference_fit(a, v, w, n);
+        double sq = ab_rotfit_score(q, a, v, w, n), sr = ab_rotfit_score(ref, a, v, w, n);
+        double scale = 0;
+        for (int i = 0; i < n; i++)
+            scale += w[i] * ab_v3_len(a[i]) * ab_v3_len(v[i]);
+        assert_true(sq >= sr - 1e-10 * scale);
+        /* and no nearby rotation does better */
+        for (int k = 0; k < 20; k++) {
+            ab_quat nb = ab_quat_mul(ab_quat_axis_angle(rand_unit(), 1e-3), q);
+            assert_true(ab_rotfit_score(nb, a, v, w, n) <= sq + 1e-12 * scale);
+        }
+    }
+}
+
+static void test_rotfit_degenerate_takes_minimal_rotation(void **state)
+{
+    (void)state;
+    for (int t = 0; t < 200; t++) {
+        /* One pair: every rotation taking a's direction to v's fits; the
+         * minimal one is returned. */
+        ab_v3 a = ab_v3_scale(rand_unit(), 3), v = ab_v3_scale(rand_unit(), 2);
+        if (ab_v3_dot(ab_v3_norm_or(a, a), ab_v3_norm_or(v, v)) < -0.99)
+            continue;
+        double w = 1;
+        ab_quat q = ab_rotfit(&a, &v, &w, 1);
+        ab_quat m = ab_quat_from_to(ab_v3_scale(a, 1.0 / 3), ab_v3_scale(v, 1.0 / 2));
+        assert_true(rot_dist(q, m) < 1e-6);
+        /* Collinear pairs (both along one line): the same. */
+        ab_v3 a2[2] = {a, ab_v3_scale(a, -0.5)}, v2[2] = {v, ab_v3_scale(v, -0.5)};
+        double w2[2] = {1, 2};
+        q = ab_rotfit(a2, v2, w2, 2);
+        assert_true(rot_dist(q, m) < 1e-6);
+    }
+}
+
+static void test_rotfit_nothing_to_fit(void **state)
+{
+    (void)state;
+    ab_v3 z[2] = {{0, 0, 0}, {1, 0, 0}}, v[2] = {{1, 2, 3}, {0, 0, 0}};
+    ab_quat q = ab_rotfit(z, v, NULL, 2);
+    assert_true(rot_dist(q, ab_quat_identity()) < 1e-12);
+    q = ab_rotfit(z, v, NULL, 0);
+    assert_true(rot_dist(q, ab_quat_identity()) < 1e-12);
+    double w0[2] = {0, 0};
+    ab_v3 a[2] = {{1, 0, 0}, {0, 1, 0}};
+    q = ab_rotfit(a, v, w0, 2);
+    assert_true(rot_dist(q, ab_quat_identity()) < 1e-12);
+}
+
+static void test_rotfit_half_turn(void **state)
+{
+    (void)state;
+    /* The answer is (almost) a half turn from the start: the Newton start
+     * scores below zero and the eigenvector route takes over. */
+    for (int t = 0; t < 100; t++) {
+        ab_v3 axis = rand_unit();
+        ab_quat R = ab_quat_axis_angle(axis, AB_PI - unit_rng_uniform(&rng, 0, 0.3));
+        ab_v3 a[4], v[4];
+        for (int i = 0; i < 4; i++) {
+            a[i] = rand_unit();
+            v[i] = ab_quat_rotate(R, a[i]);
+        }
+        assert_true(rot_dist(ab_rotfit(a, v, NULL, 4), R) < 1e-8);
+    }
+}
+
+/* ------------------------------------------------------------- limits */
+
+static void test_swing_twist_split(void **state)
+{
+    (void)state;
+    for (int t = 0; t < 2000; t++) {
+        ab_quat q = rand_rot(AB_PI);
+        ab_v3 axis = rand_unit();
+        ab_quat s, tw;
+        ab_quat_swing_twist(q, axis, &s, &tw);
+        assert_true(rot_dist(ab_quat_mul(s, tw), q) < 1e-9);
+        /* twist about the axis, swing about a perpendicular one */
+        ab_v3 tv = {tw.x, tw.y, tw.z}, sv = {s.x, s.y, s.z};
+        assert_true(ab_v3_len(ab_v3_cross(tv, axis)) < 1e-9);
+        assert_true(fabs(ab_v3_dot(sv, axis)) < 1e-9);
+        assert_true(s.w >= 0 && tw.w >= 0);
+    }
+}
+
+static ab_limit_frame prepare(const ab_joint_limit *l, ab_v3 bone)
+{
+    ab_limit_frame f;
+    ab_err e;
+    ab_err_clear(&e);
+    if (!ab_limit_prepare(l, bone, 0, &f, &e))
+        fail_msg("prepare: %s", e.msg);
+    return f;
+}
+
+/* The tilt of unit direction d away from axis, as an angle toward (side, up). */
+static void tilt_of(ab_v3 d, const ab_limit_frame *f, double *x, double *y)
+{
+    double c = ab_v3_dot(d, f->axis);
+    double phi = acos(c > 1 ? 1 : c < -1 ? -1 : c);
+    ab_v3 e = ab_v3_sub(d, ab_v3_scale(f->axis, c));
+    double el = ab_v3_len(e);
+    if (el < 1e-15) {
+        *x = *y = 0;
+        return;
+    }
+    *x = phi * ab_v3_dot(e, f->side) / el;
+    *y = phi * ab_v3_dot(e, f->up) / el;
+}
+
+static void test_ball_circular_cone(void **state)
+{
+    (void)state;
+    ab_joint_limit l = {0};
+    l.type = AB_LIMIT_BALL;
+    for (int k = 0; k < 4; k++)
+        l.cone[k] = 0.6;
+    ab_v3 bone = ab_v3_make(0, 2, 0); /* axis taken from the bone */
+    ab_limit_frame f = prepare(&l, bone);
+    assert_near(f.axis.y, 1, 1e-15);
+    int inside = 0;
+    for (int t = 0; t < 5000; t++) {
+        ab_quat d = rand_rot(AB_PI);
+        ab_quat c = ab_limit_clamp(&f, d);
+        assert_true(ab_limit_excess(&f, c) < 1e-9);
+        ab_v3 dir = ab_quat_rotate(c, f.axis);
+        assert_true(acos(fmin(1, ab_v3_dot(dir, f.axis))) <= 0.6 + 1e-9);
+        if (ab_limit_excess(&f, d) == 0) {
+            /* inside: untouched, bit for bit */
+            assert_true(memcmp(&c, &d, sizeof c) == 0);
+            inside++;
+        } else {
+            /* outside: on the boundary, in the same tilt direction */
+            double x0, y0, x1, y1;
+            tilt_of(ab_quat_rotate(d, f.axis), &f, &x0, &y0);
+            tilt_of(dir, &f, &x1, &y1);
+            assert_near(hypot(x1, y1), 0.6, 1e-9);
+            if (hypot(x0, y0) > 1e-6 && hypot(x0, y0) < AB_PI - 1e-6)
+                assert_near(atan2(y1, x1), atan2(y0, x0), 1e-7);
+        }
+    }
+    assert_true(inside > 100);
+}
+
+static void test_ball_elliptical_quadrants(void **state)
+{
+    (void)state;
+    ab_joint_limit l = {0};
+    l.type = AB_LIMIT_BALL;
+    l.axis = ab_v3_make(0, 0, 1);
+    l.up = ab_v3_make(0, 1, 0.3); /* not square to the axis: its axial part is dropped */
+    l.cone[AB_CONE_UP] = 0.9;
+    l.cone[AB_CONE_SIDE] = 0.4;
+    l.cone[AB_CONE_DOWN] = 0.2;
+    l.cone[AB_CONE_OTHER] = 1.3;
+    ab_limit_frame f = prepare(&l, ab_v3_make(0, 0, 0));
+    assert_near(ab_v3_dot(f.up, f.axis), 0, 1e-15);
+    assert_near(f.side.x, -1, 1e-15); /* side = axis x up = z x y = -x */
+    /* Pushing far along each reference direction stops at its half-angle. */
+    ab_v3 dirs[4] = {f.up, f.side, ab_v3_scale(f.up, -1), ab_v3_scale(f.side, -1)};
+    for (int k = 0; k < 4; k++) {
+        ab_v3 n = ab_v3_cross(f.axis, dirs[k]); /* turning about n tilts the axis toward dirs[k] */
+        ab_quat d = ab_quat_axis_angle(n, 2.0);
+        ab_quat c = ab_limit_clamp(&f, d);
+        ab_v3 dir = ab_quat_rotate(c, f.axis);
+        assert_near(acos(ab_v3_dot(dir, f.axis)), l.cone[k], 1e-9);
+        assert_true(ab_v3_dot(dir, dirs[k]) > 0);
+        /* just inside stays */
+        ab_quat in = ab_quat_axis_angle(n, l.cone[k] - 1e-6);
+        assert_true(ab_limit_excess(&f, in) == 0);
+        ab_quat ci = ab_limit_clamp(&f, in);
+        assert_true(rot_dist(ci, in) == 0);
+    }
+    /* Diagonals lie on the quarter ellipse of their quadrant. */
+    for (int t = 0; t < 3000; t++) {
+        ab_quat d = rand_rot(AB_PI);
+        ab_quat c = ab_limit_clamp(&f, d);
+        double x, y;
+        tilt_of(ab_quat_rotate(c, f.axis), &f, &x, &y);
+        double cx = x >= 0 ? l.cone[AB_CONE_SIDE] : l.cone[AB_CONE_OTHER];
+        double cy = y >= 0 ? l.cone[AB_CONE_UP] : l.cone[AB_CONE_DOWN];
+        assert_true((x / cx) * (x / cx) + (y / cy) * (y / cy) <= 1 + 1e-8);
+        assert_true(ab_limit_excess(&f, c) < 1e-9);
+    }
+}
+
+static void test_ball_shut_side_and_twist(void **state)
+{
+    (void)state;
+    /* A slot: no tilt toward either side, up to 1 rad up, none down; and a
+     * twist range. */
+    ab_joint_limit l = {0};
+    l.type = AB_LIMIT_BALL;
+    l.axis = ab_v3_make(1, 0, 0);
+    l.up = ab_v3_make(0, 0, 1);
+    l.cone[AB_CONE_UP] = 1.0;
+    l.twist = 1;
+    l.twist_min = -0.3;
+    l.twist_max = 0.5;
+    ab_limit_frame f = prepare(&l, ab_v3_make(0, 0, 0));
+    for (int t = 0; t < 3000; t++) {
+        ab_quat d = rand_rot(AB_PI);
+        ab_quat c = ab_limit_clamp(&f, d);
+        assert_true(ab_limit_excess(&f, c) < 1e-9);
+        ab_v3 dir = ab_quat_rotate(c, f.axis);
+        assert_true(fabs(ab_v3_dot(dir, f.side)) < 1e-9);
+        assert_true(ab_v3_dot(dir, f.up) >= -1e-9);
+        ab_quat s, tw;
+        ab_quat_swing_twist(c, f.axis, &s, &tw);
+        double ang = 2 * atan2(ab_v3_dot((ab_v3){tw.x, tw.y, tw.z}, f.axis), tw.w);
+        assert_true(ang >= -0.3 - 1e-9 && ang <= 0.5 + 1e-9);
+    }
+    /* twist alone: clamped to the nearer end */
+    ab_quat c = ab_limit_clamp(&f, ab_quat_axis_angle(f.axis, 0.9));
+    assert_true(rot_dist(c, ab_quat_axis_angle(f.axis, 0.5)) < 1e-12);
+    c = ab_limit_clamp(&f, ab_quat_axis_angle(f.axis, -2.0));
+    assert_true(rot_dist(c, ab_quat_axis_angle(f.axis, -0.3)) < 1e-12);
+    /* the nearer end is measured the short way round the circle */
+    ab_limit_frame f2 = f;
+    l.twist_min = 0.0;
+    l.twist_max = 0.5;
+    f2 = prepare(&l, ab_v3_make(0, 0, 0));
+    c = ab_limit_clamp(&f2, ab_quat_axis_angle(f.axis, -2.0));
+    assert_true(rot_dist(c, ab_quat_axis_angle(f.axis, 0.0)) < 1e-12);
+    c = ab_limit_clamp(&f2, ab_quat_axis_angle(f.axis, -3.0));
+    assert_true(rot_dist(c, ab_quat_axis_angle(f.axis, 0.5)) < 1e-12);
+    assert_near(ab_limit_excess(&f2, ab_quat_axis_angle(f.axis, 0.8)), 0.3, 1e-12);
+}
+
+static void test_hinge(void **state)
+{
+    (void)state;
+    ab_joint_limit l = {0};
+    l.type = AB_LIMIT_HINGE;
+    l.axis = ab_v3_make(0, 0, 2);
+    l.min = -0.2;
+    l.max = 2.0;
+    ab_v3 bone = ab_v3_make(1, 0, 0.1); /* leans a little along the axis */
+    ab_limit_frame f = prepare(&l, bone);
+    for (int t = 0; t < 3000; t++) {
+        ab_quat d = rand_rot(AB_PI);
+        ab_quat c = ab_limit_clamp(&f, d);
+        assert_true(ab_limit_excess(&f, c) < 1e-9);
+        /* a rotation about the axis only */
+        ab_v3 cv = {c.x, c.y, c.z};
+        assert_true(ab_v3_len(ab_v3_cross(cv, f.axis)) < 1e-9);
+        double ang = 2 * atan2(ab_v3_dot(cv, f.axis), c.w);
+        assert_true(ang >= -0.2 - 1e-9 && ang <= 2.0 + 1e-9);
+    }
+    /* inside: the hinge rotation itself comes back */
+    for (double a = -0.19; a < 2.0; a += 0.3) {
+        ab_quat d = ab_quat_axis_angle(f.axis, a);
+        assert_true(ab_limit_excess(&f, d) < 1e-12);
+        assert_true(rot_dist(ab_limit_clamp(&f, d), d) < 1e-9);
+    }
+    /* the angle that best aims the bone: tilt a rotation off the axis and
+     * the hinge keeps its bend */
+    ab_quat d = ab_quat_mul(ab_quat_axis_angle(ab_v3_make(0, 1, 0), 0.2),
+                            ab_quat_axis_angle(f.axis, 1.0));
+    ab_quat c = ab_limit_clamp(&f, d);
+    assert_near(2 * atan2(ab_v3_dot((ab_v3){c.x, c.y, c.z}, f.axis), c.w), 1.0, 0.05);
+    /* beyond the ends */
+    c = ab_limit_clamp(&f, ab_quat_axis_angle(f.axis, 2.5));
+    assert_true(rot_dist(c, ab_quat_axis_angle(f.axis, 2.0)) < 1e-12);
+    c = ab_limit_clamp(&f, ab_quat_axis_angle(f.axis, -0.5));
+    assert_true(rot_dist(c, ab_quat_axis_angle(f.axis, -0.2)) < 1e-12);
+    assert_near(ab_limit_excess(&f, ab_quat_axis_angle(f.axis, -0.5)), 0.3, 1e-12);
+    assert_near(ab_limit_excess(&f, ab_quat_axis_angle(ab_v3_make(1, 0, 0), 0.4)), 0.4, 1e-12);
+}
+
+static void test_limit_errors(void **state)
+{
+    (void)state;
+    ab_err e;
+    ab_limit_frame f;
+    ab_joint_limit l = {0};
+    l.type = AB_LIMIT_BALL;
+    l.cone[0] = 4.0;
+    ab_err_clear(&e);
+    assert_false(ab_limit_check(&l, 3, &e));
+    assert_int_equal(e.code, AB_E_RANGE);
+    l.cone[0] = 1;
+    l.axis.x = NAN;
+    ab_err_clear(&e);
+    assert_false(ab_limit_check(&l, 3, &e));
+    assert_int_equal(e.code, AB_E_NUMBER);
+    l.axis = ab_v3_make(0, 0, 0);
+    ab_err_clear(&e);
+    assert_true(ab_limit_check(&l, 3, &e));
+    /* no axis and no bone to take it from */
+    assert_false(ab_limit_prepare(&l, ab_v3_make(0, 0, 0), 3, &f, &e));
+    assert_int_equal(e.code, AB_E_RANGE);
+    l.twist = 1;
+    l.twist_min = 1;
+    l.twist_max = 0;
+    ab_err_clear(&e);
+    assert_false(ab_limit_check(&l, 3, &e));
+    assert_int_equal(e.code, AB_E_RANGE);
+    ab_joint_limit h = {0};
+    h.type = AB_LIMIT_HINGE;
+    ab_err_clear(&e);
+    assert_false(ab_limit_check(&h, 1, &e)); /* a hinge needs its axis */
+    assert_int_equal(e.code, AB_E_RANGE);
+    h.axis = ab_v3_make(1, 0, 0);
+    h.min = 1;
+    h.max = -1;
+    ab_err_clear(&e);
+    assert_false(ab_limit_check(&h, 1, &e));
+    h.min = -1;
+    h.max = INFINITY;
+    ab_err_clear(&e);
+    assert_false(ab_limit_check(&h, 1, &e));
+    ab_joint_limit bad = {0};
+    bad.type = (ab_limit_type)7;
+    ab_err_clear(&e);
+    assert_false(ab_limit_check(&bad, 1, &e));
+    assert_int_equal(e.code, AB_E_RANGE);
+    ab_joint_limit none = {0};
+    ab_err_clear(&e);
+    assert_true(ab_limit_prepare(&none, ab_v3_make(0, 0, 0), 0, &f, &e));
+    ab_quat q = rand_rot(3);
+    ab_quat c = ab_limit_clamp(&f, q);
+    assert_true(memcmp(&c, &q, sizeof q) == 0);
+    assert_true(ab_limit_excess(&f, q) == 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_rotfit_recovers_exact_rotation),
+        cmocka_unit_test(test_rotfit_is_the_least_squares_optimum),
+        cmocka_unit_test(test_rotfit_degenerate_takes_minimal_rotation),
+        cmocka_unit_test(test_rotfit_nothing_to_fit),
+        cmocka_unit_test(test_rotfit_half_turn),
+        cmocka_unit_test(test_swing_twist_split),
+        cmocka_unit_test(test_ball_circular_cone),
+        cmocka_unit_test(test_ball_elliptical_quadrants),
+        cmocka_unit_test(test_ball_shut_side_and_twist),
+        cmocka_unit_test(test_hinge),
+        cmocka_unit_test(test_limit_errors),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
