@@ -43,6 +43,7 @@ typedef struct fab_node {
 typedef struct fab_group {
     int start, end; /* node range; start is the anchor */
     int single;     /* one chain, one effector at its end */
+    int plain;      /* single, and no limits or poles: the tight loops */
     int eff0, neff; /* its effectors, in plan->geff */
     int own0, nown; /* its nodes with effectors, in plan->own_nodes */
 } fab_group;
@@ -80,6 +81,7 @@ struct ab_fabrik_plan {
     double *fw;
     double *err;
     ab_v3 *U, *D; /* Broyden pairs: H = I + sum_j U_j D_j^T */
+    double H3[9]; /* one effector: H itself */
     int nbr;      /* pairs held */
     ab_v3 *vdf, *vde, *vres, *vstep;
 };
@@ -90,8 +92,10 @@ static const ab_v3 zero3 = {0, 0, 0};
 
 static bool xform_finite(const ab_xform *x)
 {
-    return ab_v3_finite(x->t) && ab_v3_finite(x->s) && isfinite(x->r.x) && isfinite(x->r.y) &&
-           isfinite(x->r.z) && isfinite(x->r.w);
+    /* 0 * v is 0 for every finite v and NaN for NaN and the infinities */
+    double z = 0.0 * x->t.x + 0.0 * x->t.y + 0.0 * x->t.z + 0.0 * x->s.x + 0.0 * x->s.y +
+               0.0 * x->s.z + 0.0 * x->r.x + 0.0 * x->r.y + 0.0 * x->r.z + 0.0 * x->r.w;
+    return z == 0.0;
 }
 
 static bool quat_usable(ab_quat q)
@@ -434,6 +438,14 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
             nd->limit = nf++;
         }
     }
+    for (int g = 0; g < ngroups; g++) {
+        fab_group *gr = &p->groups[g];
+        gr->plain = gr->single;
+        for (int i = gr->start; i < gr->end && gr->plain; i++)
+            if (p->nodes[i].limit >= 0 || p->nodes[i].pole >= 0 ||
+                (i > gr->start && p->nodes[i].parent != i - 1))
+                gr->plain = 0;
+    }
     /* Which rotations the backward pass must keep current: a sub-base's
      * (its fit starts from it), a limited joint's, and the parent of a
      * limited joint with a bone on a chain (the limit is in its frame). */
@@ -705,11 +717,67 @@ static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 prop, double
     return ab_v3_sub(fc, ab_v3_scale(nb, l));
 }
 
+/* Unit direction from P[i] toward `want`; when they coincide, the bone's
+ * current direction, then its input one. */
+static ab_v3 aim_dir(const ab_fabrik_plan *p, int i, int c, ab_v3 want, double *dist)
+{
+    ab_v3 d = ab_v3_sub(want, p->P[i]);
+    double d2 = ab_v3_len2(d);
+    if (d2 > EPS2) {
+        double l = sqrt(d2);
+        *dist = l;
+        return ab_v3_scale(d, 1.0 / l);
+    }
+    *dist = 0.0;
+    if (p->len[c] > 0)
+        return ab_v3_scale(ab_v3_sub(p->P[c], p->P[i]), 1.0 / p->len[c]);
+    return p->Din[i];
+}
+
+/* A plain chain: nodes start..end-1, each the child of the one before. */
+static void forward_chain(ab_fabrik_plan *p, const fab_group *g)
+{
+    ab_v3 *P = p->P, *F = p->F;
+    const double *len = p->len;
+    ab_v3 f = F[g->end - 1] = p->Tf[g->end - 1];
+    for (int i = g->end - 2; i > g->start; i--) {
+        ab_v3 d = ab_v3_sub(P[i], f);
+        double d2 = ab_v3_len2(d), l = len[i + 1];
+        if (d2 > EPS2)
+            f = ab_v3_add(f, ab_v3_scale(d, l / sqrt(d2)));
+        else if (l > 0)
+            f = ab_v3_add(f, ab_v3_sub(P[i], P[i + 1]));
+        F[i] = f;
+    }
+}
+
+static void backward_chain(ab_fabrik_plan *p, const fab_group *g)
+{
+    ab_v3 *P = p->P, *F = p->F;
+    const double *len = p->len;
+    ab_v3 q = P[g->start];
+    for (int i = g->start; i < g->end - 1; i++) {
+        ab_v3 d = ab_v3_sub(F[i + 1], q);
+        double d2 = ab_v3_len2(d), l = len[i + 1];
+        if (d2 > EPS2) {
+            q = ab_v3_add(q, ab_v3_scale(d, l / sqrt(d2)));
+        } else {
+            double dist;
+            q = ab_v3_add(q, ab_v3_scale(aim_dir(p, i, i + 1, P[i + 1], &dist), l));
+        }
+        P[i + 1] = q;
+    }
+}
+
 static void forward_pass(fab_run *r, const fab_group *g)
 {
     ab_fabrik_plan *p = r->p;
     const fab_node *nodes = p->nodes;
     ab_v3 *P = p->P, *F = p->F;
+    if (g->plain) {
+        forward_chain(p, g);
+        return;
+    }
     for (int i = g->end - 1; i > g->start; i--) {
         const fab_node *nd = &nodes[i];
         ab_v3 prop;
@@ -757,28 +825,15 @@ static void forward_pass(fab_run *r, const fab_group *g)
     }
 }
 
-/* Unit direction from P[i] toward `want`; when they coincide, the bone's
- * current direction, then its input one. */
-static ab_v3 aim_dir(const ab_fabrik_plan *p, int i, int c, ab_v3 want, double *dist)
-{
-    ab_v3 d = ab_v3_sub(want, p->P[i]);
-    double d2 = ab_v3_len2(d);
-    if (d2 > EPS2) {
-        double l = sqrt(d2);
-        *dist = l;
-        return ab_v3_scale(d, 1.0 / l);
-    }
-    *dist = 0.0;
-    if (p->len[c] > 0)
-        return ab_v3_scale(ab_v3_sub(p->P[c], p->P[i]), 1.0 / p->len[c]);
-    return p->Din[i];
-}
-
 static void backward_pass(fab_run *r, const fab_group *g)
 {
     ab_fabrik_plan *p = r->p;
     const fab_node *nodes = p->nodes;
     ab_v3 *P = p->P, *F = p->F;
+    if (g->plain) {
+        backward_chain(p, g);
+        return;
+    }
     for (int i = g->start; i < g->end; i++) {
         const fab_node *nd = &nodes[i];
         switch (nd->bw) {
@@ -878,6 +933,8 @@ static double group_errors(fab_run *r, const fab_group *g, bool *all)
 static void accel_reset(ab_fabrik_plan *p, const fab_group *g)
 {
     p->nbr = 0;
+    for (int k = 0; k < 9; k++)
+        p->H3[k] = k % 4 == 0 ? 1.0 : 0.0;
     for (int k = 0; k < g->nown; k++) {
         int i = p->own_nodes[g->own0 + k];
         p->E[i] = p->P[i];
@@ -900,9 +957,40 @@ static void accel_apply(const ab_fabrik_plan *p, int m, const ab_v3 *x, ab_v3 *y
     }
 }
 
+static ab_v3 mat3_apply(const double *H, ab_v3 v)
+{
+    return (ab_v3){H[0] * v.x + H[1] * v.y + H[2] * v.z, H[3] * v.x + H[4] * v.y + H[5] * v.z,
+                   H[6] * v.x + H[7] * v.y + H[8] * v.z};
+}
+
+/* One effector: the same update on a 3x3 H held whole. */
+static void accel_update1(ab_fabrik_plan *p, int i, double trust)
+{
+    double *H = p->H3;
+    ab_v3 de = ab_v3_sub(p->P[i], p->E[i]);
+    double dd = ab_v3_len2(de);
+    if (dd > EPS2) {
+        ab_v3 u = ab_v3_scale(ab_v3_sub(ab_v3_sub(p->Tf[i], p->E[i]), mat3_apply(H, de)), 1.0 / dd);
+        H[0] += u.x * de.x, H[1] += u.x * de.y, H[2] += u.x * de.z;
+        H[3] += u.y * de.x, H[4] += u.y * de.y, H[5] += u.y * de.z;
+        H[6] += u.z * de.x, H[7] += u.z * de.y, H[8] += u.z * de.z;
+    }
+    ab_v3 res = ab_v3_sub(p->T[i], p->P[i]);
+    ab_v3 step = mat3_apply(H, res);
+    double sl = ab_v3_len2(step), cap2 = (1.0 + trust) * (1.0 + trust) * ab_v3_len2(res);
+    if (!(sl <= cap2))
+        step = sl > 0 && isfinite(sl) ? ab_v3_scale(step, sqrt(cap2 / sl)) : res;
+    p->E[i] = p->P[i];
+    p->Tf[i] = ab_v3_add(p->P[i], step);
+}
+
 static void accel_update(ab_fabrik_plan *p, const fab_group *g, double trust)
 {
     int m = g->nown;
+    if (m == 1) {
+        accel_update1(p, p->own_nodes[g->own0], trust);
+        return;
+    }
     ab_v3 *df = p->vdf, *de = p->vde, *res = p->vres, *st = p->vstep;
     const int *own = p->own_nodes + g->own0;
     double dd = 0.0, rr = 0.0;
@@ -960,17 +1048,20 @@ static void finish_group(fab_run *r, const fab_group *g)
     const ab_fabrik_job *job = r->job;
     for (int i = g->start; i < g->end; i++) {
         const fab_node *nd = &p->nodes[i];
+        /* keep: the joint keeps its input local rotation, bit for bit */
+        bool keep = false;
         if (nd->nkids == 1 && !nd->track) {
             int c = nd->kid;
             if (p->len[c] > 0) {
-                double dist;
-                ab_v3 dir = aim_dir(p, i, c, p->P[c], &dist);
-                if (dist == 0.0)
-                    dir = p->Din[i];
+                /* P[c] sits at the bone's length from P[i] */
+                ab_v3 dir = ab_v3_scale(ab_v3_sub(p->P[c], p->P[i]), 1.0 / p->len[c]);
                 p->R[i] = ab_quat_mul(ab_quat_from_to(p->Din[i], dir), p->Rin[i]);
             } else {
                 p->R[i] = keep_local(r, i);
+                keep = true;
             }
+        } else if (nd->nkids == 1) {
+            keep = p->len[nd->kid] == 0 && nd->limit < 0;
         } else if (nd->nkids == 0) {
             const ab_quat *o = NULL;
             for (int k = 0; k < g->neff && !o; k++) {
@@ -985,10 +1076,12 @@ static void finish_group(fab_run *r, const fab_group *g)
                     p->R[i] = apply_limit(r, i, p->R[i], &changed);
             } else {
                 p->R[i] = keep_local(r, i);
+                keep = true;
             }
         }
         int j = nd->joint;
-        job->out_pose[j].r = ab_quat_norm(ab_quat_mul(ab_quat_conj(parent_rot(r, i)), p->R[i]));
+        if (!keep)
+            job->out_pose[j].r = ab_quat_mul(ab_quat_conj(parent_rot(r, i)), p->R[i]);
         p->model[j].t = p->P[i];
         p->model[j].r = p->R[i];
     }
