@@ -75,7 +75,8 @@ struct ab_fabrik_plan {
     /* workspace, reused by every run */
     ab_xform *model;
     ab_v3 *P, *F, *B, *Bm, *Din, *T, *Tf, *E;
-    double *len, *W, *Tw;
+    double *len, *ilen, *W, *Tw;
+    ab_v3 *Bc; /* B of the last run, whose len is still good */
     ab_quat *R, *Rin;
     ab_v3 *fa, *fv;
     double *fw;
@@ -83,6 +84,7 @@ struct ab_fabrik_plan {
     ab_v3 *U, *D; /* Broyden pairs: H = I + sum_j U_j D_j^T */
     double H3[9]; /* one effector: H itself */
     int nbr;      /* pairs held */
+    int lens_ok;  /* len, ilen and Bc hold values */
     ab_v3 *vdf, *vde, *vres, *vstep;
 };
 
@@ -500,6 +502,8 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
     ALLOC(p->Tf, nnodes);
     ALLOC(p->E, nnodes);
     ALLOC(p->len, nnodes);
+    ALLOC(p->ilen, nnodes);
+    ALLOC(p->Bc, nnodes);
     ALLOC(p->W, nnodes);
     ALLOC(p->Tw, nnodes);
     ALLOC(p->R, nnodes);
@@ -1054,7 +1058,7 @@ static void finish_group(fab_run *r, const fab_group *g)
             int c = nd->kid;
             if (p->len[c] > 0) {
                 /* P[c] sits at the bone's length from P[i] */
-                ab_v3 dir = ab_v3_scale(ab_v3_sub(p->P[c], p->P[i]), 1.0 / p->len[c]);
+                ab_v3 dir = ab_v3_scale(ab_v3_sub(p->P[c], p->P[i]), p->ilen[c]);
                 p->R[i] = ab_quat_mul(ab_quat_from_to(p->Din[i], dir), p->Rin[i]);
             } else {
                 p->R[i] = keep_local(r, i);
@@ -1099,12 +1103,20 @@ static int solve_group(fab_run *r, int gi)
         p->P[i] = p->model[j].t;
         p->R[i] = p->Rin[i] = p->model[j].r;
         if (nd->parent >= 0) {
-            p->B[i] = ab_v3_mul(p->model[s->joints[j].parent].s, r->pose[j].t);
-            p->len[i] = ab_v3_len(p->B[i]);
+            ab_v3 b = ab_v3_mul(p->model[s->joints[j].parent].s, r->pose[j].t);
+            p->B[i] = b;
+            if (b.x != p->Bc[i].x || b.y != p->Bc[i].y || b.z != p->Bc[i].z || !r->p->lens_ok) {
+                /* the bone changed since the last run (or there was none) */
+                double l = ab_v3_len(b);
+                p->len[i] = l;
+                p->ilen[i] = l > 0 ? 1.0 / l : 0.0;
+                p->Bc[i] = b;
+            }
             reach += p->len[i];
         } else {
             p->B[i] = zero3;
             p->len[i] = 0.0;
+            p->ilen[i] = 0.0;
         }
     }
     for (int i = g->start; i < g->end; i++) {
@@ -1113,7 +1125,7 @@ static int solve_group(fab_run *r, int gi)
         if (nd->nkids >= 1) {
             int c = p->kids[nd->kid0];
             ab_v3 d = ab_v3_sub(p->P[c], p->P[i]);
-            p->Din[i] = p->len[c] > 0 ? ab_v3_norm_or(d, zero3) : zero3;
+            p->Din[i] = ab_v3_scale(d, p->ilen[c]);
         } else {
             p->Din[i] = zero3;
         }
@@ -1212,6 +1224,7 @@ bool ab_fabrik_run(const ab_fabrik_job *job, ab_fabrik_plan *p, ab_err *err)
         if (it > iters)
             iters = it;
     }
+    p->lens_ok = 1;
     if (job->out_positions) {
         for (int j = 0; j < s->count; j++) {
             int i = p->joint_node[j];
