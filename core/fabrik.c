@@ -598,8 +598,13 @@ static ab_quat apply_limit(const fab_run *r, int i, ab_quat q, bool *changed)
     ab_quat rest = p->skel->joints[nd->joint].rest_rot;
     if (!nd->rest_id)
         d = ab_quat_mul(d, ab_quat_conj(rest));
+    const ab_limit_frame *fr = &p->frames[nd->limit];
+    if (ab_limit_inside(fr, d)) {
+        *changed = false;
+        return q;
+    }
     d = ab_quat_norm(d);
-    ab_quat c = ab_limit_clamp(&p->frames[nd->limit], d);
+    ab_quat c = ab_limit_clamp(fr, d);
     *changed = c.x != d.x || c.y != d.y || c.z != d.z || c.w != d.w;
     if (!*changed)
         return q;
@@ -636,37 +641,59 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
     if (!(R2 > 1e-12))
         return q; /* the hinge axis lies along the bone: twisting changes nothing */
     /* The bone may lean along the hinge axis: then its direction keeps
-     * that component, and e must too. */
+     * that component, and e must too: A cos(psi) + B sin(psi) = lean - C,
+     * solved without trig as cos(psi - phi0) = c0. */
     double lean = ab_v3_dot(fr->bone, fr->axis);
-    double phi0 = atan2(B, A), c0 = (lean - C) / sqrt(R2);
-    double cand[2];
+    double rl = sqrt(R2), c0 = (lean - C) / rl, cp = A / rl, sp = B / rl;
+    double cs[2][2]; /* cos, sin of each candidate psi */
     int nc;
     if (c0 >= 1.0) {
-        cand[0] = phi0, nc = 1;
+        cs[0][0] = cp, cs[0][1] = sp, nc = 1;
     } else if (c0 <= -1.0) {
-        cand[0] = phi0 + AB_PI, nc = 1;
+        cs[0][0] = -cp, cs[0][1] = -sp, nc = 1;
     } else {
-        double h = acos(c0);
-        cand[0] = phi0 + h, cand[1] = phi0 - h, nc = 2;
+        double s0 = sqrt(1.0 - c0 * c0);
+        cs[0][0] = cp * c0 - sp * s0, cs[0][1] = sp * c0 + cp * s0;
+        cs[1][0] = cp * c0 + sp * s0, cs[1][1] = sp * c0 - cp * s0;
+        nc = 2;
     }
     ab_quat best = q;
-    double best_miss = INFINITY, best_tw = INFINITY;
+    double best_miss = INFINITY, best_cos = -INFINITY;
     for (int k = 0; k < nc; k++) {
-        double psi = remainder(cand[k], 2.0 * AB_PI);
-        ab_quat t = ab_quat_mul(ab_quat_axis_angle(dir, psi), q);
+        double cpsi = cs[k][0], hc = sqrt(fmax(0.0, 0.5 * (1.0 + cpsi)));
+        double hs = copysign(sqrt(fmax(0.0, 0.5 * (1.0 - cpsi))), cs[k][1]);
+        ab_quat t = ab_quat_mul((ab_quat){dir.x * hs, dir.y * hs, dir.z * hs, hc}, q);
         /* How far c's bone, limited, stays from e under this twist: aim it
          * along e (in i's frame), clamp, compare (1 - cos of the miss). */
         ab_v3 eloc = ab_quat_rotate(ab_quat_conj(t), e);
-        ab_quat dc = ab_limit_clamp(fr, ab_quat_from_to(fr->bone, eloc));
-        double miss = 1.0 - ab_v3_dot(ab_quat_rotate(dc, fr->bone), eloc);
-        double tw = fabs(psi);
-        if (miss < best_miss - 1e-12 || (fabs(miss - best_miss) <= 1e-12 && tw < best_tw)) {
+        ab_quat dc;
+        double miss = 0.0;
+        if (ab_limit_hinge_aim(fr, eloc, &dc))
+            miss = 1.0 - ab_v3_dot(ab_quat_rotate(dc, fr->bone), eloc);
+        if (miss < best_miss - 1e-12 || (fabs(miss - best_miss) <= 1e-12 && cpsi > best_cos)) {
             best = t;
             best_miss = miss;
-            best_tw = tw;
+            best_cos = cpsi;
         }
     }
     return ab_quat_norm(best);
+}
+
+/* A hinged joint aiming its bone along dir (model space): the hinge angle
+ * that aims best, straight from the direction; false when the direction
+ * gives no angle (then the general path clamps). */
+static bool hinge_direct(const fab_run *r, int i, ab_v3 dir, ab_quat *out)
+{
+    const ab_fabrik_plan *p = r->p;
+    const fab_node *nd = &p->nodes[i];
+    ab_quat par = parent_rot(r, i), d;
+    if (!ab_limit_hinge_aim(&p->frames[nd->limit], ab_quat_rotate(ab_quat_conj(par), dir), &d))
+        return false;
+    ab_quat m = ab_quat_mul(par, d);
+    if (!nd->rest_id)
+        m = ab_quat_mul(m, p->skel->joints[nd->joint].rest_rot);
+    *out = m;
+    return true;
 }
 
 /* Where node A (i) should put its child B (c, which carries a pole): where
@@ -713,10 +740,17 @@ static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 prop, double
         return prop;
     ab_quat par = parent_rot(r, i);
     ab_v3 b = ab_quat_rotate(ab_quat_conj(par), ab_v3_scale(ab_v3_sub(fc, prop), 1.0 / l));
-    ab_quat d = ab_quat_from_to(fr->bone, ab_v3_norm_or(b, fr->bone));
-    ab_quat c = ab_limit_clamp(fr, d);
-    if (c.x == d.x && c.y == d.y && c.z == d.z && c.w == d.w)
+    /* the minimal rotation from rest has no twist: for a cone about the
+     * bone the direction alone tells */
+    if (fr->axis_is_bone && ab_v3_dot(b, fr->axis) >= fr->cos_inner_full * ab_v3_len(b))
         return prop;
+    ab_quat c;
+    if (fr->type != AB_LIMIT_HINGE || !ab_limit_hinge_aim(fr, b, &c)) {
+        ab_quat d = ab_quat_from_to(fr->bone, ab_v3_norm_or(b, fr->bone));
+        c = ab_limit_clamp(fr, d);
+        if (c.x == d.x && c.y == d.y && c.z == d.z && c.w == d.w)
+            return prop;
+    }
     ab_v3 nb = ab_quat_rotate(par, ab_quat_rotate(c, fr->bone));
     return ab_v3_sub(fc, ab_v3_scale(nb, l));
 }
@@ -864,13 +898,19 @@ static void backward_pass(fab_run *r, const fab_group *g)
                 P[c] = ab_v3_add(P[i], ab_v3_scale(dir, p->len[c]));
                 break;
             }
-            ab_quat q = p->len[c] > 0 ? ab_quat_mul(ab_quat_from_to(p->Din[i], dir), p->Rin[i])
-                                      : keep_local(r, i);
-            if (nd->hinge_kid && p->len[c] > 0)
-                q = hinge_twist(r, i, c, q, dir);
             bool changed = false;
-            if (nd->limit >= 0)
-                q = apply_limit(r, i, q, &changed);
+            ab_quat q;
+            if (nd->limit >= 0 && p->frames[nd->limit].type == AB_LIMIT_HINGE &&
+                hinge_direct(r, i, dir, &q)) {
+                changed = true;
+            } else {
+                q = p->len[c] > 0 ? ab_quat_mul(ab_quat_from_to(p->Din[i], dir), p->Rin[i])
+                                  : keep_local(r, i);
+                if (nd->hinge_kid && p->len[c] > 0)
+                    q = hinge_twist(r, i, c, q, dir);
+                if (nd->limit >= 0)
+                    q = apply_limit(r, i, q, &changed);
+            }
             p->R[i] = q;
             P[c] = changed ? ab_v3_add(P[i], ab_quat_rotate(q, p->B[c]))
                            : ab_v3_add(P[i], ab_v3_scale(dir, p->len[c]));

@@ -110,6 +110,8 @@ bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_f
                 inner = f.cone[k];
         }
         f.cos_inner = cos(0.5 * inner);
+        f.cos_inner_full = cos(inner);
+        f.axis_is_bone = ab_v3_len2(f.bone) > 0.5 && ab_v3_dot(f.axis, f.bone) > 1.0 - 1e-15;
         f.twist = l->twist != 0;
         if (f.twist) {
             f.tw_min = l->twist_min < -AB_PI ? -AB_PI : l->twist_min;
@@ -124,6 +126,10 @@ bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_f
         half_angle(f.tw_max, &f.smax, &f.cmax);
         f.qmin = (ab_quat){f.axis.x * f.smin, f.axis.y * f.smin, f.axis.z * f.smin, f.cmin};
         f.qmax = (ab_quat){f.axis.x * f.smax, f.axis.y * f.smax, f.axis.z * f.smax, f.cmax};
+        ab_v3 b0 = ab_v3_sub(f.bone, ab_v3_scale(f.axis, ab_v3_dot(f.bone, f.axis)));
+        double b0l = ab_v3_len(b0);
+        f.aims = b0l > 1e-6;
+        f.u0 = f.aims ? ab_v3_scale(b0, 1.0 / b0l) : zero3;
     }
     *out = f;
     return true;
@@ -224,38 +230,64 @@ static ab_quat clamp_ball(const ab_limit_frame *f, ab_quat d)
     return changed ? ab_quat_norm(ab_quat_mul(s, t)) : d;
 }
 
+bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q)
+{
+    if (!f->aims)
+        return false;
+    ab_v3 h = f->axis;
+    ab_v3 dp = ab_v3_sub(v, ab_v3_scale(h, ab_v3_dot(v, h)));
+    double d2 = ab_v3_len2(dp);
+    if (!(d2 > 1e-18 * ab_v3_len2(v)) || !(d2 > 1e-300))
+        return false;
+    /* the turn about h from u0 to dp: (u0 x dp, |dp| + u0.dp), normalised */
+    double dl = sqrt(d2), c = ab_v3_dot(f->u0, dp);
+    ab_quat r;
+    if (c < -dl * (1.0 - 1e-12)) {
+        r = (ab_quat){h.x, h.y, h.z, 0.0};
+    } else {
+        ab_v3 x = ab_v3_cross(f->u0, dp);
+        r = ab_quat_norm((ab_quat){x.x, x.y, x.z, dl + c});
+    }
+    if (r.w < 0)
+        r = quat_neg(r);
+    int side = range_side(f, r);
+    *q = side ? end_rotation(f, side) : r;
+    return true;
+}
+
 static ab_quat clamp_hinge(const ab_limit_frame *f, ab_quat d)
 {
-    ab_v3 h = f->axis;
+    /* The hinge angle that brings the bone nearest to where D sends it;
+     * with no bone to aim, D's twist about the axis. */
     ab_quat q;
-    bool aimed = false;
-    ab_v3 b0 = ab_v3_sub(f->bone, ab_v3_scale(h, ab_v3_dot(f->bone, h)));
-    double b0l = ab_v3_len(b0);
-    if (b0l > 1e-6) {
-        /* The hinge angle that brings the bone nearest to where D sends it. */
-        ab_v3 bd = ab_quat_rotate(d, f->bone);
-        ab_v3 dp = ab_v3_sub(bd, ab_v3_scale(h, ab_v3_dot(bd, h)));
-        double dl = ab_v3_len(dp);
-        if (dl > 1e-9) {
-            ab_v3 u = ab_v3_scale(b0, 1.0 / b0l), w = ab_v3_scale(dp, 1.0 / dl);
-            double c = ab_v3_dot(u, w);
-            if (c < -1.0 + 1e-12) {
-                q = (ab_quat){h.x, h.y, h.z, 0.0};
-            } else {
-                ab_v3 x = ab_v3_cross(u, w);
-                q = ab_quat_norm((ab_quat){x.x, x.y, x.z, 1.0 + c});
-            }
-            aimed = true;
-        }
-    }
-    if (!aimed) {
-        ab_quat s;
-        ab_quat_swing_twist(d, h, &s, &q);
-    }
+    if (ab_limit_hinge_aim(f, ab_quat_rotate(d, f->bone), &q))
+        return q;
+    ab_quat s;
+    ab_quat_swing_twist(d, f->axis, &s, &q);
     if (q.w < 0)
         q = quat_neg(q);
     int side = range_side(f, q);
     return side ? end_rotation(f, side) : q;
+}
+
+bool ab_limit_inside(const ab_limit_frame *f, ab_quat d)
+{
+    if (f->type == AB_LIMIT_NONE)
+        return true;
+    if (f->type != AB_LIMIT_BALL)
+        return false;
+    /* With the twist about the axis T = (p axis, w) / |.|, the swing
+     * S = D conj(T) has S.w = sqrt(p^2 + w^2) for unit D: the swing is within
+     * the inner half-angle when p^2 + w^2 >= cos_inner^2. The twist tests
+     * are homogeneous in (p, w), so T need not be normalised. */
+    double p = d.x * f->axis.x + d.y * f->axis.y + d.z * f->axis.z, w = d.w;
+    if (w < 0)
+        p = -p, w = -w;
+    if (p * p + w * w < f->cos_inner * f->cos_inner)
+        return false;
+    if (!f->twist)
+        return true;
+    return p * f->cmin - w * f->smin >= 0.0 && p * f->cmax - w * f->smax <= 0.0;
 }
 
 ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d)

@@ -74,11 +74,15 @@ typedef struct ab_limit_frame {
     ab_v3 bone;           /* unit bone direction at rest, or zero */
     double cone[4];
     double cos_inner;     /* cos(smallest cone half-angle / 2): inside without trig */
+    double cos_inner_full; /* cos(smallest cone half-angle) */
+    int axis_is_bone;     /* BALL: the cone's axis is the bone's direction */
     int twist;
     double tw_min, tw_max;
     /* sin and cos of the half-angles of the twist / hinge range ends */
     double smin, cmin, smax, cmax;
     ab_quat qmin, qmax; /* HINGE: rotations at the range ends */
+    ab_v3 u0;           /* HINGE: the bone's rest direction square to the axis, unit */
+    int aims;           /* HINGE: u0 exists (the bone does not lie along the axis) */
 } ab_limit_frame;
 
 /* Checks a limit's values (finite, in range, known type). `index` names it
@@ -95,6 +99,16 @@ bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_f
 /* The rotation nearest to D (see the projection rules above) that the limit
  * allows. D must be a unit quaternion; the result is unit. */
 ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d);
+
+/* HINGE: the allowed rotation that best aims the bone along v (a direction
+ * in the parent's frame, any length), written to *q; false when v lies
+ * along the axis or the bone does, so that no angle is better than another. */
+bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q);
+
+/* True when D is certainly inside the limit (a quick test without trig or
+ * square roots: a swing within the smallest half-angle of the cone and a
+ * twist within range); false means "clamp to find out". */
+bool ab_limit_inside(const ab_limit_frame *f, ab_quat d);
 
 /* How far D lies outside the limit, in radians (0 inside): the largest of
  * the swing's angle beyond the cone boundary in its direction, the twist's
