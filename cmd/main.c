@@ -15,6 +15,7 @@ static const ab_command commands[] = {
     {"play",      cmd_play,        "play a script of actions through the timeline into a BVH"},
     {"bake",      cmd_bake,        "bake a scripted walk through a collision scene to BVH"},
     {"render",    cmd_render,      "draw a posed character offscreen to PNG and EXR frames"},
+    {"ik",        cmd_ik,          "move joints to targets with FABRIK (limits, poles) into a BVH"},
     {NULL, NULL, NULL},
 };
 

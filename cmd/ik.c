@@ -1,0 +1,1176 @@
+/* anim-bake ik: FABRIK on every selected frame of a BVH, toward targets
+ * given on the command line or per frame in a CSV, with the character's
+ * joint limits and pole targets; the result streams to a BVH with the
+ * input's joints and channel orders, and optionally per-frame stats. */
+#include <getopt.h>
+#include <limits.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cmd/cli.h"
+#include "cmd/commands.h"
+#include "cmd/options.h"
+#include "config/config.h"
+#include "config/limits.h"
+#include "core/bvh.h"
+#include "core/fabrik.h"
+#include "core/io.h"
+#include "core/jsonw.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: anim-bake ik IN.bvh --effector NAME[=X,Y,Z][,w=W][,chain=N][,q=QX,QY,QZ,QW]...\n"
+            "                    [--config DIR] [--targets FILE.csv] [--limits FILE | --no-limits]\n"
+            "                    [--pole NAME=X,Y,Z]... [--iterations N] [--tolerance T]\n"
+            "                    [--frames a:b[:step]] [--stats FILE.json] [-o OUT.bvh] [-q]\n"
+            "\n"
+            "Moves joints to targets with FABRIK on every selected frame and writes the\n"
+            "frames as BVH with the input's joints and channel orders. Targets are in the\n"
+            "space 'anim-bake positions' prints (the file's axes and units, root\n"
+            "translation included) and pull the joint's origin (R_HAND moves the wrist).\n"
+            "\n"
+            "  -e, --effector SPEC  NAME is a bone alias (with --config) or a joint name;\n"
+            "                       X,Y,Z its target on every frame; w= its weight where\n"
+            "                       chains meet (default 1), chain= the bones it pulls\n"
+            "                       (default 0: up to the root), q= the joint's wanted\n"
+            "                       orientation (a quaternion in the same space). Without\n"
+            "                       X,Y,Z the joint stays where the input frame has it\n"
+            "                       unless --targets moves it. Repeatable.\n"
+            "  -c, --config DIR     character folder: aliases (bones.cfg) and joint limits\n"
+            "                       (limits.cfg, when the folder has one)\n"
+            "  -t, --targets FILE   CSV 'frame,effector,x,y,z[,qx,qy,qz,qw]' with 0-based\n"
+            "                       input frames; a row overrides that effector's target on\n"
+            "                       that frame; rows for frames outside --frames are unused\n"
+            "  -l, --limits FILE    joint limits (limits.cfg schema) instead of DIR/limits.cfg\n"
+            "                       (needs --config: the file names bones by alias)\n"
+            "      --no-limits      ignore DIR/limits.cfg\n"
+            "  -p, --pole SPEC      NAME=X,Y,Z: the knee or elbow NAME bends toward X,Y,Z\n"
+            "  -n, --iterations N   iteration cap per frame, 1..%d (default %d)\n"
+            "      --tolerance T    distance at which a target counts as reached, in the\n"
+            "                       file's units, > 0 (default %g)\n"
+            "  -f, --frames SEL     the input frames to solve and write: one slice\n"
+            "                       a:b[:step] (0-based, b excluded; default all)\n"
+            "  -s, --stats FILE     per-frame iterations, error and reached flag of every\n"
+            "                       effector as JSON\n"
+            "  -o, --output FILE    the BVH to write ('-' = standard output, the default)\n"
+            "  -q, --quiet          no notes or warnings\n"
+            "  -h, --help           this help\n",
+            AB_FABRIK_MAX_ITERATIONS, AB_FABRIK_DEFAULT_ITERATIONS, AB_FABRIK_DEFAULT_TOLERANCE);
+}
+
+/* ---- option values ------------------------------------------------------ */
+
+typedef struct eff_spec {
+    const char *arg;       /* the option's text */
+    const char *name;      /* alias or joint name (points into a copy of arg) */
+    bool has_target;
+    ab_v3 target;
+    bool has_orient;
+    ab_quat orient;
+    double weight;
+    int chain;
+    bool nonfinite;        /* a number was nan or inf: bad input, not bad usage */
+} eff_spec;
+
+typedef struct ik_opts {
+    const char *in, *out, *config, *targets, *limits, *frames, *stats;
+    bool no_limits;
+    long iterations;
+    double tolerance;
+    eff_spec *effs;
+    int neffs;
+    eff_spec *poles;
+    int npoles;
+} ik_opts;
+
+/* 0: a finite number; 1: not a number at all; 2: a number that is not
+ * finite (nan, inf, 1e999). */
+static int parse_num(const char *s, double *out)
+{
+    ab_xs_status st = ab_xs_parse_number(s, out);
+    if (st == AB_XS_OK)
+        return 0;
+    if (st == AB_XS_OUT_OF_RANGE)
+        return 2;
+    char *end;
+    double v = strtod(s, &end);
+    if (end != s && *end == '\0' && !isfinite(v))
+        return 2;
+    return 1;
+}
+
+/* Splits the text after '=' at commas into at most max tokens (in place). */
+static int split_commas(char *s, char **tok, int max)
+{
+    int n = 0;
+    for (;;) {
+        if (n == max)
+            return -1;
+        tok[n++] = s;
+        char *c = strchr(s, ',');
+        if (!c)
+            return n;
+        *c = '\0';
+        s = c + 1;
+    }
+}
+
+#define SPEC_MAX_TOKENS 16
+
+/* NAME[=X,Y,Z][,key=value...] for --effector (allow_keys) or NAME=X,Y,Z for
+ * --pole. False: a usage error was printed, *rc holds the status. */
+static bool parse_spec(const char *opt, char *arg, bool allow_keys, eff_spec *e, int *rc)
+{
+    const char *orig = e->arg;
+    e->weight = 1.0;
+    char *eq = strchr(arg, '=');
+    if (eq)
+        *eq = '\0';
+    e->name = arg;
+    if (!arg[0]) {
+        *rc = ab_cli_usage_error("ik", "%s '%s': missing the name before '='", opt, orig);
+        return false;
+    }
+    if (!eq) {
+        if (allow_keys)
+            return true;
+        *rc = ab_cli_usage_error("ik", "%s '%s': expected NAME=X,Y,Z", opt, orig);
+        return false;
+    }
+    char *tok[SPEC_MAX_TOKENS];
+    int n = split_commas(eq + 1, tok, SPEC_MAX_TOKENS);
+    if (n < 0) {
+        *rc = ab_cli_usage_error("ik", "%s '%s': too many values", opt, orig);
+        return false;
+    }
+    int i = 0, plain = 0;
+    double v[3];
+    while (i < n && !strchr(tok[i], '=')) {
+        if (plain == 3) {
+            *rc = ab_cli_usage_error("ik", "%s '%s': more than three coordinates", opt, orig);
+            return false;
+        }
+        int st = parse_num(tok[i], &v[plain]);
+        if (st == 1) {
+            *rc = ab_cli_usage_error("ik", "%s '%s': '%s' is not a number", opt, orig, tok[i]);
+            return false;
+        }
+        if (st == 2)
+            e->nonfinite = true;
+        plain++;
+        i++;
+    }
+    if (plain != 3 && !(plain == 0 && allow_keys)) {
+        *rc = ab_cli_usage_error("ik", "%s '%s': expected three coordinates X,Y,Z", opt, orig);
+        return false;
+    }
+    if (plain == 3) {
+        e->has_target = true;
+        e->target = ab_v3_make(v[0], v[1], v[2]);
+    }
+    if (i < n && !allow_keys) {
+        *rc = ab_cli_usage_error("ik", "%s '%s': expected NAME=X,Y,Z only", opt, orig);
+        return false;
+    }
+    bool seen_w = false, seen_chain = false;
+    while (i < n) {
+        char *key = tok[i], *val = strchr(tok[i], '=');
+        if (!val) {
+            *rc = ab_cli_usage_error("ik", "%s '%s': '%s' is not key=value (w=, chain=, q=)",
+                                     opt, orig, tok[i]);
+            return false;
+        }
+        *val++ = '\0';
+        i++;
+        if (strcmp(key, "w") == 0 && !seen_w) {
+            seen_w = true;
+            int st = parse_num(val, &e->weight);
+            if (st == 2)
+                e->nonfinite = true;
+            else if (st == 1 || e->weight < 0) {
+                *rc = ab_cli_usage_error("ik", "%s '%s': w= wants a weight >= 0, not '%s'", opt,
+                                         orig, val);
+                return false;
+            }
+        } else if (strcmp(key, "chain") == 0 && !seen_chain) {
+            seen_chain = true;
+            long c;
+            if (!ab_cli_long(val, 0, AB_SKEL_MAX_JOINTS, &c)) {
+                *rc = ab_cli_usage_error("ik", "%s '%s': chain= wants a bone count 0..%d, not '%s'",
+                                         opt, orig, AB_SKEL_MAX_JOINTS, val);
+                return false;
+            }
+            e->chain = (int)c;
+        } else if (strcmp(key, "q") == 0 && !e->has_orient) {
+            double q[4];
+            const char *qt[4] = {val, NULL, NULL, NULL};
+            for (int k = 1; k < 4; k++)
+                qt[k] = i < n && !strchr(tok[i], '=') ? tok[i++] : NULL;
+            for (int k = 0; k < 4; k++) {
+                int st = qt[k] ? parse_num(qt[k], &q[k]) : 1;
+                if (st == 2) {
+                    e->nonfinite = true;
+                    q[k] = 0;
+                } else if (st == 1) {
+                    *rc = ab_cli_usage_error("ik", "%s '%s': q= wants four numbers QX,QY,QZ,QW",
+                                             opt, orig);
+                    return false;
+                }
+            }
+            e->has_orient = true;
+            e->orient = (ab_quat){q[0], q[1], q[2], q[3]};
+            if (!e->nonfinite && !(sqrt(ab_quat_dot(e->orient, e->orient)) > AB_EPS_LEN)) {
+                *rc = ab_cli_usage_error("ik", "%s '%s': q= must not be the zero quaternion",
+                                         opt, orig);
+                return false;
+            }
+        } else {
+            bool known = !strcmp(key, "w") || !strcmp(key, "chain") || !strcmp(key, "q");
+            *rc = ab_cli_usage_error("ik", "%s '%s': %s '%s='", opt, orig,
+                                     known ? "repeated" : "unknown key (w=, chain=, q=)", key);
+            return false;
+        }
+    }
+    return true;
+}
+
+/* A frame selection for ik: one slice or index with a positive step. */
+static bool slice_ok(const char *s)
+{
+    if (!ab_frames_check(s) || strchr(s, ','))
+        return false;
+    const char *c1 = strchr(s, ':');
+    const char *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
+    if (c2 && c2[1]) {
+        long step;
+        if (!ab_cli_long(c2 + 1, 1, 1000000000L, &step))
+            return false;
+    }
+    return true;
+}
+
+/* ---- the solve ------------------------------------------------------------ */
+
+typedef struct effector {
+    const char *name;     /* as the user wrote it first */
+    int joint;
+    const eff_spec *spec; /* the --effector, or NULL (from the CSV only) */
+} effector;
+
+/* One CSV row. */
+typedef struct row {
+    long frame;
+    int eff;
+    ab_v3 target;
+    bool has_orient;
+    ab_quat orient;
+    int line;
+    int next; /* next row of the same frame, -1 */
+} row;
+
+typedef struct ik_run {
+    const ik_opts *o;
+    ab_arena *a;
+    ab_err *err;
+    ab_clip clip;
+    bool have_char;
+    ab_character ch;
+    effector *effs;
+    int neffs, cap_effs;
+    ab_fabrik_pole *poles;
+    const char **pole_names;
+    int npoles;
+    row *rows;
+    int nrows;
+    int *first_row; /* per input frame */
+    ab_joint_limit *limits;
+    const char *limits_path;
+} ik_run;
+
+static void print_diag(void *user, const ab_err *e)
+{
+    int *count = user;
+    (*count)++;
+    ab_cli_fail(e);
+}
+
+/* The joint NAME stands for: an alias of the character first, then a joint
+ * name of the input. path/line/col locate NAME for the error (NULL: the
+ * command line, `what` names the option). */
+static int resolve(ik_run *r, const char *name, const char *what, const char *path, int line,
+                   int col)
+{
+    const ab_skel *s = &r->clip.skel;
+    int j = -1;
+    if (r->have_char) {
+        int k = ab_character_find_alias(&r->ch, name);
+        if (k >= 0) {
+            const char *bone = r->ch.rest.joints[k].name;
+            j = ab_skel_find(s, bone);
+            if (j < 0) {
+                ab_err_set(r->err, AB_E_UNKNOWN, path, line, col,
+                           "%s%s'%s' is bone '%s' in %s, but %s has no joint of that name",
+                           what ? what : "", what ? " " : "", name, bone, r->ch.bones_path,
+                           r->o->in);
+                return -1;
+            }
+        }
+    }
+    if (j < 0)
+        j = ab_skel_find(s, name);
+    if (j < 0) {
+        if (r->have_char)
+            ab_err_set(r->err, AB_E_UNKNOWN, path, line, col,
+                       "%s%s'%s' is neither an alias in %s nor a joint of %s", what ? what : "",
+                       what ? " " : "", name, r->ch.bones_path, r->o->in);
+        else
+            ab_err_set(r->err, AB_E_UNKNOWN, path, line, col,
+                       "%s%s'%s' is not a joint of %s (aliases need --config)", what ? what : "",
+                       what ? " " : "", name, r->o->in);
+        return -1;
+    }
+    if (s->joints[j].parent < 0) {
+        ab_err_set(r->err, AB_E_RANGE, path, line, col,
+                   "%s%s'%s' is the root joint '%s': IK moves joints below the root",
+                   what ? what : "", what ? " " : "", name, s->joints[j].name);
+        return -1;
+    }
+    return j;
+}
+
+static int find_effector(const ik_run *r, int joint)
+{
+    for (int i = 0; i < r->neffs; i++)
+        if (r->effs[i].joint == joint)
+            return i;
+    return -1;
+}
+
+static bool add_effector(ik_run *r, const char *name, int joint, const eff_spec *spec)
+{
+    if (r->neffs == r->cap_effs) {
+        int ncap = r->cap_effs ? r->cap_effs * 2 : 8;
+        effector *n = ab_arena_array(r->a, (size_t)ncap, sizeof *n);
+        if (!n)
+            return ab_err_set(r->err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+        if (r->neffs)
+            memcpy(n, r->effs, sizeof *n * (size_t)r->neffs);
+        r->effs = n;
+        r->cap_effs = ncap;
+    }
+    r->effs[r->neffs++] = (effector){name, joint, spec};
+    return true;
+}
+
+static bool nomem(ik_run *r) { return ab_err_set(r->err, AB_E_NOMEM, NULL, 0, 0, "out of memory"); }
+
+static bool setup_effectors(ik_run *r)
+{
+    const ik_opts *o = r->o;
+    for (int i = 0; i < o->neffs; i++) {
+        const eff_spec *e = &o->effs[i];
+        if (e->nonfinite)
+            return ab_err_set(r->err, AB_E_NUMBER, NULL, 0, 0,
+                              "--effector %s: the target, weight and orientation must be finite",
+                              e->arg);
+        int j = resolve(r, e->name, "--effector", NULL, 0, 0);
+        if (j < 0)
+            return false;
+        int k = find_effector(r, j);
+        if (k >= 0)
+            return ab_err_set(r->err, AB_E_DUPLICATE, NULL, 0, 0,
+                              "--effector %s: joint '%s' already has an effector (--effector %s)",
+                              e->arg, r->clip.skel.joints[j].name, r->effs[k].spec->arg);
+        if (!add_effector(r, e->name, j, e))
+            return false;
+    }
+    r->poles = ab_arena_array(r->a, (size_t)o->npoles + 1, sizeof *r->poles);
+    r->pole_names = ab_arena_array(r->a, (size_t)o->npoles + 1, sizeof *r->pole_names);
+    if (!r->poles || !r->pole_names)
+        return nomem(r);
+    for (int i = 0; i < o->npoles; i++) {
+        const eff_spec *p = &o->poles[i];
+        if (p->nonfinite)
+            return ab_err_set(r->err, AB_E_NUMBER, NULL, 0, 0,
+                              "--pole %s: the pole position must be finite", p->arg);
+        int j = resolve(r, p->name, "--pole", NULL, 0, 0);
+        if (j < 0)
+            return false;
+        for (int k = 0; k < r->npoles; k++)
+            if (r->poles[k].joint == j)
+                return ab_err_set(r->err, AB_E_DUPLICATE, NULL, 0, 0,
+                                  "--pole %s: joint '%s' already has a pole (--pole %s)", p->arg,
+                                  r->clip.skel.joints[j].name, o->poles[k].arg);
+        r->pole_names[r->npoles] = p->name;
+        r->poles[r->npoles++] = (ab_fabrik_pole){j, p->target};
+    }
+    return true;
+}
+
+/* ---- targets CSV ------------------------------------------------------------ */
+
+typedef struct csv_field {
+    const char *s; /* NUL-terminated, trimmed */
+    int col;       /* 1-based byte column of its first byte (of the field start if empty) */
+} csv_field;
+
+#define CSV_MAX_FIELDS 9
+
+static bool csv_blank(char c) { return c == ' ' || c == '\t'; }
+
+/* Splits one line (NUL-terminated, modified in place) into trimmed fields.
+ * Returns the count, or CSV_MAX_FIELDS + 1 when there are more. */
+static int csv_split(char *line, csv_field *f, int *extra_col)
+{
+    int n = 0;
+    char *p = line;
+    for (;;) {
+        char *start = p;
+        while (*p && *p != ',')
+            p++;
+        char *end = p;
+        bool last = *p == '\0';
+        if (n == CSV_MAX_FIELDS) {
+            *extra_col = (int)(start - line) + 1;
+            return CSV_MAX_FIELDS + 1;
+        }
+        char *s = start;
+        while (s < end && csv_blank(*s))
+            s++;
+        char *e = end;
+        while (e > s && csv_blank(e[-1]))
+            e--;
+        *e = '\0';
+        f[n].s = s;
+        f[n].col = (int)(s - line) + 1;
+        n++;
+        if (last)
+            return n;
+        p = end + 1;
+    }
+}
+
+static bool csv_number(ik_run *r, const char *path, int line, const csv_field *f,
+                       const char *what, double *out)
+{
+    int st = parse_num(f->s, out);
+    if (st == 0)
+        return true;
+    if (!f->s[0])
+        return ab_err_set(r->err, AB_E_NUMBER, path, line, f->col, "missing %s", what);
+    if (st == 2)
+        return ab_err_set(r->err, AB_E_NUMBER, path, line, f->col, "%s '%s' is not finite", what,
+                          f->s);
+    return ab_err_set(r->err, AB_E_NUMBER, path, line, f->col, "%s '%s' is not a number", what,
+                      f->s);
+}
+
+static bool read_targets(ik_run *r)
+{
+    const char *path = r->o->targets;
+    char *bytes;
+    size_t len;
+    if (!ab_file_read(path, AB_IO_MAX_FILE, &bytes, &len, r->err))
+        return false;
+    bool ok = false;
+    int cap = 0;
+    static const char *const want[CSV_MAX_FIELDS] = {"frame", "effector", "x",  "y", "z",
+                                                     "qx",    "qy",       "qz", "qw"};
+    int ncols = 0;
+    r->first_row = ab_arena_array(r->a, (size_t)r->clip.frames, sizeof *r->first_row);
+    if (!r->first_row) {
+        nomem(r);
+        goto done;
+    }
+    for (long f = 0; f < r->clip.frames; f++)
+        r->first_row[f] = -1;
+    if (memchr(bytes, '\0', len)) {
+        size_t off = (size_t)((char *)memchr(bytes, '\0', len) - bytes);
+        int l, c;
+        ab_err_locate(bytes, len, off, &l, &c);
+        ab_err_set(r->err, AB_E_SYNTAX, path, l, c, "a NUL byte in the CSV");
+        goto done;
+    }
+    char *p = bytes;
+    if (len >= 3 && (unsigned char)p[0] == 0xEF && (unsigned char)p[1] == 0xBB &&
+        (unsigned char)p[2] == 0xBF)
+        p += 3;
+    int lineno = 0;
+    int col0 = p == bytes ? 0 : 3; /* the byte order mark shifts line 1 */
+    while (*p) {
+        lineno++;
+        char *nl = strchr(p, '\n');
+        char *next = nl ? nl + 1 : p + strlen(p);
+        if (nl)
+            *nl = '\0';
+        size_t ll = strlen(p);
+        if (ll > 0 && p[ll - 1] == '\r')
+            p[ll - 1] = '\0';
+        char *line = p;
+        int shift = lineno == 1 ? col0 : 0;
+        p = next;
+        const char *t = line;
+        while (csv_blank(*t))
+            t++;
+        if (!*t || *t == '#')
+            continue;
+        csv_field fl[CSV_MAX_FIELDS];
+        int extra = 0;
+        int n = csv_split(line, fl, &extra);
+        for (int i = 0; i < n && i < CSV_MAX_FIELDS; i++)
+            fl[i].col += shift;
+        if (ncols == 0) {
+            if (n != 5 && n != 9) {
+                ab_err_set(r->err, AB_E_SYNTAX, path, lineno, 1 + shift,
+                           "the header must be frame,effector,x,y,z or "
+                           "frame,effector,x,y,z,qx,qy,qz,qw");
+                goto done;
+            }
+            for (int i = 0; i < n; i++)
+                if (!ab_xml_name_is(fl[i].s, want[i])) {
+                    ab_err_set(r->err, AB_E_SYNTAX, path, lineno, fl[i].col,
+                               "header column %d is '%s', expected '%s'", i + 1, fl[i].s,
+                               want[i]);
+                    goto done;
+                }
+            ncols = n;
+            continue;
+        }
+        if (n != ncols) {
+            int col = n > ncols ? (n > CSV_MAX_FIELDS ? extra + shift : fl[ncols].col)
+                                : (int)strlen(line) + 1 + shift;
+            ab_err_set(r->err, AB_E_SYNTAX, path, lineno, col, "%s fields: the header has %d",
+                       n > ncols ? "too many" : "too few", ncols);
+            goto done;
+        }
+        long frame;
+        if (!ab_cli_long(fl[0].s, 0, LONG_MAX, &frame)) {
+            char *end;
+            (void)strtol(fl[0].s, &end, 10);
+            bool neg = fl[0].s[0] == '-' && end != fl[0].s && !*end;
+            ab_err_set(r->err, neg ? AB_E_RANGE : AB_E_NUMBER, path, lineno, fl[0].col,
+                       neg ? "frame %s is negative (frames count from 0)"
+                           : "frame '%s' is not a whole number",
+                       fl[0].s);
+            goto done;
+        }
+        if (frame >= r->clip.frames) {
+            ab_err_set(r->err, AB_E_RANGE, path, lineno, fl[0].col,
+                       "frame %ld is outside %s (%ld frames: 0..%ld)", frame, r->o->in,
+                       r->clip.frames, r->clip.frames - 1);
+            goto done;
+        }
+        if (!fl[1].s[0]) {
+            ab_err_set(r->err, AB_E_SYNTAX, path, lineno, fl[1].col, "missing effector name");
+            goto done;
+        }
+        int j = resolve(r, fl[1].s, "effector", path, lineno, fl[1].col);
+        if (j < 0)
+            goto done;
+        int e = find_effector(r, j);
+        if (e < 0) {
+            const char *name = ab_arena_strdup(r->a, fl[1].s);
+            if (!name) {
+                nomem(r);
+                goto done;
+            }
+            if (!add_effector(r, name, j, NULL))
+                goto done;
+            e = r->neffs - 1;
+        }
+        row rw = {frame, e, {0, 0, 0}, false, {0, 0, 0, 1}, lineno, -1};
+        double v[4];
+        static const char *const axes[4] = {"x", "y", "z", "qx"};
+        for (int k = 0; k < 3; k++)
+            if (!csv_number(r, path, lineno, &fl[2 + k], axes[k], &v[k]))
+                goto done;
+        rw.target = ab_v3_make(v[0], v[1], v[2]);
+        if (ncols == 9) {
+            int empty = 0;
+            for (int k = 0; k < 4; k++)
+                empty += fl[5 + k].s[0] == '\0';
+            if (empty != 4) {
+                static const char *const qn[4] = {"qx", "qy", "qz", "qw"};
+                for (int k = 0; k < 4; k++)
+                    if (!csv_number(r, path, lineno, &fl[5 + k], qn[k], &v[k]))
+                        goto done;
+                rw.has_orient = true;
+                rw.orient = (ab_quat){v[0], v[1], v[2], v[3]};
+                if (!(sqrt(ab_quat_dot(rw.orient, rw.orient)) > AB_EPS_LEN)) {
+                    ab_err_set(r->err, AB_E_RANGE, path, lineno, fl[5].col,
+                               "the orientation is the zero quaternion");
+                    goto done;
+                }
+            }
+        }
+        for (int k = r->first_row[frame]; k >= 0; k = r->rows[k].next)
+            if (r->rows[k].eff == e) {
+                ab_err_set(r->err, AB_E_DUPLICATE, path, lineno, fl[1].col,
+                           "effector %s has a second target on frame %ld (first on line %d)",
+                           fl[1].s, frame, r->rows[k].line);
+                goto done;
+            }
+        if (r->nrows == cap) {
+            int ncap = cap ? cap * 2 : 64;
+            row *nr = ab_arena_array(r->a, (size_t)ncap, sizeof *nr);
+            if (!nr) {
+                nomem(r);
+                goto done;
+            }
+            if (r->nrows)
+                memcpy(nr, r->rows, sizeof *nr * (size_t)r->nrows);
+            r->rows = nr;
+            cap = ncap;
+        }
+        rw.next = r->first_row[frame];
+        r->rows[r->nrows] = rw;
+        r->first_row[frame] = r->nrows++;
+    }
+    if (ncols == 0) {
+        ab_err_set(r->err, AB_E_SYNTAX, path, lineno > 0 ? lineno : 1, 1,
+                   "the CSV has no header line (frame,effector,x,y,z)");
+        goto done;
+    }
+    ok = true;
+done:
+    ab_mem_free(bytes);
+    return ok;
+}
+
+/* ---- limits ---------------------------------------------------------------- */
+
+static bool setup_limits(ik_run *r)
+{
+    const ik_opts *o = r->o;
+    if (!r->have_char || (o->no_limits && !o->limits))
+        return true;
+    int errors = 0;
+    ab_diag d = {r->err, print_diag, &errors, 0};
+    ab_limits_cfg cfg;
+    bool found;
+    if (!ab_limits_load_for_character(&r->ch, o->limits, r->a, &cfg, &found, &d))
+        return false;
+    if (!found)
+        return true;
+    r->limits_path = cfg.path;
+    if (cfg.count == 0)
+        return true;
+    r->limits = ab_arena_array(r->a, (size_t)r->clip.skel.count, sizeof *r->limits);
+    if (!r->limits)
+        return ab_diag_error(&d, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+    return ab_limits_map(&cfg, &r->ch, &r->clip.skel, r->limits, &d);
+}
+
+/* ---- stats ------------------------------------------------------------------ */
+
+static void json_v3(ab_jsonw *w, ab_v3 v)
+{
+    ab_jsonw_arr_begin(w);
+    ab_jsonw_num(w, v.x);
+    ab_jsonw_num(w, v.y);
+    ab_jsonw_num(w, v.z);
+    ab_jsonw_arr_end(w);
+}
+
+static void stats_header(ab_jsonw *w, const ik_run *r, int iterations, double tolerance)
+{
+    const ab_skel *s = &r->clip.skel;
+    ab_jsonw_obj_begin(w);
+    ab_jsonw_key(w, "tool");
+    ab_jsonw_str(w, "anim-bake");
+    ab_jsonw_key(w, "tool_version");
+    ab_jsonw_str(w, AB_VERSION);
+    ab_jsonw_key(w, "command");
+    ab_jsonw_str(w, "ik");
+    ab_jsonw_key(w, "input");
+    ab_jsonw_str(w, r->o->in);
+    ab_jsonw_key(w, "output");
+    ab_jsonw_str(w, r->o->out);
+    ab_jsonw_key(w, "limits");
+    if (r->limits_path)
+        ab_jsonw_str(w, r->limits_path);
+    else
+        ab_jsonw_null(w);
+    ab_jsonw_key(w, "iterations_cap");
+    ab_jsonw_int(w, iterations);
+    ab_jsonw_key(w, "tolerance");
+    ab_jsonw_num(w, tolerance);
+    ab_jsonw_newline(w);
+    ab_jsonw_key(w, "effectors");
+    ab_jsonw_arr_begin(w);
+    for (int i = 0; i < r->neffs; i++) {
+        const effector *e = &r->effs[i];
+        ab_jsonw_obj_begin(w);
+        ab_jsonw_key(w, "name");
+        ab_jsonw_str(w, e->name);
+        ab_jsonw_key(w, "joint");
+        ab_jsonw_str(w, s->joints[e->joint].name);
+        ab_jsonw_key(w, "weight");
+        ab_jsonw_num(w, e->spec ? e->spec->weight : 1.0);
+        ab_jsonw_key(w, "chain");
+        ab_jsonw_int(w, e->spec ? e->spec->chain : 0);
+        ab_jsonw_obj_end(w);
+    }
+    ab_jsonw_arr_end(w);
+    ab_jsonw_key(w, "poles");
+    ab_jsonw_arr_begin(w);
+    for (int i = 0; i < r->npoles; i++) {
+        ab_jsonw_obj_begin(w);
+        ab_jsonw_key(w, "name");
+        ab_jsonw_str(w, r->pole_names[i]);
+        ab_jsonw_key(w, "joint");
+        ab_jsonw_str(w, s->joints[r->poles[i].joint].name);
+        ab_jsonw_key(w, "target");
+        json_v3(w, r->poles[i].target);
+        ab_jsonw_obj_end(w);
+    }
+    ab_jsonw_arr_end(w);
+    ab_jsonw_key(w, "frames");
+    ab_jsonw_arr_begin(w);
+}
+
+/* ---- main loop ---------------------------------------------------------------- */
+
+typedef struct totals {
+    long frames, all_reached;
+    double iterations;
+    int max_iterations;
+    double max_error;
+    long max_error_frame;
+    int max_error_eff;
+    long *unreached; /* per effector: frames not reached */
+} totals;
+
+static int run(const ik_opts *o)
+{
+    ab_err err;
+    ab_cli_err_init(&err);
+    ab_arena arena;
+    ab_arena_init(&arena);
+    ik_run r;
+    memset(&r, 0, sizeof r);
+    r.o = o;
+    r.a = &arena;
+    r.err = &err;
+    ab_frames fr = {NULL, 0};
+    ab_out out, sout;
+    bool out_open = false, sout_open = false, w_open = false, j_open = false;
+    ab_bvh_writer w;
+    ab_jsonw jw;
+    int rc = AB_EXIT_FAIL;
+
+    if (!ab_bvh_read_file(o->in, &arena, &r.clip, &err))
+        goto fail;
+    if (o->config) {
+        int errors = 0;
+        ab_char_opts co = {NULL, NULL, AB_CHAR_NO_MODEL, print_diag, &errors};
+        if (!ab_character_load(o->config, &co, &arena, &r.ch, &err)) {
+            if (errors == 0)
+                ab_cli_fail(&err);
+            goto done;
+        }
+        r.have_char = true;
+    }
+    if (!setup_effectors(&r))
+        goto fail;
+    if (o->targets && !read_targets(&r))
+        goto fail;
+    if (r.neffs == 0) {
+        ab_err_set(&err, AB_E_SYNTAX, o->targets, 0, 0,
+                   "no effector: the CSV has no rows and no --effector was given");
+        goto fail;
+    }
+    if (!setup_limits(&r))
+        goto done; /* every problem was printed */
+    if (!ab_frames_resolve(o->frames ? o->frames : "all", r.clip.frames, &fr, &err)) {
+        ab_err_context(&err, "reading --frames %s for %s", o->frames ? o->frames : "all", o->in);
+        goto fail;
+    }
+
+    const ab_skel *s = &r.clip.skel;
+    int n = s->count, nch = s->nchannels;
+    long step = fr.count > 1 ? fr.index[1] - fr.index[0] : 1;
+    ab_xform *pose = ab_arena_array(&arena, (size_t)n, sizeof *pose);
+    ab_xform *opose = ab_arena_array(&arena, (size_t)n, sizeof *opose);
+    ab_xform *model = ab_arena_array(&arena, (size_t)n, sizeof *model);
+    double *values = ab_arena_array(&arena, (size_t)nch + 1, sizeof *values);
+    double *hint = ab_arena_array(&arena, (size_t)nch + 1, sizeof *hint);
+    ab_fabrik_effector *fe = ab_arena_array(&arena, (size_t)r.neffs, sizeof *fe);
+    double *error = ab_arena_array(&arena, (size_t)r.neffs, sizeof *error);
+    unsigned char *reached = ab_arena_array(&arena, (size_t)r.neffs, 1);
+    const row **frow = ab_arena_array(&arena, (size_t)r.neffs, sizeof *frow);
+    totals tot = {0, 0, 0, 0, 0, -1, -1, ab_arena_array(&arena, (size_t)r.neffs, sizeof(long))};
+    if (!pose || !opose || !model || !values || !hint || !fe || !error || !reached || !frow ||
+        !tot.unreached) {
+        nomem(&r);
+        goto fail;
+    }
+    for (int i = 0; i < r.neffs; i++) {
+        const eff_spec *sp = r.effs[i].spec;
+        fe[i] = (ab_fabrik_effector){r.effs[i].joint, {0, 0, 0}, 0, {0, 0, 0, 1},
+                                     sp ? sp->weight : 1.0, sp ? sp->chain : 0};
+    }
+    ab_fabrik_stats st;
+    ab_fabrik_job job = {
+        .skel = s,
+        .pose = pose,
+        .effectors = fe,
+        .neffectors = r.neffs,
+        .limits = r.limits,
+        .nlimits = r.limits ? n : 0,
+        .poles = r.poles,
+        .npoles = r.npoles,
+        .iterations = (int)o->iterations,
+        .tolerance = o->tolerance,
+        .out_pose = opose,
+        .out_count = n,
+        .out_error = error,
+        .out_reached = reached,
+        .out_neffectors = r.neffs,
+        .out_stats = &st,
+    };
+    int cap = o->iterations ? (int)o->iterations : AB_FABRIK_DEFAULT_ITERATIONS;
+    double tol = o->tolerance > 0 ? o->tolerance : AB_FABRIK_DEFAULT_TOLERANCE;
+
+    ab_fabrik_plan *plan = NULL;
+    bool planned = false;
+    if (!ab_out_open(&out, o->out, &err))
+        goto fail;
+    out_open = true;
+    if (o->stats) {
+        if (!ab_out_open(&sout, o->stats, &err))
+            goto fail;
+        sout_open = true;
+        if (!ab_jsonw_init(&jw, &sout, &err))
+            goto fail;
+        j_open = true;
+        stats_header(&jw, &r, cap, tol);
+    }
+    ab_bvh_write_opts wo = {6, 1};
+    if (!ab_bvh_writer_begin(&w, &out, s, fr.count, r.clip.frame_time * (double)step, &wo, &err))
+        goto fail;
+    w_open = true;
+
+    for (long k = 0; k < fr.count; k++) {
+        long f = fr.index[k];
+        const double *in = ab_clip_frame(&r.clip, f);
+        ab_pose_from_channels(s, in, pose);
+        ab_pose_to_model(s, pose, NULL, model);
+        for (int i = 0; i < r.neffs; i++)
+            frow[i] = NULL;
+        if (r.first_row)
+            for (int q = r.first_row[f]; q >= 0; q = r.rows[q].next)
+                frow[r.rows[q].eff] = &r.rows[q];
+        for (int i = 0; i < r.neffs; i++) {
+            const eff_spec *sp = r.effs[i].spec;
+            if (frow[i]) {
+                fe[i].target = frow[i]->target;
+                fe[i].has_orient = frow[i]->has_orient;
+                fe[i].orient = frow[i]->orient;
+            } else if (sp && sp->has_target) {
+                fe[i].target = sp->target;
+                fe[i].has_orient = sp->has_orient;
+                fe[i].orient = sp->orient;
+            } else {
+                /* No target on this frame: the joint holds its input place. */
+                fe[i].target = model[fe[i].joint].t;
+                fe[i].has_orient = sp && sp->has_orient;
+                fe[i].orient = sp ? sp->orient : ab_quat_identity();
+            }
+        }
+        if (!planned) {
+            if (!ab_fabrik_plan_build(&job, &arena, &plan, &err)) {
+                ab_err_context(&err, "setting up the solve (effectors and poles are numbered "
+                                     "from 0 in the order given)");
+                goto fail;
+            }
+            planned = true;
+        }
+        if (!ab_fabrik_run(&job, plan, &err)) {
+            ab_err_context(&err, "solving frame %ld of %s", f, o->in);
+            goto fail;
+        }
+        ab_pose_to_channels(s, opose, k > 0 ? hint : in, values);
+        /* Joints the solve left alone keep their channel values exactly. */
+        for (int j = 0; j < n; j++) {
+            const ab_joint *jt = &s->joints[j];
+            if (jt->nchan && memcmp(&pose[j], &opose[j], sizeof pose[j]) == 0)
+                memcpy(values + jt->first_chan, in + jt->first_chan,
+                       sizeof *values * (size_t)jt->nchan);
+        }
+        if (!ab_bvh_writer_frame(&w, values, &err))
+            goto fail;
+        memcpy(hint, values, sizeof *values * (size_t)nch);
+
+        bool all = st.reached == r.neffs;
+        tot.frames++;
+        tot.all_reached += all;
+        tot.iterations += st.iterations;
+        if (st.iterations > tot.max_iterations)
+            tot.max_iterations = st.iterations;
+        for (int i = 0; i < r.neffs; i++) {
+            if (!reached[i])
+                tot.unreached[i]++;
+            if (error[i] > tot.max_error || tot.max_error_eff < 0) {
+                tot.max_error = error[i];
+                tot.max_error_frame = f;
+                tot.max_error_eff = i;
+            }
+        }
+        if (j_open) {
+            ab_jsonw_newline(&jw);
+            ab_jsonw_obj_begin(&jw);
+            ab_jsonw_key(&jw, "frame");
+            ab_jsonw_int(&jw, f);
+            ab_jsonw_key(&jw, "out_frame");
+            ab_jsonw_int(&jw, k);
+            ab_jsonw_key(&jw, "iterations");
+            ab_jsonw_int(&jw, st.iterations);
+            ab_jsonw_key(&jw, "reached");
+            ab_jsonw_bool(&jw, all);
+            ab_jsonw_key(&jw, "max_error");
+            ab_jsonw_num(&jw, st.max_error);
+            ab_jsonw_key(&jw, "effectors");
+            ab_jsonw_arr_begin(&jw);
+            for (int i = 0; i < r.neffs; i++) {
+                ab_jsonw_obj_begin(&jw);
+                ab_jsonw_key(&jw, "name");
+                ab_jsonw_str(&jw, r.effs[i].name);
+                ab_jsonw_key(&jw, "target");
+                json_v3(&jw, fe[i].target);
+                ab_jsonw_key(&jw, "error");
+                ab_jsonw_num(&jw, error[i]);
+                ab_jsonw_key(&jw, "reached");
+                ab_jsonw_bool(&jw, reached[i] != 0);
+                ab_jsonw_obj_end(&jw);
+            }
+            ab_jsonw_arr_end(&jw);
+            ab_jsonw_obj_end(&jw);
+        }
+    }
+    w_open = false;
+    if (!ab_bvh_writer_end(&w, &err))
+        goto fail;
+    if (j_open) {
+        ab_jsonw_arr_end(&jw);
+        ab_jsonw_newline(&jw);
+        ab_jsonw_key(&jw, "summary");
+        ab_jsonw_obj_begin(&jw);
+        ab_jsonw_key(&jw, "frames");
+        ab_jsonw_int(&jw, tot.frames);
+        ab_jsonw_key(&jw, "frames_reached");
+        ab_jsonw_int(&jw, tot.all_reached);
+        ab_jsonw_key(&jw, "mean_iterations");
+        ab_jsonw_num(&jw, tot.frames ? tot.iterations / (double)tot.frames : 0.0);
+        ab_jsonw_key(&jw, "max_iterations");
+        ab_jsonw_int(&jw, tot.max_iterations);
+        ab_jsonw_key(&jw, "max_error");
+        ab_jsonw_num(&jw, tot.max_error);
+        ab_jsonw_obj_end(&jw);
+        ab_jsonw_obj_end(&jw);
+        ab_jsonw_newline(&jw);
+        j_open = false;
+        if (!ab_jsonw_end(&jw, &err))
+            goto fail;
+    }
+    out_open = false;
+    if (!ab_out_commit(&out, &err))
+        goto fail;
+    if (sout_open) {
+        sout_open = false;
+        if (!ab_out_commit(&sout, &err))
+            goto fail;
+    }
+    for (int i = 0; i < r.neffs; i++)
+        if (tot.unreached[i])
+            ab_warn(&err, "", 0, 0, "effector %s did not reach its target on %ld of %ld frame%s",
+                    r.effs[i].name, tot.unreached[i], tot.frames, tot.frames == 1 ? "" : "s");
+    ab_cli_note("ik: %ld frame%s, %d effector%s, %ld with every target reached; iterations "
+                "mean %.2f, max %d; largest error %.3g (%s, frame %ld)",
+                tot.frames, tot.frames == 1 ? "" : "s", r.neffs, r.neffs == 1 ? "" : "s",
+                tot.all_reached, tot.frames ? tot.iterations / (double)tot.frames : 0.0,
+                tot.max_iterations, tot.max_error, r.effs[tot.max_error_eff].name,
+                tot.max_error_frame);
+    rc = AB_EXIT_OK;
+    goto done;
+fail:
+    rc = ab_cli_fail(&err);
+done:
+    if (w_open)
+        ab_bvh_writer_discard(&w);
+    if (j_open)
+        ab_jsonw_discard(&jw);
+    if (out_open)
+        ab_out_abort(&out);
+    if (sout_open)
+        ab_out_abort(&sout);
+    ab_frames_free(&fr);
+    ab_arena_free(&arena);
+    return rc;
+}
+
+/* Zeroed heap memory for n items (NULL on overflow or no memory). */
+static void *zalloc(size_t n, size_t size)
+{
+    size_t bytes;
+    if (!ab_mul_size(n, size, &bytes))
+        return NULL;
+    void *p = ab_mem_alloc(bytes);
+    if (p)
+        memset(p, 0, bytes);
+    return p;
+}
+
+int cmd_ik(int argc, char **argv)
+{
+    enum { O_TOL = 256, O_NO_LIMITS };
+    static const struct option longopts[] = {
+        {"effector", required_argument, NULL, 'e'},
+        {"config", required_argument, NULL, 'c'},
+        {"targets", required_argument, NULL, 't'},
+        {"limits", required_argument, NULL, 'l'},
+        {"no-limits", no_argument, NULL, O_NO_LIMITS},
+        {"pole", required_argument, NULL, 'p'},
+        {"iterations", required_argument, NULL, 'n'},
+        {"tolerance", required_argument, NULL, O_TOL},
+        {"frames", required_argument, NULL, 'f'},
+        {"stats", required_argument, NULL, 's'},
+        {"output", required_argument, NULL, 'o'},
+        {"quiet", no_argument, NULL, 'q'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    ik_opts o;
+    memset(&o, 0, sizeof o);
+    o.out = "-";
+    /* Every spec is one argument, so argc bounds their number. */
+    o.effs = zalloc((size_t)argc + 1, sizeof *o.effs);
+    o.poles = zalloc((size_t)argc + 1, sizeof *o.poles);
+    char **copies = zalloc((size_t)argc + 1, sizeof *copies);
+    int ncopies = 0, rc = AB_EXIT_USAGE;
+    if (!o.effs || !o.poles || !copies) {
+        fprintf(stderr, "anim-bake ik: out of memory\n");
+        rc = AB_EXIT_FAIL;
+        goto out;
+    }
+    int opt;
+    optind = 1;
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":e:c:t:l:p:n:f:s:o:qh", longopts, NULL)) != -1) {
+        switch (opt) {
+        case 'e':
+        case 'p': {
+            size_t len = strlen(optarg) + 1;
+            char *copy = ab_mem_alloc(len);
+            if (copy)
+                memcpy(copy, optarg, len);
+            if (!copy) {
+                fprintf(stderr, "anim-bake ik: out of memory\n");
+                rc = AB_EXIT_FAIL;
+                goto out;
+            }
+            copies[ncopies++] = copy;
+            eff_spec *e = opt == 'e' ? &o.effs[o.neffs++] : &o.poles[o.npoles++];
+            e->arg = optarg;
+            if (!parse_spec(opt == 'e' ? "--effector" : "--pole", copy, opt == 'e', e, &rc))
+                goto out;
+            break;
+        }
+        case 'c':
+            o.config = optarg;
+            break;
+        case 't':
+            o.targets = optarg;
+            break;
+        case 'l':
+            o.limits = optarg;
+            break;
+        case O_NO_LIMITS:
+            o.no_limits = true;
+            break;
+        case 'n':
+            if (!ab_cli_long(optarg, 1, AB_FABRIK_MAX_ITERATIONS, &o.iterations)) {
+                rc = ab_cli_usage_error("ik", "--iterations wants a whole number 1..%d, not '%s'",
+                                        AB_FABRIK_MAX_ITERATIONS, optarg);
+                goto out;
+            }
+            break;
+        case O_TOL:
+            if (!ab_cli_double(optarg, 0, 1e300, &o.tolerance) || !(o.tolerance > 0)) {
+                rc = ab_cli_usage_error("ik", "--tolerance wants a distance > 0, not '%s'",
+                                        optarg);
+                goto out;
+            }
+            break;
+        case 'f':
+            if (!slice_ok(optarg)) {
+                rc = ab_cli_usage_error("ik", "--frames wants one slice a:b[:step] (step > 0), "
+                                              "not '%s'",
+                                        optarg);
+                goto out;
+            }
+            o.frames = optarg;
+            break;
+        case 's':
+            o.stats = optarg;
+            break;
+        case 'o':
+            o.out = optarg;
+            break;
+        case 'q':
+            ab_cli_quiet = true;
+            break;
+        case 'h':
+            usage(stdout);
+            rc = AB_EXIT_OK;
+            goto out;
+        default:
+            rc = ab_opt_fail("ik", opt, argv, longopts);
+            goto out;
+        }
+    }
+    if (argc - optind != 1) {
+        rc = ab_cli_usage_error("ik", argc - optind < 1 ? "missing IN.bvh" : "expected one IN.bvh");
+        goto out;
+    }
+    o.in = argv[optind];
+    if (o.neffs == 0 && !o.targets) {
+        rc = ab_cli_usage_error("ik", "no effector: give --effector or --targets");
+        goto out;
+    }
+    if (o.limits && !o.config) {
+        rc = ab_cli_usage_error("ik", "--limits needs --config (limits.cfg names bones by "
+                                      "alias)");
+        goto out;
+    }
+    if (o.limits && o.no_limits) {
+        rc = ab_cli_usage_error("ik", "--limits and --no-limits contradict each other");
+        goto out;
+    }
+    {
+        const char *std[3] = {o.in, o.targets, o.config};
+        int nstdin = 0;
+        for (int i = 0; i < 3; i++)
+            nstdin += std[i] && strcmp(std[i], "-") == 0;
+        if (nstdin > 1 || (o.config && strcmp(o.config, "-") == 0)) {
+            rc = ab_cli_usage_error("ik", "only one of IN.bvh and --targets can be standard "
+                                          "input");
+            goto out;
+        }
+        if (o.stats && strcmp(o.stats, "-") == 0 && strcmp(o.out, "-") == 0) {
+            rc = ab_cli_usage_error("ik", "--stats - needs -o FILE (the BVH goes to standard "
+                                          "output)");
+            goto out;
+        }
+    }
+    rc = run(&o);
+out:
+    for (int i = 0; i < ncopies; i++)
+        ab_mem_free(copies[i]);
+    ab_mem_free(copies);
+    ab_mem_free(o.effs);
+    ab_mem_free(o.poles);
+    return rc;
+}
