@@ -8,6 +8,7 @@
 #include "cmd/commands.h"
 #include "cmd/options.h"
 #include "config/config.h"
+#include "config/limits.h"
 #include "config/scenefile.h"
 
 static void usage(FILE *f)
@@ -252,6 +253,7 @@ static int config_reference(int argc, char **argv)
     for (int i = 0; i < n; i++)
         print_schema(schemas[i]);
     print_schema(ab_scene_schema());
+    print_schema(ab_limits_schema());
     return fflush(stdout) == 0 ? AB_EXIT_OK : AB_EXIT_FAIL;
 }
 

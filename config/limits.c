@@ -12,7 +12,7 @@
 
 #define VEC " (three numbers, the parent's frame)"
 #define CONE_ANGLE(n, toward)                                                              \
-    {.name = n, .type = AB_XS_NUMBER, .def_doc = "cone=", .lo = 0, .hi = 180, .unit = "deg", \
+    {.name = n, .type = AB_XS_NUMBER, .def_doc = "the value of cone", .lo = 0, .hi = 180, .unit = "deg", \
      .doc = "cone half-angle toward " toward}
 
 static const ab_xs_attr none_attrs[] = {{.name = NULL}};
@@ -30,10 +30,10 @@ static const ab_xs_attr ball_attrs[] = {
      .doc = "centre of the cone, the axis the twist turns about" VEC},
     {.name = "up_dir", .type = AB_XS_STRING, .def_doc = "a direction perpendicular to axis",
      .doc = "the direction of the up half-angle; not parallel to axis" VEC},
-    {.name = "twist_min", .type = AB_XS_NUMBER, .def_doc = "-180 when only twist_max is given",
+    {.name = "twist_min", .type = AB_XS_NUMBER, .def_doc = "twist free; -180 when only twist_max is given",
      .lo = -180, .hi = 180, .unit = "deg",
      .doc = "lowest twist about axis (right-hand rule); giving it limits the twist"},
-    {.name = "twist_max", .type = AB_XS_NUMBER, .def_doc = "180 when only twist_min is given",
+    {.name = "twist_max", .type = AB_XS_NUMBER, .def_doc = "twist free; 180 when only twist_min is given",
      .lo = -180, .hi = 180, .unit = "deg",
      .doc = "highest twist about axis; at least twist_min; giving it limits the twist"},
     {.name = NULL},
