@@ -572,7 +572,7 @@ typedef struct fab_run {
 
 /* Model rotation of the parent of node i (solved, or as forward kinematics
  * puts it). */
-static ab_quat parent_rot(const fab_run *r, int i)
+static inline ab_quat parent_rot(const fab_run *r, int i)
 {
     const ab_fabrik_plan *p = r->p;
     const fab_node *nd = &p->nodes[i];
@@ -580,6 +580,18 @@ static ab_quat parent_rot(const fab_run *r, int i)
         return p->R[nd->parent];
     int pj = p->skel->joints[nd->joint].parent;
     return pj >= 0 ? p->model[pj].r : r->root_r;
+}
+
+/* ab_quat_from_to for unit a and b, without its general checks:
+ * (a x b, 1 + a.b) / sqrt(2 (1 + a.b)). */
+static inline ab_quat turn(ab_v3 a, ab_v3 b)
+{
+    double c = ab_v3_dot(a, b);
+    if (!(c > -1.0 + 1e-12))
+        return ab_quat_from_to(a, b);
+    ab_v3 x = ab_v3_cross(a, b);
+    double k = 1.0 / sqrt(2.0 * (1.0 + c));
+    return (ab_quat){x.x * k, x.y * k, x.z * k, (1.0 + c) * k};
 }
 
 /* Model rotation that keeps node i's local rotation under its (new) parent. */
@@ -904,7 +916,7 @@ static void backward_pass(fab_run *r, const fab_group *g)
                 hinge_direct(r, i, dir, &q)) {
                 changed = true;
             } else {
-                q = p->len[c] > 0 ? ab_quat_mul(ab_quat_from_to(p->Din[i], dir), p->Rin[i])
+                q = p->len[c] > 0 ? ab_quat_mul(turn(p->Din[i], dir), p->Rin[i])
                                   : keep_local(r, i);
                 if (nd->hinge_kid && p->len[c] > 0)
                     q = hinge_twist(r, i, c, q, dir);
@@ -1099,7 +1111,7 @@ static void finish_group(fab_run *r, const fab_group *g)
             if (p->len[c] > 0) {
                 /* P[c] sits at the bone's length from P[i] */
                 ab_v3 dir = ab_v3_scale(ab_v3_sub(p->P[c], p->P[i]), p->ilen[c]);
-                p->R[i] = ab_quat_mul(ab_quat_from_to(p->Din[i], dir), p->Rin[i]);
+                p->R[i] = ab_quat_mul(turn(p->Din[i], dir), p->Rin[i]);
             } else {
                 p->R[i] = keep_local(r, i);
                 keep = true;
