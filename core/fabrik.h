@@ -30,22 +30,37 @@
  * one after another, parents first.
  *
  * One iteration = a forward pass (from the effectors to the anchor: each
- * chain is pulled to its target; a sub-base goes to the weighted centroid of
- * the positions its child chains propose, each child chain's weight being
- * the sum of its effectors' weights) and a backward pass (from the anchor
- * out: every bone is laid back at its length, joint limits and poles
- * applied). A sub-base and its children are one rigid body: in the backward
- * pass its rotation is the least-squares best fit to where its child chains
- * want their first joints (core/rotfit.h), so the offsets between its
- * children never change (no chest->neck or chest->collar collapse). The
- * loop stops when every effector is within tolerance (reached), when the
- * summed error improves by less than tolerance/100 in an iteration (no
- * progress: conflicting or unreachable targets), or at the iteration cap.
- * A group whose effectors are all within tolerance at the start is not
- * touched: 0 iterations, its joints' local transforms bit-for-bit the input.
- * A group made of a single chain whose target lies at or beyond the chain's
- * full reach from the anchor is stretched straight toward it in one pass
- * (as far as limits allow) and stops there (1 iteration).
+ * chain is pulled to its target, every joint drawn toward where it was at
+ * its bone's length from its child; a sub-base goes to the weighted
+ * centroid of the positions its child chains propose, each child chain's
+ * weight being the sum of its effectors' weights) and a backward pass (from
+ * the anchor out: every bone is laid back at its length). A sub-base and its
+ * children are one rigid body: its proposal from each child chain keeps the
+ * body's rotation, and in the backward pass its rotation is the
+ * least-squares best fit to where its child chains want their first joints
+ * (core/rotfit.h), so the offsets between its children never change (no
+ * chest->neck or chest->collar collapse).
+ *
+ * Acceleration. Plain FABRIK converges linearly, slowly for nearly straight
+ * chains and where sub-bases average. Each group keeps a Broyden (secant)
+ * estimate of how its effector joints answer the points the forward pass
+ * aims them at, and from the second iteration on aims at the point that
+ * estimate says lands them on their targets; the aim never strays more
+ * than 31 times the remaining error from the joint. The solved pose is
+ * still a FABRIK pose (every pass keeps lengths, limits and rigid bodies);
+ * only the number of iterations changes.
+ *
+ * Stopping. The loop stops when every effector is within tolerance
+ * (reached), at the iteration cap, or on no progress: a plain iteration
+ * that reduces the summed error by less than tolerance/100 (conflicting or
+ * unreachable targets); an accelerated iteration that does so is retried
+ * plain with a shorter allowed aim. A group whose effectors are all within
+ * tolerance at the start is not touched: 0 iterations, its joints' local
+ * transforms bit-for-bit the input (an orientation target is then not
+ * applied either). A group made of a single chain whose target lies at or
+ * beyond the chain's full reach from the anchor is stretched straight
+ * toward it in one pass (as far as limits allow) and stops there (1
+ * iteration).
  *
  * Rotations. A solved joint with one child on a chain takes the minimal
  * rotation from its input bone direction to its solved one, applied on top
@@ -56,22 +71,32 @@
  * (limited by the joint's limit, if any). Only rotations change: local
  * translations and scales stay as the input has them, so bone lengths are
  * exact, and forward kinematics of the output reproduces the solved joint
- * positions (to rounding).
+ * positions (to rounding; out_positions gives the solver's).
  *
  * Limits (core/limits.h) apply to the solved joints (those the solver
- * rotates) inside every backward pass, so the result satisfies them;
- * limits of other joints are not looked at. A pole on joint B (a knee or
- * elbow: B on a chain with exactly one child C on it and its parent A on it
- * too) turns B about the line from A to C, in every backward pass, so that
- * A, B, C and the pole lie in one plane with B on the pole's side.
+ * rotates) in both passes, as in the FABRIK paper: the forward pass turns
+ * each bone into its joint's limit in the frame its parent had after the
+ * last backward pass, and the backward pass clamps every rotation it sets,
+ * so the result satisfies them; limits of other joints are not looked at.
+ * A hinge bends only in its plane, which turns with the joint above it, so
+ * the parent of a hinged joint takes the twist about its own bone that puts
+ * the hinge's plane through where the hinged bone wants to go (within the
+ * parent's own limit). A pole on joint B (a knee or elbow: B on a chain
+ * with exactly one child C on it and its parent A on it too) places B, in
+ * every backward pass, where the triangle of its two bones over the
+ * distance from A to C puts it in the half-plane of the pole: A, B, C and
+ * the pole lie in one plane with B on the pole's side.
  *
- * Degenerate input gives finite output, never NaN: a zero-length bone keeps
- * its joint's rotation as the input has it (local, if the joint has no other
- * bone on a chain); a target on a joint or on the anchor, or effectors that
- * share a target, are solved like any other; normalising a zero vector
- * falls back to the bone's previous direction. Effectors on one joint pull
- * toward the weighted mean of their targets. NaN or Inf anywhere in the
- * inputs is rejected by validation (AB_E_NUMBER). */
+ * Degenerate input gives finite output, never NaN: a joint whose only bone
+ * on a chain has zero length keeps its local rotation (a sub-base whose
+ * bones are all zero keeps its model rotation); a target on a joint or on
+ * the anchor, or effectors that share a target, are solved like any other;
+ * normalising a zero vector falls back to the bone's previous direction.
+ * Effectors on one joint pull toward the weighted mean of their targets.
+ * NaN or Inf in the inputs is rejected by validation (AB_E_NUMBER):
+ * targets, orientations, weights, poles, the root transform and the pose
+ * (ab_fabrik_run checks the pose entries it reads: the solved joints and
+ * their ancestors; other entries are copied through). */
 #ifndef AB_FABRIK_H
 #define AB_FABRIK_H
 
@@ -149,7 +174,9 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
 /* Validates the job, checks that its structure matches the plan's (same
  * skeleton, effector joints and chains, limits array, pole joints: else
  * AB_E_MISMATCH) and solves. No allocation. On failure the outputs are not
- * written. */
+ * written. The plan keeps its own copy of the limits: after changing the
+ * values in the limits array, build a new plan. A plan serves one run at a
+ * time (its workspace is shared). */
 bool ab_fabrik_run(const ab_fabrik_job *job, ab_fabrik_plan *plan, ab_err *err);
 
 /* Builds a plan in `scratch`, runs it, and gives the memory back to the

@@ -12,14 +12,16 @@
  * estimate and compose the result on top of it, which also makes each call
  * start from the answer of the last one.
  *
- * Method: Newton steps on the rotation vector with the Hessian bound
- * sum w_i (|a_i||v_i| I - sym(a_i v_i^T)), which equals the true Hessian at
- * a perfect fit (fast near the answer, never a saddle); a start more than a
- * quarter turn away, a step that loses ground or one that does not settle is
- * handed to Horn's eigenvector, found by power iteration with repeated
- * squaring (no SVD, no eigen-solver), and then polished by Newton. Pairs
- * with a zero vector or zero weight count for nothing; if nothing counts the
- * result is the identity. Inputs must be finite. */
+ * Method: everything comes from S = sum w_i a_i v_i^T. Newton steps on the
+ * rotation vector use the true Hessian tr(RS) I - sym(RS) where it is well
+ * clear of singular (quadratic convergence), else the positive
+ * semi-definite bound b I - sym(RS) with b = sum w_i (|a_i|^2 + |v_i|^2)/2
+ * (an ascent step that never turns about an undetermined axis); a start
+ * more than a quarter turn away, a step that loses ground or one that does
+ * not settle is handed to Horn's eigenvector, found by power iteration with
+ * repeated squaring (no SVD, no eigen-solver), and then polished by Newton.
+ * Pairs with a zero vector or zero weight count for nothing; if nothing
+ * counts the result is the identity. Inputs must be finite. */
 #ifndef AB_ROTFIT_H
 #define AB_ROTFIT_H
 
