@@ -532,7 +532,8 @@ static bool read_root(reader *r)
     ok &= parse_vec(r, get(rspec, v, "gravity"), &s->gravity);
     const ab_xs_value *rate = get(rspec, v, "step_rate");
     s->step_rate = 60;
-    if (rate->attr) {
+    /* Out of range is reported by ab_xs_read (and must not reach the cast). */
+    if (rate->attr && rate->num >= 1 && rate->num <= 10000) {
         if (rate->num != floor(rate->num))
             ok = ab_diag_error(r->d, AB_E_RANGE, r->doc->path, rate->line, rate->col,
                                "step_rate must be a whole number of steps per second");

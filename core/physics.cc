@@ -1091,6 +1091,7 @@ ab_phys_joint ab_phys_joint_default(void)
     return j;
 }
 
+} // extern "C": C++ helpers need C++ linkage
 namespace {
 
 btTransform shape_local(const ab_phys_shape *s)
@@ -1125,6 +1126,7 @@ void check_joint(ab_err *e, const ab_phys_joint *j)
 }
 
 } // namespace
+extern "C" {
 
 bool ab_phys_add_kinematic(ab_phys_world *w, const ab_phys_kinematic_desc *desc, int *handle,
                            ab_err *err)
@@ -1371,6 +1373,7 @@ bool ab_phys_sphere_query(ab_phys_world *w, ab_v3 centre, double radius, unsigne
     });
 }
 
+} // extern "C": C++ helpers need C++ linkage
 namespace {
 
 void shape_query(ab_phys_world *w, ab_err *err, const ab_phys_shape *shape, ab_v3 position,
@@ -1389,6 +1392,7 @@ void shape_query(ab_phys_world *w, ab_err *err, const ab_phys_shape *shape, ab_v
 }
 
 } // namespace
+extern "C" {
 
 bool ab_phys_shape_contacts(ab_phys_world *w, const ab_phys_shape *shape, ab_v3 position,
                             ab_quat rotation, unsigned mask, ab_phys_contact *out, int cap,

@@ -286,6 +286,16 @@ static bool exr_fail(ab_err *err, const char *path, exr_result_t rv, const exr_m
                       "%s: %s", what, m->msg[0] ? m->msg : exr_get_default_error_message(rv));
 }
 
+/* Reading: a failure is bad input (a read past the end: input ends early). */
+static bool exr_read_fail(ab_err *err, const char *path, exr_result_t rv, const exr_msg *m)
+{
+    ab_errcode code = rv == EXR_ERR_OUT_OF_MEMORY ? AB_E_NOMEM
+                      : rv == EXR_ERR_READ_IO     ? AB_E_TRUNCATED
+                                                  : AB_E_SYNTAX;
+    return ab_err_set(err, code, path, 0, 0, "cannot read EXR: %s",
+                      m->msg[0] ? m->msg : exr_get_default_error_message(rv));
+}
+
 bool ab_exr_encode(const ab_image *im, unsigned char **bytes, size_t *len, ab_err *err)
 {
     *bytes = NULL;
@@ -447,7 +457,7 @@ bool ab_exr_read(const void *bytes, size_t len, const char *path, ab_image *im, 
         exr_msg_sink = NULL;
         if (ctx)
             exr_finish(&ctx);
-        return exr_fail(err, path, rv, &msg, "cannot read EXR");
+        return exr_read_fail(err, path, rv, &msg);
     }
     bool ok = true;
     const char *why = NULL;
@@ -521,7 +531,7 @@ bool ab_exr_read(const void *bytes, size_t len, const char *path, ab_image *im, 
         ab_image_free(im);
         if (err && err->code != AB_E_OK)
             return false;
-        return exr_fail(err, path, rv, &msg, "cannot read EXR");
+        return exr_read_fail(err, path, rv, &msg);
     }
     return true;
 }
