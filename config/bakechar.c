@@ -2,6 +2,7 @@
 
 #include <string.h>
 
+#include "config/limits.h"
 #include "core/modeltips.h"
 
 static const ab_xform *pose_named(const ab_character *ch, const char *name)
@@ -66,6 +67,21 @@ bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, a
             skin = NULL;
     }
     ab_bake_find_tips(&ch->rest, ch->nfiles > 0 ? &ch->files[0].skel : NULL, skin, tip);
+    /* Joint limits (limits.cfg beside bones.cfg, or the embedded default's):
+     * every IK of the bake honours them. */
+    ab_limits_cfg lim;
+    bool found = false;
+    ab_diag d = {err, NULL, NULL, 0};
+    if (!ab_limits_load_for_character(ch, NULL, a, &lim, &found, &d))
+        return false;
+    if (found) {
+        ab_joint_limit *limits = ab_arena_array(a, (size_t)ch->rest.count, sizeof *limits);
+        if (!limits)
+            return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+        if (!ab_limits_map(&lim, ch, &ch->rest, limits, &d))
+            return false;
+        bc->limits = limits;
+    }
     bc->tip = tip;
     if (!bc->walk[0] || !bc->walk[1])
         ab_warn(err, ch->actions_path, 0, 0,

@@ -6,8 +6,8 @@
  * scene), the semi-procedural poses by their reference names
  * (walk_slowest_right/left, run_fastest_right/left,
  * fall_absorption_highest/lowest), the stand (default=), land and jump
- * actions, and every bone's tip (End Sites, the pose files' End Sites, the
- * model's skin). */
+ * actions, every bone's tip (End Sites, the pose files' End Sites, the
+ * model's skin), and the joint limits of its limits.cfg when it has one. */
 #ifndef AB_BAKECHAR_H
 #define AB_BAKECHAR_H
 

@@ -312,11 +312,12 @@ static bool touch_goal(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_
     ab_v3 from = ab_v3_add(on_plane, ab_v3_scale(n, 0.2 * r->height));
     if (!ab_phys_ray(w, from, ab_v3_sub(on_plane, ab_v3_scale(n, 0.2 * r->height)), 0, &hit, err))
         return false;
-    ab_v3 point = c[pick].point;
-    if (hit.found && hit.handle == c[pick].handle) {
-        point = hit.point;
-        n = hit.normal;
-    }
+    /* No wall where the hand would go (past its end): nothing to touch, so
+     * the hand lets go instead of reaching back for the nearest corner. */
+    if (!hit.found || hit.handle != c[pick].handle)
+        return true;
+    ab_v3 point = hit.point;
+    n = hit.normal;
     ab_v3 target = ab_v3_add(point, ab_v3_scale(n, r->hand_radius * 1.15));
     if (ab_v3_dist(target, shoulder) >= reach)
         return true;
