@@ -21,11 +21,20 @@ run_target() { # name seconds jobs
     "$bin" -runs=0 "$reg"/* > "$B/$name.regress.log" 2>&1 || { echo "fuzz: $name regression replay failed (see $B/$name.regress.log)"; return 1; }
   fi
   echo "fuzz: $name for ${secs}s"
+  # One job runs in this process; more use libFuzzer's fork mode (-jobs
+  # would write fuzz-N.log files into the current folder).
+  par=""; [ "$jobs" -gt 1 ] && par="-fork=$jobs"
   # shellcheck disable=SC2086
-  "$bin" $dict -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
-    -artifact_prefix="$crashes/" -print_final_stats=1 -jobs="$jobs" -workers="$jobs" \
+  "$bin" $dict $par -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+    -artifact_prefix="$crashes/" -print_final_stats=1 \
     "$corpus" $seeds > "$B/$name.log" 2>&1 || { echo "fuzz: $name FAILED (see $B/$name.log and $crashes/)"; tail -30 "$B/$name.log"; return 1; }
-  grep -E '^stat::number_of_executed_units|cov:' "$B/$name.log" | tail -2
+  # Executions, coverage (cov: edges, ft: features) and what was found.
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$B/$name.log" | tail -1)
+  last=$(grep -E '^#[0-9]+' "$B/$name.log" | tail -1)
+  cov=$(printf '%s\n' "$last" | sed -n 's/.*cov: \([0-9]*\).*/\1/p')
+  ft=$(printf '%s\n' "$last" | sed -n 's/.*ft: \([0-9]*\).*/\1/p')
+  found=$(ls "$crashes" | wc -l)
+  echo "fuzz: $name: ${execs:-?} executions, cov ${cov:-?}, ft ${ft:-?}, $found crash/hang/leak files"
 }
 
 if [ "${1:-}" = "--smoke" ]; then
