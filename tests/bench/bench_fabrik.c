@@ -1,9 +1,12 @@
 /* FABRIK benchmark (issue protocol).
  *
  * Targets: every joint of the rest pose is bent by a random rotation of up
- * to 60 degrees (clamped by the joint's limit in the limited runs), and the
- * effector joints' positions in that pose are the target set, so every set
- * is reachable at once. 1000 sets, tolerance 1e-3 units, the pose reset to
+ * to 60 degrees (axis uniform on the sphere, angle uniform in [0, 60]; in the
+ * limited runs clamped by the joint's limit), and the effector joints'
+ * positions in that pose are the target set, so every set is reachable at
+ * once. Limited runs limit every joint that has a bone: elliptical cones
+ * (70/85/50/90 degrees) with a twist range of -40..45 degrees, and hinges of
+ * +-150 degrees at the humanoid's knees and elbows. 1000 sets, tolerance 1e-3 units, the pose reset to
  * rest before each solve, 200,000 timed solves per case. Cases: a 4-bone
  * and a 10-bone chain (unit bones) and the reference humanoid
  * (thesis stand.bvh) with 2, 3, 4 and 5 effectors, each without and with
