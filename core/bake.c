@@ -328,7 +328,7 @@ double ab_bake_height(const ab_scene *scene, const ab_bake_character *ch)
     double lo = INFINITY, hi = -INFINITY;
     ab_xform *model = ab_mem_alloc(sizeof(ab_xform) * (size_t)s->count);
     if (!model)
-        return 0;
+        return NAN; /* out of memory, told apart from "no height" */
     ab_pose_to_model(s, pose, &root, model);
     for (int i = 0; i < s->count; i++) {
         double h = ab_v3_dot(model[i].t, up);
@@ -352,7 +352,10 @@ bool ab_bake_validate(const ab_bake_job *job, ab_err *err)
         return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "the output rate must be positive");
     if (sc->step_rate <= 0)
         return ab_err_set(err, AB_E_RANGE, sc->path, 0, 0, "the step rate must be positive");
-    if (!(ab_bake_height(sc, ch) > 0))
+    double height = ab_bake_height(sc, ch);
+    if (isnan(height))
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory measuring the character");
+    if (!(height > 0))
         return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
                           "the character's stand pose has no height along the up axis");
     for (int i = 0; i < sc->nsteps; i++) {
@@ -415,6 +418,8 @@ static bool setup(bake *b, const ab_bake_job *job, bool walker_only, ab_err *err
     b->fps = job->fps.num > 0 ? job->fps : (ab_rate){job->scene->step_rate, 1};
     b->root = ab_bake_scene_root(b->scene, b->ch);
     b->height = ab_bake_height(b->scene, b->ch);
+    if (isnan(b->height))
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory measuring the character");
     b->f = b->scene->features;
     ab_scene_defaults(&b->f, b->height);
     ab_arena_init(&b->arena);

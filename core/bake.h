@@ -155,7 +155,8 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err);
 
 /* The transform C above the root (character space -> scene space). */
 ab_xform ab_bake_scene_root(const ab_scene *scene, const ab_bake_character *ch);
-/* Standing height of the character in scene units (FK of its stand pose). */
+/* Standing height of the character in scene units (FK of its stand pose);
+ * NaN when out of memory. */
 double ab_bake_height(const ab_scene *scene, const ab_bake_character *ch);
 
 #endif

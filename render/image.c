@@ -622,8 +622,13 @@ bool ab_png_read(const void *bytes, size_t len, const char *path, ab_image8 *im,
         return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "PNG size %dx%d is outside 1..%d", w, h,
                           AB_IMAGE_MAX_SIDE);
     unsigned char *px = stbi_load_from_memory(bytes, (int)len, &w, &h, &comp, 0);
-    if (!px)
-        return ab_err_set(err, AB_E_SYNTAX, path, 0, 0, "cannot read PNG: %s", stbi_failure_reason());
+    if (!px) {
+        /* stb_image says "outofmem" when an allocation (ab_mem_alloc) failed. */
+        const char *why = stbi_failure_reason();
+        bool nomem = why && strcmp(why, "outofmem") == 0;
+        return ab_err_set(err, nomem ? AB_E_NOMEM : AB_E_SYNTAX, path, 0, 0, "cannot read PNG: %s",
+                          nomem ? "out of memory" : why);
+    }
     im->width = w;
     im->height = h;
     im->channels = comp;
