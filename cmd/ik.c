@@ -125,8 +125,13 @@ static bool parse_spec(const char *opt, char *arg, bool allow_keys, eff_spec *e,
 {
     const char *orig = e->arg;
     e->weight = 1.0;
-    char *eq = strchr(arg, '=');
-    if (eq)
+    /* The name ends at '=' (coordinates follow) or, for an effector, at ','
+     * (options only). */
+    char *eq = arg + strcspn(arg, allow_keys ? "=," : "=");
+    bool opts_only = *eq == ',';
+    if (!*eq)
+        eq = NULL;
+    else
         *eq = '\0';
     e->name = arg;
     if (!arg[0]) {
@@ -161,6 +166,11 @@ static bool parse_spec(const char *opt, char *arg, bool allow_keys, eff_spec *e,
             e->nonfinite = true;
         plain++;
         i++;
+    }
+    if (opts_only && plain > 0) {
+        *rc = ab_cli_usage_error("ik", "%s '%s': coordinates follow the name after '=' "
+                                 "(NAME=X,Y,Z)", opt, orig);
+        return false;
     }
     if (plain != 3 && !(plain == 0 && allow_keys)) {
         *rc = ab_cli_usage_error("ik", "%s '%s': expected three coordinates X,Y,Z", opt, orig);
@@ -518,6 +528,7 @@ static bool read_targets(ik_run *r)
             continue;
         csv_field fl[CSV_MAX_FIELDS];
         int extra = 0;
+        int linelen = (int)strlen(line);
         int n = csv_split(line, fl, &extra);
         for (int i = 0; i < n && i < CSV_MAX_FIELDS; i++)
             fl[i].col += shift;
@@ -540,7 +551,7 @@ static bool read_targets(ik_run *r)
         }
         if (n != ncols) {
             int col = n > ncols ? (n > CSV_MAX_FIELDS ? extra + shift : fl[ncols].col)
-                                : (int)strlen(line) + 1 + shift;
+                                : linelen + 1 + shift;
             ab_err_set(r->err, AB_E_SYNTAX, path, lineno, col, "%s fields: the header has %d",
                        n > ncols ? "too many" : "too few", ncols);
             goto done;

@@ -1,0 +1,259 @@
+#!/bin/sh
+# anim-bake ik: effectors by alias and joint name moved to their targets
+# (checked with `anim-bake positions` on the output), two and four
+# effectors, per-frame targets from a CSV on a multi-frame clip, joint
+# limits from the character folder and --limits, poles, the stats file,
+# unreachable targets, the untouched 0-iteration case, usage errors (exit 2)
+# and located input errors (exit 1) that write nothing.
+. tests/cli/lib.sh
+
+PROT=$(need_shared thesis/animations/protagonist/bones.cfg)
+CMU=$(need_shared cmu/01_01_first240.bvh)
+PY=python3; [ -x /usr/bin/python3 ] && PY=/usr/bin/python3
+CHECK="$AB_ROOT/tests/cli/ik_check.py"
+chk() { $PY "$CHECK" "$@"; }
+
+# ---- usage errors: exit 2 and no output file -------------------------------
+printf 'HIERARCHY\nROOT r\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xrotation Yrotation Zrotation\n\tJOINT a\n\t{\n\t\tOFFSET 0 1 0\n\t\tCHANNELS 3 Xrotation Yrotation Zrotation\n\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 1 0\n\t\t}\n\t}\n}\nMOTION\nFrames: 1\nFrame Time: 0.5\n0 0 0 0 0 0\n' > "$T/arm.bvh"
+expect_exit 0 "--help exits 0" ab ik --help
+case "$OUT" in *usage:*--effector*--targets*--limits*--pole*--stats*) _ok "--help lists the options" ;;
+  *) _notok "--help lists the options" "$OUT" ;; esac
+usage_case() { # NAME ARGS...: exit 2, no output written
+  name=$1; shift
+  rm -f "$T/u.bvh"
+  expect_exit 2 "usage: $name" ab ik "$@" -o "$T/u.bvh"
+  check "usage: $name writes nothing" test ! -e "$T/u.bvh"
+}
+usage_case "unknown option" "$T/arm.bvh" --effector a=0,2,0 --bogus
+usage_case "no input" --effector a=0,2,0
+usage_case "two inputs" "$T/arm.bvh" "$T/arm.bvh" --effector a=0,2,0
+usage_case "no effector" "$T/arm.bvh"
+for spec in "a=1,2" "a=1,2,3,4" "=1,2,3" "a=1,x,3" "a=1,2,3,w=-1" "a=1,2,3,w=x" "a=1,2,3,chain=-1" \
+            "a=1,2,3,chain=1.5" "a=1,2,3,foo=1" "a=1,2,3,q=0,0,1" "a=1,2,3,q=0,0,0,0" "a=1,2,3,w=1,w=2" \
+            "a,1,2,3" "a=" "a=1,,3"; do
+  usage_case "malformed --effector '$spec'" "$T/arm.bvh" --effector "$spec"
+done
+for spec in "a" "a=1,2" "a=1,2,3,w=1"; do
+  usage_case "malformed --pole '$spec'" "$T/arm.bvh" --effector a=0,2,0 --pole "$spec"
+done
+for v in 0 -1 x 1.5 100001; do
+  usage_case "--iterations $v" "$T/arm.bvh" --effector a=0,2,0 --iterations "$v"
+done
+for v in 0 -1 x nan; do
+  usage_case "--tolerance $v" "$T/arm.bvh" --effector a=0,2,0 --tolerance "$v"
+done
+for v in "" x 1:2:0 "0:2,3" "::-1"; do
+  usage_case "--frames '$v'" "$T/arm.bvh" --effector a=0,2,0 --frames "$v"
+done
+usage_case "--limits without --config" "$T/arm.bvh" --effector a=0,2,0 --limits "$T/l.cfg"
+expect_exit 2 "usage: --effector without a value" ab ik "$T/arm.bvh" --effector
+case "$ERR" in *"option '--effector' needs a value"*) _ok "a missing value is named" ;; *) _notok "a missing value is named" "$ERR" ;; esac
+
+# ---- the hand-made arm: exact answers ----------------------------------------
+# Joint a sits at (0,1,0) with a bone of length 1 up to a.End; pulling the End
+# Site to (1,1,0) must turn a by -90 degrees about Z.
+ok_if "an End Site effector by joint name" ab ik "$T/arm.bvh" --effector a.End=1,1,0,chain=1 -o "$T/arm_out.bvh" -q
+run ab positions "$T/arm_out.bvh" --frames 0 -o "$T/arm_pos.json"
+check "a.End reaches (1,1,0)" chk near "$T/arm_pos.json" 0 a.End 1 1 0 1e-3
+check "the root did not move" chk near "$T/arm_pos.json" 0 a 0 1 0 1e-9
+check "joint a turned -90 degrees about Z" chk hinge "$T/arm_out.bvh" a 0 0 1 -90 -90 1e-3
+ok_if "standard input to standard output" sh -c "'$AB_BIN' ik - --effector a.End=1,1,0,chain=1 -q < '$T/arm.bvh' > '$T/arm_stdout.bvh'"
+check "standard output holds the same BVH" cmp -s "$T/arm_out.bvh" "$T/arm_stdout.bvh"
+
+# A target already reached: 0 iterations and the motion values unchanged.
+ok_if "a target already reached" ab ik "$T/arm.bvh" --effector a.End=0,2,0 --stats "$T/arm_stats.json" -o "$T/arm_same.bvh" -q
+check "no iteration for a reached target" chk stats "$T/arm_stats.json" 1 1
+check "0 iterations" grep -q '"iterations":0' "$T/arm_stats.json"
+check "the pose is untouched" chk motion_same "$T/arm.bvh" "$T/arm_same.bvh" 0
+
+# Unreachable: stretched toward the target, reported, exit 0.
+rm -f "$T/far.bvh"
+expect_exit 0 "an unreachable target still exits 0" ab ik "$T/arm.bvh" --effector a.End=0,0,100,chain=1 --stats "$T/far.json" -o "$T/far.bvh"
+case "$ERR" in *"warning: effector a.End did not reach its target on 1 of 1 frame"*) _ok "unreachable is warned about" ;;
+  *) _notok "unreachable is warned about" "$ERR" ;; esac
+check "unreachable: reached false in the stats" grep -q '"reached":false' "$T/far.json"
+# chain=1: joint a stays at (0,1,0) and its bone of length 1 points at the target.
+check "unreachable: the error is the distance left" $PY -c "import json,math,sys; s=json.load(open(sys.argv[1])); e=s['frames'][0]['effectors'][0]['error']; sys.exit(not abs(e - (math.hypot(1, 100) - 1)) < 1e-6)" "$T/far.json"
+run ab positions "$T/far.bvh" --frames 0 -o "$T/far_pos.json"
+check "unreachable: the bone points at the target" chk near "$T/far_pos.json" 0 a.End 0 0.990004950236 0.999950003750 1e-5
+ok_if "-q silences the warning" ab ik "$T/arm.bvh" --effector a.End=0,0,100 -q -o "$T/far.bvh"
+check "-q: nothing on stderr" test -z "$ERR"
+
+# ---- bad input: exit 1, located, nothing written, old output kept ----------
+printf 'keep\n' > "$T/keep.bvh"
+bad_case() { # NAME ARGS...
+  name=$1; shift
+  expect_exit 1 "bad input: $name" ab ik "$@" -o "$T/keep.bvh"
+  check "bad input: $name leaves the old output" grep -qx keep "$T/keep.bvh"
+}
+bad_case "missing input file" "$T/none.bvh" --effector a=0,2,0
+bad_case "unknown joint" "$T/arm.bvh" --effector b=0,2,0
+case "$ERR" in *"'b' is not a joint of"*) _ok "the unknown joint is named" ;; *) _notok "the unknown joint is named" "$ERR" ;; esac
+bad_case "the root as effector" "$T/arm.bvh" --effector r=0,2,0
+bad_case "nan target" "$T/arm.bvh" --effector a.End=nan,2,0
+bad_case "inf target" "$T/arm.bvh" --effector a.End=1,inf,0
+bad_case "two effectors on one joint" "$T/arm.bvh" --effector a.End=0,2,0 --effector a.End=1,1,0
+bad_case "a pole on a joint that is no knee" "$T/arm.bvh" --effector a.End=1,1,0 --pole a.End=0,0,1
+bad_case "--frames outside the clip" "$T/arm.bvh" --effector a.End=1,1,0 --frames 3:5
+bad_case "missing config folder" "$T/arm.bvh" --config "$T/nodir" --effector a.End=1,1,0
+csv_case() { # NAME LOCATION CSV-TEXT
+  printf "$3" > "$T/t.csv"
+  bad_case "CSV $1" "$T/arm.bvh" --targets "$T/t.csv"
+  expect_diag "CSV $1 at $2" "$T/t.csv:$2"
+}
+csv_case "bad header" 1:18 'frame,effector,x,why,z\n0,a.End,1,1,0\n'
+csv_case "short header" 1:1 'frame,effector,x\n'
+csv_case "no header" 1:1 ''
+csv_case "too few fields" 2:12 'frame,effector,x,y,z\n0,a.End,1,1\n'
+csv_case "too many fields" 2:15 'frame,effector,x,y,z\n0,a.End,1,1,0,9\n'
+csv_case "bad frame" 3:1 'frame,effector,x,y,z\n0,a.End,1,1,0\n0x1,a.End,1,1,0\n'
+csv_case "negative frame" 2:1 'frame,effector,x,y,z\n-1,a.End,1,1,0\n'
+csv_case "frame past the clip" 2:1 'frame,effector,x,y,z\n1,a.End,1,1,0\n'
+csv_case "unknown effector" 2:3 'frame,effector,x,y,z\n0,b,1,1,0\n'
+csv_case "bad number" 2:11 'frame,effector,x,y,z\n0,a.End,1,one,0\n'
+csv_case "nan" 2:13 'frame,effector,x,y,z\n0,a.End,1,1,nan\n'
+csv_case "missing number" 2:11 'frame,effector,x,y,z\n0,a.End,1,,0\n'
+csv_case "duplicate row" 3:4 'frame,effector,x,y,z\n0,a.End,1,1,0\n0, a.End,1,1,0\n'
+csv_case "incomplete orientation" 2:19 'frame,effector,x,y,z,qx,qy,qz,qw\n0,a.End,1,1,0,0,0,,1\n'
+csv_case "zero orientation" 2:15 'frame,effector,x,y,z,qx,qy,qz,qw\n0,a.End,1,1,0,0,0,0,0\n'
+csv_case "CRLF and comments keep the line count" 5:9 '# targets\r\n\r\nframe,effector,x,y,z\r\n0,a.End,1,1,0\r\n0,a.End,x,1,0\r\n'
+
+# A CSV that is fine: comments, blank lines, spaces, CRLF, an orientation.
+printf '# frame 0\r\nframe, effector, x, y, z, qx, qy, qz, qw\r\n\r\n0, a.End, 1, 1, 0, , , ,\r\n' > "$T/ok.csv"
+ok_if "a CSV with comments, blanks and CRLF" ab ik "$T/arm.bvh" --targets "$T/ok.csv" -q -o "$T/csv_out.bvh"
+run ab positions "$T/csv_out.bvh" --frames 0 -o "$T/csv_pos.json"
+check "the CSV target is reached" chk near "$T/csv_pos.json" 0 a.End 1 1 0 1e-3
+
+if [ -z "$PROT" ] || [ -z "$CMU" ]; then
+  skip_test "the reference character and the CMU clip" "no ../shared/testdata"
+  echo "1..$_n"
+  exit 0
+fi
+P=$(dirname "$PROT")
+STAND=$P/keyframes/stand.bvh
+
+# ---- one effector by alias on the reference character --------------------------
+ok_if "L_HAND by alias" ab ik "$STAND" --config "$P" --effector L_HAND=12.5,-8,33 --stats "$T/s1.json" -o "$T/h1.bvh" -q
+run ab positions "$T/h1.bvh" --frames 0 -o "$T/h1.json"
+check "L_HAND moves the wrist (lHand) to the target" chk near "$T/h1.json" 0 lHand 12.5 -8 33 1.01e-3
+check "stats: one frame, one effector" chk stats "$T/s1.json" 1 1
+check "stats: no limits file (the protagonist has joints.cfg only)" grep -q '"limits":null' "$T/s1.json"
+run ab positions "$STAND" --frames 0 -o "$T/stand.json"
+ok_if "a chain of 2 bones" ab ik "$STAND" --config "$P" --effector L_HAND=12.5,-8,33,chain=2 -o "$T/h2.bvh" -q
+run ab positions "$T/h2.bvh" --frames 0 -o "$T/h2.json"
+check "chain=2: the wrist reaches" chk near "$T/h2.json" 0 lHand 12.5 -8 33 1.01e-3
+check "chain=2: the shoulder and everything off the arm stay" chk same "$T/stand.json" "$T/h2.json" 1e-6 \
+  hip abdomen chest neck head rCollar rShldr rForeArm rHand lCollar lShldr rThigh rShin rFoot lThigh lShin lFoot
+ok_if "the same by joint name" ab ik "$STAND" --config "$P" --effector lHand=12.5,-8,33,chain=2 -o "$T/h3.bvh" -q
+check "alias and joint name give the same file" cmp -s "$T/h2.bvh" "$T/h3.bvh"
+bad_case "unknown alias" "$STAND" --config "$P" --effector L_HND=1,2,3
+case "$ERR" in *"'L_HND' is neither an alias in"*bones.cfg*) _ok "the unknown alias is named" ;; *) _notok "the unknown alias is named" "$ERR" ;; esac
+bad_case "an alias without --config" "$STAND" --effector L_HAND=1,2,3
+
+# ---- two and four effectors ------------------------------------------------------
+ok_if "both hands" ab ik "$STAND" --config "$P" --effector L_HAND=12,-8,33 --effector R_HAND=-12,-8,33 --stats "$T/s2.json" -o "$T/m2.bvh" -q
+run ab positions "$T/m2.bvh" --frames 0 -o "$T/m2.json"
+check "both hands: left reached" chk near "$T/m2.json" 0 lHand 12 -8 33 1.01e-3
+check "both hands: right reached" chk near "$T/m2.json" 0 rHand -12 -8 33 1.01e-3
+check "both hands: stats" chk stats "$T/s2.json" 1 2
+ok_if "hands and feet (feet held where they are)" ab ik "$STAND" --config "$P" --effector L_HAND=13,-6,36 --effector R_HAND=-13,-6,36,w=0.5 \
+  --effector L_FOOT --effector R_FOOT --stats "$T/s4.json" -o "$T/m4.bvh" -q
+run ab positions "$T/m4.bvh" --frames 0 -o "$T/m4.json"
+check "four effectors: left hand" chk near "$T/m4.json" 0 lHand 13 -6 36 1.01e-3
+check "four effectors: right hand" chk near "$T/m4.json" 0 rHand -13 -6 36 1.01e-3
+check "four effectors: the feet stay" chk same "$T/stand.json" "$T/m4.json" 1.01e-3 lFoot rFoot
+check "four effectors: stats" chk stats "$T/s4.json" 1 4
+check "four effectors: every target reached" grep -q '"frames_reached":1' "$T/s4.json"
+
+# ---- per-frame targets on a multi-frame clip (joint names, no --config) ------
+run ab positions "$CMU" --frames 0:40 -o "$T/cmu.json"
+$PY - "$T/cmu.json" "$T/cmu.csv" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))["frames"]
+with open(sys.argv[2], "w") as f:
+    f.write("frame,effector,x,y,z\n")
+    for k in range(0, 40, 2):
+        p = d[str(k)]["LeftHand"]
+        f.write("%d,LeftHand,%.6f,%.6f,%.6f\n" % (k, p[0], p[1] + 1.5, p[2] + 1.0))
+        q = d[str(k)]["RightFoot"]
+        f.write("%d,RightFoot,%.6f,%.6f,%.6f\n" % (k, q[0], q[1] + 0.5, q[2]))
+    f.write("200,LeftHand,0,0,0\n")
+PY
+ok_if "CSV targets per frame" ab ik "$CMU" --targets "$T/cmu.csv" --effector LeftHand,chain=3 --effector RightFoot,chain=2 \
+  --frames 10:30 --stats "$T/scmu.json" -o "$T/cmu_out.bvh" -q
+check "--frames 10:30 writes 20 frames" grep -q '^Frames: 20$' "$T/cmu_out.bvh"
+run ab positions "$T/cmu_out.bvh" --frames all -o "$T/cmu_out.json"
+check "every CSV row in the slice is reached" chk csv "$T/cmu_out.json" "$T/cmu.csv" 1.01e-3 10
+check "frames without a row hold the effectors in place" $PY -c "
+import json, math, sys
+a = json.load(open(sys.argv[1]))['frames']; b = json.load(open(sys.argv[2]))['frames']
+for k in range(11, 30, 2):
+    for j in ('LeftHand', 'RightFoot'):
+        d = math.dist(a[str(k)][j], b[str(k - 10)][j])
+        assert d <= 1.01e-3, (k, j, d)
+" "$T/cmu.json" "$T/cmu_out.json"
+check "joints off the chains are untouched" chk same "$T/cmu.json" "$T/cmu_out.json" 1e-6 --shift=10 \
+  Hips Spine Spine1 Neck1 Head RightArm RightHand LeftUpLeg LeftFoot RightUpLeg LeftShoulder
+check "CSV stats: 20 frames, 2 effectors" chk stats "$T/scmu.json" 20 2
+ok_if "--effector targets with CSV overrides" ab ik "$CMU" --targets "$T/cmu.csv" --effector LeftHand=5,20,-12,chain=3 \
+  --frames 0:6 -o "$T/cmu_def.bvh" -q
+run ab positions "$T/cmu_def.bvh" --frames all -o "$T/cmu_def.json"
+check "odd frames take the --effector target" chk near "$T/cmu_def.json" 3 LeftHand 5 20 -12 1.01e-3
+check "even frames take the CSV row" chk csv "$T/cmu_def.json" "$T/cmu.csv" 1.01e-3 0
+ok_if "a stepped slice" ab ik "$CMU" --effector LeftHand --frames 0:40:4 -o "$T/cmu_step.bvh" -q
+check "a stepped slice: 10 frames at 4x the frame time" sh -c "grep -q '^Frames: 10$' '$T/cmu_step.bvh' && grep -q '^Frame Time: 0.0333332$' '$T/cmu_step.bvh'"
+
+# ---- joint limits ------------------------------------------------------------------
+mkdir -p "$T/hero"
+ln -s "$P/bones.cfg" "$P/actions.cfg" "$P/keyframes" "$T/hero/"
+cat > "$T/hero/limits.cfg" <<'EOF'
+<Limits>
+	<Hinge alias="L_L_LEG" axis="1 0 0" min="0" max="150"/>
+	<Ball alias="L_U_LEG" cone="40"/>
+</Limits>
+EOF
+FOOT="L_FOOT=4.5,-8,12,chain=2"
+ok_if "limits.cfg in the character folder" ab ik "$STAND" --config "$T/hero" --effector "$FOOT" --stats "$T/sl.json" -o "$T/lim.bvh" -q
+check "stats name the limits file" grep -q "\"limits\":\"$T/hero/limits.cfg\"" "$T/sl.json"
+check "the knee bends about its hinge axis within [0, 150]" chk hinge "$T/lim.bvh" lShin 1 0 0 0 150 1e-4
+check "the thigh stays inside its 40 degree cone" chk cone "$T/lim.bvh" lThigh lShin 40 1e-3
+check "a target the limits keep out of reach is reported" grep -q '"reached":false' "$T/sl.json"
+ok_if "--no-limits" ab ik "$STAND" --config "$T/hero" --no-limits --effector "$FOOT" -o "$T/nolim.bvh" -q
+run ab positions "$T/nolim.bvh" --frames 0 -o "$T/nolim.json"
+check "without limits the foot reaches" chk near "$T/nolim.json" 0 lFoot 4.5 -8 12 1.01e-3
+check "the limits change the result" sh -c "! cmp -s '$T/lim.bvh' '$T/nolim.bvh'"
+cat > "$T/knee.cfg" <<'EOF'
+<Limits>
+	<Hinge alias="L_L_LEG" axis="1 0 0" min="0" max="60"/>
+</Limits>
+EOF
+ok_if "--limits FILE" ab ik "$STAND" --config "$P" --limits "$T/knee.cfg" --effector "L_FOOT=4.8,2,5,chain=2" -o "$T/knee.bvh" -q
+check "--limits: the knee within [0, 60]" chk hinge "$T/knee.bvh" lShin 1 0 0 0 60 1e-4
+cat > "$T/badlim.cfg" <<'EOF'
+<Limits>
+	<Hinge alias="L_L_LEG" axis="1 0 0" min="0" max="150"/>
+	<Ball alias="L_LEG" cone="40"/>
+	<Ball alias="L_U_LEG" cone="x"/>
+</Limits>
+EOF
+bad_case "limits.cfg errors" "$STAND" --config "$P" --limits "$T/badlim.cfg" --effector "$FOOT"
+expect_diag "an unknown alias in limits.cfg is located" "$T/badlim.cfg:3:8"
+expect_diag "every limits.cfg error is reported" "$T/badlim.cfg:4:24"
+cp "$T/badlim.cfg" "$T/hero/limits.cfg"
+bad_case "a bad limits.cfg in the folder" "$STAND" --config "$T/hero" --effector "$FOOT"
+expect_diag "the folder's limits.cfg is located" "$T/hero/limits.cfg:3:8"
+ok_if "--no-limits skips a bad limits.cfg" ab ik "$STAND" --config "$T/hero" --no-limits --effector "$FOOT" -o "$T/nolim2.bvh" -q
+bad_case "a missing --limits file" "$STAND" --config "$P" --limits "$T/none.cfg" --effector "$FOOT"
+
+# ---- poles choose the bend plane ---------------------------------------------------
+for side in front:-30 back:30; do
+  pn=${side%%:*}; py=${side#*:}
+  ok_if "a pole $pn of the knee" ab ik "$STAND" --config "$P" --effector L_FOOT=4.5,-2,8,chain=2 --pole "L_L_LEG=4.8,$py,15" -o "$T/pole_$pn.bvh" -q
+  run ab positions "$T/pole_$pn.bvh" --frames 0 -o "$T/pole_$pn.json"
+  check "pole $pn: the foot reaches" chk near "$T/pole_$pn.json" 0 lFoot 4.5 -2 8 1.01e-3
+  check "pole $pn: the knee bends toward the pole" chk side "$T/pole_$pn.json" lThigh lShin lFoot 4.8 "$py" 15 1
+done
+check "the two poles bend the knee apart" sh -c "! cmp -s '$T/pole_front.bvh' '$T/pole_back.bvh'"
+check "pole front: the knee is not on the back side" sh -c "! $PY '$CHECK' side '$T/pole_front.json' lThigh lShin lFoot 4.8 30 15 1 > /dev/null"
+
+echo "1..$_n"
