@@ -192,8 +192,26 @@ ab_quat ab_rotfit_tol(const ab_v3 *a, const ab_v3 *v, const double *w, int n, do
     }
     if (!(bound > 0) || !isfinite(bound))
         return ab_quat_identity();
+    double tr = S[0][0] + S[1][1] + S[2][2];
+    if (tr > 0.0) {
+        /* The first Newton step from the identity, where M = S, written
+         * out: a warm-started caller mostly stops right here. */
+        ab_v3 g = {S[1][2] - S[2][1], S[2][0] - S[0][2], S[0][1] - S[1][0]};
+        if (ab_v3_len2(g) <= 1e-30 * bound * bound)
+            return ab_quat_identity();
+        double ht[6] = {tr - S[0][0], tr - S[1][1], tr - S[2][2], -0.5 * (S[0][1] + S[1][0]),
+                        -0.5 * (S[0][2] + S[2][0]), -0.5 * (S[1][2] + S[2][1])};
+        ab_v3 om;
+        if (pd3(ht, -1e-6 * bound) && solve_pd3(ht, 0.0, g, &om)) {
+            double o2 = ab_v3_len2(om);
+            if (o2 < step_tol * step_tol) {
+                double k = 1.0 / sqrt(1.0 + 0.25 * o2);
+                return (ab_quat){0.5 * om.x * k, 0.5 * om.y * k, 0.5 * om.z * k, k};
+            }
+        }
+    }
     ab_quat q = ab_quat_identity();
-    if (S[0][0] + S[1][1] + S[2][2] > 0.0 && newton(S, bound, &q, 8, step_tol))
+    if (tr > 0.0 && newton(S, bound, &q, 8, step_tol))
         return q;
     q = horn_solve(S, bound);
     newton(S, bound, &q, 4, step_tol);
