@@ -582,16 +582,16 @@ static inline ab_quat parent_rot(const fab_run *r, int i)
     return pj >= 0 ? p->model[pj].r : r->root_r;
 }
 
-/* ab_quat_from_to for unit a and b, without its general checks:
- * (a x b, 1 + a.b) / sqrt(2 (1 + a.b)). */
+/* ab_quat_from_to for (nearly) unit a and b, without its general checks:
+ * (a x b, 1 + a.b), normalised. */
 static inline ab_quat turn(ab_v3 a, ab_v3 b)
 {
     double c = ab_v3_dot(a, b);
-    if (!(c > -1.0 + 1e-12))
+    if (!(c > -1.0 + 1e-9))
         return ab_quat_from_to(a, b);
     ab_v3 x = ab_v3_cross(a, b);
-    double k = 1.0 / sqrt(2.0 * (1.0 + c));
-    return (ab_quat){x.x * k, x.y * k, x.z * k, (1.0 + c) * k};
+    double w = 1.0 + c, k = 1.0 / sqrt(ab_v3_len2(x) + w * w);
+    return (ab_quat){x.x * k, x.y * k, x.z * k, w * k};
 }
 
 /* Model rotation that keeps node i's local rotation under its (new) parent. */
