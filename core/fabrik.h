@@ -180,8 +180,9 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
 bool ab_fabrik_run(const ab_fabrik_job *job, ab_fabrik_plan *plan, ab_err *err);
 
 /* Builds a plan in `scratch`, runs it, and gives the memory back to the
- * arena (its first block stays, so calls after the first do not allocate
- * from the heap when the plan fits in it). */
+ * arena (ab_arena_restore to where it was). One-off solves; a caller that
+ * solves every frame builds a plan once and calls ab_fabrik_run, which
+ * does not allocate. */
 bool ab_fabrik_solve(const ab_fabrik_job *job, ab_arena *scratch, ab_err *err);
 
 /* Plan facts for tests and diagnostics. */
