@@ -126,10 +126,14 @@ int ab_image_add(ab_image *im, const char *name, ab_pixtype type, ab_err *err)
         ab_err_set(err, AB_E_DUPLICATE, NULL, 0, 0, "channel '%s' twice", name);
         return -1;
     }
-    size_t n, bytes;
+    size_t n, bytes, have = 0;
+    for (int c = 0; c < im->nchannels; c++)
+        have += (size_t)im->width * (size_t)im->height * (im->ch[c].type == AB_PIX_HALF ? 2u : 4u);
     if (!ab_mul_size((size_t)im->width, (size_t)im->height, &n) ||
-        !ab_mul_size(n, type == AB_PIX_HALF ? 2 : 4, &bytes)) {
-        ab_err_set(err, AB_E_LIMIT, NULL, 0, 0, "image too large");
+        !ab_mul_size(n, type == AB_PIX_HALF ? 2 : 4, &bytes) || bytes > AB_IMAGE_MAX_BYTES - have) {
+        ab_err_set(err, AB_E_LIMIT, NULL, 0, 0,
+                   "%dx%d image with channel '%s' needs more than %zu bytes of pixels", im->width,
+                   im->height, name, AB_IMAGE_MAX_BYTES);
         return -1;
     }
     void *data = ab_mem_alloc(bytes);
@@ -433,6 +437,33 @@ static exr_result_t decode_chunk(exr_context_t ctx, exr_chunk_info_t *ci, exr_de
     return exr_decoding_run(ctx, 0, dec);
 }
 
+/* Reads every chunk's table entry and header (OpenEXR checks that each
+ * lies inside the file) without decoding anything. */
+static bool chunks_in_file(exr_context_t ctx, exr_storage_t storage, const exr_attr_box2i_t *dw,
+                           exr_result_t *rv)
+{
+    exr_chunk_info_t ci;
+    if (storage == EXR_STORAGE_SCANLINE) {
+        int32_t lines = 0;
+        if ((*rv = exr_get_scanlines_per_chunk(ctx, 0, &lines)) != EXR_ERR_SUCCESS || lines <= 0)
+            return false;
+        for (int64_t y = dw->min.y; y <= dw->max.y; y += lines)
+            if ((*rv = exr_read_scanline_chunk_info(ctx, 0, (int)y, &ci)) != EXR_ERR_SUCCESS)
+                return false;
+        return true;
+    }
+    int32_t tw = 0, th = 0;
+    if ((*rv = exr_get_tile_sizes(ctx, 0, 0, 0, &tw, &th)) != EXR_ERR_SUCCESS || tw <= 0 || th <= 0)
+        return false;
+    int64_t w = (int64_t)dw->max.x - dw->min.x + 1, h = (int64_t)dw->max.y - dw->min.y + 1;
+    for (int64_t ty = 0; ty < (h + th - 1) / th; ty++)
+        for (int64_t tx = 0; tx < (w + tw - 1) / tw; tx++)
+            if ((*rv = exr_read_tile_chunk_info(ctx, 0, (int)tx, (int)ty, 0, 0, &ci)) !=
+                EXR_ERR_SUCCESS)
+                return false;
+    return true;
+}
+
 bool ab_exr_read(const void *bytes, size_t len, const char *path, ab_image *im, ab_err *err)
 {
     memset(im, 0, sizeof *im);
@@ -476,8 +507,17 @@ bool ab_exr_read(const void *bytes, size_t len, const char *path, ab_image *im, 
         why = "deep EXR files are not supported";
     if (ok && !why) {
         int64_t w = (int64_t)dw.max.x - dw.min.x + 1, h = (int64_t)dw.max.y - dw.min.y + 1;
+        size_t need = 0;
+        for (int c = 0; chl && c < chl->num_channels; c++)
+            need += (size_t)w * (size_t)h * (chl->entries[c].pixel_type == EXR_PIXEL_HALF ? 2u : 4u);
         if (w <= 0 || h <= 0 || w > AB_IMAGE_MAX_SIDE || h > AB_IMAGE_MAX_SIDE) {
             why = "data window size is outside the supported range";
+        } else if (chl->num_channels <= AB_IMAGE_MAX_CHANNELS && need > AB_IMAGE_MAX_BYTES) {
+            ok = ab_err_set(err, AB_E_LIMIT, path, 0, 0,
+                            "%lldx%lld image with %d channels needs more than %zu bytes of pixels",
+                            (long long)w, (long long)h, chl->num_channels, AB_IMAGE_MAX_BYTES);
+        } else if (!chunks_in_file(ctx, storage, &dw, &rv)) {
+            ok = false; /* before any pixel memory: a small file claiming a huge image */
         } else if (!ab_image_init(im, (int)w, (int)h, err)) {
             ok = false;
         }
@@ -615,12 +655,26 @@ bool ab_png_read(const void *bytes, size_t len, const char *path, ab_image8 *im,
         return ab_err_set(err, AB_E_SYNTAX, path, 0, 0, "not a PNG file (bad signature)");
     if (len > (size_t)0x7fffffff)
         return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "PNG file too large");
+    /* The size from IHDR first: stb_image refuses sizes beyond its own
+     * limit as "unknown image type", which would hide the reason. */
+    const unsigned char *hd = bytes;
+    if (len >= 24 && memcmp(hd + 12, "IHDR", 4) == 0) {
+        uint32_t hw = (uint32_t)hd[16] << 24 | (uint32_t)hd[17] << 16 | (uint32_t)hd[18] << 8 | hd[19];
+        uint32_t hh = (uint32_t)hd[20] << 24 | (uint32_t)hd[21] << 16 | (uint32_t)hd[22] << 8 | hd[23];
+        if (hw == 0 || hh == 0 || hw > AB_IMAGE_MAX_SIDE || hh > AB_IMAGE_MAX_SIDE)
+            return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "PNG size %ux%u is outside 1..%d",
+                              (unsigned)hw, (unsigned)hh, AB_IMAGE_MAX_SIDE);
+    }
     int w = 0, h = 0, comp = 0;
     if (!stbi_info_from_memory(bytes, (int)len, &w, &h, &comp))
         return ab_err_set(err, AB_E_SYNTAX, path, 0, 0, "cannot read PNG: %s", stbi_failure_reason());
     if (w <= 0 || h <= 0 || w > AB_IMAGE_MAX_SIDE || h > AB_IMAGE_MAX_SIDE)
         return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "PNG size %dx%d is outside 1..%d", w, h,
                           AB_IMAGE_MAX_SIDE);
+    if ((size_t)w * (size_t)h * (size_t)(comp > 0 ? comp : 4) > AB_IMAGE_MAX_BYTES)
+        return ab_err_set(err, AB_E_LIMIT, path, 0, 0,
+                          "PNG of %dx%d with %d channels needs more than %zu bytes", w, h, comp,
+                          AB_IMAGE_MAX_BYTES);
     unsigned char *px = stbi_load_from_memory(bytes, (int)len, &w, &h, &comp, 0);
     if (!px) {
         /* stb_image says "outofmem" when an allocation (ab_mem_alloc) failed. */

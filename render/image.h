@@ -27,6 +27,10 @@
 #define AB_IMAGE_MAX_NAME 31
 /* Largest width or height read or written. Default: 16384 */
 #define AB_IMAGE_MAX_SIDE 16384
+/* Most pixel memory one image may take, all channels together (an EXR's
+ * channels, or a PNG's width x height x channels bytes); a larger image is a
+ * LIMIT error before anything is allocated. Default: 1 GiB */
+#define AB_IMAGE_MAX_BYTES ((size_t)1 << 30)
 
 typedef enum { AB_PIX_HALF = 1, AB_PIX_FLOAT = 2 } ab_pixtype;
 
@@ -74,7 +78,9 @@ bool ab_exr_encode(const ab_image *im, unsigned char **bytes, size_t *len, ab_er
 bool ab_exr_write(ab_out *out, const ab_image *im, ab_err *err);
 /* Reads a single-part scanline or tiled EXR whose channels are half or
  * float and not subsampled (UNSUPPORTED otherwise). `path` names the file
- * in messages (may be NULL). */
+ * in messages (may be NULL). Every chunk's place in the file is checked
+ * before pixel memory is allocated, so a small file that claims a large
+ * image fails at once (a bad or short chunk table: SYNTAX or TRUNCATED). */
 bool ab_exr_read(const void *bytes, size_t len, const char *path, ab_image *im, ab_err *err);
 bool ab_exr_read_file(const char *path, ab_image *im, ab_err *err);
 
