@@ -796,8 +796,10 @@ static bool parse_motion(rd *r, const ab_skel *skel, ab_clip *out)
     char b[128];
     long frames = 0;
     double ft = 0;
-    if (!expect_label(r, "Frames", "Frames:") || !read_frame_count(r, &frames) ||
-        !end_of_line(r, "the frame count"))
+    if (!expect_label(r, "Frames", "Frames:"))
+        return false;
+    const char *count_at = skip_blank(r->p, r->end);
+    if (!read_frame_count(r, &frames) || !end_of_line(r, "the frame count"))
         return false;
     if (!expect_label(r, "Frame Time", "Frame Time:"))
         return false;
@@ -816,8 +818,13 @@ static bool parse_motion(rd *r, const ab_skel *skel, ab_clip *out)
     out->declared_frames = frames;
     out->frame_time = ft;
     if (nch == 0) {
-        /* Nothing to read per frame; any text left is values for channels
-         * that do not exist. */
+        /* Nothing to read per frame, so no data bounds the count: a limit
+         * does (else a short file could make writers emit 2^63 lines). */
+        if (frames > AB_BVH_MAX_FRAMES_NO_CHANNELS)
+            return rfail(r, count_at, AB_E_LIMIT,
+                         "%ld frames of a skeleton without channels: more than the limit of %ld",
+                         frames, (long)AB_BVH_MAX_FRAMES_NO_CHANNELS);
+        /* Any text left is values for channels that do not exist. */
         skip_ws(r);
         if (r->p < e)
             return rfail(r, r->p, AB_E_SYNTAX, "the skeleton has no channels, but %s follows",

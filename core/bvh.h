@@ -25,7 +25,8 @@
  * plain decimals with an optional exponent; nan, inf, hex and overflow are
  * errors at the value. Memory: the frame storage never exceeds what the
  * bytes left could hold, so a header that claims 2^31 frames costs nothing
- * before the file runs out. Every allocation comes from `a` and fails
+ * before the file runs out (a skeleton without any channel may declare at
+ * most AB_BVH_MAX_FRAMES_NO_CHANNELS). Every allocation comes from `a` and fails
  * cleanly (AB_E_NOMEM). The clip does not point into `bytes`. */
 #ifndef AB_BVH_H
 #define AB_BVH_H
@@ -34,6 +35,9 @@
 #include "core/io.h"
 
 #define AB_BVH_MAX_NAME 256
+/* Frames a skeleton without any channel may declare (its frames hold no
+ * data, so nothing else bounds the count; LIMIT error at the count). */
+#define AB_BVH_MAX_FRAMES_NO_CHANNELS (1L << 24)
 
 /* `path` is used in diagnostics only (may be NULL). `bytes` need not be
  * NUL-terminated. On failure *out is zeroed and err holds the first error;
