@@ -1,6 +1,7 @@
 /* Hostile inputs and the limits that stop them, with clear errors and
  * without time or memory in proportion to what a file claims:
- *   - a BVH hierarchy 10^6 deep (nesting beyond AB_SKEL_MAX_JOINTS);
+ *   - a BVH hierarchy 10^6 deep (nesting beyond AB_SKEL_MAX_JOINTS), and a
+ *     skeleton without channels claiming 2^31 frames;
  *   - XML nested 10^6 deep, more elements than the default limit, names
  *     and text longer than the default limits;
  *   - files larger than the readers' limits (sparse, so nothing is read);
@@ -98,6 +99,42 @@ static void test_bvh_million_deep(void **state)
     assert_true(a.allocated < ((size_t)4 << 20));
     ab_arena_free(&a);
     free(s.p);
+}
+
+/* A skeleton without channels: its frames hold no data, so the count is
+ * bounded by its own limit (a writer would otherwise emit 2^31 lines). */
+static void test_bvh_no_channel_frames(void **state)
+{
+    (void)state;
+    static const struct {
+        long frames;
+        ab_errcode code;
+    } cases[] = {
+        {AB_BVH_MAX_FRAMES_NO_CHANNELS, AB_E_OK},
+        {AB_BVH_MAX_FRAMES_NO_CHANNELS + 1, AB_E_LIMIT},
+        {2147483648L, AB_E_LIMIT},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char text[256];
+        int n = snprintf(text, sizeof text,
+                         "HIERARCHY\nROOT A\n{\n\tOFFSET 0 0 0\n\tCHANNELS 0\n}\nMOTION\n"
+                         "Frames: %ld\nFrame Time: 0.01\n",
+                         cases[i].frames);
+        ab_arena a;
+        ab_arena_init(&a);
+        ab_clip c;
+        ab_err e;
+        memset(&e, 0, sizeof e);
+        bool ok = ab_bvh_read(text, (size_t)n, "empty.bvh", &a, &c, &e);
+        assert_int_equal(ok ? AB_E_OK : e.code, cases[i].code);
+        if (!ok) {
+            assert_int_equal(e.line, 8);
+            assert_int_equal(e.col, 9);
+        } else {
+            assert_int_equal(c.frames, cases[i].frames);
+        }
+        ab_arena_free(&a);
+    }
 }
 
 /* 10^6 nested elements: LIMIT at the 257th level. pugixml builds its tree
@@ -382,7 +419,8 @@ static void test_png_claims(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_bvh_million_deep),  cmocka_unit_test(test_xml_million_deep),
+        cmocka_unit_test(test_bvh_million_deep),  cmocka_unit_test(test_bvh_no_channel_frames),
+        cmocka_unit_test(test_xml_million_deep),
         cmocka_unit_test(test_xml_default_limits), cmocka_unit_test(test_file_size_limits),
         cmocka_unit_test(test_exr_claims),        cmocka_unit_test(test_png_claims),
     };
