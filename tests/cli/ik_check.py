@@ -14,6 +14,7 @@ prints why not otherwise.
                                                by at most MAXDEG from the rest pose
   side POS.json A B C PX PY PZ SIGN            B lies on the SIGN (+1/-1) side of line
                                                A-C as seen toward the point P
+  orient OUT.bvh JOINT QX QY QZ QW TOL         the joint's model rotation is the quaternion
   motion_same A.bvh B.bvh TOL                  the MOTION values agree to TOL
   stats STATS.json NFRAMES NEFF                the stats file has the documented shape
 """
@@ -179,6 +180,24 @@ def main():
         s = sum(x * y for x, y in zip(ob, op))
         if not s * float(a[7]) > 0:
             fail("%s is on the wrong side (dot %g)" % (a[2], s))
+    elif cmd == "orient":
+        names, chans, off, parent, frames = parse_bvh(a[0])
+        chain, j = [], a[1]
+        while j:
+            chain.append(j)
+            j = parent[j]
+        w = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+        for n in reversed(chain):
+            w = mul(w, local_rot(a[0], n)[0])
+        x, y, z, q = (float(v) for v in a[2:6])
+        n = math.sqrt(x * x + y * y + z * z + q * q)
+        x, y, z, q = x / n, y / n, z / n, q / n
+        want = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * q), 2 * (x * z + y * q)],
+                [2 * (x * y + z * q), 1 - 2 * (x * x + z * z), 2 * (y * z - x * q)],
+                [2 * (x * z - y * q), 2 * (y * z + x * q), 1 - 2 * (x * x + y * y)]]
+        d = max(abs(w[i][k] - want[i][k]) for i in range(3) for k in range(3))
+        if not d <= float(a[6]):
+            fail("%s model rotation %s, wanted %s" % (a[1], w, want))
     elif cmd == "motion_same":
         fa, fb = parse_bvh(a[0])[4], parse_bvh(a[1])[4]
         if len(fa) != len(fb):

@@ -200,6 +200,10 @@ ok_if "--effector targets with CSV overrides" ab ik "$CMU" --targets "$T/cmu.csv
 run ab positions "$T/cmu_def.bvh" --frames all -o "$T/cmu_def.json"
 check "odd frames take the --effector target" chk near "$T/cmu_def.json" 3 LeftHand 5 20 -12 1.01e-3
 check "even frames take the CSV row" chk csv "$T/cmu_def.json" "$T/cmu.csv" 1.01e-3 0
+ok_if "a target orientation (q=)" ab ik "$CMU" --frames 0:1 --effector "LeftHand=18,25,-12,q=0,0,0.7071068,0.7071068" -o "$T/cmu_q.bvh" -q
+run ab positions "$T/cmu_q.bvh" --frames 0 -o "$T/cmu_q.json"
+check "q=: the wrist reaches" chk near "$T/cmu_q.json" 0 LeftHand 18 25 -12 1.01e-3
+check "q=: the hand turns 90 degrees about Z in model space" chk orient "$T/cmu_q.bvh" LeftHand 0 0 1 1 1e-5
 ok_if "a stepped slice" ab ik "$CMU" --effector LeftHand --frames 0:40:4 -o "$T/cmu_step.bvh" -q
 check "a stepped slice: 10 frames at 4x the frame time" sh -c "grep -q '^Frames: 10$' '$T/cmu_step.bvh' && grep -q '^Frame Time: 0.0333332$' '$T/cmu_step.bvh'"
 
