@@ -20,58 +20,59 @@
 
 static void usage(FILE *f)
 {
-    fprintf(f,
-            "usage: anim-bake ik IN.bvh --effector NAME[=X,Y,Z][,w=W][,chain=N][,q=QX,QY,QZ,QW]...\n"
-            "                    [--config DIR] [--targets FILE.csv] [--limits FILE | --no-limits]\n"
-            "                    [--pole NAME=X,Y,Z]... [--iterations N] [--tolerance T]\n"
-            "                    [--frames a:b[:step]] [--stats FILE.json] [-o OUT.bvh] [-q]\n"
-            "\n"
-            "Moves joints to targets with FABRIK on every selected frame and writes the\n"
-            "frames as BVH with the input's joints and channel orders. Targets are in the\n"
-            "space 'anim-bake positions' prints (the file's axes and units, root\n"
-            "translation included) and pull the joint's origin (R_HAND moves the wrist).\n"
-            "\n"
-            "  -e, --effector SPEC  NAME is a bone alias (with --config) or a joint name;\n"
-            "                       X,Y,Z its target on every frame; w= its weight where\n"
-            "                       chains meet (default 1), chain= the bones it pulls\n"
-            "                       (default 0: up to the root), q= the joint's wanted\n"
-            "                       orientation (a quaternion in the same space). Without\n"
-            "                       X,Y,Z the joint stays where the input frame has it\n"
-            "                       unless --targets moves it. Repeatable.\n"
-            "  -c, --config DIR     character folder: aliases (bones.cfg) and joint limits\n"
-            "                       (limits.cfg, when the folder has one)\n"
-            "  -t, --targets FILE   CSV 'frame,effector,x,y,z[,qx,qy,qz,qw]' with 0-based\n"
-            "                       input frames; a row overrides that effector's target on\n"
-            "                       that frame; rows for frames outside --frames are unused\n"
-            "  -l, --limits FILE    joint limits (limits.cfg schema) instead of DIR/limits.cfg\n"
-            "                       (needs --config: the file names bones by alias)\n"
-            "      --no-limits      ignore DIR/limits.cfg\n"
-            "  -p, --pole SPEC      NAME=X,Y,Z: the knee or elbow NAME bends toward X,Y,Z\n"
-            "  -n, --iterations N   iteration cap per frame, 1..%d (default %d)\n"
-            "      --tolerance T    distance at which a target counts as reached, in the\n"
-            "                       file's units, > 0 (default %g)\n"
-            "  -f, --frames SEL     the input frames to solve and write: one slice\n"
-            "                       a:b[:step] (0-based, b excluded; default all)\n"
-            "  -s, --stats FILE     per-frame iterations, error and reached flag of every\n"
-            "                       effector as JSON\n"
-            "  -o, --output FILE    the BVH to write ('-' = standard output, the default)\n"
-            "  -q, --quiet          no notes or warnings\n"
-            "  -h, --help           this help\n",
-            AB_FABRIK_MAX_ITERATIONS, AB_FABRIK_DEFAULT_ITERATIONS, AB_FABRIK_DEFAULT_TOLERANCE);
+    fprintf(
+        f,
+        "usage: anim-bake ik IN.bvh --effector NAME[=X,Y,Z][,w=W][,chain=N][,q=QX,QY,QZ,QW]...\n"
+        "                    [--config DIR] [--targets FILE.csv] [--limits FILE | --no-limits]\n"
+        "                    [--pole NAME=X,Y,Z]... [--iterations N] [--tolerance T]\n"
+        "                    [--frames a:b[:step]] [--stats FILE.json] [-o OUT.bvh] [-q]\n"
+        "\n"
+        "Moves joints to targets with FABRIK on every selected frame and writes the\n"
+        "frames as BVH with the input's joints and channel orders. Targets are in the\n"
+        "space 'anim-bake positions' prints (the file's axes and units, root\n"
+        "translation included) and pull the joint's origin (R_HAND moves the wrist).\n"
+        "\n"
+        "  -e, --effector SPEC  NAME is a bone alias (with --config) or a joint name;\n"
+        "                       X,Y,Z its target on every frame; w= its weight where\n"
+        "                       chains meet (default 1), chain= the bones it pulls\n"
+        "                       (default 0: up to the root), q= the joint's wanted\n"
+        "                       orientation (a quaternion in the same space). Without\n"
+        "                       X,Y,Z the joint stays where the input frame has it\n"
+        "                       unless --targets moves it. Repeatable.\n"
+        "  -c, --config DIR     character folder: aliases (bones.cfg) and joint limits\n"
+        "                       (limits.cfg, when the folder has one)\n"
+        "  -t, --targets FILE   CSV 'frame,effector,x,y,z[,qx,qy,qz,qw]' with 0-based\n"
+        "                       input frames; a row overrides that effector's target on\n"
+        "                       that frame; rows for frames outside --frames are unused\n"
+        "  -l, --limits FILE    joint limits (limits.cfg schema) instead of DIR/limits.cfg\n"
+        "                       (needs --config: the file names bones by alias)\n"
+        "      --no-limits      ignore DIR/limits.cfg\n"
+        "  -p, --pole SPEC      NAME=X,Y,Z: the knee or elbow NAME bends toward X,Y,Z\n"
+        "  -n, --iterations N   iteration cap per frame, 1..%d (default %d)\n"
+        "      --tolerance T    distance at which a target counts as reached, in the\n"
+        "                       file's units, > 0 (default %g)\n"
+        "  -f, --frames SEL     the input frames to solve and write: one slice\n"
+        "                       a:b[:step] (0-based, b excluded; default all)\n"
+        "  -s, --stats FILE     per-frame iterations, error and reached flag of every\n"
+        "                       effector as JSON\n"
+        "  -o, --output FILE    the BVH to write ('-' = standard output, the default)\n"
+        "  -q, --quiet          no notes or warnings\n"
+        "  -h, --help           this help\n",
+        AB_FABRIK_MAX_ITERATIONS, AB_FABRIK_DEFAULT_ITERATIONS, AB_FABRIK_DEFAULT_TOLERANCE);
 }
 
 /* ---- option values ------------------------------------------------------ */
 
 typedef struct eff_spec {
-    const char *arg;       /* the option's text */
-    const char *name;      /* alias or joint name (points into a copy of arg) */
+    const char *arg;  /* the option's text */
+    const char *name; /* alias or joint name (points into a copy of arg) */
     bool has_target;
     ab_v3 target;
     bool has_orient;
     ab_quat orient;
     double weight;
     int chain;
-    bool nonfinite;        /* a number was nan or inf: bad input, not bad usage */
+    bool nonfinite; /* a number was nan or inf: bad input, not bad usage */
 } eff_spec;
 
 typedef struct ik_opts {
@@ -168,8 +169,10 @@ static bool parse_spec(const char *opt, char *arg, bool allow_keys, eff_spec *e,
         i++;
     }
     if (opts_only && plain > 0) {
-        *rc = ab_cli_usage_error("ik", "%s '%s': coordinates follow the name after '=' "
-                                 "(NAME=X,Y,Z)", opt, orig);
+        *rc = ab_cli_usage_error("ik",
+                                 "%s '%s': coordinates follow the name after '=' "
+                                 "(NAME=X,Y,Z)",
+                                 opt, orig);
         return false;
     }
     if (plain != 3 && !(plain == 0 && allow_keys)) {
@@ -188,8 +191,8 @@ static bool parse_spec(const char *opt, char *arg, bool allow_keys, eff_spec *e,
     while (i < n) {
         char *key = tok[i], *val = strchr(tok[i], '=');
         if (!val) {
-            *rc = ab_cli_usage_error("ik", "%s '%s': '%s' is not key=value (w=, chain=, q=)",
-                                     opt, orig, tok[i]);
+            *rc = ab_cli_usage_error("ik", "%s '%s': '%s' is not key=value (w=, chain=, q=)", opt,
+                                     orig, tok[i]);
             return false;
         }
         *val++ = '\0';
@@ -232,8 +235,8 @@ static bool parse_spec(const char *opt, char *arg, bool allow_keys, eff_spec *e,
             e->has_orient = true;
             e->orient = (ab_quat){q[0], q[1], q[2], q[3]};
             if (!e->nonfinite && !(sqrt(ab_quat_dot(e->orient, e->orient)) > AB_EPS_LEN)) {
-                *rc = ab_cli_usage_error("ik", "%s '%s': q= must not be the zero quaternion",
-                                         opt, orig);
+                *rc = ab_cli_usage_error("ik", "%s '%s': q= must not be the zero quaternion", opt,
+                                         orig);
                 return false;
             }
         } else {
@@ -264,7 +267,7 @@ static bool slice_ok(const char *s)
 /* ---- the solve ------------------------------------------------------------ */
 
 typedef struct effector {
-    const char *name;     /* as the user wrote it first */
+    const char *name; /* as the user wrote it first */
     int joint;
     const eff_spec *spec; /* the --effector, or NULL (from the CSV only) */
 } effector;
@@ -374,7 +377,10 @@ static bool add_effector(ik_run *r, const char *name, int joint, const eff_spec 
     return true;
 }
 
-static bool nomem(ik_run *r) { return ab_err_set(r->err, AB_E_NOMEM, NULL, 0, 0, "out of memory"); }
+static bool nomem(ik_run *r)
+{
+    return ab_err_set(r->err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+}
 
 static bool setup_effectors(ik_run *r)
 {
@@ -428,7 +434,10 @@ typedef struct csv_field {
 
 #define CSV_MAX_FIELDS 9
 
-static bool csv_blank(char c) { return c == ' ' || c == '\t'; }
+static bool csv_blank(char c)
+{
+    return c == ' ' || c == '\t';
+}
 
 /* Splits one line (NUL-terminated, modified in place) into trimmed fields.
  * Returns the count, or CSV_MAX_FIELDS + 1 when there are more. */
@@ -462,8 +471,8 @@ static int csv_split(char *line, csv_field *f, int *extra_col)
     }
 }
 
-static bool csv_number(ik_run *r, const char *path, int line, const csv_field *f,
-                       const char *what, double *out)
+static bool csv_number(ik_run *r, const char *path, int line, const csv_field *f, const char *what,
+                       double *out)
 {
     int st = parse_num(f->s, out);
     if (st == 0)
@@ -542,8 +551,7 @@ static bool read_targets(ik_run *r)
             for (int i = 0; i < n; i++)
                 if (!ab_xml_name_is(fl[i].s, want[i])) {
                     ab_err_set(r->err, AB_E_SYNTAX, path, lineno, fl[i].col,
-                               "header column %d is '%s', expected '%s'", i + 1, fl[i].s,
-                               want[i]);
+                               "header column %d is '%s', expected '%s'", i + 1, fl[i].s, want[i]);
                     goto done;
                 }
             ncols = n;
@@ -820,7 +828,7 @@ static int run(const ik_opts *o)
     }
     for (int i = 0; i < r.neffs; i++) {
         const eff_spec *sp = r.effs[i].spec;
-        fe[i] = (ab_fabrik_effector){r.effs[i].joint, {0, 0, 0}, 0, {0, 0, 0, 1},
+        fe[i] = (ab_fabrik_effector){r.effs[i].joint,       {0, 0, 0},         0, {0, 0, 0, 1},
                                      sp ? sp->weight : 1.0, sp ? sp->chain : 0};
     }
     ab_fabrik_stats st;
@@ -1110,15 +1118,15 @@ int cmd_ik(int argc, char **argv)
             break;
         case O_TOL:
             if (!ab_cli_double(optarg, 0, 1e300, &o.tolerance) || !(o.tolerance > 0)) {
-                rc = ab_cli_usage_error("ik", "--tolerance wants a distance > 0, not '%s'",
-                                        optarg);
+                rc = ab_cli_usage_error("ik", "--tolerance wants a distance > 0, not '%s'", optarg);
                 goto out;
             }
             break;
         case 'f':
             if (!slice_ok(optarg)) {
-                rc = ab_cli_usage_error("ik", "--frames wants one slice a:b[:step] (step > 0), "
-                                              "not '%s'",
+                rc = ab_cli_usage_error("ik",
+                                        "--frames wants one slice a:b[:step] (step > 0), "
+                                        "not '%s'",
                                         optarg);
                 goto out;
             }

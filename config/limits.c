@@ -11,9 +11,11 @@
 /* ==== The table ========================================================= */
 
 #define VEC " (three numbers, the parent's frame)"
-#define CONE_ANGLE(n, toward)                                                              \
-    {.name = n, .type = AB_XS_NUMBER, .def_doc = "the value of cone", .lo = 0, .hi = 180, .unit = "deg", \
-     .doc = "cone half-angle toward " toward}
+/* One attribute per entry reads better than one field per line. */
+/* clang-format off */
+#define CONE_ANGLE(n, toward)                                                                      \
+    {.name = n, .type = AB_XS_NUMBER, .def_doc = "the value of cone", .lo = 0, .hi = 180,         \
+     .unit = "deg", .doc = "cone half-angle toward " toward}
 
 static const ab_xs_attr none_attrs[] = {{.name = NULL}};
 static const ab_xs_attr ball_attrs[] = {
@@ -30,11 +32,13 @@ static const ab_xs_attr ball_attrs[] = {
      .doc = "centre of the cone, the axis the twist turns about" VEC},
     {.name = "up_dir", .type = AB_XS_STRING, .def_doc = "a direction perpendicular to axis",
      .doc = "the direction of the up half-angle; not parallel to axis" VEC},
-    {.name = "twist_min", .type = AB_XS_NUMBER, .def_doc = "twist free; -180 when only twist_max is given",
-     .lo = -180, .hi = 180, .unit = "deg",
+    {.name = "twist_min", .type = AB_XS_NUMBER,
+     .def_doc = "twist free; -180 when only twist_max is given", .lo = -180, .hi = 180,
+     .unit = "deg",
      .doc = "lowest twist about axis (right-hand rule); giving it limits the twist"},
-    {.name = "twist_max", .type = AB_XS_NUMBER, .def_doc = "twist free; 180 when only twist_min is given",
-     .lo = -180, .hi = 180, .unit = "deg",
+    {.name = "twist_max", .type = AB_XS_NUMBER,
+     .def_doc = "twist free; 180 when only twist_min is given", .lo = -180, .hi = 180,
+     .unit = "deg",
      .doc = "highest twist about axis; at least twist_min; giving it limits the twist"},
     {.name = NULL},
 };
@@ -62,7 +66,12 @@ static const ab_xs_schema limits_schema = {
     AB_LIMITS_FILE, "joint limits of a character, by bone alias (angles in degrees)",
     limits_elems};
 
-const ab_xs_schema *ab_limits_schema(void) { return &limits_schema; }
+/* clang-format on */
+
+const ab_xs_schema *ab_limits_schema(void)
+{
+    return &limits_schema;
+}
 
 /* ==== Reading =========================================================== */
 
@@ -71,7 +80,10 @@ typedef struct reader {
     ab_diag *d;
 } reader;
 
-static bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
+static bool is_blank(char c)
+{
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r';
+}
 
 /* Three numbers separated by white space or commas. */
 static bool parse_vec(reader *r, const char *what, const ab_xs_value *v, ab_v3 *out)
@@ -104,8 +116,8 @@ static bool parse_vec(reader *r, const char *what, const ab_xs_value *v, ab_v3 *
         ab_xs_status st = ab_xs_parse_number(tok, &c[i]);
         if (st != AB_XS_OK)
             return ab_diag_error(r->d, st == AB_XS_OUT_OF_RANGE ? AB_E_RANGE : AB_E_NUMBER,
-                                 r->doc->path, v->line, v->col,
-                                 "%s '%s': '%s' is not a number", what, v->text, tok);
+                                 r->doc->path, v->line, v->col, "%s '%s': '%s' is not a number",
+                                 what, v->text, tok);
     }
     while (is_blank(*p))
         p++;
@@ -148,7 +160,8 @@ static bool read_ball(reader *r, const ab_xs_elem *spec, const ab_xs_value *v, a
     } else if (up->attr) {
         ok = false;
     }
-    const ab_xs_value *tmin = ab_xs_get(spec, v, "twist_min"), *tmax = ab_xs_get(spec, v, "twist_max");
+    const ab_xs_value *tmin = ab_xs_get(spec, v, "twist_min"),
+                      *tmax = ab_xs_get(spec, v, "twist_max");
     if (tmin->attr || tmax->attr) {
         l->twist = 1;
         l->twist_min = (tmin->attr ? tmin->num : -180.0) * d;
@@ -169,9 +182,9 @@ static bool read_hinge(reader *r, const ab_xs_elem *spec, const ab_xs_value *v, 
     l->min = mn->num * AB_DEG2RAD;
     l->max = mx->num * AB_DEG2RAD;
     if (mn->num > mx->num)
-        ok = ab_diag_error(r->d, AB_E_RANGE, r->doc->path, mx->attr ? mx->line : mn->line,
-                           mx->attr ? mx->col : mn->col, "max %g is below min %g", mx->num,
-                           mn->num);
+        ok =
+            ab_diag_error(r->d, AB_E_RANGE, r->doc->path, mx->attr ? mx->line : mn->line,
+                          mx->attr ? mx->col : mn->col, "max %g is below min %g", mx->num, mn->num);
     return ok;
 }
 
@@ -183,8 +196,8 @@ static bool alias_known(const ab_bones_cfg *bones, const char *alias)
     return false;
 }
 
-bool ab_limits_cfg_read(const char *bytes, size_t len, const char *path,
-                        const ab_bones_cfg *bones, ab_arena *a, ab_limits_cfg *out, ab_diag *d)
+bool ab_limits_cfg_read(const char *bytes, size_t len, const char *path, const ab_bones_cfg *bones,
+                        ab_arena *a, ab_limits_cfg *out, ab_diag *d)
 {
     memset(out, 0, sizeof *out);
     out->path = path;
@@ -198,8 +211,8 @@ bool ab_limits_cfg_read(const char *bytes, size_t len, const char *path,
     const ab_xs_elem *rspec = ab_xs_root(&limits_schema);
     if (!ab_xml_name_is(doc.root->name, rspec->name))
         return ab_diag_error(d, AB_E_UNKNOWN, doc.path, doc.root->line, doc.root->col,
-                             "root element is <%s>; %s needs <%s>", doc.root->name,
-                             AB_LIMITS_FILE, rspec->name);
+                             "root element is <%s>; %s needs <%s>", doc.root->name, AB_LIMITS_FILE,
+                             rspec->name);
     ab_xs_value rv[AB_XS_MAX_ATTRS];
     ab_xs_read(&doc, doc.root, rspec, rv, d);
     out->entries = ab_arena_array(a, (size_t)doc.root->nchildren + 1, sizeof *out->entries);
@@ -347,15 +360,15 @@ bool ab_limits_map(const ab_limits_cfg *cfg, const ab_character *ch, const ab_sk
         }
         const ab_joint *jt = &s->joints[j];
         int c = first_child(s, j);
-        ab_v3 dir = c >= 0 ? ab_quat_rotate(jt->rest_rot, s->joints[c].offset)
-                           : ab_v3_make(0, 0, 0);
+        ab_v3 dir =
+            c >= 0 ? ab_quat_rotate(jt->rest_rot, s->joints[c].offset) : ab_v3_make(0, 0, 0);
         ab_limit_frame f;
         ab_err e;
         ab_err_clear(&e);
         if (!ab_limit_prepare(&en->limit, dir, j, &f, &e)) {
             if (ab_v3_len(en->limit.axis) > 0)
-                ab_diag_error(d, e.code, cfg->path, en->line, en->col, "alias '%s': %s",
-                              en->alias, e.msg);
+                ab_diag_error(d, e.code, cfg->path, en->line, en->col, "alias '%s': %s", en->alias,
+                              e.msg);
             else
                 ab_diag_error(d, e.code, cfg->path, en->line, en->col,
                               "alias '%s': joint '%s' has no bone to centre the cone on: give "

@@ -64,11 +64,11 @@ typedef struct ab_limit_entry {
     ab_joint_limit limit; /* radians; axis/up zero where the file leaves them out */
     int line, col;        /* the element */
     int alias_line, alias_col;
-    int up_line, up_col;  /* up_dir= (the element's location when absent) */
+    int up_line, up_col; /* up_dir= (the element's location when absent) */
 } ab_limit_entry;
 
 typedef struct ab_limits_cfg {
-    const char *path;     /* for diagnostics */
+    const char *path; /* for diagnostics */
     int count;
     ab_limit_entry *entries; /* document order */
 } ab_limits_cfg;
@@ -79,8 +79,8 @@ const ab_xs_schema *ab_limits_schema(void);
 /* Reads limits.cfg from bytes (path for diagnostics). `bones` (may be NULL:
  * no alias check) holds the aliases that exist. Everything lives in arena
  * a. False when there was any error (each one through d). */
-bool ab_limits_cfg_read(const char *bytes, size_t len, const char *path,
-                        const ab_bones_cfg *bones, ab_arena *a, ab_limits_cfg *out, ab_diag *d);
+bool ab_limits_cfg_read(const char *bytes, size_t len, const char *path, const ab_bones_cfg *bones,
+                        ab_arena *a, ab_limits_cfg *out, ab_diag *d);
 
 /* Reads the limits of a loaded character: the file `path` when it is not
  * NULL (a missing file is an error), else limits.cfg in the character's

@@ -356,8 +356,8 @@ static void test_default_character(void **state)
             for (int j = 0; j < s->count; j++) {
                 if (lim[j].type == AB_LIMIT_NONE)
                     continue;
-                ab_quat dq = ab_quat_norm(
-                    ab_quat_mul(pose[j].r, ab_quat_conj(s->joints[j].rest_rot)));
+                ab_quat dq =
+                    ab_quat_norm(ab_quat_mul(pose[j].r, ab_quat_conj(s->joints[j].rest_rot)));
                 double ex = ab_limit_excess(&fr[j], dq);
                 if (!(ex <= 1e-9))
                     fail_msg("%s frame %ld: joint %s is %g rad outside its limit", file->path, k,
@@ -402,8 +402,8 @@ static void test_protagonist(void **state)
 
     /* An explicit file that is missing is an error; one with the
      * protagonist's aliases is read and mapped onto its poses' skeleton. */
-    assert_false(ab_limits_load_for_character(&ch, "/nonexistent/limits.cfg", &a, &cfg, &found,
-                                              &d));
+    assert_false(
+        ab_limits_load_for_character(&ch, "/nonexistent/limits.cfg", &a, &cfg, &found, &d));
     assert_int_equal(err.code, AB_E_IO);
     ab_err_clear(&err);
     d.errors = 0;
@@ -436,8 +436,8 @@ static void test_schema(void **state)
     assert_non_null(ball);
     assert_non_null(hinge);
     assert_null(ab_xs_child(s, root, "Joint"));
-    static const char *const ball_attrs[] = {"alias", "cone", "up", "down", "side", "other",
-                                             "axis", "up_dir", "twist_min", "twist_max"};
+    static const char *const ball_attrs[] = {"alias", "cone", "up",     "down",      "side",
+                                             "other", "axis", "up_dir", "twist_min", "twist_max"};
     int n = 0;
     for (const ab_xs_attr *at = ball->attrs; at->name; at++, n++) {
         assert_string_equal(at->name, ball_attrs[n]);
@@ -499,10 +499,14 @@ static void test_alloc_failures(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_read_errors),    cmocka_unit_test(test_no_alias_check),
-        cmocka_unit_test(test_values),         cmocka_unit_test(test_map_errors),
-        cmocka_unit_test(test_default_character), cmocka_unit_test(test_protagonist),
-        cmocka_unit_test(test_schema),         cmocka_unit_test(test_alloc_failures),
+        cmocka_unit_test(test_read_errors),
+        cmocka_unit_test(test_no_alias_check),
+        cmocka_unit_test(test_values),
+        cmocka_unit_test(test_map_errors),
+        cmocka_unit_test(test_default_character),
+        cmocka_unit_test(test_protagonist),
+        cmocka_unit_test(test_schema),
+        cmocka_unit_test(test_alloc_failures),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
