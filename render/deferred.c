@@ -272,8 +272,6 @@ ab_renderer *ab_renderer_create(const ab_render_settings *s, ab_err *err)
         ok = (r->p_gbuf = ab_gl_program("gbuffer", NULL, err)) != 0;
     if (ok)
         ok = (r->p_light = ab_gl_program("light", NULL, err)) != 0;
-    if (ok)
-        ok = (r->p_comp = ab_gl_program("composite", NULL, err)) != 0;
     if (ok && (fx & AB_FX_SHADOWS))
         ok = (r->p_shadow = ab_gl_program("shadow", NULL, err)) != 0;
     if (ok)
@@ -299,7 +297,7 @@ void ab_renderer_destroy(ab_renderer *r)
             glDeleteBuffers(1, &r->meshes[i].vbo);
             glDeleteBuffers(1, &r->meshes[i].ibo);
         }
-        GLuint progs[] = {r->p_gbuf, r->p_shadow, r->p_light, r->p_comp};
+        GLuint progs[] = {r->p_gbuf, r->p_shadow, r->p_light};
         for (size_t i = 0; i < sizeof progs / sizeof progs[0]; i++)
             if (progs[i])
                 glDeleteProgram(progs[i]);
@@ -598,6 +596,9 @@ bool ab_renderer_read_hdr(ab_renderer *r, unsigned aovs, ab_image *im, ab_err *e
     for (int c = 0; c < 4; c++)
         if ((rgba[c] = ab_image_add(im, names[c], AB_PIX_HALF, err)) < 0)
             goto fail;
+    /* A frame stores only the LDR image: the HDR one is drawn now. */
+    if (r->drawn)
+        ab_post_composite(r, true);
     if (!read_half(r, r->fb_final, GL_COLOR_ATTACHMENT0, GL_RGBA, 4, im, rgba, err))
         goto fail;
     if (aovs & AB_AOV_DEPTH) {

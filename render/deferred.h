@@ -3,16 +3,18 @@
  *   shadow       depth from the sun into a square shadow map     (shadows)
  *   gbuffer      albedo RGBA8, world normal RGBA16F, velocity RG16F
  *                (pixels, this frame minus the previous), depth 32F
- *   ssao         hemisphere occlusion at half resolution + 4x4 blur (ssao)
+ *   ssao         hemisphere occlusion at half resolution + 4x4 blur, R8 (ssao)
  *   light        sun * shadow + hemispheric ambient * AO; the sky with the
  *                sun disk where there is no geometry; HDR RGBA16F
  *   god-rays     sky-around-the-sun mask and a radial blur toward the sun,
  *                half resolution                                   (god-rays)
- *   motion-blur  a gather along each pixel's velocity               (motion-blur)
- *   bloom        the part above AB_BLOOM_THRESHOLD, at half resolution,
- *                Gaussian-blurred                                  (bloom)
- *   composite    HDR = scene + bloom + rays (this goes to EXR); LDR =
- *                sRGB(filmic(HDR * exposure)) (this goes to PNG)
+ *   bloom        the part of the lit scene above AB_BLOOM_THRESHOLD, at
+ *                quarter resolution, Gaussian-blurred              (bloom)
+ *   composite    HDR = motion-blurred scene (a gather along each pixel's
+ *                velocity, one tap per pixel of streak up to 8: motion-blur)
+ *                + bloom + rays; LDR = sRGB(filmic(HDR * exposure)) (this
+ *                goes to PNG). A frame stores only the LDR image; reading
+ *                the HDR one (EXR) draws the composite again into it.
  *
  * A switched-off effect is skipped and its input replaced by a neutral
  * 1x1 texture (AO 1, no bloom, no rays), through the same shaders, so
@@ -55,7 +57,8 @@
 /* HDR luminance above which bloom picks light up. */
 #define AB_BLOOM_THRESHOLD 1.2f
 /* Bloom reaches at most this far (pixels, each axis) from a source pixel:
- * 2x downsample, 8 half-resolution texels of blur, bilinear upsampling. */
+ * 4x downsample, 3 quarter-resolution texels of blur, bilinear upsampling
+ * (4 * 3 + 5 = 17 at most). */
 #define AB_BLOOM_REACH_PX 20
 /* Motion blur: shutter open for this fraction of a frame interval, and the
  * longest streak in pixels. */
@@ -125,7 +128,7 @@ typedef enum {
     AB_PASS_SSAO,
     AB_PASS_LIGHT,
     AB_PASS_GOD_RAYS,
-    AB_PASS_MOTION_BLUR,
+    AB_PASS_MOTION_BLUR, /* 0: motion blur is part of the composite */
     AB_PASS_BLOOM,
     AB_PASS_COMPOSITE,
     AB_PASS_READBACK,

@@ -35,11 +35,11 @@ struct ab_renderer {
     ab_target ao_raw, ao;
     ab_target hdr;       /* lighting output */
     ab_target mask, rays;
-    ab_target motion;
     ab_target bloom_a, bloom_b;
     GLuint t_final_hdr, t_ldr, fb_final;
+    GLuint comp_bloom, comp_rays; /* the composite's inputs of the last frame */
     GLuint t_white, t_black;
-    GLuint p_gbuf, p_shadow, p_ssao, p_blur4, p_light, p_rmask, p_rblur, p_motion, p_bright,
+    GLuint p_gbuf, p_shadow, p_ssao, p_blur4, p_light, p_rmask, p_rblur, p_bright,
         p_gauss, p_comp;
     float ssao_kernel[16][3], ssao_rot[16][3];
     float gauss[9];
@@ -74,7 +74,10 @@ bool ab_post_init(ab_renderer *r, ab_err *err);
 void ab_post_free(ab_renderer *r);
 /* SSAO into r->ao (returns the AO texture to light with). */
 GLuint ab_post_ssao(ab_renderer *r, const ab_frame *f);
-/* Everything after lighting, ending in fb_final. */
+/* Everything after lighting, ending in the LDR image of fb_final. */
 void ab_post_finish(ab_renderer *r, const ab_frame *f, double *t0);
+/* Draws the last frame's composite into fb_final's LDR attachment, or with
+ * hdr into its HDR one (which a frame leaves unwritten). */
+void ab_post_composite(ab_renderer *r, bool hdr);
 
 #endif

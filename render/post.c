@@ -1,5 +1,5 @@
-/* Post-processing: SSAO (before lighting), then god rays, motion blur,
- * bloom and the composite with the filmic tonemap. */
+/* Post-processing: SSAO (before lighting), then god rays, bloom and the
+ * composite (motion blur, filmic tonemap). */
 #include "render/pipeline.h"
 
 #include <string.h>
@@ -14,8 +14,10 @@
 #define RAYS_DENSITY 0.9f
 #define RAYS_DECAY 0.965f
 #define RAYS_STRENGTH 0.5f
-/* Bloom: Gaussian sigma in half-resolution texels, and how much is added. */
-#define BLOOM_SIGMA 4.0
+/* Bloom: Gaussian sigma in quarter-resolution texels (blur_gauss.glsl's
+ * radius is BLOOM_RADIUS), and how much is added. */
+#define BLOOM_SIGMA 1.75
+#define BLOOM_RADIUS 3
 #define BLOOM_STRENGTH 0.6f
 
 /* A fixed pseudo-random sequence (xorshift), so the kernel is the same on
@@ -47,12 +49,12 @@ static void make_kernels(ab_renderer *r)
         r->ssao_rot[i][1] = (float)sin(a);
         r->ssao_rot[i][2] = 0.0f;
     }
-    double sum = 0, w[9];
-    for (int i = 0; i <= 8; i++) {
+    double sum = 0, w[BLOOM_RADIUS + 1];
+    for (int i = 0; i <= BLOOM_RADIUS; i++) {
         w[i] = exp(-(double)(i * i) / (2.0 * BLOOM_SIGMA * BLOOM_SIGMA));
         sum += i ? 2 * w[i] : w[i];
     }
-    for (int i = 0; i <= 8; i++)
+    for (int i = 0; i <= BLOOM_RADIUS; i++)
         r->gauss[i] = (float)(w[i] / sum);
 }
 
@@ -64,9 +66,10 @@ bool ab_post_init(ab_renderer *r, ab_err *err)
     if (fx & AB_FX_SSAO) {
         ok = ok && (r->p_ssao = ab_gl_program("ssao", NULL, err)) != 0;
         ok = ok && (r->p_blur4 = ab_gl_program("blur4", NULL, err)) != 0;
-        ok = ok && ab_target_make(&r->ao_raw, r->hw, r->hh, GL_R16F, GL_RED, GL_HALF_FLOAT,
+        /* 8 bits are plenty for a factor on the ambient light. */
+        ok = ok && ab_target_make(&r->ao_raw, r->hw, r->hh, GL_R8, GL_RED, GL_UNSIGNED_BYTE,
                                   GL_NEAREST, "SSAO", err);
-        ok = ok && ab_target_make(&r->ao, r->hw, r->hh, GL_R16F, GL_RED, GL_HALF_FLOAT, GL_LINEAR,
+        ok = ok && ab_target_make(&r->ao, r->hw, r->hh, GL_R8, GL_RED, GL_UNSIGNED_BYTE, GL_LINEAR,
                                   "SSAO blur", err);
     }
     if (fx & AB_FX_GOD_RAYS) {
@@ -77,17 +80,18 @@ bool ab_post_init(ab_renderer *r, ab_err *err)
         ok = ok && ab_target_make(&r->rays, r->hw, r->hh, GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT,
                                   GL_LINEAR, "god rays", err);
     }
-    if (fx & AB_FX_MOTION_BLUR) {
-        ok = ok && (r->p_motion = ab_gl_program("motion", NULL, err)) != 0;
-        ok = ok && ab_target_make(&r->motion, r->w, r->h, GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT,
-                                  GL_NEAREST, "motion blur", err);
-    }
+    /* Motion blur is a gather inside the composite. */
+    ok = ok && (r->p_comp = ab_gl_program("composite",
+                                          (fx & AB_FX_MOTION_BLUR) ? "#define AB_MOTION_BLUR 1\n"
+                                                                   : NULL,
+                                          err)) != 0;
     if (fx & AB_FX_BLOOM) {
         ok = ok && (r->p_bright = ab_gl_program("bloom_bright", NULL, err)) != 0;
         ok = ok && (r->p_gauss = ab_gl_program("blur_gauss", NULL, err)) != 0;
-        ok = ok && ab_target_make(&r->bloom_a, r->hw, r->hh, GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT,
+        int qw = (r->w + 3) / 4, qh = (r->h + 3) / 4;
+        ok = ok && ab_target_make(&r->bloom_a, qw, qh, GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT,
                                   GL_LINEAR, "bloom", err);
-        ok = ok && ab_target_make(&r->bloom_b, r->hw, r->hh, GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT,
+        ok = ok && ab_target_make(&r->bloom_b, qw, qh, GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT,
                                   GL_LINEAR, "bloom blur", err);
     }
     return ok;
@@ -96,11 +100,11 @@ bool ab_post_init(ab_renderer *r, ab_err *err)
 void ab_post_free(ab_renderer *r)
 {
     GLuint progs[] = {r->p_ssao, r->p_blur4, r->p_rmask, r->p_rblur,
-                      r->p_motion, r->p_bright, r->p_gauss};
+                      r->p_comp, r->p_bright, r->p_gauss};
     for (size_t i = 0; i < sizeof progs / sizeof progs[0]; i++)
         if (progs[i])
             glDeleteProgram(progs[i]);
-    ab_target *ts[] = {&r->ao_raw, &r->ao, &r->mask, &r->rays, &r->motion, &r->bloom_a,
+    ab_target *ts[] = {&r->ao_raw, &r->ao, &r->mask, &r->rays, &r->bloom_a,
                        &r->bloom_b};
     for (size_t i = 0; i < sizeof ts / sizeof ts[0]; i++)
         ab_target_free(ts[i]);
@@ -158,61 +162,69 @@ static GLuint god_rays(ab_renderer *r, const ab_frame *f)
     return r->rays.tex;
 }
 
-static GLuint motion_blur(ab_renderer *r, const ab_frame *f, GLuint src)
-{
-    GLuint p = r->p_motion;
-    glUseProgram(p);
-    ab_bind_tex(p, "u_color", 0, GL_TEXTURE_2D, src);
-    ab_bind_tex(p, "u_velocity", 1, GL_TEXTURE_2D, r->t_velocity);
-    ab_bind_tex(p, "u_depth", 2, GL_TEXTURE_2D, r->t_depth);
-    ab_um4(p, "u_inv_viewproj", f->view.inv_viewproj);
-    ab_um4(p, "u_prev_viewproj", f->prev_view.viewproj);
-    ab_u3v(p, "u_eye", f->view.eye);
-    ab_u1f(p, "u_shutter", AB_MOTION_SHUTTER);
-    ab_u1f(p, "u_max_px", AB_MOTION_MAX_PX);
-    ab_fullscreen(r, p, r->motion.fb, r->w, r->h);
-    return r->motion.tex;
-}
-
 static GLuint bloom(ab_renderer *r, GLuint src)
 {
     GLuint p = r->p_bright;
     glUseProgram(p);
     ab_bind_tex(p, "u_color", 0, GL_TEXTURE_2D, src);
     ab_u1f(p, "u_threshold", AB_BLOOM_THRESHOLD);
-    ab_fullscreen(r, p, r->bloom_a.fb, r->hw, r->hh);
+    ab_fullscreen(r, p, r->bloom_a.fb, r->bloom_a.w, r->bloom_a.h);
     p = r->p_gauss;
     glUseProgram(p);
-    glUniform1fv(glGetUniformLocation(p, "u_weight"), 9, r->gauss);
+    glUniform1fv(glGetUniformLocation(p, "u_weight"), BLOOM_RADIUS + 1, r->gauss);
     ab_bind_tex(p, "u_src", 0, GL_TEXTURE_2D, r->bloom_a.tex);
     glUniform2i(glGetUniformLocation(p, "u_dir"), 1, 0);
-    ab_fullscreen(r, p, r->bloom_b.fb, r->hw, r->hh);
+    ab_fullscreen(r, p, r->bloom_b.fb, r->bloom_b.w, r->bloom_b.h);
     ab_bind_tex(p, "u_src", 0, GL_TEXTURE_2D, r->bloom_b.tex);
     glUniform2i(glGetUniformLocation(p, "u_dir"), 0, 1);
-    ab_fullscreen(r, p, r->bloom_a.fb, r->hw, r->hh);
+    ab_fullscreen(r, p, r->bloom_a.fb, r->bloom_a.w, r->bloom_a.h);
     return r->bloom_a.tex;
+}
+
+/* The composite into fb_final: the LDR attachment, or (hdr) the HDR one.
+ * Its inputs and uniforms stay as the frame left them, so drawing it again
+ * after the frame gives the same pixels. */
+void ab_post_composite(ab_renderer *r, bool hdr)
+{
+    GLuint p = r->p_comp;
+    glUseProgram(p);
+    ab_bind_tex(p, "u_color", 0, GL_TEXTURE_2D, r->hdr.tex);
+    ab_bind_tex(p, "u_bloom", 1, GL_TEXTURE_2D, r->comp_bloom);
+    ab_bind_tex(p, "u_rays", 2, GL_TEXTURE_2D, r->comp_rays);
+    if (r->s.effects & AB_FX_MOTION_BLUR) {
+        ab_bind_tex(p, "u_velocity", 3, GL_TEXTURE_2D, r->t_velocity);
+        ab_bind_tex(p, "u_depth", 4, GL_TEXTURE_2D, r->t_depth);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fb_final);
+    const GLenum ldr[2] = {GL_NONE, GL_COLOR_ATTACHMENT1}, hdrb[2] = {GL_COLOR_ATTACHMENT0, GL_NONE};
+    glDrawBuffers(2, hdr ? hdrb : ldr);
+    ab_fullscreen(r, p, r->fb_final, r->w, r->h);
 }
 
 void ab_post_finish(ab_renderer *r, const ab_frame *f, double *t0)
 {
     unsigned fx = r->s.effects;
-    GLuint rays = r->t_black, bl = r->t_black, color = r->hdr.tex;
+    GLuint rays = r->t_black, bl = r->t_black;
     if (fx & AB_FX_GOD_RAYS)
         rays = god_rays(r, f);
     ab_pass_end(r, AB_PASS_GOD_RAYS, t0);
-    if (fx & AB_FX_MOTION_BLUR)
-        color = motion_blur(r, f, color);
-    ab_pass_end(r, AB_PASS_MOTION_BLUR, t0);
+    /* Bloom picks up the scene before motion blur (the composite blurs). */
     if (fx & AB_FX_BLOOM)
-        bl = bloom(r, color);
+        bl = bloom(r, r->hdr.tex);
     ab_pass_end(r, AB_PASS_BLOOM, t0);
+    r->comp_bloom = bl;
+    r->comp_rays = rays;
     GLuint p = r->p_comp;
     glUseProgram(p);
-    ab_bind_tex(p, "u_color", 0, GL_TEXTURE_2D, color);
-    ab_bind_tex(p, "u_bloom", 1, GL_TEXTURE_2D, bl);
-    ab_bind_tex(p, "u_rays", 2, GL_TEXTURE_2D, rays);
     ab_u1f(p, "u_bloom_strength", BLOOM_STRENGTH);
     ab_u1f(p, "u_exposure", r->s.exposure);
-    ab_fullscreen(r, p, r->fb_final, r->w, r->h);
+    if (fx & AB_FX_MOTION_BLUR) {
+        ab_um4(p, "u_inv_viewproj", f->view.inv_viewproj);
+        ab_um4(p, "u_prev_viewproj", f->prev_view.viewproj);
+        ab_u3v(p, "u_eye", f->view.eye);
+        ab_u1f(p, "u_shutter", AB_MOTION_SHUTTER);
+        ab_u1f(p, "u_max_px", AB_MOTION_MAX_PX);
+    }
+    ab_post_composite(r, false);
     ab_pass_end(r, AB_PASS_COMPOSITE, t0);
 }

@@ -1,5 +1,5 @@
-// Bloom, step 1: the part of each pixel above the threshold, averaged 2x2
-// into the reduced-resolution target. Exactly zero below the threshold.
+// Bloom, step 1: the part of each pixel above the threshold, averaged 4x4
+// into the quarter-resolution target. Exactly zero below the threshold.
 #ifdef VERTEX
 out vec2 v_uv;
 void main() { gl_Position = ab_fullscreen(v_uv); }
@@ -19,8 +19,11 @@ vec3 bright(ivec2 p)
 }
 void main()
 {
-    ivec2 p = ivec2(gl_FragCoord.xy) * 2;
-    vec3 s = bright(p) + bright(p + ivec2(1, 0)) + bright(p + ivec2(0, 1)) + bright(p + ivec2(1, 1));
-    o_color = vec4(s * 0.25, 1.0);
+    ivec2 p = ivec2(gl_FragCoord.xy) * 4;
+    vec3 s = vec3(0.0);
+    for (int y = 0; y < 4; y++)
+        for (int x = 0; x < 4; x++)
+            s += bright(p + ivec2(x, y));
+    o_color = vec4(s * (1.0 / 16.0), 1.0);
 }
 #endif

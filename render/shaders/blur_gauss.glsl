@@ -5,7 +5,7 @@ void main() { gl_Position = ab_fullscreen(v_uv); }
 #endif
 
 #ifdef FRAGMENT
-#define AB_GAUSS_RADIUS 8
+#define AB_GAUSS_RADIUS 3
 uniform sampler2D u_src;
 uniform ivec2 u_dir;
 uniform float u_weight[AB_GAUSS_RADIUS + 1];

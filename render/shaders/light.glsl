@@ -40,19 +40,23 @@ vec3 sky(vec3 d)
     return c;
 }
 
-float shadow(vec3 p, vec3 n)
+// llvmpipe runs both sides of a branch (under a mask) but leaves a loop
+// as soon as no pixel of its SIMD group is still in it: the taps are in a
+// loop that is empty where there is nothing to look up.
+float shadow(vec3 p, vec3 n, bool lit)
 {
     vec4 l = u_light_viewproj * vec4(p + n * u_shadow_bias, 1.0);
     vec3 q = l.xyz / l.w * 0.5 + 0.5;
-    if (q.x <= 0.0 || q.x >= 1.0 || q.y <= 0.0 || q.y >= 1.0 || q.z >= 1.0)
-        return 1.0;
+    bool inside = q.x > 0.0 && q.x < 1.0 && q.y > 0.0 && q.y < 1.0 && q.z < 1.0;
     // 2x2 taps of 2x2 hardware PCF half a texel apart: a 3x3 texel footprint.
     vec2 o = 0.5 * u_shadow_texel;
-    float s = texture(u_shadow, vec3(q.xy + vec2(-o.x, -o.y), q.z)) +
-              texture(u_shadow, vec3(q.xy + vec2(o.x, -o.y), q.z)) +
-              texture(u_shadow, vec3(q.xy + vec2(-o.x, o.y), q.z)) +
-              texture(u_shadow, vec3(q.xy + vec2(o.x, o.y), q.z));
-    return s * 0.25;
+    float s = 0.0;
+    int taps = lit && inside ? 4 : 0;
+    for (int i = 0; i < taps; i++) {
+        vec2 d = vec2((i & 1) != 0 ? o.x : -o.x, (i & 2) != 0 ? o.y : -o.y);
+        s += texture(u_shadow, vec3(q.xy + d, q.z));
+    }
+    return lit ? (inside ? s * 0.25 : 1.0) : 0.0;
 }
 
 void main()
@@ -69,7 +73,7 @@ void main()
     vec3 albedo = texelFetch(u_albedo, pix, 0).rgb;
     vec3 n = normalize(texelFetch(u_normal, pix, 0).xyz);
     float ndl = max(dot(n, u_sun_dir), 0.0);
-    float sh = ndl > 0.0 ? shadow(p, n) : 0.0;
+    float sh = shadow(p, n, ndl > 0.0 && z < 1.0);
     float ao = texture(u_ao, uv).r;
     vec3 amb = mix(u_ground_ambient, u_sky_ambient, 0.5 + 0.5 * n.y);
     vec3 c = albedo * (u_sun_color * ndl * sh + amb * ao);

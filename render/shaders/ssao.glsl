@@ -37,19 +37,13 @@ void main()
 {
     float z;
     vec3 p = view_pos(v_uv, z);
-    if (z >= 1.0) {
-        o_ao = vec4(1.0);
-        return;
-    }
     // Far away the kernel shrinks below a pixel: nothing to resolve there,
     // only depth noise. Fade out between 3 and 1.5 pixels of radius.
     float r_px = u_radius * u_proj[1][1] / max(-p.z, 1e-6) * 0.5 * float(textureSize(u_depth, 0).y);
-    float fade = clamp((r_px - 1.5) / 1.5, 0.0, 1.0);
-    if (fade <= 0.0) {
-        o_ao = vec4(1.0);
-        return;
-    }
-    vec3 n = normalize(mat3(u_view) * texture(u_normal, v_uv).xyz);
+    float fade = z >= 1.0 ? 0.0 : clamp((r_px - 1.5) / 1.5, 0.0, 1.0);
+    // The normal of the texel the depth came from.
+    ivec2 tc = clamp(ivec2(v_uv * vec2(textureSize(u_depth, 0))), ivec2(0), textureSize(u_depth, 0) - 1);
+    vec3 n = normalize(mat3(u_view) * texelFetch(u_normal, tc, 0).xyz);
     ivec2 pix = ivec2(gl_FragCoord.xy) & 3;
     vec3 r = u_rot[pix.y * 4 + pix.x];
     vec3 t = normalize(r - n * dot(r, n));
@@ -60,7 +54,11 @@ void main()
     float px_world = -p.z * 2.0 / (u_proj[1][1] * float(textureSize(u_depth, 0).y));
     float bias = u_bias + 1.5 * px_world / max(dot(n, normalize(-p)), 0.08);
     float occ = 0.0;
-    for (int i = 0; i < AB_SSAO_SAMPLES; i++) {
+    // No samples for the sky and where the kernel has faded out: llvmpipe
+    // leaves a loop once no pixel of its SIMD group is in it (a branch
+    // would run both sides).
+    int samples = fade > 0.0 ? AB_SSAO_SAMPLES : 0;
+    for (int i = 0; i < samples; i++) {
         vec3 s = p + tbn * u_kernel[i] * u_radius;
         vec4 c = u_proj * vec4(s, 1.0);
         vec2 uv = c.xy / c.w * 0.5 + 0.5;
@@ -72,6 +70,6 @@ void main()
         occ += (sz >= s.z + bias ? 1.0 : 0.0) * range;
     }
     float ao = clamp(1.0 - fade * occ / float(AB_SSAO_SAMPLES), 0.0, 1.0);
-    o_ao = vec4(pow(ao, u_power));
+    o_ao = vec4(fade > 0.0 ? pow(ao, u_power) : 1.0);
 }
 #endif
