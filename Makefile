@@ -127,8 +127,9 @@ demo-run: $(BIN)
 bench: $(BIN) $(BENCH_BIN)
 	@BUILD=$(BUILD) sh scripts/bench.sh
 
+# Man pages, then cppcheck and clang-tidy on core/ (justified findings in scripts/lint.supp).
 lint:
-	mandoc -Tlint -W warning man/*.[15]
+	@sh scripts/lint.sh
 
 crosscheck: $(BIN)
 	@BUILD=$(BUILD) sh scripts/crosscheck.sh
