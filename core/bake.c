@@ -58,7 +58,7 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err)
         return false;
     bool ok = true;
     double dt = (double)b.fps.den / (double)b.fps.num;
-    ab_bake_stats none, *st_t = job->stats ? job->stats : &none;
+    ab_bake_stats none = {0}, *st_t = job->stats ? job->stats : &none;
     struct timespec t0;
     if (job->stats) {
         memset(job->stats, 0, sizeof *job->stats);

@@ -1,3 +1,4 @@
+#define AB_ERR_IMPL /* the definitions below, not the analyzer macros */
 #include "core/err.h"
 
 #include <stdarg.h>

@@ -64,6 +64,14 @@ bool ab_err_set(ab_err *e, ab_errcode code, const char *path, int line, int col,
 /* Adds a "while ..." line, outermost last. Returns false. */
 bool ab_err_context(ab_err *e, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/* For static analysis (clang-tidy, scan-build) only: the analyzer sees one
+ * file at a time and cannot know that these always return false, so every
+ * `return ab_err_set(...)` would look like a path that may succeed. */
+#if defined(__clang_analyzer__) && !defined(AB_ERR_IMPL)
+#define ab_err_set(...) (ab_err_set(__VA_ARGS__), false)
+#define ab_err_context(...) (ab_err_context(__VA_ARGS__), false)
+#endif
+
 /* Sends a warning to the sink (and counts it). */
 void ab_warn(ab_err *e, const char *path, int line, int col, const char *fmt, ...)
     __attribute__((format(printf, 5, 6)));

@@ -1226,7 +1226,7 @@ static bool unique_clip_name(ctx *c, int i, const char *base)
     return m->clips[i].name ? true : nomem(c);
 }
 
-static bool build_clip(ctx *c, int ci, int *chain_pos)
+static bool build_clip(ctx *c, int ci, const int *chain_pos)
 {
     ab_model *m = c->m;
     const struct aiAnimation *an = c->sc->mAnimations[ci];
