@@ -78,9 +78,12 @@ struct ab_fabrik_plan {
     double *len, *ilen, *W, *Tw;
     ab_v3 *Bc; /* B of the last run, whose len is still good */
     ab_quat *R, *Rin;
+    ab_v3 *Pbest, *Bmbest; /* the group's best iterate so far (solve_group) */
+    ab_quat *Rbest;
     ab_v3 *fa, *fv;
     double *fw;
     double *err;
+    double *rw; /* effector weight over its group's largest */
     ab_v3 *U, *D; /* Broyden pairs: H = I + sum_j U_j D_j^T */
     double H3[9]; /* one effector: H itself */
     int nbr;      /* pairs held */
@@ -508,10 +511,14 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
     ALLOC(p->Tw, nnodes);
     ALLOC(p->R, nnodes);
     ALLOC(p->Rin, nnodes);
+    ALLOC(p->Pbest, nnodes);
+    ALLOC(p->Bmbest, nnodes);
+    ALLOC(p->Rbest, nnodes);
     ALLOC(p->fa, p->maxkids);
     ALLOC(p->fv, p->maxkids);
     ALLOC(p->fw, p->maxkids);
     ALLOC(p->err, p->neff);
+    ALLOC(p->rw, p->neff);
     {
         size_t hn;
         if (!ab_mul_size((size_t)p->maxown, ACCEL_PAIRS, &hn))
@@ -953,8 +960,16 @@ static void backward_pass(fab_run *r, const fab_group *g)
     }
 }
 
-/* Errors of the group's effectors; returns their sum, sets *all when every
- * one is within tolerance. */
+/* Weight of effector e in the pulls and in the summed error. */
+static inline double eff_weight(const ab_fabrik_effector *f)
+{
+    return f->weight > 0 ? f->weight : 1.0;
+}
+
+/* Errors of the group's effectors; returns their summed error (each
+ * weighted by its weight over the group's largest: the plain sum, bit for
+ * bit, when the weights are equal), sets *all when every one is within
+ * tolerance. */
 static double group_errors(fab_run *r, const fab_group *g, bool *all)
 {
     ab_fabrik_plan *p = r->p;
@@ -965,7 +980,7 @@ static double group_errors(fab_run *r, const fab_group *g, bool *all)
         int e = p->geff[g->eff0 + k];
         double d = ab_v3_dist(p->P[p->eff_node[e]], eff[e].target);
         p->err[e] = d;
-        sum += d;
+        sum += p->rw[e] * d;
         ok = ok && d <= r->tol;
     }
     *all = ok;
@@ -1096,6 +1111,66 @@ static void fk_joint(fab_run *r, int j)
         p->model[j] = r->job->root ? ab_xform_mul(*r->job->root, r->pose[j]) : r->pose[j];
 }
 
+/* The model rotation effector node i (a leaf of group g) is given: the
+ * orientation of its first effector that has one, limited; false when none
+ * has one. Its parent's rotation must be final. */
+static bool leaf_orient(const fab_run *r, const fab_group *g, int i, ab_quat *out)
+{
+    const ab_fabrik_plan *p = r->p;
+    const ab_fabrik_effector *eff = r->job->effectors;
+    for (int k = 0; k < g->neff; k++) {
+        int e = p->geff[g->eff0 + k];
+        if (p->eff_node[e] != i || !eff[e].has_orient)
+            continue;
+        ab_quat q = ab_quat_norm(eff[e].orient);
+        if (p->nodes[i].limit >= 0) {
+            bool changed;
+            q = apply_limit(r, i, q, &changed);
+        }
+        *out = q;
+        return true;
+    }
+    return false;
+}
+
+/* A group whose positions need nothing: only the orientations its end
+ * effectors ask for (every other joint keeps its input, bit for bit). */
+static void orient_only(fab_run *r, const fab_group *g)
+{
+    ab_fabrik_plan *p = r->p;
+    for (int k = 0; k < g->nown; k++) {
+        int i = p->own_nodes[g->own0 + k];
+        if (p->nodes[i].nkids != 0 || !leaf_orient(r, g, i, &p->R[i]))
+            continue;
+        int j = p->nodes[i].joint;
+        r->job->out_pose[j].r = ab_quat_mul(ab_quat_conj(parent_rot(r, i)), p->R[i]);
+        p->model[j].r = p->R[i];
+    }
+}
+
+/* The group's iterate: what the passes read and finish_group uses. */
+static void iterate_copy(ab_fabrik_plan *p, const fab_group *g, bool save)
+{
+    size_t n = (size_t)(g->end - g->start);
+    ab_v3 *P = p->P + g->start, *Bm = p->Bm + g->start, *Pb = p->Pbest + g->start,
+          *Bmb = p->Bmbest + g->start;
+    ab_quat *R = p->R + g->start, *Rb = p->Rbest + g->start;
+    /* a plain chain's passes keep neither R nor Bm */
+    if (save) {
+        memcpy(Pb, P, n * sizeof *P);
+        if (!g->plain) {
+            memcpy(Rb, R, n * sizeof *R);
+            memcpy(Bmb, Bm, n * sizeof *Bm);
+        }
+    } else {
+        memcpy(P, Pb, n * sizeof *P);
+        if (!g->plain) {
+            memcpy(R, Rb, n * sizeof *R);
+            memcpy(Bm, Bmb, n * sizeof *Bm);
+        }
+    }
+}
+
 /* Final rotations of the group's nodes, output local rotations, and the
  * solved model transforms for groups below. */
 static void finish_group(fab_run *r, const fab_group *g)
@@ -1119,18 +1194,7 @@ static void finish_group(fab_run *r, const fab_group *g)
         } else if (nd->nkids == 1) {
             keep = p->len[nd->kid] == 0 && nd->limit < 0;
         } else if (nd->nkids == 0) {
-            const ab_quat *o = NULL;
-            for (int k = 0; k < g->neff && !o; k++) {
-                int e = p->geff[g->eff0 + k];
-                if (p->eff_node[e] == i && job->effectors[e].has_orient)
-                    o = &job->effectors[e].orient;
-            }
-            if (o) {
-                bool changed;
-                p->R[i] = ab_quat_norm(*o);
-                if (nd->limit >= 0)
-                    p->R[i] = apply_limit(r, i, p->R[i], &changed);
-            } else {
+            if (!leaf_orient(r, g, i, &p->R[i])) {
                 p->R[i] = keep_local(r, i);
                 keep = true;
             }
@@ -1182,10 +1246,21 @@ static int solve_group(fab_run *r, int gi)
             p->Din[i] = zero3;
         }
     }
+    {
+        double wmax = 0.0;
+        for (int k = 0; k < g->neff; k++)
+            wmax = fmax(wmax, eff_weight(&r->job->effectors[p->geff[g->eff0 + k]]));
+        for (int k = 0; k < g->neff; k++) {
+            int e = p->geff[g->eff0 + k];
+            p->rw[e] = eff_weight(&r->job->effectors[e]) / wmax; /* in (0, 1] */
+        }
+    }
     bool all;
-    double sum = group_errors(r, g, &all);
-    if (all)
+    double best = group_errors(r, g, &all);
+    if (all) {
+        orient_only(r, g);
         return 0;
+    }
     int cap = r->job->iterations ? r->job->iterations : AB_FABRIK_DEFAULT_ITERATIONS;
     int it;
     if (g->single && ab_v3_dist(p->T[g->end - 1], p->P[g->start]) >= reach) {
@@ -1196,6 +1271,10 @@ static int solve_group(fab_run *r, int gi)
         group_errors(r, g, &all);
         it = 1;
     } else {
+        /* The input is the best iterate until one beats it; the solve
+         * ends on the best (lowest summed error). */
+        iterate_copy(p, g, true);
+        bool at_best = true;
         accel_reset(p, g);
         bool accel = false;
         double trust = ACCEL_TRUST;
@@ -1203,25 +1282,42 @@ static int solve_group(fab_run *r, int gi)
             forward_pass(r, g);
             backward_pass(r, g);
             double now = group_errors(r, g, &all);
-            if (all)
+            if (all) {
+                at_best = true;
                 break;
-            /* No progress: a plain iteration that gains less than tol/100
-             * ends the solve; an accelerated one falls back to plain and
+            }
+            /* No progress (against the best so far): a plain iteration
+             * that gains less than tol/100 ends the solve; an accelerated
+             * one goes back to the best iterate, falls back to plain and
              * shrinks the step allowed from then on. */
-            bool stalled = sum - now < 0.01 * r->tol;
+            bool stalled = best - now < 0.01 * r->tol;
+            at_best = now < best;
+            if (at_best) {
+                best = now;
+                if (it < cap)
+                    iterate_copy(p, g, true);
+            }
             if (stalled && !accel)
                 break;
             if (stalled) {
                 trust *= 0.25;
+                if (!at_best) {
+                    iterate_copy(p, g, false);
+                    group_errors(r, g, &all);
+                    at_best = true;
+                }
                 accel_reset(p, g);
             } else {
                 accel_update(p, g, trust);
             }
             accel = !stalled;
-            sum = now;
         }
         if (it > cap)
             it = cap;
+        if (!at_best) {
+            iterate_copy(p, g, false);
+            group_errors(r, g, &all);
+        }
     }
     finish_group(r, g);
     return it;
@@ -1248,7 +1344,7 @@ bool ab_fabrik_run(const ab_fabrik_job *job, ab_fabrik_plan *p, ab_err *err)
     }
     for (int e = 0; e < p->neff; e++) {
         const ab_fabrik_effector *f = &job->effectors[e];
-        double w = f->weight > 0 ? f->weight : 1.0;
+        double w = eff_weight(f);
         int i = p->eff_node[e];
         p->T[i] = ab_v3_add(p->T[i], ab_v3_scale(f->target, w));
         p->Tw[i] += w;

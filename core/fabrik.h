@@ -50,17 +50,28 @@
  * still a FABRIK pose (every pass keeps lengths, limits and rigid bodies);
  * only the number of iterations changes.
  *
- * Stopping. The loop stops when every effector is within tolerance
- * (reached), at the iteration cap, or on no progress: a plain iteration
- * that reduces the summed error by less than tolerance/100 (conflicting or
- * unreachable targets); an accelerated iteration that does so is retried
- * plain with a shorter allowed aim. A group whose effectors are all within
- * tolerance at the start is not touched: 0 iterations, its joints' local
- * transforms bit-for-bit the input (an orientation target is then not
- * applied either). A group made of a single chain whose target lies at or
- * beyond the chain's full reach from the anchor is stretched straight
- * toward it in one pass (as far as limits allow) and stops there (1
- * iteration).
+ * Stopping. A group's summed error is the sum of its effectors' distances
+ * to their targets, each weighted by its weight over the group's largest
+ * (the plain sum when the weights are equal). The loop stops when every
+ * effector is within tolerance (reached), at the iteration cap, or on no
+ * progress: a plain iteration whose summed error is not below the best so
+ * far (the input's or an earlier iterate's) by at least tolerance/100
+ * (conflicting or unreachable targets); an accelerated iteration that does
+ * so goes back to the best iterate and is retried plain with a shorter
+ * allowed aim. Iterates need not improve (limits can make them
+ * oscillate): unless the last one reached every target, the group ends on
+ * its best iterate (the lowest summed error met; the input pose when none
+ * beat it), so a higher cap never gives a higher summed error (unless it
+ * reaches every target). Stats count the iterations run. A group whose
+ * effectors are all within tolerance at the start is not iterated: 0
+ * iterations, and its joints' local transforms are bit-for-bit the input,
+ * except that an effector joint with no chain below it whose effector
+ * gives an orientation takes it (its model rotation becomes the
+ * orientation, limited by the joint's limit, as below; the joints under it
+ * turn with it). A group made of a single chain whose
+ * target lies at or beyond the chain's full reach from the anchor is
+ * stretched straight toward it in one pass (as far as limits allow) and
+ * stops there (1 iteration).
  *
  * Rotations. A solved joint with one child on a chain takes the minimal
  * rotation from its input bone direction to its solved one, applied on top
@@ -113,7 +124,8 @@ typedef struct ab_fabrik_effector {
     ab_v3 target;     /* model space */
     int has_orient;   /* nonzero: `orient` is the joint's model rotation wanted */
     ab_quat orient;   /* model space, any nonzero length (normalised) */
-    double weight;    /* pull in a sub-base's centroid, >= 0. Default: 1 */
+    double weight;    /* pull in a sub-base's centroid and share of the summed
+                         error, >= 0 (0 counts as 1). Default: 1 */
     int chain;        /* bones pulled from the joint upward, >= 0; 0 or more than
                          the joint's depth = up to the root. Default: 0 */
 } ab_fabrik_effector;
@@ -124,7 +136,8 @@ typedef struct ab_fabrik_pole {
 } ab_fabrik_pole;
 
 typedef struct ab_fabrik_stats {
-    int iterations;   /* iterations of the busiest group; 0 when nothing moved */
+    int iterations;   /* iterations of the busiest group; 0 when no group iterated
+                         (every target within tolerance at the start) */
     int reached;      /* effectors within tolerance at the end */
     double max_error; /* largest effector distance from its target at the end */
 } ab_fabrik_stats;

@@ -2,7 +2,10 @@
  * reference character, limits, poles, rotations, degenerate input. */
 #include "tests/unit/unit.h"
 
+#include "config/config.h"
+#include "config/limits.h"
 #include "core/bvh.h"
+#include "core/embedded.h"
 #include "core/fabrik.h"
 
 #define STAND "thesis/animations/protagonist/keyframes/stand.bvh"
@@ -440,6 +443,76 @@ static void test_within_tolerance_is_bit_exact(void **state)
     assert_true(o.reached[0]);
 }
 
+/* An orientation asked of an effector already within tolerance is still
+ * applied (0 iterations, every other joint bit for bit the input), limited
+ * by the joint's limit. */
+static void test_orientation_within_tolerance(void **state)
+{
+    (void)state;
+    rng = SEED;
+    ab_skel s = make_chain(5, NULL);
+    ab_xform in[MAXJ], model[MAXJ], mo[MAXJ];
+    ab_pose_rest(&s, in);
+    for (int j = 0; j < s.count; j++)
+        in[j].r = rand_bend(0.8);
+    ab_pose_to_model(&s, in, NULL, model);
+    ab_quat want = ab_quat_norm((ab_quat){0.1, 0.7, -0.3, 0.6});
+    assert_true(rot_dist(model[5].r, want) > 0.5);
+    ab_fabrik_effector eff = {.joint = 5,
+                              .target = ab_v3_add(model[5].t, ab_v3_make(4e-4, -5e-4, 3e-4)),
+                              .has_orient = 1,
+                              .orient = {want.x * 2.5, want.y * 2.5, want.z * 2.5, want.w * 2.5}};
+    solve_out o;
+    ab_fabrik_job job;
+    job_init(&job, &s, in, &eff, 1, &o);
+    run_ok(&job);
+    assert_int_equal(o.st.iterations, 0);
+    assert_true(o.reached[0]);
+    assert_memory_equal(o.pose, in, 5 * sizeof *in);
+    assert_memory_equal(&o.pose[5].t, &in[5].t, sizeof in[5].t);
+    assert_memory_equal(&o.pose[5].s, &in[5].s, sizeof in[5].s);
+    ab_pose_to_model(&s, o.pose, NULL, mo);
+    assert_true(rot_dist(mo[5].r, want) < 1e-12);
+    for (int j = 0; j < s.count; j++)
+        assert_true(ab_v3_dist(o.pos[j], model[j].t) < 1e-12);
+    /* in place: the same */
+    ab_xform work[MAXJ];
+    memcpy(work, in, sizeof work);
+    job.pose = work;
+    job.out_pose = work;
+    run_ok(&job);
+    assert_int_equal(o.st.iterations, 0);
+    assert_memory_equal(work, in, 5 * sizeof *in);
+    assert_memory_equal(&work[5].r, &o.pose[5].r, sizeof work[5].r);
+    job.pose = in;
+    job.out_pose = o.pose;
+    /* a hinge on the end joint limits the orientation */
+    ab_joint_limit lim[MAXJ] = {{0}};
+    lim[5].type = AB_LIMIT_HINGE;
+    lim[5].axis = ab_v3_make(1, 0, 0);
+    lim[5].min = -0.2;
+    lim[5].max = 0.2;
+    ab_limit_frame fr;
+    ab_err e;
+    ab_err_clear(&e);
+    assert_true(ab_limit_prepare(&lim[5], ab_v3_make(0, 0, 0), 5, &fr, &e));
+    job.limits = lim;
+    job.nlimits = s.count;
+    run_ok(&job);
+    assert_int_equal(o.st.iterations, 0);
+    assert_memory_equal(o.pose, in, 5 * sizeof *in);
+    assert_true(ab_limit_excess(&fr, o.pose[5].r) <= 1e-9);
+    assert_true(rot_dist(o.pose[5].r, in[5].r) > 1e-3);
+    /* the same orientation when the chain has to move first */
+    eff.target = ab_v3_add(model[5].t, ab_v3_make(0.5, 0, 0));
+    job.limits = NULL;
+    job.nlimits = 0;
+    run_ok(&job);
+    assert_true(o.st.iterations >= 1);
+    ab_pose_to_model(&s, o.pose, NULL, mo);
+    assert_true(rot_dist(mo[5].r, want) < 1e-12);
+}
+
 static void test_in_place_matches(void **state)
 {
     (void)state;
@@ -777,6 +850,72 @@ static void test_limits_honoured(void **state)
     ab_arena_free(&a);
 }
 
+/* The default character's stand pose with the head pulled where the
+ * limits do not let it go and both feet held: the iterates oscillate. The
+ * solve returns the best one (lowest summed error), so a higher cap never
+ * gives a worse result, and it stops on no progress against the best. */
+static void test_limits_keep_best_iterate(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_err err;
+    ab_err_clear(&err);
+    ab_character ch;
+    if (!ab_character_load(NULL, NULL, &a, &ch, &err))
+        fail_msg("default character: %s", err.msg);
+    const struct ab_embedded_file *f = ab_embedded_find("config/default/keyframes/stand.bvh");
+    assert_non_null(f);
+    ab_clip clip;
+    if (!ab_bvh_read((const char *)f->data, f->size, "stand.bvh", &a, &clip, &err))
+        fail_msg("stand.bvh: %s", err.msg);
+    const ab_skel *s = &clip.skel;
+    assert_true(s->count <= MAXJ);
+    ab_diag d = {&err, NULL, NULL, 0};
+    ab_limits_cfg cfg;
+    bool found = false;
+    ab_joint_limit lim[MAXJ];
+    if (!ab_limits_load_for_character(&ch, NULL, &a, &cfg, &found, &d) || !found ||
+        !ab_limits_map(&cfg, &ch, s, lim, &d))
+        fail_msg("limits: %s", err.msg);
+    ab_xform pose[MAXJ], model[MAXJ], mo[MAXJ];
+    ab_pose_from_channels(s, clip.values, pose);
+    ab_pose_to_model(s, pose, NULL, model);
+    int lf = find(s, "l_foot"), rf = find(s, "r_foot");
+    ab_fabrik_effector eff[3] = {
+        {.joint = find(s, "head"), .target = {0, 1.45, 0.08}, .weight = 1},
+        {.joint = lf, .target = model[lf].t, .weight = 1},
+        {.joint = rf, .target = model[rf].t, .weight = 1},
+    };
+    solve_out o;
+    ab_fabrik_job job;
+    job_init(&job, s, pose, eff, 3, &o);
+    job.limits = lim;
+    job.nlimits = s->count;
+    double prev = INFINITY;
+    for (int cap = 1; cap <= 40; cap++) {
+        job.iterations = cap;
+        run_ok(&job);
+        double sum = o.err[0] + o.err[1] + o.err[2];
+        if (!(sum <= prev))
+            fail_msg("cap %d: summed error %.6g, cap %d gave %.6g", cap, sum, cap - 1, prev);
+        prev = sum;
+        assert_true(o.st.iterations <= cap);
+        assert_true(o.st.reached < 3);
+        /* the errors are those of the pose returned */
+        ab_pose_to_model(s, o.pose, NULL, mo);
+        for (int e = 0; e < 3; e++)
+            assert_true(fabs(ab_v3_dist(mo[eff[e].joint].t, eff[e].target) - o.err[e]) < 1e-6);
+        check_rigid(s, pose, NULL, &o);
+    }
+    /* no progress ends the solve long before a large cap */
+    job.iterations = 500;
+    run_ok(&job);
+    assert_true(o.st.iterations < 50);
+    assert_true(o.err[0] + o.err[1] + o.err[2] <= prev);
+    ab_arena_free(&a);
+}
+
 static void test_poles_honoured(void **state)
 {
     (void)state;
@@ -1078,6 +1217,7 @@ int main(void)
         cmocka_unit_test(test_chain_convergence),
         cmocka_unit_test(test_unreachable_stretches),
         cmocka_unit_test(test_within_tolerance_is_bit_exact),
+        cmocka_unit_test(test_orientation_within_tolerance),
         cmocka_unit_test(test_in_place_matches),
         cmocka_unit_test(test_twist_survives),
         cmocka_unit_test(test_orientation_target),
@@ -1085,6 +1225,7 @@ int main(void)
         cmocka_unit_test(test_humanoid_effectors),
         cmocka_unit_test(test_chest_bones_keep_length),
         cmocka_unit_test(test_limits_honoured),
+        cmocka_unit_test(test_limits_keep_best_iterate),
         cmocka_unit_test(test_poles_honoured),
         cmocka_unit_test(test_degenerate_inputs),
         cmocka_unit_test(test_weights_pull),
