@@ -1288,8 +1288,8 @@ static int solve_group(fab_run *r, int gi)
             }
             /* No progress (against the best so far): a plain iteration
              * that gains less than tol/100 ends the solve; an accelerated
-             * one goes back to the best iterate, falls back to plain and
-             * shrinks the step allowed from then on. */
+             * one falls back to plain and shrinks the step allowed from
+             * then on. */
             bool stalled = best - now < 0.01 * r->tol;
             at_best = now < best;
             if (at_best) {
@@ -1301,11 +1301,6 @@ static int solve_group(fab_run *r, int gi)
                 break;
             if (stalled) {
                 trust *= 0.25;
-                if (!at_best) {
-                    iterate_copy(p, g, false);
-                    group_errors(r, g, &all);
-                    at_best = true;
-                }
                 accel_reset(p, g);
             } else {
                 accel_update(p, g, trust);

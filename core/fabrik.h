@@ -56,9 +56,8 @@
  * effector is within tolerance (reached), at the iteration cap, or on no
  * progress: a plain iteration whose summed error is not below the best so
  * far (the input's or an earlier iterate's) by at least tolerance/100
- * (conflicting or unreachable targets); an accelerated iteration that does
- * so goes back to the best iterate and is retried plain with a shorter
- * allowed aim. Iterates need not improve (limits can make them
+ * (conflicting or unreachable targets); after an accelerated iteration
+ * that does so the solve goes on plain, with a shorter allowed aim. Iterates need not improve (limits can make them
  * oscillate): unless the last one reached every target, the group ends on
  * its best iterate (the lowest summed error met; the input pose when none
  * beat it), so a higher cap never gives a higher summed error (unless it
