@@ -532,9 +532,11 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
     if (!ab_fabrik_run(&job, r->plan, err))
         return ab_err_context(err, "solving the frame's IK");
     rep->ik_iterations = stats.iterations;
-    /* Effectors already at their targets leave their group untouched, so
-     * the end bones' orientations are set here for every effector that
-     * asks for one (an end joint's rotation changes nothing above it). */
+    /* The end bones take their orientations exactly (a flat planted foot, a
+     * palm on the wall): the solver limits them by the end joint's cone,
+     * which would tip a planted foot's toes into the ground where the shin
+     * leans further than the ankle's limit allows. The end joint's rotation
+     * changes nothing above it, so positions stay solved. */
     ab_pose_to_model(s, local, scene_root, r->model);
     for (int e = 0; e < r->neff; e++) {
         int j = r->eff[e].joint, up = s->joints[j].parent;

@@ -30,8 +30,10 @@
  * they are, the hips come down too. Feet let go while airborne.
  *
  * All of it is one FABRIK job built once (feet, hands and head effectors;
- * knee and elbow poles); an effector whose target is where the pose already
- * has it costs nothing. */
+ * knee and elbow poles, the character's joint limits); an effector whose
+ * target is where the pose already has it costs nothing. The end bones of
+ * the feet, hands and head then take their target orientations exactly,
+ * outside their own joint's limit if need be (a planted foot stays flat). */
 #ifndef AB_REACH_H
 #define AB_REACH_H
 
