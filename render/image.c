@@ -648,6 +648,26 @@ bool ab_png_write(ab_out *out, const ab_image8 *im, ab_err *err)
     return ok;
 }
 
+static uint32_t be32(const unsigned char *p)
+{
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
+}
+
+/* Total length of the IDAT chunks of a PNG (as far as the file holds them). */
+static size_t png_idat_bytes(const unsigned char *p, size_t len)
+{
+    size_t total = 0, at = 8;
+    while (at + 8 <= len) {
+        size_t n = be32(p + at);
+        if (memcmp(p + at + 4, "IDAT", 4) == 0)
+            total += n < len - at - 8 ? n : len - at - 8;
+        if (n > len - at - 8 || len - at - 8 - n < 4)
+            break;
+        at += 12 + n;
+    }
+    return total;
+}
+
 bool ab_png_read(const void *bytes, size_t len, const char *path, ab_image8 *im, ab_err *err)
 {
     memset(im, 0, sizeof *im);
@@ -658,12 +678,22 @@ bool ab_png_read(const void *bytes, size_t len, const char *path, ab_image8 *im,
     /* The size from IHDR first: stb_image refuses sizes beyond its own
      * limit as "unknown image type", which would hide the reason. */
     const unsigned char *hd = bytes;
-    if (len >= 24 && memcmp(hd + 12, "IHDR", 4) == 0) {
-        uint32_t hw = (uint32_t)hd[16] << 24 | (uint32_t)hd[17] << 16 | (uint32_t)hd[18] << 8 | hd[19];
-        uint32_t hh = (uint32_t)hd[20] << 24 | (uint32_t)hd[21] << 16 | (uint32_t)hd[22] << 8 | hd[23];
+    if (len >= 29 && memcmp(hd + 12, "IHDR", 4) == 0) {
+        uint32_t hw = be32(hd + 16), hh = be32(hd + 20);
         if (hw == 0 || hh == 0 || hw > AB_IMAGE_MAX_SIDE || hh > AB_IMAGE_MAX_SIDE)
             return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "PNG size %ux%u is outside 1..%d",
                               (unsigned)hw, (unsigned)hh, AB_IMAGE_MAX_SIDE);
+        /* stb_image allocates the whole picture before it inflates the data:
+         * refuse a file whose compressed data could not hold it (deflate
+         * expands at most 1032:1), so a few bytes cannot claim a gigabyte. */
+        static const unsigned char chans[7] = {1, 0, 3, 1, 2, 0, 4};
+        unsigned depth = hd[24], type = hd[25];
+        uint64_t bits = type < 7 ? (uint64_t)hw * chans[type] * depth : 0;
+        uint64_t need = (bits + 7) / 8 * hh;
+        if (need > (uint64_t)png_idat_bytes(hd, len) * 1032u + 4096u)
+            return ab_err_set(err, AB_E_TRUNCATED, path, 0, 0,
+                              "PNG data (%zu bytes) is too short for a %ux%u image",
+                              png_idat_bytes(hd, len), (unsigned)hw, (unsigned)hh);
     }
     int w = 0, h = 0, comp = 0;
     if (!stbi_info_from_memory(bytes, (int)len, &w, &h, &comp))

@@ -397,7 +397,8 @@ static void test_png_claims(void **state)
     } cases[] = {
         {16385, 16, 2, AB_E_LIMIT},      /* wider than AB_IMAGE_MAX_SIDE */
         {16, 1u << 30, 0, AB_E_LIMIT},   /* taller */
-        {16384, 16384, 6, AB_E_SYNTAX},  /* 1 GiB RGBA claimed, 2 bytes of data */
+        {16384, 16384, 6, AB_E_TRUNCATED}, /* 1 GiB RGBA claimed, 2 bytes of data */
+        {4000, 4000, 2, AB_E_TRUNCATED},   /* 48 MB claimed */
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         unsigned char b[128];
