@@ -449,14 +449,13 @@ static bool setup(bake *b, const ab_bake_job *job, bool walker_only, ab_err *err
         ok = ab_gait_init(&b->gait, b->ch, &b->f, b->height, &b->arena, err) &&
              ab_reach_init(&b->reach, b->ch, &b->f, &b->root, b->height, up, &b->arena, err);
         if (ok) {
-            /* The skirt starts from the first frame's base pose. */
+            /* The skirt starts from the first frame's base pose (a gait
+             * update of zero time changes no state). */
             ab_gait_update(&b->gait, 0, 0, b->local);
-            ab_timeline_free(&b->gait.tl);
-            ok = ab_timeline_init(&b->gait.tl, n, b->ch->stand, err);
             place_root(b, &b->local[0], &b->local[0]);
             ab_pose_to_model(b->ch->skel, b->local, &b->root, b->model);
             ab_v3 left = ab_v3_norm_or(ab_v3_cross(up, forward_of(b)), ab_v3_make(1, 0, 0));
-            ok = ok && ab_skirt_init(&b->skirt, b->ch, &b->f, b->world, b->model, left, b->height,
+            ok = ab_skirt_init(&b->skirt, b->ch, &b->f, b->world, b->model, left, b->height,
                                      err);
         }
     }
