@@ -8,6 +8,7 @@ build-essential pkg-config g++ clang-14 libclang-rt-14-dev
 libassimp-dev libpugixml-dev libbullet-dev libcglm-dev
 libosmesa6-dev libgl-dev libopenexr-dev libstb-dev
 libcmocka-dev assimp-testmodels assimp-utils openexr mandoc python3 time
+cppcheck clang-tidy-14
 "
 
 missing=""
