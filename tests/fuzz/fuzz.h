@@ -22,48 +22,47 @@
 
 #ifdef FUZZ_REPLAY
 void fuzz_failed(const char *file, int line, const char *what);
-#define FUZZ_TARGET(name)                                                                  \
-    int fuzz_##name##_one(const uint8_t *data, size_t size)
+#define FUZZ_TARGET(name) int fuzz_##name##_one(const uint8_t *data, size_t size)
 #else
 static inline void fuzz_failed(const char *file, int line, const char *what)
 {
     fprintf(stderr, "%s:%d: fuzz check failed: %s\n", file, line, what);
     abort();
 }
-#define FUZZ_TARGET(name)                                                                  \
-    int fuzz_##name##_one(const uint8_t *data, size_t size);                               \
-    int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);                          \
-    int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)                           \
-    {                                                                                      \
-        return fuzz_##name##_one(data, size);                                              \
-    }                                                                                      \
+#define FUZZ_TARGET(name)                                                                          \
+    int fuzz_##name##_one(const uint8_t *data, size_t size);                                       \
+    int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);                                  \
+    int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)                                   \
+    {                                                                                              \
+        return fuzz_##name##_one(data, size);                                                      \
+    }                                                                                              \
     int fuzz_##name##_one(const uint8_t *data, size_t size)
 #endif
 
-#define FUZZ_CHECK(cond)                                                                   \
-    do {                                                                                   \
-        if (!(cond))                                                                       \
-            fuzz_failed(__FILE__, __LINE__, #cond);                                        \
+#define FUZZ_CHECK(cond)                                                                           \
+    do {                                                                                           \
+        if (!(cond))                                                                               \
+            fuzz_failed(__FILE__, __LINE__, #cond);                                                \
     } while (0)
 
 /* The same, printing an ab_err's message when it fails. */
-#define FUZZ_CHECK_ERR(cond, e)                                                            \
-    do {                                                                                   \
-        if (!(cond)) {                                                                     \
-            fprintf(stderr, "error %s at %d:%d: %s\n", ab_err_code_name((e).code),        \
-                    (e).line, (e).col, (e).msg);                                           \
-            fuzz_failed(__FILE__, __LINE__, #cond);                                        \
-        }                                                                                  \
+#define FUZZ_CHECK_ERR(cond, e)                                                                    \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            fprintf(stderr, "error %s at %d:%d: %s\n", ab_err_code_name((e).code), (e).line,       \
+                    (e).col, (e).msg);                                                             \
+            fuzz_failed(__FILE__, __LINE__, #cond);                                                \
+        }                                                                                          \
     } while (0)
 
 /* The same, printing the values involved when it fails. */
-#define FUZZ_CHECKF(cond, ...)                                                             \
-    do {                                                                                   \
-        if (!(cond)) {                                                                     \
-            fprintf(stderr, __VA_ARGS__);                                                  \
-            fputc('\n', stderr);                                                           \
-            fuzz_failed(__FILE__, __LINE__, #cond);                                        \
-        }                                                                                  \
+#define FUZZ_CHECKF(cond, ...)                                                                     \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            fprintf(stderr, __VA_ARGS__);                                                          \
+            fputc('\n', stderr);                                                                   \
+            fuzz_failed(__FILE__, __LINE__, #cond);                                                \
+        }                                                                                          \
     } while (0)
 
 /* Reads bytes as a stream of small decisions; past the end every read is 0,
@@ -73,7 +72,10 @@ typedef struct fuzz_stream {
     size_t n, at;
 } fuzz_stream;
 
-static inline unsigned fuzz_u8(fuzz_stream *s) { return s->at < s->n ? s->p[s->at++] : 0u; }
+static inline unsigned fuzz_u8(fuzz_stream *s)
+{
+    return s->at < s->n ? s->p[s->at++] : 0u;
+}
 static inline unsigned fuzz_u16(fuzz_stream *s)
 {
     unsigned lo = fuzz_u8(s);

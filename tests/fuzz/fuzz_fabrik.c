@@ -225,14 +225,15 @@ static void fuzz_fabrik_check(fuzz_fabrik *f, const ab_fabrik_stats *st)
     for (int i = 0; i < n; i++) {
         const ab_xform *o = &f->out[i];
         FUZZ_CHECK(ab_v3_finite(o->t) && ab_v3_finite(f->pos[i]));
-        FUZZ_CHECKF(fabs(ab_quat_dot(o->r, o->r) - 1) < 1e-6, "joint %d: |q|^2 - 1 = %g", i,
+        FUZZ_CHECKF(fabs(ab_quat_dot(o->r, o->r) - 1) < 1e-12, "joint %d: |q|^2 - 1 = %g", i,
                     ab_quat_dot(o->r, o->r) - 1);
         FUZZ_CHECK(memcmp(&o->t, &f->pose[i].t, sizeof o->t) == 0);
         FUZZ_CHECK(memcmp(&o->s, &f->pose[i].s, sizeof o->s) == 0);
         /* The solver's positions are the forward kinematics of its pose. */
-        FUZZ_CHECKF(ab_v3_dist(out_model[i].t, f->pos[i]) <= 1e-6 * ext,
-                    "joint %d of %d (parent %d): FK %.17g %.17g %.17g, solver %.17g %.17g %.17g (extent %g)", i, n,
-                    f->joints[i].parent, out_model[i].t.x, out_model[i].t.y, out_model[i].t.z,
+        FUZZ_CHECKF(ab_v3_dist(out_model[i].t, f->pos[i]) <= 1e-9 * ext,
+                    "joint %d of %d (parent %d): FK %.17g %.17g %.17g, solver %.17g %.17g "
+                    "%.17g (extent %g)",
+                    i, n, f->joints[i].parent, out_model[i].t.x, out_model[i].t.y, out_model[i].t.z,
                     f->pos[i].x, f->pos[i].y, f->pos[i].z, ext);
         int p = f->joints[i].parent;
         if (p >= 0) {

@@ -20,8 +20,8 @@ static void fuzz_imgdiff_metrics(const ab_imgdiff *d, double peak)
     if (d->max_abs == 0)
         FUZZ_CHECK(d->mse == 0 && d->psnr == INFINITY);
     else
-        FUZZ_CHECK(d->max_x >= 0 && d->max_x < d->width && d->max_y >= 0 &&
-                   d->max_y < d->height && d->max_channel >= 0 && d->max_channel < d->channels);
+        FUZZ_CHECK(d->max_x >= 0 && d->max_x < d->width && d->max_y >= 0 && d->max_y < d->height &&
+                   d->max_channel >= 0 && d->max_channel < d->channels);
     if (peak == 255.0)
         FUZZ_CHECK(d->max_abs <= 255 && isfinite(d->psnr) == (d->max_abs > 0));
 }

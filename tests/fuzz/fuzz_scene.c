@@ -6,7 +6,10 @@
 #include "config/scenefile.h"
 #include "tests/fuzz/fuzz_xml.h"
 
-static int fuzz_scene_finite3(ab_v3 v) { return isfinite(v.x) && isfinite(v.y) && isfinite(v.z); }
+static int fuzz_scene_finite3(ab_v3 v)
+{
+    return isfinite(v.x) && isfinite(v.y) && isfinite(v.z);
+}
 
 static void fuzz_scene_check(const ab_scene *s, int max_line)
 {
@@ -63,8 +66,8 @@ FUZZ_TARGET(scene)
     fuzz_xml_ctx c;
     fuzz_xml_init(&c, data, size, &err, &d);
     ab_scene s;
-    bool ok = ab_scene_read((const char *)data, size, "scene.xml", "/nonexistent/fuzz-scene", &a,
-                            &s, &d);
+    bool ok =
+        ab_scene_read((const char *)data, size, "scene.xml", "/nonexistent/fuzz-scene", &a, &s, &d);
     fuzz_xml_done(&c, &d, ok);
     if (ok)
         fuzz_scene_check(&s, c.max_line);

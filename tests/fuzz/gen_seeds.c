@@ -120,7 +120,8 @@ static buf exr(int w, int h, int x0, int y0, const char *names, const char *type
                 cc->user_line_stride = bpe * w;
                 size_t at = (size_t)idx * (size_t)(w * h) + (size_t)(ty * th) * (size_t)w +
                             (size_t)(tx * tw);
-                cc->encode_from_ptr = half ? (const uint8_t *)(hp + at) : (const uint8_t *)(fp + at);
+                cc->encode_from_ptr =
+                    half ? (const uint8_t *)(hp + at) : (const uint8_t *)(fp + at);
             }
             if (!started && exr_encoding_choose_default_routines(ctx, part, &enc))
                 abort();

@@ -87,8 +87,8 @@ static long fail_each(const char *what, run_fn fn, void *ctx)
         if (a.ok)
             fail_msg("%s: allocation %ld of %ld failed but the run succeeded", what, k, total);
         if (a.code != AB_E_NOMEM)
-            fail_msg("%s: allocation %ld of %ld: %s (%s)", what, k, total,
-                     ab_err_code_name(a.code), a.msg);
+            fail_msg("%s: allocation %ld of %ld: %s (%s)", what, k, total, ab_err_code_name(a.code),
+                     a.msg);
     }
     printf("# %s: %ld allocations, each failed in turn\n", what, total);
     /* The count is exact: with every allocation granted it succeeds. */
@@ -348,8 +348,7 @@ static attempt run_bake(void *p)
     memset(&o, 0, sizeof o);
     o.f = open_memstream(&text, &len);
     assert_non_null(o.f);
-    bool ok = ab_scene_read_file(c->scene, &a, &sc, &d) &&
-              ab_bake_character_load(&sc, &a, &bc, &e);
+    bool ok = ab_scene_read_file(c->scene, &a, &sc, &d) && ab_bake_character_load(&sc, &a, &bc, &e);
     long frames = 0;
     ab_bake_job job = {&sc, &bc.bc, {0, 0}, 60.0, sink_frame, &s, false, NULL};
     if (ok)

@@ -60,7 +60,10 @@ static void sb_put(sbuf *s, const char *t, size_t n)
     s->p[s->n] = '\0';
 }
 
-static void sb_str(sbuf *s, const char *t) { sb_put(s, t, strlen(t)); }
+static void sb_str(sbuf *s, const char *t)
+{
+    sb_put(s, t, strlen(t));
+}
 
 static void sb_rep(sbuf *s, const char *t, size_t times)
 {
@@ -282,8 +285,8 @@ typedef struct mem {
     size_t n, cap;
 } mem;
 
-static int64_t mem_write(exr_const_context_t c, void *user, const void *p, uint64_t n,
-                         uint64_t off, exr_stream_error_func_ptr_t e)
+static int64_t mem_write(exr_const_context_t c, void *user, const void *p, uint64_t n, uint64_t off,
+                         exr_stream_error_func_ptr_t e)
 {
     (void)c;
     (void)e;
@@ -381,8 +384,9 @@ static size_t png_header(unsigned char *out, uint32_t w, uint32_t h, int colour_
         ihdr[21 + k] = (unsigned char)(crc >> (24 - 8 * k));
     memcpy(out + 8, ihdr, 25);
     /* An IDAT with a few bytes of zlib and IEND. */
-    static const unsigned char tail[] = {0, 0, 0, 2, 'I', 'D', 'A', 'T', 0x78, 0x9c, 0, 0, 0, 0,
-                                         0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xae, 0x42, 0x60, 0x82};
+    static const unsigned char tail[] = {0,    0,   0,   2,   'I',  'D',  'A',  'T', 0x78,
+                                         0x9c, 0,   0,   0,   0,    0,    0,    0,   0,
+                                         'I',  'E', 'N', 'D', 0xae, 0x42, 0x60, 0x82};
     memcpy(out + 33, tail, sizeof tail);
     return 33 + sizeof tail;
 }
@@ -395,8 +399,8 @@ static void test_png_claims(void **state)
         int colour;
         ab_errcode code;
     } cases[] = {
-        {16385, 16, 2, AB_E_LIMIT},      /* wider than AB_IMAGE_MAX_SIDE */
-        {16, 1u << 30, 0, AB_E_LIMIT},   /* taller */
+        {16385, 16, 2, AB_E_LIMIT},        /* wider than AB_IMAGE_MAX_SIDE */
+        {16, 1u << 30, 0, AB_E_LIMIT},     /* taller */
         {16384, 16384, 6, AB_E_TRUNCATED}, /* 1 GiB RGBA claimed, 2 bytes of data */
         {4000, 4000, 2, AB_E_TRUNCATED},   /* 48 MB claimed */
     };
@@ -420,10 +424,10 @@ static void test_png_claims(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_bvh_million_deep),  cmocka_unit_test(test_bvh_no_channel_frames),
-        cmocka_unit_test(test_xml_million_deep),
-        cmocka_unit_test(test_xml_default_limits), cmocka_unit_test(test_file_size_limits),
-        cmocka_unit_test(test_exr_claims),        cmocka_unit_test(test_png_claims),
+        cmocka_unit_test(test_bvh_million_deep), cmocka_unit_test(test_bvh_no_channel_frames),
+        cmocka_unit_test(test_xml_million_deep), cmocka_unit_test(test_xml_default_limits),
+        cmocka_unit_test(test_file_size_limits), cmocka_unit_test(test_exr_claims),
+        cmocka_unit_test(test_png_claims),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -57,7 +57,10 @@ static void check_err(const cut_ctx *c, const ab_err *e)
                  e->line, e->col, e->msg);
 }
 
-static void on_diag(void *user, const ab_err *e) { check_err(user, e); }
+static void on_diag(void *user, const ab_err *e)
+{
+    check_err(user, e);
+}
 
 /* The root element's name in a whole XML file (after the declaration and
  * comments), into name. */
