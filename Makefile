@@ -95,6 +95,9 @@ $(BUILD)/tests/%: tests/unit/%.c $(LIB) tests/unit/unit.h
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@.o.tmp && \
 	$(CXX) $(LDFLAGS) $@.o.tmp $(LIB) $(LDLIBS) -lcmocka -o $@ && rm -f $@.o.tmp
 
+# The regression replay compiles the fuzz targets in.
+$(BUILD)/tests/test_regress: $(wildcard tests/fuzz/*.c tests/fuzz/*.h)
+
 $(BUILD)/bench/%: tests/bench/%.c $(LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@.o && $(CXX) $(LDFLAGS) $@.o $(LIB) $(LDLIBS) -o $@
