@@ -37,8 +37,17 @@ static void fuzz_scene_check(const ab_scene *s, int max_line)
         else if (o->kind == AB_SHAPE_BOX)
             FUZZ_CHECK(o->half_extents.x > 0 && o->half_extents.y > 0 && o->half_extents.z > 0 &&
                        fuzz_scene_finite3(o->half_extents));
-        else
-            FUZZ_CHECK(!"a mesh loaded from a folder that does not exist");
+        else {
+            /* Relative paths resolve under a folder that does not exist;
+             * only an absolute path naming a real model can load. */
+            FUZZ_CHECK(o->mesh_path && o->mesh_path[0] == '/' &&
+                       strncmp(o->mesh_path, "/nonexistent/", 13) != 0);
+            FUZZ_CHECK(o->nvertices > 0 && o->ntriangles > 0);
+            for (long k = 0; k < 3L * o->nvertices; k++)
+                FUZZ_CHECK(isfinite(o->vertices[k]));
+            for (long k = 0; k < 3L * o->ntriangles; k++)
+                FUZZ_CHECK(o->indices[k] >= 0 && o->indices[k] < o->nvertices);
+        }
     }
     for (int i = 0; i < s->nsteps; i++) {
         const ab_script_step *st = &s->steps[i];
