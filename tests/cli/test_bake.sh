@@ -123,6 +123,20 @@ if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
     esac
   done < "$T/tchecks.txt"
   check "reference BVH holds the 8 skirt bones" [ "$(grep -c 'JOINT .*Skirt' "$T/thesis.bvh")" -eq 8 ]
+  # The second part: past the polls, on the floor (penetration holds here).
+  ok_if "reference polls scene bakes" ab bake -q "$S/thesis_polls.xml" -o "$T/polls.bvh" --report "$T/polls.jsonl"
+  $CHECK "$T/polls.jsonl" penetrate feet smooth \
+    | sed "s/^\(\(not \)\{0,1\}ok\) [0-9]*/\1 0/" > "$T/pchecks.txt"
+  while read -r line; do
+    case "$line" in
+      "ok "*) _ok "reference polls: ${line#ok 0 - }" ;;
+      *) _notok "reference polls: ${line#not ok 0 - }" ;;
+    esac
+  done < "$T/pchecks.txt"
+  check "the polls walk passes them" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+sys.exit(not (rows[0]["position"][0] < 20 and rows[-1]["position"][0] > 36))' "$T/polls.jsonl"
 else
   skip_test "reference scene" "../shared/testdata is not there"
 fi
