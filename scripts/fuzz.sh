@@ -3,7 +3,8 @@
 #   scripts/fuzz.sh --smoke SECONDS        every target for SECONDS each (CI)
 #   scripts/fuzz.sh TARGET SECONDS [JOBS]  one long campaign, e.g. fuzz_bvh 3600
 # Each target NAME uses seeds from testdata/fuzz/NAME/, the dictionary
-# testdata/fuzz/NAME.dict when present, and first replays every file in
+# testdata/fuzz/NAME.dict when present, the flags in testdata/fuzz/NAME.options
+# when present, and first replays every file in
 # testdata/fuzz/regress/NAME/ (inputs that once crashed). New corpus entries go
 # to build-fuzz/corpus/NAME/, crashes to build-fuzz/crashes/NAME/.
 set -eu
@@ -16,6 +17,8 @@ run_target() { # name seconds jobs
   mkdir -p "$corpus" "$crashes"
   seeds="testdata/fuzz/$name"; [ -d "$seeds" ] || seeds=""
   dict=""; [ -f "testdata/fuzz/$name.dict" ] && dict="-dict=testdata/fuzz/$name.dict"
+  # Extra libFuzzer flags for one target (e.g. a smaller -max_len).
+  opts=""; [ -f "testdata/fuzz/$name.options" ] && opts=$(grep -v '^#' "testdata/fuzz/$name.options")
   reg="testdata/fuzz/regress/$name"
   if [ -d "$reg" ] && [ -n "$(ls -A "$reg" 2>/dev/null)" ]; then
     "$bin" -runs=0 "$reg"/* > "$B/$name.regress.log" 2>&1 || { echo "fuzz: $name regression replay failed (see $B/$name.regress.log)"; return 1; }
@@ -26,7 +29,7 @@ run_target() { # name seconds jobs
   par=""; [ "$jobs" -gt 1 ] && par="-fork=$jobs"
   # shellcheck disable=SC2086
   "$bin" $dict $par -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
-    -artifact_prefix="$crashes/" -print_final_stats=1 \
+    -artifact_prefix="$crashes/" -print_final_stats=1 $opts \
     "$corpus" $seeds > "$B/$name.log" 2>&1 || { echo "fuzz: $name FAILED (see $B/$name.log and $crashes/)"; tail -30 "$B/$name.log"; return 1; }
   # Executions, coverage (cov: edges, ft: features) and what was found.
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$B/$name.log" | tail -1)
