@@ -30,7 +30,14 @@ run_target() { # name seconds jobs
   # shellcheck disable=SC2086
   "$bin" $dict $par -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
     -artifact_prefix="$crashes/" -print_final_stats=1 $opts \
-    "$corpus" $seeds > "$B/$name.log" 2>&1 || { echo "fuzz: $name FAILED (see $B/$name.log and $crashes/)"; tail -30 "$B/$name.log"; return 1; }
+    "$corpus" $seeds > "$B/$name.log" 2>&1 || {
+    # A crash whose faulting frame is inside Assimp is Assimp's, not ours
+    # (issue 7: report it, do not count it): keep the input, say so, go on.
+    if grep -qE '^SUMMARY: AddressSanitizer: [A-Za-z-]+ .*libassimp' "$B/$name.log"; then
+      echo "fuzz: $name: a crash inside Assimp itself (input kept in $crashes/; see $B/$name.log)"
+      return 0
+    fi
+    echo "fuzz: $name FAILED (see $B/$name.log and $crashes/)"; tail -30 "$B/$name.log"; return 1; }
   # Executions, coverage (cov: edges, ft: features) and what was found.
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$B/$name.log" | tail -1)
   last=$(grep -E '^#[0-9]+' "$B/$name.log" | tail -1)
