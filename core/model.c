@@ -949,12 +949,16 @@ static bool build_instance(ctx *c, int node, unsigned src, ab_model_mesh *out)
         if (!out->nrm)
             return false;
         for (long v = 0; v < nv; v++) {
+            /* Files need not store unit normals (OBJ's vn, for one); the
+             * model promises unit length or zero, so normalise in double,
+             * where no float's square overflows or vanishes. */
             const struct aiVector3D *p = &me->mNormals[v];
-            if (!isfinite(p->x) || !isfinite(p->y) || !isfinite(p->z))
+            double x = p->x, y = p->y, z = p->z, len = sqrt(x * x + y * y + z * z);
+            if (!(len > 0) || !isfinite(len))
                 continue; /* an unused vertex (see check_mesh): left zero */
-            out->nrm[v * 3] = p->x;
-            out->nrm[v * 3 + 1] = p->y;
-            out->nrm[v * 3 + 2] = p->z;
+            out->nrm[v * 3] = (float)(x / len);
+            out->nrm[v * 3 + 1] = (float)(y / len);
+            out->nrm[v * 3 + 2] = (float)(z / len);
         }
     }
     if (me->mTextureCoords[0]) {

@@ -9,6 +9,13 @@
 # to build-fuzz/corpus/NAME/, crashes to build-fuzz/crashes/NAME/.
 set -eu
 B=${FUZZ_BUILD:-build-fuzz}
+# Leaks whose allocation stack passes through Assimp are Assimp's.
+export LSAN_OPTIONS="suppressions=$PWD/testdata/fuzz/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+# True when the first stack trace in log $1 passes through libassimp.
+in_assimp() {
+  awk '/^ +#[0-9]+ 0x/ { seen = 1; if (/libassimp/) hit = 1; next }
+       seen { exit } END { exit !hit }' "$1"
+}
 run_target() { # name seconds jobs
   name=$1 secs=$2 jobs=$3
   bin="$B/fuzz/$name"
@@ -31,9 +38,11 @@ run_target() { # name seconds jobs
   "$bin" $dict $par -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
     -artifact_prefix="$crashes/" -print_final_stats=1 $opts \
     "$corpus" $seeds > "$B/$name.log" 2>&1 || {
-    # A crash whose faulting frame is inside Assimp is Assimp's, not ours
-    # (issue 7: report it, do not count it): keep the input, say so, go on.
-    if grep -qE '^SUMMARY: AddressSanitizer: [A-Za-z-]+ .*libassimp' "$B/$name.log"; then
+    # A crash, timeout or out-of-memory while Assimp itself runs is Assimp's,
+    # not ours (issue 7: report it, do not count it): keep the input, say so,
+    # go on. Only the first stack counts (where it stopped): a later "freed
+    # here" stack through Assimp would mean our use after its release.
+    if in_assimp "$B/$name.log"; then
       echo "fuzz: $name: a crash inside Assimp itself (input kept in $crashes/; see $B/$name.log)"
       return 0
     fi
