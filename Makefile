@@ -62,8 +62,11 @@ FUZZ_SRC  := $(wildcard tests/fuzz/fuzz_*.c)
 FUZZ_BIN  := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
 
 .PHONY: fuzz-bins
-.PHONY: all check demo demo-run bench install clean fuzz fuzz-smoke golden-update crosscheck lint
+.PHONY: all everything check demo demo-run bench install clean fuzz fuzz-smoke golden-update crosscheck lint
 all: $(BIN)
+# Every binary (tool, unit tests, benchmarks): CI builds this with clang too
+# (make CC=clang-14 CXX=clang++-14 BUILD=build-clang everything).
+everything: $(BIN) $(UNIT_BIN) $(BENCH_BIN)
 
 $(BUILD)/%.o: %.c
 	@mkdir -p $(@D)
@@ -148,6 +151,6 @@ install: $(BIN)
 	for f in man/*.5; do [ -e "$$f" ] && install -m 644 $$f $(DESTDIR)$(PREFIX)/share/man/man5/ || true; done
 
 clean:
-	rm -rf build build-san build-fuzz
+	rm -rf build build-san build-fuzz build-clang
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
