@@ -2,6 +2,8 @@
 # Runs the libFuzzer targets built by `make fuzz` (build-fuzz/fuzz/fuzz_*).
 #   scripts/fuzz.sh --smoke SECONDS        every target for SECONDS each (CI)
 #   scripts/fuzz.sh TARGET SECONDS [JOBS]  one long campaign, e.g. fuzz_bvh 3600
+# FUZZ_ARGS adds libFuzzer flags, e.g. FUZZ_ARGS=-runs=10000000 stops after
+# ten million executions (or SECONDS, whichever comes first).
 # Each target NAME uses seeds from testdata/fuzz/NAME/, the dictionary
 # testdata/fuzz/NAME.dict when present, the flags in testdata/fuzz/NAME.options
 # when present, and first replays every file in
@@ -36,7 +38,7 @@ run_target() { # name seconds jobs
   par=""; [ "$jobs" -gt 1 ] && par="-fork=$jobs"
   # shellcheck disable=SC2086
   "$bin" $dict $par -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
-    -artifact_prefix="$crashes/" -print_final_stats=1 $opts \
+    -artifact_prefix="$crashes/" -print_final_stats=1 $opts ${FUZZ_ARGS:-} \
     "$corpus" $seeds > "$B/$name.log" 2>&1 || {
     # A crash, timeout or out-of-memory while Assimp itself runs is Assimp's,
     # not ours (issue 7: report it, do not count it): keep the input, say so,
