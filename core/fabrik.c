@@ -676,6 +676,12 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
         cs[1][0] = cp * c0 + sp * s0, cs[1][1] = sp * c0 - cp * s0;
         nc = 2;
     }
+    if (nc == 2 && cs[1][0] > cs[0][0]) {
+        /* the smaller twist first */
+        double t0 = cs[0][0], t1 = cs[0][1];
+        cs[0][0] = cs[1][0], cs[0][1] = cs[1][1];
+        cs[1][0] = t0, cs[1][1] = t1;
+    }
     ab_quat best = q;
     double best_miss = INFINITY, best_cos = -INFINITY;
     for (int k = 0; k < nc; k++) {
@@ -685,6 +691,11 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
         /* How far c's bone, limited, stays from e under this twist: aim it
          * along e (in i's frame), clamp, compare (1 - cos of the miss). */
         ab_v3 eloc = ab_quat_rotate(ab_quat_conj(t), e);
+        /* With two candidates e lies on the hinge's cone under either; when
+         * the smaller twist's hinge angle is within range it misses nothing
+         * and wins the tie, so the other need not be looked at. */
+        if (k == 0 && nc == 2 && ab_limit_hinge_free(fr, eloc))
+            return ab_quat_norm(t);
         ab_quat dc;
         double miss = 0.0;
         if (ab_limit_hinge_aim(fr, eloc, &dc))
@@ -750,19 +761,26 @@ static ab_v3 pole_aim(const fab_run *r, int i, int c)
  * frame the parent had after the last backward pass: the bone from the
  * proposed position of joint i to its child's forward position fc is
  * turned into i's limit (as the minimal rotation from rest would need),
- * and i moves instead of the child. */
-static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 prop, double l)
+ * and i moves instead of the child. u is the bone's direction from prop to
+ * fc, any nonzero length: the tests are scale-free, so they need not wait
+ * for prop's square root and division (the branch resolves early). */
+static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 u, ab_v3 prop, double l)
 {
     const ab_fabrik_plan *p = r->p;
     const ab_limit_frame *fr = &p->frames[p->nodes[i].limit];
     if (!(ab_v3_len2(fr->bone) > 0.5))
         return prop;
     ab_quat par = parent_rot(r, i);
-    ab_v3 b = ab_quat_rotate(ab_quat_conj(par), ab_v3_scale(ab_v3_sub(fc, prop), 1.0 / l));
+    ab_v3 b = ab_quat_rotate(ab_quat_conj(par), u);
     /* the minimal rotation from rest has no twist: for a cone about the
-     * bone the direction alone tells */
-    if (fr->axis_is_bone && ab_v3_dot(b, fr->axis) >= fr->cos_inner_full * ab_v3_len(b))
-        return prop;
+     * bone the direction alone tells, and the clamp keeps the twist at 0,
+     * so it only moves the direction */
+    if (fr->axis_is_bone) {
+        ab_v3 nb;
+        if (ab_limit_cone_dir(fr, b, &nb))
+            return prop;
+        return ab_v3_sub(fc, ab_v3_scale(ab_quat_rotate(par, nb), l));
+    }
     ab_quat c;
     if (fr->type != AB_LIMIT_HINGE || !ab_limit_hinge_aim(fr, b, &c)) {
         ab_quat d = ab_quat_from_to(fr->bone, ab_v3_norm_or(b, fr->bone));
@@ -856,7 +874,8 @@ static void forward_pass(fab_run *r, const fab_group *g)
             else
                 prop = F[c];
             if (nd->limit >= 0 && l > 0)
-                prop = limit_forward(r, i, F[c], prop, l);
+                prop = limit_forward(r, i, F[c], d2 > EPS2 ? ab_v3_scale(d, -1.0) : ab_v3_sub(P[c], P[i]),
+                                     prop, l);
             ws = p->W[c];
         } else {
             /* Each child chain proposes where the sub-base would be if the

@@ -109,6 +109,11 @@ bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_f
             if (f.cone[k] < inner)
                 inner = f.cone[k];
         }
+        for (int k = 0; k < 4; k++) {
+            double cy = f.cone[k & 2 ? AB_CONE_DOWN : AB_CONE_UP];
+            double cx = f.cone[k & 1 ? AB_CONE_OTHER : AB_CONE_SIDE];
+            f.cos_quad[k] = cos(cx < cy ? cx : cy);
+        }
         f.cos_inner = cos(0.5 * inner);
         f.cos_inner_full = cos(inner);
         f.axis_is_bone = ab_v3_len2(f.bone) > 0.5 && ab_v3_dot(f.axis, f.bone) > 1.0 - 1e-15;
@@ -135,19 +140,20 @@ bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_f
     return true;
 }
 
-/* For a rotation t about `axis` (t.w >= 0): 0 when its angle is in the
- * frame's [tw_min, tw_max], else -1 (nearer the low end) or +1. Trig only
- * runs when the angle is outside. */
+/* For a rotation t about `axis` (t.w >= 0, any positive length): 0 when
+ * its angle is in the frame's [tw_min, tw_max], else -1 (nearer the low
+ * end, the shorter way round) or +1. No trig. */
 static int range_side(const ab_limit_frame *f, ab_quat t)
 {
     double p = t.x * f->axis.x + t.y * f->axis.y + t.z * f->axis.z;
     /* half-angle h in [-pi/2, pi/2]: h >= hmin <=> sin(h - hmin) >= 0 */
-    bool lo_ok = p * f->cmin - t.w * f->smin >= 0.0;
-    bool hi_ok = p * f->cmax - t.w * f->smax <= 0.0;
-    if (lo_ok && hi_ok)
+    double lo = p * f->cmin - t.w * f->smin, hi = p * f->cmax - t.w * f->smax;
+    if (lo >= 0.0 && hi <= 0.0)
         return 0;
-    double a = 2.0 * atan2(p, t.w);
-    return wrap_dist(a, f->tw_min) <= wrap_dist(a, f->tw_max) ? -1 : 1;
+    /* the angle's distance d from an end (in [0, pi] round the circle) has
+     * cos d = 1 - 2 sin^2(h - end/2): the nearer end has the smaller
+     * |sin(h - end/2)|, which lo and hi are (times |t|) */
+    return fabs(lo) <= fabs(hi) ? -1 : 1;
 }
 
 static ab_quat end_rotation(const ab_limit_frame *f, int side)
@@ -230,6 +236,50 @@ static ab_quat clamp_ball(const ab_limit_frame *f, ab_quat d)
     return changed ? ab_quat_norm(ab_quat_mul(s, t)) : d;
 }
 
+bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
+{
+    /* a = axis cos(phi) + e sin(phi) with e the swing's tilt direction,
+     * so (a.side, a.up) = sin(phi) (ex, ey) */
+    double ca = ab_v3_dot(a, f->axis), xs = ab_v3_dot(a, f->side), yu = ab_v3_dot(a, f->up);
+    int quad = (yu < 0) * 2 + (xs < 0);
+    double sp2 = xs * xs + yu * yu;
+    /* inside the quadrant's smaller half-angle: inside, whatever e is */
+    if (ca >= 0 && ca * ca >= f->cos_quad[quad] * fabs(f->cos_quad[quad]) * (ca * ca + sp2))
+        return true;
+    double sp = sqrt(sp2), ex, ey;
+    if (sp > 1e-15 * fabs(ca) && sp > 0) {
+        ex = xs / sp;
+        ey = yu / sp;
+    } else if (ca >= 0) {
+        return true; /* on the axis */
+    } else {
+        ex = 0.0; /* straight back: no tilt direction to keep; take +up */
+        ey = 1.0;
+    }
+    double phi = atan2(sp, ca), reach = cone_reach(f, ex, ey);
+    if (!(phi > reach))
+        return true;
+    double cx = ex >= 0 ? f->cone[AB_CONE_SIDE] : f->cone[AB_CONE_OTHER];
+    double cy = ey >= 0 ? f->cone[AB_CONE_UP] : f->cone[AB_CONE_DOWN];
+    double px = phi * ex, py = phi * ey;
+    if (cx > 0 && cy > 0) {
+        px *= reach / phi;
+        py *= reach / phi;
+    } else {
+        px = cx > 0 ? clampd(px, -cx, cx) : 0.0;
+        py = cy > 0 ? clampd(py, -cy, cy) : 0.0;
+    }
+    double np = sqrt(px * px + py * py);
+    if (!(np > 0)) {
+        *out = f->axis;
+        return false;
+    }
+    double c = cos(np), s = sin(np) / np;
+    *out = ab_v3_add(ab_v3_scale(f->axis, c),
+                     ab_v3_add(ab_v3_scale(f->side, s * px), ab_v3_scale(f->up, s * py)));
+    return false;
+}
+
 bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q)
 {
     if (!f->aims)
@@ -253,6 +303,28 @@ bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q)
     int side = range_side(f, r);
     *q = side ? end_rotation(f, side) : r;
     return true;
+}
+
+bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v)
+{
+    if (!f->aims)
+        return true;
+    ab_v3 h = f->axis;
+    ab_v3 dp = ab_v3_sub(v, ab_v3_scale(h, ab_v3_dot(v, h)));
+    double d2 = ab_v3_len2(dp);
+    if (!(d2 > 1e-18 * ab_v3_len2(v)) || !(d2 > 1e-300))
+        return true;
+    /* ab_limit_hinge_aim's turn (u0 x dp, |dp| + u0.dp) before it is
+     * normalised: range_side's tests are homogeneous in it */
+    double dl = sqrt(d2), c = ab_v3_dot(f->u0, dp), pp, w;
+    if (c < -dl * (1.0 - 1e-12)) {
+        pp = 1.0;
+        w = 0.0;
+    } else {
+        pp = ab_v3_dot(ab_v3_cross(f->u0, dp), h);
+        w = dl + c;
+    }
+    return pp * f->cmin - w * f->smin >= 0.0 && pp * f->cmax - w * f->smax <= 0.0;
 }
 
 static ab_quat clamp_hinge(const ab_limit_frame *f, ab_quat d)

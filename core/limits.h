@@ -75,6 +75,9 @@ typedef struct ab_limit_frame {
     double cone[4];
     double cos_inner;     /* cos(smallest cone half-angle / 2): inside without trig */
     double cos_inner_full; /* cos(smallest cone half-angle) */
+    /* cos of the smaller half-angle of each quadrant of the cone, indexed
+     * 2 * (tilt below up) + (tilt toward -side): a quick inside test */
+    double cos_quad[4];
     int axis_is_bone;     /* BALL: the cone's axis is the bone's direction */
     int twist;
     double tw_min, tw_max;
@@ -105,10 +108,24 @@ ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d);
  * along the axis or the bone does, so that no angle is better than another. */
 bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q);
 
+/* HINGE: true when the angle that best aims the bone along v (any length)
+ * lies within the range, so that ab_limit_hinge_aim gives it unclamped
+ * (and the bone then reaches every direction of its cone about the axis
+ * exactly), or when v gives no angle. One square root, no trig. */
+bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v);
+
 /* True when D is certainly inside the limit (a quick test without trig or
  * square roots: a swing within the smallest half-angle of the cone and a
  * twist within range); false means "clamp to find out". */
 bool ab_limit_inside(const ab_limit_frame *f, ab_quat d);
+
+/* BALL: the cone alone, for a unit direction `a` (parent frame) taken as
+ * where the joint's rotation sends the cone's axis. True when a lies inside
+ * the cone; else false with *out = the direction the clamp would send the
+ * axis to (the swing pulled back as ab_limit_clamp pulls it). Cheaper than
+ * a clamp: no quaternions, and trig only when a is outside the quadrant's
+ * smaller half-angle. */
+bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out);
 
 /* How far D lies outside the limit, in radians (0 inside): the largest of
  * the swing's angle beyond the cone boundary in its direction, the twist's

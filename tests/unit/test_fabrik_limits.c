@@ -380,6 +380,73 @@ static void test_hinge(void **state)
     assert_near(ab_limit_excess(&f, ab_quat_axis_angle(ab_v3_make(1, 0, 0), 0.4)), 0.4, 1e-12);
 }
 
+/* The quick direction test of a cone and the quick range test of a hinge
+ * agree with the clamp: inside exactly when the clamp leaves the direction
+ * alone, and the direction given is where the clamp sends the axis.
+ * Directions of any length, circular, elliptical and shut cones. */
+static void test_fast_paths_match_clamp(void **state)
+{
+    (void)state;
+    const double cones[3][4] = {{0.6, 0.6, 0.6, 0.6}, {1.2, 1.5, 0.9, 2.0}, {0.8, 0.0, 0.5, 0.0}};
+    for (int k = 0; k < 3; k++) {
+        ab_joint_limit l = {0};
+        l.type = AB_LIMIT_BALL;
+        l.axis = ab_v3_make(0.3, 1, -0.2);
+        l.up = ab_v3_make(0, 0, 1);
+        for (int q = 0; q < 4; q++)
+            l.cone[q] = cones[k][q];
+        ab_limit_frame f = prepare(&l, ab_v3_make(0, 0, 0));
+        int in = 0, out = 0;
+        for (int t = 0; t < 4000; t++) {
+            ab_v3 a = ab_v3_scale(rand_unit(), unit_rng_uniform(&rng, 0.01, 10));
+            ab_v3 au = ab_v3_scale(a, 1.0 / ab_v3_len(a));
+            /* the swing from the axis to a, clamped */
+            ab_quat d = ab_quat_from_to(f.axis, au);
+            ab_v3 want = ab_quat_rotate(ab_limit_clamp(&f, d), f.axis), got;
+            bool inside = ab_limit_cone_dir(&f, a, &got);
+            if (ab_limit_excess(&f, d) > 1e-9) {
+                assert_false(inside);
+                assert_true(ab_v3_dist(got, want) < 1e-9);
+                assert_near(ab_v3_len(got), 1, 1e-12);
+                out++;
+            } else if (ab_limit_excess(&f, d) == 0 && ab_v3_dist(want, au) < 1e-12) {
+                assert_true(inside);
+                in++;
+            }
+        }
+        /* a shut cone lets a plane through: random directions miss it */
+        assert_true((k == 2 || in > 100) && out > 100);
+    }
+    ab_joint_limit h = {0};
+    h.type = AB_LIMIT_HINGE;
+    h.axis = ab_v3_make(1, 0, 0);
+    h.min = -0.4;
+    h.max = 1.9;
+    ab_limit_frame f = prepare(&h, ab_v3_make(0.2, -1, 0.1));
+    int in = 0, out = 0;
+    for (int t = 0; t < 4000; t++) {
+        ab_v3 v = ab_v3_scale(rand_unit(), unit_rng_uniform(&rng, 0.01, 10));
+        ab_quat q, qf = {0, 0, 0, 1};
+        assert_true(ab_limit_hinge_aim(&f, v, &q));
+        /* the unclamped best angle: the hinge with a range of a full turn */
+        ab_limit_frame full = f;
+        full.smin = sin(-0.5 * AB_PI), full.cmin = cos(-0.5 * AB_PI);
+        full.smax = sin(0.5 * AB_PI), full.cmax = cos(0.5 * AB_PI);
+        assert_true(ab_limit_hinge_aim(&full, v, &qf));
+        bool free_ = ab_limit_hinge_free(&f, v);
+        double a = 2 * atan2(ab_v3_dot((ab_v3){qf.x, qf.y, qf.z}, f.axis), qf.w);
+        if (a > h.min + 1e-9 && a < h.max - 1e-9) {
+            assert_true(free_);
+            assert_true(rot_dist(q, qf) < 1e-12);
+            in++;
+        } else if (a < h.min - 1e-9 || a > h.max + 1e-9) {
+            assert_false(free_);
+            out++;
+        }
+    }
+    assert_true(in > 100 && out > 100);
+}
+
 static void test_limit_errors(void **state)
 {
     (void)state;
@@ -449,6 +516,7 @@ int main(void)
         cmocka_unit_test(test_ball_elliptical_quadrants),
         cmocka_unit_test(test_ball_shut_side_and_twist),
         cmocka_unit_test(test_hinge),
+        cmocka_unit_test(test_fast_paths_match_clamp),
         cmocka_unit_test(test_limit_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
