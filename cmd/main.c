@@ -4,6 +4,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "cmd/crash.h"
 
 static const ab_command commands[] = {
     /* name        entry            one-line summary */
@@ -32,6 +33,7 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
+    ab_crash_handler_install();
     if (argc < 2) {
         usage(stderr);
         return AB_EXIT_USAGE;

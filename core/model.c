@@ -5,6 +5,7 @@
  * number for NaN/Inf before it is stored. The scene is released on every
  * path (build() never returns without the caller releasing it). */
 #include "core/model.h"
+#include "core/guard.h"
 
 #include <assimp/cimport.h>
 #include <assimp/config.h>
@@ -1570,7 +1571,9 @@ static bool finish(const struct aiScene *sc, const char *path, const ab_model_op
         return false;
     }
     /* On failure aiApplyPostProcessing has released the scene already. */
+    ab_guard_enter("Assimp", path);
     sc = aiApplyPostProcessing(sc, PP_FLAGS);
+    ab_guard_leave();
     if (!sc)
         return assimp_error(err, path);
     ctx c;
@@ -1618,7 +1621,9 @@ bool ab_model_load(const char *path, const ab_model_opts *opts, ab_arena *a, ab_
     struct aiPropertyStore *props = import_props();
     if (!props)
         return ab_err_set(err, AB_E_NOMEM, path, 0, 0, "out of memory creating import settings");
+    ab_guard_enter("Assimp", path);
     const struct aiScene *sc = aiImportFileExWithProperties(path, 0, NULL, props);
+    ab_guard_leave();
     aiReleasePropertyStore(props);
     return finish(sc, path, opts, a, out, err, mark);
 }
@@ -1636,8 +1641,10 @@ bool ab_model_load_bytes(const void *bytes, size_t len, const char *hint_ext, co
     struct aiPropertyStore *props = import_props();
     if (!props)
         return ab_err_set(err, AB_E_NOMEM, path, 0, 0, "out of memory creating import settings");
+    ab_guard_enter("Assimp", path);
     const struct aiScene *sc = aiImportFileFromMemoryWithProperties(
         bytes, (unsigned)len, 0, hint_ext ? hint_ext : "", props);
+    ab_guard_leave();
     aiReleasePropertyStore(props);
     return finish(sc, path, opts, a, out, err, mark);
 }

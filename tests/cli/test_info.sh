@@ -94,4 +94,11 @@ if [ -e "$BOXING" ]; then
 else
   skip_test "Boxing_Toes declared vs read frames" "assimp-testmodels not installed"
 fi
+# A model on which Assimp 5.2.5 itself crashes (testdata/fuzz/assimp/): a
+# located error and status 1, not a bare segmentation fault.
+SEGV="$AB_ROOT/testdata/fuzz/assimp/glb_segv_in_assimp.glb"
+expect_exit 1 "a crash inside Assimp is a clean failure" ab info "$SEGV"
+expect_diag "the crash inside Assimp names the file" "$SEGV"
+case "$ERR" in *"Assimp crashed reading this file (SIGSEGV)"*) _ok "the crash inside Assimp is explained" ;;
+  *) _notok "the crash inside Assimp is explained" "$ERR" ;; esac
 echo "1..$_n"
