@@ -1017,10 +1017,23 @@ static double group_errors(fab_run *r, const fab_group *g, bool *all)
  * (ACCEL_PAIRS at most, then it restarts). The step is kept within
  * (1 + trust) times the remaining error; H restarts as the identity (plain
  * FABRIK) after an iteration that makes no progress, and trust shrinks each
- * time. */
+ * time.
+ *
+ * The first iteration has no secant to go by. A free chain (no limits or
+ * poles) inside its reach answers the first pull with less than the pull:
+ * the backward pass takes back what the anchor was dragged, most along the
+ * chain, so its first aim lies FIRST_AIM times the error from the end
+ * (measured on 4- and 10-bone chains from straight and from bent starts:
+ * 1.5 cuts the 10-bone chain's iterations by 7-16% and leaves the 4-bone
+ * chain's alone; limited chains and sub-bases do worse with it, so they
+ * aim at the target). It counts as an accelerated step: if it makes no
+ * progress the solve goes on plain. */
 #define ACCEL_TRUST 30.0
+#define FIRST_AIM 1.5
 
-static void accel_reset(ab_fabrik_plan *p, const fab_group *g)
+/* Restarts H as the identity; the next forward pass aims `aim` times the
+ * error past each effector joint (1: at the target). */
+static void accel_reset(ab_fabrik_plan *p, const fab_group *g, double aim)
 {
     p->nbr = 0;
     for (int k = 0; k < 9; k++)
@@ -1028,7 +1041,8 @@ static void accel_reset(ab_fabrik_plan *p, const fab_group *g)
     for (int k = 0; k < g->nown; k++) {
         int i = p->own_nodes[g->own0 + k];
         p->E[i] = p->P[i];
-        p->Tf[i] = p->T[i];
+        p->Tf[i] = aim == 1.0 ? p->T[i]
+                              : ab_v3_add(p->P[i], ab_v3_scale(ab_v3_sub(p->T[i], p->P[i]), aim));
     }
 }
 
@@ -1294,8 +1308,9 @@ static int solve_group(fab_run *r, int gi)
          * ends on the best (lowest summed error). */
         iterate_copy(p, g, true);
         bool at_best = true;
-        accel_reset(p, g);
-        bool accel = false;
+        double first = g->plain ? FIRST_AIM : 1.0;
+        accel_reset(p, g, first);
+        bool accel = first != 1.0;
         double trust = ACCEL_TRUST;
         for (it = 1; it <= cap; it++) {
             forward_pass(r, g);
@@ -1320,7 +1335,7 @@ static int solve_group(fab_run *r, int gi)
                 break;
             if (stalled) {
                 trust *= 0.25;
-                accel_reset(p, g);
+                accel_reset(p, g, 1.0);
             } else {
                 accel_update(p, g, trust);
             }

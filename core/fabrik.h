@@ -46,7 +46,10 @@
  * estimate of how its effector joints answer the points the forward pass
  * aims them at, and from the second iteration on aims at the point that
  * estimate says lands them on their targets; the aim never strays more
- * than 31 times the remaining error from the joint. The solved pose is
+ * than 31 times the remaining error from the joint. A single chain with
+ * no limits or poles, whose answer to a first pull falls short of it,
+ * aims its first pass 1.5 times the error past the joint (an accelerated
+ * step: without progress the solve goes on plain). The solved pose is
  * still a FABRIK pose (every pass keeps lengths, limits and rigid bodies);
  * only the number of iterations changes.
  *
