@@ -3,7 +3,6 @@
  * unknown extensions are read as BVH. */
 #include <getopt.h>
 #include <string.h>
-#include <strings.h>
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
@@ -11,6 +10,7 @@
 #include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/jsonw.h"
+#include "core/model.h"
 #include "core/resample.h"
 #include "core/worldpos.h"
 
@@ -211,25 +211,11 @@ static int info_bvh(const char *path, bool json)
 
 typedef int (*info_fn)(const char *path, bool json);
 
-/* File types by extension; the first entry is the default. */
-static const struct {
-    const char *ext;
-    info_fn run;
-} readers[] = {
-    {".bvh", info_bvh},
-    {".fbx", ab_model_cmd_info}, {".gltf", ab_model_cmd_info}, {".glb", ab_model_cmd_info},
-    {".dae", ab_model_cmd_info}, {".x", ab_model_cmd_info},
-};
-
+/* A file whose extension Assimp imports is a model; anything else (.bvh,
+ * standard input, an unknown extension) is read as BVH. */
 static info_fn reader_for(const char *path)
 {
-    size_t n = strlen(path);
-    for (size_t i = 0; i < sizeof readers / sizeof readers[0]; i++) {
-        size_t e = strlen(readers[i].ext);
-        if (n >= e && strcasecmp(path + n - e, readers[i].ext) == 0)
-            return readers[i].run;
-    }
-    return readers[0].run;
+    return ab_model_ext_known(path) ? ab_model_cmd_info : info_bvh;
 }
 
 int cmd_info(int argc, char **argv)

@@ -7,7 +7,6 @@
 #include <math.h>
 #include <getopt.h>
 #include <string.h>
-#include <strings.h>
 #include <sys/stat.h>
 
 #include "cmd/cli.h"
@@ -15,19 +14,6 @@
 #include "core/bvh.h"
 #include "core/jsonw.h"
 #include "core/model.h"
-
-static const char *const model_exts[] = {".fbx", ".gltf", ".glb", ".dae", ".x"};
-
-bool ab_model_cmd_is_model(const char *path)
-{
-    size_t n = strlen(path);
-    for (size_t i = 0; i < sizeof model_exts / sizeof model_exts[0]; i++) {
-        size_t e = strlen(model_exts[i]);
-        if (n > e && strcasecmp(path + n - e, model_exts[i]) == 0)
-            return true;
-    }
-    return false;
-}
 
 static bool load(const char *path, ab_arena *a, ab_model *m, ab_err *err)
 {
@@ -162,13 +148,13 @@ bool ab_model_cmd_wants_convert(int argc, char **argv)
 {
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--") == 0)
-            return i + 1 < argc && ab_model_cmd_is_model(argv[i + 1]);
+            return i + 1 < argc && ab_model_ext_known(argv[i + 1]);
         if (argv[i][0] == '-' && argv[i][1]) {
             if (takes_value(argv[i]))
                 i++;
             continue;
         }
-        return ab_model_cmd_is_model(argv[i]);
+        return ab_model_ext_known(argv[i]);
     }
     return false;
 }

@@ -6,9 +6,6 @@
 
 #include <stdbool.h>
 
-/* True when the path's extension names a model format (.fbx, .gltf, .glb,
- * .dae, .x; case-insensitive). */
-bool ab_model_cmd_is_model(const char *path);
 /* anim-bake info MODEL [--json]: format, joints, clips (name, frames and
  * rate at the native rate, ticks, seconds). */
 int ab_model_cmd_info(const char *path, bool json);

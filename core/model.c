@@ -20,6 +20,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 
 #define PP_FLAGS (aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals)
@@ -1594,6 +1595,14 @@ static bool finish(const struct aiScene *sc, const char *path, const ab_model_op
         ab_arena_restore(a, mark);
     }
     return ok;
+}
+
+bool ab_model_ext_known(const char *path)
+{
+    const char *dot = path ? strrchr(path, '.') : NULL;
+    if (!dot || dot[1] == '\0' || strchr(dot, '/') || strcasecmp(dot, ".bvh") == 0)
+        return false;
+    return aiIsExtensionSupported(dot) == AI_TRUE;
 }
 
 static struct aiPropertyStore *import_props(void)

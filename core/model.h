@@ -273,6 +273,11 @@ typedef struct ab_model {
     ab_model_tris world;  /* only with AB_MODEL_FLATTEN */
 } ab_model;
 
+/* True when the path's extension names a format Assimp imports (".obj",
+ * ".fbx", ".3ds", ...), case-insensitively. ".bvh" is not a model here:
+ * the project reads BVH itself (core/bvh.h). */
+bool ab_model_ext_known(const char *path);
+
 /* Loads a model file. opts may be NULL (defaults). A file that cannot be
  * opened is an IO error, an empty one TRUNCATED; a file Assimp refuses is
  * SYNTAX (UNSUPPORTED when no importer knows the format) with Assimp's

@@ -94,6 +94,15 @@ if [ -e "$BOXING" ]; then
 else
   skip_test "Boxing_Toes declared vs read frames" "assimp-testmodels not installed"
 fi
+# Any format Assimp imports is a model, whatever its extension's case: a
+# static OBJ mesh has 0 joints, not a BVH syntax error.
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' > "$T/tri.OBJ"
+ok_if "info on a static OBJ mesh" ab info "$T/tri.OBJ"
+case "$OUT" in *"format: Wavefront Object Importer"*"joints: 0"*) _ok "a static mesh is read as a model" ;;
+  *) _notok "a static mesh is read as a model" "$OUT" ;; esac
+printf 'HIERARCHY\nROOT a\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition Yposition Zposition\n\tEnd Site\n\t{\n\t\tOFFSET 0 1 0\n\t}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n' > "$T/clip.mocap"
+ok_if "an unknown extension is read as BVH" ab info "$T/clip.mocap"
+
 # A model on which Assimp 5.2.5 itself crashes (testdata/fuzz/assimp/): a
 # located error and status 1, not a bare segmentation fault.
 SEGV="$AB_ROOT/testdata/fuzz/assimp/glb_segv_in_assimp.glb"
