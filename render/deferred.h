@@ -3,7 +3,7 @@
  *   shadow       depth from the sun into a square shadow map     (shadows)
  *   gbuffer      albedo RGBA8, world normal RGBA16F, velocity RG16F
  *                (pixels, this frame minus the previous), depth 32F
- *   ssao         hemisphere occlusion at half resolution + 4x4 blur, R8 (ssao)
+ *   ssao         hemisphere occlusion (8 samples) at half resolution + 4x4 blur, R8 (ssao)
  *   light        sun * shadow + hemispheric ambient * AO; the sky with the
  *                sun disk where there is no geometry; HDR RGBA16F
  *   god-rays     sky-around-the-sun mask and a radial blur toward the sun,

@@ -9,6 +9,12 @@
 #define SSAO_RADIUS 0.12
 #define SSAO_BIAS 0.004
 #define SSAO_POWER 1.5f
+/* Hemisphere samples per pixel (ssao.glsl gets it as AB_SSAO_SAMPLES):
+ * with the 16 rotations of the 4x4 pattern that the blur averages, 128
+ * directions per 4x4 block. */
+#define SSAO_SAMPLES 8
+#define SSAO_STR2(x) #x
+#define SSAO_STR(x) SSAO_STR2(x)
 /* God rays: how far toward the sun the samples reach, decay per sample,
  * overall strength. */
 #define RAYS_DENSITY 0.9f
@@ -35,10 +41,11 @@ static void make_kernels(ab_renderer *r)
     uint32_t s = 0x2545F491u;
     for (int i = 0; i < 16; i++) {
         /* A direction in the upper hemisphere, pushed toward the centre so
-         * near occluders count more (the shader uses the first 12). */
+         * near occluders count more (the shader uses the first
+         * SSAO_SAMPLES). */
         double x = rng(&s) * 2 - 1, y = rng(&s) * 2 - 1, z = rng(&s) * 0.9 + 0.1;
         ab_v3 d = ab_v3_norm_or(ab_v3_make(x, y, z), ab_v3_make(0, 0, 1));
-        double t = (double)(i + 1) / 12.0;
+        double t = (double)(i + 1) / SSAO_SAMPLES;
         double len = 0.1 + 0.9 * t * t;
         d = ab_v3_scale(d, len);
         r->ssao_kernel[i][0] = (float)d.x;
@@ -64,11 +71,13 @@ bool ab_post_init(ab_renderer *r, ab_err *err)
     make_kernels(r);
     bool ok = true;
     if (fx & AB_FX_SSAO) {
-        ok = ok && (r->p_ssao = ab_gl_program("ssao", NULL, err)) != 0;
+        ok = ok && (r->p_ssao = ab_gl_program(
+                        "ssao", "#define AB_SSAO_SAMPLES " SSAO_STR(SSAO_SAMPLES) "\n", err)) != 0;
         ok = ok && (r->p_blur4 = ab_gl_program("blur4", NULL, err)) != 0;
         /* 8 bits are plenty for a factor on the ambient light. */
+        /* Linear: the blur reads 2x2 texels per bilinear tap. */
         ok = ok && ab_target_make(&r->ao_raw, r->hw, r->hh, GL_R8, GL_RED, GL_UNSIGNED_BYTE,
-                                  GL_NEAREST, "SSAO", err);
+                                  GL_LINEAR, "SSAO", err);
         ok = ok && ab_target_make(&r->ao, r->hw, r->hh, GL_R8, GL_RED, GL_UNSIGNED_BYTE, GL_LINEAR,
                                   "SSAO blur", err);
     }
@@ -119,7 +128,7 @@ GLuint ab_post_ssao(ab_renderer *r, const ab_frame *f)
     ab_um4(p, "u_proj", f->view.proj);
     ab_um4(p, "u_inv_proj", f->view.inv_proj);
     ab_um4(p, "u_view", f->view.view);
-    glUniform3fv(glGetUniformLocation(p, "u_kernel"), 12, &r->ssao_kernel[0][0]);
+    glUniform3fv(glGetUniformLocation(p, "u_kernel"), SSAO_SAMPLES, &r->ssao_kernel[0][0]);
     glUniform3fv(glGetUniformLocation(p, "u_rot"), 16, &r->ssao_rot[0][0]);
     double scale = f->scale > 0 ? f->scale : 1.0;
     ab_u1f(p, "u_radius", (float)(SSAO_RADIUS * scale));

@@ -6,7 +6,9 @@ void main() { gl_Position = ab_fullscreen(v_uv); }
 #endif
 
 #ifdef FRAGMENT
-#define AB_SSAO_SAMPLES 12
+#ifndef AB_SSAO_SAMPLES
+#define AB_SSAO_SAMPLES 8
+#endif
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;
 uniform mat4 u_proj;
@@ -31,6 +33,18 @@ vec3 view_pos(vec2 uv, out float z)
     vec2 c = (vec2(t) + 0.5) / size;
     vec4 h = u_inv_proj * vec4(c * 2.0 - 1.0, z * 2.0 - 1.0, 1.0);
     return h.xyz / h.w;
+}
+
+// Only the view-space depth of the texel under uv, as view_pos(uv).z but
+// with the two rows of the inverse projection that give it.
+float view_z(vec2 uv)
+{
+    vec2 size = vec2(textureSize(u_depth, 0));
+    ivec2 t = clamp(ivec2(uv * size), ivec2(0), ivec2(size) - 1);
+    vec4 q = vec4((vec2(t) + 0.5) / size * 2.0 - 1.0, texelFetch(u_depth, t, 0).r * 2.0 - 1.0, 1.0);
+    float hz = dot(vec4(u_inv_proj[0][2], u_inv_proj[1][2], u_inv_proj[2][2], u_inv_proj[3][2]), q);
+    float hw = dot(vec4(u_inv_proj[0][3], u_inv_proj[1][3], u_inv_proj[2][3], u_inv_proj[3][3]), q);
+    return hz / hw;
 }
 
 void main()
@@ -64,8 +78,7 @@ void main()
         vec2 uv = c.xy / c.w * 0.5 + 0.5;
         if (uv.x < 0.0 || uv.x > 1.0 || uv.y < 0.0 || uv.y > 1.0)
             continue;
-        float zs;
-        float sz = view_pos(uv, zs).z;
+        float sz = view_z(uv);
         float range = smoothstep(0.0, 1.0, u_radius / max(abs(p.z - sz), 1e-6));
         occ += (sz >= s.z + bias ? 1.0 : 0.0) * range;
     }
