@@ -7,8 +7,10 @@
 /* A sub-base's fit inside the passes stops once its Newton step is below
  * this (radians); what is left is of the order of its square, and the
  * steps shrink as the solve converges (the fit starts from the rotation of
- * the previous pass). */
-#define FIT_STEP_TOL 0.05
+ * the previous pass). 0.2 rather than 0.05 leaves the benchmark's mean
+ * iterations as they were (to 0.01) and takes the second Newton step less
+ * often. */
+#define FIT_STEP_TOL 0.2
 
 /* Broyden updates kept (see accel_update). */
 #define ACCEL_PAIRS 16

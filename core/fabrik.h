@@ -38,8 +38,11 @@
  * children are one rigid body: its proposal from each child chain keeps the
  * body's rotation, and in the backward pass its rotation is the
  * least-squares best fit to where its child chains want their first joints
- * (core/rotfit.h), so the offsets between its children never change (no
- * chest->neck or chest->collar collapse).
+ * (core/rotfit.h; Newton steps from its rotation of the last pass, stopped
+ * once a step is below 0.2 rad: what is left is of the order of that
+ * step's square, and the steps shrink as the solve converges), so the
+ * offsets between its children never change (no chest->neck or
+ * chest->collar collapse).
  *
  * Acceleration. Plain FABRIK converges linearly, slowly for nearly straight
  * chains and where sub-bases average. Each group keeps a Broyden (secant)

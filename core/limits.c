@@ -195,52 +195,16 @@ static double cone_reach(const ab_limit_frame *f, double ex, double ey)
     return s > 0 ? 1.0 / sqrt(s) : AB_PI;
 }
 
-static ab_quat clamp_ball(const ab_limit_frame *f, ab_quat d)
+/* The cone for a direction with coordinates (ca, xs, yu) on (axis, side,
+ * up), any positive multiple of a unit direction: true when it lies inside;
+ * else false with *out = the unit direction the swing pulled back radially
+ * (a shut side: onto the open line) sends the axis to. (ex0, ey0) is the
+ * tilt direction to keep when the direction points straight back. */
+static bool cone_limit(const ab_limit_frame *f, double ca, double xs, double yu, double ex0,
+                       double ey0, ab_v3 *out)
 {
-    ab_quat s, t;
-    ab_quat_swing_twist(d, f->axis, &s, &t);
-    bool changed = false;
-    if (f->twist) {
-        int side = range_side(f, t);
-        if (side) {
-            t = end_rotation(f, side);
-            changed = true;
-        }
-    }
-    double phi, ex, ey;
-    if (s.w < f->cos_inner && swing_tilt(f, s, &phi, &ex, &ey)) {
-        double reach = cone_reach(f, ex, ey);
-        if (phi > reach) {
-            double px = phi * ex, py = phi * ey;
-            double cx = ex >= 0 ? f->cone[AB_CONE_SIDE] : f->cone[AB_CONE_OTHER];
-            double cy = ey >= 0 ? f->cone[AB_CONE_UP] : f->cone[AB_CONE_DOWN];
-            if (cx > 0 && cy > 0) {
-                px *= reach / phi;
-                py *= reach / phi;
-            } else {
-                /* A shut side: the nearest allowed tilt lies on the open line. */
-                px = cx > 0 ? clampd(px, -cx, cx) : 0.0;
-                py = cy > 0 ? clampd(py, -cy, cy) : 0.0;
-            }
-            double np = sqrt(px * px + py * py);
-            if (np > 0) {
-                ab_v3 e = ab_v3_scale(ab_v3_add(ab_v3_scale(f->side, px), ab_v3_scale(f->up, py)),
-                                      1.0 / np);
-                s = ab_quat_axis_angle(ab_v3_cross(f->axis, e), np);
-            } else {
-                s = ab_quat_identity();
-            }
-            changed = true;
-        }
-    }
-    return changed ? ab_quat_norm(ab_quat_mul(s, t)) : d;
-}
-
-bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
-{
-    /* a = axis cos(phi) + e sin(phi) with e the swing's tilt direction,
-     * so (a.side, a.up) = sin(phi) (ex, ey) */
-    double ca = ab_v3_dot(a, f->axis), xs = ab_v3_dot(a, f->side), yu = ab_v3_dot(a, f->up);
+    /* (xs, yu) = |a| sin(phi) (ex, ey), ca = |a| cos(phi), with (ex, ey) the
+     * swing's tilt direction */
     int quad = (yu < 0) * 2 + (xs < 0);
     double sp2 = xs * xs + yu * yu;
     /* inside the quadrant's smaller half-angle: inside, whatever e is */
@@ -253,31 +217,99 @@ bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
     } else if (ca >= 0) {
         return true; /* on the axis */
     } else {
-        ex = 0.0; /* straight back: no tilt direction to keep; take +up */
-        ey = 1.0;
+        ex = ex0; /* straight back */
+        ey = ey0;
     }
-    double phi = atan2(sp, ca), reach = cone_reach(f, ex, ey);
-    if (!(phi > reach))
-        return true;
+    double reach = cone_reach(f, ex, ey), px, py;
     double cx = ex >= 0 ? f->cone[AB_CONE_SIDE] : f->cone[AB_CONE_OTHER];
     double cy = ey >= 0 ? f->cone[AB_CONE_UP] : f->cone[AB_CONE_DOWN];
-    double px = phi * ex, py = phi * ey;
     if (cx > 0 && cy > 0) {
-        px *= reach / phi;
-        py *= reach / phi;
-    } else {
-        px = cx > 0 ? clampd(px, -cx, cx) : 0.0;
-        py = cy > 0 ? clampd(py, -cy, cy) : 0.0;
+        /* phi > reach <=> cos(phi) < cos(reach), both in [0, pi]: no atan2 */
+        double cr = cos(reach), sr = sin(reach);
+        if (!(ca < cr * sqrt(ca * ca + sp2)))
+            return true;
+        *out = ab_v3_add(ab_v3_scale(f->axis, cr),
+                         ab_v3_add(ab_v3_scale(f->side, sr * ex), ab_v3_scale(f->up, sr * ey)));
+        return false;
     }
+    /* A shut side: the nearest allowed tilt lies on the open line. */
+    double phi = atan2(sp, ca);
+    if (!(phi > reach))
+        return true;
+    px = cx > 0 ? clampd(phi * ex, -cx, cx) : 0.0;
+    py = cy > 0 ? clampd(phi * ey, -cy, cy) : 0.0;
     double np = sqrt(px * px + py * py);
     if (!(np > 0)) {
         *out = f->axis;
         return false;
     }
-    double c = cos(np), s = sin(np) / np;
+    double c = cos(np), sn = sin(np) / np;
     *out = ab_v3_add(ab_v3_scale(f->axis, c),
-                     ab_v3_add(ab_v3_scale(f->side, s * px), ab_v3_scale(f->up, s * py)));
+                     ab_v3_add(ab_v3_scale(f->side, sn * px), ab_v3_scale(f->up, sn * py)));
     return false;
+}
+
+/* The minimal rotation taking unit `axis` to unit b; a half turn about
+ * axis x e (e square to axis) when b points straight back. */
+static ab_quat swing_to(ab_v3 axis, ab_v3 b, ab_v3 e)
+{
+    ab_v3 x = ab_v3_cross(axis, b);
+    double w = 1.0 + ab_v3_dot(axis, b);
+    if (!(w > 1e-12)) {
+        x = ab_v3_norm_or(ab_v3_cross(axis, e), ab_v3_any_perp(axis));
+        return (ab_quat){x.x, x.y, x.z, 0.0};
+    }
+    return ab_quat_norm((ab_quat){x.x, x.y, x.z, w});
+}
+
+static ab_quat clamp_ball(const ab_limit_frame *f, ab_quat d)
+{
+    /* twist T = (p axis, w) / |.| with w >= 0 (the identity when D turns
+     * the axis by pi), tested without normalising */
+    double p = d.x * f->axis.x + d.y * f->axis.y + d.z * f->axis.z, w = d.w;
+    if (w < 0)
+        p = -p, w = -w;
+    if (p * p + w * w < 1e-24)
+        p = 0.0, w = 1.0;
+    int side = f->twist ? range_side(f, (ab_quat){f->axis.x * p, f->axis.y * p, f->axis.z * p, w})
+                        : 0;
+    /* the swing moves the axis where D does: the cone in direction space */
+    ab_v3 a = ab_quat_rotate(d, f->axis);
+    double ca = ab_v3_dot(a, f->axis), xs = ab_v3_dot(a, f->side), yu = ab_v3_dot(a, f->up);
+    double ex0 = 0.0, ey0 = 1.0;
+    ab_quat s, t;
+    bool split = false;
+    double sp2 = xs * xs + yu * yu;
+    if (ca < 0 && sp2 <= 1e-12 * ca * ca) {
+        /* (nearly) straight back, where (xs, yu) is mostly rounding: the
+         * swing's own axis gives the tilt direction */
+        ab_quat_swing_twist(d, f->axis, &s, &t);
+        split = true;
+        double phi, ex, ey;
+        if (swing_tilt(f, s, &phi, &ex, &ey) && ex * ex + ey * ey > 1e-24) {
+            double k = sqrt(sp2 / (ex * ex + ey * ey));
+            ex0 = ex, ey0 = ey, xs = ex * k, yu = ey * k;
+        }
+    }
+    ab_v3 nb;
+    bool cone_in = cone_limit(f, ca, xs, yu, ex0, ey0, &nb);
+    if (cone_in && !side)
+        return d;
+    if (!split)
+        ab_quat_swing_twist(d, f->axis, &s, &t);
+    if (side)
+        t = end_rotation(f, side);
+    if (!cone_in) {
+        ab_v3 e = ab_v3_add(ab_v3_scale(f->side, ex0), ab_v3_scale(f->up, ey0));
+        s = swing_to(f->axis, nb, e);
+    }
+    return ab_quat_norm(ab_quat_mul(s, t));
+}
+
+bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
+{
+    return cone_limit(f, ab_v3_dot(a, f->axis), ab_v3_dot(a, f->side), ab_v3_dot(a, f->up), 0.0,
+                      1.0, out);
 }
 
 bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q)

@@ -252,6 +252,17 @@ static void test_ball_circular_cone(void **state)
         }
     }
     assert_true(inside > 100);
+    /* A half turn sends the axis straight back, where its direction no
+     * longer tells the tilt: the clamp keeps the plane of the swing. */
+    for (int t = 0; t < 50; t++) {
+        ab_v3 n = ab_v3_norm_or(ab_v3_cross(f.axis, rand_unit()), f.up);
+        for (int k = 0; k < 2; k++) {
+            double ang = k ? AB_PI : AB_PI - 1e-9;
+            ab_quat c = ab_limit_clamp(&f, ab_quat_axis_angle(n, ang));
+            ab_v3 want = ab_quat_rotate(ab_quat_axis_angle(n, 0.6), f.axis);
+            assert_true(acos(fmin(1, ab_v3_dot(ab_quat_rotate(c, f.axis), want))) < 1e-7);
+        }
+    }
 }
 
 static void test_ball_elliptical_quadrants(void **state)
