@@ -74,6 +74,11 @@ struct ab_fabrik_plan {
     int maxkids;
     int nsub;
     int *sub;
+    /* Each group's nodes (in its node range) in the order the passes take
+     * them: the forward pass by height (leaves first), the backward pass by
+     * depth (the anchor first). Nodes of one height or depth do not depend
+     * on each other, so their square roots and divisions overlap. */
+    int *fw_order, *bw_order;
     /* workspace, reused by every run */
     ab_xform *model;
     ab_v3 *P, *F, *B, *Bm, *Din, *T, *Tf, *E;
@@ -90,7 +95,7 @@ struct ab_fabrik_plan {
     double H3[9]; /* one effector: H itself */
     int nbr;      /* pairs held */
     int lens_ok;  /* len, ilen and Bc hold values */
-    ab_v3 *vdf, *vde, *vres, *vstep;
+    ab_v3 *vdf, *vde, *vres, *vstep, *vhde;
 };
 
 static const ab_v3 zero3 = {0, 0, 0};
@@ -482,6 +487,38 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
         else
             nd->bw = nd->track || p->nodes[nd->kid].pole >= 0 ? BW_ONE : BW_FAST;
     }
+    ALLOC(p->fw_order, nnodes);
+    ALLOC(p->bw_order, nnodes);
+    {
+        int *height, *depth;
+        ALLOC(height, nnodes);
+        ALLOC(depth, nnodes);
+        for (int i = nnodes - 1; i >= 0; i--) {
+            const fab_node *nd = &p->nodes[i];
+            for (int k = 0; k < nd->nkids; k++) {
+                int h = height[p->kids[nd->kid0 + k]] + 1;
+                if (h > height[i])
+                    height[i] = h;
+            }
+        }
+        for (int i = 0; i < nnodes; i++)
+            depth[i] = p->nodes[i].parent >= 0 ? depth[p->nodes[i].parent] + 1 : 0;
+        for (int g = 0; g < ngroups; g++) {
+            const fab_group *gr = &p->groups[g];
+            /* stable insertion sorts: the forward order starts from the
+             * reverse node order, the backward one from the node order */
+            for (int x = gr->start; x < gr->end; x++) {
+                int fi = gr->end - 1 - (x - gr->start), y = x;
+                for (; y > gr->start && height[p->fw_order[y - 1]] > height[fi]; y--)
+                    p->fw_order[y] = p->fw_order[y - 1];
+                p->fw_order[y] = fi;
+                int bi = x;
+                for (y = x; y > gr->start && depth[p->bw_order[y - 1]] > depth[bi]; y--)
+                    p->bw_order[y] = p->bw_order[y - 1];
+                p->bw_order[y] = bi;
+            }
+        }
+    }
     /* Forward kinematics only where the solver looks. */
     for (int j = 0; j < n; j++)
         need[j] = act[j];
@@ -531,6 +568,7 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
         ALLOC(p->vde, p->maxown);
         ALLOC(p->vres, p->maxown);
         ALLOC(p->vstep, p->maxown);
+        ALLOC(p->vhde, p->maxown);
     }
     *out = p;
     return true;
@@ -855,7 +893,9 @@ static void forward_pass(fab_run *r, const fab_group *g)
         forward_chain(p, g);
         return;
     }
-    for (int i = g->end - 1; i > g->start; i--) {
+    /* the anchor, highest of all, comes last and stays */
+    for (int o = g->start; o < g->end - 1; o++) {
+        int i = p->fw_order[o];
         const fab_node *nd = &nodes[i];
         ab_v3 prop;
         double ws;
@@ -912,7 +952,8 @@ static void backward_pass(fab_run *r, const fab_group *g)
         backward_chain(p, g);
         return;
     }
-    for (int i = g->start; i < g->end; i++) {
+    for (int o = g->start; o < g->end; o++) {
+        int i = p->bw_order[o];
         const fab_node *nd = &nodes[i];
         switch (nd->bw) {
         case BW_LEAF:
@@ -1048,18 +1089,25 @@ static void accel_reset(ab_fabrik_plan *p, const fab_group *g, double aim)
     }
 }
 
-/* y = H x, vectors of m points */
-static void accel_apply(const ab_fabrik_plan *p, int m, const ab_v3 *x, ab_v3 *y)
+/* y = H x and z = H w, vectors of m points, in one sweep over the pairs. */
+static void accel_apply2(const ab_fabrik_plan *p, int m, const ab_v3 *x, ab_v3 *y,
+                         const ab_v3 *w, ab_v3 *z)
 {
-    for (int k = 0; k < m; k++)
+    for (int k = 0; k < m; k++) {
         y[k] = x[k];
+        z[k] = w[k];
+    }
     for (int j = 0; j < p->nbr; j++) {
         const ab_v3 *u = p->U + (size_t)j * m, *d = p->D + (size_t)j * m;
-        double s = 0.0;
-        for (int k = 0; k < m; k++)
+        double s = 0.0, t = 0.0;
+        for (int k = 0; k < m; k++) {
             s += ab_v3_dot(d[k], x[k]);
-        for (int k = 0; k < m; k++)
+            t += ab_v3_dot(d[k], w[k]);
+        }
+        for (int k = 0; k < m; k++) {
             y[k] = ab_v3_add(y[k], ab_v3_scale(u[k], s));
+            z[k] = ab_v3_add(z[k], ab_v3_scale(u[k], t));
+        }
     }
 }
 
@@ -1097,7 +1145,7 @@ static void accel_update(ab_fabrik_plan *p, const fab_group *g, double trust)
         accel_update1(p, p->own_nodes[g->own0], trust);
         return;
     }
-    ab_v3 *df = p->vdf, *de = p->vde, *res = p->vres, *st = p->vstep;
+    ab_v3 *df = p->vdf, *de = p->vde, *res = p->vres, *st = p->vstep, *hde = p->vhde;
     const int *own = p->own_nodes + g->own0;
     double dd = 0.0, rr = 0.0;
     for (int k = 0; k < m; k++) {
@@ -1108,20 +1156,24 @@ static void accel_update(ab_fabrik_plan *p, const fab_group *g, double trust)
         dd += ab_v3_len2(de[k]);
         rr += ab_v3_len2(res[k]);
     }
+    /* H de and H res with the pairs held; a new pair adds u (d . res) to
+     * the latter (as it would come last in the sum) */
+    if (dd > EPS2 && p->nbr == ACCEL_PAIRS)
+        p->nbr = 0;
+    accel_apply2(p, m, res, st, de, hde);
     if (dd > EPS2) {
         /* H += (df - H de) de^T / (de . de) */
-        if (p->nbr == ACCEL_PAIRS)
-            p->nbr = 0;
         ab_v3 *u = p->U + (size_t)p->nbr * m, *d = p->D + (size_t)p->nbr * m;
-        accel_apply(p, m, de, st);
-        double inv = 1.0 / dd;
+        double inv = 1.0 / dd, t = 0.0;
         for (int k = 0; k < m; k++) {
-            u[k] = ab_v3_sub(df[k], st[k]);
+            u[k] = ab_v3_sub(df[k], hde[k]);
             d[k] = ab_v3_scale(de[k], inv);
+            t += ab_v3_dot(d[k], res[k]);
         }
+        for (int k = 0; k < m; k++)
+            st[k] = ab_v3_add(st[k], ab_v3_scale(u[k], t));
         p->nbr++;
     }
-    accel_apply(p, m, res, st);
     double sl = 0.0;
     for (int k = 0; k < m; k++)
         sl += ab_v3_len2(st[k]);
