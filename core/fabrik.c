@@ -631,7 +631,7 @@ static inline ab_quat parent_rot(const fab_run *r, int i)
 
 /* ab_quat_from_to for (nearly) unit a and b, without its general checks:
  * (a x b, 1 + a.b), normalised. */
-static inline ab_quat turn(ab_v3 a, ab_v3 b)
+static inline __attribute__((always_inline)) ab_quat turn(ab_v3 a, ab_v3 b)
 {
     double c = ab_v3_dot(a, b);
     if (!(c > -1.0 + 1e-9))
@@ -648,7 +648,8 @@ static ab_quat keep_local(const fab_run *r, int i)
 }
 
 /* Node i's model rotation q limited; *changed tells whether it moved. */
-static ab_quat apply_limit(const fab_run *r, int i, ab_quat q, bool *changed)
+static inline __attribute__((always_inline)) ab_quat apply_limit(const fab_run *r, int i, ab_quat q,
+                                                                 bool *changed)
 {
     const ab_fabrik_plan *p = r->p;
     const fab_node *nd = &p->nodes[i];
@@ -834,7 +835,8 @@ static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 u, ab_v3 pro
 
 /* Unit direction from P[i] toward `want`; when they coincide, the bone's
  * current direction, then its input one. */
-static ab_v3 aim_dir(const ab_fabrik_plan *p, int i, int c, ab_v3 want, double *dist)
+static inline __attribute__((always_inline)) ab_v3 aim_dir(const ab_fabrik_plan *p, int i, int c,
+                                                           ab_v3 want, double *dist)
 {
     ab_v3 d = ab_v3_sub(want, p->P[i]);
     double d2 = ab_v3_len2(d);

@@ -374,26 +374,6 @@ static ab_quat clamp_hinge(const ab_limit_frame *f, ab_quat d)
     return side ? end_rotation(f, side) : q;
 }
 
-bool ab_limit_inside(const ab_limit_frame *f, ab_quat d)
-{
-    if (f->type == AB_LIMIT_NONE)
-        return true;
-    if (f->type != AB_LIMIT_BALL)
-        return false;
-    /* With the twist about the axis T = (p axis, w) / |.|, the swing
-     * S = D conj(T) has S.w = sqrt(p^2 + w^2) for unit D: the swing is within
-     * the inner half-angle when p^2 + w^2 >= cos_inner^2. The twist tests
-     * are homogeneous in (p, w), so T need not be normalised. */
-    double p = d.x * f->axis.x + d.y * f->axis.y + d.z * f->axis.z, w = d.w;
-    if (w < 0)
-        p = -p, w = -w;
-    if (p * p + w * w < f->cos_inner * f->cos_inner)
-        return false;
-    if (!f->twist)
-        return true;
-    return p * f->cmin - w * f->smin >= 0.0 && p * f->cmax - w * f->smax <= 0.0;
-}
-
 ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d)
 {
     switch (f->type) {
