@@ -3,7 +3,8 @@
  *   shadow       depth from the sun into a square shadow map     (shadows)
  *   gbuffer      albedo RGBA8, world normal RGBA16F, velocity RG16F
  *                (pixels, this frame minus the previous), depth 32F
- *   ssao         hemisphere occlusion (8 samples) at half resolution + 4x4 blur, R8 (ssao)
+ *   ssao         hemisphere occlusion at half resolution (8 samples of a
+ *                half-resolution view depth) + 4x4 blur, R8     (ssao)
  *   light        sun * shadow + hemispheric ambient * AO; the sky with the
  *                sun disk where there is no geometry; HDR RGBA16F
  *   god-rays     sky-around-the-sun mask and a radial blur toward the sun,

@@ -32,14 +32,14 @@ struct ab_renderer {
     /* shadow map (a 1x1 far-depth stand-in when shadows are off) */
     GLuint t_shadow, fb_shadow;
     int shadow_size;
-    ab_target ao_raw, ao;
+    ab_target ao_z, ao_raw, ao; /* SSAO: view depth, occlusion, blurred */
     ab_target hdr;       /* lighting output */
     ab_target mask, rays;
     ab_target bloom_a, bloom_b;
     GLuint t_final_hdr, t_ldr, fb_final;
     GLuint comp_bloom, comp_rays; /* the composite's inputs of the last frame */
     GLuint t_white, t_black;
-    GLuint p_gbuf, p_shadow, p_ssao, p_blur4, p_light, p_rmask, p_rblur, p_bright,
+    GLuint p_gbuf, p_shadow, p_ssao, p_ssao_z, p_blur4, p_light, p_rmask, p_rblur, p_bright,
         p_gauss, p_comp;
     float ssao_kernel[16][3], ssao_rot[16][3];
     float gauss[9];

@@ -73,7 +73,10 @@ bool ab_post_init(ab_renderer *r, ab_err *err)
     if (fx & AB_FX_SSAO) {
         ok = ok && (r->p_ssao = ab_gl_program(
                         "ssao", "#define AB_SSAO_SAMPLES " SSAO_STR(SSAO_SAMPLES) "\n", err)) != 0;
+        ok = ok && (r->p_ssao_z = ab_gl_program("ssao_depth", NULL, err)) != 0;
         ok = ok && (r->p_blur4 = ab_gl_program("blur4", NULL, err)) != 0;
+        ok = ok && ab_target_make(&r->ao_z, r->hw, r->hh, GL_R32F, GL_RED, GL_FLOAT, GL_NEAREST,
+                                  "SSAO depth", err);
         /* 8 bits are plenty for a factor on the ambient light. */
         /* Linear: the blur reads 2x2 texels per bilinear tap. */
         ok = ok && ab_target_make(&r->ao_raw, r->hw, r->hh, GL_R8, GL_RED, GL_UNSIGNED_BYTE,
@@ -108,12 +111,12 @@ bool ab_post_init(ab_renderer *r, ab_err *err)
 
 void ab_post_free(ab_renderer *r)
 {
-    GLuint progs[] = {r->p_ssao, r->p_blur4, r->p_rmask, r->p_rblur,
+    GLuint progs[] = {r->p_ssao, r->p_ssao_z, r->p_blur4, r->p_rmask, r->p_rblur,
                       r->p_comp, r->p_bright, r->p_gauss};
     for (size_t i = 0; i < sizeof progs / sizeof progs[0]; i++)
         if (progs[i])
             glDeleteProgram(progs[i]);
-    ab_target *ts[] = {&r->ao_raw, &r->ao, &r->mask, &r->rays, &r->bloom_a,
+    ab_target *ts[] = {&r->ao_z, &r->ao_raw, &r->ao, &r->mask, &r->rays, &r->bloom_a,
                        &r->bloom_b};
     for (size_t i = 0; i < sizeof ts / sizeof ts[0]; i++)
         ab_target_free(ts[i]);
@@ -121,8 +124,14 @@ void ab_post_free(ab_renderer *r)
 
 GLuint ab_post_ssao(ab_renderer *r, const ab_frame *f)
 {
-    GLuint p = r->p_ssao;
+    GLuint p = r->p_ssao_z;
     glUseProgram(p);
+    ab_bind_tex(p, "u_depth", 0, GL_TEXTURE_2D, r->t_depth);
+    ab_um4(p, "u_inv_proj", f->view.inv_proj);
+    ab_fullscreen(r, p, r->ao_z.fb, r->hw, r->hh);
+    p = r->p_ssao;
+    glUseProgram(p);
+    ab_bind_tex(p, "u_view_z", 2, GL_TEXTURE_2D, r->ao_z.tex);
     ab_bind_tex(p, "u_depth", 0, GL_TEXTURE_2D, r->t_depth);
     ab_bind_tex(p, "u_normal", 1, GL_TEXTURE_2D, r->t_normal);
     ab_um4(p, "u_proj", f->view.proj);

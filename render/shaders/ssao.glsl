@@ -11,6 +11,7 @@ void main() { gl_Position = ab_fullscreen(v_uv); }
 #endif
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;
+uniform sampler2D u_view_z; // half resolution, R32F
 uniform mat4 u_proj;
 uniform mat4 u_inv_proj;
 uniform mat4 u_view;
@@ -35,16 +36,12 @@ vec3 view_pos(vec2 uv, out float z)
     return h.xyz / h.w;
 }
 
-// Only the view-space depth of the texel under uv, as view_pos(uv).z but
-// with the two rows of the inverse projection that give it.
+// The view-space depth under uv, from the half-resolution depth of
+// ssao_depth.glsl.
 float view_z(vec2 uv)
 {
-    vec2 size = vec2(textureSize(u_depth, 0));
-    ivec2 t = clamp(ivec2(uv * size), ivec2(0), ivec2(size) - 1);
-    vec4 q = vec4((vec2(t) + 0.5) / size * 2.0 - 1.0, texelFetch(u_depth, t, 0).r * 2.0 - 1.0, 1.0);
-    float hz = dot(vec4(u_inv_proj[0][2], u_inv_proj[1][2], u_inv_proj[2][2], u_inv_proj[3][2]), q);
-    float hw = dot(vec4(u_inv_proj[0][3], u_inv_proj[1][3], u_inv_proj[2][3], u_inv_proj[3][3]), q);
-    return hz / hw;
+    vec2 size = vec2(textureSize(u_view_z, 0));
+    return texelFetch(u_view_z, clamp(ivec2(uv * size), ivec2(0), ivec2(size) - 1), 0).r;
 }
 
 void main()
