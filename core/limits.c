@@ -143,7 +143,7 @@ bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_f
 /* For a rotation t about `axis` (t.w >= 0, any positive length): 0 when
  * its angle is in the frame's [tw_min, tw_max], else -1 (nearer the low
  * end, the shorter way round) or +1. No trig. */
-static int range_side(const ab_limit_frame *f, ab_quat t)
+static inline __attribute__((always_inline)) int range_side(const ab_limit_frame *f, ab_quat t)
 {
     double p = t.x * f->axis.x + t.y * f->axis.y + t.z * f->axis.z;
     /* half-angle h in [-pi/2, pi/2]: h >= hmin <=> sin(h - hmin) >= 0 */
@@ -321,19 +321,18 @@ bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q)
     double d2 = ab_v3_len2(dp);
     if (!(d2 > 1e-18 * ab_v3_len2(v)) || !(d2 > 1e-300))
         return false;
-    /* the turn about h from u0 to dp: (u0 x dp, |dp| + u0.dp), normalised */
+    /* the turn about h from u0 to dp: (u0 x dp, |dp| + u0.dp) (w >= 0),
+     * normalised once range_side (homogeneous in it) keeps it */
     double dl = sqrt(d2), c = ab_v3_dot(f->u0, dp);
     ab_quat r;
     if (c < -dl * (1.0 - 1e-12)) {
         r = (ab_quat){h.x, h.y, h.z, 0.0};
     } else {
         ab_v3 x = ab_v3_cross(f->u0, dp);
-        r = ab_quat_norm((ab_quat){x.x, x.y, x.z, dl + c});
+        r = (ab_quat){x.x, x.y, x.z, dl + c};
     }
-    if (r.w < 0)
-        r = quat_neg(r);
     int side = range_side(f, r);
-    *q = side ? end_rotation(f, side) : r;
+    *q = side ? end_rotation(f, side) : ab_quat_norm(r);
     return true;
 }
 
