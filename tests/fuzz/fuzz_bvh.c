@@ -87,6 +87,16 @@ FUZZ_TARGET(bvh)
     for (size_t k = 0; k < nv; k++)
         FUZZ_CHECK(isfinite(c.values[k]));
 
+    /* A few bytes can declare millions of frames of a skeleton without
+     * channels (the reader allows 2^24); writing those back and reading
+     * them again takes seconds an input and starves the campaign, while
+     * the lines are all empty. The checks above still ran on such a clip;
+     * the round trip runs on every clip with at most 2^16 frames. */
+    if (c.skel.nchannels == 0 && c.frames > (1L << 16)) {
+        ab_arena_free(&a);
+        return 0;
+    }
+
     /* Precision from the last byte, so the writer's digit paths get their
      * share; 6 (the default) most of the time. */
     int precision = size && data[size - 1] % 4 == 0 ? (data[size - 1] / 4) % 18 : 6;
