@@ -52,7 +52,12 @@
  * than 31 times the remaining error from the joint. A single chain with
  * no limits or poles, whose answer to a first pull falls short of it,
  * aims its first pass 1.5 times the error past the joint (an accelerated
- * step: without progress the solve goes on plain). The solved pose is
+ * step: without progress the solve goes on plain). A group with no
+ * limits or poles whose anchor is a sub-base (the hip of hands and feet)
+ * starts its estimate at 1.16 times the identity rather than the identity
+ * (the anchor's rotation is a compromise of its chains, so each effector
+ * answers a pull with less than the pull), until a step without
+ * progress restarts it as the identity. The solved pose is
  * still a FABRIK pose (every pass keeps lengths, limits and rigid bodies);
  * only the number of iterations changes.
  *
