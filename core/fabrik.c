@@ -1086,10 +1086,12 @@ static double group_errors(fab_run *r, const fab_group *g, bool *all)
  * the anchor stays, but its rotation is the compromise of all its child
  * chains, so each effector answers a pull with less than the pull (the
  * other chains turn the body back). Measured on the humanoid with hands
- * and feet and with all five effectors (the benchmark's 1000 target sets
- * and a 4000-set run): 1.10-1.20 cut their mean iterations by 3-5%, 1.16
- * the most (7.50 -> 7.22 and 10.52 -> 10.04) with no target set fewer
- * reached (1.10-1.15 lost one of the five-effector sets). Where the anchor
+ * and feet and with all five effectors (bench_fabrik's 1000 target sets,
+ * which depend on the cases run before, and a 4000-set run): 1.10-1.20
+ * cut their mean iterations by 3-5%, 1.16 the most (--only humanoid:
+ * 7.50 -> 7.22 and 10.52 -> 10.04; every case: 7.55 -> 7.29 and
+ * 10.46 -> 10.01) with no target set fewer reached (1.10-1.15 lost one
+ * of the five-effector sets). Where the anchor
  * is not a sub-base (both hands; hands and head) the scale made both
  * hands slower and lost target sets, so those groups start from I, and so
  * do limited groups. After a step without progress H restarts as I. */
