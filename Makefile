@@ -86,6 +86,13 @@ $(BUILD)/gen/embedded.c: $(BUILD)/gen/embed $(EMBED)
 $(BUILD)/gen/embedded.o: $(BUILD)/gen/embedded.c
 	$(CC) -std=c11 -O0 $(SANFLAGS) -c $< -o $@
 
+# stb's implementations (render/stb.c) compute NULL + 0 and copy 0 bytes to
+# NULL on some PNGs, touching no memory; the sanitizer builds drop only those
+# two checks there.
+ifneq ($(SANFLAGS),)
+$(BUILD)/render/stb.o: CFLAGS += -fno-sanitize=pointer-overflow,nonnull-attribute
+endif
+
 $(LIB): $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^

@@ -8,22 +8,13 @@
 
 #include "core/arena.h"
 
-/* stb goes through the project's allocator so the failure hook reaches it. */
-#define STBI_MALLOC(sz) ab_mem_alloc(sz)
-#define STBI_REALLOC(p, newsz) ab_mem_realloc(p, newsz)
-#define STBI_FREE(p) ab_mem_free(p)
-#define STBIW_MALLOC(sz) ab_mem_alloc(sz)
-#define STBIW_REALLOC(p, newsz) ab_mem_realloc(p, newsz)
-#define STBIW_FREE(p) ab_mem_free(p)
+/* The stb implementations are compiled in render/stb.c. */
 #define STBI_NO_STDIO
 #define STBI_ONLY_PNG
 #define STBI_NO_LINEAR
 #define STBI_NO_HDR
-#define STBI_NO_THREAD_LOCALS
-#define STB_IMAGE_IMPLEMENTATION
 #include <stb_image.h>
 #define STBI_WRITE_NO_STDIO
-#define STB_IMAGE_WRITE_IMPLEMENTATION
 #include <stb_image_write.h>
 
 /* ---- half floats ------------------------------------------------------ */
