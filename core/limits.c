@@ -312,25 +312,32 @@ bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
                       1.0, out);
 }
 
-bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q)
+/* The turn about the hinge axis from u0 to v's projection on the hinge
+ * plane, unnormalised: (u0 x dp, |dp| + u0.dp), w >= 0 (range_side is
+ * homogeneous in it). False when v (nearly) lies along the axis. */
+static inline __attribute__((always_inline)) bool hinge_turn(const ab_limit_frame *f, ab_v3 v,
+                                                             ab_quat *r)
 {
-    if (!f->aims)
-        return false;
     ab_v3 h = f->axis;
     ab_v3 dp = ab_v3_sub(v, ab_v3_scale(h, ab_v3_dot(v, h)));
     double d2 = ab_v3_len2(dp);
     if (!(d2 > 1e-18 * ab_v3_len2(v)) || !(d2 > 1e-300))
         return false;
-    /* the turn about h from u0 to dp: (u0 x dp, |dp| + u0.dp) (w >= 0),
-     * normalised once range_side (homogeneous in it) keeps it */
     double dl = sqrt(d2), c = ab_v3_dot(f->u0, dp);
-    ab_quat r;
     if (c < -dl * (1.0 - 1e-12)) {
-        r = (ab_quat){h.x, h.y, h.z, 0.0};
+        *r = (ab_quat){h.x, h.y, h.z, 0.0};
     } else {
         ab_v3 x = ab_v3_cross(f->u0, dp);
-        r = (ab_quat){x.x, x.y, x.z, dl + c};
+        *r = (ab_quat){x.x, x.y, x.z, dl + c};
     }
+    return true;
+}
+
+bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q)
+{
+    ab_quat r;
+    if (!f->aims || !hinge_turn(f, v, &r))
+        return false;
     int side = range_side(f, r);
     *q = side ? end_rotation(f, side) : ab_quat_norm(r);
     return true;
@@ -338,24 +345,8 @@ bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q)
 
 bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v)
 {
-    if (!f->aims)
-        return true;
-    ab_v3 h = f->axis;
-    ab_v3 dp = ab_v3_sub(v, ab_v3_scale(h, ab_v3_dot(v, h)));
-    double d2 = ab_v3_len2(dp);
-    if (!(d2 > 1e-18 * ab_v3_len2(v)) || !(d2 > 1e-300))
-        return true;
-    /* ab_limit_hinge_aim's turn (u0 x dp, |dp| + u0.dp) before it is
-     * normalised: range_side's tests are homogeneous in it */
-    double dl = sqrt(d2), c = ab_v3_dot(f->u0, dp), pp, w;
-    if (c < -dl * (1.0 - 1e-12)) {
-        pp = 1.0;
-        w = 0.0;
-    } else {
-        pp = ab_v3_dot(ab_v3_cross(f->u0, dp), h);
-        w = dl + c;
-    }
-    return pp * f->cmin - w * f->smin >= 0.0 && pp * f->cmax - w * f->smax <= 0.0;
+    ab_quat r;
+    return !f->aims || !hinge_turn(f, v, &r) || range_side(f, r) == 0;
 }
 
 static ab_quat clamp_hinge(const ab_limit_frame *f, ab_quat d)
