@@ -659,6 +659,24 @@ static size_t png_idat_bytes(const unsigned char *p, size_t len)
     return total;
 }
 
+/* The byte offset of the first IDAT chunk that claims more bytes than the
+ * file has left, or 0 when there is none. stb_image grows its buffer to a
+ * chunk's claimed length before it reads the chunk, so a few bytes saying
+ * "IDAT, 2 GB" would allocate 2 GB only to fail. */
+static size_t png_idat_overrun(const unsigned char *p, size_t len, uint32_t *claim)
+{
+    size_t at = 8;
+    while (at + 8 <= len) {
+        size_t n = be32(p + at);
+        if (n > len - at - 8) {
+            *claim = (uint32_t)n;
+            return memcmp(p + at + 4, "IDAT", 4) == 0 ? at : 0;
+        }
+        at += 12 + n;
+    }
+    return 0;
+}
+
 bool ab_png_read(const void *bytes, size_t len, const char *path, ab_image8 *im, ab_err *err)
 {
     memset(im, 0, sizeof *im);
@@ -686,6 +704,12 @@ bool ab_png_read(const void *bytes, size_t len, const char *path, ab_image8 *im,
                               "PNG data (%zu bytes) is too short for a %ux%u image",
                               png_idat_bytes(hd, len), (unsigned)hw, (unsigned)hh);
     }
+    uint32_t claim = 0;
+    size_t over = png_idat_overrun(hd, len, &claim);
+    if (over)
+        return ab_err_set(err, AB_E_TRUNCATED, path, 0, 0,
+                          "PNG IDAT chunk at byte %zu claims %u bytes; the file has %zu after it",
+                          over, (unsigned)claim, len - over - 8);
     int w = 0, h = 0, comp = 0;
     if (!stbi_info_from_memory(bytes, (int)len, &w, &h, &comp))
         return ab_err_set(err, AB_E_SYNTAX, path, 0, 0, "cannot read PNG: %s", stbi_failure_reason());

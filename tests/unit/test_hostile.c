@@ -419,6 +419,20 @@ static void test_png_claims(void **state)
         assert_true(now_s() - t0 < 1.0);
         assert_true(peak_mib() - before < 64);
     }
+    /* A small picture whose IDAT chunk claims 2 GB: refused at the chunk
+     * (stb_image would grow its buffer to the claim before reading). */
+    unsigned char b[128];
+    size_t n = png_header(b, 2, 2, 2);
+    b[33] = 0x7f, b[34] = 0xff, b[35] = 0xff, b[36] = 0x00;
+    ab_image8 im;
+    ab_err e;
+    memset(&e, 0, sizeof e);
+    long before = peak_mib();
+    assert_false(ab_png_read(b, n, "idat.png", &im, &e));
+    assert_int_equal(e.code, AB_E_TRUNCATED);
+    assert_non_null(strstr(e.msg, "IDAT chunk at byte 33 claims"));
+    assert_null(im.data);
+    assert_true(peak_mib() - before < 64);
 }
 
 int main(void)
