@@ -214,6 +214,16 @@ static bool for_each_item(const char *spec, long n, ab_frames *out, ab_err *err)
 
 bool ab_frames_check(const char *spec) { return for_each_item(spec, 0, NULL, NULL); }
 
+bool ab_frames_check_slice(const char *spec)
+{
+    if (!ab_frames_check(spec) || strchr(spec, ','))
+        return false;
+    const char *c1 = strchr(spec, ':');
+    const char *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
+    long step;
+    return !(c2 && c2[1]) || ab_cli_long(c2 + 1, 1, 1000000000L, &step);
+}
+
 bool ab_frames_resolve(const char *spec, long nframes, ab_frames *out, ab_err *err)
 {
     out->index = NULL;

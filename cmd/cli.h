@@ -46,6 +46,8 @@ typedef struct ab_frames {
     long count;
 } ab_frames;
 bool ab_frames_check(const char *spec);
+/* One slice or one index with a positive step (trims, ik's --frames). */
+bool ab_frames_check_slice(const char *spec);
 bool ab_frames_resolve(const char *spec, long nframes, ab_frames *out, ab_err *err);
 void ab_frames_free(ab_frames *f);
 

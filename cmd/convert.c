@@ -37,22 +37,6 @@ static void usage(FILE *f)
             "  -h, --help           this help\n");
 }
 
-/* A trim selection must be one slice (or one index) with a positive step;
- * the frames it names are checked after reading. */
-static bool trim_spec_ok(const char *s)
-{
-    if (!ab_frames_check(s) || strchr(s, ','))
-        return false;
-    const char *c1 = strchr(s, ':');
-    const char *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
-    if (c2 && c2[1]) {
-        long step;
-        if (!ab_cli_long(c2 + 1, 1, 1000000000L, &step))
-            return false;
-    }
-    return true;
-}
-
 static bool write_clip(ab_out *out, ab_convert *cv, int precision, ab_arena *a, ab_err *err)
 {
     ab_bvh_write_opts wo = {precision, 1};
@@ -120,7 +104,7 @@ int cmd_convert(int argc, char **argv)
             co.resample = true;
             break;
         case O_FRAMES:
-            if (!trim_spec_ok(optarg))
+            if (!ab_frames_check_slice(optarg))
                 return ab_cli_usage_error("convert",
                                           "--frames wants one slice a:b[:step] (step > 0), not '%s'",
                                           optarg);

@@ -249,21 +249,6 @@ static bool parse_spec(const char *opt, char *arg, bool allow_keys, eff_spec *e,
     return true;
 }
 
-/* A frame selection for ik: one slice or index with a positive step. */
-static bool slice_ok(const char *s)
-{
-    if (!ab_frames_check(s) || strchr(s, ','))
-        return false;
-    const char *c1 = strchr(s, ':');
-    const char *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
-    if (c2 && c2[1]) {
-        long step;
-        if (!ab_cli_long(c2 + 1, 1, 1000000000L, &step))
-            return false;
-    }
-    return true;
-}
-
 /* ---- the solve ------------------------------------------------------------ */
 
 typedef struct effector {
@@ -1123,7 +1108,7 @@ int cmd_ik(int argc, char **argv)
             }
             break;
         case 'f':
-            if (!slice_ok(optarg)) {
+            if (!ab_frames_check_slice(optarg)) {
                 rc = ab_cli_usage_error("ik",
                                         "--frames wants one slice a:b[:step] (step > 0), "
                                         "not '%s'",
