@@ -175,6 +175,20 @@ static void test_xml_million_deep(void **state)
     free(s.p);
 }
 
+/* Parses `open` + `count` copies of `unit` + `close` (built in s) with the
+ * default limits; e is cleared first. */
+static bool parse_repeated(sbuf *s, const char *open, const char *unit, size_t count,
+                           const char *close, const char *name, ab_arena *a, ab_xml_doc *doc,
+                           ab_err *e)
+{
+    s->n = 0;
+    sb_str(s, open);
+    sb_rep(s, unit, count);
+    sb_str(s, close);
+    memset(e, 0, sizeof *e);
+    return ab_xml_parse(s->p, s->n, name, NULL, a, doc, e);
+}
+
 /* The default limits themselves (test_xml sets them small). */
 static void test_xml_default_limits(void **state)
 {
@@ -183,44 +197,26 @@ static void test_xml_default_limits(void **state)
     ab_arena_init(&a);
     ab_xml_doc doc;
     ab_err e;
-    /* Elements: the root plus 100000 children is one too many. */
     sbuf s = {0};
-    sb_str(&s, "<r>");
-    sb_rep(&s, "<a/>", (size_t)AB_XML_DEFAULT_MAX_ELEMENTS);
-    sb_str(&s, "</r>");
-    memset(&e, 0, sizeof e);
-    assert_false(ab_xml_parse(s.p, s.n, "many.xml", NULL, &a, &doc, &e));
+    /* Elements: the root plus 100000 children is one too many. */
+    const size_t maxel = (size_t)AB_XML_DEFAULT_MAX_ELEMENTS;
+    assert_false(parse_repeated(&s, "<r>", "<a/>", maxel, "</r>", "many.xml", &a, &doc, &e));
     assert_int_equal(e.code, AB_E_LIMIT);
     assert_int_equal(e.col, 3 + 4 * (AB_XML_DEFAULT_MAX_ELEMENTS - 1) + 1);
-    s.n = 0;
-    sb_str(&s, "<r>");
-    sb_rep(&s, "<a/>", (size_t)AB_XML_DEFAULT_MAX_ELEMENTS - 1);
-    sb_str(&s, "</r>");
-    assert_true(ab_xml_parse(s.p, s.n, "many.xml", NULL, &a, &doc, &e));
+    assert_true(parse_repeated(&s, "<r>", "<a/>", maxel - 1, "</r>", "many.xml", &a, &doc, &e));
     ab_arena_free(&a);
 
     /* An element name one byte over the limit, and text one byte over. */
-    s.n = 0;
-    sb_str(&s, "<r>\n <");
-    sb_rep(&s, "n", AB_XML_DEFAULT_MAX_NAME + 1);
-    sb_str(&s, "/></r>");
-    memset(&e, 0, sizeof e);
-    assert_false(ab_xml_parse(s.p, s.n, "name.xml", NULL, &a, &doc, &e));
+    assert_false(parse_repeated(&s, "<r>\n <", "n", AB_XML_DEFAULT_MAX_NAME + 1, "/></r>",
+                                "name.xml", &a, &doc, &e));
     assert_int_equal(e.code, AB_E_LIMIT);
     assert_int_equal(e.line, 2);
     assert_int_equal(e.col, 2);
-    s.n = 0;
-    sb_str(&s, "<r>");
-    sb_rep(&s, "t", AB_XML_DEFAULT_MAX_VALUE + 1);
-    sb_str(&s, "</r>");
-    memset(&e, 0, sizeof e);
-    assert_false(ab_xml_parse(s.p, s.n, "text.xml", NULL, &a, &doc, &e));
+    assert_false(parse_repeated(&s, "<r>", "t", AB_XML_DEFAULT_MAX_VALUE + 1, "</r>", "text.xml",
+                                &a, &doc, &e));
     assert_int_equal(e.code, AB_E_LIMIT);
-    s.n = 0;
-    sb_str(&s, "<r>");
-    sb_rep(&s, "t", AB_XML_DEFAULT_MAX_VALUE);
-    sb_str(&s, "</r>");
-    assert_true(ab_xml_parse(s.p, s.n, "text.xml", NULL, &a, &doc, &e));
+    assert_true(parse_repeated(&s, "<r>", "t", AB_XML_DEFAULT_MAX_VALUE, "</r>", "text.xml", &a,
+                               &doc, &e));
     assert_int_equal(doc.root->text_len, AB_XML_DEFAULT_MAX_VALUE);
     ab_arena_free(&a);
     free(s.p);
