@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "core/rotfit.h"
+#include "core/rsqrt.h"
 
 /* A sub-base's fit inside the passes stops once its Newton step is below
  * this (radians); what is left is of the order of its square, and the
@@ -97,6 +98,7 @@ struct ab_fabrik_plan {
     int nbr;      /* pairs held */
     double h0;    /* H's diagonal under the pairs (several effectors) */
     int lens_ok;  /* len, ilen and Bc hold values */
+    bool fast;    /* this run's passes use the fast reciprocal square root */
     ab_v3 *vdf, *vde, *vres, *vstep, *vhde;
 };
 
@@ -842,16 +844,12 @@ static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 u, ab_v3 pro
 /* Unit direction from P[i] toward `want`; when they coincide, the bone's
  * current direction, then its input one. */
 static inline __attribute__((always_inline)) ab_v3 aim_dir(const ab_fabrik_plan *p, int i, int c,
-                                                           ab_v3 want, double *dist)
+                                                           ab_v3 want)
 {
     ab_v3 d = ab_v3_sub(want, p->P[i]);
     double d2 = ab_v3_len2(d);
-    if (d2 > EPS2) {
-        double l = sqrt(d2);
-        *dist = l;
-        return ab_v3_scale(d, 1.0 / l);
-    }
-    *dist = 0.0;
+    if (d2 > EPS2)
+        return ab_v3_scale(d, ab_div_sqrt(1.0, d2, p->fast));
     if (p->len[c] > 0)
         return ab_v3_scale(ab_v3_sub(p->P[c], p->P[i]), 1.0 / p->len[c]);
     return p->Din[i];
@@ -860,6 +858,7 @@ static inline __attribute__((always_inline)) ab_v3 aim_dir(const ab_fabrik_plan 
 /* A plain chain: nodes start..end-1, each the child of the one before. */
 static void forward_chain(ab_fabrik_plan *p, const fab_group *g)
 {
+    const bool fast = p->fast;
     ab_v3 *P = p->P, *F = p->F;
     const double *len = p->len;
     ab_v3 f = F[g->end - 1] = p->Tf[g->end - 1];
@@ -867,7 +866,7 @@ static void forward_chain(ab_fabrik_plan *p, const fab_group *g)
         ab_v3 d = ab_v3_sub(P[i], f);
         double d2 = ab_v3_len2(d), l = len[i + 1];
         if (d2 > EPS2)
-            f = ab_v3_add(f, ab_v3_scale(d, l / sqrt(d2)));
+            f = ab_v3_add(f, ab_v3_scale(d, ab_div_sqrt(l, d2, fast)));
         else if (l > 0)
             f = ab_v3_add(f, ab_v3_sub(P[i], P[i + 1]));
         F[i] = f;
@@ -876,6 +875,7 @@ static void forward_chain(ab_fabrik_plan *p, const fab_group *g)
 
 static void backward_chain(ab_fabrik_plan *p, const fab_group *g)
 {
+    const bool fast = p->fast;
     ab_v3 *P = p->P, *F = p->F;
     const double *len = p->len;
     ab_v3 q = P[g->start];
@@ -883,10 +883,9 @@ static void backward_chain(ab_fabrik_plan *p, const fab_group *g)
         ab_v3 d = ab_v3_sub(F[i + 1], q);
         double d2 = ab_v3_len2(d), l = len[i + 1];
         if (d2 > EPS2) {
-            q = ab_v3_add(q, ab_v3_scale(d, l / sqrt(d2)));
+            q = ab_v3_add(q, ab_v3_scale(d, ab_div_sqrt(l, d2, fast)));
         } else {
-            double dist;
-            q = ab_v3_add(q, ab_v3_scale(aim_dir(p, i, i + 1, P[i + 1], &dist), l));
+            q = ab_v3_add(q, ab_v3_scale(aim_dir(p, i, i + 1, P[i + 1]), l));
         }
         P[i + 1] = q;
     }
@@ -895,6 +894,7 @@ static void backward_chain(ab_fabrik_plan *p, const fab_group *g)
 static void forward_pass(fab_run *r, const fab_group *g)
 {
     ab_fabrik_plan *p = r->p;
+    const bool fast = p->fast;
     const fab_node *nodes = p->nodes;
     ab_v3 *P = p->P, *F = p->F;
     if (g->plain) {
@@ -918,7 +918,7 @@ static void forward_pass(fab_run *r, const fab_group *g)
             ab_v3 d = ab_v3_sub(P[i], F[c]);
             double d2 = ab_v3_len2(d), l = p->len[c];
             if (d2 > EPS2)
-                prop = ab_v3_add(F[c], ab_v3_scale(d, l / sqrt(d2)));
+                prop = ab_v3_add(F[c], ab_v3_scale(d, ab_div_sqrt(l, d2, fast)));
             else if (l > 0)
                 prop = ab_v3_add(F[c], ab_v3_sub(P[i], P[c]));
             else
@@ -954,6 +954,7 @@ static void forward_pass(fab_run *r, const fab_group *g)
 static void backward_pass(fab_run *r, const fab_group *g)
 {
     ab_fabrik_plan *p = r->p;
+    const bool fast = p->fast;
     const fab_node *nodes = p->nodes;
     ab_v3 *P = p->P, *F = p->F;
     if (g->plain) {
@@ -971,18 +972,16 @@ static void backward_pass(fab_run *r, const fab_group *g)
             ab_v3 d = ab_v3_sub(F[c], P[i]);
             double d2 = ab_v3_len2(d), l = p->len[c];
             if (d2 > EPS2) {
-                P[c] = ab_v3_add(P[i], ab_v3_scale(d, l / sqrt(d2)));
+                P[c] = ab_v3_add(P[i], ab_v3_scale(d, ab_div_sqrt(l, d2, fast)));
             } else {
-                double dist;
-                P[c] = ab_v3_add(P[i], ab_v3_scale(aim_dir(p, i, c, P[c], &dist), l));
+                P[c] = ab_v3_add(P[i], ab_v3_scale(aim_dir(p, i, c, P[c]), l));
             }
             break;
         }
         case BW_ONE: {
             int c = nd->kid;
             ab_v3 want = nodes[c].pole >= 0 ? pole_aim(r, i, c) : F[c];
-            double dist;
-            ab_v3 dir = aim_dir(p, i, c, want, &dist);
+            ab_v3 dir = aim_dir(p, i, c, want);
             if (!nd->track) {
                 P[c] = ab_v3_add(P[i], ab_v3_scale(dir, p->len[c]));
                 break;
@@ -1376,10 +1375,14 @@ static int solve_group(fab_run *r, int gi)
     int cap = r->job->iterations ? r->job->iterations : AB_FABRIK_DEFAULT_ITERATIONS;
     int it;
     if (g->single && ab_v3_dist(p->T[g->end - 1], p->P[g->start]) >= reach) {
-        /* Out of reach: every bone aims at the target. */
+        /* Out of reach: every bone aims at the target, in one pass taken
+         * with exact lengths (the chain lies straight on the line). */
         for (int i = g->start + 1; i < g->end; i++)
             p->F[i] = p->T[g->end - 1];
+        bool fast = p->fast;
+        p->fast = false;
         backward_pass(r, g);
+        p->fast = fast;
         group_errors(r, g, &all);
         it = 1;
     } else {
@@ -1440,6 +1443,7 @@ bool ab_fabrik_run(const ab_fabrik_job *job, ab_fabrik_plan *p, ab_err *err)
     const ab_skel *s = p->skel;
     fab_run r = {p, job, job->pose, job->root ? job->root->r : ab_quat_identity(),
                  job->tolerance > 0 ? job->tolerance : AB_FABRIK_DEFAULT_TOLERANCE};
+    p->fast = !job->exact_math && ab_rsqrt_fast_available();
     if (job->out_pose != job->pose)
         memcpy(job->out_pose, job->pose, (size_t)s->count * sizeof *job->out_pose);
     /* In place (out_pose == pose) the solver reads only input entries it

@@ -165,6 +165,9 @@ typedef struct ab_fabrik_job {
     int npoles;
     int iterations;              /* cap, 0..AB_FABRIK_MAX_ITERATIONS. Default: 16 */
     double tolerance;            /* reach distance in skeleton units, >= 0. Default: 1e-3 */
+    int exact_math;              /* nonzero: the passes take every bone length by sqrt
+                                    and division, also on CPUs with AVX-512 (see
+                                    core/rsqrt.h). Default: 0 */
 
     /* Outputs (caller-owned storage). */
     ab_xform *out_pose;          /* out_count >= skel->count entries; may be `pose` itself */

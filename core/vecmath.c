@@ -1,5 +1,20 @@
 #include "core/vecmath.h"
 
+#include "core/rsqrt.h"
+
+bool ab_rsqrt_fast_available(void)
+{
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+    /* the compiler's check also asks whether the OS saves AVX-512 state */
+    static int known = -1;
+    if (known < 0)
+        known = __builtin_cpu_supports("avx512f") ? 1 : 0;
+    return known;
+#else
+    return false;
+#endif
+}
+
 ab_quat ab_quat_slerp(ab_quat a, ab_quat b, double t)
 {
     double d = ab_quat_dot(a, b);

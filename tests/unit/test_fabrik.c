@@ -7,6 +7,7 @@
 #include "core/bvh.h"
 #include "core/embedded.h"
 #include "core/fabrik.h"
+#include "core/rsqrt.h"
 
 #define STAND "thesis/animations/protagonist/keyframes/stand.bvh"
 #define MAXJ 64
@@ -725,6 +726,87 @@ static void test_humanoid_effectors(void **state)
     ab_arena_free(&a);
 }
 
+/* The passes' reciprocal square root (core/rsqrt.h): the fast path is
+ * good to 1e-8 relative over the range it serves, the exact one is
+ * l / sqrt(x) itself, and 1e300 and above always go the exact way. */
+static void test_div_sqrt(void **state)
+{
+    (void)state;
+    bool fast = ab_rsqrt_fast_available();
+    double worst = 0;
+    for (double x = 1e-30; x < 1e300; x *= 1.37) {
+        double want = 2.5 / sqrt(x);
+        assert_true(ab_div_sqrt(2.5, x, false) == want);
+        double rel = fabs(ab_div_sqrt(2.5, x, fast) / want - 1.0);
+        worst = rel > worst ? rel : worst;
+    }
+    assert_true(worst < 1e-8);
+    assert_true(ab_div_sqrt(1.0, 4e300, fast) == 1.0 / sqrt(4e300));
+    assert_true(isfinite(ab_div_sqrt(1.0, 1.7e308, fast)));
+    print_message("fast reciprocal square root %s; worst relative error %.2e\n",
+                  fast ? "in use" : "not available (exact path only)", worst);
+}
+
+/* The same solves with the fast reciprocal square root and with exact
+ * lengths land within 1e-6 of the chain's reach of each other, in the same
+ * number of iterations nearly always, and both are rigid. */
+static void fast_exact_case(const ab_skel *s, const int *eff_joint, int neff,
+                            const ab_joint_limit *lim, const ab_limit_frame *fr, int sets,
+                            double reach)
+{
+    ab_xform rest[MAXJ];
+    ab_pose_rest(s, rest);
+    int same_it = 0;
+    for (int k = 0; k < sets; k++) {
+        ab_fabrik_effector eff[5];
+        ab_v3 targets[5];
+        memset(eff, 0, sizeof eff);
+        bent_targets(s, fr, 60 * AB_DEG2RAD, eff_joint, neff, targets);
+        for (int e = 0; e < neff; e++)
+            eff[e].joint = eff_joint[e], eff[e].target = targets[e];
+        solve_out o[2];
+        for (int exact = 0; exact < 2; exact++) {
+            ab_fabrik_job job;
+            job_init(&job, s, rest, eff, neff, &o[exact]);
+            job.limits = lim;
+            job.nlimits = lim ? s->count : 0;
+            job.exact_math = exact;
+            run_ok(&job);
+            check_rigid(s, rest, NULL, &o[exact]);
+        }
+        if (o[0].st.iterations != o[1].st.iterations)
+            continue;
+        same_it++;
+        for (int j = 0; j < s->count; j++)
+            if (!(ab_v3_dist(o[0].pos[j], o[1].pos[j]) <= 1e-6 * reach))
+                fail_msg("set %d joint %s: fast and exact %.3g apart", k, s->joints[j].name,
+                         ab_v3_dist(o[0].pos[j], o[1].pos[j]));
+    }
+    if (same_it < sets * 98 / 100)
+        fail_msg("only %d of %d solves took the same iterations fast and exact", same_it, sets);
+}
+
+static void test_fast_matches_exact(void **state)
+{
+    (void)state;
+    rng = SEED;
+    ab_skel c = make_chain(10, NULL);
+    int end = 10;
+    fast_exact_case(&c, &end, 1, NULL, NULL, 300, 10);
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_clip clip;
+    NEED_STAND(&a, &clip);
+    const ab_skel *s = &clip.skel;
+    int four[4] = {find(s, "rHand"), find(s, "lHand"), find(s, "rFoot"), find(s, "lFoot")};
+    fast_exact_case(s, four, 4, NULL, NULL, 200, 100);
+    ab_joint_limit lim[MAXJ];
+    ab_limit_frame fr[MAXJ];
+    make_limits(s, lim, fr);
+    fast_exact_case(s, four, 4, lim, fr, 200, 100);
+    ab_arena_free(&a);
+}
+
 /* The reference engine collapsed the bones from a sub-base to its child
  * chains (chest->neck, chest->collars) to zero length. Here the chest and
  * its children stay one rigid body. */
@@ -1224,6 +1306,8 @@ int main(void)
         cmocka_unit_test(test_root_transform),
         cmocka_unit_test(test_humanoid_effectors),
         cmocka_unit_test(test_chest_bones_keep_length),
+        cmocka_unit_test(test_div_sqrt),
+        cmocka_unit_test(test_fast_matches_exact),
         cmocka_unit_test(test_limits_honoured),
         cmocka_unit_test(test_limits_keep_best_iterate),
         cmocka_unit_test(test_poles_honoured),
