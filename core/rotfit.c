@@ -62,13 +62,23 @@ static bool solve_pd3(const double h[6], double eps, ab_v3 g, ab_v3 *x)
     return true;
 }
 
-/* Is H + shift I positive definite? (Sylvester's leading minors.) */
-static bool pd3(const double h[6], double shift)
+/* Solves H x = g when H - margin I is positive definite (Sylvester's
+ * minors, the determinant from H's own cofactors: det(H - m I) =
+ * det H - m (A + D + F) + m^2 tr H - m^3), so that H is well clear of
+ * singular; false otherwise. */
+static bool solve_clear_pd3(const double h[6], double m, ab_v3 g, ab_v3 *x)
 {
-    double a = h[0] + shift, b = h[1] + shift, c = h[2] + shift, d = h[3], e = h[4], f = h[5];
-    double m2 = a * b - d * d;
-    double det = a * (b * c - f * f) + d * (e * f - d * c) + e * (d * f - b * e);
-    return a > 0 && m2 > 0 && det > 0;
+    double a = h[0], b = h[1], c = h[2], d = h[3], e = h[4], f = h[5];
+    double A = b * c - f * f, B = e * f - d * c, C = d * f - b * e;
+    double D = a * c - e * e, E = d * e - a * f, F = a * b - d * d;
+    double det = a * A + d * B + e * C;
+    double detm = det - m * (A + D + F) + m * m * (a + b + c) - m * m * m;
+    if (!(a - m > 0 && (a - m) * (b - m) - d * d > 0 && detm > 0 && det > 0))
+        return false;
+    double inv = 1.0 / det;
+    *x = (ab_v3){(A * g.x + B * g.y + C * g.z) * inv, (B * g.x + D * g.y + E * g.z) * inv,
+                 (C * g.x + E * g.y + F * g.z) * inv};
+    return true;
 }
 
 /* Newton from q; false when a step loses ground or it does not settle. The
@@ -91,7 +101,7 @@ static bool newton(double S[3][3], double bound, ab_quat *q, int maxit, double s
         ab_v3 om;
         /* exact Newton only where the Hessian is well clear of singular
          * (smallest eigenvalue above eps: ht - eps I positive definite) */
-        bool exact = pd3(ht, -eps) && solve_pd3(ht, 0.0, e.g, &om) && ab_v3_len2(om) < 1.0;
+        bool exact = solve_clear_pd3(ht, eps, e.g, &om) && ab_v3_len2(om) < 1.0;
         if (!exact && !solve_pd3(e.h, eps, e.g, &om))
             return true; /* nothing left to turn */
         double o2 = ab_v3_len2(om);
@@ -175,7 +185,7 @@ static ab_quat horn_solve(double S[3][3], double bound)
 
 ab_quat ab_rotfit(const ab_v3 *a, const ab_v3 *v, const double *w, int n)
 {
-    return ab_rotfit_tol(a, v, w, n, 1e-5);
+    return ab_quat_norm(ab_rotfit_tol(a, v, w, n, 1e-5));
 }
 
 ab_quat ab_rotfit_tol(const ab_v3 *a, const ab_v3 *v, const double *w, int n, double step_tol)
@@ -202,13 +212,8 @@ ab_quat ab_rotfit_tol(const ab_v3 *a, const ab_v3 *v, const double *w, int n, do
         double ht[6] = {tr - S[0][0], tr - S[1][1], tr - S[2][2], -0.5 * (S[0][1] + S[1][0]),
                         -0.5 * (S[0][2] + S[2][0]), -0.5 * (S[1][2] + S[2][1])};
         ab_v3 om;
-        if (pd3(ht, -1e-6 * bound) && solve_pd3(ht, 0.0, g, &om)) {
-            double o2 = ab_v3_len2(om);
-            if (o2 < step_tol * step_tol) {
-                double k = 1.0 / sqrt(1.0 + 0.25 * o2);
-                return (ab_quat){0.5 * om.x * k, 0.5 * om.y * k, 0.5 * om.z * k, k};
-            }
-        }
+        if (solve_clear_pd3(ht, 1e-6 * bound, g, &om) && ab_v3_len2(om) < step_tol * step_tol)
+            return (ab_quat){0.5 * om.x, 0.5 * om.y, 0.5 * om.z, 1.0}; /* not unit */
     }
     ab_quat q = ab_quat_identity();
     if (tr > 0.0 && newton(S, bound, &q, 8, step_tol))

@@ -34,7 +34,9 @@ ab_quat ab_rotfit(const ab_v3 *a, const ab_v3 *v, const double *w, int n);
 /* The same with the accuracy chosen: Newton stops once its step is below
  * step_tol radians (the error left is of the order of step_tol^2 rad), so a
  * caller that calls it every iteration with a warm start can stop early.
- * ab_rotfit uses step_tol = 1e-5. */
+ * ab_rotfit uses step_tol = 1e-5. With step_tol at most 1, the result may
+ * be longer than unit, by a factor of at most sqrt(1 + step_tol^2 / 4): the
+ * caller composes it with its estimate and normalises once. */
 ab_quat ab_rotfit_tol(const ab_v3 *a, const ab_v3 *v, const double *w, int n, double step_tol);
 
 /* The same objective, for tests and callers that compare fits. */
