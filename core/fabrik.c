@@ -637,15 +637,27 @@ static inline ab_quat parent_rot(const fab_run *r, int i)
     return pj >= 0 ? p->model[pj].r : r->root_r;
 }
 
+/* ab_quat_norm, inside the passes: with `fast`, by the reciprocal square
+ * root of core/rsqrt.h (unit to 1e-8; finish_group normalises what the
+ * passes leave exactly). */
+static inline __attribute__((always_inline)) ab_quat norm_pass(ab_quat q, bool fast)
+{
+    double l2 = ab_quat_dot(q, q);
+    if (!(l2 > EPS2 && l2 < INFINITY))
+        return ab_quat_identity();
+    double k = ab_div_sqrt(1.0, l2, fast);
+    return (ab_quat){q.x * k, q.y * k, q.z * k, q.w * k};
+}
+
 /* ab_quat_from_to for (nearly) unit a and b, without its general checks:
- * (a x b, 1 + a.b), normalised. */
-static inline __attribute__((always_inline)) ab_quat turn(ab_v3 a, ab_v3 b)
+ * (a x b, 1 + a.b), normalised (with `fast`, as norm_pass does). */
+static inline __attribute__((always_inline)) ab_quat turn(ab_v3 a, ab_v3 b, bool fast)
 {
     double c = ab_v3_dot(a, b);
     if (!(c > -1.0 + 1e-9))
         return ab_quat_from_to(a, b);
     ab_v3 x = ab_v3_cross(a, b);
-    double w = 1.0 + c, k = 1.0 / sqrt(ab_v3_len2(x) + w * w);
+    double w = 1.0 + c, k = ab_div_sqrt(1.0, ab_v3_len2(x) + w * w, fast);
     return (ab_quat){x.x * k, x.y * k, x.z * k, w * k};
 }
 
@@ -655,9 +667,10 @@ static ab_quat keep_local(const fab_run *r, int i)
     return ab_quat_mul(parent_rot(r, i), r->pose[r->p->nodes[i].joint].r);
 }
 
-/* Node i's model rotation q limited; *changed tells whether it moved. */
+/* Node i's model rotation q limited; *changed tells whether it moved.
+ * `fast` as for norm_pass. */
 static inline __attribute__((always_inline)) ab_quat apply_limit(const fab_run *r, int i, ab_quat q,
-                                                                 bool *changed)
+                                                                 bool *changed, bool fast)
 {
     const ab_fabrik_plan *p = r->p;
     const fab_node *nd = &p->nodes[i];
@@ -671,7 +684,7 @@ static inline __attribute__((always_inline)) ab_quat apply_limit(const fab_run *
         *changed = false;
         return q;
     }
-    d = ab_quat_norm(d);
+    d = norm_pass(d, fast);
     ab_quat c = ab_limit_clamp(fr, d);
     *changed = c.x != d.x || c.y != d.y || c.z != d.z || c.w != d.w;
     if (!*changed)
@@ -679,7 +692,7 @@ static inline __attribute__((always_inline)) ab_quat apply_limit(const fab_run *
     ab_quat m = ab_quat_mul(par, c);
     if (!nd->rest_id)
         m = ab_quat_mul(m, rest);
-    return ab_quat_norm(m);
+    return norm_pass(m, fast);
 }
 
 /* A hinge on child c only bends in the plane normal to its axis, and that
@@ -744,7 +757,7 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
          * the smaller twist's hinge angle is within range it misses nothing
          * and wins the tie, so the other need not be looked at. */
         if (k == 0 && nc == 2 && ab_limit_hinge_free(fr, eloc))
-            return ab_quat_norm(t);
+            return norm_pass(t, p->fast);
         ab_quat dc;
         double miss = 0.0;
         if (ab_limit_hinge_aim(fr, eloc, &dc))
@@ -755,7 +768,7 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
             best_cos = cpsi;
         }
     }
-    return ab_quat_norm(best);
+    return norm_pass(best, p->fast);
 }
 
 /* A hinged joint aiming its bone along dir (model space): the hinge angle
@@ -992,12 +1005,12 @@ static void backward_pass(fab_run *r, const fab_group *g)
                 hinge_direct(r, i, dir, &q)) {
                 changed = true;
             } else {
-                q = p->len[c] > 0 ? ab_quat_mul(turn(p->Din[i], dir), p->Rin[i])
+                q = p->len[c] > 0 ? ab_quat_mul(turn(p->Din[i], dir, fast), p->Rin[i])
                                   : keep_local(r, i);
                 if (nd->hinge_kid && p->len[c] > 0)
                     q = hinge_twist(r, i, c, q, dir);
                 if (nd->limit >= 0)
-                    q = apply_limit(r, i, q, &changed);
+                    q = apply_limit(r, i, q, &changed, fast);
             }
             p->R[i] = q;
             P[c] = changed ? ab_v3_add(P[i], ab_quat_rotate(q, p->B[c]))
@@ -1013,10 +1026,11 @@ static void backward_pass(fab_run *r, const fab_group *g)
                 p->fw[k] = p->W[c];
             }
             ab_quat dq = ab_rotfit_tol(p->fa, p->fv, p->fw, m, FIT_STEP_TOL);
+            /* exact: the children's positions come from it, a rigid body */
             ab_quat q = ab_quat_norm(ab_quat_mul(dq, p->R[i]));
             bool changed = false;
             if (nd->limit >= 0)
-                q = apply_limit(r, i, q, &changed);
+                q = apply_limit(r, i, q, &changed, false);
             p->R[i] = q;
             for (int k = 0; k < m; k++) {
                 int c = p->kids[nd->kid0 + k];
@@ -1236,7 +1250,7 @@ static bool leaf_orient(const fab_run *r, const fab_group *g, int i, ab_quat *ou
         ab_quat q = ab_quat_norm(eff[e].orient);
         if (p->nodes[i].limit >= 0) {
             bool changed;
-            q = apply_limit(r, i, q, &changed);
+            q = apply_limit(r, i, q, &changed, false);
         }
         *out = q;
         return true;
@@ -1297,18 +1311,22 @@ static void finish_group(fab_run *r, const fab_group *g)
             if (p->len[c] > 0) {
                 /* P[c] sits at the bone's length from P[i] */
                 ab_v3 dir = ab_v3_scale(ab_v3_sub(p->P[c], p->P[i]), p->ilen[c]);
-                p->R[i] = ab_quat_mul(turn(p->Din[i], dir), p->Rin[i]);
+                p->R[i] = ab_quat_mul(turn(p->Din[i], dir, false), p->Rin[i]);
             } else {
                 p->R[i] = keep_local(r, i);
                 keep = true;
             }
-        } else if (nd->nkids == 1) {
-            keep = p->len[nd->kid] == 0 && nd->limit < 0;
         } else if (nd->nkids == 0) {
             if (!leaf_orient(r, g, i, &p->R[i])) {
                 p->R[i] = keep_local(r, i);
                 keep = true;
             }
+        } else if (nd->nkids == 1) {
+            /* the rotation the backward pass left (unit to 1e-8 on the
+             * fast path: normalised here, once) */
+            keep = p->len[nd->kid] == 0 && nd->limit < 0;
+            if (!keep && p->fast)
+                p->R[i] = ab_quat_norm(p->R[i]);
         }
         int j = nd->joint;
         if (!keep)
