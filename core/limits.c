@@ -113,9 +113,9 @@ bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_f
             double cy = f.cone[k & 2 ? AB_CONE_DOWN : AB_CONE_UP];
             double cx = f.cone[k & 1 ? AB_CONE_OTHER : AB_CONE_SIDE];
             f.cos_quad[k] = cos(cx < cy ? cx : cy);
+            f.cos_quad_half[k] = cos(0.5 * (cx < cy ? cx : cy));
         }
         f.cos_inner = cos(0.5 * inner);
-        f.cos_inner_full = cos(inner);
         f.axis_is_bone = ab_v3_len2(f.bone) > 0.5 && ab_v3_dot(f.axis, f.bone) > 1.0 - 1e-15;
         f.twist = l->twist != 0;
         if (f.twist) {

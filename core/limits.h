@@ -74,10 +74,10 @@ typedef struct ab_limit_frame {
     ab_v3 bone;           /* unit bone direction at rest, or zero */
     double cone[4];
     double cos_inner;     /* cos(smallest cone half-angle / 2): inside without trig */
-    double cos_inner_full; /* cos(smallest cone half-angle) */
     /* cos of the smaller half-angle of each quadrant of the cone, indexed
-     * 2 * (tilt below up) + (tilt toward -side): a quick inside test */
-    double cos_quad[4];
+     * 2 * (tilt below up) + (tilt toward -side), and cos of its half: quick
+     * inside tests on a direction and on a rotation */
+    double cos_quad[4], cos_quad_half[4];
     int axis_is_bone;     /* BALL: the cone's axis is the bone's direction */
     int twist;
     double tw_min, tw_max;
@@ -115,8 +115,8 @@ bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q);
 bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v);
 
 /* True when D is certainly inside the limit (a quick test without trig or
- * square roots: a swing within the smallest half-angle of the cone and a
- * twist within range); false means "clamp to find out". Inline: the solver
+ * square roots: a swing within the smaller half-angle of its quadrant of
+ * the cone and a twist within range); false means "clamp to find out". Inline: the solver
  * calls it for every limited joint in every pass. */
 static inline bool ab_limit_inside(const ab_limit_frame *f, ab_quat d)
 {
@@ -126,13 +126,25 @@ static inline bool ab_limit_inside(const ab_limit_frame *f, ab_quat d)
         return false;
     /* With the twist about the axis T = (p axis, w) / |.|, the swing
      * S = D conj(T) has S.w = sqrt(p^2 + w^2) for unit D: the swing is within
-     * the inner half-angle when p^2 + w^2 >= cos_inner^2. The twist tests
-     * are homogeneous in (p, w), so T need not be normalised. */
+     * the inner half-angle when p^2 + w^2 >= cos_inner^2. Beyond it, the
+     * swing's vector part (w v - p (v x axis) with v = D's, the part along
+     * the axis aside) tilts the axis toward (p v.side - w v.up,
+     * w v.side + p v.up) on (side, up), up to a positive factor: that
+     * quadrant's smaller half-angle bounds the cone there. Near a half turn
+     * (p^2 + w^2 about 0) that direction is rounding: clamp to find out. The
+     * twist tests are homogeneous in (p, w), so T need not be normalised. */
     double p = d.x * f->axis.x + d.y * f->axis.y + d.z * f->axis.z, w = d.w;
+    double h2 = p * p + w * w;
+    if (h2 < f->cos_inner * f->cos_inner) {
+        double vs = d.x * f->side.x + d.y * f->side.y + d.z * f->side.z;
+        double vu = d.x * f->up.x + d.y * f->up.y + d.z * f->up.z;
+        int quad = (w * vs + p * vu < 0) * 2 + (p * vs - w * vu < 0);
+        double c = f->cos_quad_half[quad];
+        if (!(h2 > 1e-12 && h2 >= c * c))
+            return false;
+    }
     if (w < 0)
         p = -p, w = -w;
-    if (p * p + w * w < f->cos_inner * f->cos_inner)
-        return false;
     if (!f->twist)
         return true;
     return p * f->cmin - w * f->smin >= 0.0 && p * f->cmax - w * f->smax <= 0.0;

@@ -395,6 +395,56 @@ static void test_hinge(void **state)
  * agree with the clamp: inside exactly when the clamp leaves the direction
  * alone, and the direction given is where the clamp sends the axis.
  * Directions of any length, circular, elliptical and shut cones. */
+/* ab_limit_inside never says inside for a rotation the limit does not
+ * allow, and says it for every swing within the smaller half-angle of its
+ * quadrant (beyond the cone's smallest one too) whose twist is in range,
+ * on cones of four different half-angles with and without a twist range. */
+static void test_inside_is_conservative(void **state)
+{
+    (void)state;
+    const double cones[2][4] = {{1.2, 1.5, 0.9, 2.0}, {0.5, 0.3, 2.6, 3.1}};
+    for (int k = 0; k < 4; k++) {
+        ab_joint_limit l = {0};
+        l.type = AB_LIMIT_BALL;
+        l.axis = ab_v3_make(0.3, 1, -0.2);
+        l.up = ab_v3_make(0, 0, 1);
+        for (int q = 0; q < 4; q++)
+            l.cone[q] = cones[k & 1][q];
+        l.twist = k >= 2;
+        l.twist_min = -0.7;
+        l.twist_max = 0.4;
+        ab_limit_frame f = prepare(&l, ab_v3_make(0, 0, 0));
+        double inner = fmin(fmin(l.cone[0], l.cone[1]), fmin(l.cone[2], l.cone[3]));
+        int wide = 0;
+        for (int t = 0; t < 20000; t++) {
+            /* a swing of up to pi in a random direction, a random twist,
+             * either sign of the quaternion */
+            double angle = unit_rng_uniform(&rng, 0, AB_PI), twist = unit_rng_uniform(&rng, -1, 1);
+            ab_quat sw = ab_quat_axis_angle(ab_v3_norm_or(ab_v3_cross(f.axis, rand_unit()), f.up),
+                                            angle);
+            ab_quat d = ab_quat_mul(sw, ab_quat_axis_angle(f.axis, twist));
+            if (t & 1)
+                d = (ab_quat){-d.x, -d.y, -d.z, -d.w};
+            bool in = ab_limit_inside(&f, d);
+            double ex = ab_limit_excess(&f, d);
+            if (in && ex > 1e-12)
+                fail_msg("cone %d: inside said for a rotation %.3g rad outside", k, ex);
+            /* the quadrant the swing tilts the axis into */
+            ab_v3 a = ab_quat_rotate(sw, f.axis);
+            double cy = l.cone[ab_v3_dot(a, f.up) >= 0 ? AB_CONE_UP : AB_CONE_DOWN];
+            double cx = l.cone[ab_v3_dot(a, f.side) >= 0 ? AB_CONE_SIDE : AB_CONE_OTHER];
+            bool twist_ok = !l.twist || (twist > l.twist_min + 1e-9 && twist < l.twist_max - 1e-9);
+            if (angle < fmin(cx, cy) - 1e-9 && twist_ok) {
+                if (!in)
+                    fail_msg("cone %d: a swing of %.4f within its quadrant's %.4f not said inside",
+                             k, angle, fmin(cx, cy));
+                wide += angle > inner;
+            }
+        }
+        assert_true(wide > 300);
+    }
+}
+
 static void test_fast_paths_match_clamp(void **state)
 {
     (void)state;
@@ -528,6 +578,7 @@ int main(void)
         cmocka_unit_test(test_ball_shut_side_and_twist),
         cmocka_unit_test(test_hinge),
         cmocka_unit_test(test_fast_paths_match_clamp),
+        cmocka_unit_test(test_inside_is_conservative),
         cmocka_unit_test(test_limit_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
