@@ -395,6 +395,18 @@ static void test_hinge(void **state)
  * agree with the clamp: inside exactly when the clamp leaves the direction
  * alone, and the direction given is where the clamp sends the axis.
  * Directions of any length, circular, elliptical and shut cones. */
+/* A ball limit about a tilted axis with these four half-angles. */
+static ab_joint_limit tilted_cone(const double cone[4])
+{
+    ab_joint_limit l = {0};
+    l.type = AB_LIMIT_BALL;
+    l.axis = ab_v3_make(0.3, 1, -0.2);
+    l.up = ab_v3_make(0, 0, 1);
+    for (int q = 0; q < 4; q++)
+        l.cone[q] = cone[q];
+    return l;
+}
+
 /* ab_limit_inside never says inside for a rotation the limit does not
  * allow, and says it for every swing within the smaller half-angle of its
  * quadrant (beyond the cone's smallest one too) whose twist is in range,
@@ -404,12 +416,7 @@ static void test_inside_is_conservative(void **state)
     (void)state;
     const double cones[2][4] = {{1.2, 1.5, 0.9, 2.0}, {0.5, 0.3, 2.6, 3.1}};
     for (int k = 0; k < 4; k++) {
-        ab_joint_limit l = {0};
-        l.type = AB_LIMIT_BALL;
-        l.axis = ab_v3_make(0.3, 1, -0.2);
-        l.up = ab_v3_make(0, 0, 1);
-        for (int q = 0; q < 4; q++)
-            l.cone[q] = cones[k & 1][q];
+        ab_joint_limit l = tilted_cone(cones[k & 1]);
         l.twist = k >= 2;
         l.twist_min = -0.7;
         l.twist_max = 0.4;
@@ -450,12 +457,7 @@ static void test_fast_paths_match_clamp(void **state)
     (void)state;
     const double cones[3][4] = {{0.6, 0.6, 0.6, 0.6}, {1.2, 1.5, 0.9, 2.0}, {0.8, 0.0, 0.5, 0.0}};
     for (int k = 0; k < 3; k++) {
-        ab_joint_limit l = {0};
-        l.type = AB_LIMIT_BALL;
-        l.axis = ab_v3_make(0.3, 1, -0.2);
-        l.up = ab_v3_make(0, 0, 1);
-        for (int q = 0; q < 4; q++)
-            l.cone[q] = cones[k][q];
+        ab_joint_limit l = tilted_cone(cones[k]);
         ab_limit_frame f = prepare(&l, ab_v3_make(0, 0, 0));
         int in = 0, out = 0;
         for (int t = 0; t < 4000; t++) {
