@@ -649,15 +649,17 @@ static inline __attribute__((always_inline)) ab_quat norm_pass(ab_quat q, bool f
     return (ab_quat){q.x * k, q.y * k, q.z * k, q.w * k};
 }
 
-/* ab_quat_from_to for (nearly) unit a and b, without its general checks:
- * (a x b, 1 + a.b), normalised (with `fast`, as norm_pass does). */
+/* ab_quat_from_to for unit a and (nearly) unit b, without its general
+ * checks: (a x b, |b| + a.b), normalised (with `fast`, as norm_pass does).
+ * A direction from the fast passes is unit to 1e-8, and near a half turn
+ * that error would swamp 1 + a.b: |b| = (1 + b.b) / 2 to 1e-16 there. */
 static inline __attribute__((always_inline)) ab_quat turn(ab_v3 a, ab_v3 b, bool fast)
 {
-    double c = ab_v3_dot(a, b);
-    if (!(c > -1.0 + 1e-9))
-        return ab_quat_from_to(a, b);
+    double w = 0.5 * (1.0 + ab_v3_len2(b)) + ab_v3_dot(a, b);
+    if (!(w > 1e-9))
+        return ab_quat_from_to(a, ab_v3_norm_or(b, a));
     ab_v3 x = ab_v3_cross(a, b);
-    double w = 1.0 + c, k = ab_div_sqrt(1.0, ab_v3_len2(x) + w * w, fast);
+    double k = ab_div_sqrt(1.0, ab_v3_len2(x) + w * w, fast);
     return (ab_quat){x.x * k, x.y * k, x.z * k, w * k};
 }
 
@@ -1323,9 +1325,10 @@ static void finish_group(fab_run *r, const fab_group *g)
             }
         } else if (nd->nkids == 1) {
             /* the rotation the backward pass left (unit to 1e-8 on the
-             * fast path: normalised here, once) */
+             * fast path: normalised here, once; its children's limits were
+             * taken under it) */
             keep = p->len[nd->kid] == 0 && nd->limit < 0;
-            if (!keep && p->fast)
+            if (p->fast)
                 p->R[i] = ab_quat_norm(p->R[i]);
         }
         int j = nd->joint;

@@ -1,8 +1,8 @@
 /* FABRIK job: the bytes are decoded into a valid job (a skeleton of up to
  * FUZZ_FABRIK_MAXJ joints with several roots, zero-length and tiny bones, a
  * local pose, effectors with targets, orientations, weights and chain
- * lengths, joint limits, poles, the iteration cap and tolerance), which is
- * solved. Checked: the solve succeeds (a pole that is not the middle of two
+ * lengths, joint limits, poles, the iteration cap and tolerance, exact or
+ * fast square roots), which is solved. Checked: the solve succeeds (a pole that is not the middle of two
  * bones on a chain, or a limit without an axis, may be refused with RANGE),
  * every output is finite with unit rotations, local translations and scales
  * are the input's, bone lengths are kept to 1e-5 relative, out_positions is
@@ -201,6 +201,7 @@ static void fuzz_fabrik_decode(fuzz_fabrik *f, fuzz_stream *s)
     job->iterations = it < 16 ? 0 : (int)(it % 64) + 1;
     static const double tols[4] = {0, 1e-6, 1e-3, 0.05};
     job->tolerance = tols[fuzz_u8(s) % 4];
+    job->exact_math = fuzz_u8(s) & 1; /* both square root paths (core/rsqrt.h) */
 
     job->out_pose = f->out;
     job->out_count = n;
@@ -245,8 +246,10 @@ static void fuzz_fabrik_check(fuzz_fabrik *f, const ab_fabrik_stats *st)
                     ab_quat_dot(o->r, o->r) - 1);
         FUZZ_CHECK(memcmp(&o->t, &f->pose[i].t, sizeof o->t) == 0);
         FUZZ_CHECK(memcmp(&o->s, &f->pose[i].s, sizeof o->s) == 0);
-        /* The solver's positions are the forward kinematics of its pose. */
-        FUZZ_CHECKF(!fuzz_fabrik_strict() || ab_v3_dist(out_model[i].t, f->pos[i]) <= 1e-9 * ext,
+        /* The solver's positions are the forward kinematics of its pose
+         * (to the 1e-8 of the fast square roots per bone, unless exact). */
+        double fk_tol = job->exact_math ? 1e-9 : 1e-7;
+        FUZZ_CHECKF(!fuzz_fabrik_strict() || ab_v3_dist(out_model[i].t, f->pos[i]) <= fk_tol * ext,
                     "joint %d of %d (parent %d): FK %.17g %.17g %.17g, solver %.17g %.17g "
                     "%.17g (extent %g)",
                     i, n, f->joints[i].parent, out_model[i].t.x, out_model[i].t.y, out_model[i].t.z,
