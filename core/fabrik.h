@@ -92,7 +92,9 @@
  * (limited by the joint's limit, if any). Only rotations change: local
  * translations and scales stay as the input has them, so bone lengths are
  * exact, and forward kinematics of the output reproduces the solved joint
- * positions (to rounding; out_positions gives the solver's).
+ * positions (to rounding; out_positions gives the solver's, whose bone
+ * lengths are good to 1e-8 relative on the fast square root path of
+ * core/rsqrt.h, and to rounding with exact_math).
  *
  * Limits (core/limits.h) apply to the solved joints (those the solver
  * rotates) in both passes, as in the FABRIK paper: the forward pass turns
