@@ -856,8 +856,8 @@ static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 u, ab_v3 pro
     return ab_v3_sub(fc, ab_v3_scale(nb, l));
 }
 
-/* Unit direction from P[i] toward `want`; when they coincide, the bone's
- * current direction, then its input one. */
+/* Unit direction (to 1e-8 on the fast path) from P[i] toward `want`; when
+ * they coincide, the bone's current direction, then its input one. */
 static inline __attribute__((always_inline)) ab_v3 aim_dir(const ab_fabrik_plan *p, int i, int c,
                                                            ab_v3 want)
 {
