@@ -14,8 +14,10 @@
  * iterations. Time is CPU time of the solving thread (the wall-clock time
  * is printed beside it).
  *
- *   bench_fabrik [--solves N] [--sets N] [--bvh PATH] [--only TEXT] [--free|--limits]
- * --only runs the cases whose name contains TEXT (for profiling).
+ *   bench_fabrik [--solves N] [--sets N] [--bvh PATH] [--only TEXT] [--free|--limits] [--exact]
+ * --only runs the cases whose name contains TEXT (for profiling); --exact
+ * sets exact_math (sqrt and division, as on a CPU without AVX-512: see
+ * core/rsqrt.h).
  * The humanoid comes from $AB_SHARED/testdata/thesis/... (AB_SHARED
  * defaults to ../shared); without it those cases are skipped. */
 #include <stdint.h>
@@ -26,6 +28,7 @@
 
 #include "core/bvh.h"
 #include "core/fabrik.h"
+#include "core/rsqrt.h"
 
 static uint64_t rng_state = 0x2545F4914F6CDD1Dull;
 static double urand(void)
@@ -137,7 +140,7 @@ static int cmp_int(const void *a, const void *b)
 }
 
 static const char *only;
-static int want_free = 1, want_limits = 1;
+static int want_free = 1, want_limits = 1, exact_math = 0;
 
 static void run_case(const bench_case *bc, int nsets, long nsolves)
 {
@@ -185,6 +188,7 @@ static void run_case(const bench_case *bc, int nsets, long nsolves)
     job.limits = bc->limited ? lim : NULL;
     job.nlimits = bc->limited ? n : 0;
     job.tolerance = 1e-3;
+    job.exact_math = exact_math;
     job.out_pose = work;
     job.out_count = n;
     job.out_stats = &st;
@@ -245,9 +249,11 @@ int main(int argc, char **argv)
             want_limits = 0;
         else if (!strcmp(argv[i], "--limits"))
             want_free = 0;
+        else if (!strcmp(argv[i], "--exact"))
+            exact_math = 1;
         else {
             fprintf(stderr, "usage: bench_fabrik [--solves N] [--sets N] [--bvh PATH] [--only TEXT] "
-                            "[--free|--limits]\n");
+                            "[--free|--limits] [--exact]\n");
             return 2;
         }
     }
@@ -265,7 +271,9 @@ int main(int argc, char **argv)
     ab_arena a;
     ab_arena_init(&a);
     ab_skel c4 = make_chain(&a, 4), c10 = make_chain(&a, 10);
-    printf("fabrik: %d target sets, %ld solves per case, tolerance 1e-3\n", nsets, nsolves);
+    printf("fabrik: %d target sets, %ld solves per case, tolerance 1e-3, %s square roots\n", nsets,
+           nsolves,
+           exact_math ? "exact" : ab_rsqrt_fast_available() ? "fast (AVX-512)" : "exact (no AVX-512)");
     for (int lim = 0; lim < 2; lim++) {
         bench_case b4 = {"chain 4 bones", &c4, 1, {4}, lim};
         bench_case b10 = {"chain 10 bones", &c10, 1, {10}, lim};
