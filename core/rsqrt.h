@@ -20,8 +20,8 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* Whether this CPU (and its operating system) runs VRSQRT14SD. Checked
- * once; false on anything but x86-64. */
+/* Whether this CPU (and its operating system) runs VRSQRT14SD; false on
+ * anything but x86-64. The solver asks once a run. */
 bool ab_rsqrt_fast_available(void);
 
 /* l / sqrt(x) for x > 0: with `fast` (only where ab_rsqrt_fast_available),

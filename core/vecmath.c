@@ -5,11 +5,10 @@
 bool ab_rsqrt_fast_available(void)
 {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-    /* the compiler's check also asks whether the OS saves AVX-512 state */
-    static int known = -1;
-    if (known < 0)
-        known = __builtin_cpu_supports("avx512f") ? 1 : 0;
-    return known;
+    /* the compiler's check reads what its start-up code found once (and
+     * asks whether the OS saves AVX-512 state): cheap, and no cache of
+     * our own for threads to race on */
+    return __builtin_cpu_supports("avx512f") != 0;
 #else
     return false;
 #endif
