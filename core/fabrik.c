@@ -36,6 +36,7 @@ typedef struct fab_node {
     int own;    /* effectors on this joint */
     int pole;   /* index into job->poles, or -1 */
     int limit;  /* index into plan->frames, or -1 */
+    int fw_limit; /* the forward pass applies the limit (see limit_forward) */
     int track;  /* the backward pass keeps this joint's rotation current */
     int group;
     int hinge_kid; /* its child on the chain has a hinge and a bone on the chain */
@@ -488,6 +489,11 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
     for (int i = 0; i < nnodes; i++) {
         fab_node *nd = &p->nodes[i];
         nd->fw = nd->nkids == 0 ? FW_LEAF : nd->nkids == 1 ? FW_ONE : FW_MULTI;
+        if (nd->limit >= 0) {
+            const fab_node *par = nd->parent >= 0 ? &p->nodes[nd->parent] : NULL;
+            nd->fw_limit = !p->frames[nd->limit].axis_is_bone || (par && par->parent < 0) ||
+                           (par && par->nkids >= 2);
+        }
         if (nd->nkids == 0)
             nd->bw = BW_LEAF;
         else if (nd->nkids >= 2)
@@ -827,7 +833,19 @@ static ab_v3 pole_aim(const fab_run *r, int i, int c)
  * turned into i's limit (as the minimal rotation from rest would need),
  * and i moves instead of the child. u is the bone's direction from prop to
  * fc, any nonzero length: the tests are scale-free, so they need not wait
- * for prop's square root and division (the branch resolves early). */
+ * for prop's square root and division (the branch resolves early).
+ *
+ * A cone about the bone is limited here only under the group's anchor or
+ * a sub-base (fab_node.fw_limit): elsewhere the parent's frame is stale by
+ * the time the backward pass limits the joint in the parent's new frame,
+ * and turning the bone by the old one misleads the pass. Measured with
+ * bench_fabrik --limits (1000 target sets): the 10-bone chain 4.48 -> 5.27
+ * mean iterations but 5.4 -> 3.1 us and 96.1 -> 97.6% reached, the 4-bone
+ * 2.0 -> 1.35 us; the humanoid's cases keep their iterations and reached
+ * sets to 1%. Limiting no cone at all there loses the humanoid (93.7% ->
+ * 59.5% reached with hands and head: the neck's proposal for the chest must
+ * honour its cone), and hinges must be limited everywhere (their plane
+ * decides the bend: 96% -> 27% reached with hands and feet without). */
 static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 u, ab_v3 prop, double l)
 {
     const ab_fabrik_plan *p = r->p;
@@ -938,7 +956,7 @@ static void forward_pass(fab_run *r, const fab_group *g)
                 prop = ab_v3_add(F[c], ab_v3_sub(P[i], P[c]));
             else
                 prop = F[c];
-            if (nd->limit >= 0 && l > 0)
+            if (nd->fw_limit && l > 0)
                 prop = limit_forward(r, i, F[c], d2 > EPS2 ? ab_v3_scale(d, -1.0) : ab_v3_sub(P[c], P[i]),
                                      prop, l);
             ws = p->W[c];
