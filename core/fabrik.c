@@ -715,49 +715,59 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
     const ab_fabrik_plan *p = r->p;
     const ab_limit_frame *fr = &p->frames[p->nodes[c].limit];
     int d = p->nodes[c].kid;
+    /* e: from c's joint toward its child's forward position, of length el
+     * (the tests below are homogeneous in it: el is taken only when needed) */
     ab_v3 pc = ab_v3_add(p->P[i], ab_v3_scale(dir, p->len[c]));
     ab_v3 e = ab_v3_sub(p->F[d], pc);
-    double el = ab_v3_len(e);
-    if (!(el > AB_EPS_LEN))
+    double e2 = ab_v3_len2(e);
+    if (!(e2 > EPS2))
         return q;
-    e = ab_v3_scale(e, 1.0 / el);
     ab_v3 a = ab_quat_rotate(q, fr->axis);
-    ab_v3 apar = ab_v3_scale(dir, ab_v3_dot(a, dir));
-    ab_v3 aperp = ab_v3_sub(a, apar);
+    double ad = ab_v3_dot(a, dir);
+    ab_v3 aperp = ab_v3_sub(a, ab_v3_scale(dir, ad));
     ab_v3 b = ab_v3_cross(dir, aperp);
-    double A = ab_v3_dot(aperp, e), B = ab_v3_dot(b, e), C = ab_v3_dot(apar, e);
+    double A = ab_v3_dot(aperp, e), B = ab_v3_dot(b, e), C = ad * ab_v3_dot(dir, e);
     double R2 = A * A + B * B;
-    if (!(R2 > 1e-12))
+    if (!(R2 > 1e-12 * e2))
         return q; /* the hinge axis lies along the bone: twisting changes nothing */
     /* The bone may lean along the hinge axis: then its direction keeps
-     * that component, and e must too: A cos(psi) + B sin(psi) = lean - C,
-     * solved without trig as cos(psi - phi0) = c0. */
-    double lean = ab_v3_dot(fr->bone, fr->axis);
-    double rl = sqrt(R2), c0 = (lean - C) / rl, cp = A / rl, sp = B / rl;
-    double cs[2][2]; /* cos, sin of each candidate psi */
+     * that component, and e must too: A cos(psi) + B sin(psi) = Cn with
+     * Cn = lean el - C. Each twist is kept as (X, Y) = N (cos psi, sin psi):
+     * two of them with N = R2 (no square root), or, when Cn is out of
+     * reach, the nearest, (A, B) or its opposite, with N = |(A, B)|. */
+    double el = fr->lean != 0.0 ? sqrt(e2) : 0.0, Cn = fr->lean * el - C;
+    double cand[2][2], N;
     int nc;
-    if (c0 >= 1.0) {
-        cs[0][0] = cp, cs[0][1] = sp, nc = 1;
-    } else if (c0 <= -1.0) {
-        cs[0][0] = -cp, cs[0][1] = -sp, nc = 1;
+    if (Cn * Cn >= R2) {
+        double sg = Cn >= 0 ? 1.0 : -1.0;
+        cand[0][0] = sg * A, cand[0][1] = sg * B, N = sqrt(R2), nc = 1;
     } else {
-        double s0 = sqrt(1.0 - c0 * c0);
-        cs[0][0] = cp * c0 - sp * s0, cs[0][1] = sp * c0 + cp * s0;
-        cs[1][0] = cp * c0 + sp * s0, cs[1][1] = sp * c0 - cp * s0;
-        nc = 2;
-    }
-    if (nc == 2 && cs[1][0] > cs[0][0]) {
-        /* the smaller twist first */
-        double t0 = cs[0][0], t1 = cs[0][1];
-        cs[0][0] = cs[1][0], cs[0][1] = cs[1][1];
-        cs[1][0] = t0, cs[1][1] = t1;
+        double S = sqrt(R2 - Cn * Cn);
+        cand[0][0] = A * Cn - B * S, cand[0][1] = B * Cn + A * S;
+        cand[1][0] = A * Cn + B * S, cand[1][1] = B * Cn - A * S;
+        N = R2, nc = 2;
+        if (cand[1][0] > cand[0][0]) {
+            /* the smaller twist first */
+            double t0 = cand[0][0], t1 = cand[0][1];
+            cand[0][0] = cand[1][0], cand[0][1] = cand[1][1];
+            cand[1][0] = t0, cand[1][1] = t1;
+        }
     }
     ab_quat best = q;
     double best_miss = INFINITY, best_cos = -INFINITY;
     for (int k = 0; k < nc; k++) {
-        double cpsi = cs[k][0], hc = sqrt(fmax(0.0, 0.5 * (1.0 + cpsi)));
-        double hs = copysign(sqrt(fmax(0.0, 0.5 * (1.0 - cpsi))), cs[k][1]);
-        ab_quat t = ab_quat_mul((ab_quat){dir.x * hs, dir.y * hs, dir.z * hs, hc}, q);
+        double X = cand[k][0], Y = cand[k][1], hx, hw;
+        /* the half-angle twist (dir sin, cos) of psi, made as
+         * (dir Y, N + X) or, past a quarter turn, (dir sgn(Y) (N - X), |Y|),
+         * so that neither cancels (w >= 0) */
+        if (X >= 0) {
+            double kk = ab_div_sqrt(1.0, 2.0 * N * (N + X), p->fast);
+            hx = Y * kk, hw = (N + X) * kk;
+        } else {
+            double kk = ab_div_sqrt(1.0, 2.0 * N * (N - X), p->fast);
+            hx = copysign((N - X) * kk, Y), hw = fabs(Y) * kk;
+        }
+        ab_quat t = ab_quat_mul((ab_quat){dir.x * hx, dir.y * hx, dir.z * hx, hw}, q);
         /* How far c's bone, limited, stays from e under this twist: aim it
          * along e (in i's frame), clamp, compare (1 - cos of the miss). */
         ab_v3 eloc = ab_quat_rotate(ab_quat_conj(t), e);
@@ -765,18 +775,22 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
          * the smaller twist's hinge angle is within range it misses nothing
          * and wins the tie, so the other need not be looked at. */
         if (k == 0 && nc == 2 && ab_limit_hinge_free(fr, eloc))
-            return norm_pass(t, p->fast);
-        ab_quat dc;
+            return t;
+        ab_v3 hb;
         double miss = 0.0;
-        if (ab_limit_hinge_aim(fr, eloc, &dc))
-            miss = 1.0 - ab_v3_dot(ab_quat_rotate(dc, fr->bone), eloc);
+        if (ab_limit_hinge_dir(fr, eloc, p->fast, &hb)) {
+            if (el == 0.0)
+                el = sqrt(e2);
+            miss = 1.0 - ab_v3_dot(hb, eloc) / el;
+        }
+        double cpsi = X / N;
         if (miss < best_miss - 1e-12 || (fabs(miss - best_miss) <= 1e-12 && cpsi > best_cos)) {
             best = t;
             best_miss = miss;
             best_cos = cpsi;
         }
     }
-    return norm_pass(best, p->fast);
+    return best;
 }
 
 /* A hinged joint aiming its bone along dir (model space): the hinge angle
@@ -787,7 +801,8 @@ static bool hinge_direct(const fab_run *r, int i, ab_v3 dir, ab_quat *out)
     const ab_fabrik_plan *p = r->p;
     const fab_node *nd = &p->nodes[i];
     ab_quat par = parent_rot(r, i), d;
-    if (!ab_limit_hinge_aim(&p->frames[nd->limit], ab_quat_rotate(ab_quat_conj(par), dir), &d))
+    if (!ab_limit_hinge_aim(&p->frames[nd->limit], ab_quat_rotate(ab_quat_conj(par), dir), p->fast,
+                            &d))
         return false;
     ab_quat m = ab_quat_mul(par, d);
     if (!nd->rest_id)
@@ -863,13 +878,13 @@ static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 u, ab_v3 pro
             return prop;
         return ab_v3_sub(fc, ab_v3_scale(ab_quat_rotate(par, nb), l));
     }
-    ab_quat c;
-    if (fr->type != AB_LIMIT_HINGE || !ab_limit_hinge_aim(fr, b, &c)) {
-        ab_quat d = ab_quat_from_to(fr->bone, ab_v3_norm_or(b, fr->bone));
-        c = ab_limit_clamp(fr, d);
-        if (c.x == d.x && c.y == d.y && c.z == d.z && c.w == d.w)
-            return prop;
-    }
+    ab_v3 hb;
+    if (fr->type == AB_LIMIT_HINGE && ab_limit_hinge_dir(fr, b, p->fast, &hb))
+        return ab_v3_sub(fc, ab_v3_scale(ab_quat_rotate(par, hb), l));
+    ab_quat d = ab_quat_from_to(fr->bone, ab_v3_norm_or(b, fr->bone));
+    ab_quat c = ab_limit_clamp(fr, d);
+    if (c.x == d.x && c.y == d.y && c.z == d.z && c.w == d.w)
+        return prop;
     ab_v3 nb = ab_quat_rotate(par, ab_quat_rotate(c, fr->bone));
     return ab_v3_sub(fc, ab_v3_scale(nb, l));
 }

@@ -85,6 +85,13 @@ typedef struct ab_limit_frame {
     double smin, cmin, smax, cmax;
     ab_quat qmin, qmax; /* HINGE: rotations at the range ends */
     ab_v3 u0;           /* HINGE: the bone's rest direction square to the axis, unit */
+    ab_v3 w0;           /* HINGE: axis x u0, where u0 turns to at a quarter turn */
+    double lean, reach; /* HINGE: bone = lean axis + reach u0 */
+    /* HINGE: cos and sin of the range's ends (whole angles), and whether the
+     * range is wider than a half turn or narrower than a quarter: the range
+     * tests on (cos, sin) pairs */
+    double ce_min, se_min, ce_max, se_max;
+    int wide, narrow;
     int aims;           /* HINGE: u0 exists (the bone does not lie along the axis) */
 } ab_limit_frame;
 
@@ -105,13 +112,20 @@ ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d);
 
 /* HINGE: the allowed rotation that best aims the bone along v (a direction
  * in the parent's frame, any length), written to *q; false when v lies
- * along the axis or the bone does, so that no angle is better than another. */
-bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, ab_quat *q);
+ * along the axis or the bone does, so that no angle is better than another.
+ * With `fast` (see core/rsqrt.h) *q is unit to 1e-8, else exactly. */
+bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q);
+
+/* HINGE: the unit bone direction (parent's frame) under the rotation
+ * ab_limit_hinge_aim gives, without making the rotation: one reciprocal
+ * square root, and none when the angle is clamped. False as there. */
+bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir);
 
 /* HINGE: true when the angle that best aims the bone along v (any length)
  * lies within the range, so that ab_limit_hinge_aim gives it unclamped
  * (and the bone then reaches every direction of its cone about the axis
- * exactly), or when v gives no angle. One square root, no trig. */
+ * exactly), or when v gives no angle. Two dot products and two cross
+ * products of plane vectors: no square root, no trig. */
 bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v);
 
 /* True when D is certainly inside the limit (a quick test without trig or

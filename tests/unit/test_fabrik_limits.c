@@ -391,6 +391,65 @@ static void test_hinge(void **state)
     assert_near(ab_limit_excess(&f, ab_quat_axis_angle(ab_v3_make(1, 0, 0), 0.4)), 0.4, 1e-12);
 }
 
+/* The hinge's aim and direction against a reference made with atan2: for
+ * ranges of no width, under a quarter turn, under a half turn, a half turn,
+ * wider, and a whole turn, the angle that best aims the bone is taken when
+ * in range, else the nearer end round the circle; ab_limit_hinge_dir is the
+ * bone under ab_limit_hinge_aim's rotation, and the fast forms agree. */
+static void test_hinge_aim_ranges(void **state)
+{
+    (void)state;
+    const double ranges[][2] = {{0.7, 0.7},      {-0.3, 0.9},       {-2.9, -1.6},
+                                {-0.5, 2.6},     {-1.2, AB_PI - 1.2}, {-2.6, 2.9},
+                                {-AB_PI, AB_PI}, {-AB_PI, -3.0}};
+    for (size_t k = 0; k < sizeof ranges / sizeof ranges[0]; k++) {
+        ab_joint_limit l = {0};
+        l.type = AB_LIMIT_HINGE;
+        l.axis = ab_v3_make(0.2, 1, 0.3);
+        l.min = ranges[k][0];
+        l.max = ranges[k][1];
+        ab_v3 bone = ab_v3_make(1, 0.4, -0.5);
+        ab_limit_frame f = prepare(&l, bone);
+        ab_v3 b = ab_v3_scale(bone, 1.0 / ab_v3_len(bone));
+        int in = 0;
+        for (int t = 0; t < 2000; t++) {
+            ab_v3 v = ab_v3_scale(rand_unit(), unit_rng_uniform(&rng, 0.01, 10));
+            if (t < 8) /* straight at and straight away from the range's ends */
+                v = ab_v3_add(ab_v3_scale(f.axis, 0.3),
+                              ab_v3_scale(ab_v3_add(ab_v3_scale(f.u0, cos(ranges[k][t & 1])),
+                                                    ab_v3_scale(f.w0, sin(ranges[k][t & 1]))),
+                                          t & 2 ? -1.0 : 1.0));
+            double want = atan2(ab_v3_dot(f.w0, v), ab_v3_dot(f.u0, v));
+            bool inside = want >= l.min - 1e-12 && want <= l.max + 1e-12;
+            if (!inside) {
+                double to_min = fabs(remainder(want - l.min, 2 * AB_PI));
+                double to_max = fabs(remainder(want - l.max, 2 * AB_PI));
+                want = to_min <= to_max ? l.min : l.max;
+            }
+            in += inside;
+            ab_quat q, qf;
+            ab_v3 dir, dirf;
+            assert_true(ab_limit_hinge_aim(&f, v, false, &q));
+            assert_true(ab_limit_hinge_dir(&f, v, false, &dir));
+            assert_true(ab_limit_hinge_aim(&f, v, true, &qf));
+            assert_true(ab_limit_hinge_dir(&f, v, true, &dirf));
+            assert_true(q.w >= 0);
+            assert_near(ab_quat_dot(q, q), 1, 1e-15);
+            assert_true(rot_dist(q, ab_quat_axis_angle(f.axis, want)) < 1e-9);
+            assert_true(ab_v3_dist(dir, ab_quat_rotate(q, b)) < 1e-12);
+            assert_true(rot_dist(qf, q) < 1e-7 && fabs(ab_quat_dot(qf, qf) - 1) < 1e-8);
+            assert_true(ab_v3_dist(dirf, dir) < 1e-8);
+            if (t >= 8 && fabs(ab_v3_dot(v, f.u0)) + fabs(ab_v3_dot(v, f.w0)) > 1e-6 &&
+                fabs(atan2(ab_v3_dot(f.w0, v), ab_v3_dot(f.u0, v)) - want) > 1e-9)
+                assert_false(ab_limit_hinge_free(&f, v));
+            else if (t >= 8)
+                assert_true(ab_limit_hinge_free(&f, v));
+        }
+        /* every range but the fixed one holds some of the directions */
+        assert_true(k == 0 || in > 20);
+    }
+}
+
 /* The quick direction test of a cone and the quick range test of a hinge
  * agree with the clamp: inside exactly when the clamp leaves the direction
  * alone, and the direction given is where the clamp sends the axis.
@@ -486,16 +545,18 @@ static void test_fast_paths_match_clamp(void **state)
     h.min = -0.4;
     h.max = 1.9;
     ab_limit_frame f = prepare(&h, ab_v3_make(0.2, -1, 0.1));
+    h.min = -AB_PI;
+    h.max = AB_PI;
+    ab_limit_frame full = prepare(&h, ab_v3_make(0.2, -1, 0.1));
+    h.min = -0.4;
+    h.max = 1.9;
     int in = 0, out = 0;
     for (int t = 0; t < 4000; t++) {
         ab_v3 v = ab_v3_scale(rand_unit(), unit_rng_uniform(&rng, 0.01, 10));
         ab_quat q, qf = {0, 0, 0, 1};
-        assert_true(ab_limit_hinge_aim(&f, v, &q));
+        assert_true(ab_limit_hinge_aim(&f, v, false, &q));
         /* the unclamped best angle: the hinge with a range of a full turn */
-        ab_limit_frame full = f;
-        full.smin = sin(-0.5 * AB_PI), full.cmin = cos(-0.5 * AB_PI);
-        full.smax = sin(0.5 * AB_PI), full.cmax = cos(0.5 * AB_PI);
-        assert_true(ab_limit_hinge_aim(&full, v, &qf));
+        assert_true(ab_limit_hinge_aim(&full, v, false, &qf));
         bool free_ = ab_limit_hinge_free(&f, v);
         double a = 2 * atan2(ab_v3_dot((ab_v3){qf.x, qf.y, qf.z}, f.axis), qf.w);
         if (a > h.min + 1e-9 && a < h.max - 1e-9) {
@@ -579,6 +640,7 @@ int main(void)
         cmocka_unit_test(test_ball_elliptical_quadrants),
         cmocka_unit_test(test_ball_shut_side_and_twist),
         cmocka_unit_test(test_hinge),
+        cmocka_unit_test(test_hinge_aim_ranges),
         cmocka_unit_test(test_fast_paths_match_clamp),
         cmocka_unit_test(test_inside_is_conservative),
         cmocka_unit_test(test_limit_errors),
