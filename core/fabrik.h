@@ -99,8 +99,11 @@
  * Limits (core/limits.h) apply to the solved joints (those the solver
  * rotates) in both passes, as in the FABRIK paper: the forward pass turns
  * each bone into its joint's limit in the frame its parent had after the
- * last backward pass, and the backward pass clamps every rotation it sets,
- * so the result satisfies them; limits of other joints are not looked at.
+ * last backward pass (hinges everywhere; a cone about the bone only under
+ * the group's anchor or a sub-base, where that frame is still the one the
+ * backward pass will use), and the backward pass clamps every rotation it
+ * sets, so the result satisfies them; limits of other joints are not
+ * looked at.
  * A hinge bends only in its plane, which turns with the joint above it, so
  * the parent of a hinged joint takes the twist about its own bone that puts
  * the hinge's plane through where the hinged bone wants to go (within the
