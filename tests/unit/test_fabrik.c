@@ -868,13 +868,18 @@ static void test_limits_honoured(void **state)
     make_limits(s, lim, fr);
     ab_xform rest[MAXJ];
     ab_pose_rest(s, rest);
-    const char *names[5] = {"rHand", "lHand", "rFoot", "lFoot", "head"};
-    for (int neff = 2; neff <= 5; neff += 3 - (neff == 2)) {
+    /* hands; hands and head (the neck's cone under the chest, a sub-base,
+     * decides where the chest can go); hands and feet; all five */
+    const char *names[4][5] = {{"rHand", "lHand"},
+                               {"rHand", "lHand", "head"},
+                               {"rHand", "lHand", "rFoot", "lFoot"},
+                               {"rHand", "lHand", "rFoot", "lFoot", "head"}};
+    for (int neff = 2; neff <= 5; neff++) {
         int ej[5];
         ab_fabrik_effector eff[5];
         memset(eff, 0, sizeof eff);
         for (int e = 0; e < neff; e++)
-            eff[e].joint = ej[e] = find(s, names[e]);
+            eff[e].joint = ej[e] = find(s, names[neff - 2][e]);
         int reached = 0, sets = 60;
         for (int k = 0; k < sets; k++) {
             ab_v3 t[5];
@@ -900,7 +905,8 @@ static void test_limits_honoured(void **state)
                 reached += o.st.reached == neff;
         }
         if (reached < sets * 2 / 3 * 85 / 100)
-            fail_msg("%d effectors with limits: %d reachable sets reached", neff, reached);
+            fail_msg("%d effectors with limits: %d of %d reachable sets reached", neff, reached,
+                     sets * 2 / 3);
     }
     /* an out-of-reach chain stretches toward its target only as far as its
      * limits let it */
