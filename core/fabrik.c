@@ -47,7 +47,9 @@ typedef struct fab_node {
 typedef struct fab_group {
     int start, end; /* node range; start is the anchor */
     int single;     /* one chain, one effector at its end */
-    int plain;      /* single, and no limits or poles: the tight loops */
+    int chain;      /* single, its nodes in chain order: the forward pass's tight loop */
+    int fw_limits;  /* chain, and some node's forward pass applies its limit */
+    int plain;      /* chain, and no limits or poles: the backward pass's tight loop too */
     int body_anchor; /* no limits or poles, and the anchor is a sub-base */
     int eff0, neff; /* its effectors, in plan->geff */
     int own0, nown; /* its nodes with effectors, in plan->own_nodes */
@@ -457,10 +459,13 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
     }
     for (int g = 0; g < ngroups; g++) {
         fab_group *gr = &p->groups[g];
-        gr->plain = gr->single;
+        gr->chain = gr->single;
+        for (int i = gr->start + 1; i < gr->end && gr->chain; i++)
+            if (p->nodes[i].parent != i - 1)
+                gr->chain = 0;
+        gr->plain = gr->chain;
         for (int i = gr->start; i < gr->end && gr->plain; i++)
-            if (p->nodes[i].limit >= 0 || p->nodes[i].pole >= 0 ||
-                (i > gr->start && p->nodes[i].parent != i - 1))
+            if (p->nodes[i].limit >= 0 || p->nodes[i].pole >= 0)
                 gr->plain = 0;
         gr->body_anchor = p->nodes[gr->start].nkids >= 2;
         for (int i = gr->start; i < gr->end && gr->body_anchor; i++)
@@ -493,6 +498,8 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
             const fab_node *par = nd->parent >= 0 ? &p->nodes[nd->parent] : NULL;
             nd->fw_limit = !p->frames[nd->limit].axis_is_bone || (par && par->parent < 0) ||
                            (par && par->nkids >= 2);
+            if (nd->fw_limit && nd->parent >= 0)
+                p->groups[nd->group].fw_limits = p->groups[nd->group].chain;
         }
         if (nd->nkids == 0)
             nd->bw = BW_LEAF;
@@ -903,20 +910,25 @@ static inline __attribute__((always_inline)) ab_v3 aim_dir(const ab_fabrik_plan 
     return p->Din[i];
 }
 
-/* A plain chain: nodes start..end-1, each the child of the one before. */
-static void forward_chain(ab_fabrik_plan *p, const fab_group *g)
+/* A chain: nodes start..end-1, each the child of the one before; the
+ * forward pass of FW_ONE below, in a tight loop. */
+static void forward_chain(fab_run *r, const fab_group *g)
 {
-    const bool fast = p->fast;
+    ab_fabrik_plan *p = r->p;
+    const bool fast = p->fast, limited = g->fw_limits;
     ab_v3 *P = p->P, *F = p->F;
     const double *len = p->len;
     ab_v3 f = F[g->end - 1] = p->Tf[g->end - 1];
     for (int i = g->end - 2; i > g->start; i--) {
-        ab_v3 d = ab_v3_sub(P[i], f);
+        ab_v3 d = ab_v3_sub(P[i], f), fc = f;
         double d2 = ab_v3_len2(d), l = len[i + 1];
         if (d2 > EPS2)
             f = ab_v3_add(f, ab_v3_scale(d, ab_div_sqrt(l, d2, fast)));
         else if (l > 0)
             f = ab_v3_add(f, ab_v3_sub(P[i], P[i + 1]));
+        if (limited && p->nodes[i].fw_limit && l > 0)
+            f = limit_forward(r, i, fc, d2 > EPS2 ? ab_v3_scale(d, -1.0) : ab_v3_sub(P[i + 1], P[i]),
+                              f, l);
         F[i] = f;
     }
 }
@@ -945,8 +957,8 @@ static void forward_pass(fab_run *r, const fab_group *g)
     const bool fast = p->fast;
     const fab_node *nodes = p->nodes;
     ab_v3 *P = p->P, *F = p->F;
-    if (g->plain) {
-        forward_chain(p, g);
+    if (g->chain) {
+        forward_chain(r, g);
         return;
     }
     /* the anchor, highest of all, comes last and stays */
