@@ -11,7 +11,8 @@
  * and a 10-bone chain (unit bones) and the reference humanoid
  * (thesis stand.bvh) with 2, 3, 4 and 5 effectors, each without and with
  * joint limits. Prints microseconds per solve and mean / p95 / max
- * iterations. Time is CPU time of the solving thread (the wall-clock time
+ * iterations, then what the limits cost (each case's time with limits over
+ * its time without). Time is CPU time of the solving thread (the wall-clock time
  * is printed beside it).
  *
  *   bench_fabrik [--solves N] [--sets N] [--bvh PATH] [--only TEXT] [--free|--limits] [--exact]
@@ -142,10 +143,12 @@ static int cmp_int(const void *a, const void *b)
 static const char *only;
 static int want_free = 1, want_limits = 1, exact_math = 0;
 
-static void run_case(const bench_case *bc, int nsets, long nsolves)
+/* Runs one case and prints its line; returns microseconds per solve, or 0
+ * when --only, --free or --limits leave it out. */
+static double run_case(const bench_case *bc, int nsets, long nsolves)
 {
     if ((only && !strstr(bc->name, only)) || (bc->limited ? !want_limits : !want_free))
-        return;
+        return 0.0;
     const ab_skel *s = bc->skel;
     int n = s->count;
     ab_arena a;
@@ -228,6 +231,17 @@ static void run_case(const bench_case *bc, int nsets, long nsolves)
     fflush(stdout);
     free(iters);
     ab_arena_free(&a);
+    return dt * 1e6 / (double)nsolves;
+}
+
+/* What the limits cost: each case's time with limits over its time
+ * without (both run). */
+static void print_costs(const char *const *names, double us[2][4], int n)
+{
+    for (int k = 0; k < n; k++)
+        if (us[0][k] > 0 && us[1][k] > 0)
+            printf("%-24s limits cost %.2fx the free solve\n", names[k], us[1][k] / us[0][k]);
+    fflush(stdout);
 }
 
 int main(int argc, char **argv)
@@ -274,12 +288,15 @@ int main(int argc, char **argv)
     printf("fabrik: %d target sets, %ld solves per case, tolerance 1e-3, %s square roots\n", nsets,
            nsolves,
            exact_math ? "exact" : ab_rsqrt_fast_available() ? "fast (AVX-512)" : "exact (no AVX-512)");
+    const char *chains[2] = {"chain 4 bones", "chain 10 bones"};
+    double us[2][4] = {{0}};
     for (int lim = 0; lim < 2; lim++) {
-        bench_case b4 = {"chain 4 bones", &c4, 1, {4}, lim};
-        bench_case b10 = {"chain 10 bones", &c10, 1, {10}, lim};
-        run_case(&b4, nsets, nsolves);
-        run_case(&b10, nsets, nsolves);
+        bench_case b4 = {chains[0], &c4, 1, {4}, lim};
+        bench_case b10 = {chains[1], &c10, 1, {10}, lim};
+        us[lim][0] = run_case(&b4, nsets, nsolves);
+        us[lim][1] = run_case(&b10, nsets, nsolves);
     }
+    print_costs(chains, us, 2);
     ab_clip clip;
     ab_err err;
     ab_err_clear(&err);
@@ -295,16 +312,19 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench_fabrik: %s is not the reference humanoid\n", bvh);
         return 1;
     }
+    const char *humans[4] = {"humanoid 2 (hands)", "humanoid 3 (+head)", "humanoid 4 (hands+feet)",
+                             "humanoid 5 (all)"};
     for (int lim = 0; lim < 2; lim++) {
         bench_case hc[4] = {
-            {"humanoid 2 (hands)", h, 2, {rh, lh}, lim},
-            {"humanoid 3 (+head)", h, 3, {rh, lh, hd}, lim},
-            {"humanoid 4 (hands+feet)", h, 4, {rh, lh, rf, lf}, lim},
-            {"humanoid 5 (all)", h, 5, {rh, lh, rf, lf, hd}, lim},
+            {humans[0], h, 2, {rh, lh}, lim},
+            {humans[1], h, 3, {rh, lh, hd}, lim},
+            {humans[2], h, 4, {rh, lh, rf, lf}, lim},
+            {humans[3], h, 5, {rh, lh, rf, lf, hd}, lim},
         };
         for (int k = 0; k < 4; k++)
-            run_case(&hc[k], nsets, nsolves);
+            us[lim][k] = run_case(&hc[k], nsets, nsolves);
     }
+    print_costs(humans, us, 4);
     ab_arena_free(&a);
     return 0;
 }
