@@ -1,7 +1,5 @@
 #include "core/limits.h"
 
-#include "core/rsqrt.h"
-
 static const ab_v3 zero3 = {0, 0, 0};
 
 static ab_quat quat_neg(ab_quat q) { return (ab_quat){-q.x, -q.y, -q.z, -q.w}; }
@@ -319,90 +317,6 @@ bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
 {
     return cone_limit(f, ab_v3_dot(a, f->axis), ab_v3_dot(a, f->side), ab_v3_dot(a, f->up), 0.0,
                       1.0, out);
-}
-
-/* The hinge angle theta that best aims the bone along v, as the pair
- * (c, s) = k (cos theta, sin theta) for some k > 0 (v's part in the hinge
- * plane, on u0 and w0). False when v (nearly) lies along the axis. */
-static inline __attribute__((always_inline)) bool hinge_cs(const ab_limit_frame *f, ab_v3 v,
-                                                           double *c, double *s)
-{
-    *c = ab_v3_dot(f->u0, v);
-    *s = ab_v3_dot(f->w0, v);
-    double d2 = *c * *c + *s * *s;
-    return d2 > 1e-18 * ab_v3_len2(v) && d2 > 1e-300;
-}
-
-/* For the angle of (c, s) (any positive length): 0 within the range, else
- * -1 (nearer its low end, round the circle) or +1. A range of a half turn
- * or less holds what lies between its ends' directions (for one under a
- * quarter turn, not their opposite: the cross products vanish there too);
- * a wider one all but what lies strictly beyond them. */
-static inline __attribute__((always_inline)) int hinge_side(const ab_limit_frame *f, double c,
-                                                            double s)
-{
-    double from_min = f->ce_min * s - f->se_min * c; /* >= 0: counterclockwise of min */
-    double to_max = c * f->se_max - s * f->ce_max;   /* >= 0: clockwise of max */
-    double near_min = c * f->ce_min + s * f->se_min, near_max = c * f->ce_max + s * f->se_max;
-    bool in = f->wide ? !(from_min < 0 && to_max < 0)
-                      : from_min >= 0 && to_max >= 0 && (!f->narrow || near_min > 0 || near_max > 0);
-    if (in)
-        return 0;
-    /* the nearer end has the larger cosine of the angle to it */
-    return near_min >= near_max ? -1 : 1;
-}
-
-bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q)
-{
-    double c, s;
-    if (!f->aims || !hinge_cs(f, v, &c, &s))
-        return false;
-    int side = hinge_side(f, c, s);
-    if (side) {
-        *q = end_rotation(f, side);
-        return true;
-    }
-    /* the half-angle rotation, (axis s, r + c) / sqrt(2 r (r + c)) with
-     * r = |(c, s)|; past a quarter turn, the same rotation as
-     * (axis sgn(s) (r - c), |s|) / sqrt(2 r (r - c)), so that neither
-     * cancels: its w stays >= 0, as end_rotation's does */
-    double r = sqrt(c * c + s * s);
-    ab_v3 h = f->axis;
-    if (c >= 0) {
-        double k = ab_div_sqrt(1.0, 2.0 * r * (r + c), fast);
-        *q = (ab_quat){h.x * s * k, h.y * s * k, h.z * s * k, (r + c) * k};
-    } else {
-        double k = ab_div_sqrt(1.0, 2.0 * r * (r - c), fast), x = copysign((r - c) * k, s);
-        *q = (ab_quat){h.x * x, h.y * x, h.z * x, fabs(s) * k};
-    }
-    return true;
-}
-
-bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir)
-{
-    double c, s;
-    if (!f->aims || !hinge_cs(f, v, &c, &s))
-        return false;
-    int side = hinge_side(f, c, s);
-    if (side) {
-        c = side < 0 ? f->ce_min : f->ce_max;
-        s = side < 0 ? f->se_min : f->se_max;
-    } else {
-        double k = ab_div_sqrt(1.0, c * c + s * s, fast);
-        c *= k;
-        s *= k;
-    }
-    double rc = f->reach * c, rs = f->reach * s;
-    *dir = (ab_v3){f->lean * f->axis.x + rc * f->u0.x + rs * f->w0.x,
-                   f->lean * f->axis.y + rc * f->u0.y + rs * f->w0.y,
-                   f->lean * f->axis.z + rc * f->u0.z + rs * f->w0.z};
-    return true;
-}
-
-bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v)
-{
-    double c, s;
-    return !f->aims || !hinge_cs(f, v, &c, &s) || hinge_side(f, c, s) == 0;
 }
 
 static ab_quat clamp_hinge(const ab_limit_frame *f, ab_quat d)

@@ -36,6 +36,7 @@
 #define AB_LIMITS_H
 
 #include "core/err.h"
+#include "core/rsqrt.h"
 #include "core/vecmath.h"
 
 typedef enum ab_limit_type {
@@ -114,19 +115,19 @@ ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d);
  * in the parent's frame, any length), written to *q; false when v lies
  * along the axis or the bone does, so that no angle is better than another.
  * With `fast` (see core/rsqrt.h) *q is unit to 1e-8, else exactly. */
-bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q);
+static inline bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q);
 
 /* HINGE: the unit bone direction (parent's frame) under the rotation
  * ab_limit_hinge_aim gives, without making the rotation: one reciprocal
  * square root, and none when the angle is clamped. False as there. */
-bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir);
+static inline bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir);
 
 /* HINGE: true when the angle that best aims the bone along v (any length)
  * lies within the range, so that ab_limit_hinge_aim gives it unclamped
  * (and the bone then reaches every direction of its cone about the axis
  * exactly), or when v gives no angle. Two dot products and two cross
  * products of plane vectors: no square root, no trig. */
-bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v);
+static inline bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v);
 
 /* True when D is certainly inside the limit (a quick test without trig or
  * square roots: a swing within the smaller half-angle of its quadrant of
@@ -182,5 +183,91 @@ double ab_limit_excess(const ab_limit_frame *f, ab_quat d);
  * about an axis perpendicular to it. When q turns `axis` by pi the twist is
  * the identity. Both results are unit with w >= 0. */
 void ab_quat_swing_twist(ab_quat q, ab_v3 axis, ab_quat *swing, ab_quat *twist);
+
+/* ------------------------------------------------------------ hinge, inline
+ * The solver asks these of every hinge in every pass: inline, so that the
+ * vectors stay in registers. */
+
+/* The hinge angle theta that best aims the bone along v, as the pair
+ * (c, s) = k (cos theta, sin theta) for some k > 0 (v's part in the hinge
+ * plane, on u0 and w0). False when v (nearly) lies along the axis. */
+static inline bool ab_limit_hinge_cs(const ab_limit_frame *f, ab_v3 v, double *c, double *s)
+{
+    *c = ab_v3_dot(f->u0, v);
+    *s = ab_v3_dot(f->w0, v);
+    double d2 = *c * *c + *s * *s;
+    return d2 > 1e-18 * ab_v3_len2(v) && d2 > 1e-300;
+}
+
+/* For the angle of (c, s) (any positive length): 0 within the range, else
+ * -1 (nearer its low end, round the circle) or +1. A range of a half turn
+ * or less holds what lies between its ends' directions (for one under a
+ * quarter turn, not their opposite: the cross products vanish there too);
+ * a wider one all but what lies strictly beyond them. */
+static inline int ab_limit_hinge_side(const ab_limit_frame *f, double c, double s)
+{
+    double from_min = f->ce_min * s - f->se_min * c; /* >= 0: counterclockwise of min */
+    double to_max = c * f->se_max - s * f->ce_max;   /* >= 0: clockwise of max */
+    double near_min = c * f->ce_min + s * f->se_min, near_max = c * f->ce_max + s * f->se_max;
+    bool in = f->wide ? !(from_min < 0 && to_max < 0)
+                      : from_min >= 0 && to_max >= 0 && (!f->narrow || near_min > 0 || near_max > 0);
+    if (in)
+        return 0;
+    /* the nearer end has the larger cosine of the angle to it */
+    return near_min >= near_max ? -1 : 1;
+}
+
+static inline bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q)
+{
+    double c, s;
+    if (!f->aims || !ab_limit_hinge_cs(f, v, &c, &s))
+        return false;
+    int side = ab_limit_hinge_side(f, c, s);
+    if (side) {
+        *q = side < 0 ? f->qmin : f->qmax;
+        return true;
+    }
+    /* the half-angle rotation, (axis s, r + c) / sqrt(2 r (r + c)) with
+     * r = |(c, s)|; past a quarter turn, the same rotation as
+     * (axis sgn(s) (r - c), |s|) / sqrt(2 r (r - c)), so that neither
+     * cancels: its w stays >= 0, as qmin's and qmax's do */
+    double r = sqrt(c * c + s * s);
+    ab_v3 h = f->axis;
+    if (c >= 0) {
+        double k = ab_div_sqrt(1.0, 2.0 * r * (r + c), fast);
+        *q = (ab_quat){h.x * s * k, h.y * s * k, h.z * s * k, (r + c) * k};
+    } else {
+        double k = ab_div_sqrt(1.0, 2.0 * r * (r - c), fast), x = copysign((r - c) * k, s);
+        *q = (ab_quat){h.x * x, h.y * x, h.z * x, fabs(s) * k};
+    }
+    return true;
+}
+
+static inline bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir)
+{
+    double c, s;
+    if (!f->aims || !ab_limit_hinge_cs(f, v, &c, &s))
+        return false;
+    int side = ab_limit_hinge_side(f, c, s);
+    if (side) {
+        c = side < 0 ? f->ce_min : f->ce_max;
+        s = side < 0 ? f->se_min : f->se_max;
+    } else {
+        double k = ab_div_sqrt(1.0, c * c + s * s, fast);
+        c *= k;
+        s *= k;
+    }
+    double rc = f->reach * c, rs = f->reach * s;
+    *dir = (ab_v3){f->lean * f->axis.x + rc * f->u0.x + rs * f->w0.x,
+                   f->lean * f->axis.y + rc * f->u0.y + rs * f->w0.y,
+                   f->lean * f->axis.z + rc * f->u0.z + rs * f->w0.z};
+    return true;
+}
+
+static inline bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v)
+{
+    double c, s;
+    return !f->aims || !ab_limit_hinge_cs(f, v, &c, &s) || ab_limit_hinge_side(f, c, s) == 0;
+}
 
 #endif

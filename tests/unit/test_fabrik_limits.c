@@ -427,8 +427,8 @@ static void test_hinge_aim_ranges(void **state)
                 want = to_min <= to_max ? l.min : l.max;
             }
             in += inside;
-            ab_quat q, qf;
-            ab_v3 dir, dirf;
+            ab_quat q = {0, 0, 0, 1}, qf = q;
+            ab_v3 dir = {0, 0, 0}, dirf = dir;
             assert_true(ab_limit_hinge_aim(&f, v, false, &q));
             assert_true(ab_limit_hinge_dir(&f, v, false, &dir));
             assert_true(ab_limit_hinge_aim(&f, v, true, &qf));
