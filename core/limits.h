@@ -217,12 +217,23 @@ static inline int ab_limit_hinge_side(const ab_limit_frame *f, double c, double 
     return near_min >= near_max ? -1 : 1;
 }
 
+/* The angle that best aims the bone along v, as (c, s), and its side of
+ * the range; false when there is none (no u0, or v along the axis). */
+static inline bool ab_limit_hinge_angle(const ab_limit_frame *f, ab_v3 v, double *c, double *s,
+                                        int *side)
+{
+    if (!f->aims || !ab_limit_hinge_cs(f, v, c, s))
+        return false;
+    *side = ab_limit_hinge_side(f, *c, *s);
+    return true;
+}
+
 static inline bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q)
 {
     double c, s;
-    if (!f->aims || !ab_limit_hinge_cs(f, v, &c, &s))
+    int side;
+    if (!ab_limit_hinge_angle(f, v, &c, &s, &side))
         return false;
-    int side = ab_limit_hinge_side(f, c, s);
     if (side) {
         *q = side < 0 ? f->qmin : f->qmax;
         return true;
@@ -246,9 +257,9 @@ static inline bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fas
 static inline bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir)
 {
     double c, s;
-    if (!f->aims || !ab_limit_hinge_cs(f, v, &c, &s))
+    int side;
+    if (!ab_limit_hinge_angle(f, v, &c, &s, &side))
         return false;
-    int side = ab_limit_hinge_side(f, c, s);
     if (side) {
         c = side < 0 ? f->ce_min : f->ce_max;
         s = side < 0 ? f->se_min : f->se_max;
@@ -267,7 +278,8 @@ static inline bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fas
 static inline bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v)
 {
     double c, s;
-    return !f->aims || !ab_limit_hinge_cs(f, v, &c, &s) || ab_limit_hinge_side(f, c, s) == 0;
+    int side;
+    return !ab_limit_hinge_angle(f, v, &c, &s, &side) || side == 0;
 }
 
 #endif
