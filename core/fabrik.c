@@ -729,6 +729,11 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
     double e2 = ab_v3_len2(e);
     if (!(e2 > EPS2))
         return q;
+    if (e2 > 1e100) {
+        /* the twists below go as e2 squared: keep them finite */
+        e = ab_v3_scale(e, 1.0 / sqrt(e2));
+        e2 = 1.0;
+    }
     ab_v3 a = ab_quat_rotate(q, fr->axis);
     double ad = ab_v3_dot(a, dir);
     ab_v3 aperp = ab_v3_sub(a, ab_v3_scale(dir, ad));

@@ -1102,6 +1102,33 @@ static void test_degenerate_inputs(void **state)
     assert_true(all_finite(&z, &o));
     assert_int_equal(o.st.iterations, 1); /* nothing to reach with: stretched, done */
     assert_near(o.err[0], ab_v3_len(ze.target), 1e-12);
+    /* a hinged limb at a scale where its twist, made of squared lengths
+     * squared, would overflow unless kept in hand */
+    for (int k = 0; k < 2; k++) {
+        double big[3] = {3e80, 2e80, 1e80};
+        ab_skel h = make_chain(3, big);
+        ab_xform hrest[MAXJ], hm[MAXJ];
+        ab_pose_rest(&h, hrest);
+        ab_joint_limit hl[MAXJ] = {{0}};
+        hl[0].type = AB_LIMIT_BALL;
+        for (int q = 0; q < 4; q++)
+            hl[0].cone[q] = 1.5;
+        hl[1].type = AB_LIMIT_HINGE;
+        hl[1].axis = ab_v3_make(1, 0, 0);
+        hl[1].min = -2.5;
+        hl[1].max = 2.5;
+        hrest[0].r = ab_quat_axis_angle(ab_v3_make(0, 0, 1), 0.4);
+        hrest[1].r = ab_quat_axis_angle(ab_v3_make(1, 0, 0), k ? 1.2 : -0.7);
+        ab_pose_to_model(&h, hrest, NULL, hm);
+        ab_pose_rest(&h, hrest);
+        ab_fabrik_effector he = {.joint = 3, .target = hm[3].t};
+        job_init(&job, &h, hrest, &he, 1, &o);
+        job.limits = hl;
+        job.nlimits = h.count;
+        run_ok(&job);
+        assert_true(all_finite(&h, &o));
+        assert_true(isfinite(o.err[0]) && o.err[0] < 1e-3 * 6e80);
+    }
     /* a sub-base whose children all sit on it */
     ab_joint js[6];
     const char *names[6] = {"r", "hub", "a", "a2", "b", "b2"};
