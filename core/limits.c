@@ -149,7 +149,8 @@ bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_f
 
 /* For a rotation t about `axis` (t.w >= 0, any positive length): 0 when
  * its angle is in the frame's [tw_min, tw_max], else -1 (nearer the low
- * end, the shorter way round) or +1. No trig. */
+ * end, the shorter way round) or +1. No trig. A ball's twist range; a
+ * hinge's takes ab_limit_hinge_side. */
 static inline __attribute__((always_inline)) int range_side(const ab_limit_frame *f, ab_quat t)
 {
     double p = t.x * f->axis.x + t.y * f->axis.y + t.z * f->axis.z;
@@ -330,8 +331,11 @@ static ab_quat clamp_hinge(const ab_limit_frame *f, ab_quat d)
     ab_quat_swing_twist(d, f->axis, &s, &q);
     if (q.w < 0)
         q = quat_neg(q);
-    int side = range_side(f, q);
-    return side ? end_rotation(f, side) : q;
+    /* the whole angle's (cos, sin) from the half angle's, for the one range
+     * test every hinge path takes */
+    double p = q.x * f->axis.x + q.y * f->axis.y + q.z * f->axis.z;
+    int side = ab_limit_hinge_side(f, q.w * q.w - p * p, 2.0 * p * q.w);
+    return side ? (side < 0 ? f->qmin : f->qmax) : q;
 }
 
 ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d)

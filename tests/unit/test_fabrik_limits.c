@@ -389,6 +389,14 @@ static void test_hinge(void **state)
     assert_true(rot_dist(c, ab_quat_axis_angle(f.axis, -0.2)) < 1e-12);
     assert_near(ab_limit_excess(&f, ab_quat_axis_angle(f.axis, -0.5)), 0.3, 1e-12);
     assert_near(ab_limit_excess(&f, ab_quat_axis_angle(ab_v3_make(1, 0, 0), 0.4)), 0.4, 1e-12);
+    /* a bone along the axis aims nowhere: the clamp keeps D's twist, in range */
+    ab_limit_frame g = prepare(&l, ab_v3_make(0, 0, 1));
+    ab_quat tilt = ab_quat_axis_angle(ab_v3_make(0, 1, 0), 0.3);
+    const double twists[][2] = {{1.0, 1.0}, {2.5, 2.0}, {-0.5, -0.2}, {-3.0, 2.0}, {-1.0, -0.2}};
+    for (int k = 0; k < 5; k++) {
+        c = ab_limit_clamp(&g, ab_quat_mul(ab_quat_axis_angle(g.axis, twists[k][0]), tilt));
+        assert_true(rot_dist(c, ab_quat_axis_angle(g.axis, twists[k][1])) < 1e-9);
+    }
 }
 
 /* The hinge's aim and direction against a reference made with atan2: for
