@@ -866,10 +866,11 @@ static ab_v3 pole_aim(const fab_run *r, int i, int c)
  * a sub-base (fab_node.fw_limit): elsewhere the parent's frame is stale by
  * the time the backward pass limits the joint in the parent's new frame,
  * and turning the bone by the old one misleads the pass. Measured with
- * bench_fabrik --limits (1000 target sets): the 10-bone chain 4.48 -> 5.27
- * mean iterations but 5.4 -> 3.1 us and 96.1 -> 97.6% reached, the 4-bone
- * 2.0 -> 1.35 us; the humanoid's cases keep their iterations and reached
- * sets to 1%. Limiting no cone at all there loses the humanoid (93.7% ->
+ * bench_fabrik --limits (1000 target sets, 30,000 solves, fastest of 3
+ * alternated runs): the 10-bone chain 4.53 -> 5.27 mean iterations but
+ * 5.42 -> 3.39 us and 96.7 -> 97.6% reached, the 4-bone 1.96 -> 1.47 us;
+ * the humanoid's cases keep their reached sets to 1% and their iterations
+ * to 3%. Limiting no cone at all there loses the humanoid (93.7% ->
  * 59.5% reached with hands and head: the neck's proposal for the chest must
  * honour its cone), and hinges must be limited everywhere (their plane
  * decides the bend: 96% -> 27% reached with hands and feet without). */
