@@ -715,30 +715,39 @@ static inline __attribute__((always_inline)) ab_quat apply_limit(const fab_run *
  * where c's own child wants to go. So i takes, on top of q, the twist about
  * its bone (direction dir) that puts the forward-pass direction of c's bone
  * on the hinge's cone (its plane, when the bone is square to the axis); of
- * the two such twists, the one whose bend the
- * hinge's range allows (else the nearer to it), then the smaller. */
+ * the two such twists, the one whose bend the hinge's range allows (else
+ * the nearer to it), then the smaller.
+ *
+ * The work is done in i's own frame, where the bone (c's offset) and the
+ * hinge axis are fixed: only the target direction e is rotated there, once,
+ * and each candidate twist turns it back by Rodrigues' formula; the
+ * rotation is made for the chosen twist alone. */
 static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
 {
     const ab_fabrik_plan *p = r->p;
     const ab_limit_frame *fr = &p->frames[p->nodes[c].limit];
     int d = p->nodes[c].kid;
     /* e: from c's joint toward its child's forward position, of length el
-     * (the tests below are homogeneous in it: el is taken only when needed) */
+     * (the tests below are homogeneous in it: el is taken only when needed),
+     * in i's frame */
     ab_v3 pc = ab_v3_add(p->P[i], ab_v3_scale(dir, p->len[c]));
-    ab_v3 e = ab_v3_sub(p->F[d], pc);
-    double e2 = ab_v3_len2(e);
+    ab_v3 ew = ab_v3_sub(p->F[d], pc);
+    double e2 = ab_v3_len2(ew);
     if (!(e2 > EPS2))
         return q;
     if (e2 > 1e100) {
         /* the twists below go as e2 squared: keep them finite */
-        e = ab_v3_scale(e, 1.0 / sqrt(e2));
+        ew = ab_v3_scale(ew, 1.0 / sqrt(e2));
         e2 = 1.0;
     }
-    ab_v3 a = ab_quat_rotate(q, fr->axis);
-    double ad = ab_v3_dot(a, dir);
-    ab_v3 aperp = ab_v3_sub(a, ab_v3_scale(dir, ad));
-    ab_v3 b = ab_v3_cross(dir, aperp);
-    double A = ab_v3_dot(aperp, e), B = ab_v3_dot(b, e), C = ad * ab_v3_dot(dir, e);
+    ab_v3 e = ab_quat_rotate(ab_quat_conj(q), ew);
+    /* the bone and the hinge axis in i's frame: k, and a = ad k + aperp */
+    ab_v3 k = ab_v3_scale(p->B[c], p->ilen[c]), a = fr->axis;
+    double ad = ab_v3_dot(a, k), ek = ab_v3_dot(e, k);
+    ab_v3 aperp = ab_v3_sub(a, ab_v3_scale(k, ad));
+    ab_v3 kxe = ab_v3_cross(k, e);
+    /* B = (k x aperp) . e = aperp . (e x k) */
+    double A = ab_v3_dot(aperp, e), B = -ab_v3_dot(aperp, kxe), C = ad * ek;
     double R2 = A * A + B * B;
     if (!(R2 > 1e-12 * e2))
         return q; /* the hinge axis lies along the bone: twisting changes nothing */
@@ -765,44 +774,51 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
             cand[1][0] = t0, cand[1][1] = t1;
         }
     }
-    ab_quat best = q;
+    int best = -1;
     double best_miss = INFINITY, best_cos = -INFINITY;
-    for (int k = 0; k < nc; k++) {
-        double X = cand[k][0], Y = cand[k][1], hx, hw;
-        /* the half-angle twist (dir sin, cos) of psi, made as
-         * (dir Y, N + X) or, past a quarter turn, (dir sgn(Y) (N - X), |Y|),
-         * so that neither cancels (w >= 0) */
-        if (X >= 0) {
-            double kk = ab_div_sqrt(1.0, 2.0 * N * (N + X), p->fast);
-            hx = Y * kk, hw = (N + X) * kk;
-        } else {
-            double kk = ab_div_sqrt(1.0, 2.0 * N * (N - X), p->fast);
-            hx = copysign((N - X) * kk, Y), hw = fabs(Y) * kk;
-        }
-        ab_quat t = ab_quat_mul((ab_quat){dir.x * hx, dir.y * hx, dir.z * hx, hw}, q);
-        /* How far c's bone, limited, stays from e under this twist: aim it
-         * along e (in i's frame), clamp, compare (1 - cos of the miss). */
-        ab_v3 eloc = ab_quat_rotate(ab_quat_conj(t), e);
+    for (int j = 0; j < nc; j++) {
+        double X = cand[j][0], Y = cand[j][1];
+        /* N times e turned by -psi about k, where the twisted joint sees it */
+        double m = (N - X) * ek;
+        ab_v3 eloc = {X * e.x - Y * kxe.x + m * k.x, X * e.y - Y * kxe.y + m * k.y,
+                      X * e.z - Y * kxe.z + m * k.z};
         /* With two candidates e lies on the hinge's cone under either; when
          * the smaller twist's hinge angle is within range it misses nothing
          * and wins the tie, so the other need not be looked at. */
-        if (k == 0 && nc == 2 && ab_limit_hinge_free(fr, eloc))
-            return t;
+        if (j == 0 && nc == 2 && ab_limit_hinge_free(fr, eloc)) {
+            best = 0;
+            break;
+        }
+        /* how far c's bone, limited, stays from e under this twist: aim it
+         * along e, clamp, compare (1 - cos of the miss) */
         ab_v3 hb;
         double miss = 0.0;
         if (ab_limit_hinge_dir(fr, eloc, p->fast, &hb)) {
             if (el == 0.0)
                 el = sqrt(e2);
-            miss = 1.0 - ab_v3_dot(hb, eloc) / el;
+            miss = 1.0 - ab_v3_dot(hb, eloc) / (N * el);
         }
         double cpsi = X / N;
         if (miss < best_miss - 1e-12 || (fabs(miss - best_miss) <= 1e-12 && cpsi > best_cos)) {
-            best = t;
+            best = j;
             best_miss = miss;
             best_cos = cpsi;
         }
     }
-    return best;
+    if (best < 0)
+        return q;
+    /* the half-angle twist (k sin, cos) of psi, made as (k Y, N + X) or,
+     * past a quarter turn, (k sgn(Y) (N - X), |Y|), so that neither cancels
+     * (w >= 0); on the right of q, as it turns about i's own bone */
+    double X = cand[best][0], Y = cand[best][1], hx, hw;
+    if (X >= 0) {
+        double kk = ab_div_sqrt(1.0, 2.0 * N * (N + X), p->fast);
+        hx = Y * kk, hw = (N + X) * kk;
+    } else {
+        double kk = ab_div_sqrt(1.0, 2.0 * N * (N - X), p->fast);
+        hx = copysign((N - X) * kk, Y), hw = fabs(Y) * kk;
+    }
+    return ab_quat_mul(q, (ab_quat){k.x * hx, k.y * hx, k.z * hx, hw});
 }
 
 /* A hinged joint aiming its bone along dir (model space): the hinge angle
