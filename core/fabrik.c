@@ -722,7 +722,8 @@ static inline __attribute__((always_inline)) ab_quat apply_limit(const fab_run *
  * hinge axis are fixed: only the target direction e is rotated there, once,
  * and each candidate twist turns it back by Rodrigues' formula; the
  * rotation is made for the chosen twist alone. */
-static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
+static inline __attribute__((always_inline)) ab_quat hinge_twist(const fab_run *r, int i, int c,
+                                                                  ab_quat q, ab_v3 dir)
 {
     const ab_fabrik_plan *p = r->p;
     const ab_limit_frame *fr = &p->frames[p->nodes[c].limit];
@@ -824,7 +825,8 @@ static ab_quat hinge_twist(const fab_run *r, int i, int c, ab_quat q, ab_v3 dir)
 /* A hinged joint aiming its bone along dir (model space): the hinge angle
  * that aims best, straight from the direction; false when the direction
  * gives no angle (then the general path clamps). */
-static bool hinge_direct(const fab_run *r, int i, ab_v3 dir, ab_quat *out)
+static inline __attribute__((always_inline)) bool hinge_direct(const fab_run *r, int i, ab_v3 dir,
+                                                                ab_quat *out)
 {
     const ab_fabrik_plan *p = r->p;
     const fab_node *nd = &p->nodes[i];
@@ -890,7 +892,8 @@ static ab_v3 pole_aim(const fab_run *r, int i, int c)
  * 59.5% reached with hands and head: the neck's proposal for the chest must
  * honour its cone), and hinges must be limited everywhere (their plane
  * decides the bend: 96% -> 27% reached with hands and feet without). */
-static ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc, ab_v3 u, ab_v3 prop, double l)
+static inline __attribute__((always_inline)) ab_v3 limit_forward(const fab_run *r, int i, ab_v3 fc,
+                                                                  ab_v3 u, ab_v3 prop, double l)
 {
     const ab_fabrik_plan *p = r->p;
     const ab_limit_frame *fr = &p->frames[p->nodes[i].limit];
