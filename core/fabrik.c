@@ -1487,6 +1487,7 @@ static int solve_group(fab_run *r, int gi)
             p->h0 = ACCEL_BODY_H0;
         bool accel = first != 1.0;
         double trust = ACCEL_TRUST;
+        bool retry = false; /* the last accelerated iteration made no progress */
         for (it = 1; it <= cap; it++) {
             forward_pass(r, g);
             backward_pass(r, g);
@@ -1495,10 +1496,14 @@ static int solve_group(fab_run *r, int gi)
                 at_best = true;
                 break;
             }
-            /* No progress (against the best so far): a plain iteration
-             * that gains less than tol/100 ends the solve; an accelerated
-             * one falls back to plain and shrinks the step allowed from
-             * then on. */
+            /* No progress (against the best so far): an accelerated
+             * iteration falls back to plain and shrinks the step allowed
+             * from then on. Plain FABRIK goes on from the overshoot, which
+             * often finds a better way; when that gains less than tol/100
+             * too, it takes one more step from the best iterate (an
+             * overshoot that straightened a limb leaves plain FABRIK
+             * crawling), and a plain step that gains nothing from there
+             * ends the solve. */
             bool stalled = best - now < 0.01 * r->tol;
             at_best = now < best;
             if (at_best) {
@@ -1506,8 +1511,17 @@ static int solve_group(fab_run *r, int gi)
                 if (it < cap)
                     iterate_copy(p, g, true);
             }
-            if (stalled && !accel)
-                break;
+            if (stalled && !accel) {
+                if (!retry)
+                    break;
+                retry = false;
+                iterate_copy(p, g, false);
+                group_errors(r, g, &all); /* the errors reported are the iterate's */
+                at_best = true;
+                accel_reset(p, g, 1.0);
+                continue;
+            }
+            retry = stalled;
             if (stalled) {
                 trust *= 0.25;
                 accel_reset(p, g, 1.0);

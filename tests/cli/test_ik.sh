@@ -165,6 +165,23 @@ check "four effectors: the feet stay" chk same "$T/stand.json" "$T/m4.json" 1.01
 check "four effectors: stats" chk stats "$T/s4.json" 1 4
 check "four effectors: every target reached" grep -q '"frames_reached":1' "$T/s4.json"
 
+# ---- an accelerated step that overshoots must not end the solve -------------------
+# These 2-bone targets are reachable; the solver's fourth, accelerated step
+# straightens the knee past them, and plain FABRIK going on from there gained
+# nothing, which used to end the solve 0.9 (CMU), 0.21 and 0.55 (reference
+# character) away. It now goes on from the best iterate.
+ok_if "a 2-bone leg past an overshoot (CMU frame 140)" ab ik "$CMU" --frames 140:141 \
+  --effector LeftFoot=12.008019903341381,2.4654422143939456,-15.125063177639486,chain=2 --stats "$T/over1.json" -o "$T/over1.bvh" -q
+check "... reaches its target" grep -q '"frames_reached":1' "$T/over1.json"
+ok_if "a 2-bone leg past an overshoot (walk_left)" ab ik "$P/keyframes/walk_left.bvh" --config "$P" \
+  --effector L_FOOT=4.156153218364733,0.33501507425665955,-29.751224271321544,chain=2 --stats "$T/over2.json" -o "$T/over2.bvh" -q
+check "... reaches its target" grep -q '"frames_reached":1' "$T/over2.json"
+ok_if "a 2-bone arm past an overshoot (crouch)" ab ik "$P/keyframes/crouch.bvh" --config "$P" \
+  --effector R_HAND=-16.076341601348027,-19.924920369435092,17.952014498142805,chain=2 --stats "$T/over3.json" -o "$T/over3.bvh" -q
+check "... reaches its target" grep -q '"frames_reached":1' "$T/over3.json"
+run ab positions "$T/over3.bvh" --frames 0 -o "$T/over3.json.pos"
+check "... and the written wrist is there" chk near "$T/over3.json.pos" 0 rHand -16.076341601348027 -19.924920369435092 17.952014498142805 1.01e-3
+
 # ---- per-frame targets on a multi-frame clip (joint names, no --config) ------
 run ab positions "$CMU" --frames 0:40 -o "$T/cmu.json"
 $PY - "$T/cmu.json" "$T/cmu.csv" <<'PY'
