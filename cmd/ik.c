@@ -667,6 +667,27 @@ static bool setup_limits(ik_run *r)
     return ab_limits_map(&cfg, &r->ch, &r->clip.skel, r->limits, &d);
 }
 
+/* Joints with fewer than three rotation channels turn only as the output
+ * can write (ab_limits_from_channels); with or without a limits file. Its
+ * warnings speak of the joints on the effectors' chains. */
+static bool setup_channel_limits(ik_run *r)
+{
+    const ab_skel *s = &r->clip.skel;
+    ab_joint_limit *lim = r->limits;
+    unsigned char *turned = ab_arena_array(r->a, (size_t)s->count, 1);
+    if (!turned || (!lim && !(lim = ab_arena_array(r->a, (size_t)s->count, sizeof *lim))))
+        return nomem(r);
+    for (int i = 0; i < r->neffs; i++) {
+        int chain = r->effs[i].spec ? r->effs[i].spec->chain : 0;
+        int j = s->joints[r->effs[i].joint].parent;
+        for (int k = 0; j >= 0 && (chain == 0 || k < chain); k++, j = s->joints[j].parent)
+            turned[j] = 1;
+    }
+    if (ab_limits_from_channels(s, lim, turned, r->o->in, r->err) > 0)
+        r->limits = lim;
+    return true;
+}
+
 /* ---- stats ------------------------------------------------------------------ */
 
 static void json_v3(ab_jsonw *w, ab_v3 v)
@@ -788,6 +809,8 @@ static int run(const ik_opts *o)
     }
     if (!setup_limits(&r))
         goto done; /* every problem was printed */
+    if (!setup_channel_limits(&r))
+        goto fail;
     if (!ab_frames_resolve(o->frames ? o->frames : "all", r.clip.frames, &fr, &err)) {
         ab_err_context(&err, "reading --frames %s for %s", o->frames ? o->frames : "all", o->in);
         goto fail;

@@ -74,14 +74,15 @@ bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, a
     ab_diag d = {err, NULL, NULL, 0};
     if (!ab_limits_load_for_character(ch, NULL, a, &lim, &found, &d))
         return false;
-    if (found) {
-        ab_joint_limit *limits = ab_arena_array(a, (size_t)ch->rest.count, sizeof *limits);
-        if (!limits)
-            return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
-        if (!ab_limits_map(&lim, ch, &ch->rest, limits, &d))
-            return false;
+    ab_joint_limit *limits = ab_arena_array(a, (size_t)ch->rest.count, sizeof *limits);
+    if (!limits)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+    if (found && !ab_limits_map(&lim, ch, &ch->rest, limits, &d))
+        return false;
+    /* and a joint with fewer than three rotation channels turns only as the
+     * baked BVH can write */
+    if (ab_limits_from_channels(&ch->rest, limits, NULL, ch->rest_source, err) > 0 || found)
         bc->limits = limits;
-    }
     bc->tip = tip;
     if (!bc->walk[0] || !bc->walk[1])
         ab_warn(err, ch->actions_path, 0, 0,

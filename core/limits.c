@@ -377,3 +377,52 @@ double ab_limit_excess(const ab_limit_frame *f, ab_quat d)
     }
     return ex;
 }
+
+int ab_limits_from_channels(const ab_skel *s, ab_joint_limit *lim, const unsigned char *turned,
+                            const char *path, ab_err *err)
+{
+    static const char axis_name[3] = {'X', 'Y', 'Z'};
+    int count = 0;
+    for (int j = 0; j < s->count; j++) {
+        const ab_joint *jt = &s->joints[j];
+        if (jt->end_site)
+            continue;
+        int nrot = 0, first = -1;
+        for (int c = 0; c < jt->nchan; c++) {
+            if (jt->chan[c] >= AB_CH_XROT) {
+                if (first < 0)
+                    first = jt->chan[c] - AB_CH_XROT;
+                nrot++;
+            }
+        }
+        if (nrot >= 3)
+            continue;
+        ab_joint_limit l = {0};
+        l.type = AB_LIMIT_HINGE;
+        l.axis = ab_v3_make(first == 0 || first < 0, first == 1, first == 2);
+        l.min = nrot ? -AB_PI : 0.0;
+        l.max = nrot ? AB_PI : 0.0;
+        ab_joint_limit *old = &lim[j];
+        bool kept = false;
+        if (old->type == AB_LIMIT_HINGE && nrot > 0) {
+            ab_v3 a = old->axis;
+            double al = ab_v3_len(a);
+            kept = al > 0 && ab_v3_len(ab_v3_cross(a, l.axis)) <= 1e-9 * al;
+        }
+        if (turned && !turned[j])
+            ; /* nothing to say of a joint no IK turns */
+        else if (old->type != AB_LIMIT_NONE && !kept && nrot > 0)
+            ab_warn(err, path, 0, 0,
+                    "joint %s has %d rotation channel%s: IK turns it about %c only, not as its "
+                    "limit says",
+                    jt->name, nrot, nrot == 1 ? "" : "s", axis_name[first]);
+        else if (nrot == 2 && !kept)
+            ab_warn(err, path, 0, 0,
+                    "joint %s has 2 rotation channels: IK turns it about %c (its first) only",
+                    jt->name, axis_name[first]);
+        if (!kept)
+            *old = l;
+        count++;
+    }
+    return count;
+}

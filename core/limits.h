@@ -37,6 +37,7 @@
 
 #include "core/err.h"
 #include "core/rsqrt.h"
+#include "core/skel.h"
 #include "core/vecmath.h"
 
 typedef enum ab_limit_type {
@@ -172,6 +173,21 @@ static inline bool ab_limit_inside(const ab_limit_frame *f, ab_quat d)
  * a clamp: no quaternions, and trig only when a is outside the quadrant's
  * smaller half-angle. */
 bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out);
+
+/* A BVH joint writes its rotation through its rotation channels, so one
+ * with fewer than three cannot write every rotation. This puts on lim
+ * (s->count entries) what such a joint can write, so that IK turns it only
+ * so: a joint without rotation channels keeps its rotation (a hinge of no
+ * range); one with one turns about that channel's axis (a hinge over the
+ * whole turn), and one with two about the first of them, with a warning
+ * (the other axis is not used). A hinge limit already about that axis is
+ * kept; any other limit there is replaced, with a warning. Warnings go
+ * through err, name `path` (the file the skeleton came from) and speak only
+ * of joints marked in `turned` (NULL: of all). End Sites, which write
+ * nothing and turn nothing, are left alone. Returns how many joints it
+ * constrained. */
+int ab_limits_from_channels(const ab_skel *s, ab_joint_limit *lim, const unsigned char *turned,
+                            const char *path, ab_err *err);
 
 /* How far D lies outside the limit, in radians (0 inside): the largest of
  * the swing's angle beyond the cone boundary in its direction, the twist's

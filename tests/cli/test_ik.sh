@@ -182,6 +182,56 @@ check "... reaches its target" grep -q '"frames_reached":1' "$T/over3.json"
 run ab positions "$T/over3.bvh" --frames 0 -o "$T/over3.json.pos"
 check "... and the written wrist is there" chk near "$T/over3.json.pos" 0 rHand -16.076341601348027 -19.924920369435092 17.952014498142805 1.01e-3
 
+# ---- joints with fewer than three rotation channels ------------------------------
+# stand.bvh made over: rForeArm without channels, lForeArm with Zrotation only.
+# The solver turns them only as the written file can say, so what the stats
+# report is what the file holds.
+$PY - "$STAND" "$T/fewch.bvh" <<'PY'
+import sys
+out, values, chans, keep, name = [], [], [], [], None
+lines = open(sys.argv[1]).read().split("\n")
+k = 0
+while not lines[k].startswith("MOTION"):
+    w = lines[k].split()
+    if w and w[0] in ("ROOT", "JOINT"):
+        name = w[1]
+    if w and w[0] == "CHANNELS":
+        n = int(w[1])
+        if name == "rForeArm":
+            new = []
+        elif name == "lForeArm":
+            new = ["Zrotation"]
+        else:
+            new = w[2:]
+        keep += [len(chans) + w[2:].index(c) for c in new]
+        chans += w[2:]
+        lines[k] = lines[k][: len(lines[k]) - len(lines[k].lstrip())] + " ".join(["CHANNELS", str(len(new))] + new)
+    out.append(lines[k])
+    k += 1
+out += lines[k : k + 3]
+for l in lines[k + 3 :]:
+    if l.strip():
+        v = l.split()
+        out.append(" ".join(v[i] for i in keep))
+open(sys.argv[2], "w").write("\n".join(out) + "\n")
+PY
+ok_if "a joint without rotation channels on the chain" ab ik "$T/fewch.bvh" \
+  --effector rHand=-13.088422913481288,2.981379682172924,27.188706063091338,chain=3 --stats "$T/few0.json" -o "$T/few0.bvh" -q
+ok_if "a joint with one rotation channel on the chain" ab ik "$T/fewch.bvh" \
+  --effector lHand=13.088422913481288,2.981379682172924,27.188706063091338,chain=3 --stats "$T/few1.json" -o "$T/few1.bvh" -q
+for k in 0 1; do
+  run ab positions "$T/few$k.bvh" --frames 0 -o "$T/few$k.pos.json"
+  check "few channels ($k): the stats' error is the written file's" $PY -c "
+import json, math, sys
+st = json.load(open(sys.argv[1]))['frames'][0]['effectors'][0]
+p = json.load(open(sys.argv[2]))['frames']['0'][st['name']]
+d = math.dist(p, st['target'])
+assert abs(d - st['error']) <= 1e-6, (d, st['error'])
+" "$T/few$k.json" "$T/few$k.pos.json"
+done
+check "few channels: the one-channel forearm turns about Z only" chk hinge "$T/few1.bvh" lForeArm 0 0 1 -180 180 1e-4
+check "few channels: and the left hand still reaches" grep -q '"frames_reached":1' "$T/few1.json"
+
 # ---- per-frame targets on a multi-frame clip (joint names, no --config) ------
 run ab positions "$CMU" --frames 0:40 -o "$T/cmu.json"
 $PY - "$T/cmu.json" "$T/cmu.csv" <<'PY'

@@ -2,6 +2,7 @@
  * that the FABRIK solver builds on. */
 #include "tests/unit/unit.h"
 
+#include "core/bvh.h"
 #include "core/limits.h"
 #include "core/rotfit.h"
 
@@ -635,6 +636,98 @@ static void test_limit_errors(void **state)
     assert_true(ab_limit_excess(&f, q) == 0);
 }
 
+/* Joints whose channels cannot write every rotation get what they can
+ * write: none locks, one is a hinge about it, two a hinge about the first;
+ * a hinge already about that axis stays, any other limit is replaced with
+ * a warning, and only joints marked turned are spoken of. */
+typedef struct warn_count {
+    int n;
+    char first[256];
+} warn_count;
+
+static void count_warning(void *user, const char *path, int line, int col, const char *msg)
+{
+    (void)path, (void)line, (void)col;
+    warn_count *w = user;
+    if (w->n++ == 0)
+        snprintf(w->first, sizeof w->first, "%s", msg);
+}
+
+static void test_limits_from_channels(void **state)
+{
+    (void)state;
+    static const char bvh[] =
+        "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n"
+        " CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+        " JOINT a\n {\n  OFFSET 0 1 0\n  CHANNELS 3 Xposition Yposition Zposition\n"
+        "  JOINT b\n  {\n   OFFSET 0 1 0\n   CHANNELS 1 Zrotation\n"
+        "   JOINT c\n   {\n    OFFSET 0 1 0\n    CHANNELS 2 Yrotation Xrotation\n"
+        "    JOINT d\n    {\n     OFFSET 0 1 0\n     CHANNELS 3 Zrotation Xrotation Yrotation\n"
+        "     End Site\n     {\n      OFFSET 0 1 0\n     }\n    }\n   }\n  }\n }\n}\n"
+        "MOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n";
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_err e;
+    ab_err_clear(&e);
+    ab_clip clip;
+    if (!ab_bvh_read(bvh, sizeof bvh - 1, "few.bvh", &a, &clip, &e))
+        fail_msg("%s", e.msg);
+    const ab_skel *s = &clip.skel;
+    int ja = ab_skel_find(s, "a"), jb = ab_skel_find(s, "b"), jc = ab_skel_find(s, "c"),
+        jd = ab_skel_find(s, "d"), je = ab_skel_find(s, "d.End");
+    assert_true(ja > 0 && jb > 0 && jc > 0 && jd > 0 && je > 0);
+    ab_joint_limit lim[8] = {{0}}, ball = {0};
+    assert_true(s->count <= 8);
+    ball.type = AB_LIMIT_BALL;
+    ball.cone[0] = ball.cone[1] = ball.cone[2] = ball.cone[3] = 1.0;
+    lim[ja] = ball;
+    lim[jb].type = AB_LIMIT_HINGE;
+    lim[jb].axis = ab_v3_make(0, 0, -2); /* about Z too: kept */
+    lim[jb].min = -0.5;
+    lim[jb].max = 1.0;
+    lim[jc] = ball;
+    lim[jd] = ball;
+    warn_count w = {0};
+    e.warn = count_warning;
+    e.warn_user = &w;
+    assert_int_equal(ab_limits_from_channels(s, lim, NULL, "few.bvh", &e), 3);
+    /* a: no rotation channel, locked */
+    assert_int_equal(lim[ja].type, AB_LIMIT_HINGE);
+    assert_true(lim[ja].min == 0 && lim[ja].max == 0);
+    /* b: its own hinge about Z stays */
+    assert_true(lim[jb].axis.z == -2 && lim[jb].min == -0.5 && lim[jb].max == 1.0);
+    /* c: a hinge about Y, its first channel, over the whole turn */
+    assert_int_equal(lim[jc].type, AB_LIMIT_HINGE);
+    assert_true(lim[jc].axis.x == 0 && lim[jc].axis.y == 1 && lim[jc].axis.z == 0);
+    assert_true(lim[jc].min == -AB_PI && lim[jc].max == AB_PI);
+    /* d (three channels) and the End Site are left alone */
+    assert_int_equal(lim[jd].type, AB_LIMIT_BALL);
+    assert_int_equal(lim[je].type, AB_LIMIT_NONE);
+    /* one warning: c's ball is replaced (a's lock is exact, b kept its own) */
+    assert_int_equal(w.n, 1);
+    assert_non_null(strstr(w.first, "joint c has 2 rotation channels"));
+    /* every such limit is one the solver takes */
+    for (int j = 0; j < s->count; j++) {
+        ab_limit_frame f;
+        ab_err_clear(&e);
+        assert_true(ab_limit_check(&lim[j], j, &e));
+        int k = j + 1 < s->count && s->joints[j + 1].parent == j ? j + 1 : -1;
+        assert_true(ab_limit_prepare(&lim[j], k >= 0 ? s->joints[k].offset : ab_v3_make(0, 0, 0), j,
+                                     &f, &e));
+    }
+    /* none on a second pass; and with c not turned by any IK, nothing is said */
+    ab_joint_limit lim2[8] = {{0}};
+    lim2[jc] = ball;
+    unsigned char turned[8] = {0};
+    w.n = 0;
+    assert_int_equal(ab_limits_from_channels(s, lim2, turned, "few.bvh", &e), 3);
+    assert_int_equal(w.n, 0);
+    turned[jc] = 1;
+    assert_int_equal(ab_limits_from_channels(s, lim, turned, "few.bvh", &e), 3);
+    assert_int_equal(w.n, 0); /* c is a hinge about Y now: kept */
+    ab_arena_free(&a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -652,6 +745,7 @@ int main(void)
         cmocka_unit_test(test_fast_paths_match_clamp),
         cmocka_unit_test(test_inside_is_conservative),
         cmocka_unit_test(test_limit_errors),
+        cmocka_unit_test(test_limits_from_channels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
