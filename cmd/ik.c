@@ -303,9 +303,8 @@ static int resolve(ik_run *r, const char *name, const char *what, const char *pa
     const ab_skel *s = &r->clip.skel;
     int j = -1;
     if (r->have_char) {
-        int k = ab_character_find_alias(&r->ch, name);
-        if (k >= 0) {
-            const char *bone = r->ch.rest.joints[k].name;
+        const char *bone = ab_character_alias_bone(&r->ch, name);
+        if (bone) {
             j = ab_skel_find(s, bone);
             if (j < 0) {
                 ab_err_set(r->err, AB_E_UNKNOWN, path, line, col,
@@ -790,7 +789,7 @@ static int run(const ik_opts *o)
         goto fail;
     if (o->config) {
         int errors = 0;
-        ab_char_opts co = {NULL, NULL, AB_CHAR_NO_MODEL, print_diag, &errors};
+        ab_char_opts co = {NULL, NULL, AB_CHAR_ALIASES_ONLY, print_diag, &errors};
         if (!ab_character_load(o->config, &co, &arena, &r.ch, &err)) {
             if (errors == 0)
                 ab_cli_fail(&err);

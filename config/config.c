@@ -1059,7 +1059,8 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
 
     const char *cfgs[2] = {ch->bones_path, ch->actions_path};
     bool have[2] = {false, false};
-    for (int i = 0; i < 2; i++) {
+    bool aliases_only = L.o->flags & AB_CHAR_ALIASES_ONLY;
+    for (int i = 0; i < (aliases_only ? 1 : 2); i++) {
         char *bytes;
         size_t len;
         bool owned;
@@ -1074,6 +1075,8 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
         if (owned)
             ab_mem_free(bytes);
     }
+    if (aliases_only)
+        return have[0] && d.errors == 0;
     if (!have[1])
         return false; /* nothing to load poses from */
     size_t nfiles = (size_t)ch->cfg.nstandalone + 1;
@@ -1122,6 +1125,14 @@ int ab_character_find_alias(const ab_character *ch, const char *alias)
         if (ch->alias[j] && strcmp(ch->alias[j], alias) == 0)
             return j;
     return -1;
+}
+
+const char *ab_character_alias_bone(const ab_character *ch, const char *alias)
+{
+    for (int k = 0; k < ch->bones.nbones; k++)
+        if (strcmp(ch->bones.bones[k].alias, alias) == 0)
+            return ch->bones.bones[k].bone;
+    return NULL;
 }
 
 const ab_action *ab_character_fallback(const ab_character *ch)

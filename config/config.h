@@ -148,6 +148,11 @@ const ab_xs_schema *const *ab_config_schemas(int *count);
 /* Flags for ab_char_opts. */
 #define AB_CHAR_WARN_OFFSETS 1u /* warn about OFFSET differences (config check) */
 #define AB_CHAR_NO_MODEL 2u     /* ignore model= in bones.cfg */
+/* bones.cfg alone (the aliases, and the folder for limits.cfg): no
+ * actions.cfg, no poses, no model and no rest skeleton (ch->rest is empty;
+ * ab_character_alias_bone names the bones). For ik, whose skeleton is its
+ * input. */
+#define AB_CHAR_ALIASES_ONLY 4u
 
 typedef struct ab_char_opts {
     const char *model;    /* rigged model file; overrides model=. Default: NULL */
@@ -223,6 +228,8 @@ int ab_character_find_action(const ab_character *ch, const char *name);
 int ab_character_find_pose(const ab_character *ch, const char *name);
 /* Rest joint carrying `alias`. */
 int ab_character_find_alias(const ab_character *ch, const char *alias);
+/* The bone (joint name) bones.cfg gives the alias, or NULL. */
+const char *ab_character_alias_bone(const ab_character *ch, const char *alias);
 /* The stand fallback for ab_timeline_init. */
 const ab_action *ab_character_fallback(const ab_character *ch);
 /* Dynamic bones (rest joints without an alias, End Sites excluded): fills

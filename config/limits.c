@@ -344,8 +344,7 @@ bool ab_limits_map(const ab_limits_cfg *cfg, const ab_character *ch, const ab_sk
         memset(&out[j], 0, sizeof out[j]);
     for (int i = 0; i < cfg->count; i++) {
         const ab_limit_entry *en = &cfg->entries[i];
-        int r = ab_character_find_alias(ch, en->alias);
-        const char *bone = r >= 0 ? ch->rest.joints[r].name : NULL;
+        const char *bone = ab_character_alias_bone(ch, en->alias);
         int j = bone ? ab_skel_find(s, bone) : -1;
         if (j < 0) {
             if (bone)

@@ -293,6 +293,15 @@ ok_if "--no-limits" ab ik "$STAND" --config "$T/hero" --no-limits --effector "$F
 run ab positions "$T/nolim.bvh" --frames 0 -o "$T/nolim.json"
 check "without limits the foot reaches" chk near "$T/nolim.json" 0 lFoot 4.5 -8 12 1.01e-3
 check "the limits change the result" sh -c "! cmp -s '$T/lim.bvh' '$T/nolim.bvh'"
+# ik reads only the aliases and limits of the folder: bones.cfg and
+# limits.cfg alone will do, and an actions.cfg it does not use cannot fail it
+mkdir -p "$T/slim"
+ln -s "$P/bones.cfg" "$T/hero/limits.cfg" "$T/slim/"
+ok_if "a folder of bones.cfg and limits.cfg alone" ab ik "$STAND" --config "$T/slim" --effector "$FOOT" -o "$T/slim.bvh" -q
+check "... solves as the whole character folder does" cmp -s "$T/lim.bvh" "$T/slim.bvh"
+printf '<Actions><Oops' > "$T/slim/actions.cfg"
+ok_if "a broken actions.cfg beside them" ab ik "$STAND" --config "$T/slim" --effector "$FOOT" -o "$T/slim2.bvh" -q
+check "... changes nothing" cmp -s "$T/lim.bvh" "$T/slim2.bvh"
 cat > "$T/knee.cfg" <<'EOF'
 <Limits>
 	<Hinge alias="L_L_LEG" axis="1 0 0" min="0" max="60"/>
