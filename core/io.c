@@ -16,6 +16,11 @@ bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_er
     *len = 0;
     if (!f)
         return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot open: %s", strerror(errno));
+    struct stat st;
+    if (!is_stdin && fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+        fclose(f);
+        return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot open: it is a directory");
+    }
     size_t cap = 0, n = 0;
     char *buf = NULL;
     if (!is_stdin && fseek(f, 0, SEEK_END) == 0) {
@@ -86,6 +91,15 @@ bool ab_out_open(ab_out *o, const char *path, ab_err *err)
     if (strlen(path) >= sizeof o->path)
         return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "output path too long");
     snprintf(o->path, sizeof o->path, "%s", path);
+    /* The new file replaces an existing one whole (by rename, below), so
+     * what a plain write would refuse is refused here, before any work: a
+     * folder, or a file the user may not write. It keeps that file's mode. */
+    struct stat st;
+    bool exists = stat(path, &st) == 0;
+    if (exists && S_ISDIR(st.st_mode))
+        return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot write output: it is a directory");
+    if (exists && access(path, W_OK) != 0)
+        return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot write output: %s", strerror(errno));
     /* The temporary name sits in the same folder so rename is atomic. */
     snprintf(o->tmp, sizeof o->tmp, "%s.tmp-XXXXXX", path);
     int fd = mkstemp(o->tmp);
@@ -100,10 +114,11 @@ bool ab_out_open(ab_out *o, const char *path, ab_err *err)
         o->tmp[0] = '\0';
         return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot create output: %s", strerror(errno));
     }
-    /* mkstemp makes the file 0600; give it the usual mode. */
+    /* mkstemp makes the file 0600; give it the mode of the file it
+     * replaces, else the usual one. */
     mode_t mask = umask(0);
     umask(mask);
-    fchmod(fd, 0666 & ~mask);
+    fchmod(fd, exists ? st.st_mode & 07777 : 0666 & ~mask);
     setvbuf(o->f, NULL, _IOFBF, 1 << 16);
     return true;
 }

@@ -2,6 +2,8 @@
  * the streaming API's checks, and clean allocation failures. */
 #include "tests/unit/bvh_util.h"
 
+#include <sys/stat.h>
+
 /* x re-read from its own output: same skeleton and channel orders, values
  * and offsets within half a unit of the last printed decimal. */
 static void assert_round_trip(const ab_clip *x, const ab_clip *y, int prec)
@@ -207,6 +209,38 @@ static void test_frame_count_mismatch(void **state)
     ab_arena_free(&a);
 }
 
+/* An output over an existing file keeps that file's mode; a folder is
+ * refused at open, before any work, and left as it was. */
+static void test_output_over_existing(void **state)
+{
+    (void)state;
+    const char *path = temp_path("mode.bvh");
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs("old\n", f);
+    fclose(f);
+    assert_int_equal(chmod(path, 0640), 0);
+    ab_out out;
+    ab_err e = {0};
+    assert_true(ab_out_open(&out, path, &e));
+    assert_true(ab_out_write(&out, "new\n", 4, &e));
+    assert_true(ab_out_commit(&out, &e));
+    struct stat st;
+    assert_int_equal(stat(path, &st), 0);
+    assert_int_equal(st.st_mode & 07777, 0640);
+    assert_int_equal(st.st_size, 4);
+    remove(path);
+    const char *dir = temp_path("a_folder.bvh");
+    assert_int_equal(mkdir(dir, 0755), 0);
+    ab_err_clear(&e);
+    assert_false(ab_out_open(&out, dir, &e));
+    assert_int_equal(e.code, AB_E_IO);
+    assert_non_null(strstr(e.msg, "directory"));
+    assert_int_equal(stat(dir, &st), 0);
+    assert_true(S_ISDIR(st.st_mode));
+    rmdir(dir);
+}
+
 static void test_bad_writer_input(void **state)
 {
     (void)state;
@@ -357,6 +391,7 @@ int main(void)
         cmocka_unit_test(test_header_text),
         cmocka_unit_test(test_frame_count_mismatch),
         cmocka_unit_test(test_bad_writer_input),
+        cmocka_unit_test(test_output_over_existing),
         cmocka_unit_test(test_any_joint_order),
         cmocka_unit_test(test_writer_allocation_failures),
     };
