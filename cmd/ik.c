@@ -765,7 +765,20 @@ typedef struct totals {
     long max_error_frame;
     int max_error_eff;
     long *unreached; /* per effector: frames not reached */
+    long *turned;    /* per effector: frames whose wanted orientation was missed */
+    double *max_turn; /* per effector: the largest such miss, degrees */
 } totals;
+
+/* An orientation the limits kept the joint from taking counts as missed
+ * beyond this (degrees; the limits hold to 1e-4 rad). */
+#define ORIENT_TOL_DEG 0.01
+
+/* Degrees between the joint's model rotation and the wanted one. */
+static double orient_miss(ab_quat have, ab_quat want)
+{
+    double d = fabs(ab_quat_dot(ab_quat_norm(have), ab_quat_norm(want)));
+    return 2.0 * acos(d < 1.0 ? d : 1.0) / AB_DEG2RAD;
+}
 
 static int run(const ik_opts *o)
 {
@@ -827,9 +840,13 @@ static int run(const ik_opts *o)
     double *error = ab_arena_array(&arena, (size_t)r.neffs, sizeof *error);
     unsigned char *reached = ab_arena_array(&arena, (size_t)r.neffs, 1);
     const row **frow = ab_arena_array(&arena, (size_t)r.neffs, sizeof *frow);
-    totals tot = {0, 0, 0, 0, 0, -1, -1, ab_arena_array(&arena, (size_t)r.neffs, sizeof(long))};
-    if (!pose || !opose || !model || !values || !hint || !fe || !error || !reached || !frow ||
-        !tot.unreached) {
+    ab_xform *omodel = ab_arena_array(&arena, (size_t)n, sizeof *omodel);
+    double *turn = ab_arena_array(&arena, (size_t)r.neffs, sizeof *turn);
+    totals tot = {0, 0, 0, 0, 0, -1, -1, ab_arena_array(&arena, (size_t)r.neffs, sizeof(long)),
+                  ab_arena_array(&arena, (size_t)r.neffs, sizeof(long)),
+                  ab_arena_array(&arena, (size_t)r.neffs, sizeof(double))};
+    if (!pose || !opose || !model || !omodel || !turn || !values || !hint || !fe || !error ||
+        !reached || !frow || !tot.unreached || !tot.turned || !tot.max_turn) {
         nomem(&r);
         goto fail;
     }
@@ -930,6 +947,16 @@ static int run(const ik_opts *o)
             goto fail;
         memcpy(hint, values, sizeof *values * (size_t)nch);
 
+        /* how far each wanted orientation is from the one written */
+        ab_pose_to_model(s, opose, NULL, omodel);
+        for (int i = 0; i < r.neffs; i++) {
+            turn[i] = fe[i].has_orient ? orient_miss(omodel[fe[i].joint].r, fe[i].orient) : 0.0;
+            if (turn[i] > ORIENT_TOL_DEG)
+                tot.turned[i]++;
+            if (turn[i] > tot.max_turn[i])
+                tot.max_turn[i] = turn[i];
+        }
+
         bool all = st.reached == r.neffs;
         tot.frames++;
         tot.all_reached += all;
@@ -970,6 +997,10 @@ static int run(const ik_opts *o)
                 ab_jsonw_num(&jw, error[i]);
                 ab_jsonw_key(&jw, "reached");
                 ab_jsonw_bool(&jw, reached[i] != 0);
+                if (fe[i].has_orient) {
+                    ab_jsonw_key(&jw, "orient_error_deg");
+                    ab_jsonw_num(&jw, turn[i]);
+                }
                 ab_jsonw_obj_end(&jw);
             }
             ab_jsonw_arr_end(&jw);
@@ -1009,10 +1040,17 @@ static int run(const ik_opts *o)
         if (!ab_out_commit(&sout, &err))
             goto fail;
     }
-    for (int i = 0; i < r.neffs; i++)
+    for (int i = 0; i < r.neffs; i++) {
         if (tot.unreached[i])
             ab_warn(&err, "", 0, 0, "effector %s did not reach its target on %ld of %ld frame%s",
                     r.effs[i].name, tot.unreached[i], tot.frames, tot.frames == 1 ? "" : "s");
+        if (tot.turned[i])
+            ab_warn(&err, "", 0, 0,
+                    "effector %s missed its orientation on %ld of %ld frame%s, by up to %.3g "
+                    "degrees",
+                    r.effs[i].name, tot.turned[i], tot.frames, tot.frames == 1 ? "" : "s",
+                    tot.max_turn[i]);
+    }
     ab_cli_note("ik: %ld frame%s, %d effector%s, %ld with every target reached; iterations "
                 "mean %.2f, max %d; largest error %.3g (%s, frame %ld)",
                 tot.frames, tot.frames == 1 ? "" : "s", r.neffs, r.neffs == 1 ? "" : "s",

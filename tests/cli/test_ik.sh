@@ -293,6 +293,28 @@ ok_if "--no-limits" ab ik "$STAND" --config "$T/hero" --no-limits --effector "$F
 run ab positions "$T/nolim.bvh" --frames 0 -o "$T/nolim.json"
 check "without limits the foot reaches" chk near "$T/nolim.json" 0 lFoot 4.5 -8 12 1.01e-3
 check "the limits change the result" sh -c "! cmp -s '$T/lim.bvh' '$T/nolim.bvh'"
+# an orientation the limits forbid is reported, not hidden
+cat > "$T/footlim.cfg" <<'EOF'
+<Limits>
+	<Hinge alias="L_FOOT" axis="1 0 0" min="0" max="10"/>
+</Limits>
+EOF
+run ab ik "$STAND" --config "$P" --limits "$T/footlim.cfg" --effector "L_FOOT,q=0,0.6428,0,0.766" --stats "$T/so.json" -o "$T/so.bvh"
+check "an orientation the hinge forbids: still exit 0" test "$RC" -eq 0
+case "$ERR" in *"effector L_FOOT missed its orientation on 1 of 1 frame, by up to"*) _ok "... with a warning" ;; *) _notok "... with a warning" "$ERR" ;; esac
+check "... and its miss in the stats" $PY -c "
+import json, sys
+e = json.load(open(sys.argv[1]))['frames'][0]['effectors'][0]
+assert e['orient_error_deg'] > 10, e
+" "$T/so.json"
+run ab ik "$STAND" --config "$P" --no-limits --effector "L_FOOT,q=0,0.6428,0,0.766" --stats "$T/so2.json" -o "$T/so2.bvh"
+case "$ERR" in *"missed its orientation"*) _notok "without the limit the orientation is taken" "$ERR" ;; *) _ok "without the limit the orientation is taken" ;; esac
+check "... to within 1e-4 degrees" $PY -c "
+import json, sys
+e = json.load(open(sys.argv[1]))['frames'][0]['effectors'][0]
+assert e['orient_error_deg'] < 1e-4, e
+" "$T/so2.json"
+
 # ik reads only the aliases and limits of the folder: bones.cfg and
 # limits.cfg alone will do, and an actions.cfg it does not use cannot fail it
 mkdir -p "$T/slim"
