@@ -48,7 +48,7 @@ typedef struct fab_group {
     int start, end; /* node range; start is the anchor */
     int single;     /* one chain, one effector at its end */
     int chain;      /* single, its nodes in chain order: the forward pass's tight loop */
-    int fw_limits;  /* chain, and some node's forward pass applies its limit */
+    int fw_limits;  /* some node's forward pass applies its limit */
     int plain;      /* chain, and no limits or poles: the backward pass's tight loop too */
     int body_anchor; /* no limits or poles, and the anchor is a sub-base */
     int eff0, neff; /* its effectors, in plan->geff */
@@ -499,7 +499,7 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
             nd->fw_limit = !p->frames[nd->limit].axis_is_bone || (par && par->parent < 0) ||
                            (par && par->nkids >= 2);
             if (nd->fw_limit && nd->parent >= 0)
-                p->groups[nd->group].fw_limits = p->groups[nd->group].chain;
+                p->groups[nd->group].fw_limits = 1;
         }
         if (nd->nkids == 0)
             nd->bw = BW_LEAF;
@@ -936,11 +936,13 @@ static inline __attribute__((always_inline)) ab_v3 aim_dir(const ab_fabrik_plan 
 }
 
 /* A chain: nodes start..end-1, each the child of the one before; the
- * forward pass of FW_ONE below, in a tight loop. */
-static void forward_chain(fab_run *r, const fab_group *g)
+ * forward pass of FW_ONE below, in a tight loop. `limited` is a constant at
+ * each call (see forward_pass). */
+static inline __attribute__((always_inline)) void forward_chain(fab_run *r, const fab_group *g,
+                                                                bool limited)
 {
     ab_fabrik_plan *p = r->p;
-    const bool fast = p->fast, limited = g->fw_limits;
+    const bool fast = p->fast;
     ab_v3 *P = p->P, *F = p->F;
     const double *len = p->len;
     ab_v3 f = F[g->end - 1] = p->Tf[g->end - 1];
@@ -976,16 +978,15 @@ static void backward_chain(ab_fabrik_plan *p, const fab_group *g)
     }
 }
 
-static void forward_pass(fab_run *r, const fab_group *g)
+/* The forward pass of a group that is not one chain; `limited` (a
+ * constant at each call) as for forward_chain. */
+static inline __attribute__((always_inline)) void forward_tree(fab_run *r, const fab_group *g,
+                                                               bool limited)
 {
     ab_fabrik_plan *p = r->p;
     const bool fast = p->fast;
     const fab_node *nodes = p->nodes;
     ab_v3 *P = p->P, *F = p->F;
-    if (g->chain) {
-        forward_chain(r, g);
-        return;
-    }
     /* the anchor, highest of all, comes last and stays */
     for (int o = g->start; o < g->end - 1; o++) {
         int i = p->fw_order[o];
@@ -1008,7 +1009,7 @@ static void forward_pass(fab_run *r, const fab_group *g)
                 prop = ab_v3_add(F[c], ab_v3_sub(P[i], P[c]));
             else
                 prop = F[c];
-            if (nd->fw_limit && l > 0)
+            if (limited && nd->fw_limit && l > 0)
                 prop = limit_forward(r, i, F[c], d2 > EPS2 ? ab_v3_scale(d, -1.0) : ab_v3_sub(P[c], P[i]),
                                      prop, l);
             ws = p->W[c];
@@ -1033,6 +1034,23 @@ static void forward_pass(fab_run *r, const fab_group *g)
         } else {
             F[i] = prop;
         }
+    }
+}
+
+/* The limits' forward-pass code (limit_forward, inline) is compiled only
+ * into the limited versions of the two loops: in the free ones it cost the
+ * free humanoid 2-6% (A/B, 50,000 solves). */
+static void forward_pass(fab_run *r, const fab_group *g)
+{
+    if (g->chain) {
+        if (g->fw_limits)
+            forward_chain(r, g, true);
+        else
+            forward_chain(r, g, false);
+    } else if (g->fw_limits) {
+        forward_tree(r, g, true);
+    } else {
+        forward_tree(r, g, false);
     }
 }
 
