@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "core/guard.h"
+#include "core/io.h"
 
 static const int fatal_signals[] = {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT};
 #define NFATAL (sizeof fatal_signals / sizeof fatal_signals[0])
@@ -77,8 +78,26 @@ static void on_fatal(int sig, siginfo_t *info, void *uctx)
         raise(sig);
 }
 
+/* Signals that stop a run (^C, kill, a closed pipe): the temporary files
+ * of the outputs being written go first, then the signal does what it
+ * would have done. */
+static const int stop_signals[] = {SIGINT, SIGTERM, SIGHUP, SIGPIPE};
+
+static void on_stop(int sig)
+{
+    ab_out_remove_temps();
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
 void ab_crash_handler_install(void)
 {
+    for (size_t i = 0; i < sizeof stop_signals / sizeof stop_signals[0]; i++) {
+        struct sigaction old;
+        /* a signal the caller ignores (nohup) stays ignored */
+        if (sigaction(stop_signals[i], NULL, &old) == 0 && old.sa_handler != SIG_IGN)
+            signal(stop_signals[i], on_stop);
+    }
     static char altstack[1 << 16];
     stack_t ss;
     memset(&ss, 0, sizeof ss);

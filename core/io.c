@@ -1,3 +1,5 @@
+/* realpath is XSI. */
+#define _XOPEN_SOURCE 700
 #include "core/io.h"
 
 #include <errno.h>
@@ -80,6 +82,41 @@ bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_er
     return true;
 }
 
+/* The outputs whose temporary files exist, for ab_out_remove_temps. */
+#define MAX_OPEN_OUTS 64
+static ab_out *volatile open_outs[MAX_OPEN_OUTS];
+
+static void track(ab_out *o, bool on)
+{
+    for (int i = 0; i < MAX_OPEN_OUTS; i++) {
+        if (on ? open_outs[i] == NULL : open_outs[i] == o) {
+            open_outs[i] = on ? o : NULL;
+            return;
+        }
+    }
+}
+
+void ab_out_remove_temps(void)
+{
+    for (int i = 0; i < MAX_OPEN_OUTS; i++) {
+        ab_out *o = open_outs[i];
+        if (o && o->tmp[0])
+            unlink(o->tmp);
+    }
+}
+
+/* A target that is not a regular file (a FIFO, a terminal, /dev/null) or
+ * that cannot be resolved (a dangling link) is written as a plain write
+ * would: opened and written in place, nothing renamed over it. */
+static bool open_direct(ab_out *o, const char *path, ab_err *err)
+{
+    o->f = fopen(path, "wb");
+    if (!o->f)
+        return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot create output: %s", strerror(errno));
+    o->direct = 1;
+    return true;
+}
+
 bool ab_out_open(ab_out *o, const char *path, ab_err *err)
 {
     memset(o, 0, sizeof *o);
@@ -93,13 +130,26 @@ bool ab_out_open(ab_out *o, const char *path, ab_err *err)
     snprintf(o->path, sizeof o->path, "%s", path);
     /* The new file replaces an existing one whole (by rename, below), so
      * what a plain write would refuse is refused here, before any work: a
-     * folder, or a file the user may not write. It keeps that file's mode. */
-    struct stat st;
+     * folder, or a file the user may not write. It keeps that file's mode,
+     * and a symbolic link stays one: the file it names is replaced. */
+    struct stat st, lst;
     bool exists = stat(path, &st) == 0;
     if (exists && S_ISDIR(st.st_mode))
         return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot write output: it is a directory");
     if (exists && access(path, W_OK) != 0)
         return ab_err_set(err, AB_E_IO, path, 0, 0, "cannot write output: %s", strerror(errno));
+    if (exists && !S_ISREG(st.st_mode))
+        return open_direct(o, path, err);
+    if (lstat(path, &lst) == 0 && S_ISLNK(lst.st_mode)) {
+        char *real = exists ? realpath(path, NULL) : NULL;
+        bool fits = real && strlen(real) < sizeof o->path;
+        if (fits)
+            snprintf(o->path, sizeof o->path, "%s", real);
+        free(real);
+        if (!fits)
+            return open_direct(o, path, err);
+    }
+    path = o->path;
     /* The temporary name sits in the same folder so rename is atomic. */
     snprintf(o->tmp, sizeof o->tmp, "%s.tmp-XXXXXX", path);
     int fd = mkstemp(o->tmp);
@@ -120,6 +170,7 @@ bool ab_out_open(ab_out *o, const char *path, ab_err *err)
     umask(mask);
     fchmod(fd, exists ? st.st_mode & 07777 : 0666 & ~mask);
     setvbuf(o->f, NULL, _IOFBF, 1 << 16);
+    track(o, true);
     return true;
 }
 
@@ -141,6 +192,16 @@ bool ab_out_commit(ab_out *o, ab_err *err)
     }
     if (!o->f)
         return ab_err_set(err, AB_E_IO, o->path, 0, 0, "output was not open");
+    if (o->direct) {
+        int bad = fflush(o->f) != 0 || ferror(o->f);
+        int saved = errno;
+        bad |= fclose(o->f) != 0;
+        o->f = NULL;
+        if (bad)
+            return ab_err_set(err, AB_E_IO, o->path, 0, 0, "write error: %s", strerror(saved));
+        return true;
+    }
+    track(o, false);
     int bad = fflush(o->f) != 0 || ferror(o->f) || fsync(fileno(o->f)) != 0;
     int saved = errno;
     bad |= fclose(o->f) != 0;
@@ -167,6 +228,7 @@ void ab_out_abort(ab_out *o)
         o->f = NULL;
     }
     if (o->tmp[0]) {
+        track(o, false);
         unlink(o->tmp);
         o->tmp[0] = '\0';
     }

@@ -21,6 +21,7 @@ bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_er
 typedef struct ab_out {
     FILE *f;
     int is_stdout;
+    int direct; /* written in place: the target is no regular file (a FIFO, a device) */
     char path[1024];
     char tmp[1060];
 } ab_out;
@@ -30,6 +31,10 @@ bool ab_out_open(ab_out *o, const char *path, ab_err *err);
 /* Flushes, syncs and renames into place. On failure the temporary file is
  * removed. */
 bool ab_out_commit(ab_out *o, ab_err *err);
+/* Removes the temporary files of every output still open: for a signal
+ * handler (it only calls unlink), so that an interrupted run leaves
+ * nothing behind. */
+void ab_out_remove_temps(void);
 /* Drops the temporary file; the target is untouched. Safe to call twice. */
 void ab_out_abort(ab_out *o);
 /* Writes n bytes; false (with err) on a write error. */

@@ -113,6 +113,24 @@ check "... and is called a directory" sh -c "printf '%s' \"\$1\" | grep -q 'adir
 expect_exit 1 "a folder as output is exit 1" ab convert "$S" -o "$T/adir"
 check "... called a directory before any work" sh -c "printf '%s' \"\$1\" | grep -q 'adir: error: cannot write output: it is a directory'" _ "$ERR"
 check "... and left as it was" sh -c "test -d '$T/adir' && ! ls -A '$T' | grep -q tmp-"
+# Writing through what is not a plain file: a link stays a link, a FIFO
+# and a device are written in place, a dangling link fails as a write would.
+ab convert "$S" -o "$T/plain.bvh"
+printf 'old\n' > "$T/real.bvh"; ln -s real.bvh "$T/link.bvh"
+ok_if "an output through a symbolic link" ab convert "$S" -o "$T/link.bvh"
+check "... keeps the link" test -L "$T/link.bvh"
+check "... and replaces the file it names" cmp -s "$T/real.bvh" "$T/plain.bvh"
+mkfifo "$T/fifo"
+( cat "$T/fifo" > "$T/from_fifo" ) &
+ok_if "an output into a FIFO" ab convert "$S" -o "$T/fifo"
+wait
+check "... stays a FIFO" test -p "$T/fifo"
+check "... and its reader gets the file" cmp -s "$T/from_fifo" "$T/plain.bvh"
+ok_if "an output to /dev/null" ab convert "$S" -o /dev/null
+check "... leaves /dev/null a device" test -c /dev/null
+ln -s "$T/no/such/dir.bvh" "$T/dangling.bvh"
+expect_exit 1 "an output through a dangling link is exit 1" ab convert "$S" -o "$T/dangling.bvh"
+check "... and the link stays as it was" test -L "$T/dangling.bvh"
 cp "$S" "$T/mode.bvh"; chmod 640 "$T/mode.bvh"
 ok_if "an output over an existing file" ab convert "$S" --fps 60 -o "$T/mode.bvh"
 check "... keeps that file's mode" sh -c "test \"\$(stat -c %a '$T/mode.bvh')\" = 640"

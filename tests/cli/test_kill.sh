@@ -42,7 +42,7 @@ kill_when_tmp() {
     for f in $pattern; do
       [ -e "$f" ] || continue
       if [ "$need" != data ] || [ -s "$f" ]; then
-        kill -9 "$pid" 2> /dev/null && KILLED=1 TMP=$f
+        kill -"${KILL_SIG:-9}" "$pid" 2> /dev/null && KILLED=1 TMP=$f
         break 2
       fi
     done
@@ -51,7 +51,7 @@ kill_when_tmp() {
   done
   wait "$pid" 2> /dev/null
   rc=$?
-  [ "$KILLED" -eq 1 ] && [ "$rc" -ne 137 ] && KILLED=0
+  [ "$KILLED" -eq 1 ] && [ "$rc" -ne $((128 + ${KILL_SIG:-9})) ] && KILLED=0
   return 0
 }
 
@@ -71,6 +71,15 @@ kill_when_tmp "$T/new.bvh.tmp-*" data "$AB_BIN" convert "$T/big.bvh" -o "$T/new.
 check "convert (new file): killed while writing" [ "$KILLED" -eq 1 ]
 check "convert (new file): nothing under the final name" [ ! -e "$T/new.bvh" ]
 rm -f "$T"/new.bvh.tmp-*
+
+# ---- SIGTERM (kill's default) and SIGHUP: the run removes its temporary file --------
+for sig in 15 1; do
+  printf 'PREVIOUS CONTENT\n' > "$T/out.bvh"
+  KILL_SIG=$sig kill_when_tmp "$T/out.bvh.tmp-*" data "$AB_BIN" convert "$T/big.bvh" -o "$T/out.bvh" --fps 3000 -q
+  check "convert: stopped by signal $sig while writing" [ "$KILLED" -eq 1 ]
+  check "convert (signal $sig): the previous file is intact" cmp -s "$T/out.bvh" "$T/before.bvh"
+  check "convert (signal $sig): no temporary file is left" [ -z "$(ls "$T" | grep 'out\.bvh\.tmp-')" ]
+done
 
 # The same conversion left alone completes, and its output reads back.
 ok_if "convert: the same run completes when not killed" \
