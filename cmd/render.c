@@ -138,64 +138,70 @@ static bool make_parents(const char *path, ab_err *err)
     return true;
 }
 
-/* Files this run has put in place, removed again if a later frame fails. */
+/* The run's files, written and synced under temporary names; they go in
+ * place together once every frame is written, so that a failed run
+ * changes no file at all (written_drop). */
 typedef struct {
-    char (*path)[1024];
+    ab_out **out;
     long n, cap;
 } written;
 
-static bool written_add(written *w, const char *path)
+/* A new output for path, kept in w. */
+static ab_out *written_open(written *w, const char *path, ab_err *err)
 {
     if (w->n == w->cap) {
         long nc = w->cap ? w->cap * 2 : 64;
-        char(*np)[1024] = ab_mem_realloc(w->path, (size_t)nc * sizeof *np);
-        if (!np)
-            return false;
-        w->path = np;
+        ab_out **np = ab_mem_realloc(w->out, (size_t)nc * sizeof *np);
+        if (!np) {
+            ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+            return NULL;
+        }
+        w->out = np;
         w->cap = nc;
     }
-    snprintf(w->path[w->n++], sizeof w->path[0], "%s", path);
+    ab_out *o = ab_mem_alloc(sizeof *o);
+    if (!o) {
+        ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+        return NULL;
+    }
+    if (!ab_out_open(o, path, err)) {
+        ab_mem_free(o);
+        return NULL;
+    }
+    w->out[w->n++] = o;
+    return o;
+}
+
+static bool written_place(written *w, ab_err *err)
+{
+    for (long i = 0; i < w->n; i++)
+        if (!ab_out_commit(w->out[i], err))
+            return false;
     return true;
 }
 
-static void written_undo(written *w)
+/* Drops what was not put in place, and frees the list. */
+static void written_drop(written *w)
 {
-    for (long i = 0; i < w->n; i++)
-        if (strcmp(w->path[i], "-") != 0)
-            unlink(w->path[i]);
-    w->n = 0;
+    for (long i = 0; i < w->n; i++) {
+        ab_out_abort(w->out[i]);
+        ab_mem_free(w->out[i]);
+    }
+    ab_mem_free(w->out);
+    w->out = NULL;
+    w->n = w->cap = 0;
 }
 
 static bool write_png(const char *path, const ab_image8 *im, written *w, ab_err *err)
 {
-    ab_out o;
-    if (!ab_out_open(&o, path, err))
-        return false;
-    if (!ab_png_write(&o, im, err)) {
-        ab_out_abort(&o);
-        return false;
-    }
-    if (!ab_out_commit(&o, err))
-        return false;
-    if (!written_add(w, path))
-        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
-    return true;
+    ab_out *o = written_open(w, path, err);
+    return o && ab_png_write(o, im, err) && ab_out_finish(o, err);
 }
 
 static bool write_exr(const char *path, const ab_image *im, written *w, ab_err *err)
 {
-    ab_out o;
-    if (!ab_out_open(&o, path, err))
-        return false;
-    if (!ab_exr_write(&o, im, err)) {
-        ab_out_abort(&o);
-        return false;
-    }
-    if (!ab_out_commit(&o, err))
-        return false;
-    if (!written_add(w, path))
-        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
-    return true;
+    ab_out *o = written_open(w, path, err);
+    return o && ab_exr_write(o, im, err) && ab_out_finish(o, err);
 }
 
 static bool parse_size(const char *s, int *w, int *h)
@@ -535,6 +541,8 @@ static int render(const options *op, ab_err *err)
             ab_cli_note("frame %ld -> %s", f, path);
         }
     }
+    if (!written_place(&w, err))
+        goto fail;
     ab_cli_note("rendered %ld frame%s at %dx%d on %s, OpenGL %s", frames.count,
                 frames.count == 1 ? "" : "s", op->width, op->height, ab_renderer_name(r),
                 ab_renderer_version(r));
@@ -544,15 +552,13 @@ fail:
     if (err->code == AB_E_OK)
         ab_err_set(err, AB_E_FAILED, NULL, 0, 0, "cannot format an output name");
     if (w.n > 0)
-        ab_err_context(err, "rendering; the %ld file%s written by this run were removed",
-                       w.n, w.n == 1 ? "" : "s");
-    written_undo(&w);
+        ab_err_context(err, "rendering; no file was changed");
 done:
     if (rc == AB_EXIT_FAIL && err->code != AB_E_OK)
         ab_cli_fail(err);
     ab_image8_free(&ldr);
     ab_image_free(&hdr);
-    ab_mem_free(w.path);
+    written_drop(&w);
     ab_mem_free(mats);
     ab_mem_free(prev);
     ab_renderer_destroy(r);

@@ -82,15 +82,21 @@ bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_er
     return true;
 }
 
-/* The outputs whose temporary files exist, for ab_out_remove_temps. */
-#define MAX_OPEN_OUTS 64
-static ab_out *volatile open_outs[MAX_OPEN_OUTS];
+/* The outputs whose temporary files exist, linked through next_open, for
+ * ab_out_remove_temps (which may run in a signal handler at any point: each
+ * output is linked in whole before it is published). */
+static ab_out *volatile open_outs;
 
 static void track(ab_out *o, bool on)
 {
-    for (int i = 0; i < MAX_OPEN_OUTS; i++) {
-        if (on ? open_outs[i] == NULL : open_outs[i] == o) {
-            open_outs[i] = on ? o : NULL;
+    if (on) {
+        o->next_open = open_outs;
+        open_outs = o;
+        return;
+    }
+    for (ab_out *volatile *p = &open_outs; *p; p = &(*p)->next_open) {
+        if (*p == o) {
+            *p = o->next_open;
             return;
         }
     }
@@ -98,11 +104,9 @@ static void track(ab_out *o, bool on)
 
 void ab_out_remove_temps(void)
 {
-    for (int i = 0; i < MAX_OPEN_OUTS; i++) {
-        ab_out *o = open_outs[i];
-        if (o && o->tmp[0])
+    for (ab_out *o = open_outs; o; o = o->next_open)
+        if (o->tmp[0])
             unlink(o->tmp);
-    }
 }
 
 /* A target that is not a regular file (a FIFO, a terminal, /dev/null) or
@@ -182,7 +186,7 @@ bool ab_out_write(ab_out *o, const void *p, size_t n, ab_err *err)
     return true;
 }
 
-bool ab_out_commit(ab_out *o, ab_err *err)
+bool ab_out_finish(ab_out *o, ab_err *err)
 {
     if (o->is_stdout) {
         if (fflush(stdout) != 0)
@@ -191,24 +195,28 @@ bool ab_out_commit(ab_out *o, ab_err *err)
         return true;
     }
     if (!o->f)
-        return ab_err_set(err, AB_E_IO, o->path, 0, 0, "output was not open");
-    if (o->direct) {
-        int bad = fflush(o->f) != 0 || ferror(o->f);
-        int saved = errno;
-        bad |= fclose(o->f) != 0;
-        o->f = NULL;
-        if (bad)
-            return ab_err_set(err, AB_E_IO, o->path, 0, 0, "write error: %s", strerror(saved));
-        return true;
-    }
-    track(o, false);
-    int bad = fflush(o->f) != 0 || ferror(o->f) || fsync(fileno(o->f)) != 0;
+        return o->finished ? true : ab_err_set(err, AB_E_IO, o->path, 0, 0, "output was not open");
+    int bad = fflush(o->f) != 0 || ferror(o->f) || (!o->direct && fsync(fileno(o->f)) != 0);
     int saved = errno;
     bad |= fclose(o->f) != 0;
     o->f = NULL;
-    if (bad || rename(o->tmp, o->path) != 0) {
-        if (!bad)
-            saved = errno;
+    if (bad) {
+        ab_out_abort(o);
+        return ab_err_set(err, AB_E_IO, o->path, 0, 0, "write error: %s", strerror(saved));
+    }
+    o->finished = 1;
+    return true;
+}
+
+bool ab_out_commit(ab_out *o, ab_err *err)
+{
+    if (!ab_out_finish(o, err))
+        return false;
+    if (o->is_stdout || o->direct || !o->tmp[0])
+        return true;
+    track(o, false);
+    if (rename(o->tmp, o->path) != 0) {
+        int saved = errno;
         unlink(o->tmp);
         o->tmp[0] = '\0';
         return ab_err_set(err, AB_E_IO, o->path, 0, 0, "cannot write output: %s", strerror(saved));

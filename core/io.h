@@ -22,14 +22,22 @@ typedef struct ab_out {
     FILE *f;
     int is_stdout;
     int direct; /* written in place: the target is no regular file (a FIFO, a device) */
+    int finished; /* ab_out_finish succeeded: the data is on disk, not yet in place */
+    struct ab_out *next_open; /* the outputs with temporary files (core/io.c) */
     char path[1024];
     char tmp[1060];
 } ab_out;
 
 /* Opens the temporary file ("-" writes to standard output directly). */
 bool ab_out_open(ab_out *o, const char *path, ab_err *err);
-/* Flushes, syncs and renames into place. On failure the temporary file is
- * removed. */
+/* Flushes, syncs and closes the temporary file without putting it in place
+ * yet, so that several outputs can go in place together once all are
+ * written (ab_out_commit then only renames; ab_out_abort drops it). The
+ * ab_out must stay where it is until then. On failure the temporary file
+ * is removed. */
+bool ab_out_finish(ab_out *o, ab_err *err);
+/* Finishes (when ab_out_finish has not) and renames into place. On failure
+ * the temporary file is removed. */
 bool ab_out_commit(ab_out *o, ab_err *err);
 /* Removes the temporary files of every output still open: for a signal
  * handler (it only calls unlink), so that an interrupted run leaves

@@ -93,17 +93,26 @@ check "convert: no temporary file after a completed run" [ -z "$(ls "$T" | grep 
 mkdir "$T/r"
 for f in 0000 0001 0002 0003 0004 0005; do printf 'OLD %s\n' "$f" > "$T/r/$f.exr"; done
 cp -r "$T/r" "$T/r.before"
-# Kill once the second frame's temporary file exists: the first frame has
-# been committed, the second is being written.
+# Kill once the second frame's temporary file exists: the first frame is
+# written and synced, the second is being written. Frames go in place only
+# together, after the last, so every frame keeps its previous content.
 kill_when_tmp "$T/r/0001.exr.tmp-*" any "$AB_BIN" render "$T/big.bvh" --frames 0:6 \
   --size 1280x720 --exr "$T/r/%04d.exr" --aov depth,normal -q
 check "render: killed while writing an EXR" [ "$KILLED" -eq 1 ]
-run "$AB_BIN" diff "$T/r/0000.exr" "$T/r/0000.exr"
-check "render: the frame written before the kill is a complete EXR" [ "$RC" -eq 0 ]
-for f in 0001 0002 0003 0004 0005; do
+for f in 0000 0001 0002 0003 0004 0005; do
   check "render: frame $f keeps its previous content" cmp -s "$T/r/$f.exr" "$T/r.before/$f.exr"
 done
-extra=$(ls "$T/r" | grep -v '^000[0-5]\.exr$' | grep -v '^0001\.exr\.tmp-' | wc -l)
+extra=$(ls "$T/r" | grep -v '^000[0-5]\.exr$' | grep -v '^000[01]\.exr\.tmp-' | wc -l)
 check "render: nothing else in the folder" [ "$extra" -eq 0 ]
+rm -f "$T"/r/*.tmp-*
+# A run that fails on a later frame (a folder where its file would go)
+# changes none of the files before it.
+rm "$T/r/0003.exr"; mkdir "$T/r/0003.exr"
+run "$AB_BIN" render "$T/big.bvh" --frames 0:6 --size 64x48 --exr "$T/r/%04d.exr" -q
+check "render: a clash on a later frame is exit 1" [ "$RC" -eq 1 ]
+for f in 0000 0001 0002 0004 0005; do
+  check "render (clash): frame $f keeps its previous content" cmp -s "$T/r/$f.exr" "$T/r.before/$f.exr"
+done
+check "render (clash): no temporary file is left" [ -z "$(ls "$T/r" | grep 'tmp-')" ]
 
 echo "1..$_n"

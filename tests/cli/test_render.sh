@@ -98,11 +98,14 @@ ok_if "--up z, a fixed camera and no effects" ab render "$STAND" -q --size 32x32
 if [ -n "$CMU" ]; then
   ok_if "several frames of a clip" ab render "$CMU" -q --size 32x24 --frames 0:30:10 --camera orbit --png "$T/m/%04d.png"
   check "one file per source frame" sh -c "[ \"$(ls "$T/m" | tr '\n' ' ')\" = '0000.png 0010.png 0020.png ' ]"
-  # A frame that cannot be written: the frames before it are removed again.
+  # A frame that cannot be written: no frame goes in place, and a file
+  # from an earlier run keeps its content.
   mkdir -p "$T/a/0010.png/x"
+  printf 'EARLIER\n' > "$T/a/0000.png"
   expect_exit 1 "a failing frame fails the run" ab render "$CMU" -q --size 32x24 --frames 0:20:10 --png "$T/a/%04d.png"
-  check "frames already written were removed" sh -c "[ \"$(ls "$T/a")\" = '0010.png' ]"
-  case "$ERR" in *"were removed"*) _ok "the failure says the frames were removed" ;; *) _notok "the failure says the frames were removed" "$ERR" ;; esac
+  check "no frame went in place" sh -c "[ \"$(ls "$T/a" | tr '\n' ' ')\" = '0000.png 0010.png ' ]"
+  check "the earlier run's frame keeps its content" grep -q EARLIER "$T/a/0000.png"
+  case "$ERR" in *"no file was changed"*) _ok "the failure says no file was changed" ;; *) _notok "the failure says no file was changed" "$ERR" ;; esac
 else
   skip_test "several frames of a clip" "no shared test data"
 fi
