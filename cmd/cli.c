@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "config/xmlspec.h"
 #include "core/arena.h"
 
 bool ab_cli_quiet;
@@ -68,10 +69,9 @@ bool ab_cli_double(const char *s, double lo, double hi, double *out)
 {
     if (!s || !*s)
         return false;
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (*end || errno == ERANGE || !isfinite(v) || v < lo || v > hi)
+    /* the decimal numbers every file format here takes (no hex, no inf) */
+    double v;
+    if (ab_xs_parse_number(s, &v) != AB_XS_OK || !isfinite(v) || v < lo || v > hi)
         return false;
     *out = v;
     return true;

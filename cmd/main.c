@@ -1,4 +1,5 @@
 /* anim-bake: the command table, global flags and exit codes. */
+#include <errno.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -47,8 +48,18 @@ int main(int argc, char **argv)
         usage(stdout);
         return AB_EXIT_OK;
     }
-    for (const ab_command *c = commands; c->name; c++)
-        if (strcmp(c->name, name) == 0)
-            return c->run(argc - 1, argv + 1);
+    for (const ab_command *c = commands; c->name; c++) {
+        if (strcmp(c->name, name) != 0)
+            continue;
+        int rc = c->run(argc - 1, argv + 1);
+        /* what a command printed to standard output must have got there
+         * (a full disk, /dev/full, a closed pipe) */
+        if (fflush(stdout) != 0 || ferror(stdout)) {
+            if (rc == AB_EXIT_OK || rc == AB_EXIT_USAGE)
+                fprintf(stderr, "-: error: write error on standard output: %s\n", strerror(errno));
+            return rc == AB_EXIT_OK ? AB_EXIT_FAIL : rc;
+        }
+        return rc;
+    }
     return ab_cli_usage_error(NULL, "unknown command '%s'", name);
 }

@@ -15,6 +15,14 @@ expect_exit 2 "no subcommand is a usage error" ab config
 expect_exit 2 "an unknown subcommand is a usage error" ab config verify
 expect_exit 2 "an unknown option is a usage error" ab config check --bogus "$CFG/good"
 expect_exit 2 "two folders are a usage error" ab config check "$CFG/good" "$CFG/good"
+if [ -w /dev/full ]; then
+  run sh -c '"$0" config check "$1" > /dev/full' "$AB_BIN" "$CFG/good"
+  check "a report that cannot be written is exit 1" [ "$RC" -eq 1 ]
+  case "$ERR" in *"write error on standard output"*) _ok "... and says so" ;; *) _notok "... and says so" "$ERR" ;; esac
+else
+  skip_test "a report that cannot be written" "no /dev/full"
+  skip_test "... and says so" "no /dev/full"
+fi
 expect_exit 2 "reference takes no arguments" ab config reference extra
 
 ok_if "check a good character" ab config check "$CFG/good"

@@ -47,7 +47,7 @@ case "$OUT" in *usage:*) _ok "--help prints usage" ;; *) _notok "--help prints u
 expect_exit 2 "unknown option is trouble (2)" ab diff --bogus "$T/a.bvh" "$T/a.bvh"
 expect_exit 2 "one file is a usage error" ab diff "$T/a.bvh"
 expect_exit 2 "three files are a usage error" ab diff "$T/a.bvh" "$T/a.bvh" "$T/a.bvh"
-for v in -1 abc nan ""; do expect_exit 2 "bad --tol '$v'" ab diff --tol "$v" "$T/a.bvh" "$T/a.bvh"; done
+for v in -1 abc nan "" 0x10 0x1p6 inf; do expect_exit 2 "bad --tol '$v'" ab diff --tol "$v" "$T/a.bvh" "$T/a.bvh"; done
 expect_exit 2 "both files on standard input is a usage error" ab diff - -
 
 expect_exit 0 "a file equals itself" ab diff "$T/a.bvh" "$T/a.bvh"
