@@ -270,11 +270,20 @@ static int run(play_opts *po)
         size_t len;
         if (!ab_file_read(po->script_file, AB_IO_MAX_FILE, &script_bytes, &len, &err))
             goto fail;
-        if (strlen(script_bytes) != len) {
-            ab_err_set(&err, AB_E_SYNTAX, po->script_file, 0, 0, "the script holds a NUL byte");
+        size_t nul = strlen(script_bytes);
+        if (nul != len) {
+            int line = 1, col = 1;
+            for (size_t i = 0; i < nul; i++, col++)
+                if (script_bytes[i] == '\n')
+                    line++, col = 0;
+            ab_err_set(&err, AB_E_SYNTAX, po->script_file, line, col, "a NUL byte in the script");
             goto fail;
         }
-        if (!parse_script(&ch, script_bytes, po->script_file, &ev, &err))
+        /* a UTF-8 byte order mark is no part of the first action's name */
+        const char *text = script_bytes;
+        if (len >= 3 && memcmp(text, "\xEF\xBB\xBF", 3) == 0)
+            text += 3;
+        if (!parse_script(&ch, text, po->script_file, &ev, &err))
             goto fail;
     }
     int n = ch.rest.count;

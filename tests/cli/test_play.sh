@@ -62,6 +62,12 @@ expect_diag "the character's error is located" "testdata/config/chars/missing_fi
 # Script files: several items per line, comments, located errors.
 printf '# warm up\nbend@0   idle@0.5  # then rest\n\nswing@1\n' > "$T/script.txt"
 ok_if "a script file plays" ab play "$GOOD" --script-file "$T/script.txt" --duration 2 --fps 10 -o "$T/s.bvh"
+printf '\357\273\277' > "$T/bom.txt"; cat "$T/script.txt" >> "$T/bom.txt"
+ok_if "a script file with a UTF-8 byte order mark plays" ab play "$GOOD" --script-file "$T/bom.txt" --duration 2 --fps 10 -o "$T/sb.bvh"
+check "... the same as without it" cmp -s "$T/s.bvh" "$T/sb.bvh"
+printf 'idle@0\nidle@\0001\n' > "$T/nul.txt"
+expect_exit 1 "a NUL byte in a script file is exit 1" ab play "$GOOD" --script-file "$T/nul.txt" --duration 1 -o "$T/x.bvh"
+expect_diag "... located" "$T/nul.txt:2:6"
 check "duration 2 s at 10 fps is 21 frames" test "$(frame_count "$T/s.bvh")" = 21
 printf 'bend@0\n  idle@x\n' > "$T/bad.txt"
 expect_exit 1 "a bad time in a script file is exit 1" ab play "$GOOD" --script-file "$T/bad.txt" --duration 1 -o "$T/x.bvh"
