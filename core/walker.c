@@ -36,6 +36,12 @@ bool ab_walker_init(ab_walker *w, const ab_scene *scene, ab_phys_world *world, d
     w->heading = scene->start_heading;
     w->play_actions = play_actions;
     w->best_dist = 1e300;
+    /* the speeds a Walk or Run without speed= takes: the scene's, or the
+     * reference's scaled to the character (as the bake's features) */
+    ab_bake_features f = scene->features;
+    ab_scene_defaults(&f, height);
+    w->walk_speed = f.walk_speed;
+    w->run_speed = f.run_speed;
     ab_phys_character_desc d = ab_walker_capsule(scene, height);
     if (!ab_phys_character_add(world, &d, &w->ctl, err))
         return ab_err_context(err, "placing the character at the scene's start");
@@ -79,11 +85,11 @@ static bool is_move(const ab_script_step *s)
     return s->kind == AB_STEP_WALK || s->kind == AB_STEP_RUN;
 }
 
-static double step_speed(const ab_scene *sc, const ab_script_step *s)
+static double step_speed(const ab_walker *w, const ab_script_step *s)
 {
     if (s->speed > 0)
         return s->speed;
-    return s->kind == AB_STEP_RUN ? sc->features.run_speed : sc->features.walk_speed;
+    return s->kind == AB_STEP_RUN ? w->run_speed : w->walk_speed;
 }
 
 static void next_step(ab_walker *w)
@@ -109,7 +115,7 @@ bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab
         if (is_move(s)) {
             ab_v3 to = flat(w, ab_v3_sub(s->target, pos));
             double dist = ab_v3_len(to);
-            double v = step_speed(sc, s);
+            double v = step_speed(w, s);
             bool keep_going = w->step + 1 < sc->nsteps && is_move(&sc->steps[w->step + 1]);
             double reach = fmax(0.01 * w->height, w->speed * w->dt * 1.01);
             if (dist <= reach) {

@@ -45,6 +45,7 @@ typedef struct ab_walker {
     const ab_action *const *play_actions; /* per step: the action Play names */
     bool airborne_seen;
     int stalled_steps;      /* steps given up because the way was blocked */
+    double walk_speed, run_speed; /* for steps without speed= */
 } ab_walker;
 
 /* The controller capsule for a character of `height`. */

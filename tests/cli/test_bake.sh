@@ -29,6 +29,20 @@ check "the BVH holds the skirt" grep -q "JOINT skirt_front" "$T/bake.bvh"
 ok_if "second run" ab bake -q -o "$T/again.bvh"
 check "two runs give byte-identical BVH" cmp -s "$T/bake.bvh" "$T/again.bvh"
 
+# A Walk or Run without speed= and no <Locomotion> takes the reference
+# speeds scaled to the character: it gets there (it used to stand still).
+for step in Walk Run; do
+  printf '<Scene>\n  <Character/>\n  <Static><Plane normal="0 1 0"/></Static>\n  <Script><%s to="0 0 2"/></Script>\n</Scene>\n' "$step" > "$T/nospeed_$step.xml"
+  ok_if "a $step without speed= bakes" ab bake -q "$T/nospeed_$step.xml" -o "$T/nospeed_$step.bvh" --report "$T/nospeed_$step.jsonl"
+  check "... and arrives" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+z = rows[-1]["position"][2]
+assert abs(z - 2) < 0.1, z
+assert max(r["speed"] for r in rows) > 0.5, "never moved"
+' "$T/nospeed_$step.jsonl"
+done
+
 # Landing crouch depth grows with the height of the fall.
 for h in 03 06 10; do
   ok_if "drop $h bakes" ab bake -q "$S/drop_$h.xml" -o "$T/drop$h.bvh" --report "$T/drop$h.jsonl"
