@@ -29,7 +29,7 @@ typedef struct bake {
     ab_rate fps;
 } bake;
 
-static bool setup(bake *b, const ab_bake_job *job, bool walker_only, ab_err *err);
+static bool setup(bake *b, const ab_bake_job *job, ab_err *err);
 static void teardown(bake *b);
 static long ticks_until(const bake *b, long frame);
 static bool walk_ticks(bake *b, long frame, int *ticks, ab_err *err);
@@ -54,7 +54,7 @@ static void lap(const ab_bake_job *job, double *acc, struct timespec *t0)
 bool ab_bake_run(const ab_bake_job *job, ab_err *err)
 {
     bake b;
-    if (!setup(&b, job, false, err))
+    if (!setup(&b, job, err))
         return false;
     bool ok = true;
     double dt = (double)b.fps.den / (double)b.fps.num;
@@ -125,30 +125,26 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err)
     return ok;
 }
 
+static bool count_frame(void *user, const ab_bake_frame *fr, ab_err *err)
+{
+    (void)fr, (void)err;
+    (*(long *)user)++;
+    return true;
+}
+
+/* The whole bake, each frame counted and dropped: the walker alone would
+ * not do, as the dynamic bodies of the procedural stages (the skirt) take
+ * part in the physics world it moves through (a walk blocked by a wall
+ * gave up a few frames apart). */
 bool ab_bake_count_frames(const ab_bake_job *job, long *frames, ab_err *err)
 {
-    bake b;
-    if (!setup(&b, job, true, err))
-        return false;
-    double dt = (double)b.fps.den / (double)b.fps.num;
-    bool ok = true;
-    long k = 0;
-    for (;; k++) {
-        int ticks;
-        if (!(ok = walk_ticks(&b, k, &ticks, err)))
-            break;
-        if (ab_walker_done(&b.walker))
-            break;
-        if ((double)k * dt > job->max_seconds) {
-            ok = ab_err_set(err, AB_E_LIMIT, b.scene->path, 0, 0,
-                            "the script is still running after %g seconds (step %d of %d)",
-                            job->max_seconds, b.walker.step + 1, b.scene->nsteps);
-            break;
-        }
-    }
-    *frames = k + 1;
-    teardown(&b);
-    return ok;
+    ab_bake_job j = *job;
+    j.sink = count_frame;
+    j.user = frames;
+    j.no_measure = true;
+    j.stats = NULL;
+    *frames = 0;
+    return ab_bake_run(&j, err);
 }
 
 /* ---------------------------------------------------------------- stages */
@@ -407,7 +403,7 @@ static bool add_statics(bake *b, ab_err *err)
     return true;
 }
 
-static bool setup(bake *b, const ab_bake_job *job, bool walker_only, ab_err *err)
+static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
 {
     memset(b, 0, sizeof *b);
     if (!ab_bake_validate(job, err))
@@ -445,7 +441,7 @@ static bool setup(bake *b, const ab_bake_job *job, bool walker_only, ab_err *err
     bool ok = ab_phys_world_create(&wd, &b->world, err) && add_statics(b, err) &&
               ab_walker_init(&b->walker, b->scene, b->world, b->height,
                              (const ab_action *const *)b->play, err);
-    if (ok && !walker_only) {
+    if (ok) {
         ok = ab_gait_init(&b->gait, b->ch, &b->f, b->height, &b->arena, err) &&
              ab_reach_init(&b->reach, b->ch, &b->f, &b->root, b->height, up, &b->arena, err);
         if (ok) {

@@ -147,8 +147,9 @@ typedef struct ab_bake_job {
 } ab_bake_job;
 
 bool ab_bake_validate(const ab_bake_job *job, ab_err *err);
-/* How many frames the job produces (runs the walker alone: the script's
- * timing does not depend on the procedural stages). */
+/* How many frames the job produces (runs the whole bake without its sink
+ * and report queries: every stage takes part in the physics the walker
+ * moves through). */
 bool ab_bake_count_frames(const ab_bake_job *job, long *frames, ab_err *err);
 /* Runs the whole bake, calling the sink once per frame. */
 bool ab_bake_run(const ab_bake_job *job, ab_err *err);

@@ -43,6 +43,23 @@ assert max(r["speed"] for r in rows) > 0.5, "never moved"
 ' "$T/nospeed_$step.jsonl"
 done
 
+# A walk a wall blocks gives up, and the script goes on: the count of
+# frames the BVH announces is the frames it holds (the count used to run
+# without the skirt's bodies, which the walker meets, and came out short).
+cat > "$T/blocked.xml" <<'EOF'
+<Scene step_rate="60">
+  <Character position="0 0 0"/>
+  <Static>
+    <Plane name="ground" normal="0 1 0"/>
+    <Box name="wall" position="0 1.5 2" size="6 3 0.2"/>
+  </Static>
+  <Script><Walk to="0 0 5" speed="1.2"/><Stop/></Script>
+</Scene>
+EOF
+ok_if "a walk blocked by a wall, then Stop" ab bake -q "$T/blocked.xml" -o "$T/blocked.bvh"
+run ab info "$T/blocked.bvh"
+check "... its BVH reads back" [ "$RC" -eq 0 ]
+
 # Landing crouch depth grows with the height of the fall.
 for h in 03 06 10; do
   ok_if "drop $h bakes" ab bake -q "$S/drop_$h.xml" -o "$T/drop$h.bvh" --report "$T/drop$h.jsonl"
