@@ -21,13 +21,18 @@ ab_quat ab_quat_slerp(ab_quat a, ab_quat b, double t)
         b = (ab_quat){-b.x, -b.y, -b.z, -b.w};
         d = -d;
     }
+    /* The angle between them as 4-vectors, from |a - b| and |a + b|: exact
+     * for small angles too, where acos(d) loses half its digits (a lerp
+     * there was off by 5e-5 degrees at a 3.5 degree step). */
+    ab_quat df = {a.x - b.x, a.y - b.y, a.z - b.z, a.w - b.w};
+    ab_quat sm = {a.x + b.x, a.y + b.y, a.z + b.z, a.w + b.w};
+    double theta = 2.0 * atan2(sqrt(ab_quat_dot(df, df)), sqrt(ab_quat_dot(sm, sm)));
     double wa, wb;
-    if (d > 0.9995) {
-        /* Nearly equal: sin(theta) is tiny, so lerp (then normalise). */
+    if (theta < 1e-9) {
+        /* lerp differs from slerp by theta^3 here: nothing */
         wa = 1.0 - t;
         wb = t;
     } else {
-        double theta = acos(d);
         double s = sin(theta);
         wa = sin((1.0 - t) * theta) / s;
         wb = sin(t * theta) / s;

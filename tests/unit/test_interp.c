@@ -101,6 +101,28 @@ static void test_spring_rejected(void **state)
     assert_true(ab_ease_eval(&e, 1.0) == 1.0);
 }
 
+/* ab_quat_slerp turns at a constant rate for small steps too: a quarter of
+ * a 3.5 degree turn is 0.875 degrees to 1e-12 (a lerp below 3.6 degrees
+ * was off by 5e-5 degrees), and the other hemisphere takes the short way. */
+static void test_slerp_small_and_flipped(void **state)
+{
+    (void)state;
+    ab_v3 z = ab_v3_make(0, 0, 1);
+    for (int k = 0; k < 4; k++) {
+        double step = (k == 0 ? 3.5 : k == 1 ? 0.01 : k == 2 ? 1e-7 : 120.0) * AB_DEG2RAD;
+        ab_quat a = ab_quat_axis_angle(z, 0.3), b = ab_quat_axis_angle(z, 0.3 + step);
+        for (int flip = 0; flip < 2; flip++) {
+            ab_quat bb = flip ? (ab_quat){-b.x, -b.y, -b.z, -b.w} : b;
+            for (double t = 0; t <= 1.0; t += 0.25) {
+                ab_quat q = ab_quat_slerp(a, bb, t), want = ab_quat_axis_angle(z, 0.3 + t * step);
+                double d = fabs(ab_quat_dot(q, want));
+                assert_true(fabs(1.0 - d) < 1e-15);
+                assert_true(fabs(q.z * want.w - q.w * want.z) < 1e-13);
+            }
+        }
+    }
+}
+
 static void test_names(void **state)
 {
     (void)state;
@@ -195,6 +217,7 @@ int main(void)
         cmocka_unit_test(test_endpoints_exact),
         cmocka_unit_test(test_cosine_symmetric),
         cmocka_unit_test(test_linear),
+        cmocka_unit_test(test_slerp_small_and_flipped),
         cmocka_unit_test(test_spring_normalised),
         cmocka_unit_test(test_spring_rejected),
         cmocka_unit_test(test_names),
