@@ -183,6 +183,12 @@ int cmd_convert(int argc, char **argv)
         goto done;
     if (!write_clip(&out, &cv, (int)precision, &arena, &err) || !ab_out_commit(&out, &err)) {
         ab_out_abort(&out);
+        /* a value the conversion made (a scale past the largest number)
+         * is the input's, as converted */
+        if (!err.path[0]) {
+            snprintf(err.path, sizeof err.path, "%s", inpath);
+            ab_err_context(&err, "converting it to %s", outpath);
+        }
         goto done;
     }
     rc = AB_EXIT_OK;

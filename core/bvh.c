@@ -624,6 +624,14 @@ static bool parse_hierarchy(rd *r, jtab *t)
             r->p += 6;
             if (!read_offset(r, j))
                 return false;
+            /* every joint's rest position (the OFFSETs down to it) must be
+             * a number: 1e308 twice is none */
+            ab_v3 sum = j->offset;
+            for (int q = j->parent; q >= 0; q = t->joints[q].parent)
+                sum = ab_v3_add(sum, t->joints[q].offset);
+            if (!(isfinite(sum.x) && isfinite(sum.y) && isfinite(sum.z)))
+                return rfail(r, at, AB_E_NUMBER,
+                             "the OFFSETs down to '%s' add up past the largest number", j->name);
             lv->flags |= LV_OFFSET;
         } else if (!end_site && at_word(r, at, "CHANNELS")) {
             if (lv->flags & LV_CHANNELS)

@@ -91,6 +91,9 @@ for v in 0 -1 abc 1/0 29.97 0/1 60/ ""; do expect_exit 2 "bad --fps '$v'" ab con
 for v in x 1,2 "::-1" "1:2:0" "0:3:x" ""; do expect_exit 2 "bad --frames '$v'" ab convert "$S" -o "$O" --frames "$v"; done
 for v in 16 -1 x 2.5 ""; do expect_exit 2 "bad --precision '$v'" ab convert "$S" -o "$O" --precision "$v"; done
 for v in 0 -2 abc inf; do expect_exit 2 "bad --scale '$v'" ab convert "$S" -o "$O" --scale "$v"; done
+expect_exit 1 "a --scale that overflows the OFFSETs is exit 1" ab convert "$S" -o "$T/huge.bvh" --scale 1e308
+case "$ERR" in "$S: error: "*) _ok "... and names the input" ;; *) _notok "... and names the input" "$ERR" ;; esac
+check "... with no output" test ! -e "$T/huge.bvh"
 expect_exit 2 "bad --axes" ab convert "$S" -o "$O" --axes x2y
 expect_exit 2 "bad --channels" ab convert "$S" -o "$O" --channels some
 check "no output after usage errors" test ! -e "$O"

@@ -305,9 +305,25 @@ static void test_allocation_failures(void **state)
     free(s.p);
 }
 
+/* OFFSETs that each are numbers but add up past the largest: refused at
+ * the OFFSET where the rest position stops being one. */
+static void test_offsets_overflow(void **state)
+{
+    (void)state;
+    const char *b = "HIERARCHY\nROOT R\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Zrotation Yrotation Xrotation\n"
+                    "\tJOINT A\n\t{\n\t\tOFFSET 1e308 0 0\n\t\tCHANNELS 3 Zrotation Yrotation Xrotation\n"
+                    "\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 1e308 0 0\n\t\t}\n\t}\n}\nMOTION\nFrames: 1\n"
+                    "Frame Time: 0.1\n0 0 0 0 0 0\n";
+    ab_arena a;
+    ab_arena_init(&a);
+    expect_fail(b, strlen(b), AB_E_NUMBER, 12, 4, &a);
+    ab_arena_free(&a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_offsets_overflow),
         cmocka_unit_test(test_bad_files),           cmocka_unit_test(test_joint_limits),
         cmocka_unit_test(test_binary_input),        cmocka_unit_test(test_huge_garbage_fails_fast),
         cmocka_unit_test(test_allocation_failures),
