@@ -182,6 +182,10 @@ static bool rfail(rd *r, const char *at, ab_errcode code, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    /* a CRLF line's end is its CR, as an LF line's is its LF (skip_blank
+     * steps over the CR to the LF) */
+    if (at > r->base && at < r->end && *at == '\n' && at[-1] == '\r')
+        at--;
     int line, col;
     locate(r, at, &line, &col);
     return ab_err_set(r->err, code, r->path, line, col, "%s", msg);

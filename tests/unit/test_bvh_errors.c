@@ -320,10 +320,31 @@ static void test_offsets_overflow(void **state)
     ab_arena_free(&a);
 }
 
+/* An error at a line's end is located at its first line-end byte, the
+ * same column with CRLF as with LF. */
+static void test_crlf_line_end_column(void **state)
+{
+    (void)state;
+    const char *lf = "HIERARCHY\nROOT R\n{\n\tOFFSET 0 0\n";
+    const char *crlf = "HIERARCHY\r\nROOT R\r\n{\r\n\tOFFSET 0 0\r\n";
+    const char *frames_lf = "HIERARCHY\nROOT R\n{\n\tOFFSET 0 0 0\n\tCHANNELS 2 Xrotation Yrotation\n"
+                            "}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1.5\n";
+    const char *frames_crlf = "HIERARCHY\r\nROOT R\r\n{\r\n\tOFFSET 0 0 0\r\n\tCHANNELS 2 Xrotation "
+                              "Yrotation\r\n}\r\nMOTION\r\nFrames: 1\r\nFrame Time: 0.1\r\n1.5\r\n";
+    ab_arena a;
+    ab_arena_init(&a);
+    expect_fail(lf, strlen(lf), AB_E_SYNTAX, 4, 12, &a);
+    expect_fail(crlf, strlen(crlf), AB_E_SYNTAX, 4, 12, &a);
+    expect_fail(frames_lf, strlen(frames_lf), AB_E_SYNTAX, 10, 4, &a);
+    expect_fail(frames_crlf, strlen(frames_crlf), AB_E_SYNTAX, 10, 4, &a);
+    ab_arena_free(&a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_offsets_overflow),
+        cmocka_unit_test(test_crlf_line_end_column),
         cmocka_unit_test(test_bad_files),           cmocka_unit_test(test_joint_limits),
         cmocka_unit_test(test_binary_input),        cmocka_unit_test(test_huge_garbage_fails_fast),
         cmocka_unit_test(test_allocation_failures),
