@@ -1173,8 +1173,9 @@ bool ab_character_mask(const ab_character *ch, const char *aliases, double *mask
         name[n] = '\0';
         int j = ab_character_find_alias(ch, name);
         if (j < 0)
-            return ab_err_set(err, AB_E_UNKNOWN, ch->bones_path, 0, 0,
-                              "unknown alias '%s' (bones.cfg defines the aliases)", name);
+            return ab_err_set(err, AB_E_UNKNOWN, NULL, 0, 0,
+                              "unknown alias '%s' (%s defines the aliases)", name,
+                              ch->bones_path ? ch->bones_path : "bones.cfg");
         mask[j] = 1.0;
         if (!comma)
             break;
