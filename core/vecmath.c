@@ -16,11 +16,8 @@ bool ab_rsqrt_fast_available(void)
 
 ab_quat ab_quat_slerp(ab_quat a, ab_quat b, double t)
 {
-    double d = ab_quat_dot(a, b);
-    if (d < 0.0) { /* the other hemisphere is the shorter way round */
+    if (ab_quat_dot(a, b) < 0.0) /* the other hemisphere is the shorter way round */
         b = (ab_quat){-b.x, -b.y, -b.z, -b.w};
-        d = -d;
-    }
     /* The angle between them as 4-vectors, from |a - b| and |a + b|: exact
      * for small angles too, where acos(d) loses half its digits (a lerp
      * there was off by 5e-5 degrees at a 3.5 degree step). */
