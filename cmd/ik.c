@@ -947,8 +947,13 @@ static int run(const ik_opts *o)
             goto fail;
         memcpy(hint, values, sizeof *values * (size_t)nch);
 
-        /* how far each wanted orientation is from the one written */
-        ab_pose_to_model(s, opose, NULL, omodel);
+        /* how far each wanted orientation is from the one written (forward
+         * kinematics only on frames that ask for one) */
+        bool orients = false;
+        for (int i = 0; i < r.neffs; i++)
+            orients |= fe[i].has_orient;
+        if (orients)
+            ab_pose_to_model(s, opose, NULL, omodel);
         for (int i = 0; i < r.neffs; i++) {
             turn[i] = fe[i].has_orient ? orient_miss(omodel[fe[i].joint].r, fe[i].orient) : 0.0;
             if (turn[i] > ORIENT_TOL_DEG)

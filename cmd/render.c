@@ -144,6 +144,7 @@ static bool make_parents(const char *path, ab_err *err)
 typedef struct {
     ab_out **out;
     long n, cap;
+    long placed; /* when putting them in place failed: how many went before */
 } written;
 
 /* A new output for path, kept in w. */
@@ -174,9 +175,12 @@ static ab_out *written_open(written *w, const char *path, ab_err *err)
 
 static bool written_place(written *w, ab_err *err)
 {
-    for (long i = 0; i < w->n; i++)
-        if (!ab_out_commit(w->out[i], err))
+    for (long i = 0; i < w->n; i++) {
+        if (!ab_out_commit(w->out[i], err)) {
+            w->placed = i;
             return false;
+        }
+    }
     return true;
 }
 
@@ -353,7 +357,7 @@ static int render(const options *op, ab_err *err)
     ab_mesh ground;
     memset(&ground, 0, sizeof ground);
     float *mats = NULL, *prev = NULL;
-    written w = {NULL, 0, 0};
+    written w = {NULL, 0, 0, 0};
     ab_image8 ldr;
     ab_image hdr;
     memset(&ldr, 0, sizeof ldr);
@@ -551,7 +555,10 @@ static int render(const options *op, ab_err *err)
 fail:
     if (err->code == AB_E_OK)
         ab_err_set(err, AB_E_FAILED, NULL, 0, 0, "cannot format an output name");
-    if (w.n > 0)
+    if (w.placed > 0)
+        ab_err_context(err, "putting the frames in place; the first %ld went before it",
+                       w.placed);
+    else if (w.n > 0)
         ab_err_context(err, "rendering; no file was changed");
 done:
     if (rc == AB_EXIT_FAIL && err->code != AB_E_OK)

@@ -409,14 +409,14 @@ int ab_limits_from_channels(const ab_skel *s, ab_joint_limit *lim, const unsigne
             double al = ab_v3_len(a);
             kept = al > 0 && ab_v3_len(ab_v3_cross(a, l.axis)) <= 1e-9 * al;
         }
-        if (turned && !turned[j])
-            ; /* nothing to say of a joint no IK turns */
-        else if (old->type != AB_LIMIT_NONE && !kept && nrot > 0)
+        /* nothing to say of a joint no IK turns, nor of one that keeps its limit */
+        bool speak = (!turned || turned[j]) && !kept && nrot > 0;
+        if (speak && old->type != AB_LIMIT_NONE)
             ab_warn(err, path, 0, 0,
                     "joint %s has %d rotation channel%s: IK turns it about %c only, not as its "
                     "limit says",
                     jt->name, nrot, nrot == 1 ? "" : "s", axis_name[first]);
-        else if (nrot == 2 && !kept)
+        else if (speak && nrot == 2)
             ab_warn(err, path, 0, 0,
                     "joint %s has 2 rotation channels: IK turns it about %c (its first) only",
                     jt->name, axis_name[first]);
