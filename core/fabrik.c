@@ -1499,9 +1499,10 @@ static int solve_group(fab_run *r, int gi)
          * ends on the best (lowest summed error). */
         iterate_copy(p, g, true);
         bool at_best = true;
-        double first = g->plain ? FIRST_AIM : 1.0;
+        bool plain = r->job->plain;
+        double first = g->plain && !plain ? FIRST_AIM : 1.0;
         accel_reset(p, g, first);
-        if (g->body_anchor)
+        if (g->body_anchor && !plain)
             p->h0 = ACCEL_BODY_H0;
         bool accel = first != 1.0;
         double trust = ACCEL_TRUST;
@@ -1543,10 +1544,10 @@ static int solve_group(fab_run *r, int gi)
             if (stalled) {
                 trust *= 0.25;
                 accel_reset(p, g, 1.0);
-            } else {
+            } else if (!plain) {
                 accel_update(p, g, trust);
             }
-            accel = !stalled;
+            accel = !stalled && !plain;
         }
         if (it > cap)
             it = cap;

@@ -59,7 +59,9 @@
  * answers a pull with less than the pull), until a step without
  * progress restarts it as the identity. The solved pose is
  * still a FABRIK pose (every pass keeps lengths, limits and rigid bodies);
- * only the number of iterations changes.
+ * only the number of iterations changes, and, where a chain has many
+ * solutions, which of them it ends on: job.plain turns acceleration off
+ * for solves that must vary continuously with their targets.
  *
  * Stopping. A group's summed error is the sum of its effectors' distances
  * to their targets, each weighted by its weight over the group's largest
@@ -173,6 +175,14 @@ typedef struct ab_fabrik_job {
     int exact_math;              /* nonzero: the passes take every bone length by sqrt
                                     and division, also on CPUs with AVX-512 (see
                                     core/rsqrt.h). Default: 0 */
+    int plain;                   /* nonzero: plain FABRIK iterations only, no effector
+                                    acceleration. An accelerated solve of a redundant
+                                    chain (more joints than the target fixes) may land
+                                    on another of its many solutions when the target
+                                    moves a little; plain iterations from the same
+                                    input land near each other, so poses solved frame
+                                    by frame do not jump (animation). It needs more
+                                    iterations. Default: 0 */
 
     /* Outputs (caller-owned storage). */
     ab_xform *out_pose;          /* out_count >= skel->count entries; may be `pose` itself */

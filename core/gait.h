@@ -63,4 +63,17 @@ static inline double ab_smooth(double x, double target, double dt, double tau)
     return x + (target - x) * (1.0 - exp(-dt / tau));
 }
 
+/* A weight that moves toward `target` (0 or 1) at 1/duration per second
+ * along a linear ramp (*lin holds its place), eased by smoothstep so that
+ * it leaves and arrives with zero speed: what it blends starts and stops
+ * moving gently, where an exponential approach would take its largest
+ * step first (a pop when it blends a large offset). duration <= 0: jump. */
+static inline double ab_ramp(double *lin, double target, double dt, double duration)
+{
+    double step = duration > 0 ? dt / duration : 1.0;
+    *lin = target > *lin ? fmin(target, *lin + step) : fmax(target, *lin - step);
+    double x = *lin;
+    return x * x * (3.0 - 2.0 * x);
+}
+
 #endif

@@ -112,8 +112,9 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
         }
     }
     r->hand_radius = 0.015 * height;
-    r->feet_weight = 1; /* the bake starts standing on the ground */
-    r->plant_w[0] = r->plant_w[1] = 1;
+    r->feet_weight = r->feet_lin = 1; /* the bake starts standing on the ground */
+    for (int k = 0; k < 2; k++)
+        r->plant_w[k] = r->plant_lin[k] = r->ground_w[k] = r->ground_lin[k] = 1;
     /* The rest pose faces the character's forward (+Z, or -Y when Z is up),
      * carried into the scene by C. */
     r->rest_forward = ab_quat_rotate(scene_root->r, ch->up == 2 ? ab_v3_make(0, -1, 0)
@@ -207,6 +208,35 @@ bool ab_reach_head_clearance(const ab_reach *r, ab_phys_world *w, const ab_xform
     if (isfinite(c))
         *clearance = c - up_of(r, ab_bake_tip(r->ch, model, r->head));
     return true;
+}
+
+/* v without its part along the up axis. */
+static ab_v3 flat_part(const ab_reach *r, ab_v3 v)
+{
+    return ab_v3_sub(v, ab_v3_scale(r->up, up_of(r, v)));
+}
+
+/* A planted foot holds where it came down while the leg can reach it;
+ * beyond the leg's reach (0.98 of it, as the hips' drop reckons) the foot
+ * and its lock slide toward where the animation has the ankle, just far
+ * enough: the nearest point of that line within reach of the hip. */
+static void keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
+{
+    ab_v3 d = ab_v3_sub(*target, r->model[r->thigh[k]].t);
+    double reach = 0.98 * r->leg_len[k];
+    double c = ab_v3_len2(d) - reach * reach;
+    if (c <= 0)
+        return;
+    /* |d + s e|^2 = reach^2 for the smallest s in [0, 1] */
+    ab_v3 e = flat_part(r, ab_v3_sub(ankle, *target));
+    double a = ab_v3_len2(e), b = ab_v3_dot(d, e);
+    if (!(a > 0))
+        return;
+    double disc = b * b - a * c;
+    double s = disc >= 0 ? (-b - sqrt(disc)) / a : -b / a;
+    s = fmin(1.0, fmax(0.0, s));
+    *target = ab_v3_add(*target, ab_v3_scale(e, s));
+    r->lock[k] = ab_v3_add(r->lock[k], ab_v3_scale(e, s));
 }
 
 /* How far the head must come down now (0 when it clears everything). */
@@ -359,25 +389,54 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
     bool has_ground[2] = {false, false};
     double need_drop = 0;
     /* Feet let go gradually in the air and hold the ground at once on landing. */
-    r->feet_weight = grounded ? 1.0 : ab_smooth(r->feet_weight, 0.0, dt, 0.3 * tau);
+    if (grounded)
+        r->feet_lin = 1.0;
+    r->feet_weight = ab_ramp(&r->feet_lin, grounded ? 1.0 : 0.0, dt, tau);
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_v3 ankle = r->model[r->foot[k]].t;
-        ab_v3 from = ab_v3_add(ankle, ab_v3_scale(r->up, f->foot_ray_up));
+        /* The ground under where the foot stands: its lock while it holds. */
+        ab_v3 at = r->locked[k] ? ab_v3_add(ankle, flat_part(r, ab_v3_sub(r->lock[k], ankle))) : ankle;
+        ab_v3 from = ab_v3_add(at, ab_v3_scale(r->up, f->foot_ray_up));
         ab_phys_hit hit;
         if (!ab_phys_ray(world, from, ab_v3_sub(from, ab_v3_scale(r->up, f->foot_ray_down)), 0, &hit,
                          err))
             return false;
         /* Ground far below the feet (past a ledge) is not for standing on. */
-        if (!hit.found || up_of(r, hit.point) < up_of(r, feet) - 0.1 * r->height)
-            continue;
-        has_ground[k] = true;
-        ground[k] = up_of(r, hit.point);
-        gnormal[k] = hit.normal;
-        bool planted = stance < 0 || stance == k;
-        if (planted) {
+        has_ground[k] = hit.found && up_of(r, hit.point) >= up_of(r, feet) - 0.1 * r->height;
+        if (has_ground[k]) {
+            ground[k] = r->last_ground[k] = up_of(r, hit.point);
+            gnormal[k] = hit.normal;
+            r->ground_seen[k] = true;
+        } else {
+            /* No ground: the foot lets go of the last it stood on, gently. */
+            ground[k] = r->last_ground[k];
+            if (!r->ground_seen[k])
+                r->plant_lin[k] = r->ground_lin[k] = 0;
+        }
+        r->ground_w[k] = ab_ramp(&r->ground_lin[k], has_ground[k] ? 1.0 : 0.0, dt, tau);
+        bool planted = (stance < 0 || stance == k) && has_ground[k];
+        /* Planting eases in and out over the smoothing time so the switch
+         * from one foot to the other never pops. */
+        r->plant_w[k] = ab_ramp(&r->plant_lin[k], planted ? 1.0 : 0.0, dt, tau);
+        bool holds = planted && grounded;
+        if (holds && !r->locked[k]) {
+            /* It holds where it is now: where the animation put it, or on
+             * the way there from where it last held. */
+            r->lock[k] = r->lock_set[k] ? r->stand[k] : ankle;
+            r->hold_lin[k] = 1;
+        }
+        r->hold_w[k] = ab_ramp(&r->hold_lin[k], holds ? 1.0 : 0.0, dt, tau);
+        if (!r->lock_set[k])
+            r->lock[k] = ankle;
+        r->lock_set[k] = true;
+        r->locked[k] = holds;
+        if (holds) {
             /* Hips too high for the leg to reach the ground: lower them by the
              * delta with |want - (thigh - delta up)| = 0.98 of the leg (a
-             * knee that is nearly straight converges slowly). */
+             * knee that is nearly straight converges slowly). Where the
+             * animation has the ankle, not where the foot holds: the hips
+             * follow the ground, and a foot held out of reach slides
+             * (keep_in_reach) rather than pulling them down. */
             ab_v3 want = ab_v3_add(ankle, ab_v3_scale(r->up, ground[k] + f->foot_offset - up_of(r, ankle)));
             ab_v3 v = ab_v3_sub(want, r->model[r->thigh[k]].t);
             double a = ab_v3_dot(v, r->up), reach = 0.98 * r->leg_len[k];
@@ -410,25 +469,19 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
         ab_v3 ankle = r->model[r->foot[k]].t;
-        rep->foot[k].planted = false;
         rep->foot[k].ground = has_ground[k] ? ground[k] : NAN;
-        if (has_ground[k]) {
-            bool planted = stance < 0 || stance == k;
+        double pw = r->plant_w[k], pwg = pw * r->feet_weight;
+        if (r->ground_w[k] > 0) {
             double h = up_of(r, ankle) - ground[k];
-            /* Planting eases in and out (a quarter of a step's smoothing) so
-             * the switch from one foot to the other never pops. */
-            r->plant_w[k] = ab_smooth(r->plant_w[k], planted ? 1.0 : 0.0, dt, 0.25 * tau);
-            double pw = r->plant_w[k];
             /* Planted: flat on the ground, the rest pose's foot turned with the
              * body's heading and tilted onto the slope, the ankle at
-             * foot_offset. */
+             * foot_offset, where the foot came down. */
             ab_quat flat = ab_quat_mul(ab_quat_from_to(r->up, gnormal[k]),
                                        ab_quat_mul(heading, r->rest_foot_rot[k]));
             /* Swinging: the animated height, but the ankle clear of the ground
              * by the lift. Planting blends toward the ankle at foot_offset. */
             double lift = f->foot_offset + 0.2 * f->foot_swing_lift * sin(AB_PI * progress);
             double swing_dh = fmax(0, lift - h);
-            double pwg = pw * r->feet_weight;
             double dh = swing_dh + (f->foot_offset - h - swing_dh) * pwg;
             ab_quat orient = ab_quat_slerp(r->model[r->foot[k]].r, flat, pwg);
             /* Whatever the blend, the toes stay above the ground: where the
@@ -439,19 +492,28 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
                 double toe = h + dh + up_of(r, ab_quat_rotate(orient, toe_local));
                 dh += fmax(0, 0.005 * r->height * (1 - pwg) - toe);
             }
-            e->target = ab_v3_add(ankle, ab_v3_scale(r->up, dh));
+            /* Ground that has gone (past a ledge) fades out of the correction. */
+            ab_v3 slide = ab_v3_scale(flat_part(r, ab_v3_sub(r->lock[k], ankle)),
+                                      r->hold_w[k] * r->feet_weight);
+            ab_v3 fix = ab_v3_add(slide, ab_v3_scale(r->up, dh));
+            e->target = ab_v3_add(ankle, ab_v3_scale(fix, r->ground_w[k]));
             e->has_orient = 1;
             e->orient = orient;
-            rep->foot[k].planted = pw > 0.99 && r->feet_weight > 0.99;
+            if (r->locked[k])
+                keep_in_reach(r, k, ankle, &e->target);
         }
-        if (r->feet_weight < 1 || !has_ground[k] || !(r->plant_w[k] > 0.99)) {
-            /* Off the ground or swinging, a leg can still meet an edge. */
+        rep->foot[k].planted = has_ground[k] && pw > 0.99 && r->feet_weight > 0.99;
+        if (!rep->foot[k].planted) {
+            /* Off the ground or swinging, a leg can still meet an edge. A
+             * foot that lifts off starts flat on the ground, its toe
+             * touching it: the push comes in as the plant lets go. */
             ab_v3 push;
             if (!leg_push(r, world, k, e->target, &push, err))
                 return false;
-            e->target = ab_v3_add(e->target, push);
+            double keep = has_ground[k] ? 1.0 - pwg : 1.0;
+            e->target = ab_v3_add(e->target, ab_v3_scale(push, keep));
         }
-        rep->foot[k].target = e->target;
+        rep->foot[k].target = r->stand[k] = e->target;
     }
     for (int k = 0; k < 2 && r->touch_on; k++) {
         bool found = false;
@@ -465,9 +527,8 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
             r->hand_goal_rot[k] = goal_rot;
             r->hand_has_goal[k] = true;
         }
-        double bt = f->touch_blend_time / 3.0;
-        r->hand_w[k] = ab_smooth(r->hand_w[k], found ? 1.0 : 0.0, dt, bt);
-        if (r->hand_w[k] < 1e-4 && !found) {
+        r->hand_w[k] = ab_ramp(&r->hand_lin[k], found ? 1.0 : 0.0, dt, f->touch_blend_time);
+        if (r->hand_w[k] == 0 && !found) {
             r->hand_w[k] = 0;
             r->hand_has_goal[k] = false;
         }
@@ -521,6 +582,10 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
     job.poles = r->poles;
     job.npoles = r->npoles;
     job.iterations = f->ik_iterations;
+    /* Frame after frame the targets move a little: plain iterations keep
+     * the solved pose moving with them (an accelerated solve of the head's
+     * or a hand's chain could end on another of its solutions, a pop). */
+    job.plain = 1;
     job.tolerance = (f->ik_tolerance > 0 ? f->ik_tolerance : AB_FABRIK_DEFAULT_TOLERANCE) *
                     scene_root->s.x;
     job.out_pose = local;

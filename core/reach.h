@@ -19,18 +19,26 @@
  * flat on the wall (the rest pose's palm, which faces down in a T-pose,
  * turned onto the wall, fingers along the wall ahead). Only that side's hand
  * reaches, never the other; its weight eases in and out over
- * touch_blend_time, and a hand that loses its wall glides back from where
- * it was.
+ * touch_blend_time (the whole of it, by ab_ramp), and a hand that loses its
+ * wall glides back from where it was.
  *
  * Feet. A ray per foot from foot_ray_up above the ankle, foot_ray_down
  * long, finds the ground. The planted foot's ankle goes to the ground +
- * foot_offset (its foot turned onto the ground's slope), the swinging foot
- * keeps its animated height but at least foot_offset + a lift that peaks at
- * mid-swing. When a planted foot cannot reach the ground with the hips where
- * they are, the hips come down too. Feet let go while airborne.
+ * foot_offset (its foot turned onto the ground's slope) and holds where it
+ * came down while the leg can reach it (past 0.98 of the leg it slides
+ * after the body, just enough), so it does not slide with the animation;
+ * the swinging foot keeps its animated height but at least foot_offset + a
+ * lift that peaks at mid-swing. When a planted foot cannot reach the ground
+ * with the hips where they are, the hips come down too. Feet let go while
+ * airborne, and ground that vanishes under a foot (past a ledge) fades out
+ * of its correction. Planting, holding, letting go and the hands' reach
+ * ease in and out over their times by ab_ramp (gait.h): they start and stop
+ * moving with zero speed, so no joint pops from one frame to the next.
  *
  * All of it is one FABRIK job built once (feet, hands and head effectors;
- * knee and elbow poles, the character's joint limits); an effector whose
+ * knee and elbow poles, the character's joint limits), solved with plain
+ * iterations (job.plain) so that the pose follows its targets from frame
+ * to frame without jumping between solutions; an effector whose
  * target is where the pose already has it costs nothing. The end bones of
  * the feet, hands and head then take their target orientations exactly,
  * outside their own joint's limit if need be (a planted foot stays flat). */
@@ -63,8 +71,20 @@ typedef struct ab_reach {
     double hand_radius;
     /* State. */
     double duck, feet_drop, feet_weight;
-    double plant_w[2];          /* how planted each foot is, 0..1 */
-    double hand_w[2];
+    double plant_w[2];          /* how planted each foot is, 0..1 (eased) */
+    double plant_lin[2];        /* its ramp (ab_ramp) */
+    double feet_lin;            /* feet_weight's ramp */
+    /* Where each planted foot stands (scene space; its ankle): set when
+     * the foot comes down, kept while it stays planted, so it does not
+     * slide with the animation. */
+    ab_v3 lock[2];
+    bool locked[2], lock_set[2];
+    double hold_w[2], hold_lin[2]; /* how much the lock counts (eased), its ramp */
+    ab_v3 stand[2];                /* each foot's target in the last frame */
+    double last_ground[2];      /* the ground under each foot when last seen */
+    bool ground_seen[2];
+    double ground_w[2], ground_lin[2]; /* how much the ground under each foot counts (eased) */
+    double hand_w[2], hand_lin[2]; /* each hand's reach for its wall (eased), its ramp */
     ab_v3 hand_goal[2];
     ab_quat hand_goal_rot[2];
     bool hand_has_goal[2];

@@ -46,6 +46,16 @@ bool ab_walker_init(ab_walker *w, const ab_scene *scene, ab_phys_world *world, d
     if (!ab_phys_character_add(world, &d, &w->ctl, err))
         return ab_err_context(err, "placing the character at the scene's start");
     ab_phys_character_get(w->ctl, &w->st);
+    if (w->st.grounded) {
+        /* Ground within a step below the start: the first tick would drop
+         * the character onto it at once (a pop of up to a step between the
+         * first two frames). It starts there instead, at rest. */
+        ab_phys_character_state settled;
+        if (!ab_phys_character_move(world, w->ctl, ab_v3_make(0, 0, 0), 0, &settled, err) ||
+            !ab_phys_character_teleport(world, w->ctl, settled.position, err))
+            return ab_err_context(err, "placing the character at the scene's start");
+        ab_phys_character_get(w->ctl, &w->st);
+    }
     w->top = ab_v3_dot(w->st.position, w->up);
     return true;
 }

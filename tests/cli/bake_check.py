@@ -15,7 +15,15 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     runblend    the walk/run factor grows with speed
     smooth      no procedural weight jumps by more than 0.25 from one frame to the next
     landed      a landing happened (prints its factor and crouch)
+    skate:MAX   planted feet hold where they came down: their targets' mean speed
+                along the ground, over frames where a foot stays planted, is at most
+                MAX H per second
+    pops:FILE:MAX  no joint jumps: in FILE (`anim-bake positions --frames all` of the
+                baked BVH, in the report's units), no joint's acceleration (second
+                difference of its position over the frame time squared) exceeds
+                MAX H per second squared
 """
+import math
 import json
 import sys
 
@@ -28,6 +36,16 @@ def load(path):
 def tap(n, ok, name, detail):
     print("%s %d - %s%s" % ("ok" if ok else "not ok", n, name, (" # " + detail) if detail else ""))
     return ok
+
+
+def z_up(rows):
+    """Whether the scene's up axis is Z: the feet's ground is measured along it."""
+    for r in rows:
+        for s in ("left", "right"):
+            f = r["feet"][s]
+            if f["ground"] is not None:
+                return abs(f["target"][2] - f["ground"]) < abs(f["target"][1] - f["ground"])
+    return False
 
 
 def main():
@@ -109,6 +127,36 @@ def main():
             cr = max(r["crouch"] for r in rows)
             ok = f > 0
             detail = "landing factor %.3f, crouch weight %.3f" % (f, cr)
+        elif c.startswith("skate:"):
+            limit = float(c.split(":")[1])
+            dt = rows[1]["time"] - rows[0]["time"]
+            up = 1 if abs(rows[0]["position"][1]) >= 0 and not z_up(rows) else 2
+            speeds = []
+            for a, b in zip(rows, rows[1:]):
+                for s in ("left", "right"):
+                    fa, fb = a["feet"][s], b["feet"][s]
+                    if fa["planted"] and fb["planted"]:
+                        d = [fb["target"][i] - fa["target"][i] for i in range(3) if i != up]
+                        speeds.append(math.hypot(*d) / dt)
+            mean = sum(speeds) / len(speeds) if speeds else float("inf")
+            ok = mean <= limit * H
+            detail = "%d planted pairs, mean %.4f H/s, fastest %.3f H/s" % (
+                len(speeds), mean / H, max(speeds) / H if speeds else 0)
+        elif c.startswith("pops:"):
+            _, path, limit = c.split(":")
+            with open(path) as f:
+                pos = json.load(f)
+            dt = pos["frame_time"]
+            frames = [pos["frames"][k] for k in sorted(pos["frames"], key=int)]
+            worst, where = 0.0, None
+            for i in range(1, len(frames) - 1):
+                for j, p1 in frames[i].items():
+                    p0, p2 = frames[i - 1][j], frames[i + 1][j]
+                    acc = math.sqrt(sum((p2[t] - 2 * p1[t] + p0[t]) ** 2 for t in range(3))) / dt / dt
+                    if acc > worst:
+                        worst, where = acc, (i, j)
+            ok = worst <= float(limit) * H
+            detail = "largest joint acceleration %.1f H/s^2 at %s" % (worst / H, where)
         else:
             ok, detail = False, "unknown check"
         ok_all &= tap(n, ok, c, detail)

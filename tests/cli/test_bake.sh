@@ -22,6 +22,20 @@ while read -r line; do
   esac
 done < "$T/checks.txt"
 
+# Planted feet hold where they came down, and no joint pops from one frame
+# to the next (the worst left is the landing's impact, about 200 H/s^2;
+# before feet held and weights eased it was 560 H/s^2: the head's IK
+# jumping between solutions, a foot lifting off, a hand reaching out).
+ok_if "default bake in scene space" ab bake -q --world -o "$T/world.bvh" --report "$T/world.jsonl"
+ok_if "its positions" ab positions "$T/world.bvh" --frames all -q -o "$T/world.json"
+$CHECK "$T/world.jsonl" skate:0.05 "pops:$T/world.json:250" > "$T/motion.txt"
+while read -r line; do
+  case "$line" in
+    "ok "*) _ok "default scene: ${line#ok * - }" ;;
+    *) _notok "default scene: ${line#not ok * - }" ;;
+  esac
+done < "$T/motion.txt"
+
 # Every joint is written, dynamic bones included.
 check "the BVH holds the skirt" grep -q "JOINT skirt_front" "$T/bake.bvh"
 
@@ -154,6 +168,17 @@ if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
     esac
   done < "$T/tchecks.txt"
   check "reference BVH holds the 8 skirt bones" [ "$(grep -c 'JOINT .*Skirt' "$T/thesis.bvh")" -eq 8 ]
+  # Its feet hold and nothing pops (the walk starts and stops; 490 H/s^2
+  # before, at the first steps).
+  ok_if "reference scene in scene space" ab bake -q --world "$S/thesis.xml" -o "$T/thesis_w.bvh" --report "$T/thesis_w.jsonl"
+  ok_if "its positions" ab positions "$T/thesis_w.bvh" --frames all -q -o "$T/thesis_w.json"
+  $CHECK "$T/thesis_w.jsonl" skate:0.05 "pops:$T/thesis_w.json:200" > "$T/tmotion.txt"
+  while read -r line; do
+    case "$line" in
+      "ok "*) _ok "reference scene: ${line#ok * - }" ;;
+      *) _notok "reference scene: ${line#not ok * - }" ;;
+    esac
+  done < "$T/tmotion.txt"
   # The second part: past the polls, on the floor (penetration holds here).
   ok_if "reference polls scene bakes" ab bake -q "$S/thesis_polls.xml" -o "$T/polls.bvh" --report "$T/polls.jsonl"
   $CHECK "$T/polls.jsonl" penetrate feet smooth \

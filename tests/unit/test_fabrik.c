@@ -376,6 +376,53 @@ static void test_chain_convergence(void **state)
     chain_convergence(10, 200, 7.0);
 }
 
+/* Largest move of any joint between solves of targets a small step apart
+ * along a curve (the largest step in *step), each solved from the same
+ * input (frame-by-frame animation). */
+static double largest_jump(const ab_skel *s, const ab_xform *rest, int plain, int steps,
+                           double *step)
+{
+    int end = s->count - 1;
+    double r = 0.55 * end;
+    ab_v3 prev[MAXJ], prev_target = {0, 0, 0};
+    double worst = 0;
+    *step = 0;
+    for (int k = 0; k <= steps; k++) {
+        double t = 0.2 + 1.2 * k / steps;
+        ab_fabrik_effector eff = {.joint = end,
+                                  .target = ab_v3_make(r * sin(t), r * cos(t), 0.3 * end * sin(3 * t))};
+        solve_out o;
+        ab_fabrik_job job;
+        job_init(&job, s, rest, &eff, 1, &o);
+        job.plain = plain;
+        run_ok(&job);
+        assert_true(o.reached[0]);
+        if (k > 0) {
+            *step = fmax(*step, ab_v3_dist(eff.target, prev_target));
+            for (int j = 0; j <= end; j++)
+                worst = fmax(worst, ab_v3_dist(o.pos[j], prev[j]));
+        }
+        memcpy(prev, o.pos, sizeof prev);
+        prev_target = eff.target;
+    }
+    return worst;
+}
+
+/* job.plain: the solved pose follows a target that moves in small steps
+ * (no joint moves more than a few times the target's step; measured 2.1
+ * times), where the accelerated solve of this redundant chain jumps between
+ * solutions (10 times). */
+static void test_plain_follows_targets(void **state)
+{
+    (void)state;
+    ab_skel s = make_chain(3, NULL);
+    ab_xform rest[MAXJ];
+    ab_pose_rest(&s, rest);
+    double step, jump = largest_jump(&s, rest, 1, 600, &step);
+    if (!(jump <= 4 * step))
+        fail_msg("plain: a joint moved %.4f for a target step of %.4f", jump, step);
+}
+
 static void test_unreachable_stretches(void **state)
 {
     (void)state;
@@ -1345,6 +1392,7 @@ int main(void)
         cmocka_unit_test(test_limits_keep_best_iterate),
         cmocka_unit_test(test_poles_honoured),
         cmocka_unit_test(test_degenerate_inputs),
+        cmocka_unit_test(test_plain_follows_targets),
         cmocka_unit_test(test_weights_pull),
         cmocka_unit_test(test_separate_groups),
         cmocka_unit_test(test_run_does_not_allocate),
