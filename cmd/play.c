@@ -158,6 +158,7 @@ typedef struct layer {
     bool has_tl;
     double *mask;
     ab_xform *buf;
+    ab_quat *track; /* the blend's arc per joint, carried from frame to frame */
 } layer;
 
 /* Syntax of one --layer (usage errors); names are resolved later. */
@@ -307,7 +308,8 @@ static int run(play_opts *po)
             goto fail;
         }
         ly->buf = ab_arena_array(&arena, (size_t)n, sizeof *ly->buf);
-        if (!ly->buf) {
+        ly->track = ab_arena_array(&arena, (size_t)n, sizeof *ly->track); /* zero: no frame yet */
+        if (!ly->buf || !ly->track) {
             ab_err_set(&err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
             goto fail;
         }
@@ -395,7 +397,7 @@ static int run(play_opts *po)
             }
             ab_blend_layer bl = {ly->buf, ly->weight,
                                  ly->additive ? AB_LAYER_ADDITIVE : AB_LAYER_OVERRIDE, ly->mask};
-            ab_blend_apply_layer(n, pose, &bl, rest);
+            ab_blend_apply_layer(n, pose, &bl, rest, ly->track);
         }
         if (po->trace)
             fputc('\n', stderr);

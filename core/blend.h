@@ -22,7 +22,24 @@
  *             s = base.s * lerp(1, layer.s / rest.s, k) (a zero rest scale
  *             contributes 1).
  * A mask holds one factor in [0, 1] per joint (NULL: 1 everywhere); joints
- * with factor 0 keep the base exactly. */
+ * with factor 0 keep the base exactly.
+ *
+ * Both layer modes turn the base by a rotation, the layer's turn (from the
+ * base to the layer for override, from the rest pose to the layer for
+ * additive), scaled by k: the slerp goes k of the way along one of the two
+ * arcs of that turn (q and -q are one rotation). The shortest path takes
+ * the shorter arc, so when the turn passes half a turn the blend swaps arcs
+ * and the joint jumps by k x 360 degrees (mod 360) in one frame: a layer
+ * of weight 0.8 over a base that swings past the opposite of the layer's
+ * pose (a spring overshoot) throws the hand across the body. Given a
+ * track, a layer applied to a run of frames in order keeps its arc from
+ * frame to frame instead: the sign of the turn continues the last frame's,
+ * the blend stays continuous through half a turn and back, and gives the
+ * shortest-path bits wherever the kept arc is the shorter one. Past three
+ * quarters of a turn (AB_BLEND_TRACK_MAX_TURN) the kept arc nears the full
+ * turn, where its axis is undefined and the joint would spin; the track
+ * then takes the shorter arc again. For k = 1 both arcs end on the layer's
+ * pose: the result is the same with or without a track. */
 #ifndef AB_BLEND_H
 #define AB_BLEND_H
 
@@ -60,9 +77,17 @@ typedef struct ab_blend_job {
 bool ab_blend_validate(const ab_blend_job *job, ab_err *err);
 bool ab_blend_run(const ab_blend_job *job, ab_err *err);
 
-/* One layer over `base` in place (no validation: the job does that). */
+/* Radians: the longest turn a track keeps on its arc (see above). */
+#define AB_BLEND_TRACK_MAX_TURN (1.5 * AB_PI)
+
+/* One layer over `base` in place (no validation: the job does that).
+ * track: NULL for one pose on its own (shortest path), or njoints
+ * quaternions that carry each joint's arc from one call to the next, for a
+ * layer applied to consecutive frames: all zero before the first frame (the
+ * shortest path), then updated by each call. One track per layer, used on
+ * the frames in order; the same frames give the same results. */
 void ab_blend_apply_layer(int njoints, ab_xform *base, const ab_blend_layer *layer,
-                          const ab_xform *rest);
+                          const ab_xform *rest, ab_quat *track);
 
 /* Two poses by a factor, eased (ease NULL: linear): out = interp(a, b,
  * ease(clamp(factor, 0, 1))). out may alias a or b. */

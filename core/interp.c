@@ -74,12 +74,16 @@ bool ab_ease_parse(const char *s, ab_ease_kind *out)
 
 /* Slerp in two steps: what depends on the endpoints only (done once per
  * blend by the timeline), then what depends on t. ab_interp_slerp runs both,
- * so every path gives the same bits. */
-static void rot_init(ab_interp_seg *s, ab_quat a, ab_quat b)
+ * so every path gives the same bits.
+ * q and -q are one rotation, reached from a along the two arcs of one
+ * great circle. The shortest path takes the shorter; a given arc keeps b as
+ * it is, unless b is -a (to within rounding), where no single arc is
+ * defined and the shorter (no turn) is the only finite answer. */
+static void rot_init_arc(ab_interp_seg *s, ab_quat a, ab_quat b, bool shortest)
 {
     double d = ab_quat_dot(a, b);
     s->sign = 1.0;
-    if (d < 0.0) { /* q and -q are one rotation: take the shorter arc */
+    if (d < 0.0 && (shortest || !(d > -1.0 + 1e-8))) {
         d = -d;
         s->sign = -1.0;
     }
@@ -95,6 +99,8 @@ static void rot_init(ab_interp_seg *s, ab_quat a, ab_quat b)
         s->inv_sin = 1.0 / sqrt(1.0 - d * d); /* 1 / sin(theta) */
     }
 }
+
+static void rot_init(ab_interp_seg *s, ab_quat a, ab_quat b) { rot_init_arc(s, a, b, true); }
 
 static ab_quat rot_eval(const ab_interp_seg *s, ab_quat a, ab_quat b, double t)
 {
@@ -124,6 +130,17 @@ ab_quat ab_interp_slerp(ab_quat a, ab_quat b, double t)
     return rot_eval(&s, a, b, t);
 }
 
+ab_quat ab_interp_slerp_arc(ab_quat a, ab_quat b, double t)
+{
+    if (t == 0.0)
+        return a;
+    if (t == 1.0)
+        return b;
+    ab_interp_seg s;
+    rot_init_arc(&s, a, b, false);
+    return rot_eval(&s, a, b, t);
+}
+
 static inline void xform_eval(const ab_interp_seg *s, const ab_xform *a, const ab_xform *b,
                               double f, ab_xform *out)
 {
@@ -148,6 +165,16 @@ ab_xform ab_interp_xform(ab_xform a, ab_xform b, double f)
     ab_interp_seg s;
     if (f != 0.0 && f != 1.0)
         rot_init(&s, a.r, b.r);
+    xform_eval(&s, &a, &b, f, &o);
+    return o;
+}
+
+ab_xform ab_interp_xform_arc(ab_xform a, ab_xform b, double f)
+{
+    ab_xform o;
+    ab_interp_seg s;
+    if (f != 0.0 && f != 1.0)
+        rot_init_arc(&s, a.r, b.r, false);
     xform_eval(&s, &a, &b, f, &o);
     return o;
 }

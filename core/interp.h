@@ -59,6 +59,15 @@ bool ab_ease_parse(const char *s, ab_ease_kind *out);
 ab_quat ab_interp_slerp(ab_quat a, ab_quat b, double t);
 /* One joint: lerp t and s, slerp r. */
 ab_xform ab_interp_xform(ab_xform a, ab_xform b, double f);
+/* The same along the arc from a to b as given rather than the shorter one:
+ * with dot(a, b) < 0 the turn is more than half a turn (b and -b are one
+ * rotation reached the two ways round). Where b is the shorter arc's end
+ * the bits are those of the shortest-path functions, so passing -b when
+ * dot(a, b) < 0 gives exactly their result. b = -a (within 1e-8 of the
+ * dot) defines no arc and gives the shorter one, a. t = 0 gives a and t = 1
+ * gives b exactly, as given. */
+ab_quat ab_interp_slerp_arc(ab_quat a, ab_quat b, double t);
+ab_xform ab_interp_xform_arc(ab_xform a, ab_xform b, double f);
 /* n joints: out[i] = interp(a[i], b[i], f). out may alias a or b. */
 void ab_interp_pose(int n, const ab_xform *a, const ab_xform *b, double f, ab_xform *out);
 

@@ -183,4 +183,39 @@ else
 fi
 ok_if "the embedded default character plays with a wave layer" ab play --script "walk@0 stand@1" \
   --duration 2 --layer wave:0.8:mask=R_COLLAR,R_U_ARM,R_L_ARM,R_HAND -o "$T/default.bvh"
+
+# A layer below weight 1 stays continuous where the shortest path from the
+# base to the layer swaps arcs: the wave of anim-bake-play(1) overshoots
+# (spring) past half a turn from the standing arm, and r_hand.End moved
+# 0.89 m in one frame at weight 0.8 (1.26 m at 0.5). With the arc kept from
+# frame to frame a still base turns at most 1/sin(135 deg) = 1.41 times as
+# fast as the layer (AB_BLEND_TRACK_MAX_TURN), so no joint may move more in
+# one frame than 1.5 times the most one moves with the layer at weight 1.
+PY=python3; [ -x /usr/bin/python3 ] && PY=/usr/bin/python3
+WAVE_MASK=mask=R_COLLAR,R_U_ARM,R_L_ARM,R_HAND
+# max_step POSITIONS.json: "STEP JOINT FRAME", the largest move of a joint
+# between consecutive frames and where it happens.
+max_step() {
+  "$PY" -c '
+import json, math, sys
+frames = json.load(open(sys.argv[1]))["frames"]
+keys = sorted(frames, key=int)
+print("%.6f %s %s" % max((math.dist(frames[a][j], frames[b][j]), j, b)
+                         for a, b in zip(keys, keys[1:]) for j in frames[a]))' "$1"
+}
+if ! command -v "$PY" > /dev/null 2>&1; then
+  skip_test "a wave layer below weight 1 is continuous" "no python3"
+else
+  ab play --script "walk@0" --duration 3 --layer "wave:1:$WAVE_MASK" -o "$T/wave1.bvh" 2>/dev/null
+  ab positions "$T/wave1.bvh" --frames all -o "$T/wave1.json"
+  full=$(max_step "$T/wave1.json")
+  for w in 0.8 0.5; do
+    ok_if "the wave example at weight $w plays" ab play --script "walk@0" --duration 3 \
+      --layer "wave:$w:$WAVE_MASK" -o "$T/wave$w.bvh"
+    ab positions "$T/wave$w.bvh" --frames all -o "$T/wave$w.json"
+    step=$(max_step "$T/wave$w.json")
+    check "weight $w: no joint jumps (largest step $step; weight 1: $full)" \
+      awk -v a="${step%% *}" -v b="${full%% *}" 'BEGIN { exit !(b > 0 && a <= 1.5 * b) }'
+  done
+fi
 echo "1..$_n"

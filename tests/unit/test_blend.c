@@ -1,5 +1,6 @@
 /* Pose blending: weighted means, normalised weights, masks, override and
- * additive layers, validation, the factor helpers. */
+ * additive layers, tracks that keep a layer's arc from frame to frame,
+ * validation, the factor helpers. */
 #include "tests/unit/unit.h"
 
 #include "core/blend.h"
@@ -152,6 +153,124 @@ static void test_additive_layer(void **state)
     }
 }
 
+static bool same_rotation(ab_quat a, ab_quat b, double tol)
+{
+    return fabs(1.0 - fabs(ab_quat_dot(a, b))) <= tol;
+}
+
+/* A base joint turning about Z by phi(step): 0 to 250 degrees and back in
+ * 1 degree steps, so it passes the opposite of a layer at identity twice. */
+#define SWING_STEPS 501
+static double swing_deg(int step) { return step <= 250 ? step : 500 - step; }
+
+/* A layer of weight k over that base, frame after frame. With a track the
+ * blend keeps its arc: rot((1 - k) phi) all the way, continuous through 180
+ * degrees; the shortest path swaps to rot(phi + k (360 - phi)) past 180 (a
+ * 72 degree jump for k = 0.8). Where the arc kept is the shorter, the bits
+ * are the shortest path's. */
+static void test_override_track_continuous(void **state)
+{
+    (void)state;
+    ab_v3 z = ab_v3_make(0, 0, 1);
+    ab_xform layer_pose = ab_xform_identity();
+    layer_pose.t = ab_v3_make(1, 0, 0);
+    const double k = 0.8;
+    ab_blend_layer layer = {&layer_pose, k, AB_LAYER_OVERRIDE, NULL};
+    ab_quat track = {0, 0, 0, 0}, last = ab_quat_identity();
+    int jumps = 0;
+    for (int step = 0; step < SWING_STEPS; step++) {
+        double phi = swing_deg(step) * AB_DEG2RAD;
+        ab_xform tracked = ab_xform_identity();
+        tracked.r = ab_quat_axis_angle(z, phi);
+        /* The timeline hands a pose over as q or -q: the track must see
+         * through the sign. */
+        if (step % 3 == 1)
+            tracked.r = (ab_quat){-tracked.r.x, -tracked.r.y, -tracked.r.z, -tracked.r.w};
+        ab_xform plain = tracked, shortest = ab_interp_xform(tracked, layer_pose, k);
+        ab_blend_apply_layer(1, &tracked, &layer, NULL, &track);
+        ab_blend_apply_layer(1, &plain, &layer, NULL, NULL);
+        assert_memory_equal(&plain, &shortest, sizeof plain);
+        if (!same_rotation(tracked.r, ab_quat_axis_angle(z, (1.0 - k) * phi), 1e-13))
+            fail_msg("step %d (phi %g deg): the tracked blend left its arc", step, swing_deg(step));
+        assert_near(tracked.t.x, k, 1e-15);
+        if (swing_deg(step) < 180.0) {
+            assert_memory_equal(&tracked, &plain, sizeof tracked);
+        } else if (swing_deg(step) > 180.0) {
+            double want = phi + k * (2.0 * AB_PI - phi);
+            assert_true(same_rotation(plain.r, ab_quat_axis_angle(z, want), 1e-13));
+        }
+        if (step > 0 && !same_rotation(plain.r, last, 1e-2))
+            jumps++;
+        last = plain.r;
+    }
+    /* Without a track: one jump on the way out and one on the way back. */
+    assert_int_equal(jumps, 2);
+}
+
+/* Past AB_BLEND_TRACK_MAX_TURN the kept arc would near a full turn (and
+ * spin about an undefined axis at 360): a base turning steadily away takes
+ * the shorter arc from there on, the shortest path's bits again. */
+static void test_override_track_limit(void **state)
+{
+    (void)state;
+    ab_v3 z = ab_v3_make(0, 0, 1);
+    ab_xform layer_pose = ab_xform_identity();
+    ab_blend_layer layer = {&layer_pose, 0.5, AB_LAYER_OVERRIDE, NULL};
+    ab_quat track = {0, 0, 0, 0};
+    double limit_deg = AB_BLEND_TRACK_MAX_TURN / AB_DEG2RAD;
+    for (int deg = 0; deg < 360; deg++) {
+        ab_xform tracked = ab_xform_identity();
+        tracked.r = ab_quat_axis_angle(z, deg * AB_DEG2RAD);
+        ab_xform plain = tracked;
+        ab_blend_apply_layer(1, &tracked, &layer, NULL, &track);
+        ab_blend_apply_layer(1, &plain, &layer, NULL, NULL);
+        if (deg < 180 || deg > limit_deg)
+            assert_memory_equal(&tracked, &plain, sizeof tracked);
+        else if (deg > 180)
+            assert_true(same_rotation(tracked.r, ab_quat_axis_angle(z, 0.5 * deg * AB_DEG2RAD),
+                                      1e-13));
+    }
+}
+
+/* An additive layer's turn is from the rest pose to the layer: a layer
+ * swinging past the opposite of the rest pose keeps its arc too, and a
+ * weight of 1 gives the same bits with or without a track. */
+static void test_additive_track(void **state)
+{
+    (void)state;
+    ab_v3 x = ab_v3_make(1, 0, 0);
+    ab_xform rest = ab_xform_identity();
+    ab_xform base_pose = ab_xform_identity();
+    base_pose.r = ab_quat_axis_angle(ab_v3_make(0, 1, 0), 0.3);
+    const double k = 0.6;
+    ab_quat track = {0, 0, 0, 0}, track1 = {0, 0, 0, 0};
+    for (int step = 0; step < SWING_STEPS; step++) {
+        double psi = swing_deg(step) * AB_DEG2RAD;
+        ab_xform layer_pose = ab_xform_identity();
+        layer_pose.r = ab_quat_axis_angle(x, psi);
+        ab_blend_layer layer = {&layer_pose, k, AB_LAYER_ADDITIVE, NULL};
+        ab_xform tracked = base_pose, plain = base_pose;
+        ab_blend_apply_layer(1, &tracked, &layer, &rest, &track);
+        ab_blend_apply_layer(1, &plain, &layer, &rest, NULL);
+        ab_quat delta = ab_quat_norm(ab_quat_mul(ab_quat_conj(rest.r), layer_pose.r));
+        ab_quat shortest = ab_interp_slerp(ab_quat_identity(), delta, k);
+        shortest = ab_quat_norm(ab_quat_mul(base_pose.r, shortest));
+        assert_memory_equal(&plain.r, &shortest, sizeof shortest);
+        ab_quat want = ab_quat_mul(base_pose.r, ab_quat_axis_angle(x, k * psi));
+        if (!same_rotation(tracked.r, want, 1e-13))
+            fail_msg("step %d (psi %g deg): the tracked blend left its arc", step, swing_deg(step));
+        if (swing_deg(step) < 180.0)
+            assert_memory_equal(&tracked, &plain, sizeof tracked);
+        else if (swing_deg(step) > 180.0)
+            assert_false(same_rotation(plain.r, want, 1e-3));
+        layer.weight = 1.0;
+        tracked = plain = base_pose;
+        ab_blend_apply_layer(1, &tracked, &layer, &rest, &track1);
+        ab_blend_apply_layer(1, &plain, &layer, &rest, NULL);
+        assert_memory_equal(&tracked, &plain, sizeof tracked);
+    }
+}
+
 static void test_validation(void **state)
 {
     (void)state;
@@ -228,6 +347,9 @@ int main(void)
         cmocka_unit_test(test_two_poses_is_slerp),
         cmocka_unit_test(test_override_layer_mask),
         cmocka_unit_test(test_additive_layer),
+        cmocka_unit_test(test_override_track_continuous),
+        cmocka_unit_test(test_override_track_limit),
+        cmocka_unit_test(test_additive_track),
         cmocka_unit_test(test_validation),
         cmocka_unit_test(test_factor_and_pair),
     };

@@ -173,6 +173,49 @@ static void test_slerp_shortest_path(void **state)
     }
 }
 
+/* The arc as given: the shortest path's bits whenever the given arc is the
+ * shorter one (b itself, or -b for the other hemisphere), the long way
+ * round otherwise, and a for b = -a, where no arc is defined. */
+static void test_slerp_arc(void **state)
+{
+    (void)state;
+    uint64_t rng = 4242;
+    for (int n = 0; n < 20000; n++) {
+        ab_quat a = random_quat(&rng), b = random_quat(&rng);
+        double t = unit_rng_uniform(&rng, -0.5, 1.5);
+        ab_quat nb = {-b.x, -b.y, -b.z, -b.w};
+        bool flipped = ab_quat_dot(a, b) < 0.0;
+        ab_quat shorter = flipped ? nb : b, longer = flipped ? b : nb;
+        assert_true(same_bits(ab_interp_slerp_arc(a, shorter, t), ab_interp_slerp(a, b, t)));
+        assert_true(same_bits(ab_interp_slerp_arc(a, longer, 0.0), a));
+        assert_true(same_bits(ab_interp_slerp_arc(a, longer, 1.0), longer));
+        ab_quat q = ab_interp_slerp_arc(a, longer, t);
+        assert_near(sqrt(ab_quat_dot(q, q)), 1.0, 1e-14);
+        /* On the great circle through a and b, t of the long angle from a. */
+        double theta = acos(ab_quat_dot(a, longer));
+        assert_near(ab_quat_dot(a, q), cos(t * theta), 1e-12);
+        assert_near(ab_quat_dot(longer, q), cos((1.0 - t) * theta), 1e-12);
+    }
+    /* About one axis: 0.8 of a 300 degree turn is 240 degrees, not 0.8 of
+     * the -60 degrees the shortest path takes. */
+    ab_v3 z = ab_v3_make(0, 0, 1);
+    ab_quat a = ab_quat_identity(), b = ab_quat_axis_angle(z, 300 * AB_DEG2RAD);
+    assert_near(fabs(ab_quat_dot(ab_interp_slerp_arc(a, b, 0.8),
+                                 ab_quat_axis_angle(z, 240 * AB_DEG2RAD))),
+                1.0, 1e-14);
+    assert_near(fabs(ab_quat_dot(ab_interp_slerp(a, b, 0.8),
+                                 ab_quat_axis_angle(z, -48 * AB_DEG2RAD))),
+                1.0, 1e-14);
+    ab_quat na = {-a.x, -a.y, -a.z, -a.w};
+    assert_true(same_bits(ab_interp_slerp_arc(a, na, 0.5), a));
+    /* The transform form lerps t and s as ab_interp_xform does. */
+    ab_xform xa = {{1, 2, 3}, a, {1, 1, 1}}, xb = {{3, 2, 1}, b, {2, 2, 2}};
+    ab_xform xo = ab_interp_xform_arc(xa, xb, 0.25), xs = ab_interp_xform(xa, xb, 0.25);
+    assert_memory_equal(&xo.t, &xs.t, sizeof xo.t);
+    assert_memory_equal(&xo.s, &xs.s, sizeof xo.s);
+    assert_true(same_bits(xo.r, ab_interp_slerp_arc(a, b, 0.25)));
+}
+
 static void test_slerp_nearly_equal(void **state)
 {
     (void)state;
@@ -223,6 +266,7 @@ int main(void)
         cmocka_unit_test(test_names),
         cmocka_unit_test(test_slerp_endpoints_and_norm),
         cmocka_unit_test(test_slerp_shortest_path),
+        cmocka_unit_test(test_slerp_arc),
         cmocka_unit_test(test_slerp_nearly_equal),
         cmocka_unit_test(test_pose_interp),
     };
