@@ -119,27 +119,22 @@ static ab_quat rot_eval(const ab_interp_seg *s, ab_quat a, ab_quat b, double t)
                                   wa * a.w + wb * b.w});
 }
 
-ab_quat ab_interp_slerp(ab_quat a, ab_quat b, double t)
+/* Slerp from a to b, the shorter way round or along the arc to b as given;
+ * the ends exactly. */
+static ab_quat slerp_way(ab_quat a, ab_quat b, double t, bool shorter)
 {
     if (t == 0.0)
         return a;
     if (t == 1.0)
         return b;
     ab_interp_seg s;
-    rot_init(&s, a, b);
+    rot_init_arc(&s, a, b, shorter);
     return rot_eval(&s, a, b, t);
 }
 
-ab_quat ab_interp_slerp_arc(ab_quat a, ab_quat b, double t)
-{
-    if (t == 0.0)
-        return a;
-    if (t == 1.0)
-        return b;
-    ab_interp_seg s;
-    rot_init_arc(&s, a, b, false);
-    return rot_eval(&s, a, b, t);
-}
+ab_quat ab_interp_slerp(ab_quat a, ab_quat b, double t) { return slerp_way(a, b, t, true); }
+
+ab_quat ab_interp_slerp_arc(ab_quat a, ab_quat b, double t) { return slerp_way(a, b, t, false); }
 
 static inline void xform_eval(const ab_interp_seg *s, const ab_xform *a, const ab_xform *b,
                               double f, ab_xform *out)

@@ -7,20 +7,27 @@
 CHECK="python3 $AB_ROOT/tests/cli/bake_check.py"
 S=$AB_ROOT/testdata/scenes
 
+# bake_checks LABEL REPORT CHECK...: bake_check.py's lines as this script's
+# tests, each named after LABEL.
+bake_checks() {
+  label=$1
+  shift
+  $CHECK "$@" > "$T/bake_checks.txt"
+  while read -r line; do
+    case "$line" in
+      "ok "*) _ok "$label: ${line#ok * - }" ;;
+      *) _notok "$label: ${line#not ok * - }" ;;
+    esac
+  done < "$T/bake_checks.txt"
+}
+
 # The default run: writes bake.bvh in the current folder and says so.
 (cd "$T" && "$AB_BIN" bake --report "$T/default.jsonl" > "$T/out.txt" 2> "$T/err.txt"); rc=$?
 check "default bake exits 0" [ "$rc" -eq 0 ]
 check "default bake writes ./bake.bvh" [ -s "$T/bake.bvh" ]
 check "default bake says where it wrote" grep -q "bake.bvh" "$T/err.txt"
 ok_if "default bake reads back" ab info "$T/bake.bvh"
-$CHECK "$T/default.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend smooth landed \
-  | sed "s/^\(\(not \)\{0,1\}ok\) [0-9]*/\1 0/" > "$T/checks.txt"
-while read -r line; do
-  case "$line" in
-    "ok "*) _ok "default scene: ${line#ok 0 - }" ;;
-    *) _notok "default scene: ${line#not ok 0 - }" ;;
-  esac
-done < "$T/checks.txt"
+bake_checks "default scene" "$T/default.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend smooth landed
 
 # Planted feet hold where they came down, and no joint pops from one frame
 # to the next (the worst left is the landing's impact, about 200 H/s^2;
@@ -28,13 +35,7 @@ done < "$T/checks.txt"
 # jumping between solutions, a foot lifting off, a hand reaching out).
 ok_if "default bake in scene space" ab bake -q --world -o "$T/world.bvh" --report "$T/world.jsonl"
 ok_if "its positions" ab positions "$T/world.bvh" --frames all -q -o "$T/world.json"
-$CHECK "$T/world.jsonl" skate:0.05 "pops:$T/world.json:250" > "$T/motion.txt"
-while read -r line; do
-  case "$line" in
-    "ok "*) _ok "default scene: ${line#ok * - }" ;;
-    *) _notok "default scene: ${line#not ok * - }" ;;
-  esac
-done < "$T/motion.txt"
+bake_checks "default scene" "$T/world.jsonl" skate:0.05 "pops:$T/world.json:250"
 
 # Every joint is written, dynamic bones included.
 check "the BVH holds the skirt" grep -q "JOINT skirt_front" "$T/bake.bvh"
@@ -159,36 +160,16 @@ expect_exit 1 "missing scene file" ab bake "$T/nope.xml" -o "$T/bad.bvh"
 #     knees brush the platform (the shins' capsules reach 0.02 H into it).
 if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
   ok_if "reference scene bakes" ab bake -q "$S/thesis.xml" -o "$T/thesis.bvh" --report "$T/thesis.jsonl"
-  $CHECK "$T/thesis.jsonl" head ducked feet smooth \
-    | sed "s/^\(\(not \)\{0,1\}ok\) [0-9]*/\1 0/" > "$T/tchecks.txt"
-  while read -r line; do
-    case "$line" in
-      "ok "*) _ok "reference scene: ${line#ok 0 - }" ;;
-      *) _notok "reference scene: ${line#not ok 0 - }" ;;
-    esac
-  done < "$T/tchecks.txt"
+  bake_checks "reference scene" "$T/thesis.jsonl" head ducked feet smooth
   check "reference BVH holds the 8 skirt bones" [ "$(grep -c 'JOINT .*Skirt' "$T/thesis.bvh")" -eq 8 ]
   # Its feet hold and nothing pops (the walk starts and stops; 490 H/s^2
   # before, at the first steps).
   ok_if "reference scene in scene space" ab bake -q --world "$S/thesis.xml" -o "$T/thesis_w.bvh" --report "$T/thesis_w.jsonl"
   ok_if "its positions" ab positions "$T/thesis_w.bvh" --frames all -q -o "$T/thesis_w.json"
-  $CHECK "$T/thesis_w.jsonl" skate:0.05 "pops:$T/thesis_w.json:200" > "$T/tmotion.txt"
-  while read -r line; do
-    case "$line" in
-      "ok "*) _ok "reference scene: ${line#ok * - }" ;;
-      *) _notok "reference scene: ${line#not ok * - }" ;;
-    esac
-  done < "$T/tmotion.txt"
+  bake_checks "reference scene" "$T/thesis_w.jsonl" skate:0.05 "pops:$T/thesis_w.json:200"
   # The second part: past the polls, on the floor (penetration holds here).
   ok_if "reference polls scene bakes" ab bake -q "$S/thesis_polls.xml" -o "$T/polls.bvh" --report "$T/polls.jsonl"
-  $CHECK "$T/polls.jsonl" penetrate feet smooth \
-    | sed "s/^\(\(not \)\{0,1\}ok\) [0-9]*/\1 0/" > "$T/pchecks.txt"
-  while read -r line; do
-    case "$line" in
-      "ok "*) _ok "reference polls: ${line#ok 0 - }" ;;
-      *) _notok "reference polls: ${line#not ok 0 - }" ;;
-    esac
-  done < "$T/pchecks.txt"
+  bake_checks "reference polls" "$T/polls.jsonl" penetrate feet smooth
   check "the polls walk passes them" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
