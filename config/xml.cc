@@ -2,6 +2,8 @@
 // into plain C structs in an ab_arena. Byte offsets come from pugixml's
 // in-place pointers (each name and value starts where it starts in the
 // input) and become line:col through a table of newline offsets.
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 
 #include <new>
@@ -256,36 +258,213 @@ bool starts(const char *p, const char *end, const char *lit)
     return (size_t)(end - p) >= n && memcmp(p, lit, n) == 0;
 }
 
-// Refuses a document type declaration in the prolog, before pugixml sees it.
-bool check_prolog(Ctx &c)
+// ---- Well-formedness pugixml does not check ----
+// pugixml keeps an undefined entity reference ("&nope;") as written, takes a
+// raw '<' or '&' inside an attribute value, decodes a character reference to
+// a character XML forbids ("&#0;") and lets control bytes and "]]>" in text
+// through. ("--" inside a comment is let through here too: comments are
+// skipped, and the project's own files name --options in theirs.) One pass over the raw bytes finds the
+// first such place so that it is reported at its own line:col; the rest of
+// the grammar is pugixml's. The pass tokenises as pugixml does: comments,
+// CDATA sections and processing instructions are skipped to their ends, and
+// inside a tag only quoted attribute values are looked into. It also refuses
+// a document type declaration wherever it appears (the only place entities
+// could be declared), before pugixml sees it.
+
+struct Flaw {
+    bool found;
+    size_t off; // in orig
+    ab_errcode code;
+    char msg[200];
+};
+
+bool flaw_at(Flaw *f, size_t off, ab_errcode code, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+
+bool flaw_at(Flaw *f, size_t off, ab_errcode code, const char *fmt, ...)
 {
-    const char *p = c.orig + c.base, *end = c.orig + c.len;
-    for (;;) {
-        while (p < end && is_ws(*p))
-            p++;
-        if (starts(p, end, "<?")) {
-            const char *q = p + 2;
-            while (q + 1 < end && !(q[0] == '?' && q[1] == '>'))
-                q++;
-            if (q + 1 >= end)
-                return true; // pugixml reports the unterminated declaration
-            p = q + 2;
-        } else if (starts(p, end, "<!--")) {
-            const char *q = p + 4;
-            while (q + 2 < end && !(q[0] == '-' && q[1] == '-' && q[2] == '>'))
-                q++;
-            if (q + 2 >= end)
-                return true;
-            p = q + 3;
-        } else if (starts(p, end, "<!DOCTYPE")) {
-            int line, col;
-            locate_offset(c, (size_t)(p - c.orig), &line, &col);
-            return ab_err_set(c.err, AB_E_UNSUPPORTED, c.path, line, col,
-                              "document type declarations (<!DOCTYPE>) are not supported");
-        } else {
+    f->found = true;
+    f->off = off;
+    f->code = code;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(f->msg, sizeof f->msg, fmt, ap);
+    va_end(ap);
+    return false;
+}
+
+// Bytes XML 1.0 allows nowhere in a document: the C0 controls but tab, LF, CR.
+bool is_forbidden_byte(unsigned char b) { return b < 0x20 && b != '\t' && b != '\n' && b != '\r'; }
+
+bool is_name_start(unsigned char b)
+{
+    return (b >= 'a' && b <= 'z') || (b >= 'A' && b <= 'Z') || b == '_' || b == ':' || b >= 0x80;
+}
+
+bool is_name_char(unsigned char b)
+{
+    return is_name_start(b) || (b >= '0' && b <= '9') || b == '-' || b == '.';
+}
+
+// The Char production of XML 1.0.
+bool is_xml_char(unsigned long cp)
+{
+    return cp == 0x9 || cp == 0xA || cp == 0xD || (cp >= 0x20 && cp <= 0xD7FF) ||
+           (cp >= 0xE000 && cp <= 0xFFFD) || (cp >= 0x10000 && cp <= 0x10FFFF);
+}
+
+int digit_value(unsigned char b, int base)
+{
+    if (b >= '0' && b <= '9')
+        return b - '0';
+    if (base == 16 && b >= 'a' && b <= 'f')
+        return b - 'a' + 10;
+    if (base == 16 && b >= 'A' && b <= 'F')
+        return b - 'A' + 10;
+    return -1;
+}
+
+// How much of a reference the messages quote.
+int quoted_len(size_t n) { return n > 40 ? 40 : (int)n; }
+
+// Checks the reference starting at the '&' at orig[at]; *len gets its length.
+bool check_reference(const Ctx &c, size_t at, size_t *len, Flaw *f)
+{
+    const char *s = c.orig;
+    size_t i = at + 1;
+    if (i < c.len && s[i] == '#') {
+        i++;
+        int base = i < c.len && s[i] == 'x' ? 16 : 10; // XML has no "&#X"
+        if (base == 16)
+            i++;
+        size_t digits = i;
+        unsigned long cp = 0;
+        for (int d; i < c.len && (d = digit_value((unsigned char)s[i], base)) >= 0; i++)
+            if (cp <= 0x10FFFF) // past it the value only grows: stop counting
+                cp = cp * (unsigned long)base + (unsigned long)d;
+        if (i == digits || i >= c.len || s[i] != ';') {
+            while (i < c.len && is_name_char((unsigned char)s[i])) // quote all of "&#X41;"
+                i++;
+            size_t n = i - at + (i < c.len && s[i] == ';');
+            return flaw_at(f, at, AB_E_SYNTAX,
+                           "malformed character reference '%.*s' (expected &#DIGITS; or &#xHEX;)",
+                           quoted_len(n), s + at);
+        }
+        if (!is_xml_char(cp))
+            return flaw_at(f, at, AB_E_SYNTAX,
+                           "character reference '%.*s' names a character XML does not allow",
+                           quoted_len(i + 1 - at), s + at);
+        *len = i + 1 - at;
+        return true;
+    }
+    if (i >= c.len || !is_name_start((unsigned char)s[i]))
+        return flaw_at(f, at, AB_E_SYNTAX,
+                       "'&' does not start a reference (write &amp; for a literal '&')");
+    while (i < c.len && is_name_char((unsigned char)s[i]))
+        i++;
+    size_t name_len = i - (at + 1);
+    if (i >= c.len || s[i] != ';')
+        return flaw_at(f, at, AB_E_SYNTAX,
+                       "entity reference '%.*s' does not end with ';' (write &amp; for a "
+                       "literal '&')",
+                       quoted_len(i - at), s + at);
+    static const char *const predefined[] = {"amp", "lt", "gt", "quot", "apos"};
+    for (const char *name : predefined)
+        if (strlen(name) == name_len && memcmp(name, s + at + 1, name_len) == 0) {
+            *len = i + 1 - at;
             return true;
         }
+    return flaw_at(f, at, AB_E_SYNTAX,
+                   "undefined entity '%.*s' (XML defines only &amp; &lt; &gt; &quot; &apos; "
+                   "and character references)",
+                   quoted_len(i + 1 - at), s + at);
+}
+
+// Finds the first flaw (see above) in orig; false when there is one.
+bool check_well_formed(const Ctx &c, Flaw *f)
+{
+    enum { TEXT, TAG, VALUE, COMMENT, CDATA, PI } mode = TEXT;
+    char quote = 0;
+    const char *s = c.orig, *end = c.orig + c.len;
+    for (size_t i = c.base; i < c.len;) {
+        unsigned char b = (unsigned char)s[i];
+        const char *p = s + i;
+        if (is_forbidden_byte(b))
+            return flaw_at(f, i, AB_E_SYNTAX, "control character 0x%02X is not allowed in XML",
+                           b);
+        size_t step = 1;
+        switch (mode) {
+        case TEXT:
+            if (starts(p, end, "<!--")) {
+                mode = COMMENT;
+                step = 4;
+            } else if (starts(p, end, "<![CDATA[")) {
+                mode = CDATA;
+                step = 9;
+            } else if (starts(p, end, "<!DOCTYPE")) {
+                return flaw_at(f, i, AB_E_UNSUPPORTED,
+                               "document type declarations (<!DOCTYPE>) are not supported");
+            } else if (starts(p, end, "<!")) {
+                return true; // not XML markup: pugixml reports it
+            } else if (starts(p, end, "<?")) {
+                mode = PI;
+                step = 2;
+            } else if (b == '<') {
+                mode = TAG;
+            } else if (b == '&') {
+                if (!check_reference(c, i, &step, f))
+                    return false;
+            } else if (starts(p, end, "]]>")) {
+                return flaw_at(f, i, AB_E_SYNTAX,
+                               "']]>' outside a CDATA section (write ]]&gt; in text)");
+            }
+            break;
+        case TAG:
+            if (b == '"' || b == '\'') {
+                quote = (char)b;
+                mode = VALUE;
+            } else if (b == '>') {
+                mode = TEXT;
+            }
+            break;
+        case VALUE:
+            if (b == (unsigned char)quote)
+                mode = TAG;
+            else if (b == '<')
+                return flaw_at(f, i, AB_E_SYNTAX,
+                               "'<' inside an attribute value (write &lt; for a literal '<')");
+            else if (b == '&' && !check_reference(c, i, &step, f))
+                return false;
+            break;
+        case COMMENT:
+            if (starts(p, end, "-->")) {
+                mode = TEXT;
+                step = 3;
+            }
+            break;
+        case CDATA:
+            if (starts(p, end, "]]>")) {
+                mode = TEXT;
+                step = 3;
+            }
+            break;
+        case PI:
+            if (starts(p, end, "?>")) {
+                mode = TEXT;
+                step = 2;
+            }
+            break;
+        }
+        i += step;
     }
+    return true;
+}
+
+bool report_flaw(Ctx &c, const Flaw &f)
+{
+    int line, col;
+    locate_offset(c, f.off, &line, &col);
+    return ab_err_set(c.err, f.code, c.path, line, col, "%s", f.msg);
 }
 
 bool parse_impl(Ctx &c, ab_xml_doc *out)
@@ -305,8 +484,11 @@ bool parse_impl(Ctx &c, ab_xml_doc *out)
     for (size_t i = 0; i < c.len; i++)
         if (c.orig[i] == '\n')
             c.nl[c.nnl++] = i;
-    if (!check_prolog(c))
-        return false;
+    Flaw flaw;
+    memset(&flaw, 0, sizeof flaw);
+    check_well_formed(c, &flaw);
+    if (flaw.found && flaw.code == AB_E_UNSUPPORTED)
+        return report_flaw(c, flaw); // a <!DOCTYPE>: pugixml never sees it
     c.buflen = c.len - c.base;
     c.buf = (char *)ab_mem_alloc(c.buflen + 1);
     if (!c.buf)
@@ -320,14 +502,18 @@ bool parse_impl(Ctx &c, ab_xml_doc *out)
                               pugi::encoding_utf8);
     if (r.status == pugi::status_out_of_memory)
         return ab_err_set(c.err, AB_E_NOMEM, c.path, 0, 0, "out of memory parsing XML");
-    if (r.status == pugi::status_no_document_element)
+    if (r.status == pugi::status_no_document_element && !flaw.found)
         return ab_err_set(c.err, AB_E_SYNTAX, c.path, 1, 1, "no root element");
-    if (r.status != pugi::status_ok) {
+    if (r.status != pugi::status_ok && r.status != pugi::status_no_document_element) {
         int line, col;
-        size_t off = r.offset > 0 ? (size_t)r.offset : 0;
-        locate_offset(c, off + c.base, &line, &col);
+        size_t off = (r.offset > 0 ? (size_t)r.offset : 0) + c.base;
+        if (flaw.found && flaw.off < off)
+            return report_flaw(c, flaw); // the first problem in the document
+        locate_offset(c, off, &line, &col);
         return ab_err_set(c.err, AB_E_SYNTAX, c.path, line, col, "%s", status_text(r.status));
     }
+    if (flaw.found) // before the checks of the tree: it is not XML at all
+        return report_flaw(c, flaw);
     pugi::xml_node root;
     for (pugi::xml_node n = doc.first_child(); n; n = n.next_sibling()) {
         int line, col;

@@ -9,11 +9,25 @@
  * keeps names exactly as written; ab_xml_name_is compares them
  * case-insensitively (ASCII), which is how the character files are read.
  *
- * Malformed XML fails with AB_E_SYNTAX at path:line:col of the byte where
- * pugixml stopped. Document type declarations (<!DOCTYPE ...>, the only
- * place entities could be declared) are refused outright with
- * AB_E_UNSUPPORTED, so entity-expansion bombs cannot start; the limits below
- * bound everything else and fail with AB_E_LIMIT at the offending node.
+ * Malformed XML fails with AB_E_SYNTAX at path:line:col of the first
+ * problem in the document: where pugixml stopped, or the first place where
+ * the document breaks a rule of XML that pugixml does not check (a check of
+ * the raw bytes, which wins over the checks of the tree below):
+ *   - an entity reference other than &amp; &lt; &gt; &quot; &apos;
+ *     ("&nope;"), a '&' that starts no reference, one without its ';';
+ *   - a character reference that is malformed ("&#X41;", "&#;") or names a
+ *     character XML does not allow ("&#0;", "&#xD800;", "&#x110000;");
+ *   - a raw '<' inside an attribute value;
+ *   - a control byte other than tab, LF and CR, anywhere;
+ *   - "]]>" in text outside a CDATA section;
+ * each located at its first byte (the '&' of a reference). ("--" inside a
+ * comment, which XML forbids too, is accepted: comments are skipped, and
+ * configuration files name --options in theirs.) Document type
+ * declarations (<!DOCTYPE ...>, the only place entities could be declared)
+ * are refused wherever they appear with AB_E_UNSUPPORTED, before pugixml
+ * sees the document, so entity-expansion bombs cannot start; the limits
+ * below bound everything else and fail with AB_E_LIMIT at the offending
+ * node. Bytes are taken as UTF-8 without checking that they are.
  * Nothing throws: the C++ side catches everything at the boundary. */
 #ifndef AB_XML_H
 #define AB_XML_H

@@ -59,6 +59,23 @@ expect_diag "the bad boolean" "$T/many/actions.cfg:2:19"
 expect_diag "the bad number" "$T/many/actions.cfg:3:29"
 expect_diag "the unknown attribute" "$T/many/actions.cfg:5:19"
 
+# What XML forbids though pugixml would take it: an undefined entity, a raw
+# '<' in an attribute value, a reference to a character XML does not allow.
+for c in "bones/undefined_entity.cfg bones.cfg 3:33 undefined entity '&nbsp;'" \
+         "actions/raw_lt.cfg actions.cfg 5:17 '<' inside an attribute value" \
+         "actions/bad_char_ref.cfg actions.cfg 3:35 character reference '&#0;'"; do
+  set -- $c
+  src=$1 dst=$2 loc=$3
+  shift 3
+  rm -rf "$T/wf" && mkdir -p "$T/wf"
+  cp "$CFG/good/bones.cfg" "$CFG/good/actions.cfg" "$T/wf/"
+  cp -r "$CFG/good/keyframes" "$T/wf/"
+  cp "$CFG/$src" "$T/wf/$dst"
+  expect_exit 1 "$src is exit 1" ab config check "$T/wf"
+  expect_diag "$src is reported at $loc" "$T/wf/$dst:$loc"
+  case "$ERR" in *"$T/wf/$dst:$loc: error: $*"*) _ok "... as: $*" ;; *) _notok "... as: $*" "$ERR" ;; esac
+done
+
 ok_if "check the embedded default character" ab config check
 case "$OUT" in *"dynamic bones (no alias): 8 skirt_"*) _ok "the default's skirt bones are dynamic" ;;
   *) _notok "the default's skirt bones are dynamic" "$OUT" ;; esac

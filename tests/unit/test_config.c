@@ -59,6 +59,8 @@ static void test_actions_errors(void **state)
         {"crlf_number.cfg", AB_E_NUMBER, 3, 29},
         {"bom_range.cfg", AB_E_RANGE, 2, 20},
         {"many_errors.cfg", AB_E_SYNTAX, 2, 19},
+        {"raw_lt.cfg", AB_E_SYNTAX, 5, 17},
+        {"bad_char_ref.cfg", AB_E_SYNTAX, 3, 35},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char rel[256];
@@ -94,6 +96,7 @@ static void test_bones_errors(void **state)
         {"duplicate_alias.cfg", AB_E_DUPLICATE, 3, 23},
         {"missing_alias.cfg", AB_E_SYNTAX, 3, 2},
         {"unknown_element.cfg", AB_E_UNKNOWN, 3, 2},
+        {"undefined_entity.cfg", AB_E_SYNTAX, 3, 33},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char rel[256];

@@ -153,9 +153,79 @@ static void test_limits(void **state)
     assert_false(parse("<r a=\"1\" b=\"2\" c=\"3\"/>", &lim, &a, &doc, &err));
     assert_int_equal(err.code, AB_E_LIMIT);
     assert_int_equal(err.col, 16);
-    /* Entities are never expanded: an undeclared one stays as written. */
-    assert_true(parse("<r v=\"&lol9;\"/>", NULL, &a, &doc, &err));
-    assert_string_equal(doc.root->attrs[0].value, "&lol9;");
+    ab_arena_free(&a);
+}
+
+/* What pugixml lets through but XML does not: each is an error at its first
+ * byte, and the first one in the document wins over pugixml's own. */
+static void test_well_formedness(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *text;
+        ab_errcode code;
+        int line, col;
+    } cases[] = {
+        {"<r v=\"&lol9;\"/>", AB_E_SYNTAX, 1, 7},          /* undeclared entity */
+        {"<r>\n  <a v='x &nope; y'/></r>", AB_E_SYNTAX, 2, 11},
+        {"<r>&nope;</r>", AB_E_SYNTAX, 1, 4},               /* ... in text */
+        {"<r v=\"a<b\"/>", AB_E_SYNTAX, 1, 8},            /* raw '<' in a value */
+        {"<r v='a&b'/>", AB_E_SYNTAX, 1, 8},                /* '&' without ';' */
+        {"<r v='a & b'/>", AB_E_SYNTAX, 1, 9},              /* '&' before a space */
+        {"<r>fish & chips</r>", AB_E_SYNTAX, 1, 9},
+        {"<r v='&amp'/>", AB_E_SYNTAX, 1, 7},
+        {"<r v='&#0;'/>", AB_E_SYNTAX, 1, 7},               /* not an XML character */
+        {"<r v='&#x1F;'/>", AB_E_SYNTAX, 1, 7},
+        {"<r v='&#xD800;'/>", AB_E_SYNTAX, 1, 7},           /* a surrogate */
+        {"<r v='&#xFFFE;'/>", AB_E_SYNTAX, 1, 7},
+        {"<r v='&#x110000;'/>", AB_E_SYNTAX, 1, 7},         /* past Unicode */
+        {"<r v='&#99999999999999999999999999;'/>", AB_E_SYNTAX, 1, 7},
+        {"<r v='&#X41;'/>", AB_E_SYNTAX, 1, 7},             /* XML's x is lower case */
+        {"<r v='&#;'/>", AB_E_SYNTAX, 1, 7},
+        {"<r v='&#x;'/>", AB_E_SYNTAX, 1, 7},
+        {"<r v='&#12a;'/>", AB_E_SYNTAX, 1, 7},
+        {"<r>\x01</r>", AB_E_SYNTAX, 1, 4},                /* a control byte */
+        {"<r v='\x1b[31m'/>", AB_E_SYNTAX, 1, 7},
+        {"<r>a ]]> b</r>", AB_E_SYNTAX, 1, 6},              /* "]]>" in text */
+        {"<r/>\n<!DOCTYPE r>", AB_E_UNSUPPORTED, 2, 1},    /* after the root too */
+        {"<r>\n<!DOCTYPE r></r>", AB_E_UNSUPPORTED, 2, 1},
+        {"\xEF\xBB\xBF<r v='&x;'/>", AB_E_SYNTAX, 1, 10}, /* the BOM counts */
+        {"<r a='1'>\r\n  <e v=\"&bad;\"/>\r\n</r>", AB_E_SYNTAX, 2, 9},
+        {"&nope;", AB_E_SYNTAX, 1, 1},                      /* before "no root element" */
+        {"<r>&nope;<r>", AB_E_SYNTAX, 1, 4},                /* before pugixml's error */
+        {"<r><a></r>&nope;", AB_E_SYNTAX, 1, 9},            /* after it: pugixml's */
+        {"<r/><r/>&nope;", AB_E_SYNTAX, 1, 9},              /* before the tree checks */
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        ab_arena a;
+        ab_arena_init(&a);
+        ab_xml_doc doc;
+        ab_err err;
+        assert_false(parse(cases[i].text, NULL, &a, &doc, &err));
+        if (err.code != cases[i].code || err.line != cases[i].line || err.col != cases[i].col)
+            fail_msg("case %zu: %s at %d:%d (%s)", i, ab_err_code_name(err.code), err.line,
+                     err.col, err.msg);
+        assert_null(doc.root);
+        ab_arena_free(&a);
+    }
+    /* What XML allows is decoded: the five entities and every character
+     * reference to an XML character, in values and in text; markup-like
+     * bytes inside comments, CDATA and processing instructions are left
+     * alone, and the other quote is plain text in a value. */
+    const char *good = "<?pi a & b < c?>\n"
+                       "<r v=\"&amp;&lt;&gt;&quot;&apos;&#65;&#x42;&#x9;&#xE9;&#x10FFFF;&#0065;\""
+                       " w='say \"hi\" &gt; 2'>"
+                       "<!-- & < ]]> --model --><![CDATA[&nope; <]]>t&#x20AC;&amp;</r>";
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_xml_doc doc;
+    ab_err err;
+    if (!parse(good, NULL, &a, &doc, &err))
+        fail_msg("%d:%d: %s", err.line, err.col, err.msg);
+    assert_string_equal(doc.root->attrs[0].value,
+                        "&<>\"'AB\t\xC3\xA9\xF4\x8F\xBF\xBF" "A");
+    assert_string_equal(doc.root->attrs[1].value, "say \"hi\" > 2");
+    assert_string_equal(doc.root->text, "&nope; <t\xE2\x82\xAC&");
     ab_arena_free(&a);
 }
 
@@ -215,6 +285,7 @@ int main(void)
         cmocka_unit_test(test_crlf_and_bom),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_limits),
+        cmocka_unit_test(test_well_formedness),
         cmocka_unit_test(test_values),
         cmocka_unit_test(test_allocation_failures),
     };
