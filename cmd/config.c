@@ -95,10 +95,12 @@ static void print_summary(const ab_character *ch)
     for (int i = 0; i < ch->nfiles; i++) {
         const ab_char_file *f = &ch->files[i];
         printf("  %s: %ld frame%s", f->path, f->nframes, f->nframes == 1 ? "" : "s");
-        if (f->offset_diffs)
-            printf(", %d OFFSET%s differ%s from the rest skeleton (up to %.6g, joint %s)",
-                   f->offset_diffs, f->offset_diffs == 1 ? "" : "s",
-                   f->offset_diffs == 1 ? "s" : "", f->max_offset_diff, f->max_offset_joint);
+        if (f->offset_diffs + f->end_site_diffs > 0) {
+            char what[64], where[AB_ERR_MSG_MAX / 2];
+            ab_char_file_offset_words(f, what, sizeof what, where, sizeof where);
+            printf(", %s from the rest skeleton's (up to %.6g, %s)", what, f->max_offset_diff,
+                   where);
+        }
         putchar('\n');
     }
     printf("standalone keyframes: %d\n", ch->nposes);

@@ -673,10 +673,16 @@ static int load_pose_file(loader *L, const char *written, int line, int col)
             continue;
         double dist = ab_v3_dist(P->joints[p].offset, R->joints[j].offset);
         if (dist > 1e-6) {
-            f->offset_diffs++;
+            bool end_site = R->joints[j].end_site;
+            if (end_site)
+                f->end_site_diffs++;
+            else
+                f->offset_diffs++;
             if (dist > f->max_offset_diff) {
+                /* An End Site is named after its joint ("head.End"). */
                 f->max_offset_diff = dist;
-                f->max_offset_joint = R->joints[j].name;
+                f->max_offset_joint = end_site ? parent_name(R, j) : R->joints[j].name;
+                f->max_at_end_site = end_site;
             }
         }
     }
@@ -694,13 +700,34 @@ static int load_pose_file(loader *L, const char *written, int line, int col)
         }
     }
     f->frames = frames;
-    if ((L->o->flags & AB_CHAR_WARN_OFFSETS) && f->offset_diffs > 0)
+    if ((L->o->flags & AB_CHAR_WARN_OFFSETS) && f->offset_diffs + f->end_site_diffs > 0) {
+        char what[64], where[AB_ERR_MSG_MAX / 2];
+        ab_char_file_offset_words(f, what, sizeof what, where, sizeof where);
         ab_warn(L->d->err, ch->actions_path, line, col,
-                "%s: the OFFSETs of %d joint%s differ from the rest skeleton's (%s), by up to "
-                "%.6g (joint '%s'); the rest skeleton's are used",
-                file, f->offset_diffs, f->offset_diffs == 1 ? "" : "s", ch->rest_source,
-                f->max_offset_diff, f->max_offset_joint);
+                "%s: %s from the rest skeleton's (%s), by up to %.6g (%s); the rest skeleton's "
+                "are used",
+                file, what, ch->rest_source, f->max_offset_diff, where);
+    }
     return idx;
+}
+
+void ab_char_file_offset_words(const ab_char_file *f, char *what, size_t what_size, char *where,
+                               size_t where_size)
+{
+    int nj = f->offset_diffs, ne = f->end_site_diffs;
+    bool one = nj + ne == 1;
+    char joints[32] = "", ends[32] = "";
+    if (nj > 0)
+        snprintf(joints, sizeof joints, "%d joint%s", nj, nj == 1 ? "" : "s");
+    if (ne > 0)
+        snprintf(ends, sizeof ends, "%d End Site%s", ne, ne == 1 ? "" : "s");
+    snprintf(what, what_size, "the OFFSET%s of %s%s%s differ%s", one ? "" : "s", joints,
+             nj > 0 && ne > 0 ? " and " : "", ends, one ? "s" : "");
+    const char *name = f->max_offset_joint ? f->max_offset_joint : "?";
+    if (f->max_at_end_site)
+        snprintf(where, where_size, "the End Site of '%s'", name);
+    else
+        snprintf(where, where_size, "joint '%s'", name);
 }
 
 static bool set_rest(loader *L, const ab_skel *s, const char *source, const char *how)

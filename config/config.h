@@ -45,8 +45,9 @@
  * A pose whose joints differ from the rest skeleton's in names or in
  * parents is an error (AB_E_MISMATCH; with a model, a pose may lack joints
  * but not add any); poses whose OFFSETs differ from the rest skeleton's
- * are recorded per file (offset_diffs) and, with AB_CHAR_WARN_OFFSETS,
- * reported as warnings.
+ * are recorded per file (offset_diffs for joints, end_site_diffs for End
+ * Sites, counted apart) and, with AB_CHAR_WARN_OFFSETS, reported as
+ * warnings.
  *
  * Errors (each at path:line:col of the offending element or attribute; the
  * loader keeps going to report every problem, see ab_char_opts.on_error):
@@ -171,9 +172,12 @@ typedef struct ab_char_file {
     long nframes;
     double frame_time;    /* seconds */
     ab_xform *frames;     /* nframes x rest.count local transforms on the rest skeleton */
-    int offset_diffs;     /* matched joints whose OFFSET differs from the rest skeleton's */
-    double max_offset_diff;
-    const char *max_offset_joint;
+    int offset_diffs;     /* matched joints whose OFFSET differs from the rest skeleton's
+                           * (End Sites not counted) */
+    int end_site_diffs;   /* End Sites both have whose OFFSET differs */
+    double max_offset_diff;       /* the largest difference of either kind */
+    const char *max_offset_joint; /* the joint it is at, or whose End Site it is at */
+    bool max_at_end_site;
     int line, col;        /* where actions.cfg first names it */
 } ab_char_file;
 
@@ -222,6 +226,13 @@ typedef struct ab_character {
  * also through opts->on_error). Warnings go to err's sink. */
 bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, ab_character *ch,
                        ab_err *err);
+
+/* A pose file's OFFSET differences in words, for messages: `what` gets
+ * "the OFFSET of 1 joint differs", "the OFFSETs of 2 End Sites differ" or
+ * "the OFFSETs of 2 joints and 1 End Site differ", `where` the place of the
+ * largest, "joint 'spine'" or "the End Site of 'head'". */
+void ab_char_file_offset_words(const ab_char_file *f, char *what, size_t what_size, char *where,
+                               size_t where_size);
 
 /* Lookups; -1 when absent. Names are case-sensitive. */
 int ab_character_find_action(const ab_character *ch, const char *name);

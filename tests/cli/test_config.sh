@@ -32,10 +32,19 @@ for want in "rest skeleton: " "(skeleton=): 4 joints, 2 End Sites, 15 channels" 
             "swing: cancelable" "3 frames, 0.3 s"; do
   case "$OUT" in *"$want"*) _ok "check shows '$want'" ;; *) _notok "check shows '$want'" "$OUT" ;; esac
 done
-case "$ERR" in *"$CFG/good/actions.cfg:15:13: warning: "*offsets.bvh*"OFFSETs of 1 joint differ"*)
+case "$ERR" in *"$CFG/good/actions.cfg:15:13: warning: "*offsets.bvh*"the OFFSET of 1 joint differs"*)
   _ok "an OFFSET difference is a located warning" ;; *) _notok "an OFFSET difference is a located warning" "$ERR" ;; esac
 expect_exit 0 "-q silences warnings" ab config check -q "$CFG/good"
 check "nothing on stderr with -q" test -z "$ERR"
+
+# End Sites whose OFFSETs differ are counted apart from the joints.
+ok_if "check a character whose poses differ at End Sites" ab config check "$CFG/end_sites"
+case "$ERR" in *"end_sites/actions.cfg:3:12: warning: "*"end_only.bvh: the OFFSET of 1 End Site differs "*"(the End Site of 'head')"*)
+  _ok "an End Site alone is not counted as a joint" ;; *) _notok "an End Site alone is not counted as a joint" "$ERR" ;; esac
+case "$ERR" in *"end_sites/actions.cfg:4:12: warning: "*"both.bvh: the OFFSETs of 1 joint and 1 End Site differ "*"by up to 0.3 (the End Site of 'arm')"*)
+  _ok "a joint and an End Site are counted apart" ;; *) _notok "a joint and an End Site are counted apart" "$ERR" ;; esac
+case "$OUT" in *"both.bvh: 1 frame, the OFFSETs of 1 joint and 1 End Site differ from the rest skeleton's (up to 0.3, the End Site of 'arm')"*)
+  _ok "... in the summary too" ;; *) _notok "... in the summary too" "$OUT" ;; esac
 
 # Every loader error is exit 1 at its file:line:col.
 for c in "missing_file actions.cfg:4:13" "missing_skeleton actions.cfg:1:19" \

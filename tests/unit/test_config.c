@@ -273,6 +273,41 @@ static void test_good_character(void **state)
     ab_arena_free(&a);
 }
 
+/* OFFSET differences at End Sites are counted apart from the joints'. */
+static void test_end_site_offsets(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    if (!ab_character_load(root_path("testdata/config/end_sites"), NULL, &a, &ch, &err))
+        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    assert_int_equal(ch.nfiles, 3);
+    const ab_char_file *end_only = &ch.files[0], *both = &ch.files[1], *rest = &ch.files[2];
+    /* head's End Site, 0.2 -> 0.25: no joint differs */
+    assert_int_equal(end_only->offset_diffs, 0);
+    assert_int_equal(end_only->end_site_diffs, 1);
+    assert_near(end_only->max_offset_diff, 0.05, 1e-12);
+    assert_string_equal(end_only->max_offset_joint, "head");
+    assert_true(end_only->max_at_end_site);
+    /* spine 0.5 -> 0.6 and arm's End Site 0.4 -> 0.7, the larger */
+    assert_int_equal(both->offset_diffs, 1);
+    assert_int_equal(both->end_site_diffs, 1);
+    assert_near(both->max_offset_diff, 0.3, 1e-12);
+    assert_string_equal(both->max_offset_joint, "arm");
+    assert_true(both->max_at_end_site);
+    assert_int_equal(rest->offset_diffs + rest->end_site_diffs, 0);
+    char what[64], where[128];
+    ab_char_file_offset_words(end_only, what, sizeof what, where, sizeof where);
+    assert_string_equal(what, "the OFFSET of 1 End Site differs");
+    assert_string_equal(where, "the End Site of 'head'");
+    ab_char_file_offset_words(both, what, sizeof what, where, sizeof where);
+    assert_string_equal(what, "the OFFSETs of 1 joint and 1 End Site differ");
+    ab_arena_free(&a);
+}
+
 static void test_skeleton_option_overrides(void **state)
 {
     (void)state;
@@ -533,6 +568,7 @@ int main(void)
         cmocka_unit_test(test_bones_errors),
         cmocka_unit_test(test_character_errors),
         cmocka_unit_test(test_good_character),
+        cmocka_unit_test(test_end_site_offsets),
         cmocka_unit_test(test_skeleton_option_overrides),
         cmocka_unit_test(test_errors_reported_as_found),
         cmocka_unit_test(test_protagonist),
