@@ -42,6 +42,13 @@ int ab_cli_fail(const ab_err *e)
     return AB_EXIT_FAIL;
 }
 
+void ab_cli_print_counted(void *user, const ab_err *e)
+{
+    int *count = user;
+    (*count)++;
+    ab_cli_fail(e);
+}
+
 int ab_cli_usage_error(const char *cmd, const char *fmt, ...)
 {
     fprintf(stderr, "anim-bake%s%s: ", cmd ? " " : "", cmd ? cmd : "");

@@ -25,6 +25,10 @@ extern bool ab_cli_quiet;
 void ab_cli_err_init(ab_err *e);
 /* Prints the error GCC-style to stderr and returns AB_EXIT_FAIL. */
 int ab_cli_fail(const ab_err *e);
+/* For readers that report every error as they find it (an ab_diag_fn, as
+ * ab_char_opts.on_error): prints each like ab_cli_fail and counts it in
+ * *(int *)user. */
+void ab_cli_print_counted(void *user, const ab_err *e);
 /* "anim-bake CMD: message" on stderr plus a hint to --help; returns 2. */
 int ab_cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* Progress or notes on stderr, unless -q. */

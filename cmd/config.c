@@ -32,13 +32,6 @@ static void usage(FILE *f)
             "  -h, --help       this help\n");
 }
 
-static void print_error(void *user, const ab_err *e)
-{
-    int *count = user;
-    (*count)++;
-    ab_cli_fail(e);
-}
-
 static void print_ease(const ab_ease *e)
 {
     printf("%s", ab_ease_name(e->kind));
@@ -151,7 +144,7 @@ static int config_check(int argc, char **argv)
     const char *dir = argc - optind == 1 ? argv[optind] : NULL;
     int errors = 0;
     o.flags = AB_CHAR_WARN_OFFSETS;
-    o.on_error = print_error;
+    o.on_error = ab_cli_print_counted;
     o.user = &errors;
     ab_err err;
     ab_cli_err_init(&err);

@@ -243,7 +243,8 @@ static int run(play_opts *po)
     ab_arena arena;
     ab_arena_init(&arena);
     ab_character ch;
-    ab_char_opts co = {po->model, po->skeleton, 0, NULL, NULL};
+    int char_errors = 0; /* each printed as the loader finds it */
+    ab_char_opts co = {po->model, po->skeleton, 0, ab_cli_print_counted, &char_errors};
     events ev = {NULL, 0, 0};
     char *script_bytes = NULL;
     ab_timeline tl;
@@ -256,8 +257,11 @@ static int run(play_opts *po)
     ab_xform *pose = NULL, *scratch = NULL;
     double *values = NULL, *hint = NULL;
 
-    if (!ab_character_load(po->dir, &co, &arena, &ch, &err))
-        goto fail;
+    if (!ab_character_load(po->dir, &co, &arena, &ch, &err)) {
+        if (char_errors == 0)
+            goto fail;
+        goto done;
+    }
     if (po->script) {
         if (!parse_script(&ch, po->script, "--script", &ev, &err)) {
             if (err.code != AB_E_UNKNOWN && err.code != AB_E_NOMEM) {

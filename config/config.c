@@ -152,6 +152,7 @@ bool ab_bones_cfg_read(const char *bytes, size_t len, const char *path, ab_arena
     const ab_xs_elem *rspec = ab_xs_root(&bones_schema);
     ab_xs_value rv[AB_XS_MAX_ATTRS];
     if (ab_xs_read(&doc, doc.root, rspec, rv, d)) {
+        out->root_read = true;
         const ab_xs_value *m = ab_xs_get(rspec, rv, "model");
         if (m->attr) {
             out->model = m->text;
@@ -403,6 +404,7 @@ bool ab_actions_cfg_read(const char *bytes, size_t len, const char *path, ab_are
     const ab_xs_elem *rspec = ab_xs_root(&actions_schema);
     ab_xs_value rv[AB_XS_MAX_ATTRS];
     if (ab_xs_read(&doc, root, rspec, rv, d)) {
+        out->root_read = true;
         const ab_xs_value *sk = ab_xs_get(rspec, rv, "skeleton"), *df = ab_xs_get(rspec, rv, "default");
         if (sk->attr) {
             out->skeleton = sk->text;
@@ -476,6 +478,8 @@ typedef struct loader {
     bool embedded;
     ab_xform *scratch; /* per pose-file joint count */
     int scratch_n;
+    bool actions_complete; /* actions.cfg was read without an error */
+    bool have_rest;        /* there is a rest skeleton to map poses onto */
 } loader;
 
 static const char *join(ab_arena *a, const char *dir, const char *rel)
@@ -639,6 +643,8 @@ static int load_pose_file(loader *L, const char *written, int line, int col)
     ab_clip clip;
     if (!read_bvh(L, file, &clip, ch->actions_path, line, col, "pose file"))
         return -1;
+    if (!L->have_rest)
+        return -1; /* read for its own errors: there is nothing to map it onto */
     f->skel = clip.skel;
     f->nframes = clip.frames;
     f->frame_time = clip.frame_time;
@@ -855,17 +861,40 @@ static bool choose_rest(loader *L)
     const char *written = ch->cfg.skeleton ? ch->cfg.skeleton : ch->cfg.first_pose;
     int line = ch->cfg.skeleton ? ch->cfg.skeleton_line : ch->cfg.first_line;
     int col = ch->cfg.skeleton ? ch->cfg.skeleton_col : ch->cfg.first_col;
-    if (!written)
+    if (!written) {
+        if (!L->actions_complete)
+            return false; /* a keyframe with an error may have named one */
         return ab_diag_error(L->d, AB_E_SYNTAX, ch->actions_path, ch->cfg.line, ch->cfg.col,
                              "no pose file to take the rest skeleton from (no keyframe, no "
                              "skeleton= and no model)");
+    }
     const char *file = join(L->a, ch->keyframe_dir, written);
     if (!file)
         return nomem(L->d, ch->actions_path);
     if (!read_bvh(L, file, &clip, ch->actions_path, line, col,
-                  ch->cfg.skeleton ? "skeleton file" : "pose file"))
+                  ch->cfg.skeleton ? "skeleton file" : "pose file")) {
+        /* Its errors are reported: a keyframe naming the same file is not
+         * read again. */
+        ab_char_file *f = &ch->files[ch->nfiles++];
+        memset(f, 0, sizeof *f);
+        f->path = file;
+        f->name = "";
         return false;
+    }
     return set_rest(L, &clip.skel, file, ch->cfg.skeleton ? "skeleton=" : "first keyframe");
+}
+
+/* Whether the files say which rest skeleton to use (see config.h): bones.cfg
+ * may name a model, actions.cfg a skeleton=; neither is known when the
+ * element that would say it has an error. */
+static bool rest_is_known(const loader *L)
+{
+    const ab_character *ch = L->ch;
+    const ab_char_opts *o = L->o;
+    if (!o->model && !(o->flags & AB_CHAR_NO_MODEL) && !ch->bones.root_read)
+        return false;
+    bool model = o->model || (ch->bones.model && !(o->flags & AB_CHAR_NO_MODEL));
+    return model || o->skeleton || ch->cfg.root_read;
 }
 
 static bool map_aliases(loader *L)
@@ -1025,7 +1054,7 @@ static bool build_actions(loader *L)
         ca->col = c->col;
         bool aok = true;
         if (c->clip) {
-            aok = model_clip_action(L, c, ca);
+            aok = L->have_rest && model_clip_action(L, c, ca); /* the model is the rest */
         } else if (c->path) {
             int f = load_pose_file(L, c->path, c->path_line, c->path_col);
             aok = f >= 0;
@@ -1072,7 +1101,7 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
     static const ab_char_opts no_opts;
     memset(ch, 0, sizeof *ch);
     ab_diag d = {err, opts ? opts->on_error : NULL, opts ? opts->user : NULL, 0};
-    loader L = {a, &d, ch, opts ? opts : &no_opts, dir == NULL, NULL, 0};
+    loader L = {a, &d, ch, opts ? opts : &no_opts, dir == NULL, NULL, 0, false, false};
     ch->dir = dir ? dir : "config/default";
     ch->bones_path = join(a, ch->dir, "bones.cfg");
     ch->actions_path = join(a, ch->dir, "actions.cfg");
@@ -1104,30 +1133,35 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
     }
     if (aliases_only)
         return have[0] && d.errors == 0;
-    if (!have[1])
-        return false; /* nothing to load poses from */
+    /* Whatever the files define without an error is checked further, so one
+     * run reports as much as can be known (config.h says what is not). */
+    L.actions_complete = have[1];
     size_t nfiles = (size_t)ch->cfg.nstandalone + 1;
     for (int i = 0; i < ch->cfg.nactions; i++)
         nfiles += (size_t)ch->cfg.actions[i].nkeys + 1;
     ch->files = ab_arena_array(a, nfiles, sizeof *ch->files);
     if (!ch->files)
         return nomem(&d, ch->actions_path);
-    if (!choose_rest(&L))
-        return false;
-    if (have[0])
+    L.have_rest = rest_is_known(&L) && choose_rest(&L);
+    if (L.have_rest)
         map_aliases(&L);
     build_actions(&L);
+    /* default= names an action of actions.cfg; an action with an error may
+     * be the one it names. */
+    if (L.actions_complete && ch->cfg.default_action) {
+        bool defined = false;
+        for (int i = 0; i < ch->cfg.nactions && !defined; i++)
+            defined = strcmp(ch->cfg.actions[i].name, ch->cfg.default_action) == 0;
+        if (!defined)
+            ab_diag_error(&d, AB_E_UNKNOWN, ch->actions_path, ch->cfg.default_line,
+                          ch->cfg.default_col, "default action '%s' is not defined",
+                          ch->cfg.default_action);
+    }
     if (d.errors > 0)
         return false;
-    ch->default_action = 0;
-    if (ch->cfg.default_action) {
-        ch->default_action = ab_character_find_action(ch, ch->cfg.default_action);
-        if (ch->default_action < 0)
-            return ab_diag_error(&d, AB_E_UNKNOWN, ch->actions_path, ch->cfg.default_line,
-                                 ch->cfg.default_col, "default action '%s' is not defined",
-                                 ch->cfg.default_action);
-    }
-    return d.errors == 0;
+    ch->default_action =
+        ch->cfg.default_action ? ab_character_find_action(ch, ch->cfg.default_action) : 0;
+    return true;
 }
 
 int ab_character_find_action(const ab_character *ch, const char *name)

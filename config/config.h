@@ -49,8 +49,28 @@
  * Sites, counted apart) and, with AB_CHAR_WARN_OFFSETS, reported as
  * warnings.
  *
- * Errors (each at path:line:col of the offending element or attribute; the
- * loader keeps going to report every problem, see ab_char_opts.on_error):
+ * The loader keeps going after an error, to report in one run every
+ * problem that can be known (each through ab_char_opts.on_error). It reads
+ * both bones.cfg and actions.cfg whatever either holds, then checks what
+ * they define without an error; what depends on something with an error is
+ * not checked, so no error is reported in another's wake:
+ *   - malformed XML ends the reading of its file at the first problem, and
+ *     the file defines nothing; an element with an error defines nothing (a
+ *     keyframe or an action with a bad attribute is not loaded, so its pose
+ *     files are not read; a root element with one leaves model=, skeleton=
+ *     and default= unknown, though the elements inside it are read);
+ *   - the rest skeleton needs to be known: when <Bones> has an error or
+ *     bones.cfg cannot be read (unless ab_char_opts.model is given or
+ *     AB_CHAR_NO_MODEL is set), or when the root of actions.cfg has an
+ *     error (without a model or ab_char_opts.skeleton), or when the model
+ *     or the skeleton file cannot be read, there is none: the pose files
+ *     are then read for their own errors only (not matched), and neither
+ *     the bones of bones.cfg nor model clips are checked;
+ *   - a file is read and reported once however often it is named;
+ *   - default= is checked only when actions.cfg has no error; "no pose file
+ *     to take the rest skeleton from" likewise.
+ *
+ * Errors (each at path:line:col of the offending element or attribute):
  *   AB_E_SYNTAX     malformed XML; a missing required attribute; an empty
  *                   name or path; a bad boolean; text inside an element; an
  *                   action with no keyframes, path= or clip= (empty), or
@@ -91,6 +111,7 @@ typedef struct ab_bones_cfg {
     int model_line, model_col;
     int nbones;
     ab_bone_alias *bones;
+    bool root_read;     /* <Bones> was read without an error: model= is known */
 } ab_bones_cfg;
 
 /* Reads bones.cfg; path is for diagnostics. Duplicate bones and aliases are
@@ -133,9 +154,11 @@ typedef struct ab_actions_cfg {
     ab_cfg_keyframe *standalone;
     int nactions;
     ab_cfg_action *actions;
-    /* The first pose file in document order (keyframe path or path=). */
+    /* The first pose file in document order (keyframe path or path=) of an
+     * element read without an error. */
     const char *first_pose;
     int first_line, first_col;
+    bool root_read;     /* the root was read without an error: skeleton= and default= are known */
 } ab_actions_cfg;
 
 bool ab_actions_cfg_read(const char *bytes, size_t len, const char *path, ab_arena *a,

@@ -61,12 +61,34 @@ expect_exit 1 "a missing folder is exit 1" ab config check "$T/nowhere"
 # Several problems in one file: all reported in one run.
 mkdir -p "$T/many"
 cp "$CFG/good/bones.cfg" "$T/many/"
+cp -r "$CFG/good/keyframes" "$T/many/"
 cp "$CFG/actions/many_errors.cfg" "$T/many/actions.cfg"
 expect_exit 1 "a file with three errors is exit 1" ab config check "$T/many"
 check "all three errors are reported" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 3
 expect_diag "the bad boolean" "$T/many/actions.cfg:2:19"
 expect_diag "the bad number" "$T/many/actions.cfg:3:29"
 expect_diag "the unknown attribute" "$T/many/actions.cfg:5:19"
+
+# Errors in several files of one folder: every one is reported (bones.cfg,
+# actions.cfg, a bone the rest skeleton lacks, inside a pose file, a pose
+# that does not match), and the summary counts them.
+MANY=$CFG/chars/many_files
+expect_exit 1 "a folder with errors in four files is exit 1" ab config check "$MANY"
+check "all five errors are reported" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 5
+for loc in bones.cfg:2:32 actions.cfg:3:23 bones.cfg:3:8 ../../good/keyframes/broken.bvh:12:20 actions.cfg:8:13; do
+  expect_diag "check reports $loc" "$MANY/$loc"
+done
+case "$ERR" in *"$MANY: 5 errors, 0 warnings"*) _ok "the summary counts them" ;; *) _notok "the summary counts them" "$ERR" ;; esac
+# A broken skeleton file: the keyframes are still read for their own errors.
+rm -rf "$T/skel" && mkdir -p "$T/skel/keyframes"
+cp "$CFG/good/bones.cfg" "$CFG/good/actions.cfg" "$T/skel/"
+cp "$CFG/good/keyframes/"*.bvh "$T/skel/keyframes/"
+printf 'garbage\n' > "$T/skel/keyframes/rest.bvh"
+printf 'HIERARCHY\nROOT x\n' > "$T/skel/keyframes/bend.bvh"
+expect_exit 1 "a broken skeleton= file is exit 1" ab config check "$T/skel"
+expect_diag "the skeleton file is reported" "$T/skel/keyframes/rest.bvh:1:1"
+expect_diag "a broken keyframe is reported too" "$T/skel/keyframes/bend.bvh:3:1"
+check "the skeleton file is reported once (keyframes name it too)" test "$(printf '%s\n' "$ERR" | grep -c 'rest.bvh:1:1: error: ')" -eq 1
 
 # What XML forbids though pugixml would take it: an undefined entity, a raw
 # '<' in an attribute value, a reference to a character XML does not allow.

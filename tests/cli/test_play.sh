@@ -58,6 +58,14 @@ expect_exit 1 "an unknown mask alias is exit 1" ab play "$GOOD" --script "idle@0
 case "$ERR" in *"unknown alias 'NOPE'"*) _ok "the unknown alias is named" ;; *) _notok "the unknown alias is named" "$ERR" ;; esac
 expect_exit 1 "a broken character is exit 1" ab play "$AB_ROOT/testdata/config/chars/missing_file" --script "stand@0" --duration 1 -o "$T/x.bvh"
 expect_diag "the character's error is located" "testdata/config/chars/missing_file/actions.cfg:4:13"
+# Errors in several of the character's files: every one is reported, as by config check.
+MANY=$AB_ROOT/testdata/config/chars/many_files
+expect_exit 1 "a character with errors in four files is exit 1" ab play "$MANY" --script "stand@0" --duration 1 -o "$T/x.bvh"
+check "all five errors are reported" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 5
+for loc in bones.cfg:2:32 actions.cfg:3:23 bones.cfg:3:8 ../../good/keyframes/broken.bvh:12:20 actions.cfg:8:13; do
+  expect_diag "play reports $loc" "$MANY/$loc"
+done
+check "nothing is written" test ! -e "$T/x.bvh"
 
 # Script files: several items per line, comments, located errors.
 printf '# warm up\nbend@0   idle@0.5  # then rest\n\nswing@1\n' > "$T/script.txt"

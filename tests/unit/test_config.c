@@ -4,6 +4,9 @@
  * default character, masks, allocation failures. */
 #include "tests/unit/unit.h"
 
+#include <limits.h>
+#include <unistd.h>
+
 #include "config/config.h"
 #include "core/io.h"
 
@@ -156,6 +159,146 @@ static void test_character_errors(void **state)
                      cases[i].file);
         ab_arena_free(&a);
     }
+}
+
+typedef struct seen_errors {
+    int n;
+    char where[8][AB_ERR_PATH_MAX + 32];
+} seen_errors;
+
+static void collect_error(void *user, const ab_err *e)
+{
+    seen_errors *s = user;
+    if (s->n < 8) {
+        const char *base = strrchr(e->path, '/');
+        snprintf(s->where[s->n], sizeof s->where[0], "%s:%d:%d", base ? base + 1 : e->path,
+                 e->line, e->col);
+    }
+    s->n++;
+}
+
+/* An error in each of four files (bones.cfg, actions.cfg, a pose file, a
+ * pose that does not match): every one is reported, in the order the
+ * loader meets them. */
+static void test_errors_in_every_file(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    seen_errors seen = {0};
+    ab_char_opts o = {0};
+    o.on_error = collect_error;
+    o.user = &seen;
+    assert_false(
+        ab_character_load(root_path("testdata/config/chars/many_files"), &o, &a, &ch, &err));
+    static const char *const want[] = {
+        "bones.cfg:2:32",   /* an unknown attribute */
+        "actions.cfg:3:23", /* a bad boolean */
+        "bones.cfg:3:8",    /* a bone the rest skeleton lacks */
+        "broken.bvh:12:20", /* inside a pose file */
+        "actions.cfg:8:13", /* a pose that does not match */
+    };
+    assert_int_equal(seen.n, 5);
+    for (int i = 0; i < 5; i++)
+        assert_string_equal(seen.where[i], want[i]);
+    /* err keeps the first */
+    assert_int_equal(err.line, 2);
+    assert_int_equal(err.col, 32);
+    ab_arena_free(&a);
+}
+
+/* What depends on an element with an error is not checked, so nothing is
+ * reported twice or in its wake. */
+static void test_no_errors_in_the_wake(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *bones, *actions;
+        int errors;
+    } cases[] = {
+        /* the skeleton file is broken: it is reported once although a
+         * keyframe names it too; the bone is not checked without a rest
+         * skeleton, the other keyframe is read for its own errors */
+        {"<Bones><Bone name='nope' alias='X'/></Bones>",
+         "<Animation_config skeleton='broken.bvh'><Action name='a'>"
+         "<Keyframe path='broken.bvh'/><Keyframe path='rest.bvh'/></Action></Animation_config>",
+         1},
+        /* <Bones> has an error: whether it names a model is unknown, so no
+         * pose is matched against a rest skeleton (renamed.bvh would not) */
+        {"<Bones modle='x.fbx'/>",
+         "<Animation_config><Action name='a'><Keyframe path='rest.bvh'/>"
+         "<Keyframe path='renamed.bvh'/></Action></Animation_config>",
+         1},
+        /* likewise skeleton= when the root of actions.cfg has an error */
+        {"<Bones/>",
+         "<Animation_config skeleton='rest.bvh' bogus='1'><Action name='a'>"
+         "<Keyframe path='renamed.bvh'/><Keyframe path='rest.bvh'/></Action>"
+         "</Animation_config>",
+         1},
+        /* the action default= names has an error: default= is not checked */
+        {"<Bones/>",
+         "<Animation_config default='b'><Action name='a'><Keyframe path='rest.bvh'/></Action>"
+         "<Action name='b' cancelable='maybe'><Keyframe path='rest.bvh'/></Action>"
+         "</Animation_config>",
+         1},
+        /* ... but it is when only a pose file has one */
+        {"<Bones/>",
+         "<Animation_config default='c'><Action name='a'><Keyframe path='rest.bvh'/></Action>"
+         "<Action name='b'><Keyframe path='broken.bvh'/></Action></Animation_config>",
+         2},
+        /* the only keyframe has an error: no "no pose file" error follows */
+        {"<Bones/>",
+         "<Animation_config><Action name='a'><Keyframe path='rest.bvh' time='x'/></Action>"
+         "</Animation_config>",
+         1},
+    };
+    /* A folder whose keyframes/ is good's (pose paths are relative to it). */
+    char dir[] = "/tmp/ab-test-config.XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[256], src[2 * PATH_MAX + 2], cwd[PATH_MAX];
+    const char *good = root_path("testdata/config/good/keyframes");
+    assert_non_null(getcwd(cwd, sizeof cwd));
+    snprintf(src, sizeof src, "%s%s%s", good[0] == '/' ? "" : cwd, good[0] == '/' ? "" : "/",
+             good);
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        snprintf(path, sizeof path, "%s/bones.cfg", dir);
+        FILE *f = fopen(path, "w");
+        assert_non_null(f);
+        fputs(cases[i].bones, f);
+        fclose(f);
+        snprintf(path, sizeof path, "%s/actions.cfg", dir);
+        f = fopen(path, "w");
+        assert_non_null(f);
+        fputs(cases[i].actions, f);
+        fclose(f);
+        snprintf(path, sizeof path, "%s/keyframes", dir);
+        unlink(path);
+        assert_int_equal(symlink(src, path), 0);
+        ab_arena a;
+        ab_arena_init(&a);
+        ab_character ch;
+        ab_err err;
+        memset(&err, 0, sizeof err);
+        seen_errors seen = {0};
+        ab_char_opts o = {0};
+        o.on_error = collect_error;
+        o.user = &seen;
+        assert_false(ab_character_load(dir, &o, &a, &ch, &err));
+        if (seen.n != cases[i].errors)
+            fail_msg("case %zu: %d errors, expected %d (first %s: %s)", i, seen.n,
+                     cases[i].errors, seen.where[0], err.msg);
+        ab_arena_free(&a);
+    }
+    snprintf(path, sizeof path, "%s/keyframes", dir);
+    unlink(path);
+    snprintf(path, sizeof path, "%s/bones.cfg", dir);
+    unlink(path);
+    snprintf(path, sizeof path, "%s/actions.cfg", dir);
+    unlink(path);
+    rmdir(dir);
 }
 
 static void count_warning(void *user, const char *path, int line, int col, const char *msg)
@@ -571,6 +714,8 @@ int main(void)
         cmocka_unit_test(test_end_site_offsets),
         cmocka_unit_test(test_skeleton_option_overrides),
         cmocka_unit_test(test_errors_reported_as_found),
+        cmocka_unit_test(test_errors_in_every_file),
+        cmocka_unit_test(test_no_errors_in_the_wake),
         cmocka_unit_test(test_protagonist),
         cmocka_unit_test(test_protagonist_with_model),
         cmocka_unit_test(test_model_clips),
