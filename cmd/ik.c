@@ -802,7 +802,7 @@ static int run(const ik_opts *o)
         goto fail;
     if (o->config) {
         int errors = 0;
-        ab_char_opts co = {NULL, NULL, AB_CHAR_ALIASES_ONLY, print_diag, &errors};
+        ab_char_opts co = {.flags = AB_CHAR_ALIASES_ONLY, .on_error = print_diag, .user = &errors};
         if (!ab_character_load(o->config, &co, &arena, &r.ch, &err)) {
             if (errors == 0)
                 ab_cli_fail(&err);

@@ -244,7 +244,10 @@ static int run(play_opts *po)
     ab_arena_init(&arena);
     ab_character ch;
     int char_errors = 0; /* each printed as the loader finds it */
-    ab_char_opts co = {po->model, po->skeleton, 0, ab_cli_print_counted, &char_errors};
+    ab_char_opts co = {.model = po->model,
+                       .skeleton = po->skeleton,
+                       .on_error = ab_cli_print_counted,
+                       .user = &char_errors};
     events ev = {NULL, 0, 0};
     char *script_bytes = NULL;
     ab_timeline tl;

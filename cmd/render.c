@@ -344,6 +344,20 @@ static bool scene_geometry(const scene_map *m, ab_v3 mid, double half, ab_mesh *
 }
 
 /* Everything between reading the inputs and the last frame. */
+/* A model the scene names that cannot be opened is the scene's error, at the
+ * attribute, as the character loader reports one. */
+static void at_scene_attribute(ab_err *err, const ab_char_where *at)
+{
+    if (!at->path || err->code != AB_E_IO)
+        return;
+    char msg[AB_ERR_MSG_MAX];
+    snprintf(msg, sizeof msg, "model %.200s: %.300s", err->path, err->msg);
+    snprintf(err->path, sizeof err->path, "%s", at->path);
+    err->line = at->line;
+    err->col = at->col;
+    memcpy(err->msg, msg, sizeof msg);
+}
+
 static int render(const options *op, ab_err *err)
 {
     ab_arena arena;
@@ -391,10 +405,16 @@ static int render(const options *op, ab_err *err)
     }
     const char *model_path = op->model;
     const char *char_dir = op->config;
-    if (op->scene && !model_path && !char_dir && scene.model && scene.model[0])
+    /* What the scene names is located there when it is missing. */
+    ab_char_where model_at = {NULL, 0, 0}, dir_at = {NULL, 0, 0};
+    if (op->scene && !model_path && !char_dir && scene.model && scene.model[0]) {
         model_path = scene.model;
-    if (op->scene && !char_dir && scene.character && scene.character[0])
+        model_at = (ab_char_where){scene.path, scene.model_line, scene.model_col};
+    }
+    if (op->scene && !char_dir && scene.character && scene.character[0]) {
         char_dir = scene.character;
+        dir_at = (ab_char_where){scene.path, scene.character_line, scene.character_col};
+    }
     ab_character ch;
     memset(&ch, 0, sizeof ch);
     ab_figure_alias *aliases = NULL;
@@ -403,6 +423,8 @@ static int render(const options *op, ab_err *err)
         ab_char_opts co;
         memset(&co, 0, sizeof co);
         co.model = model_path;
+        co.dir_at = dir_at;
+        co.model_at = model_at;
         if (!ab_character_load(char_dir, &co, &arena, &ch, err))
             goto done;
         naliases = ch.bones.nbones;
@@ -422,8 +444,10 @@ static int render(const options *op, ab_err *err)
         model_path = ch.model_path;
     const ab_model *mdl = NULL;
     if (model_path) {
-        if (!ab_model_load(model_path, NULL, &arena, &model, err))
+        if (!ab_model_load(model_path, NULL, &arena, &model, err)) {
+            at_scene_attribute(err, &model_at);
             goto done;
+        }
         mdl = &model;
     }
     bool ok;

@@ -22,6 +22,11 @@ bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, a
     ab_char_opts opts;
     memset(&opts, 0, sizeof opts);
     opts.model = sc->model;
+    /* A missing folder or model is the scene's error, at the attribute. */
+    if (sc->character_line > 0)
+        opts.dir_at = (ab_char_where){sc->path, sc->character_line, sc->character_col};
+    if (sc->model_line > 0)
+        opts.model_at = (ab_char_where){sc->path, sc->model_line, sc->model_col};
     const char *dir = sc->character && sc->character[0] ? sc->character : NULL;
     if (!ab_character_load(dir, &opts, a, &b->ch, err))
         return false;

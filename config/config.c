@@ -782,7 +782,11 @@ static bool load_model(loader *L, const char *path, int line, int col, const cha
     if (!ab_model_load(path, &mo, L->a, m, &e)) {
         if (e.code == AB_E_IO && cfg)
             return missing_file(L, &e, cfg, line, col, "model");
-        return ab_diag_forward(L->d, &e, cfg ? "reading the model named in bones.cfg" : NULL);
+        if (!cfg)
+            return ab_diag_forward(L->d, &e, NULL);
+        char ctx[AB_ERR_PATH_MAX + 64];
+        snprintf(ctx, sizeof ctx, "reading the model named at %s:%d:%d", cfg, line, col);
+        return ab_diag_forward(L->d, &e, ctx);
     }
     /* The skeleton as BVH holds it (names, channels), with the bind pose
      * (the model's rest with AB_MODEL_BIND_REST) as model-space
@@ -817,6 +821,9 @@ static bool choose_rest(loader *L)
     int mline = 0, mcol = 0;
     if (o->model) {
         model = o->model;
+        mcfg = o->model_at.path; /* a scene's model=, or NULL */
+        mline = o->model_at.line;
+        mcol = o->model_at.col;
     } else if (ch->bones.model && !(o->flags & AB_CHAR_NO_MODEL)) {
         if (L->embedded)
             return ab_diag_error(L->d, AB_E_UNSUPPORTED, ch->bones_path, ch->bones.model_line,
@@ -1108,9 +1115,14 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
     const char *kdir = join(a, ch->dir, "keyframes");
     if (!ch->bones_path || !ch->actions_path || !kdir)
         return nomem(&d, ch->dir);
-    if (!L.embedded && !is_dir(ch->dir))
+    if (!L.embedded && !is_dir(ch->dir)) {
+        const ab_char_where *at = &L.o->dir_at;
+        if (at->path) /* at the attribute that names the folder */
+            return ab_diag_error(&d, AB_E_IO, at->path, at->line, at->col,
+                                 "character folder %s: no such directory", ch->dir);
         return ab_diag_error(&d, AB_E_IO, ch->dir, 0, 0, "not a character folder (no such "
                              "directory)");
+    }
     ch->keyframe_dir = L.embedded || is_dir(kdir) ? kdir : ch->dir;
 
     const char *cfgs[2] = {ch->bones_path, ch->actions_path};

@@ -178,6 +178,12 @@ const ab_xs_schema *const *ab_config_schemas(int *count);
  * input. */
 #define AB_CHAR_ALIASES_ONLY 4u
 
+/* Where a file names something: path NULL when nothing does. */
+typedef struct ab_char_where {
+    const char *path;
+    int line, col;
+} ab_char_where;
+
 typedef struct ab_char_opts {
     const char *model;    /* rigged model file; overrides model=. Default: NULL */
     const char *skeleton; /* BVH whose hierarchy is the rest skeleton; overrides
@@ -185,6 +191,11 @@ typedef struct ab_char_opts {
     unsigned flags;
     ab_diag_fn on_error;  /* every error as it is found (err gets the first) */
     void *user;
+    /* Where the folder and `model` were named when a file named them (a
+     * scene's <Character config= model=>): a missing folder or model is an
+     * error there, and other errors of the model name the place. Default:
+     * nowhere (the command line). */
+    ab_char_where dir_at, model_at;
 } ab_char_opts;
 
 /* One pose file, read once however often it is referenced. */

@@ -577,6 +577,14 @@ static bool read_root(reader *r)
             s->character = cfg->text && cfg->text[0] ? resolve(r, cfg->text) : "";
             const ab_xs_value *mdl = get(spec, cv, "model");
             s->model = mdl->text ? resolve(r, mdl->text) : NULL;
+            if (cfg->attr) {
+                s->character_line = cfg->line;
+                s->character_col = cfg->col;
+            }
+            if (mdl->attr) {
+                s->model_line = mdl->line;
+                s->model_col = mdl->col;
+            }
             if (!s->character || (mdl->text && !s->model))
                 return nomem(r);
             s->character_scale = num_or(spec, cv, "scale", 1);

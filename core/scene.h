@@ -87,6 +87,8 @@ typedef struct ab_scene {
     /* The character. */
     const char *character;       /* config directory, resolved; "" = embedded default */
     const char *model;           /* optional rigged model for the character */
+    int character_line, character_col; /* where config= and model= are written (0: nowhere) */
+    int model_line, model_col;
     double character_scale;      /* scene units per character unit. Default: 1 */
     int character_up;            /* the character's own up axis: 1 = Y, 2 = Z. Default: 1 */
     ab_v3 start;                 /* where the character stands at t = 0 */

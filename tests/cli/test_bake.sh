@@ -122,6 +122,13 @@ bad "unknown action" unknown_action.xml 4:3
 bad "malformed XML" malformed.xml 4:3
 bad "missing mesh" missing_mesh.xml 4:9
 bad "zero-size box" zero_box.xml 4:25
+# A missing character folder or model is the scene's error, at the attribute.
+bad "missing character folder" missing_config.xml 3:13
+case "$ERR" in *"error: character folder $S/bad/no/such/character: no such directory"*) _ok "... named" ;;
+  *) _notok "... named" "$ERR" ;; esac
+bad "missing model" missing_model.xml 4:13
+case "$ERR" in *"error: model $S/bad/no/such/model.fbx: cannot open"*) _ok "... named" ;; *) _notok "... named" "$ERR" ;; esac
+bad "missing model of a character folder" missing_model_of_character.xml 3:40
 echo "previous" > "$T/keep.bvh"
 run ab bake "$S/bad/bad_vector.xml" -o "$T/keep.bvh"
 check "a failed bake leaves an existing file alone" grep -qx previous "$T/keep.bvh"

@@ -118,6 +118,15 @@ printf '<Scene unit="1" up="y">\n\t<Static>\n\t\t<Box name="b" position="0 0 0" 
 expect_exit 1 "a bad scene is bad input" ab render "$STAND" --scene "$T/bad_scene.xml" --png "$T/b2/a.png"
 expect_diag "the scene error has a location" "$T/bad_scene.xml:3:34"
 expect_exit 1 "a missing character folder is bad input" ab render "$STAND" --config "$T/nochar" --png "$T/b2/a.png"
+# A scene's missing character folder or model: located at the attribute
+# naming it; --config stands in for the scene's folder.
+SB=$R/testdata/scenes/bad
+for c in "missing_config.xml 3:13" "missing_model.xml 4:13" "missing_model_of_character.xml 3:40"; do
+  f=${c% *} loc=${c#* }
+  expect_exit 1 "a scene's $f is bad input" ab render "$STAND" -q --size 8x8 --scene "$SB/$f" --png "$T/b2/a.png"
+  expect_diag "... located at the attribute" "$SB/$f:$loc"
+done
+ok_if "--config stands in for a scene's missing folder" ab render "$STAND" -q --size 8x8 --scene "$SB/missing_config.xml" --config "$R/testdata/config/good" --png "$T/s_over.png"
 check "bad scenes and characters write nothing" empty_dir "$T/b2"
 ok_if "--config with the default character" ab render "$STAND" -q --size 48x48 --config "$R/config/default" --png "$T/c0.png"
 check "the default character folder draws what the bare motion draws" cmp -s "$T/c0.png" "$T/s0.png"

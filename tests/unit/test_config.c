@@ -416,6 +416,42 @@ static void test_good_character(void **state)
     ab_arena_free(&a);
 }
 
+/* A folder or model that a file names (a scene) and that is missing is an
+ * error at that file's attribute. */
+static void test_missing_named_at(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    ab_char_opts o = {0};
+    o.dir_at = (ab_char_where){"scene.xml", 3, 13};
+    assert_false(ab_character_load("/nonexistent/hero", &o, &a, &ch, &err));
+    assert_int_equal(err.code, AB_E_IO);
+    assert_string_equal(err.path, "scene.xml");
+    assert_int_equal(err.line, 3);
+    assert_int_equal(err.col, 13);
+    assert_non_null(strstr(err.msg, "/nonexistent/hero"));
+    memset(&err, 0, sizeof err);
+    o.model = "/nonexistent/hero.fbx";
+    o.model_at = (ab_char_where){"scene.xml", 3, 40};
+    assert_false(ab_character_load(root_path("testdata/config/good"), &o, &a, &ch, &err));
+    assert_int_equal(err.code, AB_E_IO);
+    assert_string_equal(err.path, "scene.xml");
+    assert_int_equal(err.line, 3);
+    assert_int_equal(err.col, 40);
+    assert_non_null(strstr(err.msg, "/nonexistent/hero.fbx"));
+    /* named nowhere (the command line): the folder itself is the path */
+    memset(&err, 0, sizeof err);
+    memset(&o, 0, sizeof o);
+    assert_false(ab_character_load("/nonexistent/hero", &o, &a, &ch, &err));
+    assert_string_equal(err.path, "/nonexistent/hero");
+    assert_int_equal(err.line, 0);
+    ab_arena_free(&a);
+}
+
 /* OFFSET differences at End Sites are counted apart from the joints'. */
 static void test_end_site_offsets(void **state)
 {
@@ -712,6 +748,7 @@ int main(void)
         cmocka_unit_test(test_character_errors),
         cmocka_unit_test(test_good_character),
         cmocka_unit_test(test_end_site_offsets),
+        cmocka_unit_test(test_missing_named_at),
         cmocka_unit_test(test_skeleton_option_overrides),
         cmocka_unit_test(test_errors_reported_as_found),
         cmocka_unit_test(test_errors_in_every_file),

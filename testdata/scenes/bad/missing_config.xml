@@ -1,0 +1,4 @@
+<Scene>
+	<!-- The character folder does not exist. -->
+	<Character config="no/such/character"/>
+</Scene>
