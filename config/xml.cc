@@ -262,10 +262,10 @@ bool starts(const char *p, const char *end, const char *lit)
 // pugixml keeps an undefined entity reference ("&nope;") as written, takes a
 // raw '<' or '&' inside an attribute value, decodes a character reference to
 // a character XML forbids ("&#0;") and lets control bytes and "]]>" in text
-// through. ("--" inside a comment is let through here too: comments are
-// skipped, and the project's own files name --options in theirs.) One pass over the raw bytes finds the
-// first such place so that it is reported at its own line:col; the rest of
-// the grammar is pugixml's. The pass tokenises as pugixml does: comments,
+// through. One pass over the raw bytes finds the first such place so that it
+// is reported at its own line:col; the rest of the grammar is pugixml's.
+// ("--" inside a comment is let through as well: comments are skipped, and
+// the project's own files name --options in theirs.) The pass tokenises as pugixml does: comments,
 // CDATA sections and processing instructions are skipped to their ends, and
 // inside a tag only quoted attribute values are looked into. It also refuses
 // a document type declaration wherever it appears (the only place entities
