@@ -389,7 +389,7 @@ static void test_protagonist(void **state)
     ab_character ch;
     ab_err err;
     ab_err_clear(&err);
-    ab_char_opts o = {NULL, NULL, AB_CHAR_NO_MODEL, NULL, NULL};
+    ab_char_opts o = {.flags = AB_CHAR_NO_MODEL};
     if (!ab_character_load(dir, &o, &a, &ch, &err))
         fail_msg("protagonist: %s", err.msg);
     ab_diag d = {&err, NULL, NULL, 0};
