@@ -32,13 +32,6 @@ static void usage(FILE *f)
             "  -h, --help       this help\n");
 }
 
-static void print_error(void *user, const ab_err *e)
-{
-    int *count = user;
-    (*count)++;
-    ab_cli_fail(e);
-}
-
 static void print_ease(const ab_ease *e)
 {
     printf("%s", ab_ease_name(e->kind));
@@ -95,10 +88,12 @@ static void print_summary(const ab_character *ch)
     for (int i = 0; i < ch->nfiles; i++) {
         const ab_char_file *f = &ch->files[i];
         printf("  %s: %ld frame%s", f->path, f->nframes, f->nframes == 1 ? "" : "s");
-        if (f->offset_diffs)
-            printf(", %d OFFSET%s differ%s from the rest skeleton (up to %.6g, joint %s)",
-                   f->offset_diffs, f->offset_diffs == 1 ? "" : "s",
-                   f->offset_diffs == 1 ? "s" : "", f->max_offset_diff, f->max_offset_joint);
+        if (f->offset_diffs + f->end_site_diffs > 0) {
+            char what[64], where[AB_ERR_MSG_MAX / 2];
+            ab_char_file_offset_words(f, what, sizeof what, where, sizeof where);
+            printf(", %s from the rest skeleton's (up to %.6g, %s)", what, f->max_offset_diff,
+                   where);
+        }
         putchar('\n');
     }
     printf("standalone keyframes: %d\n", ch->nposes);
@@ -149,7 +144,7 @@ static int config_check(int argc, char **argv)
     const char *dir = argc - optind == 1 ? argv[optind] : NULL;
     int errors = 0;
     o.flags = AB_CHAR_WARN_OFFSETS;
-    o.on_error = print_error;
+    o.on_error = ab_cli_print_counted;
     o.user = &errors;
     ab_err err;
     ab_cli_err_init(&err);

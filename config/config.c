@@ -152,6 +152,7 @@ bool ab_bones_cfg_read(const char *bytes, size_t len, const char *path, ab_arena
     const ab_xs_elem *rspec = ab_xs_root(&bones_schema);
     ab_xs_value rv[AB_XS_MAX_ATTRS];
     if (ab_xs_read(&doc, doc.root, rspec, rv, d)) {
+        out->root_read = true;
         const ab_xs_value *m = ab_xs_get(rspec, rv, "model");
         if (m->attr) {
             out->model = m->text;
@@ -403,6 +404,7 @@ bool ab_actions_cfg_read(const char *bytes, size_t len, const char *path, ab_are
     const ab_xs_elem *rspec = ab_xs_root(&actions_schema);
     ab_xs_value rv[AB_XS_MAX_ATTRS];
     if (ab_xs_read(&doc, root, rspec, rv, d)) {
+        out->root_read = true;
         const ab_xs_value *sk = ab_xs_get(rspec, rv, "skeleton"), *df = ab_xs_get(rspec, rv, "default");
         if (sk->attr) {
             out->skeleton = sk->text;
@@ -476,6 +478,8 @@ typedef struct loader {
     bool embedded;
     ab_xform *scratch; /* per pose-file joint count */
     int scratch_n;
+    bool actions_complete; /* actions.cfg was read without an error */
+    bool have_rest;        /* there is a rest skeleton to map poses onto */
 } loader;
 
 static const char *join(ab_arena *a, const char *dir, const char *rel)
@@ -639,6 +643,8 @@ static int load_pose_file(loader *L, const char *written, int line, int col)
     ab_clip clip;
     if (!read_bvh(L, file, &clip, ch->actions_path, line, col, "pose file"))
         return -1;
+    if (!L->have_rest)
+        return -1; /* read for its own errors: there is nothing to map it onto */
     f->skel = clip.skel;
     f->nframes = clip.frames;
     f->frame_time = clip.frame_time;
@@ -673,10 +679,16 @@ static int load_pose_file(loader *L, const char *written, int line, int col)
             continue;
         double dist = ab_v3_dist(P->joints[p].offset, R->joints[j].offset);
         if (dist > 1e-6) {
-            f->offset_diffs++;
+            bool end_site = R->joints[j].end_site;
+            if (end_site)
+                f->end_site_diffs++;
+            else
+                f->offset_diffs++;
             if (dist > f->max_offset_diff) {
+                /* An End Site is named after its joint ("head.End"). */
                 f->max_offset_diff = dist;
-                f->max_offset_joint = R->joints[j].name;
+                f->max_offset_joint = end_site ? parent_name(R, j) : R->joints[j].name;
+                f->max_at_end_site = end_site;
             }
         }
     }
@@ -694,13 +706,34 @@ static int load_pose_file(loader *L, const char *written, int line, int col)
         }
     }
     f->frames = frames;
-    if ((L->o->flags & AB_CHAR_WARN_OFFSETS) && f->offset_diffs > 0)
+    if ((L->o->flags & AB_CHAR_WARN_OFFSETS) && f->offset_diffs + f->end_site_diffs > 0) {
+        char what[64], where[AB_ERR_MSG_MAX / 2];
+        ab_char_file_offset_words(f, what, sizeof what, where, sizeof where);
         ab_warn(L->d->err, ch->actions_path, line, col,
-                "%s: the OFFSETs of %d joint%s differ from the rest skeleton's (%s), by up to "
-                "%.6g (joint '%s'); the rest skeleton's are used",
-                file, f->offset_diffs, f->offset_diffs == 1 ? "" : "s", ch->rest_source,
-                f->max_offset_diff, f->max_offset_joint);
+                "%s: %s from the rest skeleton's (%s), by up to %.6g (%s); the rest skeleton's "
+                "are used",
+                file, what, ch->rest_source, f->max_offset_diff, where);
+    }
     return idx;
+}
+
+void ab_char_file_offset_words(const ab_char_file *f, char *what, size_t what_size, char *where,
+                               size_t where_size)
+{
+    int nj = f->offset_diffs, ne = f->end_site_diffs;
+    bool one = nj + ne == 1;
+    char joints[32] = "", ends[32] = "";
+    if (nj > 0)
+        snprintf(joints, sizeof joints, "%d joint%s", nj, nj == 1 ? "" : "s");
+    if (ne > 0)
+        snprintf(ends, sizeof ends, "%d End Site%s", ne, ne == 1 ? "" : "s");
+    snprintf(what, what_size, "the OFFSET%s of %s%s%s differ%s", one ? "" : "s", joints,
+             nj > 0 && ne > 0 ? " and " : "", ends, one ? "s" : "");
+    const char *name = f->max_offset_joint ? f->max_offset_joint : "?";
+    if (f->max_at_end_site)
+        snprintf(where, where_size, "the End Site of '%s'", name);
+    else
+        snprintf(where, where_size, "joint '%s'", name);
 }
 
 static bool set_rest(loader *L, const ab_skel *s, const char *source, const char *how)
@@ -749,7 +782,11 @@ static bool load_model(loader *L, const char *path, int line, int col, const cha
     if (!ab_model_load(path, &mo, L->a, m, &e)) {
         if (e.code == AB_E_IO && cfg)
             return missing_file(L, &e, cfg, line, col, "model");
-        return ab_diag_forward(L->d, &e, cfg ? "reading the model named in bones.cfg" : NULL);
+        if (!cfg)
+            return ab_diag_forward(L->d, &e, NULL);
+        char ctx[AB_ERR_PATH_MAX + 64];
+        snprintf(ctx, sizeof ctx, "reading the model named at %s:%d:%d", cfg, line, col);
+        return ab_diag_forward(L->d, &e, ctx);
     }
     /* The skeleton as BVH holds it (names, channels), with the bind pose
      * (the model's rest with AB_MODEL_BIND_REST) as model-space
@@ -784,6 +821,9 @@ static bool choose_rest(loader *L)
     int mline = 0, mcol = 0;
     if (o->model) {
         model = o->model;
+        mcfg = o->model_at.path; /* a scene's model=, or NULL */
+        mline = o->model_at.line;
+        mcol = o->model_at.col;
     } else if (ch->bones.model && !(o->flags & AB_CHAR_NO_MODEL)) {
         if (L->embedded)
             return ab_diag_error(L->d, AB_E_UNSUPPORTED, ch->bones_path, ch->bones.model_line,
@@ -828,17 +868,40 @@ static bool choose_rest(loader *L)
     const char *written = ch->cfg.skeleton ? ch->cfg.skeleton : ch->cfg.first_pose;
     int line = ch->cfg.skeleton ? ch->cfg.skeleton_line : ch->cfg.first_line;
     int col = ch->cfg.skeleton ? ch->cfg.skeleton_col : ch->cfg.first_col;
-    if (!written)
+    if (!written) {
+        if (!L->actions_complete)
+            return false; /* a keyframe with an error may have named one */
         return ab_diag_error(L->d, AB_E_SYNTAX, ch->actions_path, ch->cfg.line, ch->cfg.col,
                              "no pose file to take the rest skeleton from (no keyframe, no "
                              "skeleton= and no model)");
+    }
     const char *file = join(L->a, ch->keyframe_dir, written);
     if (!file)
         return nomem(L->d, ch->actions_path);
     if (!read_bvh(L, file, &clip, ch->actions_path, line, col,
-                  ch->cfg.skeleton ? "skeleton file" : "pose file"))
+                  ch->cfg.skeleton ? "skeleton file" : "pose file")) {
+        /* Its errors are reported: a keyframe naming the same file is not
+         * read again. */
+        ab_char_file *f = &ch->files[ch->nfiles++];
+        memset(f, 0, sizeof *f);
+        f->path = file;
+        f->name = "";
         return false;
+    }
     return set_rest(L, &clip.skel, file, ch->cfg.skeleton ? "skeleton=" : "first keyframe");
+}
+
+/* Whether the files say which rest skeleton to use (see config.h): bones.cfg
+ * may name a model, actions.cfg a skeleton=; neither is known when the
+ * element that would say it has an error. */
+static bool rest_is_known(const loader *L)
+{
+    const ab_character *ch = L->ch;
+    const ab_char_opts *o = L->o;
+    if (!o->model && !(o->flags & AB_CHAR_NO_MODEL) && !ch->bones.root_read)
+        return false;
+    bool model = o->model || (ch->bones.model && !(o->flags & AB_CHAR_NO_MODEL));
+    return model || o->skeleton || ch->cfg.root_read;
 }
 
 static bool map_aliases(loader *L)
@@ -998,7 +1061,7 @@ static bool build_actions(loader *L)
         ca->col = c->col;
         bool aok = true;
         if (c->clip) {
-            aok = model_clip_action(L, c, ca);
+            aok = L->have_rest && model_clip_action(L, c, ca); /* the model is the rest */
         } else if (c->path) {
             int f = load_pose_file(L, c->path, c->path_line, c->path_col);
             aok = f >= 0;
@@ -1045,16 +1108,21 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
     static const ab_char_opts no_opts;
     memset(ch, 0, sizeof *ch);
     ab_diag d = {err, opts ? opts->on_error : NULL, opts ? opts->user : NULL, 0};
-    loader L = {a, &d, ch, opts ? opts : &no_opts, dir == NULL, NULL, 0};
+    loader L = {a, &d, ch, opts ? opts : &no_opts, dir == NULL, NULL, 0, false, false};
     ch->dir = dir ? dir : "config/default";
     ch->bones_path = join(a, ch->dir, "bones.cfg");
     ch->actions_path = join(a, ch->dir, "actions.cfg");
     const char *kdir = join(a, ch->dir, "keyframes");
     if (!ch->bones_path || !ch->actions_path || !kdir)
         return nomem(&d, ch->dir);
-    if (!L.embedded && !is_dir(ch->dir))
+    if (!L.embedded && !is_dir(ch->dir)) {
+        const ab_char_where *at = &L.o->dir_at;
+        if (at->path) /* at the attribute that names the folder */
+            return ab_diag_error(&d, AB_E_IO, at->path, at->line, at->col,
+                                 "character folder %s: no such directory", ch->dir);
         return ab_diag_error(&d, AB_E_IO, ch->dir, 0, 0, "not a character folder (no such "
                              "directory)");
+    }
     ch->keyframe_dir = L.embedded || is_dir(kdir) ? kdir : ch->dir;
 
     const char *cfgs[2] = {ch->bones_path, ch->actions_path};
@@ -1077,30 +1145,35 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
     }
     if (aliases_only)
         return have[0] && d.errors == 0;
-    if (!have[1])
-        return false; /* nothing to load poses from */
+    /* Whatever the files define without an error is checked further, so one
+     * run reports as much as can be known (config.h says what is not). */
+    L.actions_complete = have[1];
     size_t nfiles = (size_t)ch->cfg.nstandalone + 1;
     for (int i = 0; i < ch->cfg.nactions; i++)
         nfiles += (size_t)ch->cfg.actions[i].nkeys + 1;
     ch->files = ab_arena_array(a, nfiles, sizeof *ch->files);
     if (!ch->files)
         return nomem(&d, ch->actions_path);
-    if (!choose_rest(&L))
-        return false;
-    if (have[0])
+    L.have_rest = rest_is_known(&L) && choose_rest(&L);
+    if (L.have_rest)
         map_aliases(&L);
     build_actions(&L);
+    /* default= names an action of actions.cfg; an action with an error may
+     * be the one it names. */
+    if (L.actions_complete && ch->cfg.default_action) {
+        bool defined = false;
+        for (int i = 0; i < ch->cfg.nactions && !defined; i++)
+            defined = strcmp(ch->cfg.actions[i].name, ch->cfg.default_action) == 0;
+        if (!defined)
+            ab_diag_error(&d, AB_E_UNKNOWN, ch->actions_path, ch->cfg.default_line,
+                          ch->cfg.default_col, "default action '%s' is not defined",
+                          ch->cfg.default_action);
+    }
     if (d.errors > 0)
         return false;
-    ch->default_action = 0;
-    if (ch->cfg.default_action) {
-        ch->default_action = ab_character_find_action(ch, ch->cfg.default_action);
-        if (ch->default_action < 0)
-            return ab_diag_error(&d, AB_E_UNKNOWN, ch->actions_path, ch->cfg.default_line,
-                                 ch->cfg.default_col, "default action '%s' is not defined",
-                                 ch->cfg.default_action);
-    }
-    return d.errors == 0;
+    ch->default_action =
+        ch->cfg.default_action ? ab_character_find_action(ch, ch->cfg.default_action) : 0;
+    return true;
 }
 
 int ab_character_find_action(const ab_character *ch, const char *name)

@@ -45,11 +45,32 @@
  * A pose whose joints differ from the rest skeleton's in names or in
  * parents is an error (AB_E_MISMATCH; with a model, a pose may lack joints
  * but not add any); poses whose OFFSETs differ from the rest skeleton's
- * are recorded per file (offset_diffs) and, with AB_CHAR_WARN_OFFSETS,
- * reported as warnings.
+ * are recorded per file (offset_diffs for joints, end_site_diffs for End
+ * Sites, counted apart) and, with AB_CHAR_WARN_OFFSETS, reported as
+ * warnings.
  *
- * Errors (each at path:line:col of the offending element or attribute; the
- * loader keeps going to report every problem, see ab_char_opts.on_error):
+ * The loader keeps going after an error, to report in one run every
+ * problem that can be known (each through ab_char_opts.on_error). It reads
+ * both bones.cfg and actions.cfg whatever either holds, then checks what
+ * they define without an error; what depends on something with an error is
+ * not checked, so no error is reported in another's wake:
+ *   - malformed XML ends the reading of its file at the first problem, and
+ *     the file defines nothing; an element with an error defines nothing (a
+ *     keyframe or an action with a bad attribute is not loaded, so its pose
+ *     files are not read; a root element with one leaves model=, skeleton=
+ *     and default= unknown, though the elements inside it are read);
+ *   - the rest skeleton needs to be known: when <Bones> has an error or
+ *     bones.cfg cannot be read (unless ab_char_opts.model is given or
+ *     AB_CHAR_NO_MODEL is set), or when the root of actions.cfg has an
+ *     error (without a model or ab_char_opts.skeleton), or when the model
+ *     or the skeleton file cannot be read, there is none: the pose files
+ *     are then read for their own errors only (not matched), and neither
+ *     the bones of bones.cfg nor model clips are checked;
+ *   - a file is read and reported once however often it is named;
+ *   - default= is checked only when actions.cfg has no error; "no pose file
+ *     to take the rest skeleton from" likewise.
+ *
+ * Errors (each at path:line:col of the offending element or attribute):
  *   AB_E_SYNTAX     malformed XML; a missing required attribute; an empty
  *                   name or path; a bad boolean; text inside an element; an
  *                   action with no keyframes, path= or clip= (empty), or
@@ -90,6 +111,7 @@ typedef struct ab_bones_cfg {
     int model_line, model_col;
     int nbones;
     ab_bone_alias *bones;
+    bool root_read;     /* <Bones> was read without an error: model= is known */
 } ab_bones_cfg;
 
 /* Reads bones.cfg; path is for diagnostics. Duplicate bones and aliases are
@@ -132,9 +154,11 @@ typedef struct ab_actions_cfg {
     ab_cfg_keyframe *standalone;
     int nactions;
     ab_cfg_action *actions;
-    /* The first pose file in document order (keyframe path or path=). */
+    /* The first pose file in document order (keyframe path or path=) of an
+     * element read without an error. */
     const char *first_pose;
     int first_line, first_col;
+    bool root_read;     /* the root was read without an error: skeleton= and default= are known */
 } ab_actions_cfg;
 
 bool ab_actions_cfg_read(const char *bytes, size_t len, const char *path, ab_arena *a,
@@ -154,6 +178,12 @@ const ab_xs_schema *const *ab_config_schemas(int *count);
  * input. */
 #define AB_CHAR_ALIASES_ONLY 4u
 
+/* Where a file names something: path NULL when nothing does. */
+typedef struct ab_char_where {
+    const char *path;
+    int line, col;
+} ab_char_where;
+
 typedef struct ab_char_opts {
     const char *model;    /* rigged model file; overrides model=. Default: NULL */
     const char *skeleton; /* BVH whose hierarchy is the rest skeleton; overrides
@@ -161,6 +191,11 @@ typedef struct ab_char_opts {
     unsigned flags;
     ab_diag_fn on_error;  /* every error as it is found (err gets the first) */
     void *user;
+    /* Where the folder and `model` were named when a file named them (a
+     * scene's <Character config= model=>): a missing folder or model is an
+     * error there, and other errors of the model name the place. Default:
+     * nowhere (the command line). */
+    ab_char_where dir_at, model_at;
 } ab_char_opts;
 
 /* One pose file, read once however often it is referenced. */
@@ -171,9 +206,12 @@ typedef struct ab_char_file {
     long nframes;
     double frame_time;    /* seconds */
     ab_xform *frames;     /* nframes x rest.count local transforms on the rest skeleton */
-    int offset_diffs;     /* matched joints whose OFFSET differs from the rest skeleton's */
-    double max_offset_diff;
-    const char *max_offset_joint;
+    int offset_diffs;     /* matched joints whose OFFSET differs from the rest skeleton's
+                           * (End Sites not counted) */
+    int end_site_diffs;   /* End Sites both have whose OFFSET differs */
+    double max_offset_diff;       /* the largest difference of either kind */
+    const char *max_offset_joint; /* the joint it is at, or whose End Site it is at */
+    bool max_at_end_site;
     int line, col;        /* where actions.cfg first names it */
 } ab_char_file;
 
@@ -222,6 +260,13 @@ typedef struct ab_character {
  * also through opts->on_error). Warnings go to err's sink. */
 bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, ab_character *ch,
                        ab_err *err);
+
+/* A pose file's OFFSET differences in words, for messages: `what` gets
+ * "the OFFSET of 1 joint differs", "the OFFSETs of 2 End Sites differ" or
+ * "the OFFSETs of 2 joints and 1 End Site differ", `where` the place of the
+ * largest, "joint 'spine'" or "the End Site of 'head'". */
+void ab_char_file_offset_words(const ab_char_file *f, char *what, size_t what_size, char *where,
+                               size_t where_size);
 
 /* Lookups; -1 when absent. Names are case-sensitive. */
 int ab_character_find_action(const ab_character *ch, const char *name);

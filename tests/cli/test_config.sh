@@ -32,10 +32,19 @@ for want in "rest skeleton: " "(skeleton=): 4 joints, 2 End Sites, 15 channels" 
             "swing: cancelable" "3 frames, 0.3 s"; do
   case "$OUT" in *"$want"*) _ok "check shows '$want'" ;; *) _notok "check shows '$want'" "$OUT" ;; esac
 done
-case "$ERR" in *"$CFG/good/actions.cfg:15:13: warning: "*offsets.bvh*"OFFSETs of 1 joint differ"*)
+case "$ERR" in *"$CFG/good/actions.cfg:15:13: warning: "*offsets.bvh*"the OFFSET of 1 joint differs"*)
   _ok "an OFFSET difference is a located warning" ;; *) _notok "an OFFSET difference is a located warning" "$ERR" ;; esac
 expect_exit 0 "-q silences warnings" ab config check -q "$CFG/good"
 check "nothing on stderr with -q" test -z "$ERR"
+
+# End Sites whose OFFSETs differ are counted apart from the joints.
+ok_if "check a character whose poses differ at End Sites" ab config check "$CFG/end_sites"
+case "$ERR" in *"end_sites/actions.cfg:3:12: warning: "*"end_only.bvh: the OFFSET of 1 End Site differs "*"(the End Site of 'head')"*)
+  _ok "an End Site alone is not counted as a joint" ;; *) _notok "an End Site alone is not counted as a joint" "$ERR" ;; esac
+case "$ERR" in *"end_sites/actions.cfg:4:12: warning: "*"both.bvh: the OFFSETs of 1 joint and 1 End Site differ "*"by up to 0.3 (the End Site of 'arm')"*)
+  _ok "a joint and an End Site are counted apart" ;; *) _notok "a joint and an End Site are counted apart" "$ERR" ;; esac
+case "$OUT" in *"both.bvh: 1 frame, the OFFSETs of 1 joint and 1 End Site differ from the rest skeleton's (up to 0.3, the End Site of 'arm')"*)
+  _ok "... in the summary too" ;; *) _notok "... in the summary too" "$OUT" ;; esac
 
 # Every loader error is exit 1 at its file:line:col.
 for c in "missing_file actions.cfg:4:13" "missing_skeleton actions.cfg:1:19" \
@@ -52,12 +61,51 @@ expect_exit 1 "a missing folder is exit 1" ab config check "$T/nowhere"
 # Several problems in one file: all reported in one run.
 mkdir -p "$T/many"
 cp "$CFG/good/bones.cfg" "$T/many/"
+cp -r "$CFG/good/keyframes" "$T/many/"
 cp "$CFG/actions/many_errors.cfg" "$T/many/actions.cfg"
 expect_exit 1 "a file with three errors is exit 1" ab config check "$T/many"
 check "all three errors are reported" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 3
 expect_diag "the bad boolean" "$T/many/actions.cfg:2:19"
 expect_diag "the bad number" "$T/many/actions.cfg:3:29"
 expect_diag "the unknown attribute" "$T/many/actions.cfg:5:19"
+
+# Errors in several files of one folder: every one is reported (bones.cfg,
+# actions.cfg, a bone the rest skeleton lacks, inside a pose file, a pose
+# that does not match), and the summary counts them.
+MANY=$CFG/chars/many_files
+expect_exit 1 "a folder with errors in four files is exit 1" ab config check "$MANY"
+check "all five errors are reported" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 5
+for loc in bones.cfg:2:32 actions.cfg:3:23 bones.cfg:3:8 ../../good/keyframes/broken.bvh:12:20 actions.cfg:8:13; do
+  expect_diag "check reports $loc" "$MANY/$loc"
+done
+case "$ERR" in *"$MANY: 5 errors, 0 warnings"*) _ok "the summary counts them" ;; *) _notok "the summary counts them" "$ERR" ;; esac
+# A broken skeleton file: the keyframes are still read for their own errors.
+rm -rf "$T/skel" && mkdir -p "$T/skel/keyframes"
+cp "$CFG/good/bones.cfg" "$CFG/good/actions.cfg" "$T/skel/"
+cp "$CFG/good/keyframes/"*.bvh "$T/skel/keyframes/"
+printf 'garbage\n' > "$T/skel/keyframes/rest.bvh"
+printf 'HIERARCHY\nROOT x\n' > "$T/skel/keyframes/bend.bvh"
+expect_exit 1 "a broken skeleton= file is exit 1" ab config check "$T/skel"
+expect_diag "the skeleton file is reported" "$T/skel/keyframes/rest.bvh:1:1"
+expect_diag "a broken keyframe is reported too" "$T/skel/keyframes/bend.bvh:3:1"
+check "the skeleton file is reported once (keyframes name it too)" test "$(printf '%s\n' "$ERR" | grep -c 'rest.bvh:1:1: error: ')" -eq 1
+
+# What XML forbids though pugixml would take it: an undefined entity, a raw
+# '<' in an attribute value, a reference to a character XML does not allow.
+for c in "bones/undefined_entity.cfg bones.cfg 3:33 undefined entity '&nbsp;'" \
+         "actions/raw_lt.cfg actions.cfg 5:17 '<' inside an attribute value" \
+         "actions/bad_char_ref.cfg actions.cfg 3:35 character reference '&#0;'"; do
+  set -- $c
+  src=$1 dst=$2 loc=$3
+  shift 3
+  rm -rf "$T/wf" && mkdir -p "$T/wf"
+  cp "$CFG/good/bones.cfg" "$CFG/good/actions.cfg" "$T/wf/"
+  cp -r "$CFG/good/keyframes" "$T/wf/"
+  cp "$CFG/$src" "$T/wf/$dst"
+  expect_exit 1 "$src is exit 1" ab config check "$T/wf"
+  expect_diag "$src is reported at $loc" "$T/wf/$dst:$loc"
+  case "$ERR" in *"$T/wf/$dst:$loc: error: $*"*) _ok "... as: $*" ;; *) _notok "... as: $*" "$ERR" ;; esac
+done
 
 ok_if "check the embedded default character" ab config check
 case "$OUT" in *"dynamic bones (no alias): 8 skirt_"*) _ok "the default's skirt bones are dynamic" ;;
