@@ -88,6 +88,31 @@ static void out_channels(const ab_joint *j, const ab_convert_opts *o, uint8_t ch
     *nchan = (uint8_t)n;
 }
 
+/* The rotation channels of a joint, in its sequence: their count, and each
+ * one's index in the joint's channel list. */
+static int rotation_slots(const ab_joint *j, int slot[3])
+{
+    int n = 0;
+    for (int c = 0; c < j->nchan && n < 3; c++)
+        if (j->chan[c] >= AB_CH_XROT)
+            slot[n++] = c;
+    return n;
+}
+
+/* Whether output joint oj writes the rotation channels of input joint j,
+ * axis for axis in the same sequence, so their values may be copied. */
+static bool same_rotations(const ab_joint *j, const ab_joint *oj)
+{
+    int a[3], b[3];
+    int n = rotation_slots(j, a);
+    if (rotation_slots(oj, b) != n)
+        return false;
+    for (int k = 0; k < n; k++)
+        if (j->chan[a[k]] != oj->chan[b[k]])
+            return false;
+    return true;
+}
+
 /* The trimmed source: a view when the step is 1, else a copy. */
 static bool trim(ab_convert *c, const ab_clip *in, const ab_convert_opts *o, ab_arena *a,
                  long *step, ab_err *err)
@@ -197,8 +222,8 @@ bool ab_convert_begin(ab_convert *c, const ab_clip *in, const ab_convert_opts *o
         return false;
     c->local = ab_arena_array(a, n, sizeof *c->local);
     c->scratch = ab_arena_array(a, n, sizeof *c->scratch);
-    c->copy = ab_arena_array(a, n, sizeof *c->copy);
-    if (!c->local || !c->scratch || !c->copy)
+    c->copy_rot = ab_arena_array(a, n, sizeof *c->copy_rot);
+    if (!c->local || !c->scratch || !c->copy_rot)
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory converting the clip");
     for (int i = 0; i < s->count; i++) {
         const ab_joint *j = &s->joints[i];
@@ -206,13 +231,16 @@ bool ab_convert_begin(ab_convert *c, const ab_clip *in, const ab_convert_opts *o
         oj->offset = ab_v3_scale(ab_axes_vec(o->axes, j->offset), c->opts.scale);
         if (j->end_site) {
             oj->nchan = 0;
-            c->copy[i] = false;
+            c->copy_rot[i] = false;
             continue;
         }
         out_channels(j, o, oj->chan, &oj->nchan);
-        c->copy[i] = o->axes == AB_AXES_KEEP && oj->nchan == j->nchan &&
-                     memcmp(oj->chan, j->chan, j->nchan) == 0;
+        c->copy_rot[i] = o->axes == AB_AXES_KEEP && same_rotations(j, oj);
     }
+    /* Copied angles keep the file's Euler branch only when every output
+     * frame is a copy; among recomputed frames they must follow the
+     * continuity rule too. */
+    c->copies_only = !o->resample || ab_resample_on_source_frames(&c->plan);
     ab_skel_index_channels(&c->skel);
     c->prev = ab_arena_array(a, (size_t)(c->skel.nchannels > 0 ? c->skel.nchannels : 1),
                              sizeof *c->prev);
@@ -221,6 +249,28 @@ bool ab_convert_begin(ab_convert *c, const ab_clip *in, const ab_convert_opts *o
     if (o->layout == AB_LAYOUT_ROOT_ONLY)
         fold_positions(c, o->path, err);
     return true;
+}
+
+/* Joint i's rotation values on an output frame that falls on source frame
+ * values src: the source's own, moved to the equivalent triple nearest to
+ * the previous output frame's unless every frame is a copy. */
+static void copy_rotations(ab_convert *c, int i, const double *src, double *values)
+{
+    const ab_joint *j = &c->src.skel.joints[i], *oj = &c->skel.joints[i];
+    int a[3], b[3];
+    int n = rotation_slots(j, a);
+    rotation_slots(oj, b);
+    double deg[3];
+    for (int k = 0; k < n; k++)
+        deg[k] = src[j->first_chan + a[k]];
+    if (n == 3 && c->have_prev && !c->copies_only) {
+        double prev[3];
+        for (int k = 0; k < 3; k++)
+            prev[k] = c->prev[oj->first_chan + b[k]];
+        ab_euler_nearest(deg, prev, deg);
+    }
+    for (int k = 0; k < n; k++)
+        values[oj->first_chan + b[k]] = deg[k];
 }
 
 bool ab_convert_frame(ab_convert *c, double *values, ab_err *err)
@@ -233,15 +283,9 @@ bool ab_convert_frame(ab_convert *c, double *values, ab_err *err)
     ab_pose_to_channels(&c->skel, c->local, c->have_prev ? c->prev : NULL, values);
     if (exact) {
         const double *src = ab_clip_frame(&c->src, f);
-        for (int i = 0; i < c->skel.count; i++) {
-            if (!c->copy[i])
-                continue;
-            const ab_joint *j = &c->src.skel.joints[i];
-            const double *v = src + j->first_chan;
-            double *d = values + c->skel.joints[i].first_chan;
-            for (int ch = 0; ch < j->nchan; ch++)
-                d[ch] = j->chan[ch] <= AB_CH_ZPOS ? v[ch] * c->opts.scale : v[ch];
-        }
+        for (int i = 0; i < c->skel.count; i++)
+            if (c->copy_rot[i])
+                copy_rotations(c, i, src, values);
     }
     memcpy(c->prev, values, (size_t)c->skel.nchannels * sizeof *values);
     c->have_prev = true;

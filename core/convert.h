@@ -10,10 +10,15 @@
  * order with the previous output frame's angles as the hint, so curves stay
  * continuous.
  *
- * A joint whose output channels are its input channels and whose rotation is
- * not turned by --axes copies its values when the output frame falls on a
- * source frame (position values scaled): --order keep with no other change
- * writes back exactly the numbers it read.
+ * A joint whose output rotation channels are its input ones (the same axes
+ * in the same sequence) and whose rotation is not turned by --axes copies
+ * its angles when the output frame falls on a source frame; positions are
+ * the source values scaled either way. When every output frame falls on a
+ * source frame the angles are the source's own: --order keep with no other
+ * change writes back exactly the numbers it read. Otherwise (resampling
+ * between source frames) a copied triple is moved to its equivalent nearest
+ * to the previous output frame's, as recomputed ones are, so one curve never
+ * switches between the file's Euler branch and the continued one.
  *
  * Output layout per joint (End Sites carry no channels):
  *   KEEP      each joint's own channels, in its own sequence, unless
@@ -73,7 +78,8 @@ typedef struct ab_convert {
     double *prev;
     bool have_prev;
     long next;
-    bool *copy;           /* per joint: values may be copied on exact frames */
+    bool *copy_rot;       /* per joint: rotation values may be copied on exact frames */
+    bool copies_only;     /* every output frame falls on a source frame */
 } ab_convert;
 
 /* Checks the options against the clip (frame list, scale, rate). */

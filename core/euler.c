@@ -55,12 +55,11 @@ ab_quat ab_euler_to_quat(ab_order o, const double deg[3])
     return ab_quat_mul(q, axis_quat(ax[2], deg[2]));
 }
 
-/* The representative of angle a (degrees) nearest to ref. */
+/* The representative of angle a (degrees) nearest to ref: a itself, bit
+ * for bit, when it already is. */
 static double wrap_near(double a, double ref)
 {
-    double d = a - ref;
-    d -= 360.0 * floor(d / 360.0 + 0.5);
-    return ref + d;
+    return a - 360.0 * floor((a - ref) / 360.0 + 0.5);
 }
 
 void ab_quat_to_euler(ab_order o, ab_quat q, const double *hint, double deg[3])
@@ -99,17 +98,23 @@ void ab_quat_to_euler(ab_order o, ab_quat q, const double *hint, double deg[3])
         deg[2] = d2;
         return;
     }
+    ab_euler_nearest((const double[3]){d0, d1, d2}, hint, deg);
+}
+
+void ab_euler_nearest(const double deg[3], const double hint[3], double out[3])
+{
     /* Two families of solutions; pick the one nearest to the hint. */
-    double c1[3] = {wrap_near(d0, hint[0]), wrap_near(d1, hint[1]), wrap_near(d2, hint[2])};
-    double c2[3] = {wrap_near(d0 + 180.0, hint[0]), wrap_near(180.0 - d1, hint[1]),
-                    wrap_near(d2 + 180.0, hint[2])};
+    double c1[3] = {wrap_near(deg[0], hint[0]), wrap_near(deg[1], hint[1]),
+                    wrap_near(deg[2], hint[2])};
+    double c2[3] = {wrap_near(deg[0] + 180.0, hint[0]), wrap_near(180.0 - deg[1], hint[1]),
+                    wrap_near(deg[2] + 180.0, hint[2])};
     double e1 = 0, e2 = 0;
     for (int n = 0; n < 3; n++) {
         e1 += (c1[n] - hint[n]) * (c1[n] - hint[n]);
         e2 += (c2[n] - hint[n]) * (c2[n] - hint[n]);
     }
     const double *best = e2 < e1 ? c2 : c1;
-    deg[0] = best[0];
-    deg[1] = best[1];
-    deg[2] = best[2];
+    out[0] = best[0];
+    out[1] = best[1];
+    out[2] = best[2];
 }

@@ -29,5 +29,10 @@ ab_quat ab_euler_to_quat(ab_order o, const double deg[3]);
  * the others in (-180, 180]. At gimbal lock (middle angle +-90) the last
  * angle takes hint's value (or 0) and the first absorbs the rest. */
 void ab_quat_to_euler(ab_order o, ab_quat q, const double *hint, double deg[3]);
+/* The triple equivalent to deg (the same rotation in any of the six orders:
+ * (a, b, c) or (a+180, 180-b, c+180), each angle up to multiples of 360)
+ * that is nearest to hint. An angle that needs no change is returned as it
+ * is, so a triple already nearest comes back bit for bit. out may be deg. */
+void ab_euler_nearest(const double deg[3], const double hint[3], double out[3]);
 
 #endif

@@ -111,3 +111,19 @@ void ab_resample_at(const ab_resample *r, long k, long *f, double *u)
     double frac = pos - fl;
     *u = frac > 1e-9 ? frac : 0.0;
 }
+
+bool ab_resample_on_source_frames(const ab_resample *r)
+{
+    /* The source index grows with k by the rate ratio: when that is below
+     * one, frame 1 already falls between source frames, so the walk stops
+     * early unless every frame hits, and then there are no more output
+     * frames than source frames. */
+    for (long k = 0; k < r->frames; k++) {
+        long f;
+        double u;
+        ab_resample_at(r, k, &f, &u);
+        if (u != 0)
+            return false;
+    }
+    return true;
+}

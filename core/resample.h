@@ -43,5 +43,8 @@ bool ab_resample_plan(ab_resample *r, long src_frames, double src_frame_time,
 /* Output frame k (0 <= k < frames) samples source frame f blended towards
  * f + 1 by u in [0, 1); u is exactly 0 when the times coincide. */
 void ab_resample_at(const ab_resample *r, long k, long *f, double *u);
+/* True when every output frame falls exactly on a source frame (u == 0 for
+ * every k): 120 to 60 fps, or to 120 fps itself, but not 120 to 100. */
+bool ab_resample_on_source_frames(const ab_resample *r);
 
 #endif

@@ -194,6 +194,39 @@ for k, js in b.items():
         w = max(w, math.dist(p, [x0 + (x1 - x0) * u for x0, x1 in zip(q0, q1)]))
 assert w < 0.02, w
 PY
+  # At 100 fps every fifth frame falls on a source frame and copies it; the
+  # angles must still follow one branch: each frame's triple is the one
+  # nearest to the previous frame's, and no channel steps by more than 30
+  # degrees (the source's largest step is 7.4; frame 0 is a reference pose).
+  ab convert "$CMU" --fps 100 -o "$T/f100.bvh" && positions_all "$T/f100.bvh" "$T/f100.json"
+  check "--fps 100: Euler angles stay on one branch, copied frames too" $PY - "$T/f100.bvh" 30 <<'PY'
+import sys, math
+head, motion = open(sys.argv[1]).read().split("MOTION")
+chans, joint = [], None
+for w in (l.split() for l in head.splitlines()):
+    if w and w[0] in ("ROOT", "JOINT"): joint = w[1]
+    if w and w[0] == "CHANNELS": chans += [(joint, c) for c in w[2:]]
+rows = [[float(x) for x in l.split()] for l in motion.strip().splitlines()[2:]]
+rot = {}
+for i, (j, c) in enumerate(chans):
+    if c.endswith("rotation"): rot.setdefault(j, []).append(i)
+def near(a, ref): return a - 360 * math.floor((a - ref) / 360 + 0.5)
+def dist(t, p): return sum((x - y) ** 2 for x, y in zip(t, p))
+bad = []
+for j, idx in rot.items():
+    for f in range(2, len(rows)):
+        p, c = [rows[f - 1][i] for i in idx], [rows[f][i] for i in idx]
+        other = [near(c[0] + 180, p[0]), near(180 - c[1], p[1]), near(c[2] + 180, p[2])]
+        best = min(dist(other, p), dist([near(x, y) for x, y in zip(c, p)], p))
+        if max(abs(x - y) for x, y in zip(c, p)) > float(sys.argv[2]) or dist(c, p) > best + 1e-6:
+            bad.append((j, f, p, c))
+assert not bad, bad[:3]
+PY
+  check "--fps 100: frame 5k = source frame 6k (1e-4)" mapped "$T/cmu.json" "$T/f100.json" 6 5 1e-4
+  ab convert "$CMU" --fps 100 --order XYZ -o "$T/xyz100.bvh" && positions_all "$T/xyz100.bvh" "$T/xyz100.json"
+  check "--fps 100: every frame's positions equal those of recomputed XYZ angles (1e-4)" same_positions "$T/f100.json" "$T/xyz100.json"
+  ab convert "$CMU" --frames ::2 -o "$T/every2.bvh"
+  check "--fps 60 (every frame a copy) writes the source's own values" sh -c "sed '1,/^Frame Time/d' '$T/f60.bvh' > '$T/v60'; sed '1,/^Frame Time/d' '$T/every2.bvh' > '$T/v2'; cmp -s '$T/v60' '$T/v2'"
   ab convert "$CMU" --order XYZ --fps 60 -o "$T/xyz60.bvh" && positions_all "$T/xyz60.bvh" "$T/xyz60.json"
   check "--order XYZ --fps 60 together (1e-4)" mapped "$T/cmu.json" "$T/xyz60.json" 2 1 1e-4
 

@@ -373,6 +373,51 @@ static void test_hint_keeps_angles_continuous(void **state)
     ab_arena_free(&a);
 }
 
+/* Resampled frames that copy a source frame keep to the branch of the
+ * recomputed ones around them. */
+static void test_copied_frames_stay_continuous(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_clip in, out;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    make_clip(&a, &in, 31, false);
+    /* Chest (ZXY) written on the canonical branch, as a file has it; the
+     * triple nearest to the others is (a+180, 180-b, c+180). */
+    int c = in.skel.joints[1].first_chan;
+    for (long f = 0; f < NF; f++) {
+        double *v = ab_clip_frame(&in, f) + c;
+        v[0] = 10 + (double)f;
+        v[1] = 20;
+        v[2] = 30 - (double)f;
+    }
+    /* The first frame sets the branch: the other one. */
+    double *v0 = ab_clip_frame(&in, 0) + c;
+    v0[0] += 180;
+    v0[1] = 180 - v0[1];
+    v0[2] += 180;
+    in.frame_time = 0.0083333;
+    ab_convert_opts co = {.resample = true, .fps = {100, 1}};
+    run_convert(&a, &in, &co, &out, &err);
+    int oc = out.skel.joints[1].first_chan;
+    ab_xform lo[NJ], got[NJ];
+    for (long k = 1; k < out.frames; k++) {
+        const double *p = ab_clip_frame(&out, k - 1) + oc, *q = ab_clip_frame(&out, k) + oc;
+        for (int n = 0; n < 3; n++)
+            assert_true(fabs(q[n] - p[n]) < 5);
+        /* Frame 5 copies source frame 6 on the continued branch. */
+        ab_pose_from_channels(&out.skel, ab_clip_frame(&out, k), got);
+        if (k % 5 == 0) {
+            ab_pose_from_channels(&in.skel, ab_clip_frame(&in, k / 5 * 6), lo);
+            assert_true(quat_dist(lo[1].r, got[1].r) < 1e-15);
+            assert_near(q[0], ab_clip_frame(&in, k / 5 * 6)[c] + 180, 1e-12);
+        }
+    }
+    ab_arena_free(&a);
+}
+
 static void test_extent_and_diff(void **state)
 {
     (void)state;
@@ -470,6 +515,7 @@ int main(void)
         cmocka_unit_test(test_trim_with_step),
         cmocka_unit_test(test_validate_rejects),
         cmocka_unit_test(test_hint_keeps_angles_continuous),
+        cmocka_unit_test(test_copied_frames_stay_continuous),
         cmocka_unit_test(test_extent_and_diff),
         cmocka_unit_test(test_allocation_failures),
     };

@@ -86,6 +86,38 @@ static void test_gimbal_lock(void **state)
     }
 }
 
+static void test_nearest_equivalent(void **state)
+{
+    (void)state;
+    /* Already nearest: the same bits back. */
+    double deg[3] = {154.211, -36.9996, -111.2397}, out[3];
+    double close[3] = {154.25189, -36.95883, -111.264214};
+    ab_euler_nearest(deg, close, out);
+    assert_memory_equal(out, deg, sizeof deg);
+    /* The other branch, as a recomputed neighbour frame would have it. */
+    double other[3] = {-25.832452, -142.957257, 68.786511};
+    ab_euler_nearest(deg, other, out);
+    assert_near(out[0], 154.211 - 180, 1e-12);
+    assert_near(out[1], 180 + 36.9996 - 360, 1e-12);
+    assert_near(out[2], -111.2397 + 180, 1e-12);
+    /* Multiples of 360 follow the hint; the rotation never changes. */
+    uint64_t rng = 77;
+    for (int o = 0; o < AB_ORDER_COUNT; o++) {
+        for (int n = 0; n < 2000; n++) {
+            double d[3], h[3];
+            for (int k = 0; k < 3; k++) {
+                d[k] = unit_rng_uniform(&rng, -400, 400);
+                h[k] = unit_rng_uniform(&rng, -700, 700);
+            }
+            ab_euler_nearest(d, h, out);
+            ab_quat q = ab_euler_to_quat((ab_order)o, d);
+            assert_true(quat_dist(q, ab_euler_to_quat((ab_order)o, out)) < 1e-12);
+            for (int k = 0; k < 3; k++)
+                assert_true(fabs(out[k] - h[k]) <= 180 + 1e-9);
+        }
+    }
+}
+
 static void test_order_names(void **state)
 {
     (void)state;
@@ -104,6 +136,7 @@ int main(void)
         cmocka_unit_test(test_order_matches_matrix_product),
         cmocka_unit_test(test_hint_keeps_curves_continuous),
         cmocka_unit_test(test_gimbal_lock),
+        cmocka_unit_test(test_nearest_equivalent),
         cmocka_unit_test(test_order_names),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

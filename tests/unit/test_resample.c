@@ -104,6 +104,30 @@ static void test_plan_without_nominal_rate(void **state)
     assert_true(u == 0);
 }
 
+static void test_on_source_frames(void **state)
+{
+    (void)state;
+    ab_resample p;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    const struct {
+        long num, den;
+        bool hits;
+    } cases[] = {{60, 1, true}, {120, 1, true}, {40, 1, true}, {100, 1, false},
+                 {240, 1, false}, {30000, 1001, false}};
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        assert_true(ab_resample_plan(&p, 240, 0.0083333, NULL, (ab_rate){cases[i].num, cases[i].den},
+                                     &err));
+        assert_int_equal(ab_resample_on_source_frames(&p), cases[i].hits);
+    }
+    /* Without a nominal rate: a third of the rate hits, 50 fps does not. */
+    assert_true(ab_resample_plan(&p, 100, 0.0123, NULL, (ab_rate){10000, 369}, &err));
+    assert_false(p.exact);
+    assert_true(ab_resample_on_source_frames(&p));
+    assert_true(ab_resample_plan(&p, 100, 0.0123, NULL, (ab_rate){50, 1}, &err));
+    assert_false(ab_resample_on_source_frames(&p));
+}
+
 static void test_plan_rejects(void **state)
 {
     (void)state;
@@ -127,6 +151,7 @@ int main(void)
         cmocka_unit_test(test_rate_from_frame_time),
         cmocka_unit_test(test_plan_counts_and_hits),
         cmocka_unit_test(test_plan_without_nominal_rate),
+        cmocka_unit_test(test_on_source_frames),
         cmocka_unit_test(test_plan_rejects),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
