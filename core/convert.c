@@ -124,7 +124,7 @@ static bool trim(ab_convert *c, const ab_clip *in, const ab_convert_opts *o, ab_
     *step = o->nframes > 1 ? o->frames[1] - o->frames[0] : 1;
     c->src.frames = o->nframes;
     c->src.declared_frames = o->nframes;
-    c->src.frame_time = in->frame_time * (double)*step;
+    c->src.frame_time = ab_frame_time_stepped(in->frame_time, *step);
     if (*step == 1) {
         c->src.values = ab_clip_frame(in, o->frames[0]);
         return true;

@@ -51,8 +51,9 @@ typedef enum { AB_LAYOUT_KEEP, AB_LAYOUT_ROOT_ONLY, AB_LAYOUT_ALL } ab_layout;
 
 typedef struct ab_convert_opts {
     /* Source frames to keep: increasing and evenly spaced (a slice). NULL
-     * keeps every frame (default). A step s > 1 multiplies the frame time
-     * by s. Applied before resampling. */
+     * keeps every frame (default). A step s > 1 gives s source periods as
+     * the frame time (ab_frame_time_stepped: exact for a nominal rate).
+     * Applied before resampling. */
     const long *frames;
     long nframes;
     bool reorder;       /* false keeps each joint's order (default) */

@@ -1,6 +1,8 @@
 #include "core/resample.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 
 static bool near_rate(double ft, long num, long den, double *dist)
 {
@@ -34,6 +36,21 @@ bool ab_rate_from_frame_time(double frame_time, ab_rate *out)
         }
     }
     return found;
+}
+
+double ab_frame_time_stepped(double frame_time, long step)
+{
+    if (step <= 1)
+        return frame_time;
+    ab_rate r;
+    long den;
+    if (ab_rate_from_frame_time(frame_time, &r) && !__builtin_mul_overflow(r.den, step, &den))
+        return (double)den / (double)r.num;
+    /* The product's binary noise is below the 15th digit: print and read
+     * back to drop it. */
+    char text[32];
+    snprintf(text, sizeof text, "%.15g", frame_time * (double)step);
+    return strtod(text, NULL);
 }
 
 /* a * b, false on overflow (operands are non-negative). */

@@ -23,6 +23,14 @@
 /* The nominal rate that frame_time (seconds) is a rounding of, if any. */
 bool ab_rate_from_frame_time(double frame_time, ab_rate *out);
 
+/* The frame time of every step-th frame (step >= 1) of a clip stored at
+ * frame_time: step periods of the nominal rate when frame_time is a rounding
+ * of one (0.008333 taken 2 at a time is exactly 1/60 s, not 0.016666), else
+ * step * frame_time rounded to 15 significant digits, the decimal a double
+ * holds exactly (0.1 taken 3 at a time is 0.3, not 0.30000000000000004).
+ * Step 1 gives frame_time itself. */
+double ab_frame_time_stepped(double frame_time, long step);
+
 typedef struct ab_resample {
     bool exact;          /* source rate known exactly (src), integer mapping */
     ab_rate src;         /* when exact */

@@ -266,6 +266,14 @@ PY
   check "--frames 100: --fps 60 trims first: 70 frames" grep -q '^Frames: 70$' "$T/t60.bvh"
   ab convert "$CMU" --frames -5: -o "$T/tail.bvh"
   check "--frames -5: keeps the last 5 frames" grep -q '^Frames: 5$' "$T/tail.bvh"
+  # A step multiplies the period, not its rounding: 0.008333 is 120 fps as
+  # printed, so every other frame is 60 fps exactly, not 1/0.016666.
+  sed 's/^Frame Time: .*/Frame Time: 0.008333/' "$CMU" > "$T/cmu_6dec.bvh"
+  ab convert "$T/cmu_6dec.bvh" --frames ::2 -o "$T/half.bvh"
+  check "--frames ::2 of 0.008333 s writes the frame time 1/60" grep -qx 'Frame Time: 0.016666666666666666' "$T/half.bvh"
+  check "... which info reads as 60 fps" sh -c "'$AB_BIN' info '$T/half.bvh' | grep -q '^frame time: .* (60 fps)\$'"
+  ab convert "$CMU" --frames 1::3 -o "$T/third.bvh"
+  check "--frames 1::3 of .0083333 s writes the frame time 1/40" grep -qx 'Frame Time: 0.025' "$T/third.bvh"
 
   # Lossless, deterministic, standard input and output.
   ab convert "$CMU" -o "$T/r1.bvh"; ab convert "$T/r1.bvh" -o "$T/r2.bvh"
@@ -303,6 +311,13 @@ if [ -n "$BLX" ]; then
     check "Blender's export in order $o keeps positions" same_positions "$T/blx.json" "$T/blx_$o.json"
   done
 fi
+# A frame time that is no rounding of a nominal rate is multiplied as
+# written, without binary noise: 0.0159 * 3 is 0.0477, not
+# 0.047700000000000006.
+sed 's/^Frame Time: .*/Frame Time: 0.0159/' "$S" > "$T/odd_rate.bvh"
+ab convert "$T/odd_rate.bvh" --frames ::3 -o "$T/odd_rate3.bvh"
+check "--frames ::3 of 0.0159 s writes 0.0477" grep -qx 'Frame Time: 0.0477' "$T/odd_rate3.bvh"
+check "--frames :2 (step 1) keeps the frame time as read" sh -c "'$AB_BIN' convert '$T/odd_rate.bvh' --frames :2 -o - | grep -qx 'Frame Time: 0.0159'"
 # Varying position channels cannot be folded: root-only warns, -q silences it.
 sed 's/CHANNELS 2 Xrotation Zrotation/CHANNELS 3 Xposition Xrotation Zrotation/' "$S" |
   awk '/^MOTION/{m=1; print; next} m && /^[-0-9]/ { $7 = (n++) " " $7 } {print}' > "$T/vary.bvh"

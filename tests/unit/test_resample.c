@@ -2,6 +2,8 @@
  * output frame counts and the exact source instants. */
 #include "tests/unit/unit.h"
 
+#include <limits.h>
+
 #include "core/resample.h"
 
 static void test_rate_from_frame_time(void **state)
@@ -128,6 +130,24 @@ static void test_on_source_frames(void **state)
     assert_false(ab_resample_on_source_frames(&p));
 }
 
+static void test_frame_time_stepped(void **state)
+{
+    (void)state;
+    /* Periods of the nominal rate the stored time rounds. */
+    assert_true(ab_frame_time_stepped(0.008333, 2) == 2.0 / 120.0);
+    assert_true(ab_frame_time_stepped(0.0083333, 3) == 3.0 / 120.0);
+    assert_true(ab_frame_time_stepped(0.0333667, 2) == 2002.0 / 30000.0);
+    /* Step 1 keeps the stored value, rounded or not. */
+    assert_true(ab_frame_time_stepped(0.008333, 1) == 0.008333);
+    /* Other times: the decimal product, not the binary one. */
+    assert_true(0.0113 * 5 != 0.0565); /* 0.056499999999999995 */
+    assert_true(ab_frame_time_stepped(0.0113, 5) == 0.0565);
+    assert_true(ab_frame_time_stepped(0.0159, 3) == 0.0477);
+    assert_true(ab_frame_time_stepped(0.01237, 7) == 0.08659);
+    /* A step too large for the rate's integers falls back to the product. */
+    assert_near(ab_frame_time_stepped(1.0 / 60, LONG_MAX / 2), (double)(LONG_MAX / 2) / 60, 1e3);
+}
+
 static void test_plan_rejects(void **state)
 {
     (void)state;
@@ -152,6 +172,7 @@ int main(void)
         cmocka_unit_test(test_plan_counts_and_hits),
         cmocka_unit_test(test_plan_without_nominal_rate),
         cmocka_unit_test(test_on_source_frames),
+        cmocka_unit_test(test_frame_time_stepped),
         cmocka_unit_test(test_plan_rejects),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
