@@ -34,21 +34,42 @@ bool ab_convert_validate(const ab_clip *in, const ab_convert_opts *o, ab_err *er
     return true;
 }
 
-/* The output channel list of joint j (see the header for the rules). */
+/* Inserts channel ch at index at of list (n entries, room for one more). */
+static void insert_channel(uint8_t *list, int *n, int at, uint8_t ch)
+{
+    memmove(list + at + 1, list + at, (size_t)(*n - at));
+    list[at] = ch;
+    (*n)++;
+}
+
+/* Index just past the last channel of list that is a position (rotation),
+ * or -1 when there is none. */
+static int after_last(const uint8_t *list, int n, bool rotation)
+{
+    int at = -1;
+    for (int i = 0; i < n; i++)
+        if ((list[i] >= AB_CH_XROT) == rotation)
+            at = i + 1;
+    return at;
+}
+
+/* The output channel list of joint j (see the header for the rules): its
+ * own list in its own sequence, positions dropped or completed, rotation
+ * channels added next to its own, and the rotation slots taking the output
+ * order's axes in turn. */
 static void out_channels(const ab_joint *j, const ab_convert_opts *o, uint8_t chan[6],
                          uint8_t *nchan)
 {
-    uint8_t pos[6], rot[6];
     int npos = 0, nrot = 0;
+    bool has[6] = {false};
     for (int c = 0; c < j->nchan; c++) {
+        has[j->chan[c]] = true;
         if (j->chan[c] <= AB_CH_ZPOS)
-            pos[npos++] = j->chan[c];
+            npos++;
         else
-            rot[nrot++] = j->chan[c];
+            nrot++;
     }
     bool recompute = o->reorder || o->resample || o->axes != AB_AXES_KEEP;
-    ab_order own = ab_joint_order(j, AB_ORDER_ZYX);
-    ab_order ord = o->reorder ? o->order : own;
     int want_pos, want_rot;
     switch (o->layout) {
     case AB_LAYOUT_ROOT_ONLY:
@@ -59,32 +80,36 @@ static void out_channels(const ab_joint *j, const ab_convert_opts *o, uint8_t ch
         want_pos = want_rot = 3;
         break;
     default:
-        want_pos = npos > 0 && npos < 3 && o->axes != AB_AXES_KEEP ? 3 : npos;
+        /* Readers disagree on a joint with one or two position channels
+         * (anim-bake-formats(5)); with all three they agree. */
+        want_pos = npos > 0 ? 3 : 0;
         want_rot = nrot > 0 && nrot < 3 && recompute ? 3 : nrot;
         break;
     }
-    bool same_pos = want_pos == npos;
-    bool same_rot = want_rot == nrot && (nrot < 3 || ord == own);
-    if (same_pos && same_rot) {
-        memcpy(chan, j->chan, j->nchan);
-        *nchan = j->nchan;
-        return;
-    }
+    uint8_t list[6];
     int n = 0;
-    if (same_pos) {
-        memcpy(chan, pos, (size_t)npos);
-        n = npos;
-    } else {
-        for (int a = 0; a < want_pos; a++)
-            chan[n++] = (uint8_t)(AB_CH_XPOS + a);
+    for (int c = 0; c < j->nchan; c++)
+        if (want_pos > 0 || j->chan[c] >= AB_CH_XROT)
+            list[n++] = j->chan[c];
+    if (want_pos == 3 && npos < 3) {
+        int at = npos > 0 ? after_last(list, n, false) : 0;
+        for (int a = 0; a < 3; a++)
+            if (!has[AB_CH_XPOS + a])
+                insert_channel(list, &n, at++, (uint8_t)(AB_CH_XPOS + a));
     }
-    if (same_rot) {
-        memcpy(chan + n, rot, (size_t)nrot);
-        n += nrot;
-    } else {
-        for (int k = 0; k < want_rot; k++)
-            chan[n++] = (uint8_t)(AB_CH_XROT + ab_order_axis(ord, k));
+    if (want_rot > nrot) {
+        int at = nrot > 0 ? after_last(list, n, true) : n;
+        for (int k = nrot; k < want_rot; k++)
+            insert_channel(list, &n, at++, AB_CH_XROT);
     }
+    if (want_rot == 3) {
+        ab_order ord = o->reorder ? o->order : ab_joint_order(j, AB_ORDER_ZYX);
+        int k = 0;
+        for (int i = 0; i < n; i++)
+            if (list[i] >= AB_CH_XROT)
+                list[i] = (uint8_t)(AB_CH_XROT + ab_order_axis(ord, k++));
+    }
+    memcpy(chan, list, (size_t)n);
     *nchan = (uint8_t)n;
 }
 

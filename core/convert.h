@@ -21,21 +21,31 @@
  * switches between the file's Euler branch and the continued one.
  *
  * Output layout per joint (End Sites carry no channels):
- *   KEEP      each joint's own channels, in its own sequence, unless
- *             rotations are recomputed (--order, --fps, --axes) and the joint
- *             has one or two rotation channels: then it gets all three (a
- *             recomputed rotation needs them), and with --axes a joint with
- *             one or two position channels gets all three too. A joint whose
- *             channel set changes is written as positions X Y Z, then its
- *             rotations.
- *   ROOT_ONLY roots get Xposition Yposition Zposition + three rotations;
- *             other joints three rotations. A non-root joint's position
- *             channels are dropped: the first output frame's translation
- *             becomes its OFFSET, with a warning when the source values vary
- *             by more than AB_CONVERT_POS_TOL (the motion then changes).
+ *   KEEP      each joint's own channels. A joint with one or two position
+ *             channels gets all three, the missing ones carrying its OFFSET's
+ *             components: readers disagree on partial sets (Blender takes 0
+ *             for a missing component, Assimp ignores the set), not on whole
+ *             ones, and the values are what anim-bake reads the input as.
+ *             When rotations are recomputed (--order, --fps, --axes) a joint
+ *             with one or two rotation channels gets all three (a recomputed
+ *             rotation needs them).
+ *   ROOT_ONLY roots get three positions + three rotations; other joints
+ *             three rotations. A non-root joint's position channels are
+ *             dropped: the first output frame's translation becomes its
+ *             OFFSET, with a warning when the source values vary by more
+ *             than AB_CONVERT_POS_TOL (the motion then changes).
  *   ALL       six channels on every joint.
- * Rotation order: the joint's own (KEEP; a joint without rotation channels
- * gets ZYX) or the one asked for. */
+ * Channel sequence: always the joint's own, as far as it goes. Channels it
+ * keeps stay in their sequence; a position it gains goes after its last
+ * position channel (X, Y, Z as missing), or all three first when it had
+ * none; a rotation it gains goes after its last rotation channel, or all
+ * three last when it had none. The rotation channels, in that sequence,
+ * then take the axes of the output order: the joint's own (its channels,
+ * the missing axes after them in XYZ sequence, as ab_joint_order completes
+ * them; ZYX for a joint without rotation channels) or the one asked for.
+ * "Zrotation Xposition Xrotation" with --fps gets "Zrotation Xposition
+ * Yposition Zposition Xrotation Yrotation", with --order XYZ "Xrotation
+ * Xposition Yposition Zposition Yrotation Zrotation". */
 #ifndef AB_CONVERT_H
 #define AB_CONVERT_H
 

@@ -70,8 +70,10 @@ void ab_pose_to_model(const ab_skel *s, const ab_xform *local, const ab_xform *r
 void ab_pose_from_model(const ab_skel *s, const ab_xform *model, ab_xform *local);
 
 /* Turns one frame of channel values into a local pose. Position channels
- * REPLACE the matching OFFSET components (as Blender and Assimp read BVH);
- * rotation channels compose in file order. Joints without channels keep
+ * REPLACE the matching OFFSET components (as Blender and Assimp read a whole
+ * set) and a component without a channel keeps the OFFSET's (readers
+ * disagree there: anim-bake-formats(5)); rotation channels compose in file
+ * order. Joints without channels keep
  * their rest transform. */
 void ab_pose_from_channels(const ab_skel *s, const double *values, ab_xform *local);
 /* The reverse: channel values that reproduce `local`. `hint` (the previous

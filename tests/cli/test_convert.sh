@@ -318,6 +318,22 @@ sed 's/^Frame Time: .*/Frame Time: 0.0159/' "$S" > "$T/odd_rate.bvh"
 ab convert "$T/odd_rate.bvh" --frames ::3 -o "$T/odd_rate3.bvh"
 check "--frames ::3 of 0.0159 s writes 0.0477" grep -qx 'Frame Time: 0.0477' "$T/odd_rate3.bvh"
 check "--frames :2 (step 1) keeps the frame time as read" sh -c "'$AB_BIN' convert '$T/odd_rate.bvh' --frames :2 -o - | grep -qx 'Frame Time: 0.0159'"
+# Partial position channels: readers disagree on them (Blender takes 0 for
+# a missing component, Assimp ignores the set, three.js adds it to the
+# OFFSET), so every position set is written whole, the missing components
+# carrying the OFFSET's, which is what anim-bake reads them as.
+PP=$AB_ROOT/testdata/bvh/partial_positions.bvh
+ab convert "$PP" -o "$T/pp.bvh"
+check "partial position sets are written whole, each joint's sequence kept" sh -c "grep CHANNELS '$T/pp.bvh' | sed 's/^[[:space:]]*//' > '$T/pp.ch'; printf '%s\n' 'CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation' 'CHANNELS 6 Yposition Xposition Zposition Zrotation Xrotation Yrotation' 'CHANNELS 6 Zrotation Zposition Xrotation Xposition Yposition Yrotation' | cmp -s - '$T/pp.ch'"
+expect_exit 0 "... and every position stays exactly where it was (diff --tol 0)" ab diff --tol 0 "$PP" "$T/pp.bvh"
+ab convert "$T/pp.bvh" -o "$T/pp2.bvh"
+check "... and converting that again changes nothing" cmp -s "$T/pp.bvh" "$T/pp2.bvh"
+ab convert "$PP" --order XYZ -o "$T/pp_xyz.bvh"
+check "--order XYZ fills each joint's rotation slots in place" sh -c "grep CHANNELS '$T/pp_xyz.bvh' | sed 's/^[[:space:]]*//' > '$T/ppx.ch'; printf '%s\n' 'CHANNELS 6 Xposition Yposition Zposition Xrotation Yrotation Zrotation' 'CHANNELS 6 Yposition Xposition Zposition Xrotation Yrotation Zrotation' 'CHANNELS 6 Xrotation Zposition Yrotation Xposition Yposition Zrotation' | cmp -s - '$T/ppx.ch'"
+expect_exit 0 "... keeping every position (diff)" ab diff "$PP" "$T/pp_xyz.bvh"
+# A joint given rotation channels by recomputation keeps its own first.
+ab convert "$S" --fps 60 -o "$T/small60.bvh"
+check "--fps: two rotation channels become three, the missing axis last" grep -q 'CHANNELS 3 Xrotation Zrotation Yrotation$' "$T/small60.bvh"
 # Varying position channels cannot be folded: root-only warns, -q silences it.
 sed 's/CHANNELS 2 Xrotation Zrotation/CHANNELS 3 Xposition Xrotation Zrotation/' "$S" |
   awk '/^MOTION/{m=1; print; next} m && /^[-0-9]/ { $7 = (n++) " " $7 } {print}' > "$T/vary.bvh"

@@ -4,6 +4,7 @@
 #include "tests/unit/unit.h"
 
 #include "core/axes.h"
+#include "core/bvh.h"
 #include "core/convert.h"
 #include "core/posdiff.h"
 #include "core/worldpos.h"
@@ -418,6 +419,96 @@ static void test_copied_frames_stay_continuous(void **state)
     ab_arena_free(&a);
 }
 
+/* Joints with channels in their own sequences, two with only some position
+ * channels, one without channels. */
+static const char layout_bvh[] = "HIERARCHY\n"
+                                 "ROOT Root\n{\n\tOFFSET 1 2 3\n"
+                                 "\tCHANNELS 6 Zrotation Xrotation Yrotation Xposition Yposition Zposition\n"
+                                 "\tJOINT Mid\n\t{\n\t\tOFFSET 4 5 6\n"
+                                 "\t\tCHANNELS 3 Zrotation Xrotation Yposition\n"
+                                 "\t\tJOINT Tip\n\t\t{\n\t\t\tOFFSET 1 2 3\n"
+                                 "\t\t\tCHANNELS 3 Zposition Xposition Yrotation\n"
+                                 "\t\t\tJOINT Bare\n\t\t\t{\n\t\t\t\tOFFSET 0 1 0\n"
+                                 "\t\t\t\tCHANNELS 0\n"
+                                 "\t\t\t\tEnd Site\n\t\t\t\t{\n\t\t\t\t\tOFFSET 1 0 0\n"
+                                 "\t\t\t\t}\n\t\t\t}\n\t\t}\n\t}\n}\n"
+                                 "MOTION\nFrames: 3\nFrame Time: 0.0083333\n"
+                                 "10 20 30 1 2 3 15 25 7 8 9 40\n"
+                                 "11 21 31 1.5 2.5 3.5 16 26 8 9 10 50\n"
+                                 "12 22 32 2 3 4 17 27 9 10 11 60\n";
+
+/* Joint i of the converted clip has exactly the channels named in want
+ * ("ZXYxyz": capitals rotations, small letters positions). */
+static void assert_channels(const ab_clip *c, int i, const char *want)
+{
+    char got[8];
+    const ab_joint *j = &c->skel.joints[i];
+    for (int k = 0; k < j->nchan; k++)
+        got[k] = "xyzXYZ"[j->chan[k]];
+    got[j->nchan] = 0;
+    assert_string_equal(got, want);
+}
+
+/* World positions of every joint agree between frame f of a and b. */
+static void assert_same_positions(ab_arena *ar, const ab_clip *a, const ab_clip *b, long f)
+{
+    ab_worldpos wa, wb;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    assert_true(ab_worldpos_init(&wa, &a->skel, ar, &err));
+    assert_true(ab_worldpos_init(&wb, &b->skel, ar, &err));
+    ab_v3 pa[8], pb[8];
+    assert_true(a->skel.count <= 8 && a->skel.count == b->skel.count);
+    ab_worldpos_frame(&wa, ab_clip_frame(a, f), pa);
+    ab_worldpos_frame(&wb, ab_clip_frame(b, f), pb);
+    for (int i = 0; i < a->skel.count; i++)
+        assert_true(ab_v3_dist(pa[i], pb[i]) < 1e-9);
+}
+
+/* Each joint keeps its own channel sequence: channels it gains go next to
+ * their kind, rotation slots take the output order's axes in turn, and a
+ * partial set of position channels is always written whole (the missing
+ * ones carry the OFFSET's components), since readers disagree on partial
+ * sets. */
+static void test_layouts_keep_each_joints_sequence(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_clip in, out;
+    ab_err err;
+    memset(&err, 0, sizeof err);
+    assert_true(ab_bvh_read(layout_bvh, sizeof layout_bvh - 1, "sequences.bvh", &a, &in, &err));
+    static const struct {
+        ab_convert_opts o;
+        const char *root, *mid, *tip, *bare;
+    } cases[] = {
+        {{0}, "ZXYxyz", "ZXyxz", "zxyY", ""},
+        {{.resample = true, .fps = {120, 1}}, "ZXYxyz", "ZXYyxz", "zxyYXZ", ""},
+        {{.reorder = true, .order = AB_ORDER_XYZ}, "XYZxyz", "XYZyxz", "zxyXYZ", ""},
+        {{.axes = AB_AXES_Z2Y}, "ZXYxyz", "ZXYyxz", "zxyYXZ", ""},
+        {{.layout = AB_LAYOUT_ALL}, "ZXYxyz", "ZXYyxz", "zxyYXZ", "xyzZYX"},
+        {{.layout = AB_LAYOUT_ROOT_ONLY}, "ZXYxyz", "ZXY", "YXZ", "ZYX"},
+    };
+    for (size_t n = 0; n < sizeof cases / sizeof cases[0]; n++) {
+        memset(&err, 0, sizeof err);
+        run_convert(&a, &in, &cases[n].o, &out, &err);
+        assert_channels(&out, 0, cases[n].root);
+        assert_channels(&out, 1, cases[n].mid);
+        assert_channels(&out, 2, cases[n].tip);
+        assert_channels(&out, 3, cases[n].bare);
+        if (cases[n].o.axes == AB_AXES_KEEP && cases[n].o.layout != AB_LAYOUT_ROOT_ONLY)
+            for (long f = 0; f < in.frames; f++)
+                assert_same_positions(&a, &in, &out, f);
+    }
+    /* Written whole, Tip's missing Yposition is its OFFSET's y; the values
+     * that were there are copied. */
+    run_convert(&a, &in, &cases[0].o, &out, &err);
+    const double *v = ab_clip_frame(&out, 1) + out.skel.joints[2].first_chan;
+    assert_true(v[0] == 9 && v[1] == 10 && v[2] == 2 && v[3] == 50);
+    ab_arena_free(&a);
+}
+
 static void test_extent_and_diff(void **state)
 {
     (void)state;
@@ -516,6 +607,7 @@ int main(void)
         cmocka_unit_test(test_validate_rejects),
         cmocka_unit_test(test_hint_keeps_angles_continuous),
         cmocka_unit_test(test_copied_frames_stay_continuous),
+        cmocka_unit_test(test_layouts_keep_each_joints_sequence),
         cmocka_unit_test(test_extent_and_diff),
         cmocka_unit_test(test_allocation_failures),
     };
