@@ -2,10 +2,13 @@
 # Cross-checks what `anim-bake convert` and `anim-bake bake` write with three
 # independent BVH readers (Blender, three.js, Assimp; ../shared/tools/crosscheck).
 #   make crosscheck            (BUILD selects the binary; default build/)
-# For the CMU clip converted to every rotation order and to --fps 60, it
-# writes anim-bake's own positions of the output, runs cross_check.sh on the
-# output with them, and checks anim-bake against each reader within 1e-4
-# units (and against the source clip's positions at coinciding frames).
+# For the CMU clip converted to every rotation order, to --fps 60 and to
+# --fps 100 (copied frames among recomputed ones), it writes anim-bake's own
+# positions of the output, runs cross_check.sh on the output with them, and
+# checks anim-bake against each reader within 1e-4 units (and against the
+# source clip's positions at coinciding frames). An authored file with
+# partial position channels is converted and checked the same way against
+# anim-bake's reading of the input.
 # The first run installs Blender and three.js (setup.sh): several minutes.
 # For each order it also records Blender's own baseline: Blender exports the
 # source in that order and reads its export back ("blender-self", against
@@ -58,9 +61,10 @@ blender_self() {
 }
 
 "$BIN" positions "$SRC" --frames all -o "$OUT/source.json" || exit 2
-for v in XYZ XZY YXZ YZX ZXY ZYX fps60; do
+for v in XYZ XZY YXZ YZX ZXY ZYX fps60 fps100; do
   case $v in
     fps60) opts="--fps 60" ;;
+    fps100) opts="--fps 100" ;;
     *) opts="--order $v" ;;
   esac
   f=$OUT/cmu_$v.bvh
@@ -78,18 +82,39 @@ for v in XYZ XZY YXZ YZX ZXY ZYX fps60; do
       echo "$v: no $tool output" | tee -a "$summary"; rc=1; fi
   done
   # The converted motion against the source, at the source's own times.
-  if [ "$v" = fps60 ]; then
+  # Output frame k is source frame k * 120 / rate where that is whole.
+  if [ "$v" = fps60 ] || [ "$v" = fps100 ]; then
     "$PY" -c '
 import json, sys
-d = json.load(open(sys.argv[1]))
-d["frames"] = {str(int(k) * 2): v for k, v in d["frames"].items()}
-json.dump(d, open(sys.argv[2], "w"))' "$mine" "$OUT/fps60.as-source.json"
-    compare "$OUT/fps60.as-source.json" "$OUT/source.json" "$v" "converted:source"
+d, rate = json.load(open(sys.argv[1])), int(sys.argv[3])
+d["frames"] = {str(int(k) * 120 // rate): v for k, v in d["frames"].items() if int(k) * 120 % rate == 0}
+json.dump(d, open(sys.argv[2], "w"))' "$mine" "$OUT/$v.as-source.json" "${v#fps}"
+    compare "$OUT/$v.as-source.json" "$OUT/source.json" "$v" "converted:source"
   else
     compare "$mine" "$OUT/source.json" "$v" "converted:source"
     blender_self "$v" "$OUT/$v" || echo "$v: Blender's own export failed (see $OUT/$v/blender_self.log)" | tee -a "$summary"
   fi
 done
+# Joints with one or two position channels (authored file): the readers
+# disagree on the input (information only), and must agree on what convert
+# writes with anim-bake's reading of the input.
+PP=$PWD/testdata/bvh/partial_positions.bvh
+pp_mine=$OUT/partial.mine.json
+if "$BIN" positions "$PP" --frames all -o "$pp_mine" && "$BIN" convert "$PP" -o "$OUT/partial.bvh"; then
+  echo "== partial position channels" | tee -a "$summary"
+  sh "$CC_DIR/cross_check.sh" "$PP" all "$OUT/partial_in" "$pp_mine" > "$OUT/partial_in.log" 2>&1
+  sh "$CC_DIR/cross_check.sh" "$OUT/partial.bvh" all "$OUT/partial" "$pp_mine" > "$OUT/partial.log" 2>&1 ||
+    { echo "cross_check.sh failed on the converted file (see $OUT/partial.log)" | tee -a "$summary"; rc=1; }
+  for tool in blender three assimp; do
+    j=$OUT/partial_in/partial_positions.$tool.json
+    [ -s "$j" ] && compare "$pp_mine" "$j" input "anim-bake:$tool(info)" info
+    j=$OUT/partial/partial.$tool.json
+    if [ -s "$j" ]; then compare "$pp_mine" "$j" converted "anim-bake:$tool"; else
+      echo "partial: no $tool output" | tee -a "$summary"; rc=1; fi
+  done
+else
+  echo "convert of $PP failed" | tee -a "$summary"; rc=1
+fi
 # What the bake writes (the default scene, every joint including the skirt)
 # and what play writes (the reference character's queue), every frame.
 bake_mine=$OUT/bake.mine.json
