@@ -421,21 +421,22 @@ static void test_copied_frames_stay_continuous(void **state)
 
 /* Joints with channels in their own sequences, two with only some position
  * channels, one without channels. */
-static const char layout_bvh[] = "HIERARCHY\n"
-                                 "ROOT Root\n{\n\tOFFSET 1 2 3\n"
-                                 "\tCHANNELS 6 Zrotation Xrotation Yrotation Xposition Yposition Zposition\n"
-                                 "\tJOINT Mid\n\t{\n\t\tOFFSET 4 5 6\n"
-                                 "\t\tCHANNELS 3 Zrotation Xrotation Yposition\n"
-                                 "\t\tJOINT Tip\n\t\t{\n\t\t\tOFFSET 1 2 3\n"
-                                 "\t\t\tCHANNELS 3 Zposition Xposition Yrotation\n"
-                                 "\t\t\tJOINT Bare\n\t\t\t{\n\t\t\t\tOFFSET 0 1 0\n"
-                                 "\t\t\t\tCHANNELS 0\n"
-                                 "\t\t\t\tEnd Site\n\t\t\t\t{\n\t\t\t\t\tOFFSET 1 0 0\n"
-                                 "\t\t\t\t}\n\t\t\t}\n\t\t}\n\t}\n}\n"
-                                 "MOTION\nFrames: 3\nFrame Time: 0.0083333\n"
-                                 "10 20 30 1 2 3 15 25 7 8 9 40\n"
-                                 "11 21 31 1.5 2.5 3.5 16 26 8 9 10 50\n"
-                                 "12 22 32 2 3 4 17 27 9 10 11 60\n";
+static const char sequences_bvh[] =
+    "HIERARCHY\n"
+    "ROOT Root\n{\n\tOFFSET 1 2 3\n"
+    "\tCHANNELS 6 Zrotation Xrotation Yrotation Xposition Yposition Zposition\n"
+    "\tJOINT Mid\n\t{\n\t\tOFFSET 4 5 6\n"
+    "\t\tCHANNELS 3 Zrotation Xrotation Yposition\n"
+    "\t\tJOINT Tip\n\t\t{\n\t\t\tOFFSET 1 2 3\n"
+    "\t\t\tCHANNELS 3 Zposition Xposition Yrotation\n"
+    "\t\t\tJOINT Bare\n\t\t\t{\n\t\t\t\tOFFSET 0 1 0\n"
+    "\t\t\t\tCHANNELS 0\n"
+    "\t\t\t\tEnd Site\n\t\t\t\t{\n\t\t\t\t\tOFFSET 1 0 0\n"
+    "\t\t\t\t}\n\t\t\t}\n\t\t}\n\t}\n}\n"
+    "MOTION\nFrames: 3\nFrame Time: 0.0083333\n"
+    "10 20 30 1 2 3 15 25 7 8 9 40\n"
+    "11 21 31 1.5 2.5 3.5 16 26 8 9 10 50\n"
+    "12 22 32 2 3 4 17 27 9 10 11 60\n";
 
 /* Joint i of the converted clip has exactly the channels named in want
  * ("ZXYxyz": capitals rotations, small letters positions). */
@@ -478,7 +479,7 @@ static void test_layouts_keep_each_joints_sequence(void **state)
     ab_clip in, out;
     ab_err err;
     memset(&err, 0, sizeof err);
-    assert_true(ab_bvh_read(layout_bvh, sizeof layout_bvh - 1, "sequences.bvh", &a, &in, &err));
+    assert_true(ab_bvh_read(sequences_bvh, sizeof sequences_bvh - 1, "sequences.bvh", &a, &in, &err));
     static const struct {
         ab_convert_opts o;
         const char *root, *mid, *tip, *bare;

@@ -115,11 +115,11 @@ static void test_on_source_frames(void **state)
     const struct {
         long num, den;
         bool hits;
-    } cases[] = {{60, 1, true}, {120, 1, true}, {40, 1, true}, {100, 1, false},
-                 {240, 1, false}, {30000, 1001, false}};
+    } cases[] = {{60, 1, true},   {120, 1, true},  {40, 1, true},
+                 {100, 1, false}, {240, 1, false}, {30000, 1001, false}};
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        assert_true(ab_resample_plan(&p, 240, 0.0083333, NULL, (ab_rate){cases[i].num, cases[i].den},
-                                     &err));
+        assert_true(ab_resample_plan(&p, 240, 0.0083333, NULL,
+                                     (ab_rate){cases[i].num, cases[i].den}, &err));
         assert_int_equal(ab_resample_on_source_frames(&p), cases[i].hits);
     }
     /* Without a nominal rate: a third of the rate hits, 50 fps does not. */
