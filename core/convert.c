@@ -284,7 +284,8 @@ static void copy_rotations(ab_convert *c, int i, const double *src, double *valu
     const ab_joint *j = &c->src.skel.joints[i], *oj = &c->skel.joints[i];
     int a[3], b[3];
     int n = rotation_slots(j, a);
-    rotation_slots(oj, b);
+    if (rotation_slots(oj, b) != n) /* same_rotations said they match */
+        return;
     double deg[3];
     for (int k = 0; k < n; k++)
         deg[k] = src[j->first_chan + a[k]];
