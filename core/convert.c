@@ -34,21 +34,42 @@ bool ab_convert_validate(const ab_clip *in, const ab_convert_opts *o, ab_err *er
     return true;
 }
 
-/* The output channel list of joint j (see the header for the rules). */
+/* Inserts channel ch at index at of list (n entries, room for one more). */
+static void insert_channel(uint8_t *list, int *n, int at, uint8_t ch)
+{
+    memmove(list + at + 1, list + at, (size_t)(*n - at));
+    list[at] = ch;
+    (*n)++;
+}
+
+/* Index just past the last channel of list that is a position (rotation),
+ * or -1 when there is none. */
+static int after_last(const uint8_t *list, int n, bool rotation)
+{
+    int at = -1;
+    for (int i = 0; i < n; i++)
+        if ((list[i] >= AB_CH_XROT) == rotation)
+            at = i + 1;
+    return at;
+}
+
+/* The output channel list of joint j (see the header for the rules): its
+ * own list in its own sequence, positions dropped or completed, rotation
+ * channels added next to its own, and the rotation slots taking the output
+ * order's axes in turn. */
 static void out_channels(const ab_joint *j, const ab_convert_opts *o, uint8_t chan[6],
                          uint8_t *nchan)
 {
-    uint8_t pos[6], rot[6];
     int npos = 0, nrot = 0;
+    bool has[6] = {false};
     for (int c = 0; c < j->nchan; c++) {
+        has[j->chan[c]] = true;
         if (j->chan[c] <= AB_CH_ZPOS)
-            pos[npos++] = j->chan[c];
+            npos++;
         else
-            rot[nrot++] = j->chan[c];
+            nrot++;
     }
     bool recompute = o->reorder || o->resample || o->axes != AB_AXES_KEEP;
-    ab_order own = ab_joint_order(j, AB_ORDER_ZYX);
-    ab_order ord = o->reorder ? o->order : own;
     int want_pos, want_rot;
     switch (o->layout) {
     case AB_LAYOUT_ROOT_ONLY:
@@ -59,33 +80,62 @@ static void out_channels(const ab_joint *j, const ab_convert_opts *o, uint8_t ch
         want_pos = want_rot = 3;
         break;
     default:
-        want_pos = npos > 0 && npos < 3 && o->axes != AB_AXES_KEEP ? 3 : npos;
+        /* Readers disagree on a joint with one or two position channels
+         * (anim-bake-formats(5)); with all three they agree. */
+        want_pos = npos > 0 ? 3 : 0;
         want_rot = nrot > 0 && nrot < 3 && recompute ? 3 : nrot;
         break;
     }
-    bool same_pos = want_pos == npos;
-    bool same_rot = want_rot == nrot && (nrot < 3 || ord == own);
-    if (same_pos && same_rot) {
-        memcpy(chan, j->chan, j->nchan);
-        *nchan = j->nchan;
-        return;
-    }
+    uint8_t list[6];
     int n = 0;
-    if (same_pos) {
-        memcpy(chan, pos, (size_t)npos);
-        n = npos;
-    } else {
-        for (int a = 0; a < want_pos; a++)
-            chan[n++] = (uint8_t)(AB_CH_XPOS + a);
+    for (int c = 0; c < j->nchan; c++)
+        if (want_pos > 0 || j->chan[c] >= AB_CH_XROT)
+            list[n++] = j->chan[c];
+    if (want_pos == 3 && npos < 3) {
+        int at = npos > 0 ? after_last(list, n, false) : 0;
+        for (int a = 0; a < 3; a++)
+            if (!has[AB_CH_XPOS + a])
+                insert_channel(list, &n, at++, (uint8_t)(AB_CH_XPOS + a));
     }
-    if (same_rot) {
-        memcpy(chan + n, rot, (size_t)nrot);
-        n += nrot;
-    } else {
-        for (int k = 0; k < want_rot; k++)
-            chan[n++] = (uint8_t)(AB_CH_XROT + ab_order_axis(ord, k));
+    if (want_rot > nrot) {
+        int at = nrot > 0 ? after_last(list, n, true) : n;
+        for (int k = nrot; k < want_rot; k++)
+            insert_channel(list, &n, at++, AB_CH_XROT);
     }
+    if (want_rot == 3) {
+        ab_order ord = o->reorder ? o->order : ab_joint_order(j, AB_ORDER_ZYX);
+        int k = 0;
+        for (int i = 0; i < n; i++)
+            if (list[i] >= AB_CH_XROT)
+                list[i] = (uint8_t)(AB_CH_XROT + ab_order_axis(ord, k++));
+    }
+    memcpy(chan, list, (size_t)n);
     *nchan = (uint8_t)n;
+}
+
+/* The rotation channels of a joint, in its sequence: their count, and each
+ * one's index in the joint's channel list. */
+static int rotation_slots(const ab_joint *j, int slot[3])
+{
+    int n = 0;
+    for (int c = 0; c < j->nchan && n < 3; c++)
+        if (j->chan[c] >= AB_CH_XROT)
+            slot[n++] = c;
+    return n;
+}
+
+/* Whether output joint oj writes the rotation channels of input joint j,
+ * axis for axis in the same sequence, so their values may be copied. */
+static bool same_rotations(const ab_joint *j, const ab_joint *oj)
+{
+    int a[3], b[3];
+    int n = rotation_slots(j, a);
+    if (rotation_slots(oj, b) != n)
+        return false;
+    for (int k = 0; k < n; k++)
+        if (j->chan[a[k]] != oj->chan[b[k]])
+            return false;
+    return true;
 }
 
 /* The trimmed source: a view when the step is 1, else a copy. */
@@ -99,7 +149,7 @@ static bool trim(ab_convert *c, const ab_clip *in, const ab_convert_opts *o, ab_
     *step = o->nframes > 1 ? o->frames[1] - o->frames[0] : 1;
     c->src.frames = o->nframes;
     c->src.declared_frames = o->nframes;
-    c->src.frame_time = in->frame_time * (double)*step;
+    c->src.frame_time = ab_frame_time_stepped(in->frame_time, *step);
     if (*step == 1) {
         c->src.values = ab_clip_frame(in, o->frames[0]);
         return true;
@@ -197,8 +247,8 @@ bool ab_convert_begin(ab_convert *c, const ab_clip *in, const ab_convert_opts *o
         return false;
     c->local = ab_arena_array(a, n, sizeof *c->local);
     c->scratch = ab_arena_array(a, n, sizeof *c->scratch);
-    c->copy = ab_arena_array(a, n, sizeof *c->copy);
-    if (!c->local || !c->scratch || !c->copy)
+    c->copy_rot = ab_arena_array(a, n, sizeof *c->copy_rot);
+    if (!c->local || !c->scratch || !c->copy_rot)
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory converting the clip");
     for (int i = 0; i < s->count; i++) {
         const ab_joint *j = &s->joints[i];
@@ -206,13 +256,16 @@ bool ab_convert_begin(ab_convert *c, const ab_clip *in, const ab_convert_opts *o
         oj->offset = ab_v3_scale(ab_axes_vec(o->axes, j->offset), c->opts.scale);
         if (j->end_site) {
             oj->nchan = 0;
-            c->copy[i] = false;
+            c->copy_rot[i] = false;
             continue;
         }
         out_channels(j, o, oj->chan, &oj->nchan);
-        c->copy[i] = o->axes == AB_AXES_KEEP && oj->nchan == j->nchan &&
-                     memcmp(oj->chan, j->chan, j->nchan) == 0;
+        c->copy_rot[i] = o->axes == AB_AXES_KEEP && same_rotations(j, oj);
     }
+    /* Copied angles keep the file's Euler branch only when every output
+     * frame is a copy; among recomputed frames they must follow the
+     * continuity rule too. */
+    c->copies_only = !o->resample || ab_resample_on_source_frames(&c->plan);
     ab_skel_index_channels(&c->skel);
     c->prev = ab_arena_array(a, (size_t)(c->skel.nchannels > 0 ? c->skel.nchannels : 1),
                              sizeof *c->prev);
@@ -221,6 +274,29 @@ bool ab_convert_begin(ab_convert *c, const ab_clip *in, const ab_convert_opts *o
     if (o->layout == AB_LAYOUT_ROOT_ONLY)
         fold_positions(c, o->path, err);
     return true;
+}
+
+/* Joint i's rotation values on an output frame that falls on source frame
+ * values src: the source's own, moved to the equivalent triple nearest to
+ * the previous output frame's unless every frame is a copy. */
+static void copy_rotations(ab_convert *c, int i, const double *src, double *values)
+{
+    const ab_joint *j = &c->src.skel.joints[i], *oj = &c->skel.joints[i];
+    int a[3], b[3];
+    int n = rotation_slots(j, a);
+    if (rotation_slots(oj, b) != n) /* same_rotations said they match */
+        return;
+    double deg[3];
+    for (int k = 0; k < n; k++)
+        deg[k] = src[j->first_chan + a[k]];
+    if (n == 3 && c->have_prev && !c->copies_only) {
+        double prev[3];
+        for (int k = 0; k < 3; k++)
+            prev[k] = c->prev[oj->first_chan + b[k]];
+        ab_euler_nearest(deg, prev, deg);
+    }
+    for (int k = 0; k < n; k++)
+        values[oj->first_chan + b[k]] = deg[k];
 }
 
 bool ab_convert_frame(ab_convert *c, double *values, ab_err *err)
@@ -233,15 +309,9 @@ bool ab_convert_frame(ab_convert *c, double *values, ab_err *err)
     ab_pose_to_channels(&c->skel, c->local, c->have_prev ? c->prev : NULL, values);
     if (exact) {
         const double *src = ab_clip_frame(&c->src, f);
-        for (int i = 0; i < c->skel.count; i++) {
-            if (!c->copy[i])
-                continue;
-            const ab_joint *j = &c->src.skel.joints[i];
-            const double *v = src + j->first_chan;
-            double *d = values + c->skel.joints[i].first_chan;
-            for (int ch = 0; ch < j->nchan; ch++)
-                d[ch] = j->chan[ch] <= AB_CH_ZPOS ? v[ch] * c->opts.scale : v[ch];
-        }
+        for (int i = 0; i < c->skel.count; i++)
+            if (c->copy_rot[i])
+                copy_rotations(c, i, src, values);
     }
     memcpy(c->prev, values, (size_t)c->skel.nchannels * sizeof *values);
     c->have_prev = true;

@@ -10,27 +10,42 @@
  * order with the previous output frame's angles as the hint, so curves stay
  * continuous.
  *
- * A joint whose output channels are its input channels and whose rotation is
- * not turned by --axes copies its values when the output frame falls on a
- * source frame (position values scaled): --order keep with no other change
- * writes back exactly the numbers it read.
+ * A joint whose output rotation channels are its input ones (the same axes
+ * in the same sequence) and whose rotation is not turned by --axes copies
+ * its angles when the output frame falls on a source frame; positions are
+ * the source values scaled either way. When every output frame falls on a
+ * source frame the angles are the source's own: --order keep with no other
+ * change writes back exactly the numbers it read. Otherwise (resampling
+ * between source frames) a copied triple is moved to its equivalent nearest
+ * to the previous output frame's, as recomputed ones are, so one curve never
+ * switches between the file's Euler branch and the continued one.
  *
  * Output layout per joint (End Sites carry no channels):
- *   KEEP      each joint's own channels, in its own sequence, unless
- *             rotations are recomputed (--order, --fps, --axes) and the joint
- *             has one or two rotation channels: then it gets all three (a
- *             recomputed rotation needs them), and with --axes a joint with
- *             one or two position channels gets all three too. A joint whose
- *             channel set changes is written as positions X Y Z, then its
- *             rotations.
- *   ROOT_ONLY roots get Xposition Yposition Zposition + three rotations;
- *             other joints three rotations. A non-root joint's position
- *             channels are dropped: the first output frame's translation
- *             becomes its OFFSET, with a warning when the source values vary
- *             by more than AB_CONVERT_POS_TOL (the motion then changes).
+ *   KEEP      each joint's own channels. A joint with one or two position
+ *             channels gets all three, the missing ones carrying its OFFSET's
+ *             components: readers disagree on partial sets (Blender takes 0
+ *             for a missing component, Assimp ignores the set), not on whole
+ *             ones, and the values are what anim-bake reads the input as.
+ *             When rotations are recomputed (--order, --fps, --axes) a joint
+ *             with one or two rotation channels gets all three (a recomputed
+ *             rotation needs them).
+ *   ROOT_ONLY roots get three positions + three rotations; other joints
+ *             three rotations. A non-root joint's position channels are
+ *             dropped: the first output frame's translation becomes its
+ *             OFFSET, with a warning when the source values vary by more
+ *             than AB_CONVERT_POS_TOL (the motion then changes).
  *   ALL       six channels on every joint.
- * Rotation order: the joint's own (KEEP; a joint without rotation channels
- * gets ZYX) or the one asked for. */
+ * Channel sequence: always the joint's own, as far as it goes. Channels it
+ * keeps stay in their sequence; a position it gains goes after its last
+ * position channel (X, Y, Z as missing), or all three first when it had
+ * none; a rotation it gains goes after its last rotation channel, or all
+ * three last when it had none. The rotation channels, in that sequence,
+ * then take the axes of the output order: the joint's own (its channels,
+ * the missing axes after them in XYZ sequence, as ab_joint_order completes
+ * them; ZYX for a joint without rotation channels) or the one asked for.
+ * "Zrotation Xposition Xrotation" with --fps gets "Zrotation Xposition
+ * Yposition Zposition Xrotation Yrotation", with --order XYZ "Xrotation
+ * Xposition Yposition Zposition Yrotation Zrotation". */
 #ifndef AB_CONVERT_H
 #define AB_CONVERT_H
 
@@ -46,8 +61,9 @@ typedef enum { AB_LAYOUT_KEEP, AB_LAYOUT_ROOT_ONLY, AB_LAYOUT_ALL } ab_layout;
 
 typedef struct ab_convert_opts {
     /* Source frames to keep: increasing and evenly spaced (a slice). NULL
-     * keeps every frame (default). A step s > 1 multiplies the frame time
-     * by s. Applied before resampling. */
+     * keeps every frame (default). A step s > 1 gives s source periods as
+     * the frame time (ab_frame_time_stepped: exact for a nominal rate).
+     * Applied before resampling. */
     const long *frames;
     long nframes;
     bool reorder;       /* false keeps each joint's order (default) */
@@ -73,7 +89,8 @@ typedef struct ab_convert {
     double *prev;
     bool have_prev;
     long next;
-    bool *copy;           /* per joint: values may be copied on exact frames */
+    bool *copy_rot;       /* per joint: rotation values may be copied on exact frames */
+    bool copies_only;     /* every output frame falls on a source frame */
 } ab_convert;
 
 /* Checks the options against the clip (frame list, scale, rate). */

@@ -1,6 +1,8 @@
 #include "core/resample.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 
 static bool near_rate(double ft, long num, long den, double *dist)
 {
@@ -34,6 +36,21 @@ bool ab_rate_from_frame_time(double frame_time, ab_rate *out)
         }
     }
     return found;
+}
+
+double ab_frame_time_stepped(double frame_time, long step)
+{
+    if (step <= 1)
+        return frame_time;
+    ab_rate r;
+    long den;
+    if (ab_rate_from_frame_time(frame_time, &r) && !__builtin_mul_overflow(r.den, step, &den))
+        return (double)den / (double)r.num;
+    /* The product's binary noise is below the 15th digit: print and read
+     * back to drop it. */
+    char text[32];
+    snprintf(text, sizeof text, "%.15g", frame_time * (double)step);
+    return strtod(text, NULL);
 }
 
 /* a * b, false on overflow (operands are non-negative). */
@@ -110,4 +127,20 @@ void ab_resample_at(const ab_resample *r, long k, long *f, double *u)
     *f = (long)fl;
     double frac = pos - fl;
     *u = frac > 1e-9 ? frac : 0.0;
+}
+
+bool ab_resample_on_source_frames(const ab_resample *r)
+{
+    /* The source index grows with k by the rate ratio: when that is below
+     * one, frame 1 already falls between source frames, so the walk stops
+     * early unless every frame hits, and then there are no more output
+     * frames than source frames. */
+    for (long k = 0; k < r->frames; k++) {
+        long f;
+        double u;
+        ab_resample_at(r, k, &f, &u);
+        if (u != 0)
+            return false;
+    }
+    return true;
 }

@@ -194,6 +194,39 @@ for k, js in b.items():
         w = max(w, math.dist(p, [x0 + (x1 - x0) * u for x0, x1 in zip(q0, q1)]))
 assert w < 0.02, w
 PY
+  # At 100 fps every fifth frame falls on a source frame and copies it; the
+  # angles must still follow one branch: each frame's triple is the one
+  # nearest to the previous frame's, and no channel steps by more than 30
+  # degrees (the source's largest step is 7.4; frame 0 is a reference pose).
+  ab convert "$CMU" --fps 100 -o "$T/f100.bvh" && positions_all "$T/f100.bvh" "$T/f100.json"
+  check "--fps 100: Euler angles stay on one branch, copied frames too" $PY - "$T/f100.bvh" 30 <<'PY'
+import sys, math
+head, motion = open(sys.argv[1]).read().split("MOTION")
+chans, joint = [], None
+for w in (l.split() for l in head.splitlines()):
+    if w and w[0] in ("ROOT", "JOINT"): joint = w[1]
+    if w and w[0] == "CHANNELS": chans += [(joint, c) for c in w[2:]]
+rows = [[float(x) for x in l.split()] for l in motion.strip().splitlines()[2:]]
+rot = {}
+for i, (j, c) in enumerate(chans):
+    if c.endswith("rotation"): rot.setdefault(j, []).append(i)
+def near(a, ref): return a - 360 * math.floor((a - ref) / 360 + 0.5)
+def dist(t, p): return sum((x - y) ** 2 for x, y in zip(t, p))
+bad = []
+for j, idx in rot.items():
+    for f in range(2, len(rows)):
+        p, c = [rows[f - 1][i] for i in idx], [rows[f][i] for i in idx]
+        other = [near(c[0] + 180, p[0]), near(180 - c[1], p[1]), near(c[2] + 180, p[2])]
+        best = min(dist(other, p), dist([near(x, y) for x, y in zip(c, p)], p))
+        if max(abs(x - y) for x, y in zip(c, p)) > float(sys.argv[2]) or dist(c, p) > best + 1e-6:
+            bad.append((j, f, p, c))
+assert not bad, bad[:3]
+PY
+  check "--fps 100: frame 5k = source frame 6k (1e-4)" mapped "$T/cmu.json" "$T/f100.json" 6 5 1e-4
+  ab convert "$CMU" --fps 100 --order XYZ -o "$T/xyz100.bvh" && positions_all "$T/xyz100.bvh" "$T/xyz100.json"
+  check "--fps 100: every frame's positions equal those of recomputed XYZ angles (1e-4)" same_positions "$T/f100.json" "$T/xyz100.json"
+  ab convert "$CMU" --frames ::2 -o "$T/every2.bvh"
+  check "--fps 60 (every frame a copy) writes the source's own values" sh -c "sed '1,/^Frame Time/d' '$T/f60.bvh' > '$T/v60'; sed '1,/^Frame Time/d' '$T/every2.bvh' > '$T/v2'; cmp -s '$T/v60' '$T/v2'"
   ab convert "$CMU" --order XYZ --fps 60 -o "$T/xyz60.bvh" && positions_all "$T/xyz60.bvh" "$T/xyz60.json"
   check "--order XYZ --fps 60 together (1e-4)" mapped "$T/cmu.json" "$T/xyz60.json" 2 1 1e-4
 
@@ -233,6 +266,14 @@ PY
   check "--frames 100: --fps 60 trims first: 70 frames" grep -q '^Frames: 70$' "$T/t60.bvh"
   ab convert "$CMU" --frames -5: -o "$T/tail.bvh"
   check "--frames -5: keeps the last 5 frames" grep -q '^Frames: 5$' "$T/tail.bvh"
+  # A step multiplies the period, not its rounding: 0.008333 is 120 fps as
+  # printed, so every other frame is 60 fps exactly, not 1/0.016666.
+  sed 's/^Frame Time: .*/Frame Time: 0.008333/' "$CMU" > "$T/cmu_6dec.bvh"
+  ab convert "$T/cmu_6dec.bvh" --frames ::2 -o "$T/half.bvh"
+  check "--frames ::2 of 0.008333 s writes the frame time 1/60" grep -qx 'Frame Time: 0.016666666666666666' "$T/half.bvh"
+  check "... which info reads as 60 fps" sh -c "'$AB_BIN' info '$T/half.bvh' | grep -q '^frame time: .* (60 fps)\$'"
+  ab convert "$CMU" --frames 1::3 -o "$T/third.bvh"
+  check "--frames 1::3 of .0083333 s writes the frame time 1/40" grep -qx 'Frame Time: 0.025' "$T/third.bvh"
 
   # Lossless, deterministic, standard input and output.
   ab convert "$CMU" -o "$T/r1.bvh"; ab convert "$T/r1.bvh" -o "$T/r2.bvh"
@@ -270,6 +311,29 @@ if [ -n "$BLX" ]; then
     check "Blender's export in order $o keeps positions" same_positions "$T/blx.json" "$T/blx_$o.json"
   done
 fi
+# A frame time that is no rounding of a nominal rate is multiplied as
+# written, without binary noise: 0.0159 * 3 is 0.0477, not
+# 0.047700000000000006.
+sed 's/^Frame Time: .*/Frame Time: 0.0159/' "$S" > "$T/odd_rate.bvh"
+ab convert "$T/odd_rate.bvh" --frames ::3 -o "$T/odd_rate3.bvh"
+check "--frames ::3 of 0.0159 s writes 0.0477" grep -qx 'Frame Time: 0.0477' "$T/odd_rate3.bvh"
+check "--frames :2 (step 1) keeps the frame time as read" sh -c "'$AB_BIN' convert '$T/odd_rate.bvh' --frames :2 -o - | grep -qx 'Frame Time: 0.0159'"
+# Partial position channels: readers disagree on them (Blender takes 0 for
+# a missing component, Assimp ignores the set, three.js adds it to the
+# OFFSET), so every position set is written whole, the missing components
+# carrying the OFFSET's, which is what anim-bake reads them as.
+PP=$AB_ROOT/testdata/bvh/partial_positions.bvh
+ab convert "$PP" -o "$T/pp.bvh"
+check "partial position sets are written whole, each joint's sequence kept" sh -c "grep CHANNELS '$T/pp.bvh' | sed 's/^[[:space:]]*//' > '$T/pp.ch'; printf '%s\n' 'CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation' 'CHANNELS 6 Yposition Xposition Zposition Zrotation Xrotation Yrotation' 'CHANNELS 6 Zrotation Zposition Xrotation Xposition Yposition Yrotation' | cmp -s - '$T/pp.ch'"
+expect_exit 0 "... and every position stays exactly where it was (diff --tol 0)" ab diff --tol 0 "$PP" "$T/pp.bvh"
+ab convert "$T/pp.bvh" -o "$T/pp2.bvh"
+check "... and converting that again changes nothing" cmp -s "$T/pp.bvh" "$T/pp2.bvh"
+ab convert "$PP" --order XYZ -o "$T/pp_xyz.bvh"
+check "--order XYZ fills each joint's rotation slots in place" sh -c "grep CHANNELS '$T/pp_xyz.bvh' | sed 's/^[[:space:]]*//' > '$T/ppx.ch'; printf '%s\n' 'CHANNELS 6 Xposition Yposition Zposition Xrotation Yrotation Zrotation' 'CHANNELS 6 Yposition Xposition Zposition Xrotation Yrotation Zrotation' 'CHANNELS 6 Xrotation Zposition Yrotation Xposition Yposition Zrotation' | cmp -s - '$T/ppx.ch'"
+expect_exit 0 "... keeping every position (diff)" ab diff "$PP" "$T/pp_xyz.bvh"
+# A joint given rotation channels by recomputation keeps its own first.
+ab convert "$S" --fps 60 -o "$T/small60.bvh"
+check "--fps: two rotation channels become three, the missing axis last" grep -q 'CHANNELS 3 Xrotation Zrotation Yrotation$' "$T/small60.bvh"
 # Varying position channels cannot be folded: root-only warns, -q silences it.
 sed 's/CHANNELS 2 Xrotation Zrotation/CHANNELS 3 Xposition Xrotation Zrotation/' "$S" |
   awk '/^MOTION/{m=1; print; next} m && /^[-0-9]/ { $7 = (n++) " " $7 } {print}' > "$T/vary.bvh"
