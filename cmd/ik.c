@@ -17,6 +17,7 @@
 #include "core/fabrik.h"
 #include "core/io.h"
 #include "core/jsonw.h"
+#include "core/resample.h"
 
 static void usage(FILE *f)
 {
@@ -892,7 +893,8 @@ static int run(const ik_opts *o)
         stats_header(&jw, &r, cap, tol);
     }
     ab_bvh_write_opts wo = {6, 1};
-    if (!ab_bvh_writer_begin(&w, &out, s, fr.count, r.clip.frame_time * (double)step, &wo, &err))
+    if (!ab_bvh_writer_begin(&w, &out, s, fr.count, ab_frame_time_stepped(r.clip.frame_time, step),
+                             &wo, &err))
         goto fail;
     w_open = true;
 

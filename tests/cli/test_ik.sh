@@ -272,7 +272,9 @@ run ab positions "$T/cmu_q.bvh" --frames 0 -o "$T/cmu_q.json"
 check "q=: the wrist reaches" chk near "$T/cmu_q.json" 0 LeftHand 18 25 -12 1.01e-3
 check "q=: the hand turns 90 degrees about Z in model space" chk orient "$T/cmu_q.bvh" LeftHand 0 0 1 1 1e-5
 ok_if "a stepped slice" ab ik "$CMU" --effector LeftHand --frames 0:40:4 -o "$T/cmu_step.bvh" -q
-check "a stepped slice: 10 frames at 4x the frame time" sh -c "grep -q '^Frames: 10$' '$T/cmu_step.bvh' && grep -q '^Frame Time: 0.0333332$' '$T/cmu_step.bvh'"
+# 0.0083333 is 120 fps rounded: four of its periods are 1/30 s (its product
+# with 4, 0.0333332, said 30.0001 fps)
+check "a stepped slice: 10 frames at 4 periods of the rate" sh -c "grep -q '^Frames: 10$' '$T/cmu_step.bvh' && grep -q '^Frame Time: 0.03333333333333333$' '$T/cmu_step.bvh'"
 
 # ---- joint limits ------------------------------------------------------------------
 mkdir -p "$T/hero"
