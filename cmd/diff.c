@@ -175,7 +175,7 @@ static int diff_bvh(int argc, char **argv)
     ab_posdiff d;
     int rc;
     if (!ab_bvh_read_file(pa, &arena, &a, &err) || !ab_bvh_read_file(pb, &arena, &b, &err) ||
-        !ab_posdiff_run(&a, &b, &arena, &d, &err)) {
+        !ab_posdiff_run(&a, pa, &b, pb, &arena, &d, &err)) {
         rc = trouble(&err);
     } else {
         bool differ = ab_posdiff_differs(&d, tol);

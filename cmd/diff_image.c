@@ -233,7 +233,7 @@ int ab_cmd_diff_images(int argc, char **argv)
             break;
         case 'p':
             if (!ab_cli_double(optarg, -1e6, 1e6, &lim.psnr))
-                return ab_cli_usage_error("diff", "--psnr must be a number of dB");
+                return ab_cli_usage_error("diff", "--psnr must be a number of dB in -1e6..1e6");
             lim.has_psnr = true;
             break;
         case 'c':

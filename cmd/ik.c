@@ -1170,7 +1170,7 @@ int cmd_ik(int argc, char **argv)
             break;
         case O_TOL:
             if (!ab_cli_double(optarg, 0, 1e300, &o.tolerance) || !(o.tolerance > 0)) {
-                rc = ab_cli_usage_error("ik", "--tolerance wants a distance > 0, not '%s'", optarg);
+                rc = ab_cli_usage_error("ik", "--tolerance wants a distance > 0 and at most 1e300, not '%s'", optarg);
                 goto out;
             }
             break;

@@ -192,7 +192,7 @@ static int info_bvh(const char *path, bool json)
     ab_v3 lo, hi;
     int rc = AB_EXIT_FAIL;
     if (ab_bvh_read_file(path, &arena, &clip, &err) &&
-        ab_worldpos_extent(&clip, &arena, &lo, &hi, &err)) {
+        ab_worldpos_extent(&clip, path, &arena, &lo, &hi, &err)) {
         if (json) {
             if (print_json(path, &clip, lo, hi, &err))
                 rc = AB_EXIT_OK;

@@ -480,13 +480,13 @@ int cmd_play(int argc, char **argv)
         case 'd':
             if (!ab_cli_double(optarg, 0.0, 1e9, &po.duration))
                 rc = ab_cli_usage_error("play", "--duration '%s' is not a number of seconds "
-                                        ">= 0", optarg);
+                                        "in 0..1e9", optarg);
             po.has_duration = true;
             break;
         case 'r':
             if (!ab_rate_parse(optarg, &po.fps))
-                rc = ab_cli_usage_error("play", "--fps '%s' is not a rate (60, 30000/1001)",
-                                        optarg);
+                rc = ab_cli_usage_error("play", "--fps '%s' is not a rate: a whole number or a "
+                                        "ratio of whole numbers (60, 30000/1001)", optarg);
             break;
         case 'o':
             po.out = optarg;

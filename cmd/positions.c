@@ -109,7 +109,8 @@ static bool write_positions(ab_out *out, const char *path, const ab_clip *c, con
         long f = fr->index[k];
         char key[24];
         snprintf(key, sizeof key, "%ld", f);
-        ab_worldpos_frame(&wp, ab_clip_frame(c, f), pos);
+        if (!ab_worldpos_frame_checked(&wp, ab_clip_frame(c, f), f, path, pos, err))
+            return false;
         ab_jsonw_newline(&w);
         ab_jsonw_key(&w, key);
         ab_jsonw_obj_begin(&w);

@@ -821,6 +821,9 @@ static bool parse_motion(rd *r, const ab_skel *skel, ab_clip *out)
     if (!(ft > 0))
         return rfail(r, at, AB_E_RANGE, "frame time %s must be greater than 0",
                      show(r, at, b, sizeof b));
+    if (!isfinite(1.0 / ft)) /* a subnormal: its rate overflows */
+        return rfail(r, at, AB_E_RANGE, "frame time %s is too small: its rate is past the largest number",
+                     show(r, at, b, sizeof b));
     if (!end_of_line(r, "the frame time"))
         return false;
 
@@ -1330,9 +1333,9 @@ bool ab_bvh_writer_begin(ab_bvh_writer *w, ab_out *out, const ab_skel *skel, lon
     if (frames < 1)
         return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "a BVH file holds at least 1 frame, not %ld",
                           frames);
-    if (!(frame_time > 0) || !isfinite(frame_time))
-        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "frame time %g is not positive and finite",
-                          frame_time);
+    if (!(frame_time > 0) || !isfinite(frame_time) || !isfinite(1.0 / frame_time))
+        return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                          "frame time %g is not positive and finite, with a finite rate", frame_time);
     w->frames_expected = frames;
     size_t nint;
     if (!ab_mul_size((size_t)skel->count, 5 * sizeof(int), &nint))

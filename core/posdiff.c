@@ -4,7 +4,8 @@
 
 #include "core/worldpos.h"
 
-bool ab_posdiff_run(const ab_clip *a, const ab_clip *b, ab_arena *ar, ab_posdiff *d, ab_err *err)
+bool ab_posdiff_run(const ab_clip *a, const char *path_a, const ab_clip *b, const char *path_b,
+                    ab_arena *ar, ab_posdiff *d, ab_err *err)
 {
     memset(d, 0, sizeof *d);
     d->frames_a = a->frames;
@@ -38,8 +39,10 @@ bool ab_posdiff_run(const ab_clip *a, const ab_clip *b, ab_arena *ar, ab_posdiff
     for (int j = 0; j < nb; j++)
         d->only_b += d->match_b[j] < 0;
     for (long f = 0; f < d->frames_compared; f++) {
-        ab_worldpos_frame(&wa, ab_clip_frame(a, f), pa);
-        ab_worldpos_frame(&wb, ab_clip_frame(b, f), pb);
+        /* a position past the largest number compares as nothing (NaN) */
+        if (!ab_worldpos_frame_checked(&wa, ab_clip_frame(a, f), f, path_a, pa, err) ||
+            !ab_worldpos_frame_checked(&wb, ab_clip_frame(b, f), f, path_b, pb, err))
+            return false;
         for (int i = 0; i < na; i++) {
             int k = d->match_a[i];
             if (k < 0)

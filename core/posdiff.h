@@ -23,8 +23,10 @@ typedef struct ab_posdiff {
     long worst_frame;         /* -1 when nothing was compared */
 } ab_posdiff;
 
-/* Compares every frame both clips hold. Results and scratch in arena ar. */
-bool ab_posdiff_run(const ab_clip *a, const ab_clip *b, ab_arena *ar, ab_posdiff *d, ab_err *err);
+/* Compares every frame both clips hold (paths name them in the error when a
+ * position overflows). Results and scratch in arena ar. */
+bool ab_posdiff_run(const ab_clip *a, const char *path_a, const ab_clip *b, const char *path_b,
+                    ab_arena *ar, ab_posdiff *d, ab_err *err);
 /* True when the clips differ: a distance above tol (absolute, in the files'
  * units), a joint in one clip only, or different frame counts. */
 bool ab_posdiff_differs(const ab_posdiff *d, double tol);

@@ -19,7 +19,21 @@ void ab_worldpos_frame(ab_worldpos *w, const double *values, ab_v3 *pos)
         pos[i] = w->model[i].t;
 }
 
-bool ab_worldpos_extent(const ab_clip *c, ab_arena *a, ab_v3 *lo, ab_v3 *hi, ab_err *err)
+bool ab_worldpos_frame_checked(ab_worldpos *w, const double *values, long frame, const char *path,
+                               ab_v3 *pos, ab_err *err)
+{
+    ab_worldpos_frame(w, values, pos);
+    for (int i = 0; i < w->skel->count; i++)
+        if (!ab_v3_finite(pos[i]))
+            return ab_err_set(err, AB_E_RANGE, path, 0, 0,
+                              "frame %ld: the position of '%s' is past the largest number (its "
+                              "OFFSETs and position channels add up too far)",
+                              frame, w->skel->joints[i].name);
+    return true;
+}
+
+bool ab_worldpos_extent(const ab_clip *c, const char *path, ab_arena *a, ab_v3 *lo, ab_v3 *hi,
+                        ab_err *err)
 {
     ab_worldpos w;
     ab_arena_mark m = ab_arena_save(a);
@@ -33,7 +47,10 @@ bool ab_worldpos_extent(const ab_clip *c, ab_arena *a, ab_v3 *lo, ab_v3 *hi, ab_
     *lo = ab_v3_make(HUGE_VAL, HUGE_VAL, HUGE_VAL);
     *hi = ab_v3_make(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
     for (long f = 0; f < c->frames; f++) {
-        ab_worldpos_frame(&w, ab_clip_frame(c, f), pos);
+        if (!ab_worldpos_frame_checked(&w, ab_clip_frame(c, f), f, path, pos, err)) {
+            ab_arena_restore(a, m);
+            return false;
+        }
         for (int i = 0; i < c->skel.count; i++) {
             ab_v3 p = pos[i];
             lo->x = fmin(lo->x, p.x);

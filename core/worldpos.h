@@ -20,8 +20,15 @@ bool ab_worldpos_init(ab_worldpos *w, const ab_skel *s, ab_arena *a, ab_err *err
  * values in the skeleton's layout. */
 void ab_worldpos_frame(ab_worldpos *w, const double *values, ab_v3 *pos);
 
+/* ab_worldpos_frame for frame `frame` of the file at `path` (for the
+ * message), false (AB_E_RANGE) when a position is not finite: OFFSETs and
+ * position channels, each finite, can add up past the largest number. */
+bool ab_worldpos_frame_checked(ab_worldpos *w, const double *values, long frame, const char *path,
+                               ab_v3 *pos, ab_err *err);
+
 /* Bounding box of every joint's position over every frame (End Sites
- * included). Scratch comes from arena a. */
-bool ab_worldpos_extent(const ab_clip *c, ab_arena *a, ab_v3 *lo, ab_v3 *hi, ab_err *err);
+ * included), false as ab_worldpos_frame_checked. Scratch comes from arena a. */
+bool ab_worldpos_extent(const ab_clip *c, const char *path, ab_arena *a, ab_v3 *lo, ab_v3 *hi,
+                        ab_err *err);
 
 #endif

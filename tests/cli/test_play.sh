@@ -45,6 +45,8 @@ expect_exit 2 "two scripts are a usage error" ab play "$GOOD" --script "idle@0" 
 expect_exit 2 "no duration is a usage error" ab play "$GOOD" --script "idle@0"
 expect_exit 2 "a bad --fps is a usage error" ab play "$GOOD" --script "idle@0" --duration 1 --fps 29.97
 expect_exit 2 "a negative --duration is a usage error" ab play "$GOOD" --script "idle@0" --duration -1
+expect_exit 2 "a --duration past its limit is a usage error" ab play "$GOOD" --script "idle@0" --duration 1e300
+check "... that says the limit" sh -c "printf '%s' \"\$1\" | grep -q '0..1e9'" _ "$ERR"
 expect_exit 2 "a malformed --layer is a usage error" ab play "$GOOD" --script "idle@0" --duration 1 --layer bend
 expect_exit 2 "a --layer weight above 1 is a usage error" ab play "$GOOD" --script "idle@0" --duration 1 --layer bend:1.5
 expect_exit 2 "a malformed script item is a usage error" ab play "$GOOD" --script "idle@0 bend1" --duration 1

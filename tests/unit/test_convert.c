@@ -521,12 +521,12 @@ static void test_extent_and_diff(void **state)
     make_clip(&a, &x, 31, false);
     make_clip(&a, &y, 31, false);
     ab_posdiff d;
-    assert_true(ab_posdiff_run(&x, &y, &a, &d, &err));
+    assert_true(ab_posdiff_run(&x, NULL, &y, NULL, &a, &d, &err));
     assert_true(d.max == 0);
     assert_false(ab_posdiff_differs(&d, 0));
     /* Turn Hand in frame 4: only Hand.End moves. */
     ab_clip_frame(&y, 4)[y.skel.joints[3].first_chan] += 10;
-    assert_true(ab_posdiff_run(&x, &y, &a, &d, &err));
+    assert_true(ab_posdiff_run(&x, NULL, &y, NULL, &a, &d, &err));
     assert_int_equal(d.worst_joint, 4);
     assert_int_equal(d.worst_frame, 4);
     assert_true(d.max > 0.01);
@@ -535,14 +535,14 @@ static void test_extent_and_diff(void **state)
     /* A renamed joint and a shorter clip are differences in themselves. */
     y.skel.joints[5].name = "Tail2";
     y.frames = NF - 1;
-    assert_true(ab_posdiff_run(&x, &y, &a, &d, &err));
+    assert_true(ab_posdiff_run(&x, NULL, &y, NULL, &a, &d, &err));
     assert_int_equal(d.only_a, 1);
     assert_int_equal(d.only_b, 1);
     assert_int_equal(d.frames_compared, NF - 1);
     assert_true(ab_posdiff_differs(&d, 10));
 
     ab_v3 lo, hi;
-    assert_true(ab_worldpos_extent(&x, &a, &lo, &hi, &err));
+    assert_true(ab_worldpos_extent(&x, NULL, &a, &lo, &hi, &err));
     ab_worldpos w;
     assert_true(ab_worldpos_init(&w, &x.skel, &a, &err));
     for (long f = 0; f < NF; f++) {
@@ -581,7 +581,7 @@ static void test_allocation_failures(void **state)
         ab_v3 lo, hi;
         ab_mem_fail_after(k);
         bool ok = ab_convert_begin(&cv, &in, &co, &work, &err) &&
-                  ab_worldpos_extent(&in, &work, &lo, &hi, &err);
+                  ab_worldpos_extent(&in, NULL, &work, &lo, &hi, &err);
         long used = ab_mem_count();
         ab_mem_fail_after(-1);
         ab_arena_free(&work);
