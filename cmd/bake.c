@@ -25,7 +25,7 @@ static void usage(FILE *f)
             "\n"
             "  -o, --output FILE   the BVH to write ('-' = standard output; default bake.bvh)\n"
             "  --fps RATE          output frame rate, integer or ratio (default: the scene's\n"
-            "                      step rate)\n"
+            "                      step rate); it samples the motion, which runs on the step\n"
             "  --report FILE       one JSON object per frame: position, speed, blend factors,\n"
             "                      duck, hand contacts, foot targets, skirt angles, penetration\n"
             "  --world             write the scene's axes and units instead of the character's\n"

@@ -5,6 +5,7 @@
 
 #include "core/axes.h"
 #include "core/gait.h"
+#include "core/interp.h"
 #include "core/reach.h"
 #include "core/skirt.h"
 #include "core/walker.h"
@@ -23,16 +24,28 @@ typedef struct bake {
     ab_bake_features f;      /* the scene's features, defaults filled in */
     ab_xform root;           /* C: character space -> scene space */
     double height;
-    ab_xform *local, *model;
     long ticks;              /* physics ticks taken */
+    long done_tick;          /* ticks taken when the script finished; -1 before */
     const ab_action **play;  /* per script step */
     ab_rate fps;
+    /* The state at the last tick: its pose (local and scene-space model)
+     * and its report (walker, gait, reach; the skirt's angles are
+     * skirt.angles). */
+    ab_xform *local, *model;
+    ab_bake_frame now;
+    /* The tick before, for output frames that fall between the two. */
+    ab_xform *prev_local;
+    ab_bake_frame prev;
+    double prev_angles[AB_SKIRT_MAX][3];
+    /* Such a frame's blended pose. */
+    ab_xform *mid_local, *mid_model;
+    double mid_angles[AB_SKIRT_MAX][3];
 } bake;
 
 static bool setup(bake *b, const ab_bake_job *job, ab_err *err);
 static void teardown(bake *b);
-static long ticks_until(const bake *b, long frame);
-static bool walk_ticks(bake *b, long frame, int *ticks, ab_err *err);
+static bool tick(bake *b, bool step, ab_bake_stats *st, struct timespec *t0, ab_err *err);
+static void sample(bake *b, long long rem, ab_bake_frame *fr);
 static void place_root(bake *b, const ab_xform *base_root, ab_xform *out);
 static ab_v3 scene_up(const ab_scene *sc);
 static ab_v3 forward_of(const bake *b);
@@ -49,72 +62,43 @@ static void lap(const ab_bake_job *job, double *acc, struct timespec *t0)
     *t0 = t1;
 }
 
-/* The bake, one frame at a time: walker -> gait -> reach + FABRIK -> skirt
- * -> sink. */
+/* The bake. Every physics tick runs the stages (walker -> gait -> reach +
+ * FABRIK -> skirt); every output frame samples them at its own time and
+ * goes to the sink. The motion is the ticks': the output rate changes
+ * only where it is sampled. */
 bool ab_bake_run(const ab_bake_job *job, ab_err *err)
 {
     bake b;
     if (!setup(&b, job, err))
         return false;
-    bool ok = true;
     double dt = (double)b.fps.den / (double)b.fps.num;
     ab_bake_stats none = {0}, *st_t = job->stats ? job->stats : &none;
-    struct timespec t0;
+    struct timespec t0 = {0, 0};
     if (job->stats) {
         memset(job->stats, 0, sizeof *job->stats);
         clock_gettime(CLOCK_MONOTONIC, &t0);
     }
+    bool ok = tick(&b, false, st_t, &t0, err); /* the state at time 0 */
     for (long k = 0; ok; k++) {
-        ab_bake_frame fr;
-        memset(&fr, 0, sizeof fr);
-        int ticks = 0;
-        ok = walk_ticks(&b, k, &ticks, err);               /* script + controller */
-        lap(job, &st_t->walker, &t0);
+        /* Frame k's time in ticks: whole + rem / fps.num. */
+        long long at = (long long)k * b.scene->step_rate * b.fps.den;
+        long whole = (long)(at / b.fps.num);
+        long long rem = at % b.fps.num;
+        while (ok && b.ticks < whole + (rem > 0))
+            ok = tick(&b, true, st_t, &t0, err);
         if (!ok)
             break;
-        const ab_phys_character_state *st = &b.walker.st;
+        ab_bake_frame fr;
+        sample(&b, rem, &fr); /* at tick `whole`, or between */
         fr.index = k;
         fr.time = (double)k * dt;
-        fr.position = st->position;
-        fr.velocity = st->velocity;
-        fr.speed = b.walker.speed;
-        fr.heading = b.walker.heading;
-        fr.grounded = st->grounded;
-        fr.script_step = ab_walker_done(&b.walker) ? -1 : b.walker.step;
-
-        ab_gait_update(&b.gait, b.walker.speed, k ? dt : 0, b.local);   /* base pose */
-        place_root(&b, &b.local[0], &b.local[0]);
-        lap(job, &st_t->gait, &t0);
-        fr.run_factor = b.gait.run_factor;
-        fr.cycle_weight = b.gait.cycle_weight;
-        fr.crouch = b.gait.crouch;
-        fr.landing_factor = b.gait.landing_factor;
-        fr.fall_height = b.gait.fall_height;
-
-        ok = ab_reach_frame(&b.reach, b.world, &b.root, b.local, forward_of(&b), b.walker.speed,
-                            ab_gait_stance(&b.gait), ab_gait_step_progress(&b.gait),
-                            st->grounded, k ? dt : 0, &fr, err);  /* procedural IK */
-        lap(job, &st_t->reach, &t0);
-        if (!ok)
-            break;
-        ab_pose_to_model(b.ch->skel, b.local, &b.root, b.model);
-        ok = ab_skirt_frame(&b.skirt, b.world, b.model, ticks, b.local, err);
-        if (!ok)
-            break;
-        ab_pose_to_model(b.ch->skel, b.local, &b.root, b.model);
-        lap(job, &st_t->skirt, &t0);
-        fr.local = b.local;
-        fr.model = b.model;
-        fr.nskirt = b.skirt.n;
-        fr.skirt_joints = b.skirt.joint;
-        fr.skirt_angles = (const double(*)[3])b.skirt.angles;
         ok = job->no_measure || measure(&b, &fr, err);
         lap(job, &st_t->measure, &t0);
         ok = ok && job->sink(job->user, &fr, err);
         lap(job, &st_t->sink, &t0);
         st_t->frames++;
-        if (ab_walker_done(&b.walker))
-            break;
+        if (b.done_tick >= 0 && at >= (long long)b.done_tick * b.fps.num)
+            break; /* the first frame at or after the script's end is the last */
         if ((double)k * dt > b.job->max_seconds) {
             ok = ab_err_set(err, AB_E_LIMIT, b.scene->path, 0, 0,
                             "the script is still running after %g seconds (step %d of %d)",
@@ -149,37 +133,137 @@ bool ab_bake_count_frames(const ab_bake_job *job, long *frames, ab_err *err)
 
 /* ---------------------------------------------------------------- stages */
 
-/* Physics ticks (on the scene's step) up to output frame `frame`'s time;
- * the walker's events go to the gait. */
-static bool walk_ticks(bake *b, long frame, int *ticks, ab_err *err)
+/* One physics tick of every stage (step = false: the state at time 0,
+ * before any tick). The last tick's state moves to b->prev first. */
+static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, ab_err *err)
 {
-    long target = ticks_until(b, frame);
-    *ticks = 0;
-    while (b->ticks < target) {
-        ab_walker_events ev;
-        if (!ab_walker_tick(&b->walker, b->world, &ev, err))
-            return false;
-        (*ticks)++;
+    const ab_bake_job *job = b->job;
+    double dt = step ? 1.0 / (double)b->scene->step_rate : 0;
+    int n = b->ch->skel->count;
+    if (step) {
+        memcpy(b->prev_local, b->local, sizeof(ab_xform) * (size_t)n);
+        memcpy(b->prev_angles, b->skirt.angles, sizeof b->prev_angles);
+        b->prev = b->now;
+        ab_walker_events ev; /* script + controller */
+        bool ok = ab_walker_tick(&b->walker, b->world, &ev, err);
         b->ticks++;
-        if (!b->gait.ch)
-            continue; /* counting frames: no poses */
-        if (ev.play && !ab_gait_play(&b->gait, ev.play, err))
-            return false;
-        if (ev.jumped && !ab_gait_play(&b->gait, b->ch->jump, err))
-            return false;
-        if (ev.landed && !ab_gait_landed(&b->gait, ev.impact_speed, ev.fall_height, err))
+        lap(job, &st_t->walker, t0);
+        /* The walker's events go to the gait before it moves on. */
+        ok = ok && (!ev.play || ab_gait_play(&b->gait, ev.play, err)) &&
+             (!ev.jumped || ab_gait_play(&b->gait, b->ch->jump, err)) &&
+             (!ev.landed || ab_gait_landed(&b->gait, ev.impact_speed, ev.fall_height, err));
+        if (!ok)
             return false;
     }
-    /* The bodies (the skirt) step in the skirt stage, once the frame's
-     * kinematic targets are known. */
+    if (b->done_tick < 0 && ab_walker_done(&b->walker))
+        b->done_tick = b->ticks;
+    ab_bake_frame *fr = &b->now;
+    const ab_phys_character_state *st = &b->walker.st;
+    memset(fr, 0, sizeof *fr);
+    fr->position = st->position;
+    fr->velocity = st->velocity;
+    fr->speed = b->walker.speed;
+    fr->heading = b->walker.heading;
+    fr->grounded = st->grounded;
+    fr->script_step = ab_walker_done(&b->walker) ? -1 : b->walker.step;
+
+    ab_gait_update(&b->gait, b->walker.speed, dt, b->local); /* base pose */
+    place_root(b, &b->local[0], &b->local[0]);
+    lap(job, &st_t->gait, t0);
+    fr->run_factor = b->gait.run_factor;
+    fr->cycle_weight = b->gait.cycle_weight;
+    fr->crouch = b->gait.crouch;
+    fr->landing_factor = b->gait.landing_factor;
+    fr->fall_height = b->gait.fall_height;
+
+    /* Procedural IK. */
+    if (!ab_reach_tick(&b->reach, b->world, &b->root, b->local, forward_of(b), b->walker.speed,
+                       ab_gait_stance(&b->gait), ab_gait_step_progress(&b->gait), st->grounded, dt,
+                       fr, err))
+        return false;
+    lap(job, &st_t->reach, t0);
+    /* The bodies (the skirt) step once the tick's kinematic targets are known. */
+    ab_pose_to_model(b->ch->skel, b->local, &b->root, b->model);
+    if (!ab_skirt_tick(&b->skirt, b->world, b->model, step, b->local, err))
+        return false;
+    ab_pose_to_model(b->ch->skel, b->local, &b->root, b->model);
+    lap(job, &st_t->skirt, t0);
     return true;
 }
 
-/* Ticks of the scene's step rate by output frame k: round(k * rate / fps). */
-static long ticks_until(const bake *b, long frame)
+/* a + (b - a) u; a value that is not finite (NaN: none) is not blended,
+ * the nearer tick's stands. */
+static double mix(double a, double b, double u)
 {
-    long long num = (long long)frame * b->scene->step_rate * b->fps.den;
-    return (long)((num + b->fps.num / 2) / b->fps.num);
+    if (!isfinite(a) || !isfinite(b))
+        return u > 0.5 ? b : a;
+    return a + (b - a) * u;
+}
+
+static ab_v3 mix_v3(ab_v3 a, ab_v3 b, double u)
+{
+    return ab_v3_make(mix(a.x, b.x, u), mix(a.y, b.y, u), mix(a.z, b.z, u));
+}
+
+/* The report `u` of the way from tick a to tick b: continuous values
+ * lerped (the heading the short way round), flags, events and counts the
+ * nearer tick's (the earlier on a tie), but a foot is planted only where it
+ * is at both ticks: the blend of a planted and a lifting foot is off the
+ * ground. */
+static void blend_reports(const ab_bake_frame *a, const ab_bake_frame *b, double u,
+                          ab_bake_frame *out)
+{
+    *out = u > 0.5 ? *b : *a;
+    out->position = mix_v3(a->position, b->position, u);
+    out->velocity = mix_v3(a->velocity, b->velocity, u);
+    out->speed = mix(a->speed, b->speed, u);
+    double turn = remainder(b->heading - a->heading, 2 * AB_PI);
+    out->heading = remainder(a->heading + turn * u, 2 * AB_PI);
+    out->run_factor = mix(a->run_factor, b->run_factor, u);
+    out->cycle_weight = mix(a->cycle_weight, b->cycle_weight, u);
+    out->crouch = mix(a->crouch, b->crouch, u);
+    out->head_clearance = mix(a->head_clearance, b->head_clearance, u);
+    out->duck = mix(a->duck, b->duck, u);
+    out->hips_drop = mix(a->hips_drop, b->hips_drop, u);
+    for (int k = 0; k < 2; k++) {
+        out->hand[k].weight = mix(a->hand[k].weight, b->hand[k].weight, u);
+        out->hand[k].target = mix_v3(a->hand[k].target, b->hand[k].target, u);
+        out->hand[k].ik_error = mix(a->hand[k].ik_error, b->hand[k].ik_error, u);
+        out->foot[k].planted = a->foot[k].planted && b->foot[k].planted;
+        out->foot[k].target = mix_v3(a->foot[k].target, b->foot[k].target, u);
+        out->foot[k].ground = mix(a->foot[k].ground, b->foot[k].ground, u);
+        out->foot[k].height = mix(a->foot[k].height, b->foot[k].height, u);
+        out->foot[k].ground_gap = mix(a->foot[k].ground_gap, b->foot[k].ground_gap, u);
+        out->foot[k].ik_error = mix(a->foot[k].ik_error, b->foot[k].ik_error, u);
+    }
+}
+
+/* The frame rem / fps.num of the way from the tick before the last to the
+ * last (rem = 0: the last tick itself). Between two ticks the pose is
+ * theirs blended (rotations slerped, translations lerped: the root's path
+ * included), and so are the report and the skirt's angles; the bodies
+ * themselves exist only at ticks. */
+static void sample(bake *b, long long rem, ab_bake_frame *fr)
+{
+    if (rem == 0) {
+        *fr = b->now;
+        fr->local = b->local;
+        fr->model = b->model;
+        fr->skirt_angles = (const double(*)[3])b->skirt.angles;
+    } else {
+        double u = (double)rem / (double)b->fps.num;
+        blend_reports(&b->prev, &b->now, u, fr);
+        ab_interp_pose(b->ch->skel->count, b->prev_local, b->local, u, b->mid_local);
+        ab_pose_to_model(b->ch->skel, b->mid_local, &b->root, b->mid_model);
+        for (int i = 0; i < b->skirt.n; i++)
+            for (int a = 0; a < 3; a++)
+                b->mid_angles[i][a] = mix(b->prev_angles[i][a], b->skirt.angles[i][a], u);
+        fr->local = b->mid_local;
+        fr->model = b->mid_model;
+        fr->skirt_angles = (const double(*)[3])b->mid_angles;
+    }
+    fr->nskirt = b->skirt.n;
+    fr->skirt_joints = b->skirt.joint;
 }
 
 static ab_v3 scene_up(const ab_scene *sc)
@@ -224,15 +308,18 @@ static double part_radius(const bake *b, int j)
 }
 
 /* Deepest penetration of any body part (bone capsules of aliased joints)
- * into static geometry, and each touching hand's gap to its surface. */
+ * into static geometry, and each touching hand's gap to its surface, in
+ * the frame's pose; the skirt's gap to the legs as the bodies are, at the
+ * tick at or after the frame (bodies exist only at ticks). */
 static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
 {
     const ab_skel *s = b->ch->skel;
+    const ab_xform *model = fr->model;
     fr->height = b->height;
     ab_v3 up = scene_up(b->scene);
-    fr->hips_height = ab_v3_dot(ab_v3_sub(b->model[0].t, fr->position), up);
+    fr->hips_height = ab_v3_dot(ab_v3_sub(model[0].t, fr->position), up);
     fr->head_gap = NAN;
-    if (b->reach.duck_on && !ab_reach_head_clearance(&b->reach, b->world, b->model, &fr->head_gap, err))
+    if (b->reach.duck_on && !ab_reach_head_clearance(&b->reach, b->world, model, &fr->head_gap, err))
         return false;
     fr->penetration = 0;
     fr->penetration_part = NULL;
@@ -241,7 +328,7 @@ static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
          * sit inside the pelvis; dynamic bones are the skirt's). */
         if (!b->ch->alias[j] || s->joints[j].end_site)
             continue;
-        ab_v3 a = b->model[j].t, c = ab_bake_tip(b->ch, b->model, j);
+        ab_v3 a = model[j].t, c = ab_bake_tip(b->ch, model, j);
         double r = part_radius(b, j) * b->height;
         /* Spheres along the bone: their signed distances are exact where a
          * thin capsule's contact query can pick a wrong face. */
@@ -264,7 +351,7 @@ static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
         ab_phys_contact c[8];
         int n = 0;
         double r = b->reach.hand_radius;
-        if (!ab_phys_sphere_query(b->world, b->model[h].t, r + 0.05 * b->height, 0, c, 8, &n, err))
+        if (!ab_phys_sphere_query(b->world, model[h].t, r + 0.05 * b->height, 0, c, 8, &n, err))
             return false;
         for (int i = 0; i < n && i < 8; i++)
             if (c[i].id == fr->hand[k].object) {
@@ -412,6 +499,7 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
     b->scene = job->scene;
     b->ch = job->ch;
     b->fps = job->fps.num > 0 ? job->fps : (ab_rate){job->scene->step_rate, 1};
+    b->done_tick = -1;
     b->root = ab_bake_scene_root(b->scene, b->ch);
     b->height = ab_bake_height(b->scene, b->ch);
     if (isnan(b->height))
@@ -422,8 +510,11 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
     int n = b->ch->skel->count;
     b->local = ab_arena_array(&b->arena, (size_t)n, sizeof(ab_xform));
     b->model = ab_arena_array(&b->arena, (size_t)n, sizeof(ab_xform));
+    b->prev_local = ab_arena_array(&b->arena, (size_t)n, sizeof(ab_xform));
+    b->mid_local = ab_arena_array(&b->arena, (size_t)n, sizeof(ab_xform));
+    b->mid_model = ab_arena_array(&b->arena, (size_t)n, sizeof(ab_xform));
     b->play = ab_arena_array(&b->arena, (size_t)b->scene->nsteps + 1, sizeof *b->play);
-    if (!b->local || !b->model || !b->play) {
+    if (!b->local || !b->model || !b->prev_local || !b->mid_local || !b->mid_model || !b->play) {
         ab_arena_free(&b->arena);
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory setting up the bake");
     }

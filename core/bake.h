@@ -17,12 +17,22 @@
  * core/walker.h), the gait (base pose: timeline, walk/run cycle, landing
  * crouch, core/gait.h), reach (procedural IK targets: duck, touch, feet,
  * core/reach.h), FABRIK (core/fabrik.h) and the skirt (dynamic bones,
- * core/skirt.h). core/bake.c runs them in that order every frame.
+ * core/skirt.h). core/bake.c runs them in that order on every physics tick
+ * (the scene's fixed step), so that every eased weight, event, lock and
+ * body moves on the same clock whatever the output rate.
  *
- * Determinism: physics runs single-threaded on the scene's fixed step, and
- * the output samples it at the output rate; the same job gives the same
- * frames bit for bit. Memory does not grow with the length of the script:
- * frames go to the sink as they are made. */
+ * Sampling: output frame k is at time k / fps. At a tick (every frame when
+ * the step rate is a multiple of the output rate) it is that tick's state
+ * bit for bit; between two ticks it is the two ticks' poses blended by where
+ * the frame falls (rotations slerped, translations lerped), and so are the
+ * report's continuous values, while its flags and events (grounded,
+ * contact, the script step, the last landing) are the nearer tick's and a
+ * foot is planted where it is at both. The last frame is the first at or
+ * after the tick that ends the script.
+ *
+ * Determinism: physics runs single-threaded on the scene's fixed step; the
+ * same job gives the same frames bit for bit. Memory does not grow with
+ * the length of the script: frames go to the sink as they are made. */
 #ifndef AB_BAKE_H
 #define AB_BAKE_H
 
@@ -70,7 +80,7 @@ static inline ab_v3 ab_bake_tip(const ab_bake_character *ch, const ab_xform *mod
 /* Aliases the bake looks up. */
 enum { AB_BAKE_LEFT = 0, AB_BAKE_RIGHT = 1 };
 
-/* One output frame and its report. */
+/* One output frame and its report (see Sampling above). */
 typedef struct ab_bake_frame {
     long index;
     double time;                /* seconds */
@@ -116,7 +126,8 @@ typedef struct ab_bake_frame {
     int nskirt;
     const int *skirt_joints;
     const double (*skirt_angles)[3];
-    double skirt_leg_gap;       /* smallest gap between a skirt body and a leg; 1e9 none */
+    double skirt_leg_gap;       /* smallest gap between a skirt body and a leg, at the tick
+                                 * at or after the frame; 1e9 none */
     /* Deepest penetration of a body part into static geometry. */
     double penetration;
     const char *penetration_part;
@@ -138,7 +149,7 @@ typedef struct ab_bake_stats {
 typedef struct ab_bake_job {
     const ab_scene *scene;
     const ab_bake_character *ch;
-    ab_rate fps;               /* output rate. Default (0/0): the scene's step rate */
+    ab_rate fps;               /* output (sampling) rate. Default (0/0): the scene's step rate */
     double max_seconds;        /* a script still running after this fails. Default: 3600 */
     ab_bake_sink sink;         /* receives every frame in order */
     void *user;

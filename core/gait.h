@@ -1,4 +1,4 @@
-/* The gait: the base pose of every frame before procedural corrections.
+/* The gait: the base pose of every physics tick before procedural corrections.
  *
  *   timeline pose   the character's actions (stand when idle, Play, jump,
  *                   land), through the action timeline;
@@ -46,7 +46,11 @@ void ab_gait_free(ab_gait *g);
 bool ab_gait_play(ab_gait *g, const ab_action *act, ab_err *err);
 /* A touch-down at `impact_speed` after a fall of `fall_height`. */
 bool ab_gait_landed(ab_gait *g, double impact_speed, double fall_height, ab_err *err);
-/* Advances by dt at horizontal speed `speed` and writes the base pose. */
+/* Advances by dt at horizontal speed `speed` and writes the base pose. The
+ * bake passes one physics tick: the smoothing is exact only for a target
+ * that holds over dt, and the phase, the crouch's clock and the timeline
+ * must see the walker's speed and events when they happen, so a longer dt
+ * (an output frame's) would make the motion depend on the output rate. */
 void ab_gait_update(ab_gait *g, double speed, double dt, ab_xform *out);
 /* Which foot carries the weight: AB_BAKE_LEFT / AB_BAKE_RIGHT while the
  * cycle leads (weight over one half), -1 for both (standing). */

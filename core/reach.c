@@ -135,7 +135,7 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
                 "feet planting is off: the character lacks L_/R_ U_LEG, L_LEG and FOOT aliases "
                 "on a hip-knee-ankle chain");
 
-    /* One job for every frame: the structure never changes. */
+    /* One job for every tick: the structure never changes. */
     if (r->feet_on) {
         add_effector(r, AB_REACH_FOOT_L, r->foot[0], 2);
         add_effector(r, AB_REACH_FOOT_R, r->foot[1], 2);
@@ -362,9 +362,9 @@ static bool touch_goal(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_
     return true;
 }
 
-bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
-                    ab_v3 forward, double speed, int stance, double progress, bool grounded,
-                    double dt, ab_bake_frame *rep, ab_err *err)
+bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
+                   ab_v3 forward, double speed, int stance, double progress, bool grounded,
+                   double dt, ab_bake_frame *rep, ab_err *err)
 {
     const ab_skel *s = r->ch->skel;
     const ab_bake_features *f = r->f;
@@ -582,7 +582,7 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
     job.poles = r->poles;
     job.npoles = r->npoles;
     job.iterations = f->ik_iterations;
-    /* Frame after frame the targets move a little: plain iterations keep
+    /* Tick after tick the targets move a little: plain iterations keep
      * the solved pose moving with them (an accelerated solve of the head's
      * or a hand's chain could end on another of its solutions, a pop). */
     job.plain = 1;
@@ -595,7 +595,7 @@ bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_roo
     job.out_neffectors = AB_REACH_EFFECTORS;
     job.out_stats = &stats;
     if (!ab_fabrik_run(&job, r->plan, err))
-        return ab_err_context(err, "solving the frame's IK");
+        return ab_err_context(err, "solving the tick's IK");
     rep->ik_iterations = stats.iterations;
     /* The end bones take their orientations exactly (a flat planted foot, a
      * palm on the wall): the solver limits them by the end joint's cone,

@@ -1,4 +1,4 @@
-/* Reach: the procedural IK targets of a frame, and the FABRIK solve.
+/* Reach: the procedural IK targets of a physics tick, and the FABRIK solve.
  *
  * Ducking. A ray goes up from the head joint (duck_ray long), and more from
  * points ahead on the path (at 1/3, 2/3 and all of duck_lookahead seconds
@@ -33,12 +33,12 @@
  * airborne, and ground that vanishes under a foot (past a ledge) fades out
  * of its correction. Planting, holding, letting go and the hands' reach
  * ease in and out over their times by ab_ramp (gait.h): they start and stop
- * moving with zero speed, so no joint pops from one frame to the next.
+ * moving with zero speed, so no joint pops from one tick to the next.
  *
  * All of it is one FABRIK job built once (feet, hands and head effectors;
  * knee and elbow poles, the character's joint limits), solved with plain
- * iterations (job.plain) so that the pose follows its targets from frame
- * to frame without jumping between solutions; an effector whose
+ * iterations (job.plain) so that the pose follows its targets from tick
+ * to tick without jumping between solutions; an effector whose
  * target is where the pose already has it costs nothing. The end bones of
  * the feet, hands and head then take their target orientations exactly,
  * outside their own joint's limit if need be (a planted foot stays flat). */
@@ -80,7 +80,7 @@ typedef struct ab_reach {
     ab_v3 lock[2];
     bool locked[2], lock_set[2];
     double hold_w[2], hold_lin[2]; /* how much the lock counts (eased), its ramp */
-    ab_v3 stand[2];                /* each foot's target in the last frame */
+    ab_v3 stand[2];                /* each foot's target at the last tick */
     double last_ground[2];      /* the ground under each foot when last seen */
     bool ground_seen[2];
     double ground_w[2], ground_lin[2]; /* how much the ground under each foot counts (eased) */
@@ -105,13 +105,16 @@ typedef struct ab_reach {
 bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_features *f,
                    const ab_xform *scene_root, double height, ab_v3 up, ab_arena *a, ab_err *err);
 
-/* One frame. local: the base pose with the root placed (in/out: the hips
- * drop and the IK result are written back). forward: the facing direction
- * and speed along it; stance/progress from the gait; grounded from the
- * walker. Fills the reach part of the frame report. */
-bool ab_reach_frame(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
-                    ab_v3 forward, double speed, int stance, double progress, bool grounded,
-                    double dt, ab_bake_frame *report, ab_err *err);
+/* One physics tick of dt seconds (0 for the state at time 0). local: the
+ * base pose with the root placed (in/out: the hips drop and the IK result
+ * are written back). forward: the facing direction and speed along it;
+ * stance/progress from the gait; grounded from the walker. Fills the reach
+ * part of the report. The eased weights, the locks and the duck move on
+ * with the tick: run on the physics step, they are the same whatever the
+ * output rate. */
+bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
+                   ab_v3 forward, double speed, int stance, double progress, bool grounded,
+                   double dt, ab_bake_frame *report, ab_err *err);
 
 /* The ceiling's height above the top of the head in pose `model` (a ray up
  * from the head's parent joint); NaN when there is none within duck_ray. */

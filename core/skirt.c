@@ -122,8 +122,8 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
     return true;
 }
 
-bool ab_skirt_frame(ab_skirt *k, ab_phys_world *w, const ab_xform *model, int ticks,
-                    ab_xform *local, ab_err *err)
+bool ab_skirt_tick(ab_skirt *k, ab_phys_world *w, const ab_xform *model, bool step, ab_xform *local,
+                   ab_err *err)
 {
     if (k->n == 0)
         return true;
@@ -140,9 +140,8 @@ bool ab_skirt_frame(ab_skirt *k, ab_phys_world *w, const ab_xform *model, int ti
         if (!place(w, k->leg_body[i], model[k->leg_joint[i]].t, model[k->leg_joint[i]].r, err))
             return false;
     k->started = true;
-    for (int t = 0; t < ticks; t++)
-        if (!ab_phys_step(w, err))
-            return ab_err_context(err, "simulating the dynamic bones");
+    if (step && !ab_phys_step(w, err))
+        return ab_err_context(err, "simulating the dynamic bones");
     for (int i = 0; i < k->n; i++) {
         ab_quat rb;
         if (!ab_phys_body_transform(w, k->body[i], NULL, &rb, err) ||

@@ -36,11 +36,14 @@ typedef struct ab_skirt {
 /* Creates the bodies from the first frame's scene-space model pose. */
 bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_features *f,
                    ab_phys_world *w, const ab_xform *model, ab_v3 left, double height, ab_err *err);
-/* Moves the anchors and legs to `model` (the frame's pose after IK), steps
- * the bodies `ticks` times, and writes the dynamic bones' local rotations
- * into `local`. */
-bool ab_skirt_frame(ab_skirt *k, ab_phys_world *w, const ab_xform *model, int ticks,
-                    ab_xform *local, ab_err *err);
+/* One physics tick: moves the anchors and legs to `model` (the tick's pose
+ * after IK), steps the world once (step = false: not at all, for the state
+ * at time 0), and writes the dynamic bones' local rotations into `local`.
+ * One move per step: a kinematic body reaches its pose over the next step
+ * and stands still in the steps after, so moving once for several steps
+ * would jerk the legs and the anchors the skirt hangs from. */
+bool ab_skirt_tick(ab_skirt *k, ab_phys_world *w, const ab_xform *model, bool step, ab_xform *local,
+                   ab_err *err);
 /* Smallest gap between a skirt body and a leg capsule (negative = overlap). */
 bool ab_skirt_leg_gap(ab_skirt *k, ab_phys_world *w, double *gap, ab_err *err);
 
