@@ -22,6 +22,13 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
                 baked BVH, in the report's units), no joint's acceleration (second
                 difference of its position over the frame time squared) exceeds
                 MAX H per second squared
+    motion:POS:OTHER:OTHER_POS  the same motion as another bake of the same scene (at
+                another output rate): at every instant both sample, every joint within
+                0.005 H (POS and OTHER_POS: `anim-bake positions --frames all` of this
+                bake's BVH and of the other's) and the weights of the report (run_factor,
+                cycle_weight, crouch, duck, hips_drop, both hands') within 0.01 of the
+                other report OTHER's; the bakes end within a frame of each other and share
+                at least two instants per second
 """
 import math
 import json
@@ -46,6 +53,46 @@ def z_up(rows):
             if f["ground"] is not None:
                 return abs(f["target"][2] - f["ground"]) < abs(f["target"][1] - f["ground"])
     return False
+
+
+def positions(path):
+    """Frames of a positions file, in order, and its frame time."""
+    with open(path) as f:
+        pos = json.load(f)
+    return [pos["frames"][k] for k in sorted(pos["frames"], key=int)], pos["frame_time"]
+
+
+WEIGHTS = ("run_factor", "cycle_weight", "crouch", "duck", "hips_drop")
+
+
+def weights(r):
+    return [(w, r[w]) for w in WEIGHTS] + [(s + " hand", r["hands"][s]["weight"]) for s in ("left", "right")]
+
+
+def same_motion(rows, pos_path, other_path, other_pos_path, H):
+    """The motion check: worst joint and weight differences at shared instants."""
+    other = load(other_path)
+    pa, dt_a = positions(pos_path)
+    pb, dt_b = positions(other_pos_path)
+    shared, joint, weight = 0, (0.0, "-"), (0.0, "-")
+    for i, r in enumerate(rows):
+        j = round(r["time"] / dt_b)
+        if j >= len(other) or abs(j * dt_b - r["time"]) > 1e-6:
+            continue
+        shared += 1
+        for name, p in pa[i].items():
+            d = math.dist(p, pb[j][name])
+            if d > joint[0]:
+                joint = (d, (r["time"], name))
+        for (name, x), (_, y) in zip(weights(r), weights(other[j])):
+            if abs(x - y) > weight[0]:
+                weight = (abs(x - y), (r["time"], name))
+    ends = (rows[-1]["time"], other[-1]["time"])
+    ok = (joint[0] <= 0.005 * H and weight[0] <= 0.01 and abs(ends[0] - ends[1]) <= max(dt_a, dt_b) + 1e-9
+          and shared >= 2 * min(ends))
+    detail = "%d shared instants, ends %.4f s and %.4f s; worst joint %.5f (%.5f H) at %s, worst weight %.5f at %s" % (
+        shared, ends[0], ends[1], joint[0], joint[0] / H, joint[1], weight[0], weight[1])
+    return ok, detail
 
 
 def main():
@@ -157,6 +204,9 @@ def main():
                         worst, where = acc, (i, j)
             ok = worst <= float(limit) * H
             detail = "largest joint acceleration %.1f H/s^2 at %s" % (worst / H, where)
+        elif c.startswith("motion:"):
+            _, pos_path, other, other_pos = c.split(":")
+            ok, detail = same_motion(rows, pos_path, other, other_pos, H)
         else:
             ok, detail = False, "unknown check"
         ok_all &= tap(n, ok, c, detail)

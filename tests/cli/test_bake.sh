@@ -37,6 +37,28 @@ ok_if "default bake in scene space" ab bake -q --world -o "$T/world.bvh" --repor
 ok_if "its positions" ab positions "$T/world.bvh" --frames all -q -o "$T/world.json"
 bake_checks "default scene" "$T/world.jsonl" skate:0.05 "pops:$T/world.json:250"
 
+# --fps changes the sampling, not the motion: every stage runs on the
+# physics step, so a bake at 30 fps is the 60 fps bake's every other frame,
+# at 120 fps it has a frame between each two of them, and at 24 fps (2.5
+# steps a frame) every other frame falls on a step. At the instants two
+# rates share, joints agree within 0.005 H (the tolerance of a planted
+# foot on the ground: anything below it is no visible change of pose; only
+# the BVH's 6 digits differ, the frames are the same steps) and the
+# report's weights within 0.01. With the stages run once per output frame,
+# 30 against 60 fps differed by 0.08 H (a skirt bone) and 0.2 (the crouch).
+# Between steps the pose is the two steps' blended: the checks of the
+# default scene hold at 24 fps too, pops included, but for smooth, which
+# bounds the change from one frame to the next (the landing's crouch comes
+# in over 0.12 s, three frames at 24 fps: 0.47 a frame). At 120 fps the
+# accelerations of linear blends gather on the steps, twice those at 60
+# fps: only the motion is compared there.
+for fps in 30 24 120; do
+  ok_if "--fps $fps bakes in scene space" ab bake -q --world --fps $fps -o "$T/w$fps.bvh" --report "$T/w$fps.jsonl"
+  ok_if "... its positions" ab positions "$T/w$fps.bvh" --frames all -q -o "$T/w$fps.json"
+  bake_checks "--fps $fps" "$T/w$fps.jsonl" "motion:$T/w$fps.json:$T/world.jsonl:$T/world.json"
+done
+bake_checks "--fps 24" "$T/w24.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend landed skate:0.05 "pops:$T/w24.json:250"
+
 # Every joint is written, dynamic bones included.
 check "the BVH holds the skirt" grep -q "JOINT skirt_front" "$T/bake.bvh"
 
