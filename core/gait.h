@@ -67,6 +67,23 @@ static inline double ab_smooth(double x, double target, double dt, double tau)
     return x + (target - x) * (1.0 - exp(-dt / tau));
 }
 
+/* x follows target as a critically damped spring (*v its rate): it sets
+ * off with the speed it had, not with a jump of speed as ab_smooth does, so
+ * what it drives does not jerk when the target leaps. Exact over dt for a
+ * target that holds; about as quick as ab_smooth with the same tau (95% of
+ * a step in 3 tau). tau <= 0: jump. */
+static inline double ab_follow(double *x, double *v, double target, double dt, double tau)
+{
+    if (!(tau > 0)) {
+        *v = 0;
+        return *x = target;
+    }
+    double w = 1.58 / tau, e = *x - target, k = *v + w * e, decay = exp(-w * dt);
+    *x = target + (e + k * dt) * decay;
+    *v = (*v - w * k * dt) * decay;
+    return *x;
+}
+
 /* A weight that moves toward `target` (0 or 1) at 1/duration per second
  * along a linear ramp (*lin holds its place), eased by smoothstep so that
  * it leaves and arrives with zero speed: what it blends starts and stops

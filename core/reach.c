@@ -239,6 +239,11 @@ static void keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
     r->lock[k] = ab_v3_add(r->lock[k], ab_v3_scale(e, s));
 }
 
+/* The duck's probes ahead: spacing as a fraction of the height, and how
+ * many at most (a run's look-ahead is about 0.8 H long). */
+#define DUCK_PROBE_STEP 0.05
+#define DUCK_PROBES_MAX 32
+
 /* How far the head must come down now (0 when it clears everything). */
 static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v3 forward,
                       double speed, double *now, double *ahead, double *clearance, ab_err *err)
@@ -252,8 +257,14 @@ static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v
         return false;
     if (isfinite(*clearance))
         *now = fmax(0, r->f->duck_margin - *clearance);
-    for (int k = 1; k <= 3; k++) {
-        double dist = speed * r->f->duck_lookahead * k / 3.0;
+    /* Probes along the whole look-ahead, at least three and at most
+     * DUCK_PROBE_STEP of the height apart: a beam narrower than the gap
+     * between probes would slip between them, the duck would let go just
+     * before it and snap back under it (a pop of the head and hips). */
+    double reach = speed * r->f->duck_lookahead;
+    int probes = (int)fmin(DUCK_PROBES_MAX, fmax(3.0, ceil(reach / (DUCK_PROBE_STEP * r->height))));
+    for (int k = 1; k <= probes; k++) {
+        double dist = reach * k / probes;
         if (dist <= 1e-9)
             break;
         if (!ceiling(r, w, ab_v3_add(head, ab_v3_scale(forward, dist)), &c, err))
@@ -379,8 +390,12 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     if (r->duck_on && !duck_need(r, world, r->model, forward, speed, &now, &ahead, &clearance, err))
         return false;
     double attack = tau * 0.5, release = tau * 2.0;
-    r->duck = ab_smooth(r->duck, ahead, dt, ahead > r->duck ? attack : release);
-    r->duck = fmax(r->duck, now);
+    ab_follow(&r->duck, &r->duck_rate, ahead, dt, ahead > r->duck ? attack : release);
+    if (r->duck < now) {
+        /* never less than the ceiling over the head needs now */
+        r->duck = now;
+        r->duck_rate = fmax(r->duck_rate, 0);
+    }
     rep->head_clearance = clearance;
     rep->duck = r->duck;
 

@@ -1,13 +1,16 @@
 /* Reach: the procedural IK targets of a physics tick, and the FABRIK solve.
  *
  * Ducking. A ray goes up from the head joint (duck_ray long), and more from
- * points ahead on the path (at 1/3, 2/3 and all of duck_lookahead seconds
- * of travel), so the duck starts before the obstacle. Where a ceiling lies
- * less than duck_margin above the top of the head, the head must come down
- * by the difference: the hips drop by half of it and the head effector is
- * lowered by the other half (and leans forward by a quarter), its model
- * rotation kept so the skull stays upright. The amount eases in and out,
- * but never falls below what the ceiling over the head needs right now.
+ * points ahead on the path, evenly along duck_lookahead seconds of travel
+ * (at least three, at most 0.05 of the height apart, 32 at most), so the
+ * duck starts before the obstacle and holds until it is past. Where a
+ * ceiling lies less than duck_margin above the top of the head, the head
+ * must come down by the difference: the hips drop by half of it and the
+ * head effector is lowered by the other half (and leans forward by a
+ * quarter), its model rotation kept so the skull stays upright. The amount
+ * follows as a critically damped spring (ab_follow: it starts and settles
+ * without a jerk), but never falls below what the ceiling over the head
+ * needs right now.
  *
  * Touching walls. A sphere (touch_radius, centred touch_height above the
  * feet) collects static surfaces. Per side, a contact counts when the
@@ -70,7 +73,7 @@ typedef struct ab_reach {
     ab_v3 hand_bone[2], hand_palm[2];
     double hand_radius;
     /* State. */
-    double duck, feet_drop, feet_weight;
+    double duck, duck_rate, feet_drop, feet_weight;
     double plant_w[2];          /* how planted each foot is, 0..1 (eased) */
     double plant_lin[2];        /* its ramp (ab_ramp) */
     double feet_lin;            /* feet_weight's ramp */

@@ -15,6 +15,8 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     runblend    the walk/run factor grows with speed
     smooth      no procedural weight jumps by more than 0.25 from one frame to the next
     landed      a landing happened (prints its factor and crouch)
+    duck-rise   each duck comes in without letting go on the way: from where it
+                starts to its deepest, the duck never falls by more than 0.01 H
     skate:MAX   planted feet hold where they came down: their targets' mean speed
                 along the ground, over frames where a foot stays planted, is at most
                 MAX H per second
@@ -174,6 +176,22 @@ def main():
             cr = max(r["crouch"] for r in rows)
             ok = f > 0
             detail = "landing factor %.3f, crouch weight %.3f" % (f, cr)
+        elif c == "duck-rise":
+            # within each stretch of ducking, a fall of the duck that a deeper
+            # duck follows: the duck let go on its way in
+            later = [0.0] * (len(rows) + 1)  # deepest duck from each frame on, in its stretch
+            for i in range(len(rows) - 1, -1, -1):
+                d = rows[i]["duck"]
+                later[i] = max(d, later[i + 1]) if d > 0.01 * H else 0.0
+            worst, where, top, ducks = 0.0, None, 0.0, 0
+            for i, r in enumerate(rows):
+                d = r["duck"]
+                top = max(top, d) if d > 0.01 * H else 0.0
+                ducks += d > 0.01 * H
+                if later[i + 1] > d + 0.01 * H and top - d > worst:
+                    worst, where = top - d, r["frame"]
+            ok = ducks > 0 and worst <= 0.01 * H
+            detail = "largest fall before a deeper duck %.4f H at frame %s" % (worst / H, where)
         elif c.startswith("skate:"):
             limit = float(c.split(":")[1])
             dt = rows[1]["time"] - rows[0]["time"]

@@ -197,6 +197,11 @@ if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
   ok_if "its positions" ab positions "$T/thesis_w.bvh" --frames all -q -o "$T/thesis_w.json"
   bake_checks "reference scene" "$T/thesis_w.jsonl" skate:0.05 "pops:$T/thesis_w.json:200"
   # The second part: past the polls, on the floor (penetration holds here).
+  # Running at a beam 0.5 deep: the duck's probes ahead used to be a third
+  # of the look-ahead apart (0.9 units at a run), so the beam slipped between
+  # them, the duck let go just before it and snapped back under it.
+  ok_if "a run under a beam bakes" ab bake -q "$S/duck_run.xml" -o "$T/duck_run.bvh" --report "$T/duck_run.jsonl"
+  bake_checks "a run under a beam" "$T/duck_run.jsonl" head ducked duck-rise
   ok_if "reference polls scene bakes" ab bake -q "$S/thesis_polls.xml" -o "$T/polls.bvh" --report "$T/polls.jsonl"
   bake_checks "reference polls" "$T/polls.jsonl" penetrate feet smooth
   check "the polls walk passes them" python3 -c '
