@@ -113,6 +113,7 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
     }
     r->hand_radius = 0.015 * height;
     r->feet_weight = r->feet_lin = 1; /* the bake starts standing on the ground */
+    r->last_stance = -1;
     for (int k = 0; k < 2; k++)
         r->plant_w[k] = r->plant_lin[k] = r->ground_w[k] = r->ground_lin[k] = 1;
     /* The rest pose faces the character's forward (+Z, or -Y when Z is up),
@@ -219,25 +220,31 @@ static ab_v3 flat_part(const ab_reach *r, ab_v3 v)
 /* A planted foot holds where it came down while the leg can reach it;
  * beyond the leg's reach (0.98 of it, as the hips' drop reckons) the foot
  * and its lock slide toward where the animation has the ankle, just far
- * enough: the nearest point of that line within reach of the hip. */
-static void keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
+ * enough: the nearest point of that line within reach of the hip. Returns
+ * how far they slid. */
+static double keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
 {
     ab_v3 d = ab_v3_sub(*target, r->model[r->thigh[k]].t);
     double reach = 0.98 * r->leg_len[k];
     double c = ab_v3_len2(d) - reach * reach;
     if (c <= 0)
-        return;
+        return 0;
     /* |d + s e|^2 = reach^2 for the smallest s in [0, 1] */
     ab_v3 e = flat_part(r, ab_v3_sub(ankle, *target));
     double a = ab_v3_len2(e), b = ab_v3_dot(d, e);
     if (!(a > 0))
-        return;
+        return 0;
     double disc = b * b - a * c;
     double s = disc >= 0 ? (-b - sqrt(disc)) / a : -b / a;
     s = fmin(1.0, fmax(0.0, s));
     *target = ab_v3_add(*target, ab_v3_scale(e, s));
     r->lock[k] = ab_v3_add(r->lock[k], ab_v3_scale(e, s));
+    return s * sqrt(a);
 }
+
+/* A held foot that has to slide further than this (a fraction of the
+ * height, in one tick) to stay in the leg's reach lets go instead. */
+#define RELEASE_SLIDE 0.002
 
 /* The duck's probes ahead: spacing as a fraction of the height, and how
  * many at most (a run's look-ahead is about 0.8 H long). */
@@ -429,7 +436,13 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                 r->plant_lin[k] = r->ground_lin[k] = 0;
         }
         r->ground_w[k] = ab_ramp(&r->ground_lin[k], has_ground[k] ? 1.0 : 0.0, dt, tau);
-        bool planted = (stance < 0 || stance == k) && has_ground[k];
+        /* A foot the leg could no longer reach was let go: it lifts off
+         * (as a runner's does, with the leg stretched behind) rather than
+         * sliding along the ground, and plants again at the next step, or,
+         * standing, once it has let go (a step back under the body). */
+        if (stance != r->last_stance || (stance < 0 && r->plant_w[k] == 0))
+            r->released[k] = false;
+        bool planted = (stance < 0 || stance == k) && has_ground[k] && !r->released[k];
         /* Planting eases in and out over the smoothing time so the switch
          * from one foot to the other never pops. */
         r->plant_w[k] = ab_ramp(&r->plant_lin[k], planted ? 1.0 : 0.0, dt, tau);
@@ -463,6 +476,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             }
         }
     }
+    r->last_stance = stance;
     need_drop = fmin(need_drop, 0.2 * r->height) * r->feet_weight;
     r->feet_drop = fmax(ab_smooth(r->feet_drop, need_drop, dt, tau), need_drop);
     double drop = 0.5 * r->duck + r->feet_drop;
@@ -514,8 +528,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             e->target = ab_v3_add(ankle, ab_v3_scale(fix, r->ground_w[k]));
             e->has_orient = 1;
             e->orient = orient;
-            if (r->locked[k])
-                keep_in_reach(r, k, ankle, &e->target);
+            if (r->locked[k] && keep_in_reach(r, k, ankle, &e->target) > RELEASE_SLIDE * r->height)
+                r->released[k] = true;
         }
         rep->foot[k].planted = has_ground[k] && pw > 0.99 && r->feet_weight > 0.99;
         if (!rep->foot[k].planted) {

@@ -28,8 +28,10 @@
  * Feet. A ray per foot from foot_ray_up above the ankle, foot_ray_down
  * long, finds the ground. The planted foot's ankle goes to the ground +
  * foot_offset (its foot turned onto the ground's slope) and holds where it
- * came down while the leg can reach it (past 0.98 of the leg it slides
- * after the body, just enough), so it does not slide with the animation;
+ * came down while the leg can reach it, so it does not slide with the
+ * animation; past 0.98 of the leg it lets go and lifts off (a walk cycle
+ * that covers less ground than the body leaves it behind), and plants again
+ * at the next step;
  * the swinging foot keeps its animated height but at least foot_offset + a
  * lift that peaks at mid-swing. When a planted foot cannot reach the ground
  * with the hips where they are, the hips come down too. Feet let go while
@@ -82,6 +84,8 @@ typedef struct ab_reach {
      * slide with the animation. */
     ab_v3 lock[2];
     bool locked[2], lock_set[2];
+    bool released[2];              /* let go past the leg's reach, until the next step */
+    int last_stance;               /* the gait's stance at the last tick */
     double hold_w[2], hold_lin[2]; /* how much the lock counts (eased), its ramp */
     ab_v3 stand[2];                /* each foot's target at the last tick */
     double last_ground[2];      /* the ground under each foot when last seen */

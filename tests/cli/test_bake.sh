@@ -203,7 +203,11 @@ if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
   ok_if "a run under a beam bakes" ab bake -q "$S/duck_run.xml" -o "$T/duck_run.bvh" --report "$T/duck_run.jsonl"
   bake_checks "a run under a beam" "$T/duck_run.jsonl" head ducked duck-rise
   ok_if "reference polls scene bakes" ab bake -q "$S/thesis_polls.xml" -o "$T/polls.bvh" --report "$T/polls.jsonl"
-  bake_checks "reference polls" "$T/polls.jsonl" penetrate feet smooth
+  # The reference's run cycle covers far less ground than its speed: a held
+# foot soon falls out of the leg's reach, and then lets go (lifts off)
+# rather than sliding with the body (0.72 H/s before feet held, 0.62 while
+# a held foot slid after the body).
+bake_checks "reference polls" "$T/polls.jsonl" penetrate feet smooth skate:0.1
   check "the polls walk passes them" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]

@@ -126,9 +126,11 @@ fi
 # OFFSETs and position channels, each finite, that add up past the largest
 # number: an error naming the frame and joint, not null in the JSON, and no
 # output; info's extent and diff (where NaN would compare as equal) alike.
-OVF=$AB_ROOT/testdata/bvh/overflow_positions.bvh
+# (not among testdata/bvh/*.bvh, which every round trip reads: its positions
+# cannot be compared)
+OVF=$AB_ROOT/testdata/bvh/overflow/positions.bvh
 expect_exit 1 "positions past the largest number are an error" ab positions "$OVF" --frames all -o "$T/ovf.json"
-check "... naming the frame and the joint" sh -c "printf '%s' \"\$1\" | grep -q \"overflow_positions.bvh: error: frame 1: the position of 'Spine'\"" _ "$ERR"
+check "... naming the frame and the joint" sh -c "printf '%s' \"\$1\" | grep -q \"positions.bvh: error: frame 1: the position of 'Spine'\"" _ "$ERR"
 check "... and writing nothing" [ ! -e "$T/ovf.json" ]
 expect_exit 1 "info's extent too" ab info "$OVF"
 expect_exit 2 "diff cannot compare them (trouble)" ab diff "$OVF" "$OVF"
