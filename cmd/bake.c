@@ -246,7 +246,8 @@ int cmd_bake(int argc, char **argv)
     ab_arena arena;
     ab_arena_init(&arena);
     ab_scene scene;
-    ab_diag diag = {&err, NULL, NULL, 0};
+    int errors = 0; /* each printed as it is found */
+    ab_diag diag = {&err, ab_cli_print_counted, &errors, 0};
     ab_baked_char bc;
     memset(&bc, 0, sizeof bc);
     sink s;
@@ -256,8 +257,11 @@ int cmd_bake(int argc, char **argv)
     memset(&rep_out, 0, sizeof rep_out);
     ab_jsonw rep;
     memset(&rep, 0, sizeof rep);
-    bool ok = ab_scene_read_file(scene_path, &arena, &scene, &diag) &&
-              ab_bake_character_load(&scene, &arena, &bc, &err);
+    /* The character is checked even when the rest of the scene has errors,
+     * unless its <Character> has one: then it is not known. */
+    bool ok = ab_scene_read_file(scene_path, &arena, &scene, &diag);
+    if (!scene.character_unknown)
+        ok = ab_bake_character_load(&scene, &arena, &bc, &diag) && ok;
     if (!ok)
         goto done;
     ab_bake_job job = {&scene, &bc.bc, fps, 3600.0, on_frame, &s, report_path == NULL, NULL};
@@ -300,5 +304,7 @@ done:
         ab_out_abort(&rep_out);
     }
     ab_arena_free(&arena);
-    return ok ? AB_EXIT_OK : ab_cli_fail(&err);
+    if (ok)
+        return AB_EXIT_OK;
+    return errors > 0 ? AB_EXIT_FAIL : ab_cli_fail(&err);
 }

@@ -377,6 +377,7 @@ static int render(const options *op, ab_err *err)
     memset(&ldr, 0, sizeof ldr);
     memset(&hdr, 0, sizeof hdr);
     int rc = AB_EXIT_FAIL;
+    int printed = 0; /* errors of the scene and character, printed as found */
 
     if (!ab_bvh_read_file(op->motion, &arena, &clip, err))
         goto done;
@@ -391,11 +392,13 @@ static int render(const options *op, ab_err *err)
     }
     /* The scene, then the character (the scene may name one), then the
      * figure: a model (--model, the character's, the scene's), else the
-     * default character's body, else the bones. */
+     * default character's body, else the bones. Every error of the scene
+     * and the character is printed as it is found; the character is checked
+     * even when the rest of the scene has errors, unless it is not known. */
     ab_scene scene;
-    ab_diag diag = {err, NULL, NULL, 0};
-    if (op->scene && !ab_scene_read_file(op->scene, &arena, &scene, &diag))
-        goto done;
+    ab_diag diag = {err, ab_cli_print_counted, &printed, 0};
+    bool scene_ok = !op->scene || ab_scene_read_file(op->scene, &arena, &scene, &diag);
+    bool scene_names = op->scene && !scene.character_unknown;
     ab_axes up = op->up;
     if (op->scene) {
         if (op->up_given)
@@ -407,11 +410,11 @@ static int render(const options *op, ab_err *err)
     const char *char_dir = op->config;
     /* What the scene names is located there when it is missing. */
     ab_char_where model_at = {NULL, 0, 0}, dir_at = {NULL, 0, 0};
-    if (op->scene && !model_path && !char_dir && scene.model && scene.model[0]) {
+    if (scene_names && !model_path && !char_dir && scene.model && scene.model[0]) {
         model_path = scene.model;
         model_at = (ab_char_where){scene.path, scene.model_line, scene.model_col};
     }
-    if (op->scene && !char_dir && scene.character && scene.character[0]) {
+    if (scene_names && !char_dir && scene.character && scene.character[0]) {
         char_dir = scene.character;
         dir_at = (ab_char_where){scene.path, scene.character_line, scene.character_col};
     }
@@ -425,6 +428,8 @@ static int render(const options *op, ab_err *err)
         co.model = model_path;
         co.dir_at = dir_at;
         co.model_at = model_at;
+        co.on_error = ab_cli_print_counted;
+        co.user = &printed;
         if (!ab_character_load(char_dir, &co, &arena, &ch, err))
             goto done;
         naliases = ch.bones.nbones;
@@ -438,6 +443,8 @@ static int render(const options *op, ab_err *err)
             aliases[i].alias = ch.bones.bones[i].alias;
         }
     }
+    if (!scene_ok)
+        goto done;
     /* The character loader reads its model for the skeleton only: load the
      * meshes here. */
     if (!model_path && ch.model_path)
@@ -585,7 +592,7 @@ fail:
     else if (w.n > 0)
         ab_err_context(err, "rendering; no file was changed");
 done:
-    if (rc == AB_EXIT_FAIL && err->code != AB_E_OK)
+    if (rc == AB_EXIT_FAIL && err->code != AB_E_OK && printed == 0)
         ab_cli_fail(err);
     ab_image8_free(&ldr);
     ab_image_free(&hdr);

@@ -5,6 +5,11 @@
 #include "config/limits.h"
 #include "core/modeltips.h"
 
+static bool nomem(ab_diag *d, const char *dir)
+{
+    return ab_diag_error(d, AB_E_NOMEM, dir, 0, 0, "out of memory loading the character");
+}
+
 static const ab_xform *pose_named(const ab_character *ch, const char *name)
 {
     int i = ab_character_find_pose(ch, name);
@@ -17,23 +22,106 @@ static const ab_action *action_named(const ab_baked_char *b, const char *name)
     return i >= 0 ? &b->actions[i] : NULL;
 }
 
-bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, ab_err *err)
+/* The character loader counts its errors on its own: each goes on to the
+ * bake's diagnostics as it is found. */
+static void forward_to(void *diag, const ab_err *e)
+{
+    ab_diag_forward(diag, e, NULL);
+}
+
+static bool load_character(const char *dir, const ab_char_opts *opts, ab_arena *a, ab_character *ch,
+                           ab_diag *d)
+{
+    ab_err err;
+    ab_diag_scratch(d, &err);
+    int before = d->errors;
+    if (ab_character_load(dir, opts, a, ch, &err))
+        return true;
+    if (d->errors == before) /* an error that did not go through on_error */
+        ab_diag_forward(d, &err, NULL);
+    return false;
+}
+
+/* Every <Play> of the script names an action of the character. */
+static bool check_plays(const ab_scene *sc, const ab_bake_character *bc, ab_diag *d)
+{
+    bool ok = true;
+    for (int i = 0; i < sc->nsteps; i++) {
+        const ab_script_step *st = &sc->steps[i];
+        if (st->kind == AB_STEP_PLAY && ab_bake_find_action(bc, st->action) < 0)
+            ok = ab_diag_error(d, AB_E_UNKNOWN, sc->path, st->line, st->col,
+                               "the character has no action '%s'", st->action);
+    }
+    return ok;
+}
+
+/* The joint limits (limits.cfg beside bones.cfg, or the embedded default's),
+ * which every IK of the bake honours, and for a joint with fewer than three
+ * rotation channels the turns the baked BVH can write. */
+static bool load_limits(const ab_character *ch, ab_arena *a, ab_bake_character *bc, ab_diag *d)
+{
+    ab_limits_cfg lim;
+    bool found = false;
+    if (!ab_limits_load_for_character(ch, NULL, a, &lim, &found, d))
+        return false;
+    ab_joint_limit *limits = ab_arena_array(a, (size_t)ch->rest.count, sizeof *limits);
+    if (!limits)
+        return nomem(d, ch->dir);
+    if (found && !ab_limits_map(&lim, ch, &ch->rest, limits, d))
+        return false;
+    ab_err warnings;
+    ab_diag_scratch(d, &warnings);
+    if (ab_limits_from_channels(&ch->rest, limits, NULL, ch->rest_source, &warnings) > 0 || found)
+        bc->limits = limits;
+    return true;
+}
+
+/* Every bone's tip; a model's leaf bones are measured on its skin (the
+ * character loader reads the skeleton only). */
+static bool find_tips(const ab_character *ch, ab_arena *a, ab_bake_character *bc, ab_diag *d)
+{
+    ab_v3 *tip = ab_arena_array(a, (size_t)ch->rest.count, sizeof *tip);
+    if (!tip)
+        return nomem(d, ch->dir);
+    ab_v3 *skin = NULL;
+    if (ch->model_path) {
+        ab_model_opts mo = {AB_MODEL_NO_CLIPS};
+        ab_model full;
+        skin = ab_arena_array(a, (size_t)ch->rest.count, sizeof *skin);
+        if (!skin)
+            return nomem(d, ch->dir);
+        ab_err e;
+        ab_diag_scratch(d, &e);
+        if (!ab_model_load(ch->model_path, &mo, a, &full, &e) ||
+            !ab_model_leaf_tips(&full, a, skin, &e))
+            return ab_diag_forward(d, &e, NULL);
+        if (full.skel.count != ch->rest.count)
+            skin = NULL;
+    }
+    ab_bake_find_tips(&ch->rest, ch->nfiles > 0 ? &ch->files[0].skel : NULL, skin, tip);
+    bc->tip = tip;
+    return true;
+}
+
+bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, ab_diag *d)
 {
     ab_char_opts opts;
     memset(&opts, 0, sizeof opts);
     opts.model = sc->model;
+    opts.on_error = forward_to;
+    opts.user = d;
     /* A missing folder or model is the scene's error, at the attribute. */
     if (sc->character_line > 0)
         opts.dir_at = (ab_char_where){sc->path, sc->character_line, sc->character_col};
     if (sc->model_line > 0)
         opts.model_at = (ab_char_where){sc->path, sc->model_line, sc->model_col};
     const char *dir = sc->character && sc->character[0] ? sc->character : NULL;
-    if (!ab_character_load(dir, &opts, a, &b->ch, err))
+    if (!load_character(dir, &opts, a, &b->ch, d))
         return false;
     const ab_character *ch = &b->ch;
     b->actions = ab_arena_array(a, (size_t)ch->nactions + 1, sizeof *b->actions);
     if (!b->actions)
-        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+        return nomem(d, ch->dir);
     for (int i = 0; i < ch->nactions; i++)
         b->actions[i] = ch->actions[i].act;
     ab_bake_character *bc = &b->bc;
@@ -53,44 +141,12 @@ bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, a
     bc->jump = action_named(b, "jump");
     bc->actions = b->actions;
     bc->nactions = ch->nactions;
-    ab_v3 *tip = ab_arena_array(a, (size_t)ch->rest.count, sizeof *tip);
-    if (!tip)
-        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
-    /* A model's leaf bones are measured on its skin (the character loader
-     * reads the skeleton only). */
-    ab_v3 *skin = NULL;
-    if (ch->model_path) {
-        ab_model_opts mo = {AB_MODEL_NO_CLIPS};
-        ab_model full;
-        skin = ab_arena_array(a, (size_t)ch->rest.count, sizeof *skin);
-        if (!skin)
-            return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
-        if (!ab_model_load(ch->model_path, &mo, a, &full, err) ||
-            !ab_model_leaf_tips(&full, a, skin, err))
-            return false;
-        if (full.skel.count != ch->rest.count)
-            skin = NULL;
-    }
-    ab_bake_find_tips(&ch->rest, ch->nfiles > 0 ? &ch->files[0].skel : NULL, skin, tip);
-    /* Joint limits (limits.cfg beside bones.cfg, or the embedded default's):
-     * every IK of the bake honours them. */
-    ab_limits_cfg lim;
-    bool found = false;
-    ab_diag d = {err, NULL, NULL, 0};
-    if (!ab_limits_load_for_character(ch, NULL, a, &lim, &found, &d))
-        return false;
-    ab_joint_limit *limits = ab_arena_array(a, (size_t)ch->rest.count, sizeof *limits);
-    if (!limits)
-        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
-    if (found && !ab_limits_map(&lim, ch, &ch->rest, limits, &d))
-        return false;
-    /* and a joint with fewer than three rotation channels turns only as the
-     * baked BVH can write */
-    if (ab_limits_from_channels(&ch->rest, limits, NULL, ch->rest_source, err) > 0 || found)
-        bc->limits = limits;
-    bc->tip = tip;
-    if (!bc->walk[0] || !bc->walk[1])
-        ab_warn(err, ch->actions_path, 0, 0,
+    /* Each of these has errors of its own. */
+    bool ok = check_plays(sc, bc, d);
+    ok &= find_tips(ch, a, bc, d);
+    ok &= load_limits(ch, a, bc, d);
+    if (ok && (!bc->walk[0] || !bc->walk[1]))
+        ab_warn(d->err, ch->actions_path, 0, 0,
                 "no walk_slowest_right/left standalone keyframes: the walk cycle is off");
-    return true;
+    return ok;
 }

@@ -20,6 +20,11 @@ typedef struct ab_baked_char {
     ab_action *actions;
 } ab_baked_char;
 
-bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, ab_err *err);
+/* Reports every error it finds through d, as the character loader does
+ * (ab_char_opts.on_error), and checks that every <Play> of the scene's
+ * script names one of the character's actions. Call it only for a scene
+ * whose <Character> is known (!sc->character_unknown): it loads what
+ * that element names. */
+bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, ab_diag *d);
 
 #endif

@@ -346,9 +346,7 @@ static bool read_object(reader *r, const ab_xml_elem *e, const ab_xs_elem *spec,
         snprintf(label, sizeof label, "%s", slash ? slash + 1 : pv->text);
         if (ok) {
             ab_err merr;
-            memset(&merr, 0, sizeof merr);
-            merr.warn = r->d->err ? r->d->err->warn : NULL;
-            merr.warn_user = r->d->err ? r->d->err->warn_user : NULL;
+            ab_diag_scratch(r->d, &merr);
             ab_model_opts mo = {AB_MODEL_FLATTEN | AB_MODEL_NO_CLIPS};
             ab_model m;
             if (!ab_model_load(o->mesh_path, &mo, r->a, &m, &merr)) {
@@ -564,15 +562,19 @@ static bool read_root(reader *r)
             ok = ab_xs_unknown_child(r->doc, &scene_schema, rspec, e, r->d);
             continue;
         }
+        /* counted whatever its attributes, so that one with an error is
+         * not reported missing */
+        bool is_character = ab_xml_name_is(e->name, "Character");
+        if (is_character && ncharacter++)
+            ok = ab_diag_error(r->d, AB_E_DUPLICATE, r->doc->path, e->line, e->col,
+                               "a scene has one <Character>");
+        int errors_before = r->d->errors;
         ab_xs_value cv[AB_XS_MAX_ATTRS];
         if (!ab_xs_read(r->doc, e, spec, cv, r->d)) {
             ok = false;
             continue;
         }
-        if (ab_xml_name_is(e->name, "Character")) {
-            if (ncharacter++)
-                ok = ab_diag_error(r->d, AB_E_DUPLICATE, r->doc->path, e->line, e->col,
-                                   "a scene has one <Character>");
+        if (is_character) {
             const ab_xs_value *cfg = get(spec, cv, "config");
             s->character = cfg->text && cfg->text[0] ? resolve(r, cfg->text) : "";
             const ab_xs_value *mdl = get(spec, cv, "model");
@@ -594,6 +596,8 @@ static bool read_root(reader *r)
             s->start_heading = num_or(spec, cv, "heading", 0) * AB_DEG2RAD;
             if (e->nchildren > 0)
                 ok = ab_xs_unknown_child(r->doc, &scene_schema, spec, &e->children[0], r->d);
+            /* one with an error defines nothing, as in the character files */
+            s->character_unknown = r->d->errors != errors_before;
         } else {
             ok &= read_children(r, e, spec);
         }
@@ -601,6 +605,9 @@ static bool read_root(reader *r)
     if (ncharacter == 0)
         ok = ab_diag_error(r->d, AB_E_SYNTAX, r->doc->path, root->line, root->col,
                            "the scene has no <Character>");
+    /* with several, the scene names no one character */
+    if (ncharacter != 1)
+        s->character_unknown = true;
     /* Features the file does not mention are on, with their defaults. */
     ab_bake_features *f = &s->features;
     if (!(s->features_set & F_LOCO))
@@ -618,10 +625,17 @@ static bool read_root(reader *r)
     return ok;
 }
 
+/* Before anything is read, the scene names no character. */
+static void scene_clear(ab_scene *s)
+{
+    memset(s, 0, sizeof *s);
+    s->character_unknown = true;
+}
+
 bool ab_scene_read(const char *bytes, size_t len, const char *path, const char *base_dir,
                    ab_arena *a, ab_scene *out, ab_diag *d)
 {
-    memset(out, 0, sizeof *out);
+    scene_clear(out);
     ab_xml_doc doc;
     ab_err xerr;
     memset(&xerr, 0, sizeof xerr);
@@ -638,6 +652,7 @@ bool ab_scene_read(const char *bytes, size_t len, const char *path, const char *
 
 bool ab_scene_read_file(const char *path, ab_arena *a, ab_scene *out, ab_diag *d)
 {
+    scene_clear(out);
     if (!path) {
         const struct ab_embedded_file *f = ab_embedded_find(DEFAULT_SCENE);
         if (!f)

@@ -14,7 +14,9 @@
  * (config=, model=, Mesh path=) are relative to the scene file's folder.
  * Meshes are loaded through the model adapter and flattened to world-space
  * triangles. The reader reports every problem it finds (see ab_diag) at the
- * offending attribute's path:line:col. */
+ * offending attribute's path:line:col; after a failed read, the scene's
+ * character_unknown says whether its <Character> was read without an error,
+ * so that the character it names can still be checked. */
 #ifndef AB_SCENEFILE_H
 #define AB_SCENEFILE_H
 

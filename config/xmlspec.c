@@ -44,6 +44,15 @@ bool ab_diag_forward(ab_diag *d, const ab_err *src, const char *ctx)
     return false;
 }
 
+void ab_diag_scratch(const ab_diag *d, ab_err *e)
+{
+    memset(e, 0, sizeof *e);
+    if (d->err) {
+        e->warn = d->err->warn;
+        e->warn_user = d->err->warn_user;
+    }
+}
+
 static bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
 static bool is_digit(char c) { return c >= '0' && c <= '9'; }
 

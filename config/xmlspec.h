@@ -91,6 +91,9 @@ bool ab_diag_error(ab_diag *d, ab_errcode code, const char *path, int line, int 
 /* Records an error that another module put in `e` (e.g. the BVH reader's),
  * adding a context line when ctx is non-NULL. Returns false. */
 bool ab_diag_forward(ab_diag *d, const ab_err *e, const char *ctx);
+/* Clears `e` for a module that reports into one ab_err (then forwarded
+ * through d): its warnings go to d's warning sink. */
+void ab_diag_scratch(const ab_diag *d, ab_err *e);
 
 const ab_xs_elem *ab_xs_root(const ab_xs_schema *s);
 /* The spec of a child called `name` under `parent`, or NULL. */

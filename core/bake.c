@@ -336,6 +336,14 @@ double ab_bake_height(const ab_scene *scene, const ab_bake_character *ch)
     return hi > lo ? hi - lo : 0;
 }
 
+int ab_bake_find_action(const ab_bake_character *ch, const char *name)
+{
+    for (int a = 0; a < ch->nactions; a++)
+        if (strcmp(ch->actions[a].name, name) == 0)
+            return a;
+    return -1;
+}
+
 bool ab_bake_validate(const ab_bake_job *job, ab_err *err)
 {
     const ab_scene *sc = job->scene;
@@ -356,12 +364,7 @@ bool ab_bake_validate(const ab_bake_job *job, ab_err *err)
                           "the character's stand pose has no height along the up axis");
     for (int i = 0; i < sc->nsteps; i++) {
         const ab_script_step *st = &sc->steps[i];
-        if (st->kind != AB_STEP_PLAY)
-            continue;
-        bool found = false;
-        for (int a = 0; a < ch->nactions; a++)
-            found |= strcmp(ch->actions[a].name, st->action) == 0;
-        if (!found)
+        if (st->kind == AB_STEP_PLAY && ab_bake_find_action(ch, st->action) < 0)
             return ab_err_set(err, AB_E_UNKNOWN, sc->path, st->line, st->col,
                               "the character has no action '%s'", st->action);
     }
@@ -427,10 +430,12 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
         ab_arena_free(&b->arena);
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory setting up the bake");
     }
-    for (int i = 0; i < b->scene->nsteps; i++)
-        for (int a = 0; a < b->ch->nactions && b->scene->steps[i].kind == AB_STEP_PLAY; a++)
-            if (strcmp(b->ch->actions[a].name, b->scene->steps[i].action) == 0)
-                b->play[i] = &b->ch->actions[a];
+    /* ab_bake_validate found every action a <Play> names */
+    for (int i = 0; i < b->scene->nsteps; i++) {
+        const ab_script_step *st = &b->scene->steps[i];
+        if (st->kind == AB_STEP_PLAY)
+            b->play[i] = &b->ch->actions[ab_bake_find_action(b->ch, st->action)];
+    }
     ab_phys_world_desc wd;
     memset(&wd, 0, sizeof wd);
     wd.gravity = b->scene->gravity;

@@ -146,6 +146,10 @@ typedef struct ab_bake_job {
     ab_bake_stats *stats;      /* NULL, or filled with time per stage */
 } ab_bake_job;
 
+/* Index in ch->actions of the action called `name` (what a <Play> names),
+ * or -1. */
+int ab_bake_find_action(const ab_bake_character *ch, const char *name);
+
 bool ab_bake_validate(const ab_bake_job *job, ab_err *err);
 /* How many frames the job produces (runs the whole bake without its sink
  * and report queries: every stage takes part in the physics the walker

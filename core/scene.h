@@ -91,6 +91,10 @@ typedef struct ab_scene {
     int model_line, model_col;
     double character_scale;      /* scene units per character unit. Default: 1 */
     int character_up;            /* the character's own up axis: 1 = Y, 2 = Z. Default: 1 */
+    /* Set by the scene reader when the file has no sound <Character> (none,
+     * more than one, or one with an error): the fields above are not the
+     * file's, so a reader that failed leaves no character to check. */
+    bool character_unknown;
     ab_v3 start;                 /* where the character stands at t = 0 */
     double start_heading;        /* radians about the up axis */
     ab_scene_object *objects;

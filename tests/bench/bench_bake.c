@@ -41,7 +41,7 @@ int main(void)
     ab_scene scene;
     ab_diag d = {&err, NULL, NULL, 0};
     ab_baked_char bc;
-    if (!ab_scene_read_file(NULL, &a, &scene, &d) || !ab_bake_character_load(&scene, &a, &bc, &err)) {
+    if (!ab_scene_read_file(NULL, &a, &scene, &d) || !ab_bake_character_load(&scene, &a, &bc, &d)) {
         char buf[1024];
         fprintf(stderr, "bench_bake: %s", ab_err_format(&err, buf, sizeof buf));
         return 1;

@@ -122,28 +122,46 @@ expect_exit 2 "bad --precision" ab bake --precision 99
 expect_exit 2 "two scenes" ab bake a.xml b.xml
 expect_exit 0 "--help" ab bake --help
 
-# Bad scenes: exit 1 at the offending place, and no output written.
-bad() { # NAME FILE LOC
-  rm -f "$T/bad.bvh"
-  expect_exit 1 "$1 exits 1" ab bake "$S/bad/$2" -o "$T/bad.bvh"
-  expect_diag "$1 is located" "$S/bad/$2:$3"
-  check "$1 writes nothing" [ ! -e "$T/bad.bvh" ]
+# Bad scenes: exit 1, every error reported at its place (and no other), and
+# no output written.
+bad() { # NAME FILE LOC...: LOC relative to the scene's folder
+  what=$1 file=$2
+  shift 2
+  rm -f "$T/bad.bvh" "$T/bad.jsonl"
+  expect_exit 1 "$what exits 1" ab bake "$S/bad/$file" -o "$T/bad.bvh" --report "$T/bad.jsonl"
+  for loc in "$@"; do
+    expect_diag "$what is located at $loc" "$S/bad/$loc"
+  done
+  check "$what reports $# error(s)" [ "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq $# ]
+  check "$what writes nothing" sh -c "[ ! -e '$T/bad.bvh' ] && [ ! -e '$T/bad.jsonl' ] && ! ls '$T' | grep -q '^bad\.'"
 }
-bad "unknown element" unknown_elem.xml 4:3
-bad "bad vector" bad_vector.xml 2:13
-bad "no character" no_character.xml 1:1
-bad "negative time" bad_number.xml 4:9
-bad "unknown action" unknown_action.xml 4:3
-bad "malformed XML" malformed.xml 4:3
-bad "missing mesh" missing_mesh.xml 4:9
-bad "zero-size box" zero_box.xml 4:25
+bad "unknown element" unknown_elem.xml unknown_elem.xml:4:3
+bad "bad vector" bad_vector.xml bad_vector.xml:2:13
+bad "no character" no_character.xml no_character.xml:1:1
+bad "negative time" bad_number.xml bad_number.xml:4:9
+bad "unknown action" unknown_action.xml unknown_action.xml:4:3
+bad "malformed XML" malformed.xml malformed.xml:4:3
+bad "missing mesh" missing_mesh.xml missing_mesh.xml:4:9
+bad "zero-size box" zero_box.xml zero_box.xml:4:25
+# Errors that do not depend on each other are all reported: a bad attribute
+# in <Static> and a bad script step; two unknown actions and a bad box.
+bad "two errors" two_errors.xml two_errors.xml:5:38 two_errors.xml:8:9
+bad "unknown actions" unknown_actions.xml unknown_actions.xml:5:25 unknown_actions.xml:8:3 unknown_actions.xml:10:3
+# The character's errors in every file of its folder, with the scene's own.
+C=../../config/chars/many_files
+bad "a bad scene's bad character" character_errors.xml character_errors.xml:6:10 \
+  $C/bones.cfg:2:32 $C/bones.cfg:3:8 $C/actions.cfg:3:23 $C/actions.cfg:8:13 \
+  $C/../../good/keyframes/broken.bvh:12:20
+# A <Character> with an error names no character: its folder is not checked,
+# and the scene is not said to lack one.
+bad "an error in <Character>" character_element_error.xml character_element_error.xml:4:52
 # A missing character folder or model is the scene's error, at the attribute.
-bad "missing character folder" missing_config.xml 3:13
+bad "missing character folder" missing_config.xml missing_config.xml:3:13
 case "$ERR" in *"error: character folder $S/bad/no/such/character: no such directory"*) _ok "... named" ;;
   *) _notok "... named" "$ERR" ;; esac
-bad "missing model" missing_model.xml 4:13
+bad "missing model" missing_model.xml missing_model.xml:4:13
 case "$ERR" in *"error: model $S/bad/no/such/model.fbx: cannot open"*) _ok "... named" ;; *) _notok "... named" "$ERR" ;; esac
-bad "missing model of a character folder" missing_model_of_character.xml 3:40
+bad "missing model of a character folder" missing_model_of_character.xml missing_model_of_character.xml:3:40
 echo "previous" > "$T/keep.bvh"
 run ab bake "$S/bad/bad_vector.xml" -o "$T/keep.bvh"
 check "a failed bake leaves an existing file alone" grep -qx previous "$T/keep.bvh"

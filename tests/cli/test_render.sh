@@ -126,6 +126,24 @@ for c in "missing_config.xml 3:13" "missing_model.xml 4:13" "missing_model_of_ch
   expect_exit 1 "a scene's $f is bad input" ab render "$STAND" -q --size 8x8 --scene "$SB/$f" --png "$T/b2/a.png"
   expect_diag "... located at the attribute" "$SB/$f:$loc"
 done
+# Every error of the scene and of its character, each at its place and no
+# other; a <Character> with an error names no folder to check; --config is
+# checked whatever the scene holds. Nothing is written.
+render_errors() { # NAME OPTIONS LOC...: LOC relative to $SB
+  what=$1 opts=$2
+  shift 2
+  expect_exit 1 "$what is bad input" ab render "$STAND" -q --size 8x8 $opts --png "$T/b2/a.png" --exr "$T/b2/a.exr"
+  for loc in "$@"; do
+    expect_diag "... reports $loc" "$SB/$loc"
+  done
+  check "... and $# error(s) in all" [ "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq $# ]
+}
+C=../../config/chars/many_files
+CHAR_ERRORS="$C/bones.cfg:2:32 $C/bones.cfg:3:8 $C/actions.cfg:3:23 $C/actions.cfg:8:13 $C/../../good/keyframes/broken.bvh:12:20"
+render_errors "a scene with two errors" "--scene $SB/two_errors.xml" two_errors.xml:5:38 two_errors.xml:8:9
+render_errors "a bad scene with a bad character" "--scene $SB/character_errors.xml" character_errors.xml:6:10 $CHAR_ERRORS
+render_errors "an error in <Character>" "--scene $SB/character_element_error.xml" character_element_error.xml:4:52
+render_errors "a bad scene with a bad --config" "--scene $SB/two_errors.xml --config $SB/$C" two_errors.xml:5:38 two_errors.xml:8:9 $CHAR_ERRORS
 ok_if "--config stands in for a scene's missing folder" ab render "$STAND" -q --size 8x8 --scene "$SB/missing_config.xml" --config "$R/testdata/config/good" --png "$T/s_over.png"
 check "bad scenes and characters write nothing" empty_dir "$T/b2"
 ok_if "--config with the default character" ab render "$STAND" -q --size 48x48 --config "$R/config/default" --png "$T/c0.png"

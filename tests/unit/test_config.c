@@ -1,13 +1,15 @@
 /* The character configuration: every error with its code and line:col
  * (files under testdata/config), the readers' values and defaults, pose
  * mapping onto one rest skeleton, the reference protagonist, the embedded
- * default character, masks, allocation failures. */
+ * default character, masks, allocation failures; which character a scene
+ * with errors still names. */
 #include "tests/unit/unit.h"
 
 #include <limits.h>
 #include <unistd.h>
 
 #include "config/config.h"
+#include "config/scenefile.h"
 #include "core/io.h"
 
 static const char *root_path(const char *rel)
@@ -452,6 +454,46 @@ static void test_missing_named_at(void **state)
     ab_arena_free(&a);
 }
 
+/* After a scene read, character_unknown says whether <Character> was read
+ * without an error, so the character can be checked beside the scene's other
+ * errors; one with an error, or none, or two, name no character. */
+static void test_scene_character_known(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *xml;
+        int errors;
+        bool unknown;
+    } cases[] = {
+        {"<Scene><Character config='hero'/></Scene>", 0, false},
+        {"<Scene><Character config='hero'/><Static><Box position='0 0 0' size='1 1'/></Static>"
+         "<Script><Wait seconds='-1'/></Script></Scene>",
+         2, false},
+        {"<Scene><Character config='hero' heading='north'/></Scene>", 1, true},
+        {"<Scene><Character config='hero' position='1 2'/></Scene>", 1, true},
+        {"<Scene><Character config='hero'><Box/></Character></Scene>", 1, true},
+        {"<Scene><Character/><Character config='hero'/></Scene>", 1, true},
+        {"<Scene><Static/></Scene>", 1, true},
+        {"<Scene><Character config='hero'/>", 1, true},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        ab_arena a;
+        ab_arena_init(&a);
+        ab_err err;
+        memset(&err, 0, sizeof err);
+        ab_diag d = {&err, NULL, NULL, 0};
+        ab_scene sc;
+        bool ok = ab_scene_read(cases[i].xml, strlen(cases[i].xml), "scene.xml", NULL, &a, &sc, &d);
+        if (ok != (cases[i].errors == 0) || d.errors != cases[i].errors ||
+            sc.character_unknown != cases[i].unknown)
+            fail_msg("%s: %d errors (%s), character %s", cases[i].xml, d.errors, err.msg,
+                     sc.character_unknown ? "unknown" : "known");
+        if (!sc.character_unknown)
+            assert_string_equal(sc.character, "hero");
+        ab_arena_free(&a);
+    }
+}
+
 /* OFFSET differences at End Sites are counted apart from the joints'. */
 static void test_end_site_offsets(void **state)
 {
@@ -749,6 +791,7 @@ int main(void)
         cmocka_unit_test(test_good_character),
         cmocka_unit_test(test_end_site_offsets),
         cmocka_unit_test(test_missing_named_at),
+        cmocka_unit_test(test_scene_character_known),
         cmocka_unit_test(test_skeleton_option_overrides),
         cmocka_unit_test(test_errors_reported_as_found),
         cmocka_unit_test(test_errors_in_every_file),

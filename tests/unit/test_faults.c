@@ -348,7 +348,7 @@ static attempt run_bake(void *p)
     memset(&o, 0, sizeof o);
     o.f = open_memstream(&text, &len);
     assert_non_null(o.f);
-    bool ok = ab_scene_read_file(c->scene, &a, &sc, &d) && ab_bake_character_load(&sc, &a, &bc, &e);
+    bool ok = ab_scene_read_file(c->scene, &a, &sc, &d) && ab_bake_character_load(&sc, &a, &bc, &d);
     long frames = 0;
     ab_bake_job job = {&sc, &bc.bc, {0, 0}, 60.0, sink_frame, &s, false, NULL};
     if (ok)
