@@ -288,13 +288,6 @@ typedef struct ik_run {
     const char *limits_path;
 } ik_run;
 
-static void print_diag(void *user, const ab_err *e)
-{
-    int *count = user;
-    (*count)++;
-    ab_cli_fail(e);
-}
-
 /* The joint NAME stands for: an alias of the character first, then a joint
  * name of the input. path/line/col locate NAME for the error (NULL: the
  * command line, `what` names the option). */
@@ -651,7 +644,7 @@ static bool setup_limits(ik_run *r)
     if (!r->have_char || (o->no_limits && !o->limits))
         return true;
     int errors = 0;
-    ab_diag d = {r->err, print_diag, &errors, 0};
+    ab_diag d = {r->err, ab_cli_print_counted, &errors, 0};
     ab_limits_cfg cfg;
     bool found;
     if (!ab_limits_load_for_character(&r->ch, o->limits, r->a, &cfg, &found, &d))
@@ -803,7 +796,8 @@ static int run(const ik_opts *o)
         goto fail;
     if (o->config) {
         int errors = 0;
-        ab_char_opts co = {.flags = AB_CHAR_ALIASES_ONLY, .on_error = print_diag, .user = &errors};
+        ab_char_opts co = {
+            .flags = AB_CHAR_ALIASES_ONLY, .on_error = ab_cli_print_counted, .user = &errors};
         if (!ab_character_load(o->config, &co, &arena, &r.ch, &err)) {
             if (errors == 0)
                 ab_cli_fail(&err);
