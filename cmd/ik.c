@@ -25,7 +25,7 @@ static void usage(FILE *f)
         f,
         "usage: anim-bake ik IN.bvh --effector NAME[=X,Y,Z][,w=W][,chain=N][,q=QX,QY,QZ,QW]...\n"
         "                    [--config DIR] [--targets FILE.csv] [--limits FILE | --no-limits]\n"
-        "                    [--pole NAME=X,Y,Z]... [--iterations N] [--tolerance T]\n"
+        "                    [--pole NAME=X,Y,Z]... [--iterations N] [--tolerance T] [--plain]\n"
         "                    [--frames a:b[:step]] [--stats FILE.json] [-o OUT.bvh] [-q]\n"
         "\n"
         "Moves joints to targets with FABRIK on every selected frame and writes the\n"
@@ -52,6 +52,10 @@ static void usage(FILE *f)
         "  -n, --iterations N   iteration cap per frame, 1..%d (default %d)\n"
         "      --tolerance T    distance at which a target counts as reached, in the\n"
         "                       file's units, > 0 (default %g)\n"
+        "      --plain          plain FABRIK iterations, no accelerated steps: over a\n"
+        "                       clip, a chain follows targets that move a little\n"
+        "                       without jumping to another of its solutions; some\n"
+        "                       frames may need a higher --iterations\n"
         "  -f, --frames SEL     the input frames to solve and write: one slice\n"
         "                       a:b[:step] (0-based, b excluded; default all)\n"
         "  -s, --stats FILE     per-frame iterations, error and reached flag of every\n"
@@ -78,7 +82,7 @@ typedef struct eff_spec {
 
 typedef struct ik_opts {
     const char *in, *out, *config, *targets, *limits, *frames, *stats;
-    bool no_limits;
+    bool no_limits, plain;
     long iterations;
     double tolerance;
     eff_spec *effs;
@@ -715,6 +719,8 @@ static void stats_header(ab_jsonw *w, const ik_run *r, int iterations, double to
     ab_jsonw_int(w, iterations);
     ab_jsonw_key(w, "tolerance");
     ab_jsonw_num(w, tolerance);
+    ab_jsonw_key(w, "plain");
+    ab_jsonw_bool(w, r->o->plain);
     ab_jsonw_newline(w);
     ab_jsonw_key(w, "effectors");
     ab_jsonw_arr_begin(w);
@@ -862,6 +868,7 @@ static int run(const ik_opts *o)
         .npoles = r.npoles,
         .iterations = (int)o->iterations,
         .tolerance = o->tolerance,
+        .plain = o->plain,
         .out_pose = opose,
         .out_count = n,
         .out_error = error,
@@ -1090,7 +1097,7 @@ static void *zalloc(size_t n, size_t size)
 
 int cmd_ik(int argc, char **argv)
 {
-    enum { O_TOL = 256, O_NO_LIMITS };
+    enum { O_TOL = 256, O_NO_LIMITS, O_PLAIN };
     static const struct option longopts[] = {
         {"effector", required_argument, NULL, 'e'},
         {"config", required_argument, NULL, 'c'},
@@ -1100,6 +1107,7 @@ int cmd_ik(int argc, char **argv)
         {"pole", required_argument, NULL, 'p'},
         {"iterations", required_argument, NULL, 'n'},
         {"tolerance", required_argument, NULL, O_TOL},
+        {"plain", no_argument, NULL, O_PLAIN},
         {"frames", required_argument, NULL, 'f'},
         {"stats", required_argument, NULL, 's'},
         {"output", required_argument, NULL, 'o'},
@@ -1154,6 +1162,9 @@ int cmd_ik(int argc, char **argv)
             break;
         case O_NO_LIMITS:
             o.no_limits = true;
+            break;
+        case O_PLAIN:
+            o.plain = true;
             break;
         case 'n':
             if (!ab_cli_long(optarg, 1, AB_FABRIK_MAX_ITERATIONS, &o.iterations)) {

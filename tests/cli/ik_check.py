@@ -17,6 +17,9 @@ prints why not otherwise.
   orient OUT.bvh JOINT QX QY QZ QW TOL         the joint's model rotation is the quaternion
   motion_same A.bvh B.bvh TOL                  the MOTION values agree to TOL
   stats STATS.json NFRAMES NEFF                the stats file has the documented shape
+  follow POS.json CSV FIRST FACTOR JOINT...    no joint moves more from one frame to the next
+                                               than FACTOR times the CSV's target does
+                                               (output frame = row frame - FIRST)
 """
 import json
 import math
@@ -238,6 +241,21 @@ def main():
             fail("summary %s" % sm)
         if sm["max_iterations"] != max(f["iterations"] for f in s["frames"]):
             fail("summary %s" % sm)
+    elif cmd == "follow":
+        d = load(a[0])["frames"]
+        first, factor = int(a[2]), float(a[3])
+        with open(a[1]) as f:
+            rows = [l.strip().split(",") for l in f.read().splitlines()[1:] if l.strip()]
+        target = {int(r[0]) - first: [float(x) for x in r[2:5]] for r in rows}
+        frames = sorted(k for k in target if str(k) in d and str(k + 1) in d and k + 1 in target)
+        if not frames:
+            fail("no consecutive frames with targets")
+        limit = factor * max(dist(target[k], target[k + 1]) for k in frames)
+        for k in frames:
+            for j in a[4:]:
+                m = dist(d[str(k)][j], d[str(k + 1)][j])
+                if m > limit:
+                    fail("%s moves %g from frame %d to %d, more than %g" % (j, m, k, k + 1, limit))
     else:
         fail("unknown check %s" % cmd)
 

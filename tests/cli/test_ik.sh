@@ -3,6 +3,7 @@
 # (checked with `anim-bake positions` on the output), two and four
 # effectors, per-frame targets from a CSV on a multi-frame clip, joint
 # limits from the character folder and --limits, poles, the stats file,
+# --plain following a moving target without jumps,
 # unreachable targets, the untouched 0-iteration case, usage errors (exit 2)
 # and located input errors (exit 1) that write nothing.
 . tests/cli/lib.sh
@@ -275,6 +276,38 @@ ok_if "a stepped slice" ab ik "$CMU" --effector LeftHand --frames 0:40:4 -o "$T/
 # 0.0083333 is 120 fps rounded: four of its periods are 1/30 s (its product
 # with 4, 0.0333332, said 30.0001 fps)
 check "a stepped slice: 10 frames at 4 periods of the rate" sh -c "grep -q '^Frames: 10$' '$T/cmu_step.bvh' && grep -q '^Frame Time: 0.03333333333333333$' '$T/cmu_step.bvh'"
+
+# ---- --plain: a redundant chain follows a moving target without jumps -----------
+# The wrist target circles in front of the left shoulder (4 units round, 6
+# units along -Z from it, within the arm's reach on every frame), each frame
+# solved from its own input pose. Accelerated steps land the shoulder, arm and
+# forearm on another of their solutions at frame 147 (the elbow moves 7.1
+# units; the target moves at most 0.42 a frame); plain iterations keep every
+# arm joint within twice the target's largest move per frame (0.42 at most).
+run ab positions "$CMU" --frames 120:180 -o "$T/cmu_120.json"
+$PY - "$T/cmu_120.json" "$T/circle.csv" <<'PY'
+import json, math, sys
+d = json.load(open(sys.argv[1]))["frames"]
+with open(sys.argv[2], "w") as f:
+    f.write("frame,effector,x,y,z\n")
+    for k in range(120, 180):
+        s, a = d[str(k)]["LeftShoulder"], 2 * math.pi * k / 120
+        f.write("%d,LeftHand,%.6f,%.6f,%.6f\n" % (k, s[0] + 4 * math.cos(a), s[1] + 4 * math.sin(a),
+                                                  s[2] - 6 + 2 * math.sin(2 * a)))
+PY
+ARM="LeftShoulder LeftArm LeftForeArm LeftHand LeftFingerBase LThumb"
+for mode in accelerated plain; do
+  flag=; [ $mode = plain ] && flag=--plain
+  ok_if "$mode: a wrist target circling over 60 frames" ab ik "$CMU" --targets "$T/circle.csv" --effector LeftHand,chain=3 \
+    --frames 120:180 $flag --stats "$T/circle_$mode.json" -o "$T/circle_$mode.bvh" -q
+  check "$mode: every target reached" grep -q '"frames_reached":60' "$T/circle_$mode.json"
+  check "$mode: the stats say plain or not" grep -q "\"plain\":$([ $mode = plain ] && echo true || echo false)" "$T/circle_$mode.json"
+  run ab positions "$T/circle_$mode.bvh" --frames all -o "$T/circle_$mode.pos.json"
+done
+check "without --plain the elbow jumps (the case --plain is for)" \
+  sh -c "! $PY '$CHECK' follow '$T/circle_accelerated.pos.json' '$T/circle.csv' 120 5 LeftForeArm"
+check "with --plain no arm joint moves more than twice the target in a frame" \
+  chk follow "$T/circle_plain.pos.json" "$T/circle.csv" 120 2 $ARM
 
 # ---- joint limits ------------------------------------------------------------------
 mkdir -p "$T/hero"
