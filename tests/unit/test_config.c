@@ -36,6 +36,48 @@ static void check_diag(const char *what, const ab_err *err, const expect *x)
                  ab_err_code_name(x->code), x->line, x->col);
 }
 
+typedef struct seen_errors {
+    int n;
+    char where[8][AB_ERR_PATH_MAX + 32];
+} seen_errors;
+
+static void collect_error(void *user, const ab_err *e)
+{
+    seen_errors *s = user;
+    if (s->n < 8) {
+        const char *base = strrchr(e->path, '/');
+        snprintf(s->where[s->n], sizeof s->where[0], "%s:%d:%d", base ? base + 1 : e->path, e->line,
+                 e->col);
+    }
+    s->n++;
+}
+
+/* Loads a character that must load (dir NULL: the embedded one) into a
+ * fresh arena, which the caller frees; err may carry a warning sink. */
+static void must_load(const char *dir, const ab_char_opts *o, ab_arena *a, ab_character *ch,
+                      ab_err *err)
+{
+    ab_arena_init(a);
+    if (!ab_character_load(dir, o, a, ch, err))
+        fail_msg("%s:%d:%d: %s", err->path, err->line, err->col, err->msg);
+}
+
+/* Loads a character that must not load: err gets the first error, the
+ * result every one (through o's on_error). */
+static seen_errors must_fail(const char *dir, ab_char_opts o, ab_err *err)
+{
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_character ch;
+    memset(err, 0, sizeof *err);
+    seen_errors seen = {0};
+    o.on_error = collect_error;
+    o.user = &seen;
+    assert_false(ab_character_load(dir, &o, &a, &ch, err));
+    ab_arena_free(&a);
+    return seen;
+}
+
 static void test_actions_errors(void **state)
 {
     (void)state;
@@ -147,36 +189,14 @@ static void test_character_errors(void **state)
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char rel[256];
         snprintf(rel, sizeof rel, "testdata/config/chars/%s", cases[i].dir);
-        ab_arena a;
-        ab_arena_init(&a);
-        ab_character ch;
         ab_err err;
-        memset(&err, 0, sizeof err);
-        assert_false(ab_character_load(root_path(rel), NULL, &a, &ch, &err));
+        must_fail(root_path(rel), (ab_char_opts){0}, &err);
         expect x = {cases[i].dir, cases[i].code, cases[i].line, cases[i].col};
         check_diag(cases[i].dir, &err, &x);
         size_t pl = strlen(err.path), fl = strlen(cases[i].file);
         if (pl < fl || strcmp(err.path + pl - fl, cases[i].file) != 0)
-            fail_msg("%s: error names %s, expected ...%s", cases[i].dir, err.path,
-                     cases[i].file);
-        ab_arena_free(&a);
+            fail_msg("%s: error names %s, expected ...%s", cases[i].dir, err.path, cases[i].file);
     }
-}
-
-typedef struct seen_errors {
-    int n;
-    char where[8][AB_ERR_PATH_MAX + 32];
-} seen_errors;
-
-static void collect_error(void *user, const ab_err *e)
-{
-    seen_errors *s = user;
-    if (s->n < 8) {
-        const char *base = strrchr(e->path, '/');
-        snprintf(s->where[s->n], sizeof s->where[0], "%s:%d:%d", base ? base + 1 : e->path,
-                 e->line, e->col);
-    }
-    s->n++;
 }
 
 /* An error in each of four files (bones.cfg, actions.cfg, a pose file, a
@@ -185,17 +205,9 @@ static void collect_error(void *user, const ab_err *e)
 static void test_errors_in_every_file(void **state)
 {
     (void)state;
-    ab_arena a;
-    ab_arena_init(&a);
-    ab_character ch;
     ab_err err;
-    memset(&err, 0, sizeof err);
-    seen_errors seen = {0};
-    ab_char_opts o = {0};
-    o.on_error = collect_error;
-    o.user = &seen;
-    assert_false(
-        ab_character_load(root_path("testdata/config/chars/many_files"), &o, &a, &ch, &err));
+    seen_errors seen =
+        must_fail(root_path("testdata/config/chars/many_files"), (ab_char_opts){0}, &err);
     static const char *const want[] = {
         "bones.cfg:2:32",   /* an unknown attribute */
         "actions.cfg:3:23", /* a bad boolean */
@@ -209,7 +221,17 @@ static void test_errors_in_every_file(void **state)
     /* err keeps the first */
     assert_int_equal(err.line, 2);
     assert_int_equal(err.col, 32);
-    ab_arena_free(&a);
+}
+
+/* Writes text to the file dir/name. */
+static void write_in(const char *dir, const char *name, const char *text)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
 }
 
 /* What depends on an element with an error is not checked, so nothing is
@@ -265,41 +287,22 @@ static void test_no_errors_in_the_wake(void **state)
     assert_non_null(getcwd(cwd, sizeof cwd));
     snprintf(src, sizeof src, "%s%s%s", good[0] == '/' ? "" : cwd, good[0] == '/' ? "" : "/",
              good);
-    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        snprintf(path, sizeof path, "%s/bones.cfg", dir);
-        FILE *f = fopen(path, "w");
-        assert_non_null(f);
-        fputs(cases[i].bones, f);
-        fclose(f);
-        snprintf(path, sizeof path, "%s/actions.cfg", dir);
-        f = fopen(path, "w");
-        assert_non_null(f);
-        fputs(cases[i].actions, f);
-        fclose(f);
-        snprintf(path, sizeof path, "%s/keyframes", dir);
-        unlink(path);
-        assert_int_equal(symlink(src, path), 0);
-        ab_arena a;
-        ab_arena_init(&a);
-        ab_character ch;
-        ab_err err;
-        memset(&err, 0, sizeof err);
-        seen_errors seen = {0};
-        ab_char_opts o = {0};
-        o.on_error = collect_error;
-        o.user = &seen;
-        assert_false(ab_character_load(dir, &o, &a, &ch, &err));
-        if (seen.n != cases[i].errors)
-            fail_msg("case %zu: %d errors, expected %d (first %s: %s)", i, seen.n,
-                     cases[i].errors, seen.where[0], err.msg);
-        ab_arena_free(&a);
-    }
     snprintf(path, sizeof path, "%s/keyframes", dir);
-    unlink(path);
-    snprintf(path, sizeof path, "%s/bones.cfg", dir);
-    unlink(path);
-    snprintf(path, sizeof path, "%s/actions.cfg", dir);
-    unlink(path);
+    assert_int_equal(symlink(src, path), 0);
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        write_in(dir, "bones.cfg", cases[i].bones);
+        write_in(dir, "actions.cfg", cases[i].actions);
+        ab_err err;
+        seen_errors seen = must_fail(dir, (ab_char_opts){0}, &err);
+        if (seen.n != cases[i].errors)
+            fail_msg("case %zu: %d errors, expected %d (first %s: %s)", i, seen.n, cases[i].errors,
+                     seen.where[0], err.msg);
+    }
+    static const char *const made[] = {"keyframes", "bones.cfg", "actions.cfg"};
+    for (size_t i = 0; i < sizeof made / sizeof made[0]; i++) {
+        snprintf(path, sizeof path, "%s/%s", dir, made[i]);
+        unlink(path);
+    }
     rmdir(dir);
 }
 
@@ -317,17 +320,11 @@ static void test_good_character(void **state)
 {
     (void)state;
     ab_arena a;
-    ab_arena_init(&a);
     ab_character ch;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     int warned[3] = {0, 0, 0};
-    err.warn = count_warning;
-    err.warn_user = warned;
-    ab_char_opts o = {0};
-    o.flags = AB_CHAR_WARN_OFFSETS;
-    if (!ab_character_load(root_path("testdata/config/good"), &o, &a, &ch, &err))
-        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    ab_err err = {.warn = count_warning, .warn_user = warned};
+    ab_char_opts o = {.flags = AB_CHAR_WARN_OFFSETS};
+    must_load(root_path("testdata/config/good"), &o, &a, &ch, &err);
     /* skeleton= picks the rest skeleton; names matched case-insensitively. */
     assert_string_equal(ch.rest_how, "skeleton=");
     assert_non_null(strstr(ch.rest_source, "rest.bvh"));
@@ -418,40 +415,32 @@ static void test_good_character(void **state)
     ab_arena_free(&a);
 }
 
+/* err is an input/output error at path:line:col whose message has `says`. */
+static void check_io_at(const ab_err *err, const char *path, int line, int col, const char *says)
+{
+    if (err->code != AB_E_IO || strcmp(err->path, path) != 0 || err->line != line ||
+        err->col != col || !strstr(err->msg, says))
+        fail_msg("got %s at %s:%d:%d (%s), expected IO at %s:%d:%d saying %s",
+                 ab_err_code_name(err->code), err->path, err->line, err->col, err->msg, path, line,
+                 col, says);
+}
+
 /* A folder or model that a file names (a scene) and that is missing is an
  * error at that file's attribute. */
 static void test_missing_named_at(void **state)
 {
     (void)state;
-    ab_arena a;
-    ab_arena_init(&a);
-    ab_character ch;
     ab_err err;
-    memset(&err, 0, sizeof err);
-    ab_char_opts o = {0};
-    o.dir_at = (ab_char_where){"scene.xml", 3, 13};
-    assert_false(ab_character_load("/nonexistent/hero", &o, &a, &ch, &err));
-    assert_int_equal(err.code, AB_E_IO);
-    assert_string_equal(err.path, "scene.xml");
-    assert_int_equal(err.line, 3);
-    assert_int_equal(err.col, 13);
-    assert_non_null(strstr(err.msg, "/nonexistent/hero"));
-    memset(&err, 0, sizeof err);
+    ab_char_opts o = {.dir_at = {"scene.xml", 3, 13}};
+    must_fail("/nonexistent/hero", o, &err);
+    check_io_at(&err, "scene.xml", 3, 13, "/nonexistent/hero");
     o.model = "/nonexistent/hero.fbx";
     o.model_at = (ab_char_where){"scene.xml", 3, 40};
-    assert_false(ab_character_load(root_path("testdata/config/good"), &o, &a, &ch, &err));
-    assert_int_equal(err.code, AB_E_IO);
-    assert_string_equal(err.path, "scene.xml");
-    assert_int_equal(err.line, 3);
-    assert_int_equal(err.col, 40);
-    assert_non_null(strstr(err.msg, "/nonexistent/hero.fbx"));
+    must_fail(root_path("testdata/config/good"), o, &err);
+    check_io_at(&err, "scene.xml", 3, 40, "/nonexistent/hero.fbx");
     /* named nowhere (the command line): the folder itself is the path */
-    memset(&err, 0, sizeof err);
-    memset(&o, 0, sizeof o);
-    assert_false(ab_character_load("/nonexistent/hero", &o, &a, &ch, &err));
-    assert_string_equal(err.path, "/nonexistent/hero");
-    assert_int_equal(err.line, 0);
-    ab_arena_free(&a);
+    must_fail("/nonexistent/hero", (ab_char_opts){0}, &err);
+    check_io_at(&err, "/nonexistent/hero", 0, 0, "no such directory");
 }
 
 /* After a scene read, character_unknown says whether <Character> was read
@@ -494,31 +483,33 @@ static void test_scene_character_known(void **state)
     }
 }
 
+/* The OFFSET differences a pose file has: joints, End Sites, the largest
+ * and where it is. */
+static void check_offset_diffs(const ab_char_file *f, int joints, int end_sites, double largest,
+                               const char *at, bool at_end_site)
+{
+    if (f->offset_diffs != joints || f->end_site_diffs != end_sites ||
+        !(fabs(f->max_offset_diff - largest) <= 1e-12) || strcmp(f->max_offset_joint, at) != 0 ||
+        f->max_at_end_site != at_end_site)
+        fail_msg("%s: %d joints, %d End Sites, largest %.15g at %s%s", f->path, f->offset_diffs,
+                 f->end_site_diffs, f->max_offset_diff, f->max_offset_joint,
+                 f->max_at_end_site ? "'s End Site" : "");
+}
+
 /* OFFSET differences at End Sites are counted apart from the joints'. */
 static void test_end_site_offsets(void **state)
 {
     (void)state;
     ab_arena a;
-    ab_arena_init(&a);
     ab_character ch;
-    ab_err err;
-    memset(&err, 0, sizeof err);
-    if (!ab_character_load(root_path("testdata/config/end_sites"), NULL, &a, &ch, &err))
-        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    ab_err err = {0};
+    must_load(root_path("testdata/config/end_sites"), NULL, &a, &ch, &err);
     assert_int_equal(ch.nfiles, 3);
     const ab_char_file *end_only = &ch.files[0], *both = &ch.files[1], *rest = &ch.files[2];
     /* head's End Site, 0.2 -> 0.25: no joint differs */
-    assert_int_equal(end_only->offset_diffs, 0);
-    assert_int_equal(end_only->end_site_diffs, 1);
-    assert_near(end_only->max_offset_diff, 0.05, 1e-12);
-    assert_string_equal(end_only->max_offset_joint, "head");
-    assert_true(end_only->max_at_end_site);
+    check_offset_diffs(end_only, 0, 1, 0.05, "head", true);
     /* spine 0.5 -> 0.6 and arm's End Site 0.4 -> 0.7, the larger */
-    assert_int_equal(both->offset_diffs, 1);
-    assert_int_equal(both->end_site_diffs, 1);
-    assert_near(both->max_offset_diff, 0.3, 1e-12);
-    assert_string_equal(both->max_offset_joint, "arm");
-    assert_true(both->max_at_end_site);
+    check_offset_diffs(both, 1, 1, 0.3, "arm", true);
     assert_int_equal(rest->offset_diffs + rest->end_site_diffs, 0);
     char what[64], where[128];
     ab_char_file_offset_words(end_only, what, sizeof what, where, sizeof where);
@@ -533,13 +524,10 @@ static void test_skeleton_option_overrides(void **state)
 {
     (void)state;
     ab_arena a;
-    ab_arena_init(&a);
     ab_character ch;
-    ab_err err;
-    memset(&err, 0, sizeof err);
-    ab_char_opts o = {0};
-    o.skeleton = root_path("testdata/config/good/keyframes/offsets.bvh");
-    assert_true(ab_character_load(root_path("testdata/config/good"), &o, &a, &ch, &err));
+    ab_err err = {0};
+    ab_char_opts o = {.skeleton = root_path("testdata/config/good/keyframes/offsets.bvh")};
+    must_load(root_path("testdata/config/good"), &o, &a, &ch, &err);
     assert_string_equal(ch.rest_how, "--skeleton");
     int spine = ab_skel_find(&ch.rest, "spine");
     /* Now every pose uses offsets.bvh's spine OFFSET. */
@@ -578,14 +566,10 @@ static void test_protagonist(void **state)
     snprintf(path, sizeof path, "%s", dir);
     *strrchr(path, '/') = '\0';
     ab_arena a;
-    ab_arena_init(&a);
     ab_character ch;
-    ab_err err;
-    memset(&err, 0, sizeof err);
-    ab_char_opts o = {0};
-    o.flags = AB_CHAR_WARN_OFFSETS;
-    if (!ab_character_load(path, &o, &a, &ch, &err))
-        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    ab_err err = {0};
+    ab_char_opts o = {.flags = AB_CHAR_WARN_OFFSETS};
+    must_load(path, &o, &a, &ch, &err);
     assert_string_equal(ch.rest_how, "first keyframe");
     assert_non_null(strstr(ch.rest_source, "walk_slowest_right.bvh"));
     assert_int_equal(ab_skel_joint_count(&ch.rest), 19);
@@ -642,14 +626,10 @@ static void test_protagonist_with_model(void **state)
     snprintf(dir, sizeof dir, "%s", cfg);
     *strrchr(dir, '/') = '\0';
     ab_arena a;
-    ab_arena_init(&a);
     ab_character ch;
-    ab_err err;
-    memset(&err, 0, sizeof err);
-    ab_char_opts o = {0};
-    o.model = model;
-    if (!ab_character_load(dir, &o, &a, &ch, &err))
-        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    ab_err err = {0};
+    ab_char_opts o = {.model = model};
+    must_load(dir, &o, &a, &ch, &err);
     assert_string_equal(ch.rest_how, "model");
     assert_int_equal(ab_skel_joint_count(&ch.rest), 27);
     /* The 8 skirt bones have no alias: dynamic. */
@@ -671,14 +651,10 @@ static void test_model_clips(void **state)
     (void)state;
     UNIT_SHARED_OR_SKIP(model, "thesis/models/protagonist.fbx");
     ab_arena a;
-    ab_arena_init(&a);
     ab_character ch;
-    ab_err err;
-    memset(&err, 0, sizeof err);
-    ab_char_opts o = {0};
-    o.model = model;
-    if (!ab_character_load(root_path("testdata/config/model_clips"), &o, &a, &ch, &err))
-        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    ab_err err = {0};
+    ab_char_opts o = {.model = model};
+    must_load(root_path("testdata/config/model_clips"), &o, &a, &ch, &err);
     const ab_char_action *kick = &ch.actions[ab_character_find_action(&ch, "kick")];
     const ab_model *m = ch.model;
     int idx = ab_model_clip_find(m, "skeleton|kick1");
@@ -727,26 +703,19 @@ static void test_model_clips(void **state)
     ab_arena_free(&a);
 
     /* An unknown clip names the clips there are. */
-    ab_arena_init(&a);
-    memset(&err, 0, sizeof err);
-    assert_false(ab_character_load(root_path("testdata/config/chars/unknown_clip"), &o, &a, &ch,
-                                   &err));
+    must_fail(root_path("testdata/config/chars/unknown_clip"), o, &err);
     expect x = {"unknown_clip", AB_E_UNKNOWN, 3, 22};
     check_diag("unknown_clip", &err, &x);
     assert_non_null(strstr(err.msg, "skeleton|Push"));
-    ab_arena_free(&a);
 }
 
 static void test_embedded_default(void **state)
 {
     (void)state;
     ab_arena a;
-    ab_arena_init(&a);
     ab_character ch;
-    ab_err err;
-    memset(&err, 0, sizeof err);
-    if (!ab_character_load(NULL, NULL, &a, &ch, &err))
-        fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
+    ab_err err = {0};
+    must_load(NULL, NULL, &a, &ch, &err);
     assert_string_equal(ab_character_fallback(&ch)->name, "stand");
     assert_int_equal(ab_character_dynamic(&ch, NULL, 0), 8);
     assert_true(ab_character_find_action(&ch, "wave") >= 0);
