@@ -71,12 +71,15 @@ static void make_clip(ab_arena *a, ab_clip *c, uint64_t seed, bool hand_pos_vari
     }
 }
 
-/* A clip from a conversion's output, for checks and chained conversions. */
-static void run_convert(ab_arena *a, const ab_clip *in, const ab_convert_opts *o, ab_clip *out,
-                        ab_err *err)
+/* A clip from a conversion's output, for checks and chained conversions;
+ * returns how many warnings the conversion gave. */
+static int run_convert(ab_arena *a, const ab_clip *in, const ab_convert_opts *o, ab_clip *out)
 {
+    ab_err err;
+    memset(&err, 0, sizeof err);
     ab_convert cv;
-    assert_true(ab_convert_begin(&cv, in, o, a, err));
+    if (!ab_convert_begin(&cv, in, o, a, &err))
+        fail_msg("convert: %s", err.msg);
     memset(out, 0, sizeof *out);
     out->skel = cv.skel;
     out->frames = cv.frames;
@@ -86,17 +89,19 @@ static void run_convert(ab_arena *a, const ab_clip *in, const ab_convert_opts *o
                                  sizeof(double));
     assert_non_null(out->values);
     for (long k = 0; k < cv.frames; k++)
-        assert_true(ab_convert_frame(&cv, ab_clip_frame(out, k), err));
+        if (!ab_convert_frame(&cv, ab_clip_frame(out, k), &err))
+            fail_msg("convert, frame %ld: %s", k, err.msg);
     /* One frame too many is refused. */
     double spare[64];
     ab_err e2;
-    ab_err_clear(&e2);
     memset(&e2, 0, sizeof e2);
     assert_false(ab_convert_frame(&cv, spare, &e2));
+    return err.warnings;
 }
 
-/* Largest distance between frame fa of a and frame fb of b, joints by index,
- * after mapping a's positions by axes and scale. */
+/* Largest distance between frame fa of a and frame fb of b, joints by index
+ * (both have the same joints, at most 8), after mapping a's positions by
+ * axes and scale. */
 static double frame_dist(ab_arena *ar, const ab_clip *a, long fa, const ab_clip *b, long fb,
                          ab_axes axes, double scale)
 {
@@ -105,16 +110,30 @@ static double frame_dist(ab_arena *ar, const ab_clip *a, long fa, const ab_clip 
     memset(&err, 0, sizeof err);
     assert_true(ab_worldpos_init(&wa, &a->skel, ar, &err));
     assert_true(ab_worldpos_init(&wb, &b->skel, ar, &err));
-    ab_v3 pa[NJ], pb[NJ];
+    ab_v3 pa[8], pb[8];
+    assert_true(a->skel.count <= 8 && a->skel.count == b->skel.count);
     ab_worldpos_frame(&wa, ab_clip_frame(a, fa), pa);
     ab_worldpos_frame(&wb, ab_clip_frame(b, fb), pb);
     double m = 0;
-    for (int i = 0; i < NJ; i++) {
+    for (int i = 0; i < a->skel.count; i++) {
         ab_v3 p = ab_v3_scale(ab_axes_vec(axes, pa[i]), scale);
         double d = ab_v3_dist(p, pb[i]);
         m = d > m ? d : m;
     }
     return m;
+}
+
+/* Every frame of b puts every joint where the same frame of a does, mapped
+ * by axes and scale. */
+static void assert_same_motion(ab_arena *ar, const ab_clip *a, const ab_clip *b, ab_axes axes,
+                               double scale)
+{
+    assert_int_equal(a->frames, b->frames);
+    for (long f = 0; f < a->frames; f++) {
+        double d = frame_dist(ar, a, f, b, f, axes, scale);
+        if (!(d < 1e-9))
+            fail_msg("frame %ld: a joint is %g away", f, d);
+    }
 }
 
 static void test_every_order_keeps_positions(void **state)
@@ -123,12 +142,10 @@ static void test_every_order_keeps_positions(void **state)
     ab_arena a;
     ab_arena_init(&a);
     ab_clip in, out;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     make_clip(&a, &in, 77, false);
     for (int o = 0; o < AB_ORDER_COUNT; o++) {
         ab_convert_opts co = {.reorder = true, .order = (ab_order)o};
-        run_convert(&a, &in, &co, &out, &err);
+        run_convert(&a, &in, &co, &out);
         assert_int_equal(out.frames, NF);
         for (int i = 0; i < NJ; i++) {
             const ab_joint *j = &out.skel.joints[i];
@@ -142,8 +159,7 @@ static void test_every_order_keeps_positions(void **state)
             assert_int_equal(n, 3);
             assert_int_equal(ab_joint_order(j, AB_ORDER_XYZ), o);
         }
-        for (long f = 0; f < NF; f++)
-            assert_true(frame_dist(&a, &in, f, &out, f, AB_AXES_KEEP, 1) < 1e-9);
+        assert_same_motion(&a, &in, &out, AB_AXES_KEEP, 1);
     }
     ab_arena_free(&a);
 }
@@ -154,11 +170,9 @@ static void test_keep_copies_values(void **state)
     ab_arena a;
     ab_arena_init(&a);
     ab_clip in, out;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     make_clip(&a, &in, 5, true);
     ab_convert_opts co = {0};
-    run_convert(&a, &in, &co, &out, &err);
+    run_convert(&a, &in, &co, &out);
     assert_int_equal(out.skel.nchannels, in.skel.nchannels);
     for (int i = 0; i < NJ; i++) {
         assert_int_equal(out.skel.joints[i].nchan, in.skel.joints[i].nchan);
@@ -175,8 +189,6 @@ static void test_axes_rotate_positions_and_round_trip(void **state)
     ab_arena a;
     ab_arena_init(&a);
     ab_clip in, up, back;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     make_clip(&a, &in, 9, true);
     /* The quaternion and the exact component map agree. */
     ab_v3 v = ab_v3_make(0.3, -1.7, 2.9);
@@ -186,16 +198,14 @@ static void test_axes_rotate_positions_and_round_trip(void **state)
     }
     assert_near(ab_axes_vec(AB_AXES_Z2Y, ab_v3_make(0, 0, 1)).y, 1, 0);
     ab_convert_opts z2y = {.axes = AB_AXES_Z2Y};
-    run_convert(&a, &in, &z2y, &up, &err);
-    for (long f = 0; f < NF; f++)
-        assert_true(frame_dist(&a, &in, f, &up, f, AB_AXES_Z2Y, 1) < 1e-9);
+    run_convert(&a, &in, &z2y, &up);
+    assert_same_motion(&a, &in, &up, AB_AXES_Z2Y, 1);
     /* Arm (two rotation channels) was given three; Hand keeps six. */
     assert_int_equal(up.skel.joints[2].nchan, 3);
     assert_int_equal(up.skel.joints[3].nchan, 6);
     ab_convert_opts y2z = {.axes = AB_AXES_Y2Z};
-    run_convert(&a, &up, &y2z, &back, &err);
-    for (long f = 0; f < NF; f++)
-        assert_true(frame_dist(&a, &in, f, &back, f, AB_AXES_KEEP, 1) < 1e-9);
+    run_convert(&a, &up, &y2z, &back);
+    assert_same_motion(&a, &in, &back, AB_AXES_KEEP, 1);
     ab_arena_free(&a);
 }
 
@@ -205,13 +215,10 @@ static void test_scale_scales_positions(void **state)
     ab_arena a;
     ab_arena_init(&a);
     ab_clip in, out;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     make_clip(&a, &in, 11, true);
     ab_convert_opts co = {.scale = 2.5, .axes = AB_AXES_Y2Z};
-    run_convert(&a, &in, &co, &out, &err);
-    for (long f = 0; f < NF; f++)
-        assert_true(frame_dist(&a, &in, f, &out, f, AB_AXES_Y2Z, 2.5) < 1e-9);
+    run_convert(&a, &in, &co, &out);
+    assert_same_motion(&a, &in, &out, AB_AXES_Y2Z, 2.5);
     ab_arena_free(&a);
 }
 
@@ -221,33 +228,26 @@ static void test_layouts_keep_positions(void **state)
     ab_arena a;
     ab_arena_init(&a);
     ab_clip in, out;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     make_clip(&a, &in, 13, false);
     ab_convert_opts all = {.layout = AB_LAYOUT_ALL};
-    run_convert(&a, &in, &all, &out, &err);
+    assert_int_equal(run_convert(&a, &in, &all, &out), 0);
     for (int i = 0; i < NJ; i++)
         assert_int_equal(out.skel.joints[i].nchan, out.skel.joints[i].end_site ? 0 : 6);
-    for (long f = 0; f < NF; f++)
-        assert_true(frame_dist(&a, &in, f, &out, f, AB_AXES_KEEP, 1) < 1e-9);
+    assert_same_motion(&a, &in, &out, AB_AXES_KEEP, 1);
 
     ab_convert_opts ro = {.layout = AB_LAYOUT_ROOT_ONLY, .reorder = true, .order = AB_ORDER_YZX};
-    run_convert(&a, &in, &ro, &out, &err);
-    assert_int_equal(err.warnings, 0);
+    assert_int_equal(run_convert(&a, &in, &ro, &out), 0);
     assert_int_equal(out.skel.joints[0].nchan, 6);
     assert_int_equal(out.skel.joints[3].nchan, 3);
     assert_int_equal(out.skel.joints[5].nchan, 3);
     /* Hand's constant position channels became its OFFSET. */
     assert_near(out.skel.joints[3].offset.x, 0.5, 1e-12);
-    for (long f = 0; f < NF; f++)
-        assert_true(frame_dist(&a, &in, f, &out, f, AB_AXES_KEEP, 1) < 1e-9);
+    assert_same_motion(&a, &in, &out, AB_AXES_KEEP, 1);
 
     /* Varying position channels cannot be folded: a warning says so. */
     make_clip(&a, &in, 13, true);
     ab_convert_opts ro2 = {.layout = AB_LAYOUT_ROOT_ONLY};
-    memset(&err, 0, sizeof err);
-    run_convert(&a, &in, &ro2, &out, &err);
-    assert_int_equal(err.warnings, 1);
+    assert_int_equal(run_convert(&a, &in, &ro2, &out), 1);
     assert_true(frame_dist(&a, &in, 0, &out, 0, AB_AXES_KEEP, 1) < 1e-9);
     assert_true(frame_dist(&a, &in, NF - 1, &out, NF - 1, AB_AXES_KEEP, 1) > 1e-3);
     ab_arena_free(&a);
@@ -265,12 +265,10 @@ static void test_resample_hits_and_slerps(void **state)
     ab_arena a;
     ab_arena_init(&a);
     ab_clip in, out;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     make_clip(&a, &in, 17, true);
     in.frame_time = 0.0083333; /* as CMU files store 1/120 */
     ab_convert_opts half = {.resample = true, .fps = {60, 1}};
-    run_convert(&a, &in, &half, &out, &err);
+    run_convert(&a, &in, &half, &out);
     assert_int_equal(out.frames, (NF - 1) / 2 + 1);
     assert_near(out.frame_time, 1.0 / 60, 1e-15);
     assert_int_equal(out.skel.joints[2].nchan, 3); /* recomputed: Arm gets three */
@@ -280,7 +278,7 @@ static void test_resample_hits_and_slerps(void **state)
     assert_memory_equal(ab_clip_frame(&out, 3), ab_clip_frame(&in, 6), 6 * sizeof(double));
 
     ab_convert_opts dbl = {.resample = true, .fps = {240, 1}};
-    run_convert(&a, &in, &dbl, &out, &err);
+    run_convert(&a, &in, &dbl, &out);
     assert_int_equal(out.frames, 2 * (NF - 1) + 1);
     ab_xform lo[NJ], sc[NJ], got[NJ];
     for (long k = 0; k < out.frames; k++) {
@@ -303,12 +301,10 @@ static void test_trim_with_step(void **state)
     ab_arena a;
     ab_arena_init(&a);
     ab_clip in, out;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     make_clip(&a, &in, 19, false);
     long pick[3] = {2, 4, 6};
     ab_convert_opts co = {.frames = pick, .nframes = 3};
-    run_convert(&a, &in, &co, &out, &err);
+    run_convert(&a, &in, &co, &out);
     assert_int_equal(out.frames, 3);
     assert_near(out.frame_time, 2 * in.frame_time, 1e-15);
     for (long k = 0; k < 3; k++)
@@ -316,7 +312,7 @@ static void test_trim_with_step(void **state)
                             sizeof(double) * (size_t)in.skel.nchannels);
     long one[1] = {8};
     ab_convert_opts co1 = {.frames = one, .nframes = 1};
-    run_convert(&a, &in, &co1, &out, &err);
+    run_convert(&a, &in, &co1, &out);
     assert_int_equal(out.frames, 1);
     assert_true(frame_dist(&a, &in, 8, &out, 0, AB_AXES_KEEP, 1) == 0);
     ab_arena_free(&a);
@@ -354,8 +350,6 @@ static void test_hint_keeps_angles_continuous(void **state)
     ab_arena a;
     ab_arena_init(&a);
     ab_clip in, out;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     make_clip(&a, &in, 29, false);
     /* Chest turns about Z through 180 degrees (ZXY, Z first). */
     for (long f = 0; f < NF; f++) {
@@ -365,7 +359,7 @@ static void test_hint_keeps_angles_continuous(void **state)
         v[2] = 0;
     }
     ab_convert_opts co = {.reorder = true, .order = AB_ORDER_XYZ};
-    run_convert(&a, &in, &co, &out, &err);
+    run_convert(&a, &in, &co, &out);
     int c = out.skel.joints[1].first_chan;
     for (long f = 1; f < NF; f++) {
         double d = ab_clip_frame(&out, f)[c + 2] - ab_clip_frame(&out, f - 1)[c + 2];
@@ -382,8 +376,6 @@ static void test_copied_frames_stay_continuous(void **state)
     ab_arena a;
     ab_arena_init(&a);
     ab_clip in, out;
-    ab_err err;
-    memset(&err, 0, sizeof err);
     make_clip(&a, &in, 31, false);
     /* Chest (ZXY) written on the canonical branch, as a file has it; the
      * triple nearest to the others is (a+180, 180-b, c+180). */
@@ -401,7 +393,7 @@ static void test_copied_frames_stay_continuous(void **state)
     v0[2] += 180;
     in.frame_time = 0.0083333;
     ab_convert_opts co = {.resample = true, .fps = {100, 1}};
-    run_convert(&a, &in, &co, &out, &err);
+    run_convert(&a, &in, &co, &out);
     int oc = out.skel.joints[1].first_chan;
     ab_xform lo[NJ], got[NJ];
     for (long k = 1; k < out.frames; k++) {
@@ -450,22 +442,6 @@ static void assert_channels(const ab_clip *c, int i, const char *want)
     assert_string_equal(got, want);
 }
 
-/* World positions of every joint agree between frame f of a and b. */
-static void assert_same_positions(ab_arena *ar, const ab_clip *a, const ab_clip *b, long f)
-{
-    ab_worldpos wa, wb;
-    ab_err err;
-    memset(&err, 0, sizeof err);
-    assert_true(ab_worldpos_init(&wa, &a->skel, ar, &err));
-    assert_true(ab_worldpos_init(&wb, &b->skel, ar, &err));
-    ab_v3 pa[8], pb[8];
-    assert_true(a->skel.count <= 8 && a->skel.count == b->skel.count);
-    ab_worldpos_frame(&wa, ab_clip_frame(a, f), pa);
-    ab_worldpos_frame(&wb, ab_clip_frame(b, f), pb);
-    for (int i = 0; i < a->skel.count; i++)
-        assert_true(ab_v3_dist(pa[i], pb[i]) < 1e-9);
-}
-
 /* Each joint keeps its own channel sequence: channels it gains go next to
  * their kind, rotation slots take the output order's axes in turn, and a
  * partial set of position channels is always written whole (the missing
@@ -492,19 +468,17 @@ static void test_layouts_keep_each_joints_sequence(void **state)
         {{.layout = AB_LAYOUT_ROOT_ONLY}, "ZXYxyz", "ZXY", "YXZ", "ZYX"},
     };
     for (size_t n = 0; n < sizeof cases / sizeof cases[0]; n++) {
-        memset(&err, 0, sizeof err);
-        run_convert(&a, &in, &cases[n].o, &out, &err);
+        run_convert(&a, &in, &cases[n].o, &out);
         assert_channels(&out, 0, cases[n].root);
         assert_channels(&out, 1, cases[n].mid);
         assert_channels(&out, 2, cases[n].tip);
         assert_channels(&out, 3, cases[n].bare);
         if (cases[n].o.axes == AB_AXES_KEEP && cases[n].o.layout != AB_LAYOUT_ROOT_ONLY)
-            for (long f = 0; f < in.frames; f++)
-                assert_same_positions(&a, &in, &out, f);
+            assert_same_motion(&a, &in, &out, AB_AXES_KEEP, 1);
     }
     /* Written whole, Tip's missing Yposition is its OFFSET's y; the values
      * that were there are copied. */
-    run_convert(&a, &in, &cases[0].o, &out, &err);
+    run_convert(&a, &in, &cases[0].o, &out);
     const double *v = ab_clip_frame(&out, 1) + out.skel.joints[2].first_chan;
     assert_true(v[0] == 9 && v[1] == 10 && v[2] == 2 && v[3] == 50);
     ab_arena_free(&a);
