@@ -77,24 +77,17 @@ static void test_crlf_and_bom(void **state)
     ab_arena_free(&a);
 }
 
-static void test_malformed(void **state)
+/* A document that must not parse, and the error it gives. */
+typedef struct bad_doc {
+    const char *text;
+    ab_errcode code;
+    int line, col;
+} bad_doc;
+
+/* Each document fails with its error at its place, and leaves no tree. */
+static void expect_bad_docs(const bad_doc *cases, size_t n)
 {
-    (void)state;
-    static const struct {
-        const char *text;
-        ab_errcode code;
-        int line, col;
-    } cases[] = {
-        {"<a>\n  <b>\n</a>\n", AB_E_SYNTAX, 3, 3},         /* mismatched end tag */
-        {"<a x=1/>", AB_E_SYNTAX, 1, 6},                   /* unquoted value */
-        {"", AB_E_SYNTAX, 1, 1},                           /* no root element */
-        {"  \n <!-- only -->\n", AB_E_SYNTAX, 1, 1},
-        {"<a/>\n<b/>\n", AB_E_SYNTAX, 2, 1},               /* two roots */
-        {"<a/>\ntrailing", AB_E_SYNTAX, 2, 1},             /* text outside */
-        {"<!DOCTYPE a [<!ENTITY x \"y\">]><a>&x;</a>", AB_E_UNSUPPORTED, 1, 1},
-        {"<?xml version=\"1.0\"?>\n<!-- c -->\n  <!DOCTYPE a>\n<a/>", AB_E_UNSUPPORTED, 3, 3},
-    };
-    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    for (size_t i = 0; i < n; i++) {
         ab_arena a;
         ab_arena_init(&a);
         ab_xml_doc doc;
@@ -107,6 +100,22 @@ static void test_malformed(void **state)
         assert_null(doc.root);
         ab_arena_free(&a);
     }
+}
+
+static void test_malformed(void **state)
+{
+    (void)state;
+    static const bad_doc cases[] = {
+        {"<a>\n  <b>\n</a>\n", AB_E_SYNTAX, 3, 3},         /* mismatched end tag */
+        {"<a x=1/>", AB_E_SYNTAX, 1, 6},                   /* unquoted value */
+        {"", AB_E_SYNTAX, 1, 1},                           /* no root element */
+        {"  \n <!-- only -->\n", AB_E_SYNTAX, 1, 1},
+        {"<a/>\n<b/>\n", AB_E_SYNTAX, 2, 1},               /* two roots */
+        {"<a/>\ntrailing", AB_E_SYNTAX, 2, 1},             /* text outside */
+        {"<!DOCTYPE a [<!ENTITY x \"y\">]><a>&x;</a>", AB_E_UNSUPPORTED, 1, 1},
+        {"<?xml version=\"1.0\"?>\n<!-- c -->\n  <!DOCTYPE a>\n<a/>", AB_E_UNSUPPORTED, 3, 3},
+    };
+    expect_bad_docs(cases, sizeof cases / sizeof cases[0]);
 }
 
 static void test_limits(void **state)
@@ -161,11 +170,7 @@ static void test_limits(void **state)
 static void test_well_formedness(void **state)
 {
     (void)state;
-    static const struct {
-        const char *text;
-        ab_errcode code;
-        int line, col;
-    } cases[] = {
+    static const bad_doc cases[] = {
         {"<r v=\"&lol9;\"/>", AB_E_SYNTAX, 1, 7},          /* undeclared entity */
         {"<r>\n  <a v='x &nope; y'/></r>", AB_E_SYNTAX, 2, 11},
         {"<r>&nope;</r>", AB_E_SYNTAX, 1, 4},               /* ... in text */
@@ -196,18 +201,7 @@ static void test_well_formedness(void **state)
         {"<r><a></r>&nope;", AB_E_SYNTAX, 1, 9},            /* after it: pugixml's */
         {"<r/><r/>&nope;", AB_E_SYNTAX, 1, 9},              /* before the tree checks */
     };
-    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        ab_arena a;
-        ab_arena_init(&a);
-        ab_xml_doc doc;
-        ab_err err;
-        assert_false(parse(cases[i].text, NULL, &a, &doc, &err));
-        if (err.code != cases[i].code || err.line != cases[i].line || err.col != cases[i].col)
-            fail_msg("case %zu: %s at %d:%d (%s)", i, ab_err_code_name(err.code), err.line,
-                     err.col, err.msg);
-        assert_null(doc.root);
-        ab_arena_free(&a);
-    }
+    expect_bad_docs(cases, sizeof cases / sizeof cases[0]);
     /* What XML allows is decoded: the five entities and every character
      * reference to an XML character, in values and in text; markup-like
      * bytes inside comments, CDATA and processing instructions are left
