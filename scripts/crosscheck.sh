@@ -52,6 +52,27 @@ print("%-14s %-22s max %.3g at frame %s joint %s (%d frames, %d points)%s" % (
   [ "$st" -eq 0 ] || [ "${5:-}" = info ] || rc=1
 }
 
+# read_back BVH DIR MINE [info]: the three readers' positions of BVH into
+# DIR (cross_check.sh, which compares them with MINE too; its log is
+# DIR.log); its failure fails the run unless the line is information only
+read_back() {
+  sh "$CC_DIR/cross_check.sh" "$1" all "$2" "$3" > "$2.log" 2>&1 && return 0
+  st=$?
+  [ "${4:-}" = info ] && return 0
+  echo "cross_check.sh exit $st on $1 (see $2.log)" | tee -a "$summary"
+  rc=1
+}
+
+# readers_agree MINE DIR NAME LABEL: anim-bake's positions MINE against each
+# reader's DIR/NAME.TOOL.json (written by read_back); a missing one fails
+readers_agree() {
+  for tool in blender three assimp; do
+    j=$2/$3.$tool.json
+    if [ -s "$j" ]; then compare "$1" "$j" "$4" "anim-bake:$tool"; else
+      echo "$4: no $tool output" | tee -a "$summary"; rc=1; fi
+  done
+}
+
 # blender_self ORDER DIR: Blender exports the source in ORDER and reads it back
 blender_self() {
   bl="blender -b --factory-startup --python-exit-code 3 --python $CC_DIR/blender_bvh_positions.py --"
@@ -73,14 +94,8 @@ for v in XYZ XZY YXZ YZX ZXY ZYX fps60 fps100; do
   "$BIN" convert "$SRC" $opts -o "$f" || { echo "convert $opts failed" | tee -a "$summary"; rc=1; continue; }
   "$BIN" positions "$f" --frames all -o "$mine" || { rc=1; continue; }
   echo "== cmu_$v ($opts)" | tee -a "$summary"
-  sh "$CC_DIR/cross_check.sh" "$f" all "$OUT/$v" "$mine" > "$OUT/$v.log" 2>&1
-  st=$?
-  [ "$st" -eq 0 ] || { echo "cross_check.sh exit $st (see $OUT/$v.log)" | tee -a "$summary"; rc=1; }
-  for tool in blender three assimp; do
-    j=$OUT/$v/cmu_$v.$tool.json
-    if [ -s "$j" ]; then compare "$mine" "$j" "$v" "anim-bake:$tool"; else
-      echo "$v: no $tool output" | tee -a "$summary"; rc=1; fi
-  done
+  read_back "$f" "$OUT/$v" "$mine"
+  readers_agree "$mine" "$OUT/$v" "cmu_$v" "$v"
   # The converted motion against the source, at the source's own times.
   # Output frame k is source frame k * 120 / rate where that is whole.
   if [ "$v" = fps60 ] || [ "$v" = fps100 ]; then
@@ -102,16 +117,13 @@ PP=$PWD/testdata/bvh/partial_positions.bvh
 pp_mine=$OUT/partial.mine.json
 if "$BIN" positions "$PP" --frames all -o "$pp_mine" && "$BIN" convert "$PP" -o "$OUT/partial.bvh"; then
   echo "== partial position channels" | tee -a "$summary"
-  sh "$CC_DIR/cross_check.sh" "$PP" all "$OUT/partial_in" "$pp_mine" > "$OUT/partial_in.log" 2>&1
-  sh "$CC_DIR/cross_check.sh" "$OUT/partial.bvh" all "$OUT/partial" "$pp_mine" > "$OUT/partial.log" 2>&1 ||
-    { echo "cross_check.sh failed on the converted file (see $OUT/partial.log)" | tee -a "$summary"; rc=1; }
+  read_back "$PP" "$OUT/partial_in" "$pp_mine" info
   for tool in blender three assimp; do
     j=$OUT/partial_in/partial_positions.$tool.json
     [ -s "$j" ] && compare "$pp_mine" "$j" input "anim-bake:$tool(info)" info
-    j=$OUT/partial/partial.$tool.json
-    if [ -s "$j" ]; then compare "$pp_mine" "$j" converted "anim-bake:$tool"; else
-      echo "partial: no $tool output" | tee -a "$summary"; rc=1; fi
   done
+  read_back "$OUT/partial.bvh" "$OUT/partial" "$pp_mine"
+  readers_agree "$pp_mine" "$OUT/partial" partial converted
 else
   echo "convert of $PP failed" | tee -a "$summary"; rc=1
 fi
@@ -120,13 +132,8 @@ fi
 bake_mine=$OUT/bake.mine.json
 if "$BIN" bake -q -o "$OUT/bake.bvh" && "$BIN" positions "$OUT/bake.bvh" --frames all -o "$bake_mine"; then
   echo "== bake (default scene)" | tee -a "$summary"
-  sh "$CC_DIR/cross_check.sh" "$OUT/bake.bvh" all "$OUT/bake" "$bake_mine" > "$OUT/bake.log" 2>&1 ||
-    { echo "cross_check.sh failed on the bake (see $OUT/bake.log)" | tee -a "$summary"; rc=1; }
-  for tool in blender three assimp; do
-    j=$OUT/bake/bake.$tool.json
-    if [ -s "$j" ]; then compare "$bake_mine" "$j" bake "anim-bake:$tool"; else
-      echo "bake: no $tool output" | tee -a "$summary"; rc=1; fi
-  done
+  read_back "$OUT/bake.bvh" "$OUT/bake" "$bake_mine"
+  readers_agree "$bake_mine" "$OUT/bake" bake bake
 else
   echo "bake failed" | tee -a "$summary"; rc=1
 fi
