@@ -540,6 +540,19 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m,
                           "the motion does not fit the model: no joint name in common (model "
                           "root '%s', motion root '%s')",
                           ms->joints[0].name, bs->joints[0].name);
+    {
+        /* A few names in common (a CMU motion and a model sharing only Neck
+         * and Head) pose the model by those alone, its highest match
+         * following the motion's root: most likely the wrong motion. */
+        int joints = 0;
+        for (int b = 0; b < bs->count; b++)
+            joints += !bs->joints[b].end_site;
+        if (2 * f->nmatched < joints)
+            ab_warn(err, mp, 0, 0,
+                    "only %d of the motion's %d joints have a bone of their name in the model "
+                    "(the rest do not move it): is it the model's motion?",
+                    f->nmatched, joints);
+    }
     /* The two hierarchies must agree on the mapped joints. */
     f->mdl_root = -1;
     for (int j = 0; j < n; j++) {

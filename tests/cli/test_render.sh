@@ -66,6 +66,15 @@ if [ -n "$PROT" ]; then
   expect_exit 1 "contradicting hierarchies" ab render "$T/swap.bvh" --model "$PROT" --png "$T/b/a.png"
   case "$ERR" in *"'chest' is under"*|*"'hip' is under"*) _ok "hierarchy error names the joint" ;; *) _notok "hierarchy error names the joint" "$ERR" ;; esac
   expect_exit 1 "missing model" ab render "$STAND" --model "$T/none.fbx" --png "$T/b/a.png"
+  # A CMU motion shares only Neck and Head with the protagonist: it poses her
+  # (it fits, as far as names go), with a warning that it is most likely not
+  # her motion; the model's own motion draws without one.
+  CMU=$(need_shared cmu/01_01_first240.bvh)
+  ok_if "a motion sharing two joint names renders" ab render "$CMU" --frames 0 --model "$PROT" --size 64x48 --effects none --png "$T/few_%d.png"
+  case "$ERR" in *"warning: only 2 of the motion's 31 joints"*) _ok "... with a warning naming how few" ;; *) _notok "... with a warning naming how few" "$ERR" ;; esac
+  PSTAND=$(need_shared thesis/animations/protagonist/keyframes/stand.bvh)
+  ok_if "the model's own motion" ab render "$PSTAND" --frames 0 --model "$PROT" --size 64x48 --effects none --png "$T/own_%d.png"
+  case "$ERR" in *"warning:"*) _notok "... renders without a warning" "$ERR" ;; *) _ok "... renders without a warning" ;; esac
 else
   skip_test "motion that does not fit the model" "no shared test data"
 fi
