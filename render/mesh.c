@@ -76,6 +76,32 @@ void ab_mesh_bounds(const ab_mesh *m, ab_v3 *min, ab_v3 *max)
     }
 }
 
+static ab_v3 m4f_point(const float *q, ab_v3 p)
+{
+    return ab_v3_make(q[0] * p.x + q[4] * p.y + q[8] * p.z + q[12],
+                      q[1] * p.x + q[5] * p.y + q[9] * p.z + q[13],
+                      q[2] * p.x + q[6] * p.y + q[10] * p.z + q[14]);
+}
+
+bool ab_mesh_skinned_bounds(const ab_mesh *m, const float *mats, int n, ab_box *out)
+{
+    *out = ab_box_empty();
+    for (size_t i = 0; i < m->nv; i++) {
+        const ab_vertex *v = &m->v[i];
+        ab_v3 p = ab_v3_make(v->pos[0], v->pos[1], v->pos[2]), s = {0, 0, 0};
+        for (int k = 0; k < 4; k++) {
+            if (!(v->weight[k] > 0))
+                continue;
+            int j = v->joint[k];
+            ab_v3 q = j > 0 && j < n ? m4f_point(mats + (size_t)j * 16, p) : p;
+            s = ab_v3_add(s, ab_v3_scale(q, v->weight[k]));
+        }
+        if (ab_v3_finite(s))
+            ab_box_grow(out, s);
+    }
+    return !ab_box_is_empty(out);
+}
+
 static ab_vertex rigid_vertex(ab_v3 p, ab_v3 n, const float color[4], int joint)
 {
     ab_vertex v;

@@ -47,6 +47,32 @@ int ab_mesh_joint_span(const ab_mesh *m);
 /* Bounding box of the vertex positions (zero for an empty mesh). */
 void ab_mesh_bounds(const ab_mesh *m, ab_v3 *min, ab_v3 *max);
 
+/* An axis-aligned box; empty (min above max) when nothing is in it. */
+typedef struct ab_box {
+    ab_v3 min, max;
+} ab_box;
+
+static inline ab_box ab_box_empty(void)
+{
+    return (ab_box){ab_v3_make(INFINITY, INFINITY, INFINITY),
+                    ab_v3_make(-INFINITY, -INFINITY, -INFINITY)};
+}
+static inline bool ab_box_is_empty(const ab_box *b)
+{
+    return !(b->min.x <= b->max.x);
+}
+static inline void ab_box_grow(ab_box *b, ab_v3 p)
+{
+    b->min = ab_v3_make(fmin(b->min.x, p.x), fmin(b->min.y, p.y), fmin(b->min.z, p.z));
+    b->max = ab_v3_make(fmax(b->max.x, p.x), fmax(b->max.y, p.y), fmax(b->max.z, p.z));
+}
+
+/* Bounds of the mesh as the renderer skins it with `mats` (n column-major
+ * float 4x4, one per joint; joint 0 is the identity whatever mats holds
+ * there, and a joint at or above n counts as joint 0). False (out empty)
+ * when no vertex lands on a finite point. */
+bool ab_mesh_skinned_bounds(const ab_mesh *m, const float *mats, int n, ab_box *out);
+
 /* A horizontal square (normal +Y) at height y, centred on (cx, cz). */
 bool ab_mesh_add_ground(ab_mesh *m, double cx, double cz, double y, double half,
                         const float color[4], ab_err *err);
@@ -54,8 +80,8 @@ bool ab_mesh_add_ground(ab_mesh *m, double cx, double cz, double y, double half,
 bool ab_mesh_add_box(ab_mesh *m, ab_v3 center, ab_v3 half, ab_quat rot, const float color[4],
                      int joint, ab_err *err);
 /* A smooth sphere (UV sphere, `rings` >= 3 rings of 2*rings segments). */
-bool ab_mesh_add_sphere(ab_mesh *m, ab_v3 center, double radius, int rings,
-                        const float color[4], int joint, ab_err *err);
+bool ab_mesh_add_sphere(ab_mesh *m, ab_v3 center, double radius, int rings, const float color[4],
+                        int joint, ab_err *err);
 /* A smooth capsule from a to b of the given radius (a sphere when a == b). */
 bool ab_mesh_add_capsule(ab_mesh *m, ab_v3 a, ab_v3 b, double radius, int rings,
                          const float color[4], int joint, ab_err *err);
