@@ -17,6 +17,7 @@
 #include "render/camera.h"
 #include "render/deferred.h"
 #include "render/figure.h"
+#include "render/follow.h"
 
 static void usage(FILE *f)
 {
@@ -371,6 +372,7 @@ static int render(const options *op, ab_err *err)
     ab_mesh ground;
     memset(&ground, 0, sizeof ground);
     float *mats = NULL, *prev = NULL;
+    ab_camera_shot *shots = NULL; /* the follow camera's path */
     written w = {NULL, 0, 0, 0};
     ab_image8 ldr;
     ab_image hdr;
@@ -510,6 +512,10 @@ static int render(const options *op, ab_err *err)
         cam.eye = ab_figure_motion_point(&fig, cam.eye);
         cam.target = ab_figure_motion_point(&fig, cam.target);
     }
+    /* The follow camera is planned over the whole clip, against the scene. */
+    if (cam.mode == AB_CAM_FOLLOW &&
+        !ab_follow_figure(&fig, &ground, cam.fov_deg, op->width, op->height, &shots, err))
+        goto done;
 
     /* The sun keeps its place relative to the figure's front. */
     ab_lighting light = ab_lighting_default();
@@ -528,16 +534,14 @@ static int render(const options *op, ab_err *err)
 
     for (long i = 0; i < frames.count; i++) {
         long f = frames.index[i];
-        ab_v3 root, proot;
-        ab_figure_pose(&fig, f > 0 ? f - 1 : 0, prev, &proot);
-        double pfeet = ab_figure_feet(&fig);
+        ab_v3 root;
+        ab_figure_pose(&fig, f > 0 ? f - 1 : 0, prev, NULL);
         ab_figure_pose(&fig, f, mats, &root);
-        ab_camera_subject sub = {root,       fig.clip_min, fig.clip_max, H, fig.facing,
-                                 fig.ground, ab_figure_feet(&fig), f, clip.frames};
+        ab_camera_subject sub = {fig.clip_min, fig.clip_max, H, fig.facing, fig.ground, f,
+                                 clip.frames,  shots ? &shots[f] : NULL};
         ab_camera_subject psub = sub;
-        psub.root = proot;
-        psub.feet = pfeet;
         psub.frame = f > 0 ? f - 1 : 0;
+        psub.shot = shots ? &shots[psub.frame] : NULL;
         ab_frame fr;
         memset(&fr, 0, sizeof fr);
         fr.matrices = mats;
@@ -592,6 +596,7 @@ done:
     written_drop(&w);
     ab_mem_free(mats);
     ab_mem_free(prev);
+    ab_mem_free(shots);
     ab_renderer_destroy(r);
     ab_mesh_free(&ground);
     ab_figure_free(&fig);

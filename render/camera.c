@@ -125,12 +125,19 @@ bool ab_camera_parse(const char *s, ab_camera_spec *out)
     return true;
 }
 
+void ab_view_basis(ab_v3 forward, ab_v3 *right, ab_v3 *up)
+{
+    ab_v3 f = forward;
+    ab_v3 world_up = fabs(f.y) > 0.999 ? ab_v3_make(0, 0, f.y > 0 ? 1 : -1) : ab_v3_make(0, 1, 0);
+    *right = ab_v3_norm_or(ab_v3_cross(f, world_up), ab_v3_make(1, 0, 0));
+    *up = ab_v3_cross(*right, f);
+}
+
 static void look_at(ab_v3 eye, ab_v3 target, double m[16], ab_v3 *fwd)
 {
     ab_v3 f = ab_v3_norm_or(ab_v3_sub(target, eye), ab_v3_make(0, 0, -1));
-    ab_v3 up = fabs(f.y) > 0.999 ? ab_v3_make(0, 0, f.y > 0 ? 1 : -1) : ab_v3_make(0, 1, 0);
-    ab_v3 r = ab_v3_norm_or(ab_v3_cross(f, up), ab_v3_make(1, 0, 0));
-    ab_v3 u = ab_v3_cross(r, f);
+    ab_v3 r, u;
+    ab_view_basis(f, &r, &u);
     ab_m4_identity(m);
     m[0] = r.x, m[4] = r.y, m[8] = r.z;
     m[1] = u.x, m[5] = u.y, m[9] = u.z;
@@ -175,6 +182,51 @@ void ab_view_look(ab_v3 eye, ab_v3 target, double fov_deg, int width, int height
     finish(out);
 }
 
+/* Where follow looks from and where orbit starts: the figure's front, 30
+ * degrees toward its right hand, 12 degrees up. */
+static void follow_angles(ab_v3 facing, double *az, double *el)
+{
+    double face = 0.0;
+    if (fabs(facing.x) + fabs(facing.z) > 1e-9)
+        face = atan2(facing.x, facing.z);
+    *az = face - 30.0 * AB_DEG2RAD;
+    *el = 12.0 * AB_DEG2RAD;
+}
+
+static ab_v3 dir_of(double az, double el)
+{
+    return ab_v3_make(sin(az) * cos(el), sin(el), cos(az) * cos(el));
+}
+
+ab_v3 ab_camera_follow_dir(ab_v3 facing)
+{
+    double az, el;
+    follow_angles(facing, &az, &el);
+    return dir_of(az, el);
+}
+
+double ab_camera_fit_distance(const ab_box *box, ab_v3 target, ab_v3 dir, double fov_deg, int width,
+                              int height, double fill, double least)
+{
+    double aspect = height > 0 ? (double)width / height : 1.0;
+    double ky = tan(fov_deg * AB_DEG2RAD * 0.5) * fill, kx = ky * aspect;
+    ab_v3 f = ab_v3_scale(dir, -1.0), r, u;
+    ab_view_basis(f, &r, &u);
+    /* A corner at (x, y) across the view and z beyond the target is inside
+     * when |x| <= kx (d + z) and |y| <= ky (d + z). */
+    double d = least;
+    for (int c = 0; c < 8; c++) {
+        ab_v3 p = ab_v3_make((c & 1) ? box->max.x : box->min.x, (c & 2) ? box->max.y : box->min.y,
+                             (c & 4) ? box->max.z : box->min.z);
+        ab_v3 q = ab_v3_sub(p, target);
+        double need =
+            fmax(fabs(ab_v3_dot(q, r)) / kx, fabs(ab_v3_dot(q, u)) / ky) - ab_v3_dot(q, f);
+        if (isfinite(need))
+            d = fmax(d, need);
+    }
+    return d;
+}
+
 void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int width, int height,
                     ab_view *out)
 {
@@ -184,21 +236,28 @@ void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int 
     /* Half-angle tangent of the narrower field of view. */
     double tv = tan(fov * AB_DEG2RAD * 0.5);
     double t = aspect < 1.0 ? tv * aspect : tv;
-    double face = 0.0;
-    if (fabs(s->facing.x) + fabs(s->facing.z) > 1e-9)
-        face = atan2(s->facing.x, s->facing.z);
-    double az = face - 30.0 * AB_DEG2RAD, el = 12.0 * AB_DEG2RAD;
+    double az, el;
+    follow_angles(s->facing, &az, &el);
     ab_v3 eye, target;
     double reach; /* how far the scene extends around the target */
+    double znear = 0;
     if (spec->mode == AB_CAM_FIXED) {
         eye = spec->eye;
         target = spec->target;
         reach = ab_v3_dist(s->clip_min, s->clip_max) + H;
     } else if (spec->mode == AB_CAM_FOLLOW) {
-        target = ab_v3_make(s->root.x, s->feet + 0.5 * H, s->root.z);
-        double d = 0.7 * H / t;
-        eye = ab_v3_add(target, ab_v3_scale(ab_v3_make(sin(az) * cos(el), sin(el),
-                                                        cos(az) * cos(el)), d));
+        if (s->shot) {
+            eye = s->shot->eye;
+            target = s->shot->target;
+            znear = s->shot->znear;
+        } else {
+            ab_box clip = {s->clip_min, s->clip_max};
+            target = ab_v3_scale(ab_v3_add(s->clip_min, s->clip_max), 0.5);
+            ab_v3 dir = dir_of(az, el);
+            double d = ab_camera_fit_distance(&clip, target, dir, fov, width, height,
+                                              AB_CAMERA_FOLLOW_FILL, 0.1 * H);
+            eye = ab_v3_add(target, ab_v3_scale(dir, d));
+        }
         reach = 2.0 * H;
     } else {
         ab_v3 c = ab_v3_scale(ab_v3_add(s->clip_min, s->clip_max), 0.5);
@@ -207,14 +266,15 @@ void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int 
         double r = sqrt(rx * rx + rz * rz);
         double d = (0.7 * H + r) / t;
         double a = az + (s->frames > 0 ? 2.0 * AB_PI * (double)s->frame / (double)s->frames : 0.0);
-        eye = ab_v3_add(target,
-                        ab_v3_scale(ab_v3_make(sin(a) * cos(el), sin(el), cos(a) * cos(el)), d));
+        eye = ab_v3_add(target, ab_v3_scale(dir_of(a, el), d));
         reach = 2.0 * (r + H);
     }
     double dist = ab_v3_dist(eye, target);
-    /* Near plane well in front of the subject; far beyond the ground's end
-     * (the ground reaches 30 heights plus the clip around the subject). */
-    double znear = fmax(1e-4 * H, fmin(0.05 * H, 0.5 * fmax(dist - reach, 0.02 * H)));
+    /* Near plane well in front of the subject (unless the shot says how
+     * near it must be); far beyond the ground's end (the ground reaches 30
+     * heights plus the clip around the subject). */
+    if (!(znear > 0))
+        znear = fmax(1e-4 * H, fmin(0.05 * H, 0.5 * fmax(dist - reach, 0.02 * H)));
     double zfar = dist + reach + 2.0 * (30.0 * H + ab_v3_dist(s->clip_min, s->clip_max));
     ab_view_look(eye, target, fov, width, height, znear, zfar, out);
 }

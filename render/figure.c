@@ -764,22 +764,6 @@ void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root)
     pose_any(f, frame, out, root);
 }
 
-double ab_figure_feet(const ab_figure *f)
-{
-    double low = 0;
-    bool first = true;
-    int n = f->kind == AB_FIGURE_MODEL ? f->mdl->skel.count : f->clip->skel.count;
-    for (int j = 0; j < n; j++) {
-        double y = f->kind == AB_FIGURE_MODEL ? ab_xform_point(f->world, f->mpose[j].t).y
-                                              : f->model[j].t.y;
-        if (isfinite(y) && (first || y < low)) {
-            low = y;
-            first = false;
-        }
-    }
-    return low;
-}
-
 ab_v3 ab_figure_motion_point(const ab_figure *f, ab_v3 p)
 {
     if (f->kind == AB_FIGURE_MODEL)

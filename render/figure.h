@@ -98,9 +98,6 @@ ab_v3 ab_figure_motion_dir(const ab_figure *f, ab_v3 d);
  * column-major 4x4 floats (slot 0 is left alone); root gets the world
  * position of the root joint (may be NULL). */
 void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root);
-/* World height of the lowest joint of the frame ab_figure_pose posed last
- * (where the follow camera keeps the feet). */
-double ab_figure_feet(const ab_figure *f);
 void ab_figure_free(ab_figure *f);
 
 #endif

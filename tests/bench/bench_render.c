@@ -100,8 +100,8 @@ static void frame_for(scene *s, long i, long n, int w, int h, const ab_draw *dra
     fr->ndraws = 2;
     ab_camera_spec cam;
     ab_camera_parse("orbit", &cam);
-    ab_camera_subject sub = {root,          s->fig.clip_min, s->fig.clip_max,     s->fig.height,
-                             s->fig.facing, s->fig.ground,   ab_figure_feet(&s->fig), i, n};
+    ab_camera_subject sub = {s->fig.clip_min, s->fig.clip_max, s->fig.height, s->fig.facing,
+                             s->fig.ground,   i,               n,             NULL};
     ab_camera_view(&cam, &sub, w, h, &fr->view);
     sub.frame = i > 0 ? i - 1 : 0;
     ab_camera_view(&cam, &sub, w, h, &fr->prev_view);

@@ -140,6 +140,39 @@ else
   skip_test "--config maps alias names onto the model" "no shared test data"
 fi
 
+# ---- the follow camera ---------------------------------------------------------
+# Planned over the whole clip: it frames the character's bounds at any aspect
+# ratio and keeps out of the scene's geometry. Silhouettes come from the depth
+# AOV against a scene where nothing else is in view.
+IMG="python3 $R/tests/cli/image_check.py"
+SKY=$R/testdata/scenes/sky_only.xml
+image_check() { # NAME CHECK ARGS...: image_check.py's verdict as one TAP line
+  name=$1; shift
+  run $IMG "$@"
+  if [ "$RC" -eq 0 ]; then _ok "$name"; else _notok "$name" "$OUT" "$ERR"; fi
+}
+for s in 320x240 240x320 640x360; do
+  ok_if "the default walk at $s" ab render "$WALK" -q --scene "$SKY" --effects none --size $s \
+    --exr "$T/fw_$s.exr" --aov depth
+  image_check "... is in the picture, clear of its edges" framed 2 0.02 "$T/fw_$s.exr"
+done
+if [ -n "$PROT" ]; then
+  TH=$R/testdata/scenes/thesis.xml
+  ok_if "bake the reference scene" ab bake -q "$TH" -o "$T/thesis.bvh"
+  ok_if "render it in its level" ab render "$T/thesis.bvh" -q --scene "$TH" --effects none \
+    --size 80x60 --frames ::50 --png "$T/th/%03d.png"
+  image_check "... the camera sees the level, not the inside of a wall" colours 100 "$T"/th/*.png
+  ab render "$T/thesis.bvh" -q --scene "$TH" --effects none --size 80x60 --frames 150 --png "$T/th150.png"
+  check "... a frame alone is that frame of the longer run" cmp -s "$T/th/150.png" "$T/th150.png"
+  for s in 320x240 240x320; do
+    ok_if "the protagonist's walk at $s" ab render "$T/thesis.bvh" -q --model "$PROT" --scene "$SKY" \
+      --effects none --size $s --frames ::40 --exr "$T/fp_$s/%03d.exr" --aov depth
+    image_check "... is in the picture, feet and all, at every frame" framed 2 0.02 "$T/fp_$s"/*.exr
+  done
+else
+  skip_test "the follow camera in the reference scene" "no shared test data"
+fi
+
 # ---- diff on images ---------------------------------------------------------------
 cp "$T/o/f000.png" "$T/d1.png"
 expect_exit 0 "diff: identical PNGs" ab diff "$T/o/f000.png" "$T/d1.png"

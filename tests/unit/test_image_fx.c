@@ -90,8 +90,8 @@ static void render(unsigned fx, cam_kind cam, const float *cur, const float *pre
     if (cam == CAM_FOLLOW) {
         ab_camera_spec spec;
         ab_camera_parse("follow", &spec);
-        ab_camera_subject sub = {ab_v3_make(0, 0.95, 0), S.fig.clip_min, S.fig.clip_max,
-                                 S.fig.height, S.fig.facing, S.fig.ground, S.fig.ground, 0, 1};
+        ab_camera_subject sub = {S.fig.clip_min, S.fig.clip_max, S.fig.height, S.fig.facing,
+                                 S.fig.ground,   0,              1,            NULL};
         ab_camera_view(&spec, &sub, W, H, &f.view);
     } else if (cam == CAM_SUN) {
         /* Looking up past the figure into the sun. */
@@ -365,8 +365,8 @@ static void test_exposure(void **state)
     f.light = ab_lighting_default();
     ab_camera_spec spec;
     ab_camera_parse("follow", &spec);
-    ab_camera_subject sub = {ab_v3_make(0, 0.95, 0), S.fig.clip_min, S.fig.clip_max, S.fig.height,
-                             S.fig.facing, S.fig.ground, S.fig.ground, 0, 1};
+    ab_camera_subject sub = {S.fig.clip_min, S.fig.clip_max, S.fig.height, S.fig.facing,
+                             S.fig.ground,   0,              1,            NULL};
     ab_camera_view(&spec, &sub, W, H, &f.view);
     f.prev_view = f.view;
     f.shadow_center = ab_v3_make(0, 0.9, 0);

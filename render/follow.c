@@ -1,0 +1,326 @@
+#include "render/follow.h"
+
+#include <string.h>
+
+#include "core/arena.h"
+
+/* ---- filters over frames ------------------------------------------------- */
+
+/* Gaussian weights w[0..reach] (sigma reach / 3), unnormalised. */
+static void gauss_weights(long reach, double *w)
+{
+    double sigma = reach > 0 ? (double)reach / 3.0 : 1.0;
+    for (long k = 0; k <= reach; k++)
+        w[k] = exp(-0.5 * ((double)k / sigma) * ((double)k / sigma));
+}
+
+/* x at frame i, the clip mirrored through its end values beyond its ends
+ * (2 x[0] - x[-i]): a steady motion goes on steadily. */
+static double mirrored(const double *x, long n, long i)
+{
+    if (i < 0) {
+        long j = -i < n ? -i : n - 1;
+        return 2.0 * x[0] - x[j];
+    }
+    if (i >= n) {
+        long j = 2 * (n - 1) - i;
+        return 2.0 * x[n - 1] - x[j >= 0 ? j : 0];
+    }
+    return x[i];
+}
+
+/* out = x eased by the Gaussian w[0..reach]: the clip's ends mirrored
+ * (mirror) or the window cut at the ends and the weights renormalised, so
+ * that every value taken is one of x. */
+static void gauss_filter(const double *x, long n, const double *w, long reach, bool mirror,
+                         double *out)
+{
+    for (long i = 0; i < n; i++) {
+        double sum = 0, wsum = 0;
+        for (long k = -reach; k <= reach; k++) {
+            long j = i + k;
+            double v;
+            if (mirror)
+                v = mirrored(x, n, j);
+            else if (j < 0 || j >= n)
+                continue;
+            else
+                v = x[j];
+            double wk = w[k < 0 ? -k : k];
+            sum += wk * v;
+            wsum += wk;
+        }
+        out[i] = sum / wsum;
+    }
+}
+
+/* out[i] = the largest (sign 1) or smallest (sign -1) x within reach of i. */
+static void extreme_filter(const double *x, long n, long reach, double sign, double *out)
+{
+    for (long i = 0; i < n; i++) {
+        long lo = i - reach > 0 ? i - reach : 0, hi = i + reach < n - 1 ? i + reach : n - 1;
+        double e = x[lo];
+        for (long j = lo + 1; j <= hi; j++)
+            if (sign * x[j] > sign * e)
+                e = x[j];
+        out[i] = e;
+    }
+}
+
+/* ---- the plan --------------------------------------------------------------- */
+
+/* Frames in `seconds`, at least 0 and at most the clip. */
+static long frames_in(double seconds, double frame_time, long frames)
+{
+    double k = frame_time > 0 ? floor(seconds / frame_time + 0.5) : 0;
+    if (!(k > 0))
+        return 0;
+    return k < (double)frames ? (long)k : frames;
+}
+
+static ab_v3 box_middle(const ab_box *b)
+{
+    return ab_v3_scale(ab_v3_add(b->min, b->max), 0.5);
+}
+
+static ab_v3 dir_of(double az, double el)
+{
+    return ab_v3_make(sin(az) * cos(el), sin(el), cos(az) * cos(el));
+}
+
+/* Candidate directions: AB_FOLLOW_AZIMUTHS steps round the figure at each
+ * of these elevations, relative to the preferred direction's. */
+static const double ELEVATION_STEPS[] = {0.0, -12.0, 18.0};
+#define NELEV ((int)(sizeof ELEVATION_STEPS / sizeof ELEVATION_STEPS[0]))
+#define NCAND (AB_FOLLOW_AZIMUTHS * NELEV)
+_Static_assert(NCAND <= 256, "a candidate's index must fit a byte");
+
+typedef struct {
+    const ab_follow_input *in;
+    long n, reach;
+    double *w; /* Gaussian weights, reach + 1 */
+    double radius, least;
+    ab_v3 *target;   /* eased, per frame */
+    double *az, *el; /* the chosen direction per frame, eased */
+} planner;
+
+static void candidate_angles(const planner *p, int k, double *az, double *el)
+{
+    ab_v3 d = p->in->dir;
+    double az0 = atan2(d.x, d.z), el0 = asin(fmax(-1.0, fmin(1.0, d.y)));
+    *az = az0 + 2.0 * AB_PI * (double)(k % AB_FOLLOW_AZIMUTHS) / AB_FOLLOW_AZIMUTHS;
+    *el = el0 + ELEVATION_STEPS[k / AB_FOLLOW_AZIMUTHS] * AB_DEG2RAD;
+}
+
+static double angle_between(ab_v3 a, ab_v3 b)
+{
+    return atan2(ab_v3_len(ab_v3_cross(a, b)), ab_v3_dot(a, b));
+}
+
+/* 1. The middle of the character's bounds, eased (ends mirrored). */
+static void ease_target(planner *p, double *x, double *y, double *z, double *tmp)
+{
+    for (long i = 0; i < p->n; i++) {
+        ab_v3 m = box_middle(&p->in->bounds[i]);
+        x[i] = m.x;
+        y[i] = m.y;
+        z[i] = m.z;
+    }
+    gauss_filter(x, p->n, p->w, p->reach, true, tmp);
+    memcpy(x, tmp, (size_t)p->n * sizeof *x);
+    gauss_filter(y, p->n, p->w, p->reach, true, tmp);
+    memcpy(y, tmp, (size_t)p->n * sizeof *y);
+    gauss_filter(z, p->n, p->w, p->reach, true, tmp);
+    for (long i = 0; i < p->n; i++)
+        p->target[i] = ab_v3_make(x[i], y[i], tmp[i]);
+}
+
+/* How far the camera may go from frame i's target along d toward an eye
+ * at distance `want`: where the sphere first touches the scene. */
+static double clearance(const planner *p, long i, ab_v3 d, double want)
+{
+    const ab_sweep_tree *t = p->in->statics;
+    return t ? ab_sweep_sphere(t, p->target[i], d, want, p->radius) : want;
+}
+
+static double fit(const planner *p, long i, ab_v3 d)
+{
+    const ab_follow_input *in = p->in;
+    return ab_camera_fit_distance(&in->bounds[i], p->target[i], d, in->fov_deg, in->width,
+                                  in->height, AB_CAMERA_FOLLOW_FILL, p->least);
+}
+
+/* 2. The direction: of the candidates, the sequence over the clip that
+ * costs least (dynamic programming, exact over the candidates), where a
+ * frame costs, per second, AB_FOLLOW_BLOCKED times the square of the part
+ * of the fit distance the scene takes away plus the square of the angle
+ * (radians) from the preferred direction, and moving from one candidate
+ * to the next costs AB_FOLLOW_TURN per radian turned. The chosen angles
+ * are then eased by the Gaussian (the clip's ends cut, not mirrored).
+ * az and el: scratch, a frame each. */
+static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
+{
+    long n = p->n;
+    double dt = p->in->frame_time > 0 ? p->in->frame_time : 1.0;
+    double *cost = ab_mem_alloc(((size_t)n * NCAND + 2 * NCAND + NCAND * NCAND) * sizeof *cost);
+    unsigned char *from = ab_mem_alloc((size_t)n * NCAND);
+    if (!cost || !from) {
+        ab_mem_free(cost);
+        ab_mem_free(from);
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the follow camera");
+    }
+    double *acc = cost + (size_t)n * NCAND, *next = acc + NCAND, *turn = next + NCAND;
+    ab_v3 dirs[NCAND];
+    double caz[NCAND], cel[NCAND];
+    for (int k = 0; k < NCAND; k++) {
+        candidate_angles(p, k, &caz[k], &cel[k]);
+        dirs[k] = dir_of(caz[k], cel[k]);
+    }
+    for (int j = 0; j < NCAND; j++)
+        for (int k = 0; k < NCAND; k++)
+            turn[j * NCAND + k] = AB_FOLLOW_TURN * angle_between(dirs[j], dirs[k]);
+    for (long i = 0; i < n; i++)
+        for (int k = 0; k < NCAND; k++) {
+            double want = fit(p, i, dirs[k]);
+            double lost = 1.0 - clearance(p, i, dirs[k], want) / want;
+            double off = angle_between(dirs[k], dirs[0]);
+            cost[i * NCAND + k] = dt * (AB_FOLLOW_BLOCKED * lost * lost + off * off);
+        }
+    for (int k = 0; k < NCAND; k++)
+        acc[k] = cost[k];
+    for (long i = 1; i < n; i++) {
+        for (int k = 0; k < NCAND; k++) {
+            int best = 0;
+            double bv = acc[0] + turn[k];
+            for (int j = 1; j < NCAND; j++) {
+                double v = acc[j] + turn[j * NCAND + k];
+                if (v < bv) {
+                    bv = v;
+                    best = j;
+                }
+            }
+            next[k] = bv + cost[i * NCAND + k];
+            from[i * NCAND + k] = (unsigned char)best;
+        }
+        memcpy(acc, next, NCAND * sizeof *acc);
+    }
+    int k = 0;
+    for (int j = 1; j < NCAND; j++)
+        if (acc[j] < acc[k])
+            k = j;
+    /* Back from the last frame; azimuths unwrapped (each within half a
+     * turn of the next) so that easing turns the short way. */
+    for (long i = n - 1; i >= 0; i--) {
+        az[i] = caz[k];
+        el[i] = cel[k];
+        if (i < n - 1)
+            az[i] = az[i + 1] + remainder(az[i] - az[i + 1], 2.0 * AB_PI);
+        if (i > 0)
+            k = from[i * NCAND + k];
+    }
+    gauss_filter(az, n, p->w, p->reach, false, p->az);
+    gauss_filter(el, n, p->w, p->reach, false, p->el);
+    ab_mem_free(cost);
+    ab_mem_free(from);
+    return true;
+}
+
+bool ab_follow_plan(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err)
+{
+    long n = in->frames;
+    if (n < 1)
+        return true;
+    size_t nn = (size_t)n;
+    double H = in->scale > 0 ? in->scale : 1.0;
+    planner p = {.in = in,
+                 .n = n,
+                 .reach = frames_in(AB_FOLLOW_EASE, in->frame_time, n),
+                 .radius = AB_FOLLOW_RADIUS * H,
+                 .least = AB_FOLLOW_LEAST * H};
+    double *buf = ab_mem_alloc((nn * 7 + (size_t)p.reach + 1) * sizeof *buf);
+    p.target = ab_mem_alloc(nn * sizeof *p.target);
+    if (!buf || !p.target) {
+        ab_mem_free(buf);
+        ab_mem_free(p.target);
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the follow camera");
+    }
+    double *a = buf, *b = buf + nn, *c = buf + 2 * nn, *d = buf + 3 * nn;
+    p.az = buf + 4 * nn;
+    p.el = buf + 5 * nn;
+    p.w = buf + 7 * nn;
+    gauss_weights(p.reach, p.w);
+    ease_target(&p, a, b, c, d);
+    bool ok = choose_directions(&p, a, b, err);
+    if (ok) {
+        /* 3. The fit along the chosen direction, the largest around each
+         * frame; 4. no farther than the scene lets the sphere go; 5. eased
+         * from below. */
+        double *dist = buf + 6 * nn;
+        for (long i = 0; i < n; i++)
+            a[i] = fit(&p, i, dir_of(p.az[i], p.el[i]));
+        extreme_filter(a, n, 2 * p.reach, 1.0, b);
+        for (long i = 0; i < n; i++)
+            a[i] = fmax(clearance(&p, i, dir_of(p.az[i], p.el[i]), b[i]), p.least);
+        extreme_filter(a, n, p.reach, -1.0, b);
+        gauss_filter(b, n, p.w, p.reach, false, dist);
+        /* The near plane's corners lie within half the sphere's radius of
+         * the eye. */
+        double aspect = in->height > 0 ? (double)in->width / in->height : 1.0;
+        double ky = tan(in->fov_deg * AB_DEG2RAD * 0.5), kx = ky * aspect;
+        double znear = 0.5 * p.radius / sqrt(1.0 + kx * kx + ky * ky);
+        for (long i = 0; i < n; i++) {
+            shots[i].target = p.target[i];
+            shots[i].eye = ab_v3_add(p.target[i], ab_v3_scale(dir_of(p.az[i], p.el[i]), dist[i]));
+            shots[i].znear = znear;
+        }
+    }
+    ab_mem_free(buf);
+    ab_mem_free(p.target);
+    return ok;
+}
+
+bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, int width, int height,
+                      ab_camera_shot **out, ab_err *err)
+{
+    *out = NULL;
+    long n = fig->clip->frames > 0 ? fig->clip->frames : 1;
+    int slots = 1 + fig->nmats;
+    float *mats = ab_mem_alloc((size_t)slots * 16 * sizeof *mats);
+    ab_box *bounds = ab_mem_alloc((size_t)n * sizeof *bounds);
+    ab_camera_shot *shots = ab_mem_alloc((size_t)n * sizeof *shots);
+    ab_sweep_tree tree;
+    memset(&tree, 0, sizeof tree);
+    bool ok = false;
+    if (!mats || !bounds || !shots) {
+        ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the follow camera");
+        goto done;
+    }
+    memset(mats, 0, 16 * sizeof *mats);
+    for (long f = 0; f < n; f++) {
+        ab_figure_pose(fig, f, mats, NULL);
+        /* A frame with nothing finite to bound keeps the last one. */
+        if (!ab_mesh_skinned_bounds(&fig->mesh, mats, slots, &bounds[f]))
+            bounds[f] = f > 0 ? bounds[f - 1] : (ab_box){fig->clip_min, fig->clip_max};
+    }
+    if (statics && !ab_sweep_build(&tree, statics, err))
+        goto done;
+    ab_follow_input in = {.frames = n,
+                          .frame_time = fig->clip->frame_time,
+                          .bounds = bounds,
+                          .dir = ab_camera_follow_dir(fig->facing),
+                          .fov_deg = fov_deg,
+                          .width = width,
+                          .height = height,
+                          .scale = fig->height,
+                          .statics = &tree};
+    ok = ab_follow_plan(&in, shots, err);
+done:
+    ab_sweep_free(&tree);
+    ab_mem_free(mats);
+    ab_mem_free(bounds);
+    if (ok)
+        *out = shots;
+    else
+        ab_mem_free(shots);
+    return ok;
+}

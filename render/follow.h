@@ -1,0 +1,78 @@
+/* The follow camera's path: one shot (eye, target, near plane) for every
+ * frame of the clip, planned over the whole clip before any frame is drawn,
+ * so a frame's picture is the same whichever frames are rendered.
+ *
+ *   1. target: the middle of the character's bounds (its mesh as the
+ *      renderer skins it, ab_mesh_skinned_bounds), eased over time by a
+ *      Gaussian reaching AB_FOLLOW_EASE seconds either side (sigma a third
+ *      of that; the clip's ends mirrored, so steady motion has no lag);
+ *   2. direction: the preferred one (`dir`, ab_camera_follow_dir) unless
+ *      the static geometry is in the way; then another of the candidates
+ *      round the figure (AB_FOLLOW_AZIMUTHS): over the clip, the sequence
+ *      of candidates that costs least (AB_FOLLOW_BLOCKED, AB_FOLLOW_TURN),
+ *      found exactly by dynamic programming, eased by the same Gaussian;
+ *   3. fit: the distance at which the character's bounds fill at most
+ *      AB_CAMERA_FOLLOW_FILL of the view's half-width and half-height
+ *      (both fields of view: any aspect ratio), then the largest fit within
+ *      2 AB_FOLLOW_EASE either side: the camera holds the distance a gait
+ *      needs instead of breathing with it;
+ *   4. collision: a sphere of AB_FOLLOW_RADIUS figure heights swept from
+ *      the target toward the eye against the static geometry; the eye may
+ *      go no farther than where it first touches;
+ *   5. distance: the Gaussian of the smallest value of step 4 within
+ *      AB_FOLLOW_EASE either side.
+ * Each easing of the distance takes only values that bound it from the side
+ * that matters: the eye is never beyond a frame's collision distance (the
+ * camera stays out of walls, unless they are nearer the target than
+ * AB_FOLLOW_LEAST), and when nothing is in the way within 2 AB_FOLLOW_EASE
+ * it is at least the frame's fit (nothing is cut off), while the distance
+ * still changes smoothly: the camera comes in before a wall passes behind
+ * it and eases out after. The near plane (shot znear) lies inside the
+ * collision sphere, so it cannot cut a wall either. Everything is
+ * deterministic double arithmetic. */
+#ifndef AB_RENDER_FOLLOW_H
+#define AB_RENDER_FOLLOW_H
+
+#include "render/camera.h"
+#include "render/figure.h"
+#include "render/sweep.h"
+
+/* Seconds: how far in time the camera looks to ease its moves. */
+#define AB_FOLLOW_EASE 0.5
+/* The camera's collision sphere, in figure heights. */
+#define AB_FOLLOW_RADIUS 0.05
+/* The candidate directions: this many azimuths round the figure (the first
+ * the preferred one), each at the preferred elevation, 12 degrees lower and
+ * 18 higher. */
+#define AB_FOLLOW_AZIMUTHS 12
+/* What a direction costs a second: AB_FOLLOW_BLOCKED times the square of
+ * the part of its fit distance the scene takes away, plus the square of its
+ * angle (radians) from the preferred direction; and what turning from one
+ * to another costs, per radian. */
+#define AB_FOLLOW_BLOCKED 10.0
+#define AB_FOLLOW_TURN 1.0
+/* The least distance from the target, in figure heights (when a wall is
+ * nearer than that, the camera stays that near: inside the character). */
+#define AB_FOLLOW_LEAST 0.1
+
+typedef struct ab_follow_input {
+    long frames;                  /* >= 1 */
+    double frame_time;            /* seconds a frame, > 0 */
+    const ab_box *bounds;         /* the character at each frame, world */
+    ab_v3 dir;                    /* unit, from the target toward the eye */
+    double fov_deg;               /* vertical */
+    int width, height;            /* the picture, pixels */
+    double scale;                 /* the figure's standing height, > 0 */
+    const ab_sweep_tree *statics; /* what the camera must stay out of; may be NULL */
+} ab_follow_input;
+
+/* Fills shots[0 .. frames-1]. False (NOMEM) only when memory runs out. */
+bool ab_follow_plan(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err);
+
+/* The path for a figure: poses it at every frame of its clip for its
+ * bounds, and plans against the static mesh `statics` (world space, may be
+ * NULL). *out (clip frames shots) is from ab_mem_alloc. */
+bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, int width, int height,
+                      ab_camera_shot **out, ab_err *err);
+
+#endif

@@ -1,0 +1,183 @@
+/* The follow camera's path (render/follow.h). The character is a box
+ * walking along +X, 1.8 tall, at 60 frames a second. */
+#include "tests/unit/unit.h"
+
+#include "core/arena.h"
+#include "render/follow.h"
+
+#define FPS 60.0
+#define HEIGHT 1.8
+
+static const float GREY[4] = {0.5f, 0.5f, 0.5f, 0.0f};
+
+/* The walking box: x at speed 1.3 from x0. */
+static void walk(ab_box *bounds, long n, double x0)
+{
+    for (long i = 0; i < n; i++) {
+        double x = x0 + 1.3 * (double)i / FPS;
+        bounds[i].min = ab_v3_make(x - 0.25, 0, -0.15);
+        bounds[i].max = ab_v3_make(x + 0.25, HEIGHT, 0.15);
+    }
+}
+
+static void plan(const ab_box *bounds, long n, int w, int h, const ab_mesh *statics,
+                 ab_camera_shot *shots)
+{
+    ab_sweep_tree tree;
+    ab_err err = {0};
+    memset(&tree, 0, sizeof tree);
+    if (statics)
+        assert_true(ab_sweep_build(&tree, statics, &err));
+    ab_follow_input in = {n,
+                          1.0 / FPS,
+                          bounds,
+                          ab_camera_follow_dir(ab_v3_make(0, 0, 1)),
+                          50,
+                          w,
+                          h,
+                          HEIGHT,
+                          statics ? &tree : NULL};
+    assert_true(ab_follow_plan(&in, shots, &err));
+    ab_sweep_free(&tree);
+}
+
+/* The largest |x| and |y| of the box's corners on the screen (-1..1). */
+static double screen_extent(const ab_camera_shot *shot, const ab_box *b, int w, int h)
+{
+    ab_camera_spec spec;
+    ab_camera_parse("follow", &spec);
+    ab_camera_subject sub;
+    memset(&sub, 0, sizeof sub);
+    sub.height = HEIGHT;
+    sub.clip_min = b->min;
+    sub.clip_max = b->max;
+    sub.shot = shot;
+    ab_view v;
+    ab_camera_view(&spec, &sub, w, h, &v);
+    double most = 0;
+    for (int c = 0; c < 8; c++) {
+        ab_v3 p = ab_v3_make((c & 1) ? b->max.x : b->min.x, (c & 2) ? b->max.y : b->min.y,
+                             (c & 4) ? b->max.z : b->min.z);
+        const double *m = v.viewproj;
+        double x = m[0] * p.x + m[4] * p.y + m[8] * p.z + m[12];
+        double y = m[1] * p.x + m[5] * p.y + m[9] * p.z + m[13];
+        double cw = m[3] * p.x + m[7] * p.y + m[11] * p.z + m[15];
+        assert_true(cw > v.znear);
+        most = fmax(most, fmax(fabs(x / cw), fabs(y / cw)));
+    }
+    return most;
+}
+
+/* In the open the box fills the view up to the margin, whatever the
+ * aspect ratio, and the target keeps to the box's middle (no lag, at the
+ * ends of the clip too). */
+static void test_fits_any_aspect(void **state)
+{
+    (void)state;
+    enum { N = 240 };
+    static ab_box bounds[N];
+    static ab_camera_shot shots[N];
+    walk(bounds, N, 0);
+    static const int sizes[][2] = {{320, 240}, {240, 320}, {640, 360}, {100, 400}, {64, 64}};
+    for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++) {
+        int w = sizes[s][0], h = sizes[s][1];
+        plan(bounds, N, w, h, NULL, shots);
+        for (long i = 0; i < N; i++) {
+            double e = screen_extent(&shots[i], &bounds[i], w, h);
+            assert_true(e <= AB_CAMERA_FOLLOW_FILL + 1e-9);
+            assert_true(e >= AB_CAMERA_FOLLOW_FILL - 1e-6); /* nothing changes: a tight fit */
+            ab_v3 mid = ab_v3_scale(ab_v3_add(bounds[i].min, bounds[i].max), 0.5);
+            assert_true(ab_v3_dist(shots[i].target, mid) < 1e-9);
+        }
+    }
+}
+
+/* Per frame, how far the eye moves at most. */
+static double largest_step(const ab_camera_shot *shots, long n)
+{
+    double most = 0;
+    for (long i = 1; i < n; i++)
+        most = fmax(most, ab_v3_dist(shots[i].eye, shots[i - 1].eye));
+    return most;
+}
+
+/* Inside a closed room the eye stays inside, its collision sphere clear
+ * of the walls, and it never jumps, though the walls come close. */
+static void test_stays_in_a_room(void **state)
+{
+    (void)state;
+    enum { N = 300 };
+    static ab_box bounds[N];
+    static ab_camera_shot shots[N];
+    walk(bounds, N, -3.0); /* from x = -3 to 3.5 */
+    ab_mesh room;
+    memset(&room, 0, sizeof room);
+    ab_err err = {0};
+    ab_v3 lo = ab_v3_make(-4, -0.5, -1.5), hi = ab_v3_make(4.5, 2.6, 1.5);
+    ab_v3 c = ab_v3_scale(ab_v3_add(lo, hi), 0.5), half = ab_v3_scale(ab_v3_sub(hi, lo), 0.5);
+    assert_true(ab_mesh_add_box(&room, c, half, ab_quat_identity(), GREY, 0, &err));
+    plan(bounds, N, 320, 240, &room, shots);
+    double clear = AB_FOLLOW_RADIUS * HEIGHT * (1 - 1e-9);
+    for (long i = 0; i < N; i++) {
+        ab_v3 e = shots[i].eye;
+        assert_true(e.x - lo.x >= clear && hi.x - e.x >= clear);
+        assert_true(e.y - lo.y >= clear && hi.y - e.y >= clear);
+        assert_true(e.z - lo.z >= clear && hi.z - e.z >= clear);
+    }
+    /* Without the room the camera would be outside it. */
+    static ab_camera_shot open[N];
+    plan(bounds, N, 320, 240, NULL, open);
+    assert_true(open[N / 2].eye.z > hi.z);
+    assert_true(largest_step(shots, N) < 0.05 * HEIGHT);
+    ab_mesh_free(&room);
+}
+
+/* A wall where the camera would be: the camera takes another direction (or
+ * comes in) before the box gets there and goes back after, smoothly, and
+ * never goes through the wall. */
+static void test_turns_away_from_a_wall(void **state)
+{
+    (void)state;
+    enum { N = 480 };
+    static ab_box bounds[N];
+    static ab_camera_shot shots[N], open[N];
+    walk(bounds, N, -5.0); /* from x = -5 to 5.4 */
+    ab_mesh wall;
+    memset(&wall, 0, sizeof wall);
+    ab_err err = {0};
+    /* 1 in front of the walk, 2 long, 4 high, 0.1 thick. */
+    assert_true(ab_mesh_add_box(&wall, ab_v3_make(0, 2, 1.05), ab_v3_make(1, 2, 0.05),
+                                ab_quat_identity(), GREY, 0, &err));
+    plan(bounds, N, 320, 240, &wall, shots);
+    plan(bounds, N, 320, 240, NULL, open);
+    assert_true(open[N / 2].eye.z > 1.5); /* the wall is in the way */
+    ab_sweep_tree tree;
+    assert_true(ab_sweep_build(&tree, &wall, &err));
+    double r = AB_FOLLOW_RADIUS * HEIGHT;
+    bool moved = false;
+    for (long i = 0; i < N; i++) {
+        /* The eye's sphere touches nothing on the way from the target. */
+        ab_v3 d = ab_v3_sub(shots[i].eye, shots[i].target);
+        double len = ab_v3_len(d);
+        assert_true(ab_sweep_sphere(&tree, shots[i].target, ab_v3_scale(d, 1 / len), len, r) >=
+                    len * (1 - 1e-9));
+        moved = moved || ab_v3_dist(shots[i].eye, open[i].eye) > 0.5;
+    }
+    assert_true(moved);
+    /* Far from the wall, at both ends, it is the open camera. */
+    assert_true(ab_v3_dist(shots[0].eye, open[0].eye) < 1e-9);
+    assert_true(ab_v3_dist(shots[N - 1].eye, open[N - 1].eye) < 1e-9);
+    assert_true(largest_step(shots, N) < 0.05 * HEIGHT);
+    ab_sweep_free(&tree);
+    ab_mesh_free(&wall);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_fits_any_aspect),
+        cmocka_unit_test(test_stays_in_a_room),
+        cmocka_unit_test(test_turns_away_from_a_wall),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
