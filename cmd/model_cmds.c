@@ -17,9 +17,9 @@
 
 static bool load(const char *path, ab_arena *a, ab_model *m, ab_err *err)
 {
-    /* The bind pose is the BVH's rest (the file's nodes may hold a frame of
-     * motion instead). */
-    ab_model_opts o = {AB_MODEL_NO_MESHES | AB_MODEL_BIND_REST};
+    /* The clips are baked onto the file's node pose (core/model.h), so the
+     * bind pose is not needed as the skeleton's rest. */
+    ab_model_opts o = {AB_MODEL_NO_MESHES};
     return ab_model_load(path, &o, a, m, err);
 }
 

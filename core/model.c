@@ -1746,15 +1746,24 @@ static ab_xform chain_at(const ab_model *m, const ab_model_clip *c, double T)
     return x;
 }
 
+/* What a clip leaves joint j at where it does not animate it: its node's own
+ * transform, as the file's players have it. That is the skeleton's rest
+ * unless AB_MODEL_BIND_REST made the bind pose the rest. */
+static ab_xform joint_node_xform(const ab_model *m, int j)
+{
+    ab_xform x;
+    ab_model_m4_decompose(&m->nodes[m->joint_node[j]].local, &x);
+    return x;
+}
+
 void ab_model_clip_sample(const ab_model *m, int clip, double t, ab_xform *local, ab_xform *root)
 {
     const ab_model_clip *c = &m->clips[clip];
     double T = clip_ticks(c, t);
     for (int j = 0; j < m->skel.count; j++) {
-        const ab_joint *jt = &m->skel.joints[j];
-        ab_xform rest = {jt->offset, jt->rest_rot, jt->rest_scale};
+        ab_xform base = joint_node_xform(m, j);
         int tr = c->joint_track[j];
-        local[j] = tr >= 0 ? sample_track(&c->tracks[tr], T, rest) : rest;
+        local[j] = tr >= 0 ? sample_track(&c->tracks[tr], T, base) : base;
     }
     if (root)
         *root = chain_at(m, c, T);
@@ -1888,8 +1897,9 @@ static ab_model_m4 chain_m4(const ab_model *m, const ab_model_clip *c, double T)
 }
 
 /* Model transforms in the chosen space of clip `clip` at t seconds, or of
- * the rest pose when clip < 0. Tracked joints compose T * R * S (Assimp's
- * order) from their keys; the others keep their node's exact matrix. */
+ * the file's node pose when clip < 0. Tracked joints compose T * R * S
+ * (Assimp's order) from their keys and their node's values for what the keys
+ * leave out; the others keep their node's exact matrix. */
 static void pose_model(const ab_model *m, int clip, double t, unsigned flags,
                        const ab_model_m4 *root_inv, ab_model_m4 *local, ab_model_m4 *g,
                        ab_xform *model)
@@ -1901,9 +1911,8 @@ static void pose_model(const ab_model *m, int clip, double t, unsigned flags,
         if (tr < 0) {
             local[j] = m->nodes[m->joint_node[j]].local;
         } else {
-            const ab_joint *jt = &m->skel.joints[j];
-            ab_xform rest = {jt->offset, jt->rest_rot, jt->rest_scale};
-            local[j] = ab_model_m4_from_xform(sample_track(&c->tracks[tr], T, rest));
+            ab_xform base = joint_node_xform(m, j);
+            local[j] = ab_model_m4_from_xform(sample_track(&c->tracks[tr], T, base));
         }
     }
     ab_model_m4 top = ab_model_m4_identity();

@@ -89,8 +89,12 @@
  * ticks/s (milliseconds), so their "native" rate is 1000 fps: pass a rate.
  * Sampling lerps positions and scales and slerps (shortest path) rotations
  * between the keys around the time, holds the first / last key outside them,
- * and keeps the rest value for anything a clip does not animate. Keys must
- * be in non-decreasing time order (RANGE error otherwise). Channels on nodes
+ * and keeps the node's own value (its transform in the file, where the
+ * file's players leave it) for anything a clip does not animate: a joint
+ * without a track, a track without keys of a kind. That is the skeleton's
+ * rest unless AB_MODEL_BIND_REST made the bind pose the rest (glTF clips
+ * leave most joints untracked, and their nodes need not sit in the bind
+ * pose). Keys must be in non-decreasing time order (RANGE error otherwise). Channels on nodes
  * above the skeleton root animate root_xform (the root chain); channels on
  * other non-joint nodes are ignored (counted in nignored). Empty clip names
  * become "clip<index>"; a name used twice gets ".<index>" appended, so
@@ -139,7 +143,8 @@
 #define AB_MODEL_FLATTEN 1u   /* also fill model->world (static triangles, file space) */
 #define AB_MODEL_NO_MESHES 2u /* skip per-mesh data (skeleton, clips, world only) */
 #define AB_MODEL_NO_CLIPS 4u  /* skip clips */
-#define AB_MODEL_BIND_REST 8u /* the skeleton's rest pose is the bind pose (bind_local) */
+#define AB_MODEL_BIND_REST 8u /* model->skel's rest pose is the bind pose (bind_local); clips
+                                 and ab_model_bvh_skel keep the file's node pose */
 
 typedef struct ab_model_opts {
     unsigned flags; /* AB_MODEL_* load flags. Default: 0 */
@@ -206,7 +211,7 @@ typedef struct ab_model_qkey {
     ab_quat q; /* unit */
 } ab_model_qkey;
 
-/* One animated node. A track with no keys of a kind keeps the rest value. */
+/* One animated node. A track with no keys of a kind keeps the node's value. */
 typedef struct ab_model_track {
     int node;
     long npos, nrot, nscale;
@@ -299,7 +304,8 @@ int ab_model_clip_find(const ab_model *m, const char *name);
 double ab_model_clip_seconds(const ab_model_clip *c);
 
 /* The clip's local pose at t seconds (clamped to [0, duration]; clip must be
- * a valid index): local gets skel.count transforms. root (may be NULL) gets
+ * a valid index): local gets skel.count transforms, the node's own value
+ * for what the clip does not animate (see Clips). root (may be NULL) gets
  * the root chain's transform at that time (root_xform when the clip does not
  * animate the chain). */
 void ab_model_clip_sample(const ab_model *m, int clip, double t, ab_xform *local, ab_xform *root);
@@ -315,11 +321,12 @@ bool ab_model_clip_frames(const ab_model *m, int clip, ab_rate rate, long *frame
 /* ab_model_bvh_skel / ab_model_clip_to_clip flags. */
 #define AB_MODEL_FILE_AXES 1u /* file space (root_xform applied above the root), else model space */
 
-/* The rest skeleton as BVH can hold it: same joints, names and parents as
- * model->skel (whitespace in names becomes '_'), rest_rot identity, rest_scale
- * 1, offsets = the rest pose's joint-to-joint vectors in the chosen space
- * (world-aligned, scales folded in), so zero channels are the rest pose and
- * put every joint where the model's rest pose has it. Channels as
+/* The file's node pose as a BVH skeleton can hold it: same joints, names and
+ * parents as model->skel (whitespace in names becomes '_'), rest_rot
+ * identity, rest_scale 1, offsets = the node pose's joint-to-joint vectors in
+ * the chosen space (world-aligned, scales folded in), so zero channels put
+ * every joint where the file's nodes have it. That is model->skel's rest
+ * pose unless AB_MODEL_BIND_REST made the bind pose the rest. Channels as
  * model->skel: root XYZ position + ZYX rotation, others ZYX. RANGE error for
  * an empty skeleton. */
 bool ab_model_bvh_skel(const ab_model *m, unsigned flags, ab_arena *a, ab_skel *out, ab_err *err);

@@ -69,4 +69,24 @@ for f in boxing1 skeleton_boxing1 skeleton_kick1 protagonist_kick1 skeleton_Walk
   check "$f.bvh was written" test -s "$T/clips/$f.bvh"
 done
 check "the files are the same clips" cmp -s "$T/clips/skeleton_kick1.bvh" "$T/kick.bvh"
+
+# RobotExpressive.glb: most joints are not animated by a clip and sit where
+# their nodes put them. The glTF's own node tree, evaluated by glTF's rules
+# (gltf_positions.py), is the reference for both the BVH and --positions;
+# its keys are at 24 per second, so frames at 24 fps need no interpolation.
+GLB=$(need_shared rigged/RobotExpressive.glb)
+if [ -z "$GLB" ]; then
+  skip_test "RobotExpressive clips" "no RobotExpressive.glb"
+elif ! command -v "$PY" > /dev/null 2>&1 || [ ! -f "$CMP" ]; then
+  skip_test "RobotExpressive clips" "no python3 or crosscheck tools"
+else
+  "$PY" tests/cli/gltf_positions.py "$GLB" Dance 24 "$T/dance.gltf.json"
+  ok_if "convert a glTF clip with --positions" ab convert "$GLB" --clip Dance --fps 24 \
+    --precision 9 -o "$T/dance.bvh" --positions "$T/dance.model.json"
+  ab positions "$T/dance.bvh" --frames all -o "$T/dance.bvh.json" 2>/dev/null
+  check "the BVH reads back to the glTF's joint positions (1e-6 of 0.03)" \
+    same_positions "$T/dance.gltf.json" "$T/dance.bvh.json" 1e-6
+  check "--positions gives the glTF's joint positions (1e-6 of 0.03)" \
+    same_positions "$T/dance.gltf.json" "$T/dance.model.json" 1e-6
+fi
 echo "1..$_n"
