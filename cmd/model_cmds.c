@@ -171,9 +171,11 @@ static void convert_usage(FILE *f)
             "model's. 'anim-bake info MODEL' lists the clips. To re-encode further, pipe\n"
             "the result through 'anim-bake convert - ...'.\n"
             "\n"
-            "  --clip NAME|all      the clip to write; all: every clip, one file each in DIR,\n"
-            "                       named after the clip (characters other than letters,\n"
-            "                       digits, '.', '-' and '_' become '_')\n"
+            "  --clip NAME|all      the clip to write: its name as info lists it, or the part\n"
+            "                       after the last '|' when that picks one clip (kick1 for\n"
+            "                       skeleton|kick1, see convert(1)); all: every clip, one\n"
+            "                       file each in DIR, named after the clip (characters other\n"
+            "                       than letters, digits, '.', '-' and '_' become '_')\n"
             "  -o, --output PATH    the BVH to write ('-' = standard output), or DIR/\n"
             "  --fps RATE           sample at RATE (integer or ratio); default the native\n"
             "                       rate, one frame per tick\n"
@@ -398,18 +400,10 @@ int ab_model_cmd_convert(int argc, char **argv)
         goto fail;
     int first = 0, last = m.nclips;
     if (!all) {
-        first = ab_model_clip_find(&m, clip_name);
+        char why[AB_ERR_MSG_MAX];
+        first = ab_model_clip_resolve(&m, clip_name, why, sizeof why);
         if (first < 0) {
-            char list[600] = "";
-            size_t used = 0;
-            for (int i = 0; i < m.nclips && used + 1 < sizeof list; i++) {
-                int wn = snprintf(list + used, sizeof list - used, "%s%s", i ? ", " : "",
-                                  m.clips[i].name);
-                if (wn > 0)
-                    used += (size_t)wn < sizeof list - used ? (size_t)wn : sizeof list - used - 1;
-            }
-            ab_err_set(&err, AB_E_UNKNOWN, inpath, 0, 0, "no clip '%s' (the clips: %s)",
-                       clip_name, used ? list : "none");
+            ab_err_set(&err, AB_E_UNKNOWN, inpath, 0, 0, "%s", why);
             goto fail;
         }
         last = first + 1;

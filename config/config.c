@@ -83,7 +83,8 @@ static const ab_xs_attr action_attrs[] = {
      .doc = "multi-frame BVH clip: every frame becomes a keyframe lasting the file's frame "
             "time, blended linearly (no <Keyframe> children then)"},
     {.name = "clip", .type = AB_XS_NAME, .def_doc = "none",
-     .doc = "a clip of the character's model, used like path= (needs a model)"},
+     .doc = "a clip of the character's model, used like path= (needs a model); its name, or the "
+            "part after the last '|' as anim-bake convert --clip takes it"},
     {.name = NULL},
 };
 static const ab_xs_attr key_attrs[] = {
@@ -967,20 +968,10 @@ static bool model_clip_action(loader *L, const ab_cfg_action *c, ab_char_action 
                              "clip '%s': the character has no model (use --model or model= in "
                              "bones.cfg)",
                              c->clip);
-    int idx = ab_model_clip_find(ch->model, c->clip);
-    if (idx < 0) {
-        char list[400] = "";
-        size_t used = 0;
-        for (int i = 0; i < ch->model->nclips && used + 1 < sizeof list; i++) {
-            int w = snprintf(list + used, sizeof list - used, "%s%s", i ? ", " : "",
-                             ch->model->clips[i].name);
-            if (w > 0)
-                used += (size_t)w < sizeof list - used ? (size_t)w : sizeof list - used - 1;
-        }
-        return ab_diag_error(L->d, AB_E_UNKNOWN, cfg, c->clip_line, c->clip_col,
-                             "the model has no clip '%s' (it has: %s)", c->clip,
-                             used ? list : "none");
-    }
+    char why[AB_ERR_MSG_MAX];
+    int idx = ab_model_clip_resolve(ch->model, c->clip, why, sizeof why);
+    if (idx < 0)
+        return ab_diag_error(L->d, AB_E_UNKNOWN, cfg, c->clip_line, c->clip_col, "%s", why);
     /* Each frame: the model's own FK, then every joint's model-space
      * rotation relative to the bind pose (the rest skeleton's frame), so
      * joint positions are the model's exactly. */

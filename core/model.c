@@ -1668,6 +1668,81 @@ int ab_model_clip_find(const ab_model *m, const char *name)
     return -1;
 }
 
+/* The part of a clip name after its last '|': Blender's FBX exports call a
+ * clip OBJECT|ACTION ("skeleton|kick1"). */
+static const char *clip_short_name(const char *name)
+{
+    const char *bar = strrchr(name, '|');
+    return bar ? bar + 1 : name;
+}
+
+/* Appends name to the list that starts at buf[start] (", " between names)
+ * while the list fits in size bytes with room for ", ..." after it, which
+ * ends it once a name does not fit. */
+static void list_append(char *buf, size_t size, size_t start, size_t *used, const char *name)
+{
+    const size_t ellipsis = sizeof ", ...";
+    if (*used + ellipsis > size)
+        return;
+    const char *sep = *used > start ? ", " : "";
+    if (strlen(sep) + strlen(name) <= size - *used - ellipsis) {
+        *used += (size_t)snprintf(buf + *used, size - *used, "%s%s", sep, name);
+    } else {
+        snprintf(buf + *used, size - *used, "%s...", sep);
+        *used = size; /* full */
+    }
+}
+
+/* The message for a name that resolves to no clip or to several: every clip,
+ * or the candidates (the animated ones when there are any). */
+static void clip_resolve_why(const ab_model *m, const char *name, int nmatch, int nmoving,
+                             char *why, size_t size)
+{
+    const char *tail = nmatch == 0 ? ")" : "): give the full name";
+    int n = snprintf(why, size,
+                     nmatch == 0 ? "no clip '%s' (the clips: " : "clip '%s' is ambiguous (", name);
+    size_t start = n > 0 ? (size_t)n : 0, used = start, tlen = strlen(tail);
+    if (start + tlen + 1 >= size)
+        return; /* truncated already */
+    for (int i = 0; i < m->nclips; i++) {
+        const ab_model_clip *c = &m->clips[i];
+        if (nmatch == 0 ||
+            (strcmp(clip_short_name(c->name), name) == 0 && (nmoving == 0 || c->ntracks > 0)))
+            list_append(why, size - tlen, start, &used, c->name);
+    }
+    if (used == start)
+        used += (size_t)snprintf(why + used, size - used, "none");
+    snprintf(why + strlen(why), size - strlen(why), "%s", tail);
+}
+
+int ab_model_clip_resolve(const ab_model *m, const char *name, char *why, size_t size)
+{
+    int exact = ab_model_clip_find(m, name);
+    if (exact >= 0)
+        return exact;
+    /* A clip that animates nothing of the skeleton (Blender's OBJECT|ACTION
+     * for the mesh object) bakes to a still figure: it is the one meant only
+     * when no other clip has that short name. */
+    int nmatch = 0, nmoving = 0, match = -1, moving = -1;
+    for (int i = 0; i < m->nclips; i++) {
+        if (strcmp(clip_short_name(m->clips[i].name), name) != 0)
+            continue;
+        nmatch++;
+        match = i;
+        if (m->clips[i].ntracks > 0) {
+            nmoving++;
+            moving = i;
+        }
+    }
+    if (nmatch == 1)
+        return match;
+    if (nmoving == 1)
+        return moving;
+    if (why && size > 0)
+        clip_resolve_why(m, name, nmatch, nmoving, why, size);
+    return -1;
+}
+
 double ab_model_clip_seconds(const ab_model_clip *c) { return c->duration / c->ticks_per_second; }
 
 /* Index of the last key at or before T, for T strictly inside the keys. */

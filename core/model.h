@@ -300,6 +300,14 @@ bool ab_model_load_bytes(const void *bytes, size_t len, const char *hint_ext, co
 
 /* Index of the clip called name, or -1. */
 int ab_model_clip_find(const ab_model *m, const char *name);
+/* The clip a user means by name: the clip called exactly that; else the one
+ * clip whose name's part after its last '|' is name (Blender's FBX exports
+ * call clips OBJECT|ACTION: "kick1" is "skeleton|kick1"). When several have
+ * that part, clips that animate nothing of the skeleton (ntracks 0, as the
+ * mesh object's "protagonist|kick1") are left out; if more than one is still
+ * left, or none matches, the result is -1 and why (size bytes; may be NULL)
+ * says so, listing the candidates or every clip. */
+int ab_model_clip_resolve(const ab_model *m, const char *name, char *why, size_t size);
 /* Clip length in seconds (duration / ticks_per_second). */
 double ab_model_clip_seconds(const ab_model_clip *c);
 

@@ -14,6 +14,34 @@ same_positions() {
   return $_rc
 }
 
+# Clip names (testdata/models/clip_names.gltf): rig|bend alt|bend rig|wave
+# mesh|wave twist rig|twist; mesh|wave animates only the mesh's node.
+G=$AB_ROOT/testdata/models/clip_names.gltf
+ok_if "every clip of the authored glTF" ab convert "$G" --clip all -o "$T/names/" -q
+ok_if "a clip by its full name" ab convert "$G" --clip "rig|bend" -o "$T/n.bvh"
+check "the full name is that clip" cmp -s "$T/n.bvh" "$T/names/rig_bend.bvh"
+rm -f "$T/n.bvh"
+ok_if "a clip by the part after '|'" ab convert "$G" --clip wave -o "$T/n.bvh"
+check "wave is rig|wave: mesh|wave animates no joint" cmp -s "$T/n.bvh" "$T/names/rig_wave.bvh"
+check "rig|wave and mesh|wave differ" sh -c "! cmp -s '$T/names/rig_wave.bvh' '$T/names/mesh_wave.bvh'"
+rm -f "$T/n.bvh"
+ok_if "an exact name before the part after '|'" ab convert "$G" --clip twist -o "$T/n.bvh"
+check "twist is twist, not rig|twist" cmp -s "$T/n.bvh" "$T/names/twist.bvh"
+check "twist and rig|twist differ" sh -c "! cmp -s '$T/names/twist.bvh' '$T/names/rig_twist.bvh'"
+rm -f "$T/n.bvh"
+expect_exit 1 "a short name of two animated clips is an error" ab convert "$G" --clip bend -o "$T/n.bvh"
+case "$ERR" in *"clip 'bend' is ambiguous (rig|bend, alt|bend): give the full name"*)
+  _ok "the error names both" ;; *) _notok "the error names both" "$ERR" ;; esac
+check "an ambiguous clip leaves no file" test ! -e "$T/n.bvh"
+expect_exit 1 "an unknown clip" ab convert "$G" --clip nope -o "$T/n.bvh"
+case "$ERR" in *"no clip 'nope' (the clips: rig|bend, alt|bend, rig|wave, mesh|wave, twist, rig|twist)"*)
+  _ok "the error lists every clip" ;; *) _notok "the error lists every clip" "$ERR" ;; esac
+run ab info "$G"
+for c in "rig|bend" "mesh|wave" "rig|twist"; do
+  n=$(printf '%s\n' "$OUT" | sed -n "s/^  \(.*\): [0-9]* frames at .*/\1/p" | grep -cxF "$c")
+  check "info lists '$c' as --clip takes it" test "$n" -eq 1
+done
+
 if [ -z "$FBX" ]; then
   skip_test "model clips" "no ../shared/testdata"
   echo "1..$_n"
@@ -69,6 +97,12 @@ for f in boxing1 skeleton_boxing1 skeleton_kick1 protagonist_kick1 skeleton_Walk
   check "$f.bvh was written" test -s "$T/clips/$f.bvh"
 done
 check "the files are the same clips" cmp -s "$T/clips/skeleton_kick1.bvh" "$T/kick.bvh"
+# kick1 is skeleton|kick1: protagonist|kick1 only moves the mesh object.
+ok_if "--clip kick1, as anim-bake-formats(5) names it" ab convert "$FBX" --clip kick1 -o "$T/k1.bvh"
+check "kick1 is skeleton|kick1" cmp -s "$T/k1.bvh" "$T/kick.bvh"
+ok_if "--clip boxing1: the clip of that name" ab convert "$FBX" --clip boxing1 -o "$T/b1.bvh"
+check "boxing1 is boxing1, not skeleton|boxing1" cmp -s "$T/b1.bvh" "$T/clips/boxing1.bvh"
+check "the two boxing1 clips differ" sh -c "! cmp -s '$T/clips/boxing1.bvh' '$T/clips/skeleton_boxing1.bvh'"
 
 # RobotExpressive.glb: most joints are not animated by a clip and sit where
 # their nodes put them. The glTF's own node tree, evaluated by glTF's rules

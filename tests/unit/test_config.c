@@ -639,7 +639,10 @@ static void test_model_clips(void **state)
         fail_msg("%s:%d:%d: %s", err.path, err.line, err.col, err.msg);
     const ab_char_action *kick = &ch.actions[ab_character_find_action(&ch, "kick")];
     const ab_model *m = ch.model;
+    /* clip="kick1": the part after '|' of skeleton|kick1 (protagonist|kick1
+     * has the same part but animates no joint). */
     int idx = ab_model_clip_find(m, "skeleton|kick1");
+    assert_true(idx >= 0);
     assert_int_equal(kick->model_clip, idx);
     /* 64 ticks at 60 ticks/s: 65 frames of 1/60 s. */
     assert_int_equal(kick->act.nkeys, 65);

@@ -576,6 +576,59 @@ static void test_clip_untracked_rest(void **state)
     ab_arena_free(&a);
 }
 
+/* Clip names as users give them: exact, else the part after the last '|',
+ * preferring clips that animate something when several have that part. */
+static void test_clip_resolve(void **state)
+{
+    (void)state;
+    ab_model_clip clips[] = {
+        {.name = "skeleton|kick1", .ntracks = 27},
+        {.name = "boxing1", .ntracks = 27},
+        {.name = "skeleton|boxing1", .ntracks = 27},
+        {.name = "protagonist|kick1", .ntracks = 0},
+        {.name = "a|b|walk", .ntracks = 1},
+        {.name = "x|walk", .ntracks = 1},
+        {.name = "m|still", .ntracks = 0},
+        {.name = "n|still", .ntracks = 0},
+        {.name = "plain", .ntracks = 0},
+    };
+    ab_model m;
+    memset(&m, 0, sizeof m);
+    m.clips = clips;
+    m.nclips = (int)(sizeof clips / sizeof *clips);
+    char why[AB_ERR_MSG_MAX];
+    assert_int_equal(ab_model_clip_resolve(&m, "skeleton|kick1", why, sizeof why), 0);
+    assert_int_equal(ab_model_clip_resolve(&m, "protagonist|kick1", why, sizeof why), 3);
+    assert_int_equal(ab_model_clip_resolve(&m, "kick1", why, sizeof why), 0);
+    assert_int_equal(ab_model_clip_resolve(&m, "boxing1", why, sizeof why), 1);
+    assert_int_equal(ab_model_clip_resolve(&m, "plain", NULL, 0), 8);
+    assert_int_equal(ab_model_clip_resolve(&m, "b|walk", NULL, 0), -1); /* not a part */
+    assert_int_equal(ab_model_clip_resolve(&m, "walk", why, sizeof why), -1);
+    assert_string_equal(why, "clip 'walk' is ambiguous (a|b|walk, x|walk): give the full name");
+    assert_int_equal(ab_model_clip_resolve(&m, "still", why, sizeof why), -1);
+    assert_string_equal(why, "clip 'still' is ambiguous (m|still, n|still): give the full name");
+    assert_int_equal(ab_model_clip_resolve(&m, "Kick1", why, sizeof why), -1);
+    assert_non_null(strstr(why, "no clip 'Kick1' (the clips: skeleton|kick1, boxing1, "));
+    assert_non_null(strstr(why, ", plain)"));
+    /* A list too long for a message ends in "..." */
+    static ab_model_clip many[200];
+    static char names[200][40];
+    for (int i = 0; i < 200; i++) {
+        snprintf(names[i], sizeof names[i], "armature|a_clip_with_a_long_name_%d", i);
+        many[i].name = names[i];
+    }
+    m.clips = many;
+    m.nclips = 200;
+    assert_int_equal(ab_model_clip_resolve(&m, "nope", why, sizeof why), -1);
+    size_t n = strlen(why);
+    assert_true(n < sizeof why);
+    assert_string_equal(why + n - 6, ", ...)");
+    assert_non_null(strstr(why, "armature|a_clip_with_a_long_name_0, "));
+    m.nclips = 0;
+    assert_int_equal(ab_model_clip_resolve(&m, "nope", why, sizeof why), -1);
+    assert_string_equal(why, "no clip 'nope' (the clips: none)");
+}
+
 /* Joint positions of a baked clip's frame (BVH semantics) against the model
  * FK'd with matrices straight from the sampled transforms. */
 static void check_baked_frame(const ab_model *m, int ci, const ab_clip *bc, long f, bool file_axes,
@@ -1347,6 +1400,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_rigid_parts),
         cmocka_unit_test(test_clip_sample_keys),
         cmocka_unit_test(test_clip_untracked_rest),
+        cmocka_unit_test(test_clip_resolve),
         cmocka_unit_test(test_clip_to_clip),
         cmocka_unit_test(test_bvh_skel),
         cmocka_unit_test(test_bvh_through_assimp),
