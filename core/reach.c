@@ -2,6 +2,7 @@
 
 #include <string.h>
 
+#include "core/blend.h"
 #include "core/gait.h"
 
 static int find_alias(const ab_bake_character *ch, const char *alias)
@@ -471,6 +472,10 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             double h2 = ab_v3_len2(v) - a * a;
             if (ab_v3_len(v) > reach) {
                 double delta = h2 < reach * reach ? -sqrt(reach * reach - h2) - a : -a;
+                /* as much as the foot is planted: a foot coming down ahead
+                 * of the body brings the hips down as it plants, not all at
+                 * once at the switch of stance (a 5 cm drop in one frame) */
+                delta *= r->plant_w[k];
                 if (delta > need_drop)
                     need_drop = delta;
             }
@@ -528,7 +533,14 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             e->target = ab_v3_add(ankle, ab_v3_scale(fix, r->ground_w[k]));
             e->has_orient = 1;
             e->orient = orient;
-            if (r->locked[k] && keep_in_reach(r, k, ankle, &e->target) > RELEASE_SLIDE * r->height)
+            /* Running has flight phases, walking does not: a running foot
+             * that would slide after the body lets go and lifts off; a
+             * walking one slides and keeps the ground (the walk cycles here
+             * cover less ground than the body, and a walk whose feet let go
+             * spends most of its steps in the air). */
+            double slid = r->locked[k] ? keep_in_reach(r, k, ankle, &e->target) : 0;
+            if (slid > RELEASE_SLIDE * r->height &&
+                ab_blend_factor(speed, f->walk_speed, f->run_speed) >= 0.5)
                 r->released[k] = true;
         }
         rep->foot[k].planted = has_ground[k] && pw > 0.99 && r->feet_weight > 0.99;

@@ -29,9 +29,9 @@
  * long, finds the ground. The planted foot's ankle goes to the ground +
  * foot_offset (its foot turned onto the ground's slope) and holds where it
  * came down while the leg can reach it, so it does not slide with the
- * animation; past 0.98 of the leg it lets go and lifts off (a walk cycle
- * that covers less ground than the body leaves it behind), and plants again
- * at the next step;
+ * animation; past 0.98 of the leg it slides after the body, just far
+ * enough, when walking, and when running (run factor 0.5 or more) lets go
+ * and lifts off, planting again at the next step;
  * the swinging foot keeps its animated height but at least foot_offset + a
  * lift that peaks at mid-swing. When a planted foot cannot reach the ground
  * with the hips where they are, the hips come down too. Feet let go while

@@ -15,6 +15,7 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     runblend    the walk/run factor grows with speed
     smooth      no procedural weight jumps by more than 0.25 from one frame to the next
     landed      a landing happened (prints its factor and crouch)
+    hips:MAX    the hips never drop or rise by more than MAX H from one frame to the next
     duck-rise   each duck comes in without letting go on the way: from where it
                 starts to its deepest, the duck never falls by more than 0.01 H
     skate:MAX   planted feet hold where they came down: their targets' mean speed
@@ -176,6 +177,12 @@ def main():
             cr = max(r["crouch"] for r in rows)
             ok = f > 0
             detail = "landing factor %.3f, crouch weight %.3f" % (f, cr)
+        elif c.startswith("hips:"):
+            limit = float(c.split(":")[1])
+            steps = [(abs(b["hips_drop"] - a["hips_drop"]), b["frame"]) for a, b in zip(rows, rows[1:])]
+            worst = max(steps) if steps else (0.0, None)
+            ok = worst[0] <= limit * H
+            detail = "largest change of the hips' drop %.4f H at frame %s" % (worst[0] / H, worst[1])
         elif c == "duck-rise":
             # within each stretch of ducking, a fall of the duck that a deeper
             # duck follows: the duck let go on its way in
