@@ -17,14 +17,15 @@ static void usage(FILE *f)
             "usage: anim-bake config check [DIR] [--model FILE] [--skeleton FILE] [-q]\n"
             "       anim-bake config reference\n"
             "\n"
-            "check      loads a character folder (bones.cfg, actions.cfg, keyframes/) and\n"
-            "           reports every problem as path:line:col; prints what it found: the\n"
-            "           rest skeleton, aliases, dynamic bones, pose files, standalone\n"
-            "           keyframes and actions. Without DIR: the embedded default character.\n"
+            "check      loads a character folder (bones.cfg, actions.cfg, keyframes/,\n"
+            "           limits.cfg) and reports every problem as path:line:col; prints what\n"
+            "           it found: the rest skeleton, aliases, dynamic bones, joint limits,\n"
+            "           pose files, standalone keyframes and actions. Without DIR: the\n"
+            "           embedded default character.\n"
             "           Exit 1 when there is an error; warnings alone (such as OFFSET\n"
             "           differences between pose files) exit 0.\n"
-            "reference  every element and attribute of bones.cfg and actions.cfg, with\n"
-            "           its type, default and meaning\n"
+            "reference  every element and attribute of bones.cfg, actions.cfg, scene\n"
+            "           files and limits.cfg, with its type, default and meaning\n"
             "\n"
             "  --model FILE     rigged model whose skeleton is the rest skeleton\n"
             "  --skeleton FILE  BVH whose hierarchy is the rest skeleton\n"
@@ -65,7 +66,52 @@ static void print_action(const ab_character *ch, int i)
     putchar('\n');
 }
 
-static void print_summary(const ab_character *ch)
+/* limits.cfg as config check reads it: what it found, and how far it could
+ * check it. */
+typedef struct limits_check {
+    ab_limits_cfg cfg;
+    bool found;
+    int balls, hinges; /* limits put on the rest skeleton */
+} limits_check;
+
+/* limits.cfg, checked as far as the rest of the folder allows (what depends
+ * on a part with an error is not checked): its own syntax and values
+ * always; its aliases when bones.cfg has no error; and, when besides there
+ * is a rest skeleton holding every bone of bones.cfg, each limit put on its
+ * bone there, as the bake puts it. */
+static bool check_limits(const ab_character *ch, ab_arena *a, limits_check *lc, ab_diag *d)
+{
+    memset(lc, 0, sizeof *lc);
+    if (!ab_limits_load_for_character(ch, NULL, a, &lc->cfg, &lc->found, d))
+        return false;
+    if (!lc->found || !ch->aliases_on_rest)
+        return true;
+    ab_joint_limit *lim = ab_arena_array(a, (size_t)ch->rest.count, sizeof *lim);
+    if (!lim)
+        return ab_diag_error(d, AB_E_NOMEM, lc->cfg.path, 0, 0, "out of memory");
+    bool ok = ab_limits_map(&lc->cfg, ch, &ch->rest, lim, d);
+    for (int j = 0; j < ch->rest.count; j++) {
+        lc->balls += lim[j].type == AB_LIMIT_BALL;
+        lc->hinges += lim[j].type == AB_LIMIT_HINGE;
+    }
+    return ok;
+}
+
+/* How far limits.cfg was checked, for the summary line. */
+static const char *limits_checked(const ab_character *ch, const limits_check *lc)
+{
+    if (!lc->found)
+        return "no limits.cfg";
+    if (!ch->bones_complete)
+        return "limits.cfg checked for its syntax and values only (bones.cfg has an error)";
+    if (!ch->aliases_on_rest)
+        return ch->rest_source ? "limits.cfg checked, not on the rest skeleton (a bone of "
+                                 "bones.cfg is not in it)"
+                               : "limits.cfg checked, not on the rest skeleton (there is none)";
+    return "limits.cfg checked";
+}
+
+static void print_summary(const ab_character *ch, const limits_check *lc)
 {
     const ab_skel *s = &ch->rest;
     int joints = ab_skel_joint_count(s);
@@ -84,6 +130,12 @@ static void print_summary(const ab_character *ch)
         if (!s->joints[j].end_site && !ch->alias[j])
             printf(" %s", s->joints[j].name);
     putchar('\n');
+    int nlimited = lc->balls + lc->hinges;
+    if (lc->found)
+        printf("limits: %s: %d joint%s (%d Ball, %d Hinge)\n", lc->cfg.path, nlimited,
+               nlimited == 1 ? "" : "s", lc->balls, lc->hinges);
+    else
+        printf("limits: none (no %s)\n", AB_LIMITS_FILE);
     printf("pose files: %d\n", ch->nfiles);
     for (int i = 0; i < ch->nfiles; i++) {
         const ab_char_file *f = &ch->files[i];
@@ -152,15 +204,19 @@ static int config_check(int argc, char **argv)
     ab_arena_init(&arena);
     ab_character ch;
     bool ok = ab_character_load(dir, &o, &arena, &ch, &err);
+    if (!ok && errors == 0) { /* an error that did not go through the sink */
+        ab_cli_fail(&err);
+        errors = 1;
+    }
+    limits_check lc;
+    ab_diag d = {&err, ab_cli_print_counted, &errors, 0};
+    ok &= check_limits(&ch, &arena, &lc, &d);
     if (ok)
-        print_summary(&ch);
-    else if (errors == 0)
-        ab_cli_fail(&err); /* an error that did not go through the sink */
+        print_summary(&ch, &lc);
     fflush(stdout);
     if (!ok || err.warnings)
-        ab_cli_note("%s: %d error%s, %d warning%s", ch.dir, errors ? errors : !ok,
-                    (errors ? errors : !ok) == 1 ? "" : "s", err.warnings,
-                    err.warnings == 1 ? "" : "s");
+        ab_cli_note("%s: %d error%s, %d warning%s; %s", ch.dir, errors, errors == 1 ? "" : "s",
+                    err.warnings, err.warnings == 1 ? "" : "s", limits_checked(&ch, &lc));
     ab_arena_free(&arena);
     return ok ? AB_EXIT_OK : AB_EXIT_FAIL;
 }

@@ -1101,6 +1101,7 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
     ab_diag d = {err, opts ? opts->on_error : NULL, opts ? opts->user : NULL, 0};
     loader L = {a, &d, ch, opts ? opts : &no_opts, dir == NULL, NULL, 0, false, false};
     ch->dir = dir ? dir : "config/default";
+    ch->embedded = L.embedded;
     ch->bones_path = join(a, ch->dir, "bones.cfg");
     ch->actions_path = join(a, ch->dir, "actions.cfg");
     const char *kdir = join(a, ch->dir, "keyframes");
@@ -1134,6 +1135,7 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
         if (owned)
             ab_mem_free(bytes);
     }
+    ch->bones_complete = have[0];
     if (aliases_only)
         return have[0] && d.errors == 0;
     /* Whatever the files define without an error is checked further, so one
@@ -1146,8 +1148,7 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
     if (!ch->files)
         return nomem(&d, ch->actions_path);
     L.have_rest = rest_is_known(&L) && choose_rest(&L);
-    if (L.have_rest)
-        map_aliases(&L);
+    ch->aliases_on_rest = L.have_rest && map_aliases(&L) && ch->bones_complete;
     build_actions(&L);
     /* default= names an action of actions.cfg; an action with an error may
      * be the one it names. */

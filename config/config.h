@@ -252,6 +252,14 @@ typedef struct ab_character {
     const char *model_path;     /* NULL without a model */
     ab_model *model;            /* NULL without a model */
     ab_xform *model_bind;       /* with a model: its joints' bind pose in model space */
+    /* What a failed load leaves to check further (both true once it loads):
+     * bones.cfg was read without an error, so its aliases are all there
+     * are; and, besides, there is a rest skeleton with every bone of
+     * bones.cfg among its joints, so what names a bone by its alias can be
+     * put on it. */
+    bool bones_complete;
+    bool aliases_on_rest;
+    bool embedded;              /* the default character built into the binary */
 } ab_character;
 
 /* Loads a character folder; dir NULL loads the embedded default character

@@ -269,12 +269,6 @@ bool ab_limits_cfg_read(const char *bytes, size_t len, const char *path, const a
 
 /* ==== The character's file ============================================== */
 
-static bool is_dir(const char *path)
-{
-    struct stat st;
-    return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
-}
-
 static bool is_file(const char *path)
 {
     struct stat st;
@@ -298,13 +292,14 @@ bool ab_limits_load_for_character(const ab_character *ch, const char *path, ab_a
             return ab_diag_error(d, AB_E_NOMEM, ch->dir, 0, 0, "out of memory");
         snprintf(p, m, "%.*s/%s", (int)n, ch->dir, AB_LIMITS_FILE);
         file = p;
-        if (is_dir(ch->dir)) {
-            if (!is_file(file))
-                return true;
-        } else {
+        /* The embedded character's file is the binary's, even where a
+         * folder of its name is on disk (the source tree's). */
+        if (ch->embedded) {
             emb = ab_embedded_find(file);
             if (!emb)
                 return true;
+        } else if (!is_file(file)) {
+            return true;
         }
     }
     out->path = file;
@@ -320,7 +315,10 @@ bool ab_limits_load_for_character(const ab_character *ch, const char *path, ab_a
             return ab_diag_forward(d, &e, NULL);
     }
     *found = true;
-    bool ok = ab_limits_cfg_read(bytes, len, file, &ch->bones, a, out, d);
+    /* An alias bones.cfg would define but for an error there is not
+     * unknown: with such a bones.cfg the aliases are not checked. */
+    const ab_bones_cfg *bones = ch->bones_complete ? &ch->bones : NULL;
+    bool ok = ab_limits_cfg_read(bytes, len, file, bones, a, out, d);
     if (!emb)
         ab_mem_free(bytes);
     return ok;

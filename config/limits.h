@@ -82,12 +82,15 @@ const ab_xs_schema *ab_limits_schema(void);
 bool ab_limits_cfg_read(const char *bytes, size_t len, const char *path, const ab_bones_cfg *bones,
                         ab_arena *a, ab_limits_cfg *out, ab_diag *d);
 
-/* Reads the limits of a loaded character: the file `path` when it is not
- * NULL (a missing file is an error), else limits.cfg in the character's
- * folder when that folder exists on disk, else the embedded file of that
- * name (the default character's config/default/limits.cfg). With path NULL
- * and no such file, the character has no limits: true with *found false
- * and an empty cfg. Aliases are checked against the character's bones.cfg. */
+/* Reads the limits of a character: the file `path` when it is not NULL (a
+ * missing file is an error), else limits.cfg in the character's folder, or
+ * for the embedded default character its embedded config/default/limits.cfg.
+ * With path NULL and no such file (or no folder), the character has no
+ * limits: true with *found false and an empty cfg. Aliases are checked
+ * against the character's bones.cfg when it was read without an error
+ * (ch->bones_complete); otherwise the file is read for its own errors only.
+ * ch need not have loaded: config check reads the limits of a character
+ * with errors. */
 bool ab_limits_load_for_character(const ab_character *ch, const char *path, ab_arena *a,
                                   ab_limits_cfg *out, bool *found, ab_diag *d);
 

@@ -79,6 +79,63 @@ for loc in bones.cfg:2:32 actions.cfg:3:23 bones.cfg:3:8 ../../good/keyframes/br
   expect_diag "check reports $loc" "$MANY/$loc"
 done
 case "$ERR" in *"$MANY: 5 errors, 0 warnings"*) _ok "the summary counts them" ;; *) _notok "the summary counts them" "$ERR" ;; esac
+# limits.cfg: every error of its own, counted with the rest; its aliases
+# against bones.cfg unless bones.cfg has an error; each limit on its bone of
+# the rest skeleton when there is one holding every bone of bones.cfg.
+LIM=$CFG/limits
+ok_if "a good limits.cfg passes" ab config check "$LIM/good"
+case "$OUT" in *"limits: $LIM/good/limits.cfg: 2 joints (1 Ball, 1 Hinge)"*) _ok "... and is listed" ;;
+  *) _notok "... and is listed" "$OUT" ;; esac
+ok_if "a folder without limits.cfg passes" ab config check "$CFG/good"
+case "$OUT" in *"limits: none (no limits.cfg)"*) _ok "... and says it has none" ;; *) _notok "... and says it has none" "$OUT" ;; esac
+case "$ERR" in *"$CFG/good: 0 errors, 1 warning; no limits.cfg"*) _ok "... in the summary line too" ;;
+  *) _notok "... in the summary line too" "$ERR" ;; esac
+expect_exit 1 "a broken limits.cfg is exit 1" ab config check "$LIM/broken"
+for loc in limits.cfg:3:22 limits.cfg:4:2 limits.cfg:5:30; do
+  expect_diag "... reported at $loc" "$LIM/broken/$loc"
+done
+case "$ERR" in *"$LIM/broken: 3 errors, 0 warnings; limits.cfg checked"*) _ok "... and counted" ;;
+  *) _notok "... and counted" "$ERR" ;; esac
+check "... and nothing listed" test -z "$OUT"
+rm -rf "$T/lim" && mkdir -p "$T/lim"
+cp "$LIM/good/bones.cfg" "$T/lim/"
+sed 's|../../good/|'"$CFG"'/good/|' "$LIM/good/actions.cfg" > "$T/lim/actions.cfg"
+printf '<Limits>\n\t<Ball alias="CHEST" up="30"\n</Limits>\n' > "$T/lim/limits.cfg"
+expect_exit 1 "a malformed limits.cfg is exit 1" ab config check "$T/lim"
+check "... with one error" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 1
+case "$ERR" in *"$T/lim/limits.cfg:3:"*": error: "*) _ok "... located in limits.cfg" ;; *) _notok "... located in limits.cfg" "$ERR" ;; esac
+expect_exit 1 "limits.cfg naming an unknown alias is exit 1" ab config check "$LIM/unknown_alias"
+expect_diag "... at the alias" "$LIM/unknown_alias/limits.cfg:3:9"
+case "$ERR" in *"unknown alias 'L_HAND' ($LIM/unknown_alias/bones.cfg defines the aliases)"*) _ok "... naming bones.cfg" ;;
+  *) _notok "... naming bones.cfg" "$ERR" ;; esac
+expect_exit 1 "errors in bones.cfg and limits.cfg are exit 1" ab config check "$LIM/bones_error"
+expect_diag "the bones.cfg error is reported" "$LIM/bones_error/bones.cfg:5:34"
+expect_diag "the bad number in limits.cfg is reported" "$LIM/bones_error/limits.cfg:7:36"
+check "no alias is reported unknown in its wake" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 2
+case "$ERR" in *"$LIM/bones_error: 2 errors, 0 warnings; limits.cfg checked for its syntax and values only (bones.cfg has an error)"*)
+  _ok "the summary says how far limits.cfg was checked" ;; *) _notok "the summary says how far limits.cfg was checked" "$ERR" ;; esac
+expect_exit 1 "a limit its bone of the rest skeleton refuses is exit 1" ab config check "$LIM/on_rest"
+expect_diag "... at up_dir" "$LIM/on_rest/limits.cfg:4:22"
+expect_exit 1 "without a rest skeleton, limits.cfg is not put on one" ab config check "$LIM/on_rest" --skeleton "$T/nowhere.bvh"
+check "... only the skeleton file is an error" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 1
+case "$ERR" in *"$LIM/on_rest: 1 error, 0 warnings; limits.cfg checked, not on the rest skeleton (there is none)"*)
+  _ok "... and the summary says so" ;; *) _notok "... and the summary says so" "$ERR" ;; esac
+rm -rf "$T/lim" && mkdir -p "$T/lim"
+cp "$LIM/on_rest/limits.cfg" "$T/lim/"
+sed 's|../../good/|'"$CFG"'/good/|' "$LIM/on_rest/actions.cfg" > "$T/lim/actions.cfg"
+sed 's|</Bones>|\t<Bone name="tail" alias="TAIL"/>\n</Bones>|' "$LIM/on_rest/bones.cfg" > "$T/lim/bones.cfg"
+expect_exit 1 "a bone of bones.cfg the rest skeleton lacks is exit 1" ab config check "$T/lim"
+expect_diag "... at the bone" "$T/lim/bones.cfg:5:8"
+check "... and limits.cfg is not put on the rest skeleton" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 1
+case "$ERR" in *"limits.cfg checked, not on the rest skeleton (a bone of bones.cfg is not in it)"*)
+  _ok "... as the summary says" ;; *) _notok "... as the summary says" "$ERR" ;; esac
+# The embedded character's limits.cfg is the binary's, wherever it runs.
+rm -rf "$T/cwd" && mkdir -p "$T/cwd/config/default"
+printf '<Limits>\n\t<Ball alias="NOPE"/>\n</Limits>\n' > "$T/cwd/config/default/limits.cfg"
+run sh -c 'cd "$1" && "$0" config check' "$AB_BIN" "$T/cwd"
+check "the embedded limits.cfg is checked, not one on disk" [ "$RC" -eq 0 ]
+case "$OUT" in *"limits: config/default/limits.cfg: 18 joints (14 Ball, 4 Hinge)"*) _ok "... and listed" ;;
+  *) _notok "... and listed" "$OUT" ;; esac
 # A broken skeleton file: the keyframes are still read for their own errors.
 rm -rf "$T/skel" && mkdir -p "$T/skel/keyframes"
 cp "$CFG/good/bones.cfg" "$CFG/good/actions.cfg" "$T/skel/"
