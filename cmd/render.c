@@ -379,15 +379,19 @@ static int render(const options *op, ab_err *err)
     memset(&ldr, 0, sizeof ldr);
     memset(&hdr, 0, sizeof hdr);
     int rc = AB_EXIT_FAIL;
-    int printed = 0; /* errors of the scene and character, printed as found */
+    int printed = 0; /* errors of the motion, scene and character, printed as found */
 
-    if (!ab_bvh_read_file(op->motion, &arena, &clip, err))
-        goto done;
-    if (!ab_frames_resolve(op->frames, clip.frames, &frames, err)) {
+    /* A bad motion (or frame selection) is reported, and the scene and the
+     * character are still read, so one run reports the errors of all. */
+    bool motion_ok = ab_bvh_read_file(op->motion, &arena, &clip, err);
+    if (motion_ok && !ab_frames_resolve(op->frames, clip.frames, &frames, err)) {
         ab_err_context(err, "selecting frames of %s", op->motion);
-        goto done;
+        motion_ok = false;
     }
-    if (frames.count > 1 && ((op->want_png && !op->png.has_d) || (op->want_exr && !op->exr.has_d))) {
+    if (!motion_ok) {
+        ab_cli_print_counted(&printed, err);
+    } else if (frames.count > 1 &&
+               ((op->want_png && !op->png.has_d) || (op->want_exr && !op->exr.has_d))) {
         rc = ab_cli_usage_error(CMD, "%ld frames selected: the output name needs a %%d",
                                 frames.count);
         goto done;
@@ -445,7 +449,7 @@ static int render(const options *op, ab_err *err)
             aliases[i].alias = ch.bones.bones[i].alias;
         }
     }
-    if (!scene_ok)
+    if (!scene_ok || !motion_ok)
         goto done;
     /* The character loader reads its model for the skeleton only: load the
      * meshes here. */

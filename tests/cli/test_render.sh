@@ -138,21 +138,34 @@ done
 # Every error of the scene and of its character, each at its place and no
 # other; a <Character> with an error names no folder to check; --config is
 # checked whatever the scene holds. Nothing is written.
-render_errors() { # NAME OPTIONS LOC...: LOC relative to $SB
-  what=$1 opts=$2
-  shift 2
-  expect_exit 1 "$what is bad input" ab render "$STAND" -q --size 8x8 $opts --png "$T/b2/a.png" --exr "$T/b2/a.exr"
+motion_render_errors() { # MOTION NAME OPTIONS LOC...: LOC relative to $SB, or absolute
+  motion=$1 what=$2 opts=$3
+  shift 3
+  expect_exit 1 "$what is bad input" ab render "$motion" -q --size 8x8 $opts --png "$T/b2/a.png" --exr "$T/b2/a.exr"
   for loc in "$@"; do
-    expect_diag "... reports $loc" "$SB/$loc"
+    case $loc in /*) ;; *) loc=$SB/$loc ;; esac
+    expect_diag "... reports $loc" "$loc"
   done
   check "... and $# error(s) in all" [ "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq $# ]
 }
+render_errors() { motion_render_errors "$STAND" "$@"; }
 C=../../config/chars/many_files
 CHAR_ERRORS="$C/bones.cfg:2:32 $C/bones.cfg:3:8 $C/actions.cfg:3:23 $C/actions.cfg:8:13 $C/../../good/keyframes/broken.bvh:12:20"
 render_errors "a scene with two errors" "--scene $SB/two_errors.xml" two_errors.xml:5:38 two_errors.xml:8:9
 render_errors "a bad scene with a bad character" "--scene $SB/character_errors.xml" character_errors.xml:6:10 $CHAR_ERRORS
 render_errors "an error in <Character>" "--scene $SB/character_element_error.xml" character_element_error.xml:4:52
 render_errors "a bad scene with a bad --config" "--scene $SB/two_errors.xml --config $SB/$C" two_errors.xml:5:38 two_errors.xml:8:9 $CHAR_ERRORS
+# A bad motion, or a frame selection outside it, does not keep the errors of
+# the scene and the character from being reported.
+BADBVH=$R/testdata/bvh/bad/channel_twice.bvh
+motion_render_errors "$BADBVH" "a bad motion with a bad scene and character" "--scene $SB/character_errors.xml" \
+  "$BADBVH:5:63" character_errors.xml:6:10 $CHAR_ERRORS
+motion_render_errors "$BADBVH" "a bad motion with a bad --config" "--config $SB/$C" "$BADBVH:5:63" $CHAR_ERRORS
+motion_render_errors "$BADBVH" "a bad motion with a good scene" "--scene $R/config/default/scene.xml" "$BADBVH:5:63"
+motion_render_errors "$STAND" "frames outside the motion with a bad scene" "--frames 5 --scene $SB/two_errors.xml" \
+  two_errors.xml:5:38 two_errors.xml:8:9
+case "$ERR" in *"frame 5 is outside the clip"*) _ok "... and the frame selection is reported" ;;
+  *) _notok "... and the frame selection is reported" "$ERR" ;; esac
 ok_if "--config stands in for a scene's missing folder" ab render "$STAND" -q --size 8x8 --scene "$SB/missing_config.xml" --config "$R/testdata/config/good" --png "$T/s_over.png"
 check "bad scenes and characters write nothing" empty_dir "$T/b2"
 ok_if "--config with the default character" ab render "$STAND" -q --size 48x48 --config "$R/config/default" --png "$T/c0.png"
