@@ -1427,6 +1427,28 @@ static void finish_group(fab_run *r, const fab_group *g)
     }
 }
 
+/* Limits a pose may miss by and still count as within them (radians). */
+#define LIMIT_SLACK 1e-6
+
+/* Whether every limited joint of the group that the solver turns is
+ * within its limit in the input pose (R holds the input's rotations). */
+static bool input_within_limits(const fab_run *r, const fab_group *g)
+{
+    const ab_fabrik_plan *p = r->p;
+    for (int i = g->start; i < g->end; i++) {
+        const fab_node *nd = &p->nodes[i];
+        if (nd->limit < 0 || nd->nkids == 0)
+            continue;
+        ab_quat d = ab_quat_mul(ab_quat_conj(parent_rot(r, i)), p->R[i]);
+        if (!nd->rest_id)
+            d = ab_quat_mul(d, ab_quat_conj(p->skel->joints[nd->joint].rest_rot));
+        const ab_limit_frame *fr = &p->frames[nd->limit];
+        if (!ab_limit_inside(fr, d) && ab_limit_excess(fr, ab_quat_norm(d)) > LIMIT_SLACK)
+            return false;
+    }
+    return true;
+}
+
 static int solve_group(fab_run *r, int gi)
 {
     ab_fabrik_plan *p = r->p;
@@ -1496,7 +1518,11 @@ static int solve_group(fab_run *r, int gi)
         it = 1;
     } else {
         /* The input is the best iterate until one beats it; the solve
-         * ends on the best (lowest summed error). */
+         * ends on the best (lowest summed error). An input outside its
+         * limits is no answer, however near its targets: any limited
+         * iterate beats it. */
+        if (p->frames && !input_within_limits(r, g))
+            best = INFINITY;
         iterate_copy(p, g, true);
         bool at_best = true;
         bool plain = r->job->plain;

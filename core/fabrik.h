@@ -73,7 +73,8 @@
  * that does so the solve goes on plain, with a shorter allowed aim. Iterates need not improve (limits can make them
  * oscillate): unless the last one reached every target, the group ends on
  * its best iterate (the lowest summed error met; the input pose when none
- * beat it), so a higher cap never gives a higher summed error (unless it
+ * beat it, unless the input is outside a limit of a joint the solver turns:
+ * then any iterate beats it, so the result is within the limits), so a higher cap never gives a higher summed error (unless it
  * reaches every target). Stats count the iterations run. A group whose
  * effectors are all within tolerance at the start is not iterated: 0
  * iterations, and its joints' local transforms are bit-for-bit the input,

@@ -989,6 +989,43 @@ static void test_limits_honoured(void **state)
  * limits do not let it go and both feet held: the iterates oscillate. The
  * solve returns the best one (lowest summed error), so a higher cap never
  * gives a worse result, and it stops on no progress against the best. */
+/* An input pose outside its limits is no answer, though it lies nearer
+ * the target than any pose within them: the solve ends within the limits
+ * (it handed back the input, the upper joint 80 degrees over a 35 degree
+ * cone). */
+static void test_input_outside_limits(void **state)
+{
+    (void)state;
+    ab_skel s = make_chain(2, NULL);
+    ab_xform pose[MAXJ];
+    ab_pose_rest(&s, pose);
+    pose[0].r = ab_quat_axis_angle(ab_v3_make(0, 0, 1), 80 * AB_DEG2RAD);
+    pose[1].r = ab_quat_axis_angle(ab_v3_make(0, 0, 1), 40 * AB_DEG2RAD);
+    ab_xform model[MAXJ];
+    ab_pose_to_model(&s, pose, NULL, model);
+    ab_joint_limit lim[MAXJ];
+    memset(lim, 0, sizeof lim);
+    lim[0].type = AB_LIMIT_BALL;
+    for (int q = 0; q < 4; q++)
+        lim[0].cone[q] = 35 * AB_DEG2RAD;
+    /* within reach, a little off the input's end */
+    ab_fabrik_effector eff = {.joint = 2, .target = ab_v3_add(model[2].t, ab_v3_make(0, 0, 0.05))};
+    solve_out o;
+    ab_fabrik_job job;
+    job_init(&job, &s, pose, &eff, 1, &o);
+    job.limits = lim;
+    job.nlimits = s.count;
+    run_ok(&job);
+    ab_limit_frame fr;
+    ab_err err;
+    ab_err_clear(&err);
+    assert_true(ab_limit_prepare(&lim[0], s.joints[1].offset, 0, &fr, &err));
+    double ex = ab_limit_excess(&fr, o.pose[0].r);
+    if (!(ex <= 1e-4))
+        fail_msg("the solved base is %.2f degrees outside its cone", ex / AB_DEG2RAD);
+    assert_true(o.st.iterations >= 1);
+}
+
 static void test_limits_keep_best_iterate(void **state)
 {
     (void)state;
@@ -1393,6 +1430,7 @@ int main(void)
         cmocka_unit_test(test_poles_honoured),
         cmocka_unit_test(test_degenerate_inputs),
         cmocka_unit_test(test_plain_follows_targets),
+        cmocka_unit_test(test_input_outside_limits),
         cmocka_unit_test(test_weights_pull),
         cmocka_unit_test(test_separate_groups),
         cmocka_unit_test(test_run_does_not_allocate),
