@@ -687,6 +687,47 @@ struct GroundMove {
     ab_v3 normal{0, 0, 0};
 };
 
+// The down sweep of a step up stopped with a steep normal: the capsule's
+// round bottom resting on a corner (a stair's nosing). It is a step when
+// the corner lies on the bottom half of the capsule, above the foot before
+// the lift and ahead of it (a step up, not the edge of a drop) by no more
+// than the step height, and the surface just past it (on the far side from
+// the capsule's axis) is walkable ground level with it: a short ray down
+// there tells.
+// Without this a step higher than r (1 - cos max_slope) (0.29 r at 45
+// degrees: 6 cm for a 1.8 m character) stopped the character.
+bool on_step_edge(const ab_phys_character *c, ab_v3 start_foot, ab_v3 centre, ab_v3 n, ab_v3 dh)
+{
+    const ab_v3 up = c->w->up;
+    if (!(dot(n, up) > 0.05))
+        return false; // a wall's face, not a corner under the capsule
+    if (!(dot(n, dh) < 0))
+        return false; // a corner behind: the edge of a drop the capsule is leaving
+    ab_v3 bottom = sub(centre, scale(up, c->height * 0.5 - c->radius));
+    ab_v3 corner = sub(bottom, scale(n, c->radius));
+    double rise = dot(sub(corner, start_foot), up);
+    if (!(rise > c->skin && rise <= c->step_h + c->skin))
+        return false;
+    ab_v3 in = scale(n, -1);
+    in = sub(in, scale(up, dot(in, up)));
+    double l = len(in);
+    if (!(l > 1e-9))
+        return false;
+    in = scale(in, 1.0 / l);
+    double e = std::max(2 * c->skin, 0.02 * c->radius);
+    ab_v3 from = add(add(corner, scale(in, e)), scale(up, e));
+    ab_v3 to = sub(from, scale(up, 2 * e));
+    RayCallback cb(c->w);
+    cb.m_collisionFilterGroup = G_QUERY;
+    cb.m_collisionFilterMask = G_STATIC;
+    cb.m_flags = btTriangleRaycastCallback::kF_UseGjkConvexCastRaytest;
+    c->w->world->rayTest(bv(from), bv(to), cb);
+    if (cb.best_handle < 0 || cb.best > 1)
+        return false;
+    ab_v3 rn = norm_or(av(cb.best_normal), up);
+    return dot(rn, up) >= c->cos_slope;
+}
+
 // A grounded move: lift by up to `lift`, the horizontal motion with
 // sliding, then down by what was risen plus step_h plus the slope's rise.
 // Without walkable ground in reach it ends at the height it started from.
@@ -710,6 +751,13 @@ GroundMove ground_move(const ab_phys_character *c, ab_v3 pos, ab_v3 dh, double l
         r.supported = true;
         r.handle = h.handle;
         r.normal = h.normal;
+    } else if (h.hit && lift > 0 &&
+               on_step_edge(c, sub(pos, scale(up, c->height * 0.5)), sub(p, scale(up, moved)),
+                            h.normal, dh)) {
+        r.pos = sub(p, scale(up, moved));
+        r.supported = true;
+        r.handle = h.handle;
+        r.normal = up;
     } else {
         r.pos = sub(p, scale(up, std::min(moved, std::max(0.0, rise))));
     }

@@ -412,8 +412,11 @@ bool ab_phys_character_add(ab_phys_world *w, const ab_phys_character_desc *desc,
  *     sliding (steep normals are flattened to horizontal, so walls are slid
  *     along and never climbed; walkable slopes are followed; in a corner it
  *     stops), then sweep down by the height gained plus step_height plus
- *     |motion| * tan(max_slope). A walkable hit keeps it grounded there:
- *     it steps onto ledges up to step_height, follows slopes, and follows
+ *     |motion| * tan(max_slope). A walkable hit keeps it grounded there,
+ *     and so does a steep one, after the lift, on a corner ahead, above the
+ *     feet by up to step_height, past which a short ray finds walkable
+ *     ground (the round bottom on a stair's nosing): it steps onto ledges
+ *     up to step_height, follows slopes, and follows
  *     drops that small without a landing. When the lifted move slid along
  *     something (or found no ground) the same move is also tried without
  *     the lift, and the one that got further on walkable ground wins. No

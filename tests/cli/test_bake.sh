@@ -65,6 +65,15 @@ ok_if "a flat walk bakes" ab bake -q "$S/flat_walk.xml" --world -o "$T/flat.bvh"
 ok_if "its positions" ab positions "$T/flat.bvh" --frames all -q -o "$T/flat.json"
 bake_checks "flat walk" "$T/flat.jsonl" feet skate:0.05 hips:0.01 "pops:$T/flat.json:250"
 
+# A 0.15 step stopped the walk at its riser (the round bottom met the
+# corner with a steep normal); the walk now ends on top of it.
+ok_if "a walk onto a step bakes" ab bake -q "$S/step_up.xml" -o "$T/step.bvh" --report "$T/step.jsonl"
+check "... and ends on the step" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+p = rows[-1]["position"]
+sys.exit(not (p[2] > 5.5 and abs(p[1] - 0.15) < 0.01))' "$T/step.jsonl"
+
 # Every joint is written, dynamic bones included.
 check "the BVH holds the skirt" grep -q "JOINT skirt_front" "$T/bake.bvh"
 

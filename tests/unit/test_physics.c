@@ -288,6 +288,30 @@ static void test_step_up(void **state)
     ab_phys_world_destroy(w);
 }
 
+/* A step higher than the round bottom can stand on by its edge alone
+ * (r (1 - cos 45) = 0.088 here) and under the step height (0.15): the down
+ * sweep after the lift meets the step's corner with a steep normal, and
+ * the ground just past the corner makes it a step (it stopped there). */
+static void test_step_up_past_the_round_bottom(void **state)
+{
+    (void)state;
+    ab_phys_world *w = world_new();
+    add_plane_y(w, 0, 1);
+    add_box(w, ab_v3_make(4, 0.07, 0), ab_v3_make(3, 0.07, 2), 2); /* 0.14 high, from x = 1 */
+    ab_phys_character *c = char_new(w, ab_v3_make(0, 0, 0));
+    ab_phys_character_state s;
+    for (int i = 0; i < 120; i++) {
+        s = move(w, c, ab_v3_make(1.5, 0, 0));
+        assert_false(s.landed);
+        assert_true(char_penetration(w, s.position) < 1e-3);
+    }
+    assert_true(s.grounded);
+    assert_int_equal(s.ground_id, 2);
+    assert_near(s.position.y, 0.14, 0.01);
+    assert_true(s.position.x > 2.5);
+    ab_phys_world_destroy(w);
+}
+
 static void test_slope(void **state)
 {
     (void)state;
@@ -1257,6 +1281,7 @@ int main(void)
         cmocka_unit_test(test_fall_and_land),
         cmocka_unit_test(test_wall_slide),
         cmocka_unit_test(test_step_up),
+        cmocka_unit_test(test_step_up_past_the_round_bottom),
         cmocka_unit_test(test_slope),
         cmocka_unit_test(test_jump),
         cmocka_unit_test(test_z_up),
