@@ -298,7 +298,7 @@ static void place_root(bake *b, const ab_xform *base_root, ab_xform *out)
 static double part_radius(const bake *b, int j)
 {
     static const struct { const char *alias; double r; } parts[] = {
-        {"L_FOOT", 0.004}, {"R_FOOT", 0.004}, {"HEAD", 0.05},   {"L_HAND", 0.012},
+        {"L_FOOT", 0.004}, {"R_FOOT", 0.004}, {"HEAD", AB_BAKE_HEAD_RADIUS},   {"L_HAND", 0.012},
         {"R_HAND", 0.012}, {"CHEST", 0.05},   {"NECK", 0.03},   {"ABDOMEN", 0.05},
     };
     for (size_t i = 0; i < sizeof parts / sizeof parts[0]; i++)

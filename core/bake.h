@@ -80,6 +80,11 @@ static inline ab_v3 ab_bake_tip(const ab_bake_character *ch, const ab_xform *mod
 /* Aliases the bake looks up. */
 enum { AB_BAKE_LEFT = 0, AB_BAKE_RIGHT = 1 };
 
+/* The head's radius as a fraction of the character's height: the capsule
+ * around its bone that the penetration measure takes, and the room the
+ * duck keeps above the head's top joint. */
+#define AB_BAKE_HEAD_RADIUS 0.05
+
 /* One output frame and its report (see Sampling above). */
 typedef struct ab_bake_frame {
     long index;
@@ -100,7 +105,8 @@ typedef struct ab_bake_frame {
     double fall_height;         /* of the last landing: highest point of the fall - landing */
     /* Reach. */
     double height;              /* the character's standing height H */
-    double head_clearance;      /* ceiling above the head top before ducking; NaN = none */
+    double head_clearance;      /* ceiling above the head's top (its capsule) before ducking;
+                                   NaN = none */
     double head_gap;            /* the same after ducking (the final pose); NaN = none */
     double duck;                /* how far the head is lowered */
     double hips_drop;

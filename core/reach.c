@@ -185,6 +185,12 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
     return true;
 }
 
+/* v without its part along the up axis. */
+static ab_v3 flat_part(const ab_reach *r, ab_v3 v)
+{
+    return ab_v3_sub(v, ab_v3_scale(r->up, up_of(r, v)));
+}
+
 /* Ceiling above point p within the duck ray: its up coordinate, or +inf. */
 static bool ceiling(const ab_reach *r, ab_phys_world *w, ab_v3 p, double *c, ab_err *err)
 {
@@ -200,22 +206,26 @@ static bool ceiling(const ab_reach *r, ab_phys_world *w, ab_v3 p, double *c, ab_
 bool ab_reach_head_clearance(const ab_reach *r, ab_phys_world *w, const ab_xform *model,
                              double *clearance, ab_err *err)
 {
-    /* From just below the head (its parent joint, the neck): a ray that starts
-     * inside an obstacle would not see it. */
+    /* From just below the head (the neck's height: a ray that starts inside
+     * an obstacle would not see it), under the neck, the head joint and the
+     * top of the head: a ducking head leans forward, and a thin beam over
+     * its top is missed by a ray from the neck alone. The lowest ceiling
+     * over any of them counts. */
     int below = r->ch->skel->joints[r->head].parent;
-    double c;
-    *clearance = NAN;
-    if (!ceiling(r, w, model[below >= 0 ? below : r->head].t, &c, err))
-        return false;
-    if (isfinite(c))
-        *clearance = c - up_of(r, ab_bake_tip(r->ch, model, r->head));
+    ab_v3 neck = model[below >= 0 ? below : r->head].t;
+    ab_v3 tip = ab_bake_tip(r->ch, model, r->head);
+    ab_v3 over[3] = {neck, model[r->head].t, tip};
+    double lowest = INFINITY;
+    for (int k = 0; k < 3; k++) {
+        ab_v3 from = ab_v3_add(flat_part(r, over[k]), ab_v3_scale(r->up, up_of(r, neck)));
+        double c;
+        if (!ceiling(r, w, from, &c, err))
+            return false;
+        lowest = fmin(lowest, c);
+    }
+    double top = up_of(r, tip) + AB_BAKE_HEAD_RADIUS * r->height; /* the capsule's top */
+    *clearance = isfinite(lowest) ? lowest - top : NAN;
     return true;
-}
-
-/* v without its part along the up axis. */
-static ab_v3 flat_part(const ab_reach *r, ab_v3 v)
-{
-    return ab_v3_sub(v, ab_v3_scale(r->up, up_of(r, v)));
 }
 
 /* A planted foot holds where it came down while the leg can reach it;
@@ -258,7 +268,8 @@ static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v
 {
     int below = r->ch->skel->joints[r->head].parent;
     ab_v3 head = model[below >= 0 ? below : r->head].t;
-    double top = up_of(r, ab_bake_tip(r->ch, model, r->head));
+    /* the top of the head's capsule, as ab_reach_head_clearance takes it */
+    double top = up_of(r, ab_bake_tip(r->ch, model, r->head)) + AB_BAKE_HEAD_RADIUS * r->height;
     double c;
     *now = *ahead = 0;
     if (!ab_reach_head_clearance(r, w, model, clearance, err))

@@ -1,10 +1,12 @@
 /* Reach: the procedural IK targets of a physics tick, and the FABRIK solve.
  *
- * Ducking. A ray goes up from the head joint (duck_ray long), and more from
- * points ahead on the path, evenly along duck_lookahead seconds of travel
+ * Ducking. Rays go up (duck_ray long) from the neck's height under the
+ * neck, the head joint and the head's top, and more from points ahead on
+ * the path, evenly along duck_lookahead seconds of travel
  * (at least three, at most 0.05 of the height apart, 32 at most), so the
  * duck starts before the obstacle and holds until it is past. Where a
- * ceiling lies less than duck_margin above the top of the head, the head
+ * ceiling lies less than duck_margin above the top of the head (of its
+ * capsule, AB_BAKE_HEAD_RADIUS above the top joint), the head
  * must come down by the difference: the hips drop by half of it and the
  * head effector is lowered by the other half (and leans forward by a
  * quarter), its model rotation kept so the skull stays upright. The amount

@@ -65,6 +65,12 @@ ok_if "a flat walk bakes" ab bake -q "$S/flat_walk.xml" --world -o "$T/flat.bvh"
 ok_if "its positions" ab positions "$T/flat.bvh" --frames all -q -o "$T/flat.json"
 bake_checks "flat walk" "$T/flat.jsonl" feet skate:0.05 hips:0.01 "pops:$T/flat.json:250"
 
+# Under a thin beam the head went 0.03 H into it while head_gap said it
+# cleared: the clearance was taken from the neck's ray to a point on top of
+# the head, not from the head's own capsule.
+ok_if "a walk under a thin beam bakes" ab bake -q "$S/thin_beam.xml" -o "$T/beam.bvh" --report "$T/beam.jsonl"
+bake_checks "thin beam" "$T/beam.jsonl" head ducked penetrate duck-rise
+
 # A 0.15 step stopped the walk at its riser (the round bottom met the
 # corner with a steep normal); the walk now ends on top of it.
 ok_if "a walk onto a step bakes" ab bake -q "$S/step_up.xml" -o "$T/step.bvh" --report "$T/step.jsonl"
