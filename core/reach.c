@@ -253,6 +253,10 @@ static double keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
     return s * sqrt(a);
 }
 
+/* The hand's radius as a fraction of the height (as the penetration
+ * measure takes it). */
+#define HAND_PART_RADIUS 0.012
+
 /* A held foot that has to slide further than this (a fraction of the
  * height, in one tick) to stay in the leg's reach lets go instead. */
 #define RELEASE_SLIDE 0.002
@@ -327,6 +331,23 @@ static bool leg_push(const ab_reach *r, ab_phys_world *w, int k, ab_v3 target, a
             *push = ab_v3_scale(c[0].normal, depth);
     }
     return true;
+}
+
+/* On the way to its wall, hand k (its joint and its fingers, as effector e
+ * places and turns it) stays on the near side of the wall's plane by the
+ * hand's radius: the straight way from where the arm swings to the wall
+ * can cross it, the fingers first. The plane is the goal's: its normal is
+ * where the goal turns the palm from. */
+static void keep_off_wall(const ab_reach *r, int k, ab_fabrik_effector *e)
+{
+    ab_v3 n = ab_v3_scale(ab_quat_rotate(r->hand_goal_rot[k], r->hand_palm[k]), -1);
+    ab_v3 on_wall = ab_v3_sub(r->hand_goal[k], ab_v3_scale(n, r->hand_radius * 1.15));
+    ab_v3 tip = ab_v3_add(e->target, ab_quat_rotate(e->orient, r->hand_bone[k]));
+    ab_v3 points[3] = {e->target, ab_v3_lerp(e->target, tip, 0.5), tip};
+    double need = 0;
+    for (int q = 0; q < 3; q++)
+        need = fmax(need, HAND_PART_RADIUS * r->height - ab_v3_dot(ab_v3_sub(points[q], on_wall), n));
+    e->target = ab_v3_add(e->target, ab_v3_scale(n, need));
 }
 
 /* The best wall contact for side k (0 left, 1 right) and the hand goal on
@@ -578,7 +599,13 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->hand_goal[k] = goal;
             r->hand_goal_rot[k] = goal_rot;
             r->hand_has_goal[k] = true;
+        } else if (r->hand_has_goal[k]) {
+            /* Its wall has ended: the hand lets go moving on with the body,
+             * not held back at the wall's last point (it braked from the
+             * body's speed to a stop in one frame). */
+            r->hand_goal[k] = ab_v3_add(r->hand_goal[k], ab_v3_sub(feet, r->hand_goal_feet[k]));
         }
+        r->hand_goal_feet[k] = feet;
         r->hand_w[k] = ab_ramp(&r->hand_lin[k], found ? 1.0 : 0.0, dt, f->touch_blend_time);
         if (r->hand_w[k] == 0 && !found) {
             r->hand_w[k] = 0;
@@ -593,7 +620,13 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_HAND_L + k]];
             e->target = ab_v3_lerp(r->model[r->hand[k]].t, r->hand_goal[k], r->hand_w[k]);
             e->has_orient = 1;
-            e->orient = ab_quat_slerp(r->model[r->hand[k]].r, r->hand_goal_rot[k], r->hand_w[k]);
+            /* The palm turns flat ahead of the reach (done at 60% of it), so
+             * the fingers come to the wall along it instead of poking in as
+             * a half-turned hand arrives. */
+            double turned = fmin(1.0, r->hand_w[k] / 0.6);
+            turned = turned * turned * (3.0 - 2.0 * turned);
+            e->orient = ab_quat_slerp(r->model[r->hand[k]].r, r->hand_goal_rot[k], turned);
+            keep_off_wall(r, k, e);
             rep->hand[k].target = e->target;
         }
     }

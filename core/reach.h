@@ -24,8 +24,10 @@
  * flat on the wall (the rest pose's palm, which faces down in a T-pose,
  * turned onto the wall, fingers along the wall ahead). Only that side's hand
  * reaches, never the other; its weight eases in and out over
- * touch_blend_time (the whole of it, by ab_ramp), and a hand that loses its
- * wall glides back from where it was.
+ * touch_blend_time (the whole of it, by ab_ramp), its palm turning flat
+ * ahead of the reach (done at 60% of it); on the way the hand and its
+ * fingers keep to the near side of the wall's plane. A hand that loses its
+ * wall glides back from where it was, moving on with the body.
  *
  * Feet. A ray per foot from foot_ray_up above the ankle, foot_ray_down
  * long, finds the ground. The planted foot's ankle goes to the ground +
@@ -95,6 +97,7 @@ typedef struct ab_reach {
     double ground_w[2], ground_lin[2]; /* how much the ground under each foot counts (eased) */
     double hand_w[2], hand_lin[2]; /* each hand's reach for its wall (eased), its ramp */
     ab_v3 hand_goal[2];
+    ab_v3 hand_goal_feet[2];       /* where the body was at the last tick */
     ab_quat hand_goal_rot[2];
     bool hand_has_goal[2];
     /* The solver. */

@@ -241,6 +241,18 @@ if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
   # them, the duck let go just before it and snapped back under it.
   ok_if "a run under a beam bakes" ab bake -q "$S/duck_run.xml" -o "$T/duck_run.bvh" --report "$T/duck_run.jsonl"
   bake_checks "a run under a beam" "$T/duck_run.jsonl" head ducked duck-rise
+  ok_if "reference walls scene bakes" ab bake -q --world "$S/thesis_walls.xml" -o "$T/walls.bvh" --report "$T/walls.jsonl"
+  ok_if "its positions" ab positions "$T/walls.bvh" --frames all -q -o "$T/walls.json"
+  bake_checks "reference walls" "$T/walls.jsonl" penetrate touch-any
+  check "... no hand jerks: largest hand acceleration under 150 H/s^2" python3 -c '
+import json, math, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+pos = json.load(open(sys.argv[2]))
+H, dt = rows[0]["height"], pos["frame_time"]
+f = [pos["frames"][k] for k in sorted(pos["frames"], key=int)]
+worst = max(math.dist([2 * b - a - c for a, b, c in zip(f[i - 1][j], f[i][j], f[i + 1][j])], [0, 0, 0])
+            for i in range(1, len(f) - 1) for j in ("lHand", "rHand", "lForeArm", "rForeArm")) / dt / dt
+sys.exit(not worst <= 150 * H)' "$T/walls.jsonl" "$T/walls.json"
   ok_if "reference polls scene bakes" ab bake -q "$S/thesis_polls.xml" -o "$T/polls.bvh" --report "$T/polls.jsonl"
   # (skate is not asserted here: the reference's cycle covers far less ground
 # than this walk's speed, so a held foot soon falls out of the leg's reach
