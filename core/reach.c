@@ -585,6 +585,16 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                 return false;
             double keep = has_ground[k] ? 1.0 - pwg : 1.0;
             e->target = ab_v3_add(e->target, ab_v3_scale(push, keep));
+        } else if (r->locked[k]) {
+            /* A held foot whose shin or toes meet something other than the
+             * ground it stands on (a stair's riser it was drawn against)
+             * lets go, and the swing's push takes it clear. */
+            ab_v3 push;
+            if (!leg_push(r, world, k, e->target, &push, err))
+                return false;
+            if (ab_v3_dot(push, r->up) < 0.5 * ab_v3_len(push) &&
+                ab_v3_len(push) > 0.005 * r->height)
+                r->released[k] = true;
         }
         rep->foot[k].target = r->stand[k] = e->target;
     }

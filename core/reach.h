@@ -35,7 +35,8 @@
  * came down while the leg can reach it, so it does not slide with the
  * animation; past 0.98 of the leg it slides after the body, just far
  * enough, when walking, and when running (run factor 0.5 or more) lets go
- * and lifts off, planting again at the next step;
+ * and lifts off, planting again at the next step (a held foot whose shin
+ * or toes meet something beside its ground, a stair's riser, lets go too);
  * the swinging foot keeps its animated height but at least foot_offset + a
  * lift that peaks at mid-swing. When a planted foot cannot reach the ground
  * with the hips where they are, the hips come down too. Feet let go while

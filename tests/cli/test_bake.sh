@@ -80,6 +80,17 @@ rows = [json.loads(l) for l in open(sys.argv[1])]
 p = rows[-1]["position"]
 sys.exit(not (p[2] > 5.5 and abs(p[1] - 0.15) < 0.01))' "$T/step.jsonl"
 
+# Three steps: it climbs them, and its planted feet stand on them (a held
+# foot drawn against the next riser stood 0.044 H off its step, its toes
+# 0.083 H into the riser; they still reach 0.03 H in, and the legs jerk at
+# the rises: not asserted yet).
+ok_if "a walk up stairs bakes" ab bake -q "$S/stairs.xml" -o "$T/stairs.bvh" --report "$T/stairs.jsonl"
+bake_checks "stairs" "$T/stairs.jsonl" feet
+check "... and ends on the landing" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+sys.exit(not abs(rows[-1]["position"][1] - 0.6) < 0.01)' "$T/stairs.jsonl"
+
 # Every joint is written, dynamic bones included.
 check "the BVH holds the skirt" grep -q "JOINT skirt_front" "$T/bake.bvh"
 
