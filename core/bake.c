@@ -298,8 +298,8 @@ static void place_root(bake *b, const ab_xform *base_root, ab_xform *out)
 static double part_radius(const bake *b, int j)
 {
     static const struct { const char *alias; double r; } parts[] = {
-        {"L_FOOT", 0.004}, {"R_FOOT", 0.004}, {"HEAD", AB_BAKE_HEAD_RADIUS},   {"L_HAND", 0.012},
-        {"R_HAND", 0.012}, {"CHEST", 0.05},   {"NECK", 0.03},   {"ABDOMEN", 0.05},
+        {"L_FOOT", 0.004}, {"R_FOOT", 0.004}, {"HEAD", AB_BAKE_HEAD_RADIUS},   {"L_HAND", AB_BAKE_HAND_RADIUS},
+        {"R_HAND", AB_BAKE_HAND_RADIUS}, {"CHEST", 0.05},   {"NECK", 0.03},   {"ABDOMEN", 0.05},
     };
     for (size_t i = 0; i < sizeof parts / sizeof parts[0]; i++)
         if (strcmp(b->ch->alias[j], parts[i].alias) == 0)

@@ -80,10 +80,12 @@ static inline ab_v3 ab_bake_tip(const ab_bake_character *ch, const ab_xform *mod
 /* Aliases the bake looks up. */
 enum { AB_BAKE_LEFT = 0, AB_BAKE_RIGHT = 1 };
 
-/* The head's radius as a fraction of the character's height: the capsule
- * around its bone that the penetration measure takes, and the room the
- * duck keeps above the head's top joint. */
+/* Radii of the head's and the hands' capsules as fractions of the
+ * character's height: what the penetration measure takes around their
+ * bones, the room the duck keeps above the head's top joint, and the room
+ * a reaching hand keeps from its wall. */
 #define AB_BAKE_HEAD_RADIUS 0.05
+#define AB_BAKE_HAND_RADIUS 0.012
 
 /* One output frame and its report (see Sampling above). */
 typedef struct ab_bake_frame {

@@ -253,10 +253,6 @@ static double keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
     return s * sqrt(a);
 }
 
-/* The hand's radius as a fraction of the height (as the penetration
- * measure takes it). */
-#define HAND_PART_RADIUS 0.012
-
 /* A held foot that has to slide further than this (a fraction of the
  * height, in one tick) to stay in the leg's reach lets go instead. */
 #define RELEASE_SLIDE 0.002
@@ -346,7 +342,7 @@ static void keep_off_wall(const ab_reach *r, int k, ab_fabrik_effector *e)
     ab_v3 points[3] = {e->target, ab_v3_lerp(e->target, tip, 0.5), tip};
     double need = 0;
     for (int q = 0; q < 3; q++)
-        need = fmax(need, HAND_PART_RADIUS * r->height - ab_v3_dot(ab_v3_sub(points[q], on_wall), n));
+        need = fmax(need, AB_BAKE_HAND_RADIUS * r->height - ab_v3_dot(ab_v3_sub(points[q], on_wall), n));
     e->target = ab_v3_add(e->target, ab_v3_scale(n, need));
 }
 
