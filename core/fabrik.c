@@ -21,8 +21,9 @@
 
 /* Forward-pass kinds. */
 enum { FW_LEAF, FW_ONE, FW_MULTI };
-/* Backward-pass kinds. */
-enum { BW_LEAF, BW_FAST, BW_ONE, BW_MULTI };
+/* Backward-pass kinds. BW_LIMB solves a joint and its hinged child
+ * together (see backward_limb); the child is then BW_DONE. */
+enum { BW_LEAF, BW_FAST, BW_ONE, BW_MULTI, BW_LIMB, BW_DONE };
 
 /* One solver joint. Nodes are grouped (groups in anchor order) and, within
  * a group, in skeleton order, so parents come first: the backward pass is a
@@ -103,6 +104,10 @@ struct ab_fabrik_plan {
     int lens_ok;  /* len, ilen and Bc hold values */
     bool fast;    /* this run's passes use the fast reciprocal square root */
     ab_v3 *vdf, *vde, *vres, *vstep, *vhde;
+    /* BW_LIMB nodes: |v(theta)|^2 = limbK + limbA cos theta + limbB sin
+     * theta (see backward_limb), and the hinged child's angle of the last
+     * pass as a unit (cos, sin) */
+    double *limbL, *limbK, *limbA, *limbB, *limbC, *limbS;
 };
 
 static const ab_v3 zero3 = {0, 0, 0};
@@ -508,6 +513,18 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
         else
             nd->bw = nd->track || p->nodes[nd->kid].pole >= 0 ? BW_ONE : BW_FAST;
     }
+    /* Two bones whose lower joint is a hinge with neither a pole nor an
+     * effector of its own: solved together (backward_limb). */
+    for (int i = 0; i < nnodes; i++) {
+        fab_node *nd = &p->nodes[i];
+        if (nd->bw != BW_ONE || !nd->hinge_kid || !nd->track)
+            continue;
+        fab_node *kid = &p->nodes[nd->kid];
+        if (kid->pole >= 0 || kid->own || kid->bw != BW_ONE || !p->frames[kid->limit].aims)
+            continue;
+        nd->bw = BW_LIMB;
+        kid->bw = BW_DONE;
+    }
     ALLOC(p->fw_order, nnodes);
     ALLOC(p->bw_order, nnodes);
     {
@@ -591,6 +608,12 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
         ALLOC(p->vstep, p->maxown);
         ALLOC(p->vhde, p->maxown);
     }
+    ALLOC(p->limbL, nnodes);
+    ALLOC(p->limbK, nnodes);
+    ALLOC(p->limbA, nnodes);
+    ALLOC(p->limbB, nnodes);
+    ALLOC(p->limbC, nnodes);
+    ALLOC(p->limbS, nnodes);
     *out = p;
     return true;
 }
@@ -1054,6 +1077,194 @@ static void forward_pass(fab_run *r, const fab_group *g)
     }
 }
 
+/* Node i with one child c: the bone laid toward c's forward position (or
+ * where c's pole puts it); when i is tracked, its rotation kept current,
+ * with the twist a hinged child needs, and limited. */
+static inline __attribute__((always_inline)) void backward_one(fab_run *r, int i)
+{
+    ab_fabrik_plan *p = r->p;
+    const fab_node *nd = &p->nodes[i];
+    ab_v3 *P = p->P, *F = p->F;
+    int c = nd->kid;
+    ab_v3 want = p->nodes[c].pole >= 0 ? pole_aim(r, i, c) : F[c];
+    ab_v3 dir = aim_dir(p, i, c, want);
+    if (!nd->track) {
+        P[c] = ab_v3_add(P[i], ab_v3_scale(dir, p->len[c]));
+        return;
+    }
+    bool changed = false;
+    ab_quat q;
+    if (nd->limit >= 0 && p->frames[nd->limit].type == AB_LIMIT_HINGE &&
+        hinge_direct(r, i, dir, &q)) {
+        changed = true;
+    } else {
+        q = p->len[c] > 0 ? ab_quat_mul(turn(p->Din[i], dir, p->fast), p->Rin[i])
+                          : keep_local(r, i);
+        if (nd->hinge_kid && p->len[c] > 0)
+            q = hinge_twist(r, i, c, q, dir);
+        if (nd->limit >= 0)
+            q = apply_limit(r, i, q, &changed, p->fast);
+    }
+    p->R[i] = q;
+    P[c] = changed ? ab_v3_add(P[i], ab_quat_rotate(q, p->B[c]))
+                   : ab_v3_add(P[i], ab_v3_scale(dir, p->len[c]));
+}
+
+/* Whether the second of two hinge angles (unit (cos, sin)) comes first:
+ * the nearer the last pass's angle (lc, ls), and on a near tie (that
+ * angle straight, the range bending either way) the positive one, by a
+ * fixed rule, so that rounding does not choose the bend. */
+static inline bool limb_second_first(double ang[2][2], double lc, double ls)
+{
+    double d0 = ang[0][0] * lc + ang[0][1] * ls, d1 = ang[1][0] * lc + ang[1][1] * ls;
+    return fabs(d1 - d0) > 1e-6 ? d1 > d0 : ang[1][1] > ang[0][1];
+}
+
+/* The hinge angles for a limb (see backward_limb) that put its end at the
+ * squared distance t2 from the upper joint, each as a unit (cos, sin),
+ * written to ang in the order to try them: those within the hinge's range
+ * (limb_second_first orders two); when none is within
+ * range (or the distance is out of reach), the range end that comes
+ * nearer. Returns how many (1 or 2). */
+static inline __attribute__((always_inline)) int limb_angles(const ab_limit_frame *fr, double K,
+                                                              double A, double B, double t2,
+                                                              double lc, double ls, bool fast,
+                                                              double ang[2][2])
+{
+    /* |v|^2 = K + A cos + B sin = t2: cos(theta - phi0) = m / rho with
+     * (A, B) = rho (cos phi0, sin phi0) */
+    double m = t2 - K, rho2 = A * A + B * B;
+    double cand[2][2];
+    int nc;
+    if (m * m >= rho2) {
+        double k = (m >= 0 ? 1.0 : -1.0) * ab_div_sqrt(1.0, rho2, fast);
+        cand[0][0] = A * k, cand[0][1] = B * k, nc = 1;
+    } else {
+        double S = sqrt(rho2 - m * m), k = 1.0 / rho2;
+        cand[0][0] = (A * m - B * S) * k, cand[0][1] = (B * m + A * S) * k;
+        cand[1][0] = (A * m + B * S) * k, cand[1][1] = (B * m - A * S) * k;
+        nc = 2;
+    }
+    int n = 0;
+    for (int j = 0; j < nc; j++)
+        if (ab_limit_hinge_side(fr, cand[j][0], cand[j][1]) == 0) {
+            ang[n][0] = cand[j][0];
+            ang[n][1] = cand[j][1];
+            n++;
+        }
+    if (n == 2 && limb_second_first(ang, lc, ls)) {
+        double c0 = ang[0][0], s0 = ang[0][1];
+        ang[0][0] = ang[1][0], ang[0][1] = ang[1][1];
+        ang[1][0] = c0, ang[1][1] = s0;
+    }
+    if (n)
+        return n;
+    /* none within range: the range end whose reach is nearer t2 */
+    double dmin = fabs(K + A * fr->ce_min + B * fr->se_min - t2);
+    double dmax = fabs(K + A * fr->ce_max + B * fr->se_max - t2);
+    bool lo = dmin <= dmax;
+    ang[0][0] = lo ? fr->ce_min : fr->ce_max;
+    ang[0][1] = lo ? fr->se_min : fr->se_max;
+    return 1;
+}
+
+/* Node i's rotation (unlimited) that aims the limb of hinge angle (co, si)
+ * along t (t2 = |t|^2): the minimal turn from its rotation of the last
+ * pass (the input's, at first), so that a twist its limit imposed stays;
+ * false when the limb has no length. */
+static inline __attribute__((always_inline)) bool limb_aim(const ab_fabrik_plan *p, int i,
+                                                            const ab_limit_frame *fr, ab_v3 t,
+                                                            double t2, double co, double si,
+                                                            ab_quat *q)
+{
+    int c = p->nodes[i].kid, d = p->nodes[c].kid;
+    double il = p->limbL[i], ld = p->len[d] * il;
+    double rc = ld * fr->reach * co, rs = ld * fr->reach * si, la = ld * fr->lean;
+    ab_v3 bc = ab_v3_scale(p->B[c], il);
+    ab_v3 v = {bc.x + la * fr->axis.x + rc * fr->u0.x + rs * fr->w0.x,
+               bc.y + la * fr->axis.y + rc * fr->u0.y + rs * fr->w0.y,
+               bc.z + la * fr->axis.z + rc * fr->u0.z + rs * fr->w0.z};
+    double v2 = ab_v3_len2(v);
+    if (!(v2 > 1e-24))
+        return false;
+    ab_v3 a = ab_v3_scale(ab_quat_rotate(p->R[i], v), ab_div_sqrt(1.0, v2, p->fast));
+    ab_v3 b = ab_v3_scale(t, ab_div_sqrt(1.0, t2, p->fast));
+    *q = ab_quat_mul(turn(a, b, p->fast), p->R[i]);
+    return true;
+}
+
+/* Node i, its hinged child c and c's child d, solved as one limb: the
+ * hinge angle is one that puts d at its forward position's distance from
+ * i (the triangle of the two bones), and i turns (limb_aim) to aim the
+ * limb there, so that d lands on its forward position in one pass. Of two
+ * such angles, the first whose aim i's limit allows. When i's limit moves
+ * it under every angle, c aims from where it is, as backward_one does.
+ * This replaces hinge_twist and hinge_direct there: A/B over bench_fabrik
+ * --limits, humanoid with hands and feet, 9.00 -> 6.71 mean iterations,
+ * 96.8% -> 97.5% of the sets reached, 11.7 -> 8.4 us a solve. */
+static inline __attribute__((always_inline)) void backward_limb(fab_run *r, int i)
+{
+    ab_fabrik_plan *p = r->p;
+    const fab_node *nd = &p->nodes[i];
+    ab_v3 *P = p->P;
+    int c = nd->kid, d = p->nodes[c].kid;
+    const ab_limit_frame *fr = &p->frames[p->nodes[c].limit];
+    const bool fast = p->fast;
+    /* in units of the limb's length (limb_setup) */
+    ab_v3 t = ab_v3_scale(ab_v3_sub(p->F[d], P[i]), p->limbL[i]);
+    double t2 = ab_v3_len2(t), A = p->limbA[i], B = p->limbB[i], K = p->limbK[i];
+    double ang[2][2];
+    int n = t2 > 1e-24 && A * A + B * B > 1e-24
+                ? limb_angles(fr, K, A, B, t2, p->limbC[c], p->limbS[c], fast, ang)
+                : 0;
+    ab_quat q = {0, 0, 0, 1}, q0 = q;
+    bool changed = true;
+    int k = 0, got = 0;
+    for (; k < n && changed; k++) {
+        if (!limb_aim(p, i, fr, t, t2, ang[k][0], ang[k][1], &q))
+            break;
+        if (!got++)
+            q0 = q;
+        changed = false;
+        if (nd->limit >= 0)
+            q = apply_limit(r, i, q, &changed, fast);
+    }
+    if (!got) {
+        backward_one(r, i);
+        backward_one(r, c);
+        return;
+    }
+    if (changed) {
+        /* every aim was limited: the first, limited, and c from there */
+        if (got > 1 && nd->limit >= 0)
+            q = apply_limit(r, i, q0, &changed, fast);
+        p->R[i] = q;
+        P[c] = ab_v3_add(P[i], ab_quat_rotate(q, p->B[c]));
+        backward_one(r, c);
+        return;
+    }
+    double co = ang[k - 1][0], si = ang[k - 1][1];
+    p->R[i] = q;
+    P[c] = ab_v3_add(P[i], ab_quat_rotate(q, p->B[c]));
+    /* the hinge's half-angle rotation of (co, si), as in ab_limit_hinge_aim */
+    ab_quat h;
+    ab_v3 ax = fr->axis;
+    if (co >= 0) {
+        double kk = ab_div_sqrt(1.0, 2.0 * (1.0 + co), fast);
+        h = (ab_quat){ax.x * si * kk, ax.y * si * kk, ax.z * si * kk, (1.0 + co) * kk};
+    } else {
+        double kk = ab_div_sqrt(1.0, 2.0 * (1.0 - co), fast), x = copysign((1.0 - co) * kk, si);
+        h = (ab_quat){ax.x * x, ax.y * x, ax.z * x, fabs(si) * kk};
+    }
+    ab_quat qc = ab_quat_mul(q, h);
+    if (!p->nodes[c].rest_id)
+        qc = ab_quat_mul(qc, p->skel->joints[p->nodes[c].joint].rest_rot);
+    p->R[c] = qc;
+    P[d] = ab_v3_add(P[c], ab_quat_rotate(qc, p->B[d]));
+    p->limbC[c] = co;
+    p->limbS[c] = si;
+}
+
 static void backward_pass(fab_run *r, const fab_group *g)
 {
     ab_fabrik_plan *p = r->p;
@@ -1081,32 +1292,14 @@ static void backward_pass(fab_run *r, const fab_group *g)
             }
             break;
         }
-        case BW_ONE: {
-            int c = nd->kid;
-            ab_v3 want = nodes[c].pole >= 0 ? pole_aim(r, i, c) : F[c];
-            ab_v3 dir = aim_dir(p, i, c, want);
-            if (!nd->track) {
-                P[c] = ab_v3_add(P[i], ab_v3_scale(dir, p->len[c]));
-                break;
-            }
-            bool changed = false;
-            ab_quat q;
-            if (nd->limit >= 0 && p->frames[nd->limit].type == AB_LIMIT_HINGE &&
-                hinge_direct(r, i, dir, &q)) {
-                changed = true;
-            } else {
-                q = p->len[c] > 0 ? ab_quat_mul(turn(p->Din[i], dir, fast), p->Rin[i])
-                                  : keep_local(r, i);
-                if (nd->hinge_kid && p->len[c] > 0)
-                    q = hinge_twist(r, i, c, q, dir);
-                if (nd->limit >= 0)
-                    q = apply_limit(r, i, q, &changed, fast);
-            }
-            p->R[i] = q;
-            P[c] = changed ? ab_v3_add(P[i], ab_quat_rotate(q, p->B[c]))
-                           : ab_v3_add(P[i], ab_v3_scale(dir, p->len[c]));
+        case BW_ONE:
+            backward_one(r, i);
             break;
-        }
+        case BW_LIMB:
+            backward_limb(r, i);
+            break;
+        case BW_DONE:
+            break;
         default: { /* BW_MULTI: the rigid body's best-fit rotation */
             int m = nd->nkids;
             for (int k = 0; k < m; k++) {
@@ -1449,6 +1642,32 @@ static bool input_within_limits(const fab_run *r, const fab_group *g)
     return true;
 }
 
+/* A limb's constants for this run (backward_limb), in units of its length
+ * (limbL is the reciprocal; so that squared lengths squared stay finite):
+ * with the hinged child c at B[c] in i's frame and c's child d at length
+ * ld along lean axis + reach (cos u0 + sin w0) under hinge angle theta, d
+ * lies at v(theta) from i with |v|^2 = K + A cos theta + B sin theta. And the
+ * hinge angle of the input (its bone square to the axis), the first
+ * pass's tie-break. */
+static void limb_setup(fab_run *r, int i)
+{
+    ab_fabrik_plan *p = r->p;
+    int c = p->nodes[i].kid, d = p->nodes[c].kid;
+    const ab_limit_frame *fr = &p->frames[p->nodes[c].limit];
+    double l = p->len[c] + p->len[d], il = l > 0 ? 1.0 / l : 0.0;
+    ab_v3 bc = ab_v3_scale(p->B[c], il);
+    double ld = p->len[d] * il;
+    p->limbL[i] = il;
+    p->limbK[i] = ab_v3_len2(bc) + ld * ld + 2.0 * ld * fr->lean * ab_v3_dot(bc, fr->axis);
+    p->limbA[i] = 2.0 * ld * fr->reach * ab_v3_dot(bc, fr->u0);
+    p->limbB[i] = 2.0 * ld * fr->reach * ab_v3_dot(bc, fr->w0);
+    ab_v3 u = ab_quat_rotate(ab_quat_conj(p->Rin[i]), ab_v3_sub(p->P[d], p->P[c]));
+    double co = ab_v3_dot(u, fr->u0), si = ab_v3_dot(u, fr->w0), l2 = co * co + si * si;
+    double k = l2 > 1e-300 ? 1.0 / sqrt(l2) : 0.0;
+    p->limbC[c] = l2 > 1e-300 ? co * k : 1.0;
+    p->limbS[c] = si * k;
+}
+
 static int solve_group(fab_run *r, int gi)
 {
     ab_fabrik_plan *p = r->p;
@@ -1477,6 +1696,9 @@ static int solve_group(fab_run *r, int gi)
             p->ilen[i] = 0.0;
         }
     }
+    for (int i = g->start; i < g->end; i++)
+        if (p->nodes[i].bw == BW_LIMB)
+            limb_setup(r, i);
     for (int i = g->start; i < g->end; i++) {
         const fab_node *nd = &p->nodes[i];
         p->Bm[i] = nd->parent >= 0 ? ab_v3_sub(p->P[i], p->P[nd->parent]) : zero3;

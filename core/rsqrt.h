@@ -33,8 +33,11 @@ static inline __attribute__((always_inline)) double ab_div_sqrt(double l, double
     if (__builtin_expect(fast && x < 1e300, 1)) {
         double y;
         /* inline assembly, not the intrinsic: the rest of the program is
-         * built for the baseline CPU, and the caller decides at run time */
-        __asm__("vrsqrt14sd %1, %1, %0" : "=x"(y) : "x"(x));
+         * built for the baseline CPU, and the caller decides at run time.
+         * volatile, so that the compiler never runs it ahead of the test
+         * (it may otherwise compute both arms of a branch and pick one,
+         * and a CPU without AVX-512 stops on the instruction) */
+        __asm__ volatile("vrsqrt14sd %1, %1, %0" : "=x"(y) : "x"(x));
         /* Newton: y (1.5 - x y^2 / 2), with l taken in beside the estimate */
         return (l * y) * (1.5 - ((0.5 * x) * y) * y);
     }

@@ -323,7 +323,15 @@ ok_if "limits.cfg in the character folder" ab ik "$STAND" --config "$T/hero" --e
 check "stats name the limits file" grep -q "\"limits\":\"$T/hero/limits.cfg\"" "$T/sl.json"
 check "the knee bends about its hinge axis within [0, 150]" chk hinge "$T/lim.bvh" lShin 1 0 0 0 150 1e-4
 check "the thigh stays inside its 40 degree cone" chk cone "$T/lim.bvh" lThigh lShin 40 1e-3
-check "a target the limits keep out of reach is reported" grep -q '"reached":false' "$T/sl.json"
+check "a target the limits allow is reached within them" grep -q '"frames_reached":1' "$T/sl.json"
+# 18 units above the hip joint, within the leg's length: a thigh within 40
+# degrees of hanging down puts the knee 10 units below the hip at least, so
+# the foot (13.7 units below the knee) stays under the hip's height + 3.7
+ok_if "a target only the limits keep out of reach" ab ik "$STAND" --config "$T/hero" \
+  --effector L_FOOT=3,0.5,46,chain=2 --stats "$T/sl_out.json" -o "$T/lim_out.bvh" -q
+check "a target the limits keep out of reach is reported" grep -q '"reached":false' "$T/sl_out.json"
+check "out of reach, the knee still bends about its hinge within [0, 150]" chk hinge "$T/lim_out.bvh" lShin 1 0 0 0 150 1e-4
+check "out of reach, the thigh stays inside its 40 degree cone" chk cone "$T/lim_out.bvh" lThigh lShin 40 1e-3
 ok_if "--no-limits" ab ik "$STAND" --config "$T/hero" --no-limits --effector "$FOOT" -o "$T/nolim.bvh" -q
 run ab positions "$T/nolim.bvh" --frames 0 -o "$T/nolim.json"
 check "without limits the foot reaches" chk near "$T/nolim.json" 0 lFoot 4.5 -8 12 1.01e-3

@@ -985,6 +985,58 @@ static void test_limits_honoured(void **state)
     ab_arena_free(&a);
 }
 
+/* Two bones whose lower joint is a hinge (a knee under a thigh that turns
+ * freely) are solved as one limb: the triangle of the two bones gives the
+ * hinge angle, so a reachable target is hit in the first pass (the passes
+ * that twisted the thigh and then aimed the shin took 4 to 16), the hinge
+ * bends within its range, and its other angle is taken when the nearer
+ * one is out of range. */
+static void test_hinged_limb_in_one_pass(void **state)
+{
+    (void)state;
+    rng = SEED;
+    double len[2] = {1.0, 0.8};
+    ab_skel s = make_chain(2, len);
+    ab_joint_limit lim[MAXJ] = {{0}};
+    ab_limit_frame fr[MAXJ];
+    lim[0].type = AB_LIMIT_BALL;
+    for (int q = 0; q < 4; q++)
+        lim[0].cone[q] = AB_PI;
+    lim[1].type = AB_LIMIT_HINGE;
+    lim[1].axis = ab_v3_make(1, 0, 0);
+    lim[1].min = 0.0;
+    lim[1].max = 150 * AB_DEG2RAD;
+    for (int j = 0; j < 2; j++) {
+        ab_err e;
+        ab_err_clear(&e);
+        assert_true(ab_limit_prepare(&lim[j], ab_v3_make(0, 1, 0), j, &fr[j], &e));
+    }
+    ab_xform rest[MAXJ];
+    ab_pose_rest(&s, rest);
+    for (int k = 0; k < 50; k++) {
+        /* a pose within the limits: any turn of the thigh, the knee bent
+         * 5 to 145 degrees */
+        ab_xform pose[MAXJ], model[MAXJ];
+        memcpy(pose, rest, sizeof pose);
+        pose[0].r = rand_bend(AB_PI);
+        pose[1].r = ab_quat_axis_angle(ab_v3_make(1, 0, 0),
+                                       unit_rng_uniform(&rng, 5, 145) * AB_DEG2RAD);
+        ab_pose_to_model(&s, pose, NULL, model);
+        ab_fabrik_effector eff = {.joint = 2, .target = model[2].t};
+        solve_out o;
+        ab_fabrik_job job;
+        job_init(&job, &s, rest, &eff, 1, &o);
+        job.limits = lim;
+        job.nlimits = s.count;
+        run_ok(&job);
+        if (o.st.iterations != 1 || !o.reached[0])
+            fail_msg("target %d: %d iterations, error %g", k, o.st.iterations, o.err[0]);
+        check_rigid(&s, rest, NULL, &o);
+        for (int j = 0; j < 2; j++)
+            assert_true(ab_limit_excess(&fr[j], o.pose[j].r) <= 1e-6);
+    }
+}
+
 /* The default character's stand pose with the head pulled where the
  * limits do not let it go and both feet held: the iterates oscillate. The
  * solve returns the best one (lowest summed error), so a higher cap never
@@ -1431,6 +1483,7 @@ int main(void)
         cmocka_unit_test(test_degenerate_inputs),
         cmocka_unit_test(test_plain_follows_targets),
         cmocka_unit_test(test_input_outside_limits),
+        cmocka_unit_test(test_hinged_limb_in_one_pass),
         cmocka_unit_test(test_weights_pull),
         cmocka_unit_test(test_separate_groups),
         cmocka_unit_test(test_run_does_not_allocate),
