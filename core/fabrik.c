@@ -1721,7 +1721,10 @@ static int solve_group(fab_run *r, int gi)
     }
     bool all;
     double best = group_errors(r, g, &all);
-    if (all) {
+    /* An input outside its limits is no answer, however near its targets:
+     * it is solved (any limited iterate beats it) */
+    bool input_ok = !p->frames || input_within_limits(r, g);
+    if (all && input_ok) {
         orient_only(r, g);
         return 0;
     }
@@ -1740,10 +1743,8 @@ static int solve_group(fab_run *r, int gi)
         it = 1;
     } else {
         /* The input is the best iterate until one beats it; the solve
-         * ends on the best (lowest summed error). An input outside its
-         * limits is no answer, however near its targets: any limited
-         * iterate beats it. */
-        if (p->frames && !input_within_limits(r, g))
+         * ends on the best (lowest summed error). */
+        if (!input_ok)
             best = INFINITY;
         iterate_copy(p, g, true);
         bool at_best = true;

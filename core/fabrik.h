@@ -76,7 +76,8 @@
  * beat it, unless the input is outside a limit of a joint the solver turns:
  * then any iterate beats it, so the result is within the limits), so a higher cap never gives a higher summed error (unless it
  * reaches every target). Stats count the iterations run. A group whose
- * effectors are all within tolerance at the start is not iterated: 0
+ * effectors are all within tolerance at the start, with the joints the
+ * solver turns within their limits, is not iterated: 0
  * iterations, and its joints' local transforms are bit-for-bit the input,
  * except that an effector joint with no chain below it whose effector
  * gives an orientation takes it (its model rotation becomes the

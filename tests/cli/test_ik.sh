@@ -332,6 +332,17 @@ ok_if "a target only the limits keep out of reach" ab ik "$STAND" --config "$T/h
 check "a target the limits keep out of reach is reported" grep -q '"reached":false' "$T/sl_out.json"
 check "out of reach, the knee still bends about its hinge within [0, 150]" chk hinge "$T/lim_out.bvh" lShin 1 0 0 0 150 1e-4
 check "out of reach, the thigh stays inside its 40 degree cone" chk cone "$T/lim_out.bvh" lThigh lShin 40 1e-3
+# a target where the hand already is, the shoulder 74 degrees off rest and its
+# cone 30: solved into the cone, not written unchanged
+mkdir -p "$T/arm30"
+ln -s "$P/bones.cfg" "$T/arm30/"
+printf '<Limits>\n\t<Ball alias="L_U_ARM" cone="30"/>\n</Limits>\n' > "$T/arm30/limits.cfg"
+run ab positions "$STAND" --frames 0 -o "$T/stand.pos.json"
+HAND=$($PY -c 'import json,sys; print(",".join("%.9g" % v for v in json.load(open(sys.argv[1]))["frames"]["0"]["lHand"]))' "$T/stand.pos.json")
+ok_if "a target on the hand, the shoulder outside its cone" ab ik "$STAND" --config "$T/arm30" \
+  --effector "L_HAND=$HAND,chain=2" --stats "$T/arm30.json" -o "$T/arm30.bvh" -q
+check "the input outside its limits is solved, though on its target" sh -c "! grep -q '\"iterations\":0' '$T/arm30.json'"
+check "the shoulder ends inside its 30 degree cone" chk cone "$T/arm30.bvh" lShldr lForeArm 30 1e-3
 ok_if "--no-limits" ab ik "$STAND" --config "$T/hero" --no-limits --effector "$FOOT" -o "$T/nolim.bvh" -q
 run ab positions "$T/nolim.bvh" --frames 0 -o "$T/nolim.json"
 check "without limits the foot reaches" chk near "$T/nolim.json" 0 lFoot 4.5 -8 12 1.01e-3

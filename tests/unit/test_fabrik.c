@@ -1060,22 +1060,28 @@ static void test_input_outside_limits(void **state)
     lim[0].type = AB_LIMIT_BALL;
     for (int q = 0; q < 4; q++)
         lim[0].cone[q] = 35 * AB_DEG2RAD;
-    /* within reach, a little off the input's end */
-    ab_fabrik_effector eff = {.joint = 2, .target = ab_v3_add(model[2].t, ab_v3_make(0, 0, 0.05))};
-    solve_out o;
-    ab_fabrik_job job;
-    job_init(&job, &s, pose, &eff, 1, &o);
-    job.limits = lim;
-    job.nlimits = s.count;
-    run_ok(&job);
     ab_limit_frame fr;
     ab_err err;
     ab_err_clear(&err);
     assert_true(ab_limit_prepare(&lim[0], s.joints[1].offset, 0, &fr, &err));
-    double ex = ab_limit_excess(&fr, o.pose[0].r);
-    if (!(ex <= 1e-4))
-        fail_msg("the solved base is %.2f degrees outside its cone", ex / AB_DEG2RAD);
-    assert_true(o.st.iterations >= 1);
+    /* within reach, a little off the input's end; and on it, where an
+     * input within its limits would cost no iteration */
+    for (int on_end = 0; on_end < 2; on_end++) {
+        ab_fabrik_effector eff = {.joint = 2, .target = model[2].t};
+        if (!on_end)
+            eff.target.z += 0.05;
+        solve_out o;
+        ab_fabrik_job job;
+        job_init(&job, &s, pose, &eff, 1, &o);
+        job.limits = lim;
+        job.nlimits = s.count;
+        run_ok(&job);
+        double ex = ab_limit_excess(&fr, o.pose[0].r);
+        if (!(ex <= 1e-4))
+            fail_msg("target %s the end: the solved base is %.2f degrees outside its cone",
+                     on_end ? "on" : "off", ex / AB_DEG2RAD);
+        assert_true(o.st.iterations >= 1);
+    }
 }
 
 static void test_limits_keep_best_iterate(void **state)
