@@ -685,6 +685,32 @@ static bool setup_channel_limits(ik_run *r)
     return true;
 }
 
+/* A joint with two rotation channels turns about its first only (see
+ * ab_limits_from_channels), and its second keeps the value the frame gives
+ * it: its rotation R_first(a) R_second(b) is a hinge about the first axis
+ * from R_second(b). So the solver's skeleton `iks` (a copy of s) takes
+ * R_second(b) of frame `in` as those joints' rest rotation, which the
+ * limits are taken from. Returns whether s has such a joint. */
+static bool two_channel_rests(const ab_skel *s, const double *in, ab_skel *iks)
+{
+    static const ab_v3 axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    bool any = false;
+    for (int j = 0; j < s->count; j++) {
+        const ab_joint *jt = &s->joints[j];
+        int nrot = 0, second = -1;
+        for (int c = 0; c < jt->nchan; c++)
+            if (jt->chan[c] >= AB_CH_XROT && ++nrot == 2)
+                second = c;
+        if (nrot != 2)
+            continue;
+        any = true;
+        if (iks)
+            iks->joints[j].rest_rot = ab_quat_axis_angle(
+                axes[jt->chan[second] - AB_CH_XROT], in[jt->first_chan + second] * AB_DEG2RAD);
+    }
+    return any;
+}
+
 /* ---- stats ------------------------------------------------------------------ */
 
 static void json_v3(ab_jsonw *w, ab_v3 v)
@@ -856,9 +882,23 @@ static int run(const ik_opts *o)
         fe[i] = (ab_fabrik_effector){r.effs[i].joint,       {0, 0, 0},         0, {0, 0, 0, 1},
                                      sp ? sp->weight : 1.0, sp ? sp->chain : 0};
     }
+    /* with two-channel joints, a skeleton of their rest rotations per frame
+     * and a plan per frame (two_channel_rests) */
+    ab_skel iks = *s;
+    bool per_frame = two_channel_rests(s, NULL, NULL);
+    if (per_frame) {
+        ab_joint *js = ab_arena_array(&arena, (size_t)n, sizeof *js);
+        if (!js) {
+            nomem(&r);
+            goto fail;
+        }
+        memcpy(js, s->joints, (size_t)n * sizeof *js);
+        iks.joints = js;
+    }
+    ab_arena_mark plan_mark = ab_arena_save(&arena);
     ab_fabrik_stats st;
     ab_fabrik_job job = {
-        .skel = s,
+        .skel = &iks,
         .pose = pose,
         .effectors = fe,
         .neffectors = r.neffs,
@@ -925,6 +965,11 @@ static int run(const ik_opts *o)
                 fe[i].has_orient = sp && sp->has_orient;
                 fe[i].orient = sp ? sp->orient : ab_quat_identity();
             }
+        }
+        if (per_frame) {
+            two_channel_rests(s, in, &iks);
+            ab_arena_restore(&arena, plan_mark);
+            planned = false;
         }
         if (!planned) {
             if (!ab_fabrik_plan_build(&job, &arena, &plan, &err)) {

@@ -232,6 +232,52 @@ assert abs(d - st['error']) <= 1e-6, (d, st['error'])
 done
 check "few channels: the one-channel forearm turns about Z only" chk hinge "$T/few1.bvh" lForeArm 0 0 1 -180 180 1e-4
 check "few channels: and the left hand still reaches" grep -q '"frames_reached":1' "$T/few1.json"
+# A joint with two rotation channels turns about its first; its second keeps
+# each frame's value (it was written as 0).
+cat > "$T/two.bvh" <<'EOF'
+HIERARCHY
+ROOT Hips
+{
+	OFFSET 0 0 0
+	CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+	JOINT Chest
+	{
+		OFFSET 0 10 0
+		CHANNELS 2 Zrotation Xrotation
+		JOINT Neck
+		{
+			OFFSET 0 5 0
+			CHANNELS 3 Zrotation Yrotation Xrotation
+			End Site
+			{
+				OFFSET 0 5 0
+			}
+		}
+	}
+}
+MOTION
+Frames: 2
+Frame Time: 0.0333333
+0 0 0 0 0 0 0 40 0 0 0
+0 0 0 0 0 0 10 -30 0 0 0
+EOF
+ok_if "a joint with two rotation channels on the chain" ab ik "$T/two.bvh" \
+  --effector Neck=-1,14.5,3,chain=1 --stats "$T/two.json" -o "$T/two_ik.bvh" -q
+check "two channels: the second keeps each frame's value" $PY -c "
+import sys
+rows = open(sys.argv[1]).read().split('MOTION')[1].split(chr(10))[3:5]
+x = [float(r.split()[7]) for r in rows]
+assert abs(x[0] - 40) < 1e-6 and abs(x[1] + 30) < 1e-6, x
+" "$T/two_ik.bvh"
+check "two channels: the turn about the first brings the neck as near as any" $PY -c "
+import json, math, sys
+# Chest = Rz(z) Rx(x): the neck at (-sin z by, 10 + cos z by, bz)
+for f, x in zip(json.load(open(sys.argv[1]))['frames'], (40, -30)):
+    by, bz = 5 * math.cos(math.radians(x)), 5 * math.sin(math.radians(x))
+    d = min(math.dist((-math.sin(z) * by, 10 + math.cos(z) * by, bz), (-1, 14.5, 3))
+            for z in (k * 1e-3 for k in range(-3142, 3142)))
+    assert f['max_error'] <= d + 1e-3, (f['max_error'], d)
+" "$T/two.json"
 
 # ---- per-frame targets on a multi-frame clip (joint names, no --config) ------
 run ab positions "$CMU" --frames 0:40 -o "$T/cmu.json"
