@@ -180,7 +180,9 @@ bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out);
  * so: a joint without rotation channels keeps its rotation (a hinge of no
  * range); one with one turns about that channel's axis (a hinge over the
  * whole turn), and one with two about the first of them, with a warning
- * (the other axis is not used). A hinge limit already about that axis is
+ * (a hinge from the rest rotation: a caller that keeps the second
+ * channel's value gives the joint that channel's rotation as its rest, as
+ * anim-bake ik does frame by frame). A hinge limit already about that axis is
  * kept; any other limit there is replaced, with a warning. Warnings go
  * through err, name `path` (the file the skeleton came from) and speak only
  * of joints marked in `turned` (NULL: of all). End Sites, which write
