@@ -372,7 +372,7 @@ static int render(const options *op, ab_err *err)
     ab_mesh ground;
     memset(&ground, 0, sizeof ground);
     float *mats = NULL, *prev = NULL;
-    ab_camera_shot *shots = NULL; /* the follow camera's path */
+    ab_camera_shot *shots = NULL; /* the follow or orbit camera's path */
     written w = {NULL, 0, 0, 0};
     ab_image8 ldr;
     ab_image hdr;
@@ -523,9 +523,9 @@ static int render(const options *op, ab_err *err)
         cam.eye = ab_figure_motion_point(&fig, cam.eye);
         cam.target = ab_figure_motion_point(&fig, cam.target);
     }
-    /* The follow camera is planned over the whole clip, against the scene. */
-    if (cam.mode == AB_CAM_FOLLOW &&
-        !ab_follow_figure(&fig, &ground, cam.fov_deg, op->width, op->height, &shots, err))
+    /* The follow and orbit cameras are planned over the whole clip, against
+     * the scene. */
+    if (!ab_camera_plan(&fig, &ground, &cam, op->width, op->height, &shots, err))
         goto done;
 
     /* The sun keeps its place relative to the figure's front. */

@@ -227,17 +227,40 @@ double ab_camera_fit_distance(const ab_box *box, ab_v3 target, ab_v3 dir, double
     return d;
 }
 
+/* Half the diagonal of the clip's bounds across the ground. */
+static double clip_radius(const ab_camera_subject *s)
+{
+    double rx = 0.5 * (s->clip_max.x - s->clip_min.x), rz = 0.5 * (s->clip_max.z - s->clip_min.z);
+    return sqrt(rx * rx + rz * rz);
+}
+
+/* Half-angle tangent of the narrower field of view. */
+static double narrow_tan(double fov_deg, int width, int height)
+{
+    double aspect = height > 0 ? (double)width / height : 1.0;
+    double tv = tan(fov_deg * AB_DEG2RAD * 0.5);
+    return aspect < 1.0 ? tv * aspect : tv;
+}
+
+void ab_camera_orbit(const ab_camera_subject *s, double fov_deg, int width, int height, ab_v3 *eye,
+                     ab_v3 *target)
+{
+    double H = s->height > 0 ? s->height : 1.0;
+    double fov = fov_deg > 0 ? fov_deg : AB_CAMERA_FOV_DEFAULT;
+    double az, el;
+    follow_angles(s->facing, &az, &el);
+    ab_v3 c = ab_v3_scale(ab_v3_add(s->clip_min, s->clip_max), 0.5);
+    *target = ab_v3_make(c.x, s->ground + 0.5 * H, c.z);
+    double d = (0.7 * H + clip_radius(s)) / narrow_tan(fov, width, height);
+    double a = az + (s->frames > 0 ? 2.0 * AB_PI * (double)s->frame / (double)s->frames : 0.0);
+    *eye = ab_v3_add(*target, ab_v3_scale(dir_of(a, el), d));
+}
+
 void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int width, int height,
                     ab_view *out)
 {
     double H = s->height > 0 ? s->height : 1.0;
     double fov = spec->fov_deg > 0 ? spec->fov_deg : AB_CAMERA_FOV_DEFAULT;
-    double aspect = height > 0 ? (double)width / height : 1.0;
-    /* Half-angle tangent of the narrower field of view. */
-    double tv = tan(fov * AB_DEG2RAD * 0.5);
-    double t = aspect < 1.0 ? tv * aspect : tv;
-    double az, el;
-    follow_angles(s->facing, &az, &el);
     ab_v3 eye, target;
     double reach; /* how far the scene extends around the target */
     double znear = 0;
@@ -245,29 +268,22 @@ void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int 
         eye = spec->eye;
         target = spec->target;
         reach = ab_v3_dist(s->clip_min, s->clip_max) + H;
-    } else if (spec->mode == AB_CAM_FOLLOW) {
+    } else {
         if (s->shot) {
             eye = s->shot->eye;
             target = s->shot->target;
             znear = s->shot->znear;
+        } else if (spec->mode == AB_CAM_ORBIT) {
+            ab_camera_orbit(s, fov, width, height, &eye, &target);
         } else {
             ab_box clip = {s->clip_min, s->clip_max};
             target = ab_v3_scale(ab_v3_add(s->clip_min, s->clip_max), 0.5);
-            ab_v3 dir = dir_of(az, el);
+            ab_v3 dir = ab_camera_follow_dir(s->facing);
             double d = ab_camera_fit_distance(&clip, target, dir, fov, width, height,
                                               AB_CAMERA_FOLLOW_FILL, 0.1 * H);
             eye = ab_v3_add(target, ab_v3_scale(dir, d));
         }
-        reach = 2.0 * H;
-    } else {
-        ab_v3 c = ab_v3_scale(ab_v3_add(s->clip_min, s->clip_max), 0.5);
-        target = ab_v3_make(c.x, s->ground + 0.5 * H, c.z);
-        double rx = 0.5 * (s->clip_max.x - s->clip_min.x), rz = 0.5 * (s->clip_max.z - s->clip_min.z);
-        double r = sqrt(rx * rx + rz * rz);
-        double d = (0.7 * H + r) / t;
-        double a = az + (s->frames > 0 ? 2.0 * AB_PI * (double)s->frame / (double)s->frames : 0.0);
-        eye = ab_v3_add(target, ab_v3_scale(dir_of(a, el), d));
-        reach = 2.0 * (r + H);
+        reach = spec->mode == AB_CAM_ORBIT ? 2.0 * (clip_radius(s) + H) : 2.0 * H;
     }
     double dist = ab_v3_dist(eye, target);
     /* Near plane well in front of the subject (unless the shot says how

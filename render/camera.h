@@ -15,7 +15,9 @@
  *           way, which the eye stays out of.
  *   orbit   circles the centre of the whole clip's bounding box once over
  *           the clip (angle 2 pi frame / frames, starting where follow
- *           looks from), far enough to keep the whole motion in view.
+ *           looks from), far enough to keep the whole motion in view
+ *           (ab_camera_orbit); with a shot (render/follow.h keeps the
+ *           orbit's path out of the scene's geometry), the frame's shot.
  *   fixed   the given eye and target.
  * The up direction is +Y (+Z when looking straight up or down). */
 #ifndef AB_RENDER_CAMERA_H
@@ -47,7 +49,8 @@ typedef struct ab_camera_spec {
  * and target apart). fov is left at the default. */
 bool ab_camera_parse(const char *s, ab_camera_spec *out);
 
-/* Where the follow camera is at one frame (render/follow.h plans them). */
+/* Where the follow or orbit camera is at one frame (render/follow.h plans
+ * them). */
 typedef struct ab_camera_shot {
     ab_v3 eye, target;
     double znear; /* small enough for the near plane to stay clear of walls */
@@ -60,8 +63,9 @@ typedef struct ab_camera_subject {
     ab_v3 facing;         /* the figure's front (horizontal unit); 0 = +Z */
     double ground;        /* height of the ground plane */
     long frame, frames;   /* source frame index and clip length */
-    /* follow: this frame's shot; NULL frames the whole clip's bounds
-     * (clip_min..clip_max) as one still picture. */
+    /* follow and orbit: this frame's shot. NULL: follow frames the whole
+     * clip's bounds (clip_min..clip_max) as one still picture, orbit is
+     * where ab_camera_orbit puts it, whatever the scene. */
     const ab_camera_shot *shot;
 } ab_camera_subject;
 
@@ -92,6 +96,10 @@ ab_v3 ab_camera_follow_dir(ab_v3 facing);
  * half-height, seen from there looking at `target`; at least `least`. */
 double ab_camera_fit_distance(const ab_box *box, ab_v3 target, ab_v3 dir, double fov_deg, int width,
                               int height, double fill, double least);
+/* The orbit camera at frame s->frame of s->frames, the scene left out:
+ * where its eye is and what it looks at. */
+void ab_camera_orbit(const ab_camera_subject *s, double fov_deg, int width, int height, ab_v3 *eye,
+                     ab_v3 *target);
 /* The camera for one frame. */
 void ab_camera_view(const ab_camera_spec *spec, const ab_camera_subject *s, int width, int height,
                     ab_view *out);

@@ -135,12 +135,12 @@ static void ease_target(planner *p, double *x, double *y, double *z, double *tmp
         p->target[i] = ab_v3_make(x[i], y[i], tmp[i]);
 }
 
-/* How far the camera may go from frame i's target along d toward an eye
- * at distance `want`: where the sphere first touches the scene. */
-static double clearance(const planner *p, long i, ab_v3 d, double want)
+/* How far the camera may go from `target` along d toward an eye at
+ * distance `want`: where the sphere first touches the scene. */
+static double clearance(const planner *p, ab_v3 target, ab_v3 d, double want)
 {
     const ab_sweep_tree *t = p->in->statics;
-    return t ? ab_sweep_sphere(t, p->target[i], d, want, p->radius) : want;
+    return t ? ab_sweep_sphere(t, target, d, want, p->radius) : want;
 }
 
 static double fit(const planner *p, long i, ab_v3 d)
@@ -182,7 +182,7 @@ static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
     for (long i = 0; i < n; i++)
         for (int k = 0; k < NCAND; k++) {
             double want = fit(p, i, dirs[k]);
-            double lost = 1.0 - clearance(p, i, dirs[k], want) / want;
+            double lost = 1.0 - clearance(p, p->target[i], dirs[k], want) / want;
             double off = angle_between(dirs[k], dirs[0]);
             cost[i * NCAND + k] = dt * (AB_FOLLOW_BLOCKED * lost * lost + off * off);
         }
@@ -225,64 +225,126 @@ static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
     return true;
 }
 
+/* 4 and 5: shots[i] holds frame i's target and the eye it wants; the eye
+ * comes in along that line where the scene is in the way (the smallest
+ * clearance within AB_FOLLOW_EASE, eased by the Gaussian), and gets its
+ * near plane. a, b, dist: scratch, a frame each. */
+static void keep_clear(const planner *p, ab_camera_shot *shots, double *a, double *b, double *dist)
+{
+    const ab_follow_input *in = p->in;
+    long n = p->n;
+    for (long i = 0; i < n; i++) {
+        ab_v3 t = shots[i].target, d = ab_v3_sub(shots[i].eye, t);
+        double want = ab_v3_len(d);
+        double clear = want > 0 ? clearance(p, t, ab_v3_scale(d, 1.0 / want), want) : 0.0;
+        a[i] = fmax(clear, p->least);
+    }
+    extreme_filter(a, n, p->reach, -1.0, b);
+    gauss_filter(b, n, p->w, p->reach, false, dist);
+    /* The near plane's corners lie within half the sphere's radius of the
+     * eye. */
+    double aspect = in->height > 0 ? (double)in->width / in->height : 1.0;
+    double ky = tan(in->fov_deg * AB_DEG2RAD * 0.5), kx = ky * aspect;
+    double znear = 0.5 * p->radius / sqrt(1.0 + kx * kx + ky * ky);
+    for (long i = 0; i < n; i++) {
+        ab_v3 t = shots[i].target, d = ab_v3_sub(shots[i].eye, t);
+        double want = ab_v3_len(d);
+        ab_v3 u = want > 0 ? ab_v3_scale(d, 1.0 / want) : p->in->dir;
+        shots[i].eye = ab_v3_add(t, ab_v3_scale(u, dist[i]));
+        shots[i].znear = znear;
+    }
+}
+
+/* The planner for `in`, its scratch and weights in one allocation of
+ * `frames` frames per frame (plus the weights); the target array too when
+ * `targets`. */
+static bool planner_start(planner *p, const ab_follow_input *in, int frames, bool targets,
+                          double **buf, ab_err *err)
+{
+    long n = in->frames;
+    size_t nn = (size_t)n;
+    double H = in->scale > 0 ? in->scale : 1.0;
+    *p = (planner){.in = in,
+                   .n = n,
+                   .reach = frames_in(AB_FOLLOW_EASE, in->frame_time, n),
+                   .radius = AB_FOLLOW_RADIUS * H,
+                   .least = AB_FOLLOW_LEAST * H};
+    *buf = ab_mem_alloc((nn * (size_t)frames + (size_t)p->reach + 1) * sizeof **buf);
+    p->target = targets ? ab_mem_alloc(nn * sizeof *p->target) : NULL;
+    if (!*buf || (targets && !p->target)) {
+        ab_mem_free(*buf);
+        ab_mem_free(p->target);
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the camera's path");
+    }
+    p->w = *buf + nn * (size_t)frames;
+    gauss_weights(p->reach, p->w);
+    return true;
+}
+
 bool ab_follow_plan(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err)
 {
     long n = in->frames;
     if (n < 1)
         return true;
     size_t nn = (size_t)n;
-    double H = in->scale > 0 ? in->scale : 1.0;
-    planner p = {.in = in,
-                 .n = n,
-                 .reach = frames_in(AB_FOLLOW_EASE, in->frame_time, n),
-                 .radius = AB_FOLLOW_RADIUS * H,
-                 .least = AB_FOLLOW_LEAST * H};
-    double *buf = ab_mem_alloc((nn * 7 + (size_t)p.reach + 1) * sizeof *buf);
-    p.target = ab_mem_alloc(nn * sizeof *p.target);
-    if (!buf || !p.target) {
-        ab_mem_free(buf);
-        ab_mem_free(p.target);
-        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the follow camera");
-    }
+    planner p;
+    double *buf;
+    if (!planner_start(&p, in, 7, true, &buf, err))
+        return false;
     double *a = buf, *b = buf + nn, *c = buf + 2 * nn, *d = buf + 3 * nn;
     p.az = buf + 4 * nn;
     p.el = buf + 5 * nn;
-    p.w = buf + 7 * nn;
-    gauss_weights(p.reach, p.w);
     ease_target(&p, a, b, c, d);
     bool ok = choose_directions(&p, a, b, err);
     if (ok) {
         /* 3. The fit along the chosen direction, the largest around each
-         * frame; 4. no farther than the scene lets the sphere go; 5. eased
-         * from below. */
-        double *dist = buf + 6 * nn;
+         * frame; then 4 and 5. */
         for (long i = 0; i < n; i++)
             a[i] = fit(&p, i, dir_of(p.az[i], p.el[i]));
         extreme_filter(a, n, 2 * p.reach, 1.0, b);
-        for (long i = 0; i < n; i++)
-            a[i] = fmax(clearance(&p, i, dir_of(p.az[i], p.el[i]), b[i]), p.least);
-        extreme_filter(a, n, p.reach, -1.0, b);
-        gauss_filter(b, n, p.w, p.reach, false, dist);
-        /* The near plane's corners lie within half the sphere's radius of
-         * the eye. */
-        double aspect = in->height > 0 ? (double)in->width / in->height : 1.0;
-        double ky = tan(in->fov_deg * AB_DEG2RAD * 0.5), kx = ky * aspect;
-        double znear = 0.5 * p.radius / sqrt(1.0 + kx * kx + ky * ky);
         for (long i = 0; i < n; i++) {
             shots[i].target = p.target[i];
-            shots[i].eye = ab_v3_add(p.target[i], ab_v3_scale(dir_of(p.az[i], p.el[i]), dist[i]));
-            shots[i].znear = znear;
+            shots[i].eye = ab_v3_add(p.target[i], ab_v3_scale(dir_of(p.az[i], p.el[i]), b[i]));
         }
+        keep_clear(&p, shots, a, b, buf + 6 * nn);
     }
     ab_mem_free(buf);
     ab_mem_free(p.target);
     return ok;
 }
 
-bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, int width, int height,
-                      ab_camera_shot **out, ab_err *err)
+bool ab_follow_keep_clear(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err)
+{
+    if (in->frames < 1)
+        return true;
+    size_t nn = (size_t)in->frames;
+    planner p;
+    double *buf;
+    if (!planner_start(&p, in, 3, false, &buf, err))
+        return false;
+    keep_clear(&p, shots, buf, buf + nn, buf + 2 * nn);
+    ab_mem_free(buf);
+    return true;
+}
+
+/* The orbit's shots as ab_camera_orbit places them, the scene left out. */
+static void orbit_shots(const ab_figure *fig, long n, double fov_deg, int width, int height,
+                        ab_camera_shot *shots)
+{
+    for (long f = 0; f < n; f++) {
+        ab_camera_subject sub = {fig->clip_min,     fig->clip_max, fig->height,
+                                 fig->facing,       fig->ground,   f,
+                                 fig->clip->frames, NULL};
+        ab_camera_orbit(&sub, fov_deg, width, height, &shots[f].eye, &shots[f].target);
+    }
+}
+
+bool ab_camera_plan(ab_figure *fig, const ab_mesh *statics, const ab_camera_spec *spec, int width,
+                    int height, ab_camera_shot **out, ab_err *err)
 {
     *out = NULL;
+    if (spec->mode == AB_CAM_FIXED)
+        return true;
     long n = fig->clip->frames > 0 ? fig->clip->frames : 1;
     int slots = 1 + fig->nmats;
     float *mats = ab_mem_alloc((size_t)slots * 16 * sizeof *mats);
@@ -292,7 +354,7 @@ bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, in
     memset(&tree, 0, sizeof tree);
     bool ok = false;
     if (!mats || !bounds || !shots) {
-        ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the follow camera");
+        ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the camera's path");
         goto done;
     }
     memset(mats, 0, 16 * sizeof *mats);
@@ -304,16 +366,22 @@ bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, in
     }
     if (statics && !ab_sweep_build(&tree, statics, err))
         goto done;
+    double fov = spec->fov_deg > 0 ? spec->fov_deg : AB_CAMERA_FOV_DEFAULT;
     ab_follow_input in = {.frames = n,
                           .frame_time = fig->clip->frame_time,
                           .bounds = bounds,
                           .dir = ab_camera_follow_dir(fig->facing),
-                          .fov_deg = fov_deg,
+                          .fov_deg = fov,
                           .width = width,
                           .height = height,
                           .scale = fig->height,
                           .statics = &tree};
-    ok = ab_follow_plan(&in, shots, err);
+    if (spec->mode == AB_CAM_ORBIT) {
+        orbit_shots(fig, n, fov, width, height, shots);
+        ok = ab_follow_keep_clear(&in, shots, err);
+    } else {
+        ok = ab_follow_plan(&in, shots, err);
+    }
 done:
     ab_sweep_free(&tree);
     ab_mem_free(mats);

@@ -1,7 +1,8 @@
-/* The follow camera's path: one shot (eye, target, near plane) for every
- * frame of the clip, planned over the whole clip before any frame is drawn,
- * so a frame's picture is the same whichever frames are rendered.
+/* The follow and orbit cameras' paths: one shot (eye, target, near plane)
+ * for every frame of the clip, planned over the whole clip before any frame
+ * is drawn, so a frame's picture is the same whichever frames are rendered.
  *
+ * The follow camera (ab_follow_plan):
  *   1. target: the middle of the character's bounds (its mesh as the
  *      renderer skins it, ab_mesh_skinned_bounds), eased over time by a
  *      Gaussian reaching AB_FOLLOW_EASE seconds either side (sigma a third
@@ -16,6 +17,10 @@
  *      (both fields of view: any aspect ratio), then the largest fit within
  *      2 AB_FOLLOW_EASE either side: the camera holds the distance a gait
  *      needs instead of breathing with it;
+ *   then steps 4 and 5.
+ * The orbit camera (ab_follow_keep_clear): ab_camera_orbit's eye and target
+ * at each frame, then steps 4 and 5, which keep the orbit's angle and only
+ * bring the eye in:
  *   4. collision: a sphere of AB_FOLLOW_RADIUS figure heights swept from
  *      the target toward the eye against the static geometry; the eye may
  *      go no farther than where it first touches;
@@ -66,13 +71,23 @@ typedef struct ab_follow_input {
     const ab_sweep_tree *statics; /* what the camera must stay out of; may be NULL */
 } ab_follow_input;
 
-/* Fills shots[0 .. frames-1]. False (NOMEM) only when memory runs out. */
+/* The follow camera: fills shots[0 .. frames-1]. False (NOMEM) only when
+ * memory runs out. */
 bool ab_follow_plan(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err);
 
-/* The path for a figure: poses it at every frame of its clip for its
- * bounds, and plans against the static mesh `statics` (world space, may be
- * NULL). *out (clip frames shots) is from ab_mem_alloc. */
-bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, int width, int height,
-                      ab_camera_shot **out, ab_err *err);
+/* Steps 4 and 5 for any path: shots[i] holds frame i's target and the eye
+ * wanted there (the orbit's); each eye comes in along its line to the
+ * target as the scene requires, and gets its near plane (in->dir is the
+ * line of a shot whose eye is its target). False (NOMEM) only when memory
+ * runs out. */
+bool ab_follow_keep_clear(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err);
+
+/* The path of camera `spec` for a figure: poses it at every frame of its
+ * clip for its bounds, and plans the follow camera, or keeps the orbit
+ * clear, against the static mesh `statics` (world space, may be NULL).
+ * *out (clip frames shots) is from ab_mem_alloc; NULL for a fixed camera,
+ * which stays where it is given. */
+bool ab_camera_plan(ab_figure *fig, const ab_mesh *statics, const ab_camera_spec *spec, int width,
+                    int height, ab_camera_shot **out, ab_err *err);
 
 #endif

@@ -213,6 +213,20 @@ else
   skip_test "the follow camera in the reference scene" "no shared test data"
 fi
 
+# ---- the orbit camera ----------------------------------------------------------
+# Its path is kept out of the scene's geometry as the follow camera's is: a
+# wall inside its circle, which it passed behind (the frame all wall), it
+# comes in front of. test_follow's test_orbit_in_front_of_a_wall measures
+# where the eye goes.
+OW=$R/testdata/scenes/orbit_wall.xml
+ok_if "bake a character standing beside a wall" ab bake -q "$OW" -o "$T/orbit_wall.bvh"
+ok_if "orbit it" ab render "$T/orbit_wall.bvh" -q --scene "$OW" --camera orbit --effects none \
+  --size 80x60 --frames ::10 --png "$T/ow/%03d.png"
+image_check "... the camera sees the character, not the back of the wall" colours 100 "$T"/ow/*.png
+ab render "$T/orbit_wall.bvh" -q --scene "$OW" --camera orbit --effects none --size 80x60 --frames 40 \
+  --png "$T/ow40.png"
+check "... a frame alone is that frame of the longer run" cmp -s "$T/ow/040.png" "$T/ow40.png"
+
 # ---- diff on images ---------------------------------------------------------------
 cp "$T/o/f000.png" "$T/d1.png"
 expect_exit 0 "diff: identical PNGs" ab diff "$T/o/f000.png" "$T/d1.png"

@@ -172,12 +172,95 @@ static void test_turns_away_from_a_wall(void **state)
     ab_mesh_free(&wall);
 }
 
+/* Boxes in one mesh: centres and half sizes. */
+static void boxes(ab_mesh *m, const double (*box)[6], int count)
+{
+    ab_err err = {0};
+    memset(m, 0, sizeof *m);
+    for (int b = 0; b < count; b++)
+        assert_true(ab_mesh_add_box(m, ab_v3_make(box[b][0], box[b][1], box[b][2]),
+                                    ab_v3_make(box[b][3], box[b][4], box[b][5]), ab_quat_identity(),
+                                    GREY, 0, &err));
+}
+
+/* The orbit round a box standing still, a wall 1.4 to the side of its
+ * middle, inside the orbit's circle: where the orbit would pass behind the
+ * wall, the eye comes in on its line to the target, in front of the wall
+ * with its sphere, smoothly; elsewhere it is the orbit as ab_camera_orbit
+ * puts it. */
+static void test_orbit_in_front_of_a_wall(void **state)
+{
+    (void)state;
+    enum { N = 240 };
+    static ab_box bounds[N];
+    static ab_camera_shot open[N], shots[N];
+    ab_box stand = {ab_v3_make(-0.25, 0, -0.15), ab_v3_make(0.25, HEIGHT, 0.15)};
+    for (long i = 0; i < N; i++) {
+        bounds[i] = stand;
+        ab_camera_subject sub = {stand.min, stand.max, HEIGHT, ab_v3_make(0, 0, 1), 0, i, N, NULL};
+        ab_camera_orbit(&sub, 50, 320, 240, &open[i].eye, &open[i].target);
+        shots[i] = open[i];
+    }
+    static const double wall[][6] = {{1.5, 1.5, 0, 0.1, 1.5, 4}};
+    ab_mesh mesh;
+    boxes(&mesh, wall, 1);
+    ab_sweep_tree tree;
+    ab_err err = {0};
+    assert_true(ab_sweep_build(&tree, &mesh, &err));
+    ab_follow_input in = {N, 1.0 / FPS, bounds, ab_v3_make(0, 0, 1), 50, 320, 240, HEIGHT, &tree};
+    assert_true(ab_follow_keep_clear(&in, shots, &err));
+    double r = AB_FOLLOW_RADIUS * HEIGHT;
+    long reach = (long)(AB_FOLLOW_EASE * FPS + 0.5), behind = 0, untouched = 0;
+    double most = 0;
+    for (long i = 0; i < N; i++) {
+        ab_v3 d = ab_v3_sub(shots[i].eye, shots[i].target),
+              o = ab_v3_sub(open[i].eye, open[i].target);
+        double len = ab_v3_len(d), open_len = ab_v3_len(o);
+        behind += open[i].eye.x > 1.6;
+        /* In front of the wall's plane, its sphere clear of it all the way. */
+        assert_true(shots[i].eye.x <= 1.4 - r * (1 - 1e-9));
+        assert_true(ab_sweep_sphere(&tree, shots[i].target, ab_v3_scale(d, 1 / len), len, r) >=
+                    len * (1 - 1e-9));
+        /* The orbit's target and angle; no farther than its radius. */
+        assert_true(ab_v3_dist(shots[i].target, open[i].target) < 1e-12);
+        assert_true(ab_v3_dist(ab_v3_scale(d, 1 / len), ab_v3_scale(o, 1 / open_len)) < 1e-9);
+        assert_true(len <= open_len * (1 + 1e-12));
+        /* Where the wall is out of the way for the window of easing, the
+         * orbit is untouched. */
+        bool clear = true;
+        for (long j = i - 2 * reach; j <= i + 2 * reach; j++) {
+            long k = j < 0 ? 0 : j >= N ? N - 1 : j;
+            ab_v3 dk = ab_v3_sub(open[k].eye, open[k].target);
+            double lk = ab_v3_len(dk);
+            clear = clear &&
+                    ab_sweep_sphere(&tree, open[k].target, ab_v3_scale(dk, 1 / lk), lk, r) >= lk;
+        }
+        if (clear) {
+            assert_true(ab_v3_dist(shots[i].eye, open[i].eye) < 1e-9);
+            untouched++;
+        }
+        if (i > 0) {
+            ab_v3 dp = ab_v3_sub(shots[i - 1].eye, shots[i - 1].target);
+            most = fmax(most, fabs(len - ab_v3_len(dp)));
+        }
+    }
+    /* The wall is in the way for a third of the turn, and far enough out
+     * of it for an eighth. */
+    assert_true(behind > N / 4 && untouched > N / 8);
+    /* The distance changes smoothly: less a frame than the open orbit's
+     * eye moves a frame. */
+    assert_true(most < ab_v3_dist(open[1].eye, open[0].eye));
+    ab_sweep_free(&tree);
+    ab_mesh_free(&mesh);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fits_any_aspect),
         cmocka_unit_test(test_stays_in_a_room),
         cmocka_unit_test(test_turns_away_from_a_wall),
+        cmocka_unit_test(test_orbit_in_front_of_a_wall),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
