@@ -99,7 +99,7 @@ typedef struct {
     const ab_follow_input *in;
     long n, reach;
     double *w; /* Gaussian weights, reach + 1 */
-    double radius, least;
+    double radius;
     ab_v3 *target;   /* eased, per frame */
     double *az, *el; /* the chosen direction per frame, eased */
 } planner;
@@ -143,33 +143,89 @@ static double clearance(const planner *p, ab_v3 target, ab_v3 d, double want)
     return t ? ab_sweep_sphere(t, target, d, want, p->radius) : want;
 }
 
+/* Where the ray from `from` along d leaves the box for good (0 when it
+ * misses the box or leaves it behind `from`). */
+static double box_exit(const ab_box *b, ab_v3 from, ab_v3 d)
+{
+    const double o[3] = {from.x, from.y, from.z}, v[3] = {d.x, d.y, d.z};
+    const double lo[3] = {b->min.x, b->min.y, b->min.z}, hi[3] = {b->max.x, b->max.y, b->max.z};
+    double enter = -INFINITY, leave = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        if (v[a] == 0.0) {
+            if (o[a] < lo[a] || o[a] > hi[a])
+                return 0.0;
+            continue;
+        }
+        double t0 = (lo[a] - o[a]) / v[a], t1 = (hi[a] - o[a]) / v[a];
+        enter = fmax(enter, fmin(t0, t1));
+        leave = fmin(leave, fmax(t0, t1));
+    }
+    return enter <= leave && leave > 0 && isfinite(leave) ? leave : 0.0;
+}
+
+/* The least distance from `target` along d at frame i: where the ray
+ * leaves the character's bounds grown by the sphere's radius, so that
+ * neither the eye nor the near plane (inside the sphere) is in the figure. */
+static double room(const planner *p, long i, ab_v3 target, ab_v3 d)
+{
+    const ab_box *b = &p->in->bounds[i];
+    ab_v3 grow = ab_v3_make(p->radius, p->radius, p->radius);
+    ab_box grown = {ab_v3_sub(b->min, grow), ab_v3_add(b->max, grow)};
+    return box_exit(&grown, target, d);
+}
+
 static double fit(const planner *p, long i, ab_v3 d)
 {
     const ab_follow_input *in = p->in;
     return ab_camera_fit_distance(&in->bounds[i], p->target[i], d, in->fov_deg, in->width,
-                                  in->height, AB_CAMERA_FOLLOW_FILL, p->least);
+                                  in->height, AB_CAMERA_FOLLOW_FILL, room(p, i, p->target[i], d));
+}
+
+/* What candidate d costs at each frame, per second, cost[i * NCAND + k]:
+ * AB_FOLLOW_BLOCKED times the square of the part of its fit distance the
+ * scene takes away, and AB_FOLLOW_CRAMPED when the scene leaves it less
+ * than its room, both taken at the worst frame within AB_FOLLOW_EASE
+ * either side (the distance eases from below over that window: the camera
+ * would be in there then). col: scratch, 4 frames a frame. */
+static void blocked_costs(const planner *p, int k, ab_v3 d, double *cost, double *col)
+{
+    long n = p->n;
+    double *part = col, *slack = col + n, *worst_part = col + 2 * n, *worst_slack = col + 3 * n;
+    for (long i = 0; i < n; i++) {
+        double want = fit(p, i, d), clear = clearance(p, p->target[i], d, want);
+        part[i] = clear / want;
+        slack[i] = clear - room(p, i, p->target[i], d);
+    }
+    extreme_filter(part, n, p->reach, -1.0, worst_part);
+    extreme_filter(slack, n, p->reach, -1.0, worst_slack);
+    for (long i = 0; i < n; i++) {
+        double lost = 1.0 - worst_part[i];
+        cost[i * NCAND + k] =
+            AB_FOLLOW_BLOCKED * lost * lost + (worst_slack[i] < 0 ? AB_FOLLOW_CRAMPED : 0.0);
+    }
 }
 
 /* 2. The direction: of the candidates, the sequence over the clip that
  * costs least (dynamic programming, exact over the candidates), where a
- * frame costs, per second, AB_FOLLOW_BLOCKED times the square of the part
- * of the fit distance the scene takes away plus the square of the angle
- * (radians) from the preferred direction, and moving from one candidate
- * to the next costs AB_FOLLOW_TURN per radian turned. The chosen angles
- * are then eased by the Gaussian (the clip's ends cut, not mirrored).
- * az and el: scratch, a frame each. */
+ * frame costs, per second, what the scene takes away (blocked_costs) plus
+ * the square of the angle (radians) from the preferred direction, and
+ * moving from one candidate to the next costs AB_FOLLOW_TURN per radian
+ * turned. The chosen angles are then eased by the Gaussian (the clip's
+ * ends cut, not mirrored). az and el: scratch, a frame each. */
 static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
 {
     long n = p->n;
     double dt = p->in->frame_time > 0 ? p->in->frame_time : 1.0;
-    double *cost = ab_mem_alloc(((size_t)n * NCAND + 2 * NCAND + NCAND * NCAND) * sizeof *cost);
+    double *cost =
+        ab_mem_alloc(((size_t)n * (NCAND + 4) + 2 * NCAND + NCAND * NCAND) * sizeof *cost);
     unsigned char *from = ab_mem_alloc((size_t)n * NCAND);
     if (!cost || !from) {
         ab_mem_free(cost);
         ab_mem_free(from);
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the follow camera");
     }
-    double *acc = cost + (size_t)n * NCAND, *next = acc + NCAND, *turn = next + NCAND;
+    double *col = cost + (size_t)n * NCAND, *acc = col + 4 * (size_t)n, *next = acc + NCAND,
+           *turn = next + NCAND;
     ab_v3 dirs[NCAND];
     double caz[NCAND], cel[NCAND];
     for (int k = 0; k < NCAND; k++) {
@@ -179,13 +235,12 @@ static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
     for (int j = 0; j < NCAND; j++)
         for (int k = 0; k < NCAND; k++)
             turn[j * NCAND + k] = AB_FOLLOW_TURN * angle_between(dirs[j], dirs[k]);
-    for (long i = 0; i < n; i++)
-        for (int k = 0; k < NCAND; k++) {
-            double want = fit(p, i, dirs[k]);
-            double lost = 1.0 - clearance(p, p->target[i], dirs[k], want) / want;
-            double off = angle_between(dirs[k], dirs[0]);
-            cost[i * NCAND + k] = dt * (AB_FOLLOW_BLOCKED * lost * lost + off * off);
-        }
+    for (int k = 0; k < NCAND; k++) {
+        blocked_costs(p, k, dirs[k], cost, col);
+        double off = angle_between(dirs[k], dirs[0]);
+        for (long i = 0; i < n; i++)
+            cost[i * NCAND + k] = dt * (cost[i * NCAND + k] + off * off);
+    }
     for (int k = 0; k < NCAND; k++)
         acc[k] = cost[k];
     for (long i = 1; i < n; i++) {
@@ -227,8 +282,12 @@ static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
 
 /* 4 and 5: shots[i] holds frame i's target and the eye it wants; the eye
  * comes in along that line where the scene is in the way (the smallest
- * clearance within AB_FOLLOW_EASE, eased by the Gaussian), and gets its
- * near plane. a, b, dist: scratch, a frame each. */
+ * clearance within AB_FOLLOW_EASE, eased by the Gaussian), keeps at least
+ * its room, and gets its near plane. When the room is more than the
+ * clearance (the scene nearer the target than the figure's side), the eye
+ * is in or behind the obstacle: the near plane then passes through the last
+ * point the sphere reached, cutting the obstacle away instead of the eye
+ * sitting in the figure. a, b, dist: scratch, a frame each. */
 static void keep_clear(const planner *p, ab_camera_shot *shots, double *a, double *b, double *dist)
 {
     const ab_follow_input *in = p->in;
@@ -236,8 +295,7 @@ static void keep_clear(const planner *p, ab_camera_shot *shots, double *a, doubl
     for (long i = 0; i < n; i++) {
         ab_v3 t = shots[i].target, d = ab_v3_sub(shots[i].eye, t);
         double want = ab_v3_len(d);
-        double clear = want > 0 ? clearance(p, t, ab_v3_scale(d, 1.0 / want), want) : 0.0;
-        a[i] = fmax(clear, p->least);
+        a[i] = want > 0 ? clearance(p, t, ab_v3_scale(d, 1.0 / want), want) : 0.0;
     }
     extreme_filter(a, n, p->reach, -1.0, b);
     gauss_filter(b, n, p->w, p->reach, false, dist);
@@ -250,8 +308,9 @@ static void keep_clear(const planner *p, ab_camera_shot *shots, double *a, doubl
         ab_v3 t = shots[i].target, d = ab_v3_sub(shots[i].eye, t);
         double want = ab_v3_len(d);
         ab_v3 u = want > 0 ? ab_v3_scale(d, 1.0 / want) : p->in->dir;
-        shots[i].eye = ab_v3_add(t, ab_v3_scale(u, dist[i]));
-        shots[i].znear = znear;
+        double away = fmax(dist[i], room(p, i, t, u));
+        shots[i].eye = ab_v3_add(t, ab_v3_scale(u, away));
+        shots[i].znear = fmax(znear, away - a[i]);
     }
 }
 
@@ -267,8 +326,7 @@ static bool planner_start(planner *p, const ab_follow_input *in, int frames, boo
     *p = (planner){.in = in,
                    .n = n,
                    .reach = frames_in(AB_FOLLOW_EASE, in->frame_time, n),
-                   .radius = AB_FOLLOW_RADIUS * H,
-                   .least = AB_FOLLOW_LEAST * H};
+                   .radius = AB_FOLLOW_RADIUS * H};
     *buf = ab_mem_alloc((nn * (size_t)frames + (size_t)p->reach + 1) * sizeof **buf);
     p->target = targets ? ab_mem_alloc(nn * sizeof *p->target) : NULL;
     if (!*buf || (targets && !p->target)) {

@@ -10,8 +10,9 @@
  *   2. direction: the preferred one (`dir`, ab_camera_follow_dir) unless
  *      the static geometry is in the way; then another of the candidates
  *      round the figure (AB_FOLLOW_AZIMUTHS): over the clip, the sequence
- *      of candidates that costs least (AB_FOLLOW_BLOCKED, AB_FOLLOW_TURN),
- *      found exactly by dynamic programming, eased by the same Gaussian;
+ *      of candidates that costs least (AB_FOLLOW_BLOCKED, AB_FOLLOW_CRAMPED,
+ *      AB_FOLLOW_TURN), found exactly by dynamic programming, eased by the
+ *      same Gaussian;
  *   3. fit: the distance at which the character's bounds fill at most
  *      AB_CAMERA_FOLLOW_FILL of the view's half-width and half-height
  *      (both fields of view: any aspect ratio), then the largest fit within
@@ -25,16 +26,27 @@
  *      the target toward the eye against the static geometry; the eye may
  *      go no farther than where it first touches;
  *   5. distance: the Gaussian of the smallest value of step 4 within
- *      AB_FOLLOW_EASE either side.
+ *      AB_FOLLOW_EASE either side, and at least the room: where the ray
+ *      from the target leaves the character's bounds at that frame, grown
+ *      by the sphere's radius on every side.
  * Each easing of the distance takes only values that bound it from the side
- * that matters: the eye is never beyond a frame's collision distance (the
- * camera stays out of walls, unless they are nearer the target than
- * AB_FOLLOW_LEAST), and when nothing is in the way within 2 AB_FOLLOW_EASE
- * it is at least the frame's fit (nothing is cut off), while the distance
- * still changes smoothly: the camera comes in before a wall passes behind
- * it and eases out after. The near plane (shot znear) lies inside the
- * collision sphere, so it cannot cut a wall either. Everything is
- * deterministic double arithmetic. */
+ * that matters: the eye is never beyond a frame's collision distance, unless
+ * that is less than the room (below), so the camera stays out of walls; and
+ * when nothing is in the way within 2 AB_FOLLOW_EASE it is at least the
+ * frame's fit (nothing is cut off), while the distance still changes
+ * smoothly: the camera comes in before a wall passes behind it and eases out
+ * after. The near plane (shot znear) lies inside the collision sphere, so it
+ * cannot cut a wall either.
+ *
+ * A wall nearer the target than the room (nearer the character's middle
+ * than its side) leaves no place for the eye on that side: not outside the
+ * figure and in front of the wall at once. The follow camera looks from
+ * another side: a direction that will be that cramped within AB_FOLLOW_EASE
+ * costs more than any other (AB_FOLLOW_CRAMPED). Where every side is that
+ * cramped (or while the camera turns past one), the eye keeps its room,
+ * in or behind the wall, and the near plane moves out to the last point the
+ * sphere reached: the wall is cut away rather than the eye sitting in the
+ * figure. Everything is deterministic double arithmetic. */
 #ifndef AB_RENDER_FOLLOW_H
 #define AB_RENDER_FOLLOW_H
 
@@ -52,13 +64,14 @@
 #define AB_FOLLOW_AZIMUTHS 12
 /* What a direction costs a second: AB_FOLLOW_BLOCKED times the square of
  * the part of its fit distance the scene takes away, plus the square of its
- * angle (radians) from the preferred direction; and what turning from one
- * to another costs, per radian. */
+ * angle (radians) from the preferred direction, plus AB_FOLLOW_CRAMPED when
+ * the scene leaves it less than its room (both at the worst frame within
+ * AB_FOLLOW_EASE); and what turning from one to another costs, per radian.
+ * AB_FOLLOW_CRAMPED is more than any other direction can cost a second
+ * (AB_FOLLOW_BLOCKED + pi^2): any side with room comes before one without. */
 #define AB_FOLLOW_BLOCKED 10.0
+#define AB_FOLLOW_CRAMPED 100.0
 #define AB_FOLLOW_TURN 1.0
-/* The least distance from the target, in figure heights (when a wall is
- * nearer than that, the camera stays that near: inside the character). */
-#define AB_FOLLOW_LEAST 0.1
 
 typedef struct ab_follow_input {
     long frames;                  /* >= 1 */

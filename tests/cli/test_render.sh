@@ -196,6 +196,16 @@ for s in 320x240 240x320 640x360; do
     --exr "$T/fw_$s.exr" --aov depth
   image_check "... is in the picture, clear of its edges" framed 2 0.02 "$T/fw_$s.exr"
 done
+# A dead end that leaves no room in front: the eye is never in the figure
+# (test_follow's test_dead_end measures it), and a frame while the camera
+# turns to the open side is that frame of the longer run.
+DE=$R/testdata/scenes/dead_end.xml
+ok_if "bake a walk into a dead end" ab bake -q "$DE" -o "$T/dead_end.bvh"
+ok_if "render it with the follow camera" ab render "$T/dead_end.bvh" -q --scene "$DE" --effects none \
+  --size 80x60 --frames ::30 --png "$T/de/%03d.png"
+image_check "... the camera sees the corridor, not the inside of a wall" colours 100 "$T"/de/*.png
+ab render "$T/dead_end.bvh" -q --scene "$DE" --effects none --size 80x60 --frames 90 --png "$T/de90.png"
+check "... a frame alone is that frame of the longer run" cmp -s "$T/de/090.png" "$T/de90.png"
 if [ -n "$PROT" ]; then
   TH=$R/testdata/scenes/thesis.xml
   ok_if "bake the reference scene" ab bake -q "$TH" -o "$T/thesis.bvh"

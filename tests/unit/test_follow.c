@@ -183,6 +183,60 @@ static void boxes(ab_mesh *m, const double (*box)[6], int count)
                                     GREY, 0, &err));
 }
 
+/* How far the eye is out of the box: the largest distance to one of its
+ * slabs (negative inside). */
+static double out_of_box(ab_v3 p, const ab_box *b)
+{
+    return fmax(fmax(fmax(b->min.x - p.x, p.x - b->max.x), fmax(b->min.y - p.y, p.y - b->max.y)),
+                fmax(b->min.z - p.z, p.z - b->max.z));
+}
+
+/* The box walks toward its front along a corridor 0.7 wide (its sides 0.2
+ * from its middle) into a dead end, whose wall stops it 0.18 (0.1 of its
+ * height) short of its middle, and stands there a second. The preferred
+ * side is open until the end comes near, then cramped. The eye never
+ * comes into the box (it did when the walls took its room: the sphere
+ * sweep pulled it to AB_FOLLOW_LEAST from the middle), and at the end it
+ * looks from the open side, down the corridor, from where the box fits
+ * the view. */
+static void test_dead_end(void **state)
+{
+    (void)state;
+    enum { N = 360 };
+    static ab_box bounds[N];
+    static ab_camera_shot shots[N];
+    double end = 1.5; /* the end wall's face (the third box) */
+    for (long i = 0; i < N; i++) {
+        double z = fmin(-3.0 + 1.3 * (double)i / FPS, end - 0.1 * HEIGHT);
+        bounds[i].min = ab_v3_make(-0.25, 0, z - 0.15);
+        bounds[i].max = ab_v3_make(0.25, HEIGHT, z + 0.15);
+    }
+    static const double walls[][6] = {
+        {0.45, 1.25, -2, 0.1, 1.25, 4},  /* left side */
+        {-0.45, 1.25, -2, 0.1, 1.25, 4}, /* right side */
+        {0, 1.25, 1.6, 0.55, 1.25, 0.1},
+    };
+    ab_mesh mesh;
+    boxes(&mesh, walls, 3);
+    plan(bounds, N, 320, 240, &mesh, shots);
+    double r = AB_FOLLOW_RADIUS * HEIGHT, nearest = INFINITY;
+    long at = 0;
+    for (long i = 0; i < N; i++)
+        if (out_of_box(shots[i].eye, &bounds[i]) < nearest) {
+            nearest = out_of_box(shots[i].eye, &bounds[i]);
+            at = i;
+        }
+    if (!(nearest >= r * (1 - 1e-9)))
+        fail_msg("frame %ld: the eye is %.4f out of the box (at least %.4f)", at, nearest, r);
+    /* Standing at the end: behind, in the corridor, the whole box in view. */
+    const ab_camera_shot *last = &shots[N - 1];
+    assert_true(last->eye.z < last->target.z - 1.0);
+    assert_true(fabs(last->eye.x) < 0.35 - r);
+    assert_true(screen_extent(last, &bounds[N - 1], 320, 240) <= AB_CAMERA_FOLLOW_FILL + 1e-9);
+    assert_true(largest_step(shots, N) < 0.05 * HEIGHT);
+    ab_mesh_free(&mesh);
+}
+
 /* The orbit round a box standing still, a wall 1.4 to the side of its
  * middle, inside the orbit's circle: where the orbit would pass behind the
  * wall, the eye comes in on its line to the target, in front of the wall
@@ -260,6 +314,7 @@ int main(void)
         cmocka_unit_test(test_fits_any_aspect),
         cmocka_unit_test(test_stays_in_a_room),
         cmocka_unit_test(test_turns_away_from_a_wall),
+        cmocka_unit_test(test_dead_end),
         cmocka_unit_test(test_orbit_in_front_of_a_wall),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
