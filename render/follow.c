@@ -99,7 +99,7 @@ typedef struct {
     const ab_follow_input *in;
     long n, reach;
     double *w; /* Gaussian weights, reach + 1 */
-    double radius, least;
+    double radius;
     ab_v3 *target;   /* eased, per frame */
     double *az, *el; /* the chosen direction per frame, eased */
 } planner;
@@ -135,41 +135,97 @@ static void ease_target(planner *p, double *x, double *y, double *z, double *tmp
         p->target[i] = ab_v3_make(x[i], y[i], tmp[i]);
 }
 
-/* How far the camera may go from frame i's target along d toward an eye
- * at distance `want`: where the sphere first touches the scene. */
-static double clearance(const planner *p, long i, ab_v3 d, double want)
+/* How far the camera may go from `target` along d toward an eye at
+ * distance `want`: where the sphere first touches the scene. */
+static double clearance(const planner *p, ab_v3 target, ab_v3 d, double want)
 {
     const ab_sweep_tree *t = p->in->statics;
-    return t ? ab_sweep_sphere(t, p->target[i], d, want, p->radius) : want;
+    return t ? ab_sweep_sphere(t, target, d, want, p->radius) : want;
+}
+
+/* Where the ray from `from` along d leaves the box for good (0 when it
+ * misses the box or leaves it behind `from`). */
+static double box_exit(const ab_box *b, ab_v3 from, ab_v3 d)
+{
+    const double o[3] = {from.x, from.y, from.z}, v[3] = {d.x, d.y, d.z};
+    const double lo[3] = {b->min.x, b->min.y, b->min.z}, hi[3] = {b->max.x, b->max.y, b->max.z};
+    double enter = -INFINITY, leave = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        if (v[a] == 0.0) {
+            if (o[a] < lo[a] || o[a] > hi[a])
+                return 0.0;
+            continue;
+        }
+        double t0 = (lo[a] - o[a]) / v[a], t1 = (hi[a] - o[a]) / v[a];
+        enter = fmax(enter, fmin(t0, t1));
+        leave = fmin(leave, fmax(t0, t1));
+    }
+    return enter <= leave && leave > 0 && isfinite(leave) ? leave : 0.0;
+}
+
+/* The least distance from `target` along d at frame i: where the ray
+ * leaves the character's bounds grown by the sphere's radius, so that
+ * neither the eye nor the near plane (inside the sphere) is in the figure. */
+static double room(const planner *p, long i, ab_v3 target, ab_v3 d)
+{
+    const ab_box *b = &p->in->bounds[i];
+    ab_v3 grow = ab_v3_make(p->radius, p->radius, p->radius);
+    ab_box grown = {ab_v3_sub(b->min, grow), ab_v3_add(b->max, grow)};
+    return box_exit(&grown, target, d);
 }
 
 static double fit(const planner *p, long i, ab_v3 d)
 {
     const ab_follow_input *in = p->in;
     return ab_camera_fit_distance(&in->bounds[i], p->target[i], d, in->fov_deg, in->width,
-                                  in->height, AB_CAMERA_FOLLOW_FILL, p->least);
+                                  in->height, AB_CAMERA_FOLLOW_FILL, room(p, i, p->target[i], d));
+}
+
+/* What candidate d costs at each frame, per second, cost[i * NCAND + k]:
+ * AB_FOLLOW_BLOCKED times the square of the part of its fit distance the
+ * scene takes away, and AB_FOLLOW_CRAMPED when the scene leaves it less
+ * than its room, both taken at the worst frame within AB_FOLLOW_EASE
+ * either side (the distance eases from below over that window: the camera
+ * would be in there then). col: scratch, 4 frames a frame. */
+static void blocked_costs(const planner *p, int k, ab_v3 d, double *cost, double *col)
+{
+    long n = p->n;
+    double *part = col, *slack = col + n, *worst_part = col + 2 * n, *worst_slack = col + 3 * n;
+    for (long i = 0; i < n; i++) {
+        double want = fit(p, i, d), clear = clearance(p, p->target[i], d, want);
+        part[i] = clear / want;
+        slack[i] = clear - room(p, i, p->target[i], d);
+    }
+    extreme_filter(part, n, p->reach, -1.0, worst_part);
+    extreme_filter(slack, n, p->reach, -1.0, worst_slack);
+    for (long i = 0; i < n; i++) {
+        double lost = 1.0 - worst_part[i];
+        cost[i * NCAND + k] =
+            AB_FOLLOW_BLOCKED * lost * lost + (worst_slack[i] < 0 ? AB_FOLLOW_CRAMPED : 0.0);
+    }
 }
 
 /* 2. The direction: of the candidates, the sequence over the clip that
  * costs least (dynamic programming, exact over the candidates), where a
- * frame costs, per second, AB_FOLLOW_BLOCKED times the square of the part
- * of the fit distance the scene takes away plus the square of the angle
- * (radians) from the preferred direction, and moving from one candidate
- * to the next costs AB_FOLLOW_TURN per radian turned. The chosen angles
- * are then eased by the Gaussian (the clip's ends cut, not mirrored).
- * az and el: scratch, a frame each. */
+ * frame costs, per second, what the scene takes away (blocked_costs) plus
+ * the square of the angle (radians) from the preferred direction, and
+ * moving from one candidate to the next costs AB_FOLLOW_TURN per radian
+ * turned. The chosen angles are then eased by the Gaussian (the clip's
+ * ends cut, not mirrored). az and el: scratch, a frame each. */
 static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
 {
     long n = p->n;
     double dt = p->in->frame_time > 0 ? p->in->frame_time : 1.0;
-    double *cost = ab_mem_alloc(((size_t)n * NCAND + 2 * NCAND + NCAND * NCAND) * sizeof *cost);
+    double *cost =
+        ab_mem_alloc(((size_t)n * (NCAND + 4) + 2 * NCAND + NCAND * NCAND) * sizeof *cost);
     unsigned char *from = ab_mem_alloc((size_t)n * NCAND);
     if (!cost || !from) {
         ab_mem_free(cost);
         ab_mem_free(from);
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the follow camera");
     }
-    double *acc = cost + (size_t)n * NCAND, *next = acc + NCAND, *turn = next + NCAND;
+    double *col = cost + (size_t)n * NCAND, *acc = col + 4 * (size_t)n, *next = acc + NCAND,
+           *turn = next + NCAND;
     ab_v3 dirs[NCAND];
     double caz[NCAND], cel[NCAND];
     for (int k = 0; k < NCAND; k++) {
@@ -179,13 +235,12 @@ static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
     for (int j = 0; j < NCAND; j++)
         for (int k = 0; k < NCAND; k++)
             turn[j * NCAND + k] = AB_FOLLOW_TURN * angle_between(dirs[j], dirs[k]);
-    for (long i = 0; i < n; i++)
-        for (int k = 0; k < NCAND; k++) {
-            double want = fit(p, i, dirs[k]);
-            double lost = 1.0 - clearance(p, i, dirs[k], want) / want;
-            double off = angle_between(dirs[k], dirs[0]);
-            cost[i * NCAND + k] = dt * (AB_FOLLOW_BLOCKED * lost * lost + off * off);
-        }
+    for (int k = 0; k < NCAND; k++) {
+        blocked_costs(p, k, dirs[k], cost, col);
+        double off = angle_between(dirs[k], dirs[0]);
+        for (long i = 0; i < n; i++)
+            cost[i * NCAND + k] = dt * (cost[i * NCAND + k] + off * off);
+    }
     for (int k = 0; k < NCAND; k++)
         acc[k] = cost[k];
     for (long i = 1; i < n; i++) {
@@ -225,64 +280,129 @@ static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
     return true;
 }
 
+/* 4 and 5: shots[i] holds frame i's target and the eye it wants; the eye
+ * comes in along that line where the scene is in the way (the smallest
+ * clearance within AB_FOLLOW_EASE, eased by the Gaussian), keeps at least
+ * its room, and gets its near plane. When the room is more than the
+ * clearance (the scene nearer the target than the figure's side), the eye
+ * is in or behind the obstacle: the near plane then passes through the last
+ * point the sphere reached, cutting the obstacle away instead of the eye
+ * sitting in the figure. a, b, dist: scratch, a frame each. */
+static void keep_clear(const planner *p, ab_camera_shot *shots, double *a, double *b, double *dist)
+{
+    const ab_follow_input *in = p->in;
+    long n = p->n;
+    for (long i = 0; i < n; i++) {
+        ab_v3 t = shots[i].target, d = ab_v3_sub(shots[i].eye, t);
+        double want = ab_v3_len(d);
+        a[i] = want > 0 ? clearance(p, t, ab_v3_scale(d, 1.0 / want), want) : 0.0;
+    }
+    extreme_filter(a, n, p->reach, -1.0, b);
+    gauss_filter(b, n, p->w, p->reach, false, dist);
+    /* The near plane's corners lie within half the sphere's radius of the
+     * eye. */
+    double aspect = in->height > 0 ? (double)in->width / in->height : 1.0;
+    double ky = tan(in->fov_deg * AB_DEG2RAD * 0.5), kx = ky * aspect;
+    double znear = 0.5 * p->radius / sqrt(1.0 + kx * kx + ky * ky);
+    for (long i = 0; i < n; i++) {
+        ab_v3 t = shots[i].target, d = ab_v3_sub(shots[i].eye, t);
+        double want = ab_v3_len(d);
+        ab_v3 u = want > 0 ? ab_v3_scale(d, 1.0 / want) : p->in->dir;
+        double away = fmax(dist[i], room(p, i, t, u));
+        shots[i].eye = ab_v3_add(t, ab_v3_scale(u, away));
+        shots[i].znear = fmax(znear, away - a[i]);
+    }
+}
+
+/* The planner for `in`, its scratch and weights in one allocation of
+ * `frames` frames per frame (plus the weights); the target array too when
+ * `targets`. */
+static bool planner_start(planner *p, const ab_follow_input *in, int frames, bool targets,
+                          double **buf, ab_err *err)
+{
+    long n = in->frames;
+    size_t nn = (size_t)n;
+    double H = in->scale > 0 ? in->scale : 1.0;
+    *p = (planner){.in = in,
+                   .n = n,
+                   .reach = frames_in(AB_FOLLOW_EASE, in->frame_time, n),
+                   .radius = AB_FOLLOW_RADIUS * H};
+    *buf = ab_mem_alloc((nn * (size_t)frames + (size_t)p->reach + 1) * sizeof **buf);
+    p->target = targets ? ab_mem_alloc(nn * sizeof *p->target) : NULL;
+    if (!*buf || (targets && !p->target)) {
+        ab_mem_free(*buf);
+        ab_mem_free(p->target);
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the camera's path");
+    }
+    p->w = *buf + nn * (size_t)frames;
+    gauss_weights(p->reach, p->w);
+    return true;
+}
+
 bool ab_follow_plan(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err)
 {
     long n = in->frames;
     if (n < 1)
         return true;
     size_t nn = (size_t)n;
-    double H = in->scale > 0 ? in->scale : 1.0;
-    planner p = {.in = in,
-                 .n = n,
-                 .reach = frames_in(AB_FOLLOW_EASE, in->frame_time, n),
-                 .radius = AB_FOLLOW_RADIUS * H,
-                 .least = AB_FOLLOW_LEAST * H};
-    double *buf = ab_mem_alloc((nn * 7 + (size_t)p.reach + 1) * sizeof *buf);
-    p.target = ab_mem_alloc(nn * sizeof *p.target);
-    if (!buf || !p.target) {
-        ab_mem_free(buf);
-        ab_mem_free(p.target);
-        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the follow camera");
-    }
+    planner p;
+    double *buf;
+    if (!planner_start(&p, in, 7, true, &buf, err))
+        return false;
     double *a = buf, *b = buf + nn, *c = buf + 2 * nn, *d = buf + 3 * nn;
     p.az = buf + 4 * nn;
     p.el = buf + 5 * nn;
-    p.w = buf + 7 * nn;
-    gauss_weights(p.reach, p.w);
     ease_target(&p, a, b, c, d);
     bool ok = choose_directions(&p, a, b, err);
     if (ok) {
         /* 3. The fit along the chosen direction, the largest around each
-         * frame; 4. no farther than the scene lets the sphere go; 5. eased
-         * from below. */
-        double *dist = buf + 6 * nn;
+         * frame; then 4 and 5. */
         for (long i = 0; i < n; i++)
             a[i] = fit(&p, i, dir_of(p.az[i], p.el[i]));
         extreme_filter(a, n, 2 * p.reach, 1.0, b);
-        for (long i = 0; i < n; i++)
-            a[i] = fmax(clearance(&p, i, dir_of(p.az[i], p.el[i]), b[i]), p.least);
-        extreme_filter(a, n, p.reach, -1.0, b);
-        gauss_filter(b, n, p.w, p.reach, false, dist);
-        /* The near plane's corners lie within half the sphere's radius of
-         * the eye. */
-        double aspect = in->height > 0 ? (double)in->width / in->height : 1.0;
-        double ky = tan(in->fov_deg * AB_DEG2RAD * 0.5), kx = ky * aspect;
-        double znear = 0.5 * p.radius / sqrt(1.0 + kx * kx + ky * ky);
         for (long i = 0; i < n; i++) {
             shots[i].target = p.target[i];
-            shots[i].eye = ab_v3_add(p.target[i], ab_v3_scale(dir_of(p.az[i], p.el[i]), dist[i]));
-            shots[i].znear = znear;
+            shots[i].eye = ab_v3_add(p.target[i], ab_v3_scale(dir_of(p.az[i], p.el[i]), b[i]));
         }
+        keep_clear(&p, shots, a, b, buf + 6 * nn);
     }
     ab_mem_free(buf);
     ab_mem_free(p.target);
     return ok;
 }
 
-bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, int width, int height,
-                      ab_camera_shot **out, ab_err *err)
+bool ab_follow_keep_clear(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err)
+{
+    if (in->frames < 1)
+        return true;
+    size_t nn = (size_t)in->frames;
+    planner p;
+    double *buf;
+    if (!planner_start(&p, in, 3, false, &buf, err))
+        return false;
+    keep_clear(&p, shots, buf, buf + nn, buf + 2 * nn);
+    ab_mem_free(buf);
+    return true;
+}
+
+/* The orbit's shots as ab_camera_orbit places them, the scene left out. */
+static void orbit_shots(const ab_figure *fig, long n, double fov_deg, int width, int height,
+                        ab_camera_shot *shots)
+{
+    for (long f = 0; f < n; f++) {
+        ab_camera_subject sub = {fig->clip_min,     fig->clip_max, fig->height,
+                                 fig->facing,       fig->ground,   f,
+                                 fig->clip->frames, NULL};
+        ab_camera_orbit(&sub, fov_deg, width, height, &shots[f].eye, &shots[f].target);
+    }
+}
+
+bool ab_camera_plan(ab_figure *fig, const ab_mesh *statics, const ab_camera_spec *spec, int width,
+                    int height, ab_camera_shot **out, ab_err *err)
 {
     *out = NULL;
+    if (spec->mode == AB_CAM_FIXED)
+        return true;
     long n = fig->clip->frames > 0 ? fig->clip->frames : 1;
     int slots = 1 + fig->nmats;
     float *mats = ab_mem_alloc((size_t)slots * 16 * sizeof *mats);
@@ -292,7 +412,7 @@ bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, in
     memset(&tree, 0, sizeof tree);
     bool ok = false;
     if (!mats || !bounds || !shots) {
-        ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the follow camera");
+        ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the camera's path");
         goto done;
     }
     memset(mats, 0, 16 * sizeof *mats);
@@ -304,16 +424,22 @@ bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, in
     }
     if (statics && !ab_sweep_build(&tree, statics, err))
         goto done;
+    double fov = spec->fov_deg > 0 ? spec->fov_deg : AB_CAMERA_FOV_DEFAULT;
     ab_follow_input in = {.frames = n,
                           .frame_time = fig->clip->frame_time,
                           .bounds = bounds,
                           .dir = ab_camera_follow_dir(fig->facing),
-                          .fov_deg = fov_deg,
+                          .fov_deg = fov,
                           .width = width,
                           .height = height,
                           .scale = fig->height,
                           .statics = &tree};
-    ok = ab_follow_plan(&in, shots, err);
+    if (spec->mode == AB_CAM_ORBIT) {
+        orbit_shots(fig, n, fov, width, height, shots);
+        ok = ab_follow_keep_clear(&in, shots, err);
+    } else {
+        ok = ab_follow_plan(&in, shots, err);
+    }
 done:
     ab_sweep_free(&tree);
     ab_mem_free(mats);

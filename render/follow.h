@@ -1,7 +1,8 @@
-/* The follow camera's path: one shot (eye, target, near plane) for every
- * frame of the clip, planned over the whole clip before any frame is drawn,
- * so a frame's picture is the same whichever frames are rendered.
+/* The follow and orbit cameras' paths: one shot (eye, target, near plane)
+ * for every frame of the clip, planned over the whole clip before any frame
+ * is drawn, so a frame's picture is the same whichever frames are rendered.
  *
+ * The follow camera (ab_follow_plan):
  *   1. target: the middle of the character's bounds (its mesh as the
  *      renderer skins it, ab_mesh_skinned_bounds), eased over time by a
  *      Gaussian reaching AB_FOLLOW_EASE seconds either side (sigma a third
@@ -9,27 +10,43 @@
  *   2. direction: the preferred one (`dir`, ab_camera_follow_dir) unless
  *      the static geometry is in the way; then another of the candidates
  *      round the figure (AB_FOLLOW_AZIMUTHS): over the clip, the sequence
- *      of candidates that costs least (AB_FOLLOW_BLOCKED, AB_FOLLOW_TURN),
- *      found exactly by dynamic programming, eased by the same Gaussian;
+ *      of candidates that costs least (AB_FOLLOW_BLOCKED, AB_FOLLOW_CRAMPED,
+ *      AB_FOLLOW_TURN), found exactly by dynamic programming, eased by the
+ *      same Gaussian;
  *   3. fit: the distance at which the character's bounds fill at most
  *      AB_CAMERA_FOLLOW_FILL of the view's half-width and half-height
  *      (both fields of view: any aspect ratio), then the largest fit within
  *      2 AB_FOLLOW_EASE either side: the camera holds the distance a gait
  *      needs instead of breathing with it;
+ *   then steps 4 and 5.
+ * The orbit camera (ab_follow_keep_clear): ab_camera_orbit's eye and target
+ * at each frame, then steps 4 and 5, which keep the orbit's angle and only
+ * bring the eye in:
  *   4. collision: a sphere of AB_FOLLOW_RADIUS figure heights swept from
  *      the target toward the eye against the static geometry; the eye may
  *      go no farther than where it first touches;
  *   5. distance: the Gaussian of the smallest value of step 4 within
- *      AB_FOLLOW_EASE either side.
+ *      AB_FOLLOW_EASE either side, and at least the room: where the ray
+ *      from the target leaves the character's bounds at that frame, grown
+ *      by the sphere's radius on every side.
  * Each easing of the distance takes only values that bound it from the side
- * that matters: the eye is never beyond a frame's collision distance (the
- * camera stays out of walls, unless they are nearer the target than
- * AB_FOLLOW_LEAST), and when nothing is in the way within 2 AB_FOLLOW_EASE
- * it is at least the frame's fit (nothing is cut off), while the distance
- * still changes smoothly: the camera comes in before a wall passes behind
- * it and eases out after. The near plane (shot znear) lies inside the
- * collision sphere, so it cannot cut a wall either. Everything is
- * deterministic double arithmetic. */
+ * that matters: the eye is never beyond a frame's collision distance, unless
+ * that is less than the room (below), so the camera stays out of walls; and
+ * when nothing is in the way within 2 AB_FOLLOW_EASE it is at least the
+ * frame's fit (nothing is cut off), while the distance still changes
+ * smoothly: the camera comes in before a wall passes behind it and eases out
+ * after. The near plane (shot znear) lies inside the collision sphere, so it
+ * cannot cut a wall either.
+ *
+ * A wall nearer the target than the room (nearer the character's middle
+ * than its side) leaves no place for the eye on that side: not outside the
+ * figure and in front of the wall at once. The follow camera looks from
+ * another side: a direction that will be that cramped within AB_FOLLOW_EASE
+ * costs more than any other (AB_FOLLOW_CRAMPED). Where every side is that
+ * cramped (or while the camera turns past one), the eye keeps its room,
+ * in or behind the wall, and the near plane moves out to the last point the
+ * sphere reached: the wall is cut away rather than the eye sitting in the
+ * figure. Everything is deterministic double arithmetic. */
 #ifndef AB_RENDER_FOLLOW_H
 #define AB_RENDER_FOLLOW_H
 
@@ -47,13 +64,14 @@
 #define AB_FOLLOW_AZIMUTHS 12
 /* What a direction costs a second: AB_FOLLOW_BLOCKED times the square of
  * the part of its fit distance the scene takes away, plus the square of its
- * angle (radians) from the preferred direction; and what turning from one
- * to another costs, per radian. */
+ * angle (radians) from the preferred direction, plus AB_FOLLOW_CRAMPED when
+ * the scene leaves it less than its room (both at the worst frame within
+ * AB_FOLLOW_EASE); and what turning from one to another costs, per radian.
+ * AB_FOLLOW_CRAMPED is more than any other direction can cost a second
+ * (AB_FOLLOW_BLOCKED + pi^2): any side with room comes before one without. */
 #define AB_FOLLOW_BLOCKED 10.0
+#define AB_FOLLOW_CRAMPED 100.0
 #define AB_FOLLOW_TURN 1.0
-/* The least distance from the target, in figure heights (when a wall is
- * nearer than that, the camera stays that near: inside the character). */
-#define AB_FOLLOW_LEAST 0.1
 
 typedef struct ab_follow_input {
     long frames;                  /* >= 1 */
@@ -66,13 +84,23 @@ typedef struct ab_follow_input {
     const ab_sweep_tree *statics; /* what the camera must stay out of; may be NULL */
 } ab_follow_input;
 
-/* Fills shots[0 .. frames-1]. False (NOMEM) only when memory runs out. */
+/* The follow camera: fills shots[0 .. frames-1]. False (NOMEM) only when
+ * memory runs out. */
 bool ab_follow_plan(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err);
 
-/* The path for a figure: poses it at every frame of its clip for its
- * bounds, and plans against the static mesh `statics` (world space, may be
- * NULL). *out (clip frames shots) is from ab_mem_alloc. */
-bool ab_follow_figure(ab_figure *fig, const ab_mesh *statics, double fov_deg, int width, int height,
-                      ab_camera_shot **out, ab_err *err);
+/* Steps 4 and 5 for any path: shots[i] holds frame i's target and the eye
+ * wanted there (the orbit's); each eye comes in along its line to the
+ * target as the scene requires, and gets its near plane (in->dir is the
+ * line of a shot whose eye is its target). False (NOMEM) only when memory
+ * runs out. */
+bool ab_follow_keep_clear(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err);
+
+/* The path of camera `spec` for a figure: poses it at every frame of its
+ * clip for its bounds, and plans the follow camera, or keeps the orbit
+ * clear, against the static mesh `statics` (world space, may be NULL).
+ * *out (clip frames shots) is from ab_mem_alloc; NULL for a fixed camera,
+ * which stays where it is given. */
+bool ab_camera_plan(ab_figure *fig, const ab_mesh *statics, const ab_camera_spec *spec, int width,
+                    int height, ab_camera_shot **out, ab_err *err);
 
 #endif

@@ -196,6 +196,16 @@ for s in 320x240 240x320 640x360; do
     --exr "$T/fw_$s.exr" --aov depth
   image_check "... is in the picture, clear of its edges" framed 2 0.02 "$T/fw_$s.exr"
 done
+# A dead end that leaves no room in front: the eye is never in the figure
+# (test_follow's test_dead_end measures it), and a frame while the camera
+# turns to the open side is that frame of the longer run.
+DE=$R/testdata/scenes/dead_end.xml
+ok_if "bake a walk into a dead end" ab bake -q "$DE" -o "$T/dead_end.bvh"
+ok_if "render it with the follow camera" ab render "$T/dead_end.bvh" -q --scene "$DE" --effects none \
+  --size 80x60 --frames ::30 --png "$T/de/%03d.png"
+image_check "... the camera sees the corridor, not the inside of a wall" colours 100 "$T"/de/*.png
+ab render "$T/dead_end.bvh" -q --scene "$DE" --effects none --size 80x60 --frames 90 --png "$T/de90.png"
+check "... a frame alone is that frame of the longer run" cmp -s "$T/de/090.png" "$T/de90.png"
 if [ -n "$PROT" ]; then
   TH=$R/testdata/scenes/thesis.xml
   ok_if "bake the reference scene" ab bake -q "$TH" -o "$T/thesis.bvh"
@@ -212,6 +222,20 @@ if [ -n "$PROT" ]; then
 else
   skip_test "the follow camera in the reference scene" "no shared test data"
 fi
+
+# ---- the orbit camera ----------------------------------------------------------
+# Its path is kept out of the scene's geometry as the follow camera's is: a
+# wall inside its circle, which it passed behind (the frame all wall), it
+# comes in front of. test_follow's test_orbit_in_front_of_a_wall measures
+# where the eye goes.
+OW=$R/testdata/scenes/orbit_wall.xml
+ok_if "bake a character standing beside a wall" ab bake -q "$OW" -o "$T/orbit_wall.bvh"
+ok_if "orbit it" ab render "$T/orbit_wall.bvh" -q --scene "$OW" --camera orbit --effects none \
+  --size 80x60 --frames ::10 --png "$T/ow/%03d.png"
+image_check "... the camera sees the character, not the back of the wall" colours 100 "$T"/ow/*.png
+ab render "$T/orbit_wall.bvh" -q --scene "$OW" --camera orbit --effects none --size 80x60 --frames 40 \
+  --png "$T/ow40.png"
+check "... a frame alone is that frame of the longer run" cmp -s "$T/ow/040.png" "$T/ow40.png"
 
 # ---- diff on images ---------------------------------------------------------------
 cp "$T/o/f000.png" "$T/d1.png"
