@@ -314,7 +314,7 @@ static ab_quat clamp_ball(const ab_limit_frame *f, ab_quat d)
     return ab_quat_norm(ab_quat_mul(s, t));
 }
 
-bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
+bool ab_limit_cone_dir_slow(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
 {
     return cone_limit(f, ab_v3_dot(a, f->axis), ab_v3_dot(a, f->side), ab_v3_dot(a, f->up), 0.0,
                       1.0, out);

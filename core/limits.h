@@ -40,6 +40,11 @@
 #include "core/skel.h"
 #include "core/vecmath.h"
 
+/* The solver calls the limit tests below for every limited joint in every
+ * pass: inline them into its loops, where their vectors stay in registers
+ * (a call passes them through memory). */
+#define AB_LIMIT_INLINE static inline __attribute__((always_inline))
+
 typedef enum ab_limit_type {
     AB_LIMIT_NONE = 0, /* unconstrained */
     AB_LIMIT_BALL,     /* cone + optional twist range */
@@ -116,25 +121,25 @@ ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d);
  * in the parent's frame, any length), written to *q; false when v lies
  * along the axis or the bone does, so that no angle is better than another.
  * With `fast` (see core/rsqrt.h) *q is unit to 1e-8, else exactly. */
-static inline bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q);
+AB_LIMIT_INLINE bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q);
 
 /* HINGE: the unit bone direction (parent's frame) under the rotation
  * ab_limit_hinge_aim gives, without making the rotation: one reciprocal
  * square root, and none when the angle is clamped. False as there. */
-static inline bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir);
+AB_LIMIT_INLINE bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir);
 
 /* HINGE: true when the angle that best aims the bone along v (any length)
  * lies within the range, so that ab_limit_hinge_aim gives it unclamped
  * (and the bone then reaches every direction of its cone about the axis
  * exactly), or when v gives no angle. Two dot products and two cross
  * products of plane vectors: no square root, no trig. */
-static inline bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v);
+AB_LIMIT_INLINE bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v);
 
 /* True when D is certainly inside the limit (a quick test without trig or
  * square roots: a swing within the smaller half-angle of its quadrant of
  * the cone and a twist within range); false means "clamp to find out". Inline: the solver
  * calls it for every limited joint in every pass. */
-static inline bool ab_limit_inside(const ab_limit_frame *f, ab_quat d)
+AB_LIMIT_INLINE bool ab_limit_inside(const ab_limit_frame *f, ab_quat d)
 {
     if (f->type == AB_LIMIT_NONE)
         return true;
@@ -172,7 +177,17 @@ static inline bool ab_limit_inside(const ab_limit_frame *f, ab_quat d)
  * axis to (the swing pulled back as ab_limit_clamp pulls it). Cheaper than
  * a clamp: no quaternions, and trig only when a is outside the quadrant's
  * smaller half-angle. */
-bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out);
+bool ab_limit_cone_dir_slow(const ab_limit_frame *f, ab_v3 a, ab_v3 *out); /* the full test */
+AB_LIMIT_INLINE bool ab_limit_cone_dir(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
+{
+    /* inside the quadrant's smaller half-angle: inside, whatever the tilt's
+     * direction (the common case, without a call) */
+    double ca = ab_v3_dot(a, f->axis), xs = ab_v3_dot(a, f->side), yu = ab_v3_dot(a, f->up);
+    double c = f->cos_quad[(yu < 0) * 2 + (xs < 0)];
+    if (ca >= 0 && ca * ca >= c * fabs(c) * (ca * ca + xs * xs + yu * yu))
+        return true;
+    return ab_limit_cone_dir_slow(f, a, out);
+}
 
 /* A BVH joint writes its rotation through its rotation channels, so one
  * with fewer than three cannot write every rotation. This puts on lim
@@ -209,7 +224,7 @@ void ab_quat_swing_twist(ab_quat q, ab_v3 axis, ab_quat *swing, ab_quat *twist);
 /* The hinge angle theta that best aims the bone along v, as the pair
  * (c, s) = k (cos theta, sin theta) for some k > 0 (v's part in the hinge
  * plane, on u0 and w0). False when v (nearly) lies along the axis. */
-static inline bool ab_limit_hinge_cs(const ab_limit_frame *f, ab_v3 v, double *c, double *s)
+AB_LIMIT_INLINE bool ab_limit_hinge_cs(const ab_limit_frame *f, ab_v3 v, double *c, double *s)
 {
     *c = ab_v3_dot(f->u0, v);
     *s = ab_v3_dot(f->w0, v);
@@ -222,7 +237,7 @@ static inline bool ab_limit_hinge_cs(const ab_limit_frame *f, ab_v3 v, double *c
  * or less holds what lies between its ends' directions (for one under a
  * quarter turn, not their opposite: the cross products vanish there too);
  * a wider one all but what lies strictly beyond them. */
-static inline int ab_limit_hinge_side(const ab_limit_frame *f, double c, double s)
+AB_LIMIT_INLINE int ab_limit_hinge_side(const ab_limit_frame *f, double c, double s)
 {
     double from_min = f->ce_min * s - f->se_min * c; /* >= 0: counterclockwise of min */
     double to_max = c * f->se_max - s * f->ce_max;   /* >= 0: clockwise of max */
@@ -237,7 +252,7 @@ static inline int ab_limit_hinge_side(const ab_limit_frame *f, double c, double 
 
 /* The angle that best aims the bone along v, as (c, s), and its side of
  * the range; false when there is none (no u0, or v along the axis). */
-static inline bool ab_limit_hinge_angle(const ab_limit_frame *f, ab_v3 v, double *c, double *s,
+AB_LIMIT_INLINE bool ab_limit_hinge_angle(const ab_limit_frame *f, ab_v3 v, double *c, double *s,
                                         int *side)
 {
     if (!f->aims || !ab_limit_hinge_cs(f, v, c, s))
@@ -246,7 +261,7 @@ static inline bool ab_limit_hinge_angle(const ab_limit_frame *f, ab_v3 v, double
     return true;
 }
 
-static inline bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q)
+AB_LIMIT_INLINE bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q)
 {
     double c, s;
     int side;
@@ -272,7 +287,7 @@ static inline bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fas
     return true;
 }
 
-static inline bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir)
+AB_LIMIT_INLINE bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fast, ab_v3 *dir)
 {
     double c, s;
     int side;
@@ -293,7 +308,7 @@ static inline bool ab_limit_hinge_dir(const ab_limit_frame *f, ab_v3 v, bool fas
     return true;
 }
 
-static inline bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v)
+AB_LIMIT_INLINE bool ab_limit_hinge_free(const ab_limit_frame *f, ab_v3 v)
 {
     double c, s;
     int side;
