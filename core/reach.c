@@ -295,6 +295,99 @@ static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v
     return true;
 }
 
+/* The ground a swinging foot looks at: from the toe, SWING_AHEAD of the
+ * height ahead along the way it goes, probed every 1/SWING_PROBES of that
+ * and where two probes differ (an edge: a stair's nose) split
+ * SWING_SPLITS times to find it. */
+#define SWING_AHEAD 0.4
+#define SWING_PROBES 8
+#define SWING_SPLITS 5
+/* The followed ground's time constant, as a fraction of smooth_time. */
+#define CLEAR_TAU 0.25
+
+/* The ground under p (its flat part) from from_up down: false in *found
+ * when there is none, or it lies below `lowest` (past a ledge). */
+static bool ground_under(const ab_reach *r, ab_phys_world *w, ab_v3 p, double from_up,
+                         double lowest, double *g, bool *found, ab_err *err)
+{
+    ab_v3 from = ab_v3_add(flat_part(r, p), ab_v3_scale(r->up, from_up));
+    ab_phys_hit hit;
+    ab_v3 to = ab_v3_sub(from, ab_v3_scale(r->up, r->f->foot_ray_down));
+    if (!ab_phys_ray(w, from, to, 0, &hit, err))
+        return false;
+    *found = hit.found && up_of(r, hit.point) >= lowest;
+    if (*found)
+        *g = up_of(r, hit.point);
+    return true;
+}
+
+static double smoothstep(double x)
+{
+    x = fmin(1.0, fmax(0.0, x));
+    return x * x * (3.0 - 2.0 * x);
+}
+
+/* The ground that foot k, swinging, should clear: the ground ahead of its
+ * toe averaged with weights that rise from zero at the toe and fall back
+ * to zero at the far end (the derivative of a smoothstep over the look
+ * ahead), so that an edge coming toward the foot lifts it over the whole
+ * look-ahead along a smoothstep, from rest to rest, and has it at the
+ * edge's top when the toe arrives: the ground under the ankle jumps by a
+ * step's height where its ray passes the edge, and the foot jumped with it
+ * (or met the riser with its toe first). The ground between probes is
+ * taken as the nearer probe's, up to the edge found between them, so the
+ * average moves as smoothly as the foot. Ground not found (or past a
+ * ledge) counts as `none`. *hard: the ground under the toe itself (else
+ * none), which the foot clears whatever the average. The foot stands
+ * `shift` (flat) away from where the pose has it (its lock). */
+static bool swing_ground(const ab_reach *r, ab_phys_world *w, int k, ab_v3 shift, ab_v3 forward,
+                         double lowest, double none, double *ahead, double *hard, bool *found,
+                         ab_err *err)
+{
+    ab_v3 ankle = r->model[r->foot[k]].t;
+    ab_v3 toe = ab_v3_add(ab_bake_tip(r->ch, r->model, r->foot[k]), shift);
+    double from_up = up_of(r, ankle) + r->f->foot_ray_up;
+    double len = SWING_AHEAD * r->height, step = len / SWING_PROBES;
+    ab_v3 dir = ab_v3_norm_or(flat_part(r, forward), ab_v3_make(0, 0, 0));
+    double g[SWING_PROBES + 1];
+    *found = false;
+    for (int i = 0; i <= SWING_PROBES; i++) {
+        bool ok;
+        g[i] = none;
+        if (!ground_under(r, w, ab_v3_add(toe, ab_v3_scale(dir, step * i)), from_up, lowest, &g[i],
+                          &ok, err))
+            return false;
+        *found |= ok;
+        if (!ok)
+            g[i] = none;
+    }
+    *hard = g[0];
+    double sum = 0;
+    for (int i = 0; i < SWING_PROBES; i++) {
+        double lo = step * i, hi = step * (i + 1);
+        if (fabs(g[i + 1] - g[i]) > 1e-4 * r->height) {
+            for (int n = 0; n < SWING_SPLITS; n++) {
+                double mid = 0.5 * (lo + hi), gm = none;
+                bool ok;
+                if (!ground_under(r, w, ab_v3_add(toe, ab_v3_scale(dir, mid)), from_up, lowest, &gm,
+                                  &ok, err))
+                    return false;
+                if (!ok)
+                    gm = none;
+                if (fabs(gm - g[i]) <= fabs(gm - g[i + 1]))
+                    lo = mid;
+                else
+                    hi = mid;
+            }
+        }
+        double edge = 0.5 * (lo + hi), at = step * i / len;
+        sum += g[i] * (smoothstep(edge / len) - smoothstep(at)) +
+               g[i + 1] * (smoothstep(step * (i + 1) / len) - smoothstep(edge / len));
+    }
+    *ahead = sum;
+    return true;
+}
+
 /* How far leg k's ankle target must move so the shin and the foot, placed
  * as the current pose has them but shifted with the ankle, clear static
  * geometry: spheres along the shin (0.02 H) and the foot (0.005 H), each
@@ -325,6 +418,71 @@ static bool leg_push(const ab_reach *r, ab_phys_world *w, int k, ab_v3 target, a
         double depth = (rad - c[0].distance + 0.001 * r->height) / probe[i].lever;
         if (depth > ab_v3_len(*push))
             *push = ab_v3_scale(c[0].normal, depth);
+    }
+    return true;
+}
+
+/* The room a toe keeps from a riser or wall ahead of it, as a fraction of
+ * the height (the foot's capsule in the penetration measure and a hair). */
+#define TOE_ROOM 0.005
+
+/* How far (flat) foot k's target must move back so that its toe, on the
+ * way from where the last tick left it to where effector e puts it, stops
+ * short of a riser or a wall: a ray along the toe's flat motion at its new
+ * height, from where it was. A dragged or swinging foot whose ankle is
+ * still over the lower step has its toe over the riser first, which the
+ * ground under the ankle does not see; floors and slopes (normals within
+ * 45 degrees of up) are the lift's business. toe_local: the toe in the
+ * foot joint's frame. */
+static bool toe_block(const ab_reach *r, ab_phys_world *w, int k, const ab_fabrik_effector *e,
+                      ab_v3 toe_local, ab_v3 *back, ab_err *err)
+{
+    *back = ab_v3_make(0, 0, 0);
+    if (!r->toe_set[k])
+        return true;
+    ab_quat rot = e->has_orient ? e->orient : r->model[r->foot[k]].r;
+    ab_v3 toe = ab_v3_add(e->target, ab_quat_rotate(rot, toe_local));
+    ab_v3 move = flat_part(r, ab_v3_sub(toe, r->toe_last[k]));
+    double len = ab_v3_len(move), room = TOE_ROOM * r->height;
+    if (!(len > 1e-9 * r->height))
+        return true;
+    ab_v3 dir = ab_v3_scale(move, 1.0 / len);
+    ab_phys_hit hit;
+    if (!ab_phys_ray(w, ab_v3_sub(toe, move), ab_v3_add(toe, ab_v3_scale(dir, room)), 0, &hit, err))
+        return false;
+    if (!hit.found || fabs(ab_v3_dot(hit.normal, r->up)) > 0.7071)
+        return true;
+    ab_v3 n = ab_v3_norm_or(flat_part(r, hit.normal), ab_v3_scale(dir, -1));
+    double d = ab_v3_dot(ab_v3_sub(toe, hit.point), n);
+    if (d < room)
+        *back = ab_v3_scale(n, room - d);
+    return true;
+}
+
+/* The toes keep to the near side of a riser until the foot has risen over
+ * it (toe_block). A held foot stops where they meet it and lets go (it can
+ * slide no further); a foot on its way anywhere else is held back, and
+ * what holds it back eases off (ab_follow, smooth_time) once it is clear,
+ * rather than letting it catch up with the animation in one tick. */
+static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effector *e,
+                           ab_v3 toe_local, double dt, ab_err *err)
+{
+    if (!r->locked[k]) {
+        double *b = &r->toe_back[k].x, *v = &r->toe_back_rate[k].x;
+        for (int c = 0; c < 3; c++)
+            ab_follow(&b[c], &v[c], 0, dt, r->f->smooth_time);
+        e->target = ab_v3_add(e->target, r->toe_back[k]);
+    }
+    ab_v3 back;
+    if (!toe_block(r, w, k, e, toe_local, &back, err))
+        return false;
+    e->target = ab_v3_add(e->target, back);
+    if (r->locked[k]) {
+        r->lock[k] = ab_v3_add(r->lock[k], back);
+        if (ab_v3_len(back) > 0)
+            r->released[k] = true;
+    } else {
+        r->toe_back[k] = ab_v3_add(r->toe_back[k], back);
     }
     return true;
 }
@@ -435,7 +593,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     rep->head_clearance = clearance;
     rep->duck = r->duck;
 
-    double ground[2] = {0, 0};
+    double ground[2] = {0, 0}, clear[2] = {0, 0};
     ab_v3 gnormal[2] = {r->up, r->up};
     bool has_ground[2] = {false, false};
     double need_drop = 0;
@@ -445,15 +603,22 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     r->feet_weight = ab_ramp(&r->feet_lin, grounded ? 1.0 : 0.0, dt, tau);
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_v3 ankle = r->model[r->foot[k]].t;
-        /* The ground under where the foot stands: its lock while it holds. */
-        ab_v3 at = r->locked[k] ? ab_v3_add(ankle, flat_part(r, ab_v3_sub(r->lock[k], ankle))) : ankle;
+        /* The ground under where the foot stands: its lock while it holds,
+         * else where the animation has it, as far toward the lock as it
+         * still holds and for what a riser holds it back by (as the
+         * target will be). */
+        double held = r->locked[k] ? 1.0 : r->hold_w[k] * r->feet_weight * r->ground_w[k];
+        ab_v3 at = ab_v3_add(ankle, ab_v3_scale(flat_part(r, ab_v3_sub(r->lock[k], ankle)), held));
+        if (!r->locked[k])
+            at = ab_v3_add(at, r->toe_back[k]);
         ab_v3 from = ab_v3_add(at, ab_v3_scale(r->up, f->foot_ray_up));
         ab_phys_hit hit;
         if (!ab_phys_ray(world, from, ab_v3_sub(from, ab_v3_scale(r->up, f->foot_ray_down)), 0, &hit,
                          err))
             return false;
         /* Ground far below the feet (past a ledge) is not for standing on. */
-        has_ground[k] = hit.found && up_of(r, hit.point) >= up_of(r, feet) - 0.1 * r->height;
+        double lowest = up_of(r, feet) - 0.1 * r->height;
+        has_ground[k] = hit.found && up_of(r, hit.point) >= lowest;
         if (has_ground[k]) {
             ground[k] = r->last_ground[k] = up_of(r, hit.point);
             gnormal[k] = hit.normal;
@@ -464,7 +629,29 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             if (!r->ground_seen[k])
                 r->plant_lin[k] = r->ground_lin[k] = 0;
         }
-        r->ground_w[k] = ab_ramp(&r->ground_lin[k], has_ground[k] ? 1.0 : 0.0, dt, tau);
+        /* What the foot clears when it swings: the ground ahead of its toe,
+         * followed without a jump of speed, never below the ground under
+         * the foot itself. */
+        double coming, hard;
+        bool seen;
+        ab_v3 shift = flat_part(r, ab_v3_sub(at, ankle));
+        if (!swing_ground(r, world, k, shift, forward, lowest, ground[k], &coming, &hard, &seen,
+                          err))
+            return false;
+        if (!r->clear_set[k]) {
+            r->clear[k] = coming;
+            r->clear_rate[k] = 0;
+            r->clear_set[k] = true;
+        }
+        ab_follow(&r->clear[k], &r->clear_rate[k], coming, dt, CLEAR_TAU * tau);
+        double under = has_ground[k] ? fmax(hard, ground[k]) : hard;
+        if (r->clear[k] < under) {
+            r->clear[k] = under;
+            r->clear_rate[k] = fmax(r->clear_rate[k], 0);
+        }
+        clear[k] = r->clear[k];
+        bool any = has_ground[k] || seen;
+        r->ground_w[k] = ab_ramp(&r->ground_lin[k], any ? 1.0 : 0.0, dt, tau);
         /* A foot the leg could no longer reach was let go: it lifts off
          * (as a runner's does, with the leg stretched behind) rather than
          * sliding along the ground, and plants again at the next step, or,
@@ -481,6 +668,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * the way there from where it last held. */
             r->lock[k] = r->lock_set[k] ? r->stand[k] : ankle;
             r->hold_lin[k] = 1;
+            /* where a riser held it back is where it stands */
+            r->toe_back[k] = r->toe_back_rate[k] = ab_v3_make(0, 0, 0);
         }
         r->hold_w[k] = ab_ramp(&r->hold_lin[k], holds ? 1.0 : 0.0, dt, tau);
         if (!r->lock_set[k])
@@ -531,6 +720,10 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
         ab_v3 ankle = r->model[r->foot[k]].t;
+        /* the toe in the foot joint's frame */
+        ab_v3 toe = ab_bake_tip(r->ch, r->model, r->foot[k]);
+        ab_quat unturn = ab_quat_conj(r->model[r->foot[k]].r);
+        ab_v3 toe_local = ab_quat_rotate(unturn, ab_v3_sub(toe, ankle));
         rep->foot[k].ground = has_ground[k] ? ground[k] : NAN;
         double pw = r->plant_w[k], pwg = pw * r->feet_weight;
         if (r->ground_w[k] > 0) {
@@ -540,20 +733,20 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * foot_offset, where the foot came down. */
             ab_quat flat = ab_quat_mul(ab_quat_from_to(r->up, gnormal[k]),
                                        ab_quat_mul(heading, r->rest_foot_rot[k]));
-            /* Swinging: the animated height, but the ankle clear of the ground
-             * by the lift. Planting blends toward the ankle at foot_offset. */
+            /* Swinging: the animated height, but the ankle clear by the lift
+             * of the ground the swing clears (the ground coming toward it,
+             * swing_ground). Planting blends toward the ankle at foot_offset
+             * over the ground under it. */
             double lift = f->foot_offset + 0.2 * f->foot_swing_lift * sin(AB_PI * progress);
-            double swing_dh = fmax(0, lift - h);
+            double swing_dh = fmax(0, lift - (up_of(r, ankle) - clear[k]));
             double dh = swing_dh + (f->foot_offset - h - swing_dh) * pwg;
             ab_quat orient = ab_quat_slerp(r->model[r->foot[k]].r, flat, pwg);
-            /* Whatever the blend, the toes stay above the ground: where the
-             * toe lands with this orientation decides the last lift. */
-            {
-                ab_v3 toe_local = ab_quat_rotate(ab_quat_conj(r->model[r->foot[k]].r),
-                                                 ab_v3_sub(ab_bake_tip(r->ch, r->model, r->foot[k]), ankle));
-                double toe = h + dh + up_of(r, ab_quat_rotate(orient, toe_local));
-                dh += fmax(0, 0.005 * r->height * (1 - pwg) - toe);
-            }
+            /* Whatever the blend, the toes stay above what the swing clears
+             * (the ground, once planted): where the toe lands with this
+             * orientation decides the last lift. */
+            double toe_h = h + dh + up_of(r, ab_quat_rotate(orient, toe_local));
+            double over = (clear[k] - ground[k] + 0.005 * r->height) * (1 - pwg);
+            dh += fmax(0, over - toe_h);
             /* Ground that has gone (past a ledge) fades out of the correction. */
             ab_v3 slide = ab_v3_scale(flat_part(r, ab_v3_sub(r->lock[k], ankle)),
                                       r->hold_w[k] * r->feet_weight);
@@ -571,6 +764,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                 ab_blend_factor(speed, f->walk_speed, f->run_speed) >= 0.5)
                 r->released[k] = true;
         }
+        if (!keep_toes_back(r, world, k, e, toe_local, dt, err))
+            return false;
         rep->foot[k].planted = has_ground[k] && pw > 0.99 && r->feet_weight > 0.99;
         if (!rep->foot[k].planted) {
             /* Off the ground or swinging, a leg can still meet an edge. A
@@ -703,6 +898,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     ab_pose_to_model(s, local, scene_root, r->model);
     for (int k = 0; k < 2; k++) {
         if (r->feet_on) {
+            r->toe_last[k] = ab_bake_tip(r->ch, r->model, r->foot[k]);
+            r->toe_set[k] = true;
             rep->foot[k].ik_error = r->err_out[r->eff_slot[AB_REACH_FOOT_L + k]];
             rep->foot[k].height = has_ground[k] ? up_of(r, r->model[r->foot[k]].t) - ground[k] : NAN;
             rep->foot[k].ground_gap = rep->foot[k].height - f->foot_offset;

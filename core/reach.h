@@ -38,12 +38,20 @@
  * and lifts off, planting again at the next step (a held foot whose shin
  * or toes meet something beside its ground, a stair's riser, lets go too);
  * the swinging foot keeps its animated height but at least foot_offset + a
- * lift that peaks at mid-swing. When a planted foot cannot reach the ground
- * with the hips where they are, the hips come down too. Feet let go while
- * airborne, and ground that vanishes under a foot (past a ledge) fades out
- * of its correction. Planting, holding, letting go and the hands' reach
- * ease in and out over their times by ab_ramp (gait.h): they start and stop
- * moving with zero speed, so no joint pops from one tick to the next.
+ * lift that peaks at mid-swing above the ground it clears: the ground
+ * ahead of its toe (0.4 of the height), averaged with weights that rise
+ * from the toe and fall to the far end, so that it rises over a step's
+ * nose before it gets there, along a smoothstep, and its toes clear that
+ * ground as well. Whatever the foot does, its toes keep to the near side
+ * of a riser or wall in their way (a ray along the toe's motion) until
+ * they have risen over it: a held foot drawn against one stops and lets
+ * go, any other is held back, easing off once clear. When a planted foot
+ * cannot reach the ground with the hips where they are, the hips come down
+ * too. Feet let go while airborne, and ground that vanishes under a foot
+ * (past a ledge) fades out of its correction. Planting, holding, letting
+ * go and the hands' reach ease in and out over their times by ab_ramp
+ * (gait.h): they start and stop moving with zero speed, so no joint pops
+ * from one tick to the next.
  *
  * All of it is one FABRIK job built once (feet, hands and head effectors;
  * knee and elbow poles, the character's joint limits), solved with plain
@@ -96,6 +104,15 @@ typedef struct ab_reach {
     double last_ground[2];      /* the ground under each foot when last seen */
     bool ground_seen[2];
     double ground_w[2], ground_lin[2]; /* how much the ground under each foot counts (eased) */
+    /* The ground a swinging foot clears (followed, its rate), from the
+     * ground ahead of its toe (swing_ground); set once seen. */
+    double clear[2], clear_rate[2];
+    bool clear_set[2];
+    /* Each toe where the last tick left it (scene space), and how far a
+     * riser in its way holds an unheld foot back (flat; followed back to
+     * nothing, its rate): see toe_block. */
+    ab_v3 toe_last[2], toe_back[2], toe_back_rate[2];
+    bool toe_set[2];
     double hand_w[2], hand_lin[2]; /* each hand's reach for its wall (eased), its ramp */
     ab_v3 hand_goal[2];
     ab_v3 hand_goal_feet[2];       /* where the body was at the last tick */

@@ -82,10 +82,12 @@ sys.exit(not (p[2] > 5.5 and abs(p[1] - 0.15) < 0.01))' "$T/step.jsonl"
 
 # Three steps: it climbs them, and its planted feet stand on them (a held
 # foot drawn against the next riser stood 0.044 H off its step, its toes
-# 0.083 H into the riser; they still reach 0.03 H in, and the legs jerk at
-# the rises: not asserted yet).
+# 0.083 H into the riser). Its toes still went 0.03 H into a riser
+# (penetrate), of a foot dragged after the body and of a swinging one
+# whose ankle was still over the lower step; the legs jerk at the rises:
+# not asserted yet.
 ok_if "a walk up stairs bakes" ab bake -q "$S/stairs.xml" -o "$T/stairs.bvh" --report "$T/stairs.jsonl"
-bake_checks "stairs" "$T/stairs.jsonl" feet
+bake_checks "stairs" "$T/stairs.jsonl" feet penetrate
 check "... and ends on the landing" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
