@@ -676,7 +676,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->lock[k] = ankle;
         r->lock_set[k] = true;
         r->locked[k] = holds;
-        if (holds) {
+        if (r->plant_w[k] > 0 && r->feet_weight > 0) {
             /* Hips too high for the leg to reach the ground: lower them by the
              * delta with |want - (thigh - delta up)| = 0.98 of the leg (a
              * knee that is nearly straight converges slowly). Where the
@@ -689,10 +689,14 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             double h2 = ab_v3_len2(v) - a * a;
             if (ab_v3_len(v) > reach) {
                 double delta = h2 < reach * reach ? -sqrt(reach * reach - h2) - a : -a;
-                /* as much as the foot is planted: a foot coming down ahead
-                 * of the body brings the hips down as it plants, not all at
-                 * once at the switch of stance (a 5 cm drop in one frame) */
-                delta *= r->plant_w[k];
+                /* as much as the foot is planted, and its ground counts: a
+                 * foot coming down ahead of the body brings the hips down
+                 * as it plants, not all at once at the switch of stance (a
+                 * 5 cm drop in one frame), and one that lets go lets them
+                 * up as it lifts off, not at once (the leg could no longer
+                 * reach the foot it was still lifting: a foot behind on a
+                 * lower step was snatched up into the next riser) */
+                delta *= r->plant_w[k] * r->ground_w[k];
                 if (delta > need_drop)
                     need_drop = delta;
             }

@@ -47,11 +47,12 @@
  * they have risen over it: a held foot drawn against one stops and lets
  * go, any other is held back, easing off once clear. When a planted foot
  * cannot reach the ground with the hips where they are, the hips come down
- * too. Feet let go while airborne, and ground that vanishes under a foot
- * (past a ledge) fades out of its correction. Planting, holding, letting
- * go and the hands' reach ease in and out over their times by ab_ramp
- * (gait.h): they start and stop moving with zero speed, so no joint pops
- * from one tick to the next.
+ * too, as much as it is planted (easing in as it plants and out as it
+ * lifts off). Feet let go while airborne, and ground that vanishes under a
+ * foot (past a ledge) fades out of its correction. Planting, holding,
+ * letting go and the hands' reach ease in and out over their times by
+ * ab_ramp (gait.h): they start and stop moving with zero speed, so no
+ * joint pops from one tick to the next.
  *
  * All of it is one FABRIK job built once (feet, hands and head effectors;
  * knee and elbow poles, the character's joint limits), solved with plain

@@ -72,13 +72,18 @@ ok_if "a walk under a thin beam bakes" ab bake -q "$S/thin_beam.xml" -o "$T/beam
 bake_checks "thin beam" "$T/beam.jsonl" head ducked penetrate duck-rise
 
 # A 0.15 step stopped the walk at its riser (the round bottom met the
-# corner with a steep normal); the walk now ends on top of it.
-ok_if "a walk onto a step bakes" ab bake -q "$S/step_up.xml" -o "$T/step.bvh" --report "$T/step.jsonl"
+# corner with a steep normal); the walk now ends on top of it. The foot
+# behind on the floor went into the riser (the shin 0.04 H in: dragged
+# after the body, then, let go there, snatched up into it as the hips came
+# up at once), and the legs jerked at 390 H/s^2.
+ok_if "a walk onto a step bakes" ab bake -q "$S/step_up.xml" --world -o "$T/step.bvh" --report "$T/step.jsonl"
 check "... and ends on the step" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 p = rows[-1]["position"]
 sys.exit(not (p[2] > 5.5 and abs(p[1] - 0.15) < 0.01))' "$T/step.jsonl"
+ok_if "its positions" ab positions "$T/step.bvh" --frames all -q -o "$T/step.json"
+bake_checks "a step" "$T/step.jsonl" feet penetrate "pops:$T/step.json:250"
 
 # Three steps: it climbs them, and its planted feet stand on them (a held
 # foot drawn against the next riser stood 0.044 H off its step, its toes
