@@ -24,6 +24,12 @@ typedef struct bake {
     ab_bake_features f;      /* the scene's features, defaults filled in */
     ab_xform root;           /* C: character space -> scene space */
     double height;
+    /* The drawn body follows the controller over a step (follow_steps):
+     * how far it is above (below: < 0) the controller's feet point, its
+     * rate, and the controller's height and contact at the last tick. */
+    double step_offset, step_rate;
+    double last_up;
+    bool last_grounded;
     long ticks;              /* physics ticks taken */
     long done_tick;          /* ticks taken when the script finished; -1 before */
     const ab_action **play;  /* per script step */
@@ -47,6 +53,7 @@ static void teardown(bake *b);
 static bool tick(bake *b, bool step, ab_bake_stats *st, struct timespec *t0, ab_err *err);
 static void sample(bake *b, long long rem, ab_bake_frame *fr);
 static void place_root(bake *b, const ab_xform *base_root, ab_xform *out);
+static void follow_steps(bake *b, double dt);
 static ab_v3 scene_up(const ab_scene *sc);
 static ab_v3 forward_of(const bake *b);
 static bool measure(bake *b, ab_bake_frame *fr, ab_err *err);
@@ -147,6 +154,7 @@ static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, a
         ab_walker_events ev; /* script + controller */
         bool ok = ab_walker_tick(&b->walker, b->world, &ev, err);
         b->ticks++;
+        follow_steps(b, dt);
         lap(job, &st_t->walker, t0);
         /* The walker's events go to the gait before it moves on. */
         ok = ok && (!ev.play || ab_gait_play(&b->gait, ev.play, err)) &&
@@ -278,14 +286,39 @@ static ab_v3 forward_of(const bake *b)
     return b->scene->up == 2 ? ab_v3_make(sin(h), -cos(h), 0) : ab_v3_make(sin(h), 0, cos(h));
 }
 
+/* The controller steps up (and down) a stair in a tick or two, a step's
+ * height at once: the body drawn on it would jump with it, and the hips
+ * dropped by as much in that tick to keep the foot behind on the lower
+ * step. While it stays on the ground, each tick's change of the
+ * controller's height goes into the offset of the drawn body from it, and
+ * the offset follows back to nothing (ab_follow, smooth_time), so the body
+ * rises over a step and stops rising without a jerk. All of the change:
+ * the round bottom rolling over a stair's nose leans the support's normal
+ * as a slope would, so the two are not told apart, and on a slope the body
+ * is drawn as far behind its climb as the follow lags (0.15 s of it). Off
+ * the ground (a fall, a jump, the landing) the body moves with the
+ * controller. */
+static void follow_steps(bake *b, double dt)
+{
+    const ab_phys_character_state *st = &b->walker.st;
+    double up = ab_v3_dot(st->position, scene_up(b->scene));
+    if (st->grounded && b->last_grounded)
+        b->step_offset -= up - b->last_up;
+    b->last_up = up;
+    b->last_grounded = st->grounded;
+    ab_follow(&b->step_offset, &b->step_rate, 0, dt, b->f.smooth_time);
+}
+
 /* The root joint in character space: the walker's position and heading
- * (in scene space) brought back through C, above the pose's own root. */
+ * (in scene space) brought back through C, above the pose's own root, and
+ * the drawn body's offset over a step. */
 static void place_root(bake *b, const ab_xform *base_root, ab_xform *out)
 {
     ab_quat heading = ab_quat_axis_angle(scene_up(b->scene), b->walker.heading);
     ab_quat inv = ab_quat_conj(b->root.r);
+    ab_v3 at = ab_v3_add(b->walker.st.position, ab_v3_scale(scene_up(b->scene), b->step_offset));
     ab_xform m;
-    m.t = ab_v3_scale(ab_quat_rotate(inv, b->walker.st.position), 1.0 / b->root.s.x);
+    m.t = ab_v3_scale(ab_quat_rotate(inv, at), 1.0 / b->root.s.x);
     m.r = ab_quat_mul(ab_quat_mul(inv, heading), b->root.r);
     m.s = ab_v3_make(1, 1, 1);
     *out = ab_xform_mul(m, *base_root);
@@ -538,6 +571,8 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
               ab_walker_init(&b->walker, b->scene, b->world, b->height,
                              (const ab_action *const *)b->play, err);
     if (ok) {
+        b->last_up = ab_v3_dot(b->walker.st.position, up);
+        b->last_grounded = b->walker.st.grounded;
         ok = ab_gait_init(&b->gait, b->ch, &b->f, b->height, &b->arena, err) &&
              ab_reach_init(&b->reach, b->ch, &b->f, &b->root, b->height, up, &b->arena, err);
         if (ok) {

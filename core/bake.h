@@ -9,9 +9,11 @@
  * character's up axis to the scene's, uniform scale scene->character_scale)
  * maps character space into scene space. Output poses are local poses of
  * the character's rest skeleton in character space, the root joint carrying
- * the walk's path and heading: FK of an output pose with C above the root
- * gives scene positions (ab_bake_scene_root). Every length in a report is
- * in scene units.
+ * the walk's path and heading (the controller's feet point, but where the
+ * controller steps up or down a step in a tick the body follows its height
+ * over smooth_time): FK of an output pose with C above the root gives
+ * scene positions (ab_bake_scene_root). Every length in a report is in
+ * scene units.
  *
  * Stages, each its own module: the walker (script + character controller,
  * core/walker.h), the gait (base pose: timeline, walk/run cycle, landing
@@ -112,7 +114,8 @@ typedef struct ab_bake_frame {
     double head_gap;            /* the same after ducking (the final pose); NaN = none */
     double duck;                /* how far the head is lowered */
     double hips_drop;
-    double hips_height;         /* the root joint above the feet point, final pose */
+    double hips_height;         /* the root joint above the feet point, final pose (over a
+                                   step, the body's offset from the controller included) */
     struct {
         double weight;          /* 0..1 */
         bool contact;           /* a surface in reach on this side */

@@ -83,16 +83,25 @@ rows = [json.loads(l) for l in open(sys.argv[1])]
 p = rows[-1]["position"]
 sys.exit(not (p[2] > 5.5 and abs(p[1] - 0.15) < 0.01))' "$T/step.jsonl"
 ok_if "its positions" ab positions "$T/step.bvh" --frames all -q -o "$T/step.json"
-bake_checks "a step" "$T/step.jsonl" feet penetrate "pops:$T/step.json:250"
+bake_checks "a step" "$T/step.jsonl" feet penetrate "pops:$T/step.json:250" hips:0.015
 
 # Three steps: it climbs them, and its planted feet stand on them (a held
 # foot drawn against the next riser stood 0.044 H off its step, its toes
-# 0.083 H into the riser). Its toes still went 0.03 H into a riser
-# (penetrate), of a foot dragged after the body and of a swinging one
-# whose ankle was still over the lower step; the legs jerk at the rises:
-# not asserted yet.
-ok_if "a walk up stairs bakes" ab bake -q "$S/stairs.xml" -o "$T/stairs.bvh" --report "$T/stairs.jsonl"
-bake_checks "stairs" "$T/stairs.jsonl" feet penetrate
+# 0.083 H into the riser). On the stairs and the step above:
+#   - penetrate: the toes went 0.03 H into a riser, of a foot dragged after
+#     the body and of a swinging one whose ankle was still over the lower
+#     step;
+#   - pops: the legs jerked at 770 H/s^2 where the ground under a swinging
+#     foot jumped by a step's height as the ray under its ankle passed the
+#     nose, where a foot let go, and where the capsule stepped up;
+#   - hips: the hips dropped 0.035 H (0.038 H on the step) in the tick the
+#     capsule stepped up: the body drawn on it rose a step at once, and the
+#     foot behind on the lower step pulled the hips down by as much; what
+#     is left (0.013 H) is the walk's own late stance (0.007 H a frame on
+#     flat ground) and the body's climb, now smooth.
+ok_if "a walk up stairs bakes" ab bake -q "$S/stairs.xml" --world -o "$T/stairs.bvh" --report "$T/stairs.jsonl"
+ok_if "its positions" ab positions "$T/stairs.bvh" --frames all -q -o "$T/stairs.json"
+bake_checks "stairs" "$T/stairs.jsonl" feet penetrate "pops:$T/stairs.json:250" hips:0.015
 check "... and ends on the landing" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
