@@ -57,22 +57,34 @@ static bool check_plays(const ab_scene *sc, const ab_bake_character *bc, ab_diag
 
 /* The joint limits (limits.cfg beside bones.cfg, or the embedded default's),
  * which every IK of the bake honours, and for a joint with fewer than three
- * rotation channels the turns the baked BVH can write. */
-static bool load_limits(const ab_character *ch, ab_arena *a, ab_bake_character *bc, ab_diag *d)
+ * rotation channels the turns the baked BVH can write: *out, or NULL for
+ * none. limits.cfg is a file of the character's folder, and its errors are
+ * reported with the others of the folder even when the character did not
+ * load (`loaded` false), as far as the rest of it allows (as config check
+ * reads it): its syntax and values always, its aliases when bones.cfg has
+ * no error, each limit on its bone when the rest skeleton holds every bone
+ * of bones.cfg. */
+static bool load_limits(const ab_character *ch, bool loaded, ab_arena *a,
+                        const ab_joint_limit **out, ab_diag *d)
 {
+    *out = NULL;
     ab_limits_cfg lim;
     bool found = false;
     if (!ab_limits_load_for_character(ch, NULL, a, &lim, &found, d))
         return false;
+    if (!loaded && (!found || !ch->aliases_on_rest))
+        return true;
     ab_joint_limit *limits = ab_arena_array(a, (size_t)ch->rest.count, sizeof *limits);
     if (!limits)
         return nomem(d, ch->dir);
     if (found && !ab_limits_map(&lim, ch, &ch->rest, limits, d))
         return false;
+    if (!loaded)
+        return true;
     ab_err warnings;
     ab_diag_scratch(d, &warnings);
     if (ab_limits_from_channels(&ch->rest, limits, NULL, ch->rest_source, &warnings) > 0 || found)
-        bc->limits = limits;
+        *out = limits;
     return true;
 }
 
@@ -116,7 +128,10 @@ bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, a
     if (sc->model_line > 0)
         opts.model_at = (ab_char_where){sc->path, sc->model_line, sc->model_col};
     const char *dir = sc->character && sc->character[0] ? sc->character : NULL;
-    if (!load_character(dir, &opts, a, &b->ch, d))
+    bool loaded = load_character(dir, &opts, a, &b->ch, d);
+    const ab_joint_limit *limits = NULL;
+    bool ok = load_limits(&b->ch, loaded, a, &limits, d);
+    if (!loaded)
         return false;
     const ab_character *ch = &b->ch;
     b->actions = ab_arena_array(a, (size_t)ch->nactions + 1, sizeof *b->actions);
@@ -141,10 +156,10 @@ bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, a
     bc->jump = action_named(b, "jump");
     bc->actions = b->actions;
     bc->nactions = ch->nactions;
+    bc->limits = limits;
     /* Each of these has errors of its own. */
-    bool ok = check_plays(sc, bc, d);
+    ok &= check_plays(sc, bc, d);
     ok &= find_tips(ch, a, bc, d);
-    ok &= load_limits(ch, a, bc, d);
     if (ok && (!bc->walk[0] || !bc->walk[1]))
         ab_warn(d->err, ch->actions_path, 0, 0,
                 "no walk_slowest_right/left standalone keyframes: the walk cycle is off");

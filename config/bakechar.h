@@ -21,8 +21,10 @@ typedef struct ab_baked_char {
 } ab_baked_char;
 
 /* Reports every error it finds through d, as the character loader does
- * (ab_char_opts.on_error), and checks that every <Play> of the scene's
- * script names one of the character's actions. Call it only for a scene
+ * (ab_char_opts.on_error), limits.cfg's with the folder's (also when the
+ * character does not load, as far as the rest of the folder allows), and
+ * checks that every <Play> of the scene's script names one of the
+ * character's actions. Call it only for a scene
  * whose <Character> is known (!sc->character_unknown): it loads what
  * that element names. */
 bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, ab_diag *d);

@@ -222,6 +222,18 @@ C=../../config/chars/many_files
 bad "a bad scene's bad character" character_errors.xml character_errors.xml:6:10 \
   $C/bones.cfg:2:32 $C/bones.cfg:3:8 $C/actions.cfg:3:23 $C/actions.cfg:8:13 \
   $C/../../good/keyframes/broken.bvh:12:20
+# limits.cfg is a file of the folder: its errors come with the others of
+# the folder, even when the character does not load (they were reported
+# only once it had loaded, after the scene's <Play> steps were checked
+# against it and its model was measured).
+L=../../config/limits
+bad "a bad limits.cfg of a character that does not load" limits_errors.xml \
+  $L/bones_error/bones.cfg:5:34 $L/bones_error/limits.cfg:7:36
+bad "a bad limits.cfg and a <Play> it lacks" limits_and_play.xml \
+  $L/broken/limits.cfg:3:22 $L/broken/limits.cfg:4:2 $L/broken/limits.cfg:5:30 \
+  limits_and_play.xml:9:3
+check "... the folder's errors before the scene's that depend on it" sh -c '
+printf "%s\n" "$1" | grep ": error: " | tail -n 1 | grep -q "limits_and_play.xml:9:3: error:"' - "$ERR"
 # A <Character> with an error names no character: its folder is not checked,
 # and the scene is not said to lack one.
 bad "an error in <Character>" character_element_error.xml character_element_error.xml:4:52
