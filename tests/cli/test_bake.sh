@@ -72,20 +72,36 @@ ok_if "a walk under a thin beam bakes" ab bake -q "$S/thin_beam.xml" -o "$T/beam
 bake_checks "thin beam" "$T/beam.jsonl" head ducked penetrate duck-rise
 
 # A 0.15 step stopped the walk at its riser (the round bottom met the
-# corner with a steep normal); the walk now ends on top of it.
-ok_if "a walk onto a step bakes" ab bake -q "$S/step_up.xml" -o "$T/step.bvh" --report "$T/step.jsonl"
+# corner with a steep normal); the walk now ends on top of it. The foot
+# behind on the floor went into the riser (the shin 0.04 H in: dragged
+# after the body, then, let go there, snatched up into it as the hips came
+# up at once), and the legs jerked at 390 H/s^2.
+ok_if "a walk onto a step bakes" ab bake -q "$S/step_up.xml" --world -o "$T/step.bvh" --report "$T/step.jsonl"
 check "... and ends on the step" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 p = rows[-1]["position"]
 sys.exit(not (p[2] > 5.5 and abs(p[1] - 0.15) < 0.01))' "$T/step.jsonl"
+ok_if "its positions" ab positions "$T/step.bvh" --frames all -q -o "$T/step.json"
+bake_checks "a step" "$T/step.jsonl" feet penetrate "pops:$T/step.json:250" hips:0.015
 
 # Three steps: it climbs them, and its planted feet stand on them (a held
 # foot drawn against the next riser stood 0.044 H off its step, its toes
-# 0.083 H into the riser; they still reach 0.03 H in, and the legs jerk at
-# the rises: not asserted yet).
-ok_if "a walk up stairs bakes" ab bake -q "$S/stairs.xml" -o "$T/stairs.bvh" --report "$T/stairs.jsonl"
-bake_checks "stairs" "$T/stairs.jsonl" feet
+# 0.083 H into the riser). On the stairs and the step above:
+#   - penetrate: the toes went 0.03 H into a riser, of a foot dragged after
+#     the body and of a swinging one whose ankle was still over the lower
+#     step;
+#   - pops: the legs jerked at 770 H/s^2 where the ground under a swinging
+#     foot jumped by a step's height as the ray under its ankle passed the
+#     nose, where a foot let go, and where the capsule stepped up;
+#   - hips: the hips dropped 0.035 H (0.038 H on the step) in the tick the
+#     capsule stepped up: the body drawn on it rose a step at once, and the
+#     foot behind on the lower step pulled the hips down by as much; what
+#     is left (0.013 H) is the walk's own late stance (0.007 H a frame on
+#     flat ground) and the body's climb, now smooth.
+ok_if "a walk up stairs bakes" ab bake -q "$S/stairs.xml" --world -o "$T/stairs.bvh" --report "$T/stairs.jsonl"
+ok_if "its positions" ab positions "$T/stairs.bvh" --frames all -q -o "$T/stairs.json"
+bake_checks "stairs" "$T/stairs.jsonl" feet penetrate "pops:$T/stairs.json:250" hips:0.015
 check "... and ends on the landing" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
@@ -206,6 +222,18 @@ C=../../config/chars/many_files
 bad "a bad scene's bad character" character_errors.xml character_errors.xml:6:10 \
   $C/bones.cfg:2:32 $C/bones.cfg:3:8 $C/actions.cfg:3:23 $C/actions.cfg:8:13 \
   $C/../../good/keyframes/broken.bvh:12:20
+# limits.cfg is a file of the folder: its errors come with the others of
+# the folder, even when the character does not load (they were reported
+# only once it had loaded, after the scene's <Play> steps were checked
+# against it and its model was measured).
+L=../../config/limits
+bad "a bad limits.cfg of a character that does not load" limits_errors.xml \
+  $L/bones_error/bones.cfg:5:34 $L/bones_error/limits.cfg:7:36
+bad "a bad limits.cfg and a <Play> it lacks" limits_and_play.xml \
+  $L/broken/limits.cfg:3:22 $L/broken/limits.cfg:4:2 $L/broken/limits.cfg:5:30 \
+  limits_and_play.xml:9:3
+check "... the folder's errors before the scene's that depend on it" sh -c '
+printf "%s\n" "$1" | grep ": error: " | tail -n 1 | grep -q "limits_and_play.xml:9:3: error:"' - "$ERR"
 # A <Character> with an error names no character: its folder is not checked,
 # and the scene is not said to lack one.
 bad "an error in <Character>" character_element_error.xml character_element_error.xml:4:52
