@@ -893,9 +893,9 @@ static bool parse_motion(rd *r, const ab_skel *skel, ab_clip *out)
                     r->p = p;
                     if (p >= e)
                         return rfail(r, p, AB_E_TRUNCATED,
-                                     "file ends inside frame %ld: %d of %d values", f + 1, c, nch);
-                    return rfail(r, p, AB_E_SYNTAX, "frame %ld has %d values, expected %d", f + 1,
-                                 c, nch);
+                                     "file ends inside frame %ld: %d of %d values", f, c, nch);
+                    return rfail(r, p, AB_E_SYNTAX, "frame %ld has %d values, expected %d", f, c,
+                                 nch);
                 }
             }
             const char *endp;
@@ -916,7 +916,7 @@ static bool parse_motion(rd *r, const ab_skel *skel, ab_clip *out)
         p = skip_blank(p, e);
         r->p = p;
         if (!at_eol(p, e))
-            return rfail(r, p, AB_E_SYNTAX, "frame %ld has more than %d values", f + 1, nch);
+            return rfail(r, p, AB_E_SYNTAX, "frame %ld has more than %d values", f, nch);
         eat_eol(r);
         p = r->p;
     }

@@ -340,11 +340,42 @@ static void test_crlf_line_end_column(void **state)
     ab_arena_free(&a);
 }
 
+/* A message that names a frame gives its 0-based index, the number a frame
+ * selection takes, as every other command's messages do. */
+static void expect_message(const char *bytes, const char *want)
+{
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_clip c;
+    ab_err e = {0};
+    if (ab_bvh_read(bytes, strlen(bytes), "gen.bvh", &a, &c, &e))
+        fail_msg("read succeeded, expected '%s'", want);
+    if (!strstr(e.msg, want))
+        fail_msg("message '%s' does not say '%s'", e.msg, want);
+    ab_arena_free(&a);
+}
+
+static void test_frames_named_from_zero(void **state)
+{
+    (void)state;
+    const char *head = "HIERARCHY\nROOT R\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xrotation Yrotation "
+                       "Zrotation\n\tEnd Site\n\t{\n\t\tOFFSET 0 1 0\n\t}\n}\nMOTION\n"
+                       "Frames: 3\nFrame Time: 0.1\n";
+    char text[512];
+    snprintf(text, sizeof text, "%s1 2 3\n4 5\n7 8 9\n", head);
+    expect_message(text, "frame 1 has 2 values, expected 3");
+    snprintf(text, sizeof text, "%s1 2 3\n4 5 6 0\n7 8 9\n", head);
+    expect_message(text, "frame 1 has more than 3 values");
+    snprintf(text, sizeof text, "%s1 2 3\n4 5 6\n7 8", head);
+    expect_message(text, "file ends inside frame 2: 2 of 3 values");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_offsets_overflow),
         cmocka_unit_test(test_crlf_line_end_column),
+        cmocka_unit_test(test_frames_named_from_zero),
         cmocka_unit_test(test_bad_files),           cmocka_unit_test(test_joint_limits),
         cmocka_unit_test(test_binary_input),        cmocka_unit_test(test_huge_garbage_fails_fast),
         cmocka_unit_test(test_allocation_failures),
