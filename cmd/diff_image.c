@@ -39,7 +39,13 @@ static void usage(FILE *f)
 typedef struct {
     bool has_max, has_psnr, has_percent;
     double max, psnr, percent;
+    const char *max_option; /* "max" or "abs", as it was given */
 } limits;
+
+/* An 8-bit channel differs by at most 255, so a larger --max on PNG images
+ * is a mistake (a threshold meant for another scale), not a loose limit.
+ * The kind of the images is known only once they are read. */
+#define PNG_MAX_DIFFERENCE 255
 
 typedef struct {
     bool png;
@@ -226,9 +232,9 @@ int ab_cmd_diff_images(int argc, char **argv)
         switch (c) {
         case 'm':
         case 'a':
+            lim.max_option = c == 'm' ? "max" : "abs";
             if (!ab_cli_double(optarg, 0, INFINITY, &lim.max))
-                return ab_cli_usage_error("diff", "--%s must be a number >= 0",
-                                          c == 'm' ? "max" : "abs");
+                return ab_cli_usage_error("diff", "--%s must be a number >= 0", lim.max_option);
             lim.has_max = true;
             break;
         case 'p':
@@ -275,6 +281,11 @@ int ab_cmd_diff_images(int argc, char **argv)
     if (!load(pa, pb, &p, &err)) {
         ab_cli_fail(&err);
         return TROUBLE;
+    }
+    if (p.png && lim.max_option && lim.max > PNG_MAX_DIFFERENCE) {
+        pair_free(&p);
+        return ab_cli_usage_error("diff", "--%s must be a number in 0..%d for PNG images",
+                                  lim.max_option, PNG_MAX_DIFFERENCE);
     }
     ab_imgdiff d;
     ab_image8 hm;

@@ -234,6 +234,11 @@ expect_exit 1 "diff: different sizes differ" ab diff "$T/o/f000.png" "$T/stdout.
 expect_exit 2 "diff: PNG against EXR is trouble" ab diff "$T/o/f000.png" "$T/e.exr"
 expect_exit 2 "diff: missing image is trouble" ab diff "$T/o/f000.png" "$T/none.png"
 expect_exit 2 "diff: bad threshold" ab diff "$T/o/f000.png" "$T/d1.png" --max -1
+expect_exit 2 "diff: --max above 255 for PNG" ab diff "$T/o/f000.png" "$T/d2.png" --max 256
+case "$ERR" in *"--max must be a number in 0..255 for PNG"*) _ok "... is a usage error naming the range" ;;
+  *) _notok "... is a usage error naming the range" "$ERR" ;; esac
+expect_exit 2 "diff: --abs above 255 for PNG" ab diff "$T/o/f000.png" "$T/d2.png" --abs 1e6
+expect_exit 0 "diff: EXRs take --abs above 255" ab diff "$T/o/f000.exr" "$T/o2/f000.exr" --abs 1000
 expect_exit 2 "diff: not an image" ab diff "$STAND.png" "$T/d1.png"
 
 # ---- golden images ---------------------------------------------------------------------
