@@ -32,6 +32,29 @@ static void rate_text(double fps, char *buf, size_t size)
         snprintf(buf, size, "%.9g", fps);
 }
 
+/* The skeleton root, units and up axis the text output prints, each null
+ * where the file does not say (no joints, no unit or up-axis metadata). */
+static void json_model_frame(ab_jsonw *w, const ab_model *m)
+{
+    ab_jsonw_key(w, "skeleton_root");
+    if (m->skel.count > 0)
+        ab_jsonw_str(w, m->skel.joints[0].name);
+    else
+        ab_jsonw_null(w);
+    ab_jsonw_key(w, "meters_per_unit");
+    if (m->unit_m > 0)
+        ab_jsonw_num(w, m->unit_m);
+    else
+        ab_jsonw_null(w);
+    ab_jsonw_key(w, "up_axis");
+    if (m->up_axis >= 0) {
+        char up[3] = {m->up_sign < 0 ? '-' : '+', "XYZ"[m->up_axis], '\0'};
+        ab_jsonw_str(w, up);
+    } else {
+        ab_jsonw_null(w);
+    }
+}
+
 int ab_model_cmd_info(const char *path, bool json)
 {
     ab_err err;
@@ -74,6 +97,7 @@ int ab_model_cmd_info(const char *path, bool json)
         ab_jsonw_str(&w, m.format ? m.format : "");
         ab_jsonw_key(&w, "joint_count");
         ab_jsonw_int(&w, s->count);
+        json_model_frame(&w, &m);
         ab_jsonw_key(&w, "joints");
         ab_jsonw_arr_begin(&w);
         for (int j = 0; j < s->count; j++)

@@ -66,6 +66,25 @@ k = c["skeleton|kick1"]
 assert k["frames"] == 65 and k["fps"] == 60 and k["ticks"] == 64 and k["ticks_per_second"] == 60
 assert abs(k["duration"] - 64 / 60) < 1e-12
 PY
+  # The JSON holds every field of the text output, the same values.
+  for m in "$FBX" "$G"; do
+    ab info "$m" > "$T/info.txt"
+    ab info --json "$m" > "$T/info.json"
+    check "info --json has the skeleton root, units and up axis of the text ($(basename "$m"))" \
+      $PY - "$T/info.txt" "$T/info.json" <<'PY'
+import json, re, sys
+text = open(sys.argv[1]).read()
+d = json.load(open(sys.argv[2]))
+root = re.search(r"skeleton root (\S+)", text)
+assert d["skeleton_root"] == (root and root.group(1)), d.get("skeleton_root")
+units = re.search(r"^units: (\S+) m per unit$", text, re.M)
+got = d["meters_per_unit"]
+assert (got is None) if not units else abs(got - float(units.group(1))) < 1e-8 * got, got
+up = re.search(r"^up axis: (\S+)$", text, re.M)
+assert d["up_axis"] == (up and up.group(1)), d.get("up_axis")
+assert root and units  # both files say them: the check is not vacuous
+PY
+  done
 fi
 
 expect_exit 2 "a model needs --clip" ab convert "$FBX" -o "$T/x.bvh"
