@@ -14,6 +14,7 @@
 #include "core/bvh.h"
 #include "core/jsonw.h"
 #include "core/model.h"
+#include "core/posjson.h"
 
 static bool load(const char *path, ab_arena *a, ab_model *m, ab_err *err)
 {
@@ -206,7 +207,8 @@ static void convert_usage(FILE *f)
             "  --file-axes          the file's axes (every node above the skeleton root\n"
             "                       applied); default the skeleton's own (model) space\n"
             "  --positions FILE     also write the joint positions the model itself gives\n"
-            "                       for each frame, as crosscheck JSON (one clip only)\n"
+            "                       for each frame, in the JSON of 'anim-bake positions'\n"
+            "                       (one clip only)\n"
             "  --precision N        digits after the decimal point, 0..15 (default 6)\n"
             "  -q, --quiet          no warnings\n"
             "  -h, --help           this help\n");
@@ -251,15 +253,17 @@ static bool write_bvh(const char *path, const ab_clip *clip, int precision, ab_e
     return ab_out_commit(&out, err);
 }
 
-/* The positions the model's own sampling and FK give at each frame. */
-static bool write_positions(const char *path, const ab_model *m, int clip, long frames, double ft,
+/* The positions the model's own sampling and FK give at each frame, under
+ * the joint names of the BVH written (bvh->skel: the model's skeleton,
+ * white space in names turned to '_'). */
+static bool write_positions(const char *path, const ab_model *m, int clip, const ab_clip *bvh,
                             bool file_axes, const char *model_path, ab_arena *a, ab_err *err)
 {
     const ab_skel *s = &m->skel;
     ab_xform *local = ab_arena_array(a, (size_t)s->count, sizeof *local);
-    ab_xform *model = ab_arena_array(a, (size_t)s->count, sizeof *model);
     ab_model_m4 *mats = ab_arena_array(a, (size_t)s->count, sizeof *mats);
-    if (!local || !model || !mats)
+    ab_v3 *pos = ab_arena_array(a, (size_t)s->count, sizeof *pos);
+    if (!local || !mats || !pos)
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
     ab_model_m4 root_inv;
     bool have_inv = ab_model_m4_inverse(&m->root_m4, &root_inv);
@@ -271,22 +275,17 @@ static bool write_positions(const char *path, const ab_model *m, int clip, long 
         ab_out_abort(&out);
         return false;
     }
-    ab_jsonw_obj_begin(&w);
-    ab_jsonw_key(&w, "tool");
-    ab_jsonw_str(&w, "anim-bake");
-    ab_jsonw_key(&w, "file");
-    ab_jsonw_str(&w, model_path);
-    ab_jsonw_key(&w, "clip");
-    ab_jsonw_str(&w, m->clips[clip].name);
-    ab_jsonw_key(&w, "axes");
-    ab_jsonw_str(&w, file_axes ? "file" : "model");
-    ab_jsonw_key(&w, "frame_time");
-    ab_jsonw_num(&w, ft);
-    ab_jsonw_key(&w, "frames");
-    ab_jsonw_obj_begin(&w);
+    ab_posjson_head h = {.path = model_path,
+                         .clip = m->clips[clip].name,
+                         .axes = file_axes ? "file" : "model",
+                         .frame_time = bvh->frame_time,
+                         .frames_declared = bvh->declared_frames,
+                         .frames_loaded = bvh->frames,
+                         .skel = &bvh->skel};
+    ab_posjson_begin(&w, &h);
     double seconds = ab_model_clip_seconds(&m->clips[clip]);
-    for (long f = 0; f < frames; f++) {
-        double t = (double)f * ft;
+    for (long f = 0; f < bvh->frames; f++) {
+        double t = (double)f * bvh->frame_time;
         ab_xform chain, rel;
         ab_model_clip_sample(m, clip, t < seconds ? t : seconds, local, &chain);
         const ab_xform *root = NULL;
@@ -304,33 +303,11 @@ static bool write_positions(const char *path, const ab_model *m, int clip, long 
             int p = s->joints[j].parent;
             ab_model_m4 lm = ab_model_m4_from_xform(local[j]);
             mats[j] = ab_model_m4_mul(p < 0 ? &rm : &mats[p], &lm);
-            model[j].t = ab_v3_make(mats[j].m[0][3], mats[j].m[1][3], mats[j].m[2][3]);
+            pos[j] = ab_v3_make(mats[j].m[0][3], mats[j].m[1][3], mats[j].m[2][3]);
         }
-        char key[32];
-        snprintf(key, sizeof key, "%ld", f);
-        ab_jsonw_key(&w, key);
-        ab_jsonw_obj_begin(&w);
-        for (int j = 0; j < s->count; j++) {
-            char name[512];
-            /* BVH names: white space becomes '_' (as ab_model_bvh_skel does). */
-            snprintf(name, sizeof name, "%s", s->joints[j].name);
-            for (char *p = name; *p; p++)
-                if (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r' || *p == '\v' ||
-                    *p == '\f')
-                    *p = '_';
-            ab_jsonw_key(&w, name);
-            ab_jsonw_arr_begin(&w);
-            ab_jsonw_num(&w, model[j].t.x);
-            ab_jsonw_num(&w, model[j].t.y);
-            ab_jsonw_num(&w, model[j].t.z);
-            ab_jsonw_arr_end(&w);
-        }
-        ab_jsonw_obj_end(&w);
-        ab_jsonw_record_end(&w);
+        ab_posjson_frame(&w, &h, f, pos);
     }
-    ab_jsonw_obj_end(&w);
-    ab_jsonw_obj_end(&w);
-    ab_jsonw_newline(&w);
+    ab_posjson_end(&w);
     if (!ab_jsonw_end(&w, err)) {
         ab_out_abort(&out);
         return false;
@@ -472,9 +449,8 @@ int ab_model_cmd_convert(int argc, char **argv)
         }
         if (!write_bvh(path, &clip, (int)precision, &err))
             goto fail;
-        if (positions && !write_positions(positions, &m, c, clip.frames, clip.frame_time,
-                                          (flags & AB_MODEL_FILE_AXES) != 0, inpath, &arena,
-                                          &err))
+        if (positions && !write_positions(positions, &m, c, &clip,
+                                          (flags & AB_MODEL_FILE_AXES) != 0, inpath, &arena, &err))
             goto fail;
         if (all)
             ab_cli_note("%s: %s, %ld frames", path, m.clips[c].name, clip.frames);

@@ -8,6 +8,7 @@
 #include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/jsonw.h"
+#include "core/posjson.h"
 #include "core/worldpos.h"
 
 #define DEFAULT_FRAMES "0,1,mid,last"
@@ -27,12 +28,6 @@ static void usage(FILE *f)
             "  -o, --output FILE  write here ('-' = standard output, the default)\n"
             "  -q, --quiet        no warnings\n"
             "  -h, --help         this help\n");
-}
-
-static const char *base_name(const char *path)
-{
-    const char *s = strrchr(path, '/');
-    return s ? s + 1 : path;
 }
 
 /* The frames to print: the default list clipped to the clip, or the user's
@@ -83,50 +78,22 @@ static bool write_positions(ab_out *out, const char *path, const ab_clip *c, con
     ab_jsonw w;
     if (!ab_jsonw_init(&w, out, err))
         return false;
-    ab_jsonw_obj_begin(&w);
-    ab_jsonw_key(&w, "tool");
-    ab_jsonw_str(&w, "anim-bake");
-    ab_jsonw_key(&w, "tool_version");
-    ab_jsonw_str(&w, AB_VERSION);
-    ab_jsonw_key(&w, "file");
-    ab_jsonw_str(&w, base_name(path));
-    ab_jsonw_key(&w, "frame_time");
-    ab_jsonw_num(&w, c->frame_time);
-    ab_jsonw_key(&w, "frames_declared");
-    ab_jsonw_int(&w, c->declared_frames);
-    ab_jsonw_key(&w, "frames_loaded");
-    ab_jsonw_int(&w, c->frames);
-    ab_jsonw_key(&w, "axes");
-    ab_jsonw_str(&w, "bvh");
-    ab_jsonw_key(&w, "joints");
-    ab_jsonw_arr_begin(&w);
-    for (int i = 0; i < c->skel.count; i++)
-        ab_jsonw_str(&w, c->skel.joints[i].name);
-    ab_jsonw_arr_end(&w);
-    ab_jsonw_key(&w, "frames");
-    ab_jsonw_obj_begin(&w);
+    ab_posjson_head h = {.path = path,
+                         .axes = "bvh",
+                         .frame_time = c->frame_time,
+                         .frames_declared = c->declared_frames,
+                         .frames_loaded = c->frames,
+                         .skel = &c->skel};
+    ab_posjson_begin(&w, &h);
     for (long k = 0; k < fr->count; k++) {
         long f = fr->index[k];
-        char key[24];
-        snprintf(key, sizeof key, "%ld", f);
-        if (!ab_worldpos_frame_checked(&wp, ab_clip_frame(c, f), f, path, pos, err))
+        if (!ab_worldpos_frame_checked(&wp, ab_clip_frame(c, f), f, path, pos, err)) {
+            ab_jsonw_discard(&w);
             return false;
-        ab_jsonw_newline(&w);
-        ab_jsonw_key(&w, key);
-        ab_jsonw_obj_begin(&w);
-        for (int i = 0; i < c->skel.count; i++) {
-            ab_jsonw_key(&w, c->skel.joints[i].name);
-            ab_jsonw_arr_begin(&w);
-            ab_jsonw_num(&w, pos[i].x);
-            ab_jsonw_num(&w, pos[i].y);
-            ab_jsonw_num(&w, pos[i].z);
-            ab_jsonw_arr_end(&w);
         }
-        ab_jsonw_obj_end(&w);
+        ab_posjson_frame(&w, &h, f, pos);
     }
-    ab_jsonw_obj_end(&w);
-    ab_jsonw_obj_end(&w);
-    ab_jsonw_newline(&w);
+    ab_posjson_end(&w);
     return ab_jsonw_end(&w, err);
 }
 

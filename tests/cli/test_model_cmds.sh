@@ -102,6 +102,17 @@ case "$OUT" in *"joints: 27 (and 0 End Sites)"*"frames: 65 read, 65 declared"*"(
 if command -v "$PY" > /dev/null 2>&1 && [ -f "$CMP" ]; then
   ab positions "$T/kick.bvh" --frames all -o "$T/kick.bvh.json" 2>/dev/null
   check "the BVH reads back to the FBX's joint positions (1e-3)" same_positions "$T/kick.model.json" "$T/kick.bvh.json" 1e-3
+  check "--positions has the shape of 'positions' (its keys, joints, frame counts, base name)" \
+    $PY - "$T/kick.model.json" "$T/kick.bvh.json" <<'PY'
+import json, sys
+m, b = (json.load(open(p)) for p in sys.argv[1:3])
+assert set(b) <= set(m), sorted(set(b) - set(m))
+assert set(m) - set(b) == {"clip"} and m["clip"] == "skeleton|kick1", sorted(m)
+assert m["tool_version"] == b["tool_version"] and m["frame_time"] == b["frame_time"]
+assert m["file"] == "protagonist.fbx" and m["axes"] == "model", (m["file"], m["axes"])
+assert m["frames_declared"] == m["frames_loaded"] == b["frames_loaded"] == len(m["frames"]) == 65
+assert m["joints"] == b["joints"] and all(list(f) == m["joints"] for f in m["frames"].values())
+PY
   ok_if "convert in the file's axes" ab convert "$FBX" --clip boxing1 --file-axes --fps 30 \
     -o "$T/box.bvh" --positions "$T/box.model.json"
   ab positions "$T/box.bvh" --frames all -o "$T/box.bvh.json" 2>/dev/null
