@@ -10,6 +10,7 @@
 
 #include "cmd/cli.h"
 #include "cmd/commands.h"
+#include "config/bakechar.h"
 #include "config/config.h"
 #include "config/scenefile.h"
 #include "core/bvh.h"
@@ -428,7 +429,17 @@ static int render(const options *op, ab_err *err)
     memset(&ch, 0, sizeof ch);
     ab_figure_alias *aliases = NULL;
     int naliases = 0;
-    if (char_dir) {
+    if (op->scene && (scene_names || op->config)) {
+        /* The checks of a bake, through its own loader: the character (the
+         * embedded default when the scene names none), an action for every
+         * <Play>, the limits, the model. --model goes with a character
+         * folder; without one it is only drawn. */
+        ab_baked_char baked;
+        const char *char_model = char_dir ? op->model : NULL;
+        if (!ab_bake_character_load_with(&scene, op->config, char_model, &arena, &baked, &diag))
+            goto done;
+        ch = baked.ch;
+    } else if (char_dir) {
         ab_char_opts co;
         memset(&co, 0, sizeof co);
         co.model = model_path;
@@ -438,6 +449,8 @@ static int render(const options *op, ab_err *err)
         co.user = &printed;
         if (!ab_character_load(char_dir, &co, &arena, &ch, err))
             goto done;
+    }
+    if (char_dir) {
         naliases = ch.bones.nbones;
         aliases = ab_arena_array(&arena, (size_t)naliases + 1, sizeof *aliases);
         if (!aliases) {
@@ -453,7 +466,7 @@ static int render(const options *op, ab_err *err)
         goto done;
     /* The character loader reads its model for the skeleton only: load the
      * meshes here. */
-    if (!model_path && ch.model_path)
+    if (!model_path && char_dir && ch.model_path)
         model_path = ch.model_path;
     const ab_model *mdl = NULL;
     if (model_path) {

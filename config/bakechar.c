@@ -105,17 +105,29 @@ static bool find_tips(const ab_character *ch, ab_arena *a, ab_bake_character *bc
 
 bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, ab_diag *d)
 {
+    return ab_bake_character_load_with(sc, NULL, NULL, a, b, d);
+}
+
+bool ab_bake_character_load_with(const ab_scene *sc, const char *dir, const char *model,
+                                 ab_arena *a, ab_baked_char *b, ab_diag *d)
+{
     ab_char_opts opts;
     memset(&opts, 0, sizeof opts);
-    opts.model = sc->model;
     opts.on_error = forward_to;
     opts.user = d;
-    /* A missing folder or model is the scene's error, at the attribute. */
-    if (sc->character_line > 0)
-        opts.dir_at = (ab_char_where){sc->path, sc->character_line, sc->character_col};
-    if (sc->model_line > 0)
-        opts.model_at = (ab_char_where){sc->path, sc->model_line, sc->model_col};
-    const char *dir = sc->character && sc->character[0] ? sc->character : NULL;
+    /* What the scene names and is missing is the scene's error, at the
+     * attribute. A folder given instead brings its own model. */
+    if (!dir) {
+        dir = sc->character && sc->character[0] ? sc->character : NULL;
+        if (sc->character_line > 0)
+            opts.dir_at = (ab_char_where){sc->path, sc->character_line, sc->character_col};
+        if (!model) {
+            model = sc->model;
+            if (sc->model_line > 0)
+                opts.model_at = (ab_char_where){sc->path, sc->model_line, sc->model_col};
+        }
+    }
+    opts.model = model;
     if (!load_character(dir, &opts, a, &b->ch, d))
         return false;
     const ab_character *ch = &b->ch;

@@ -26,5 +26,11 @@ typedef struct ab_baked_char {
  * whose <Character> is known (!sc->character_unknown): it loads what
  * that element names. */
 bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, ab_diag *d);
+/* The same with the character folder `dir` and the model `model` in place
+ * of the scene's, each NULL for the scene's own (a folder given without a
+ * model brings its own): the checks a bake makes, for a scene drawn with
+ * another character (anim-bake render --scene with --config or --model). */
+bool ab_bake_character_load_with(const ab_scene *sc, const char *dir, const char *model,
+                                 ab_arena *a, ab_baked_char *b, ab_diag *d);
 
 #endif

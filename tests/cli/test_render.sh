@@ -166,6 +166,27 @@ motion_render_errors "$STAND" "frames outside the motion with a bad scene" "--fr
   two_errors.xml:5:38 two_errors.xml:8:9
 case "$ERR" in *"frame 5 is outside the clip"*) _ok "... and the frame selection is reported" ;;
   *) _notok "... and the frame selection is reported" "$ERR" ;; esac
+# The scene checked as a bake checks it (the same loader): for each bad scene
+# render reports exactly the errors bake reports, a <Play> of an action the
+# character lacks and a bad limits.cfg included.
+mkdir -p "$T/lim"
+cp -R "$R/testdata/config/good/." "$T/lim/"
+printf '<Limits>\n\t<Ball alias="NO_SUCH" cone="60"/>\n</Limits>\n' > "$T/lim/limits.cfg"
+printf '<Scene>\n\t<Character config="lim"/>\n</Scene>\n' > "$T/bad_limits.xml"
+for f in "$SB"/*.xml "$T/bad_limits.xml"; do
+  n=$(basename "$f")
+  ab bake "$f" -o "$T/b2/x.bvh" 2> "$T/bake.err"
+  grep ': error: ' "$T/bake.err" > "$T/bake.e"
+  expect_exit 1 "render --scene $n is bad input" ab render "$STAND" -q --size 8x8 --scene "$f" --png "$T/b2/a.png"
+  printf '%s\n' "$ERR" | grep ': error: ' > "$T/render.e"
+  if [ -s "$T/bake.e" ] && cmp -s "$T/bake.e" "$T/render.e"; then
+    _ok "... with the errors bake reports"
+  else
+    _notok "... with the errors bake reports" "bake: $(cat "$T/bake.e")" "render: $(cat "$T/render.e")"
+  fi
+done
+render_errors "an unknown action of --config's character" "--scene $SB/unknown_action.xml --config $R/testdata/config/good" \
+  unknown_action.xml:4:3
 ok_if "--config stands in for a scene's missing folder" ab render "$STAND" -q --size 8x8 --scene "$SB/missing_config.xml" --config "$R/testdata/config/good" --png "$T/s_over.png"
 check "bad scenes and characters write nothing" empty_dir "$T/b2"
 ok_if "--config with the default character" ab render "$STAND" -q --size 48x48 --config "$R/config/default" --png "$T/c0.png"
