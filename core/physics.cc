@@ -847,6 +847,67 @@ void character_move(ab_phys_character *c, ab_v3 vel, double jump)
     s.ground_id = grounded && ground_handle >= 0 ? w->objects[(size_t)ground_handle]->id : -1;
 }
 
+// The joint frame's turn in its parent's frame for Bullet's angles of
+// rotation order XYZ: the inverse of matrixToEulerXYZ, which reads the
+// transpose of Rx(x) Ry(y) Rz(z) (checked in tests/unit/test_physics.c).
+btMatrix3x3 euler_xyz(const btVector3 &a)
+{
+    btScalar cx = btCos(a.x()), sx = btSin(a.x()), cy = btCos(a.y()), sy = btSin(a.y());
+    btScalar cz = btCos(a.z()), sz = btSin(a.z());
+    btMatrix3x3 rx(1, 0, 0, 0, cx, -sx, 0, sx, cx);
+    btMatrix3x3 ry(cy, 0, sy, 0, 1, 0, -sy, 0, cy);
+    btMatrix3x3 rz(cz, -sz, 0, sz, cz, 0, 0, 0, 1);
+    return (rx * ry * rz).transpose();
+}
+
+// Puts a dynamic body that the step left past its joint's angular limits
+// back at them. The solver treats a limit as one more constraint row, as
+// soft as a contact, so a kinematic body (a leg, an anchor jerked along)
+// that drives a body outwards turns it as far as it likes; the limits are
+// the joint's promise, so they win here. The body turns about its joint
+// point, where the step left it, to the nearest pose inside them, and its
+// turning further out stops (an inelastic stop). Nothing else of its state
+// changes: the joint point keeps its velocity (the solver's pull towards
+// the parent included), and turning back inwards, springs and gravity go
+// on as before, so it still moves physically.
+void hold_joint_limits(Object &o)
+{
+    btGeneric6DofSpring2Constraint *c = o.joint.get();
+    c->calculateTransforms();
+    btVector3 angle, held;
+    bool past = false;
+    for (int i = 0; i < 3; i++) {
+        const btRotationalLimitMotor2 *m = c->getRotationalLimitMotor(i);
+        angle[i] = c->getAngle(i);
+        held[i] = btMin(btMax(angle[i], m->m_loLimit), m->m_hiLimit);
+        past |= held[i] != angle[i];
+    }
+    if (!past)
+        return;
+    btRigidBody *a = &c->getRigidBodyA(), *b = o.body();
+    btVector3 pivot = c->getCalculatedTransformB().getOrigin();
+    btVector3 pivot_velocity = b->getVelocityInLocalPoint(pivot - b->getCenterOfMassPosition());
+    btTransform joint(c->getCalculatedTransformA().getBasis() * euler_xyz(held), pivot);
+    b->setCenterOfMassTransform(joint * c->getFrameOffsetB().inverse());
+    c->calculateTransforms();
+    // Turning relative to the parent: its outward part about each held
+    // axis goes (the axes the limit rows of the solver use). Bullet's angles
+    // count against the right-hand turn about their axis: an angle grows
+    // as the body turns the other way.
+    btVector3 turn = b->getAngularVelocity() - a->getAngularVelocity();
+    for (int i = 0; i < 3; i++) {
+        if (held[i] == angle[i])
+            continue;
+        btVector3 axis = c->getAxis(i);
+        btScalar growth = -turn.dot(axis);
+        if ((angle[i] > held[i] && growth > 0) || (angle[i] < held[i] && growth < 0))
+            turn += growth * axis;
+    }
+    btVector3 spin = a->getAngularVelocity() + turn;
+    b->setAngularVelocity(spin);
+    b->setLinearVelocity(pivot_velocity + spin.cross(b->getCenterOfMassPosition() - pivot));
+}
+
 void check_finite_bodies(ab_phys_world *w, ab_err *e)
 {
     for (auto &op : w->objects) {
@@ -969,6 +1030,11 @@ bool ab_phys_step(ab_phys_world *w, ab_err *err)
         w->world->stepSimulation(dt, 1, dt);
         w->ticks++;
         check_finite_bodies(w, err);
+        // In creation order: a parent is back inside its limits before its
+        // children are measured against it.
+        for (auto &o : w->objects)
+            if (o->joint)
+                hold_joint_limits(*o);
         // Bullet refreshes bounding boxes before it integrates; queries
         // right after the step must see the bodies where they are now.
         for (auto &o : w->objects)

@@ -240,8 +240,14 @@ bool ab_phys_kinematic_teleport(ab_phys_world *w, int handle, ab_v3 position, ab
  * limiter, which would cut the reference's 50 to about 37 for a skirt
  * capsule at 60 Hz, is off (keep stiffness * step^2 / I below ~1, I the
  * body's moment of inertia about the joint, for a stable spring); its
- * damping limiter stays on. Limits are constraints of the same strength as
- * contacts: a kinematic body pushing a dynamic one past its limits wins.
+ * damping limiter stays on. The angular limits hold after every step: the
+ * solver's limit rows are no stronger than a contact, so a kinematic body
+ * (or a jerked parent) can drive a body past them, and ab_phys_step then
+ * turns it back to the nearest pose inside them about its joint point and
+ * stops its turning further out. It may then overlap what pushed it. The
+ * linear lock is the solver's alone: a hard push can pull the joint point
+ * off its place for a while. Angles count as Bullet counts them, against
+ * the right-hand turn about their axis.
  * A zeroed struct (set = false) means the reference skirt's values:
  *   lower     = (-0.5, -0.1, 0) rad     upper  = (0.35, 0.1, 0) rad
  *   stiffness = (50, 50, 0) per rad     damping = (5, 5, 0) per rad/s

@@ -10,7 +10,9 @@
  * character's left, Y completes it: X swings the bone forward and back, Y
  * sideways, as the reference system set its skirt up. The thighs and shins
  * are kinematic capsules (0.02 H) the skirt collides with, as it does with
- * the scene. Only the bodies' rotations drive the bones: their positions
+ * the scene; where one pushes a bone against its limits the limits win
+ * (ab_phys_step holds them), so the written rotations and the angles stay
+ * inside them. Only the bodies' rotations drive the bones: their positions
  * stay where the skeleton puts them, so the skirt never stretches. */
 #ifndef AB_SKIRT_H
 #define AB_SKIRT_H

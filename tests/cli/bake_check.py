@@ -13,6 +13,12 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     feet        planted feet stay within 0.005 H of the ground
     skirt[:XMIN,XMAX,YMIN,YMAX]  skirt joints within the limits (+0.02 rad, Z locked) and out of the legs
     runblend    the walk/run factor grows with speed
+    limits:BVH[:XMIN,XMAX,YMIN,YMAX]  the skirt honours its limits (default: the
+                reference's) and still swings: every reported joint angle is inside
+                them (Z locked), each skirt bone's turn in the baked BVH away from its
+                first frame is the one its reported angles make (within 0.002 rad)
+                and no larger than the limits allow, and some bone that is not at a
+                limit in most frames swings by 0.1 rad or more
     smooth      no procedural weight jumps by more than 0.25 from one frame to the next
     landed      a landing happened (prints its factor and crouch)
     hips:MAX    the hips never drop or rise by more than MAX H from one frame to the next
@@ -95,6 +101,95 @@ def same_motion(rows, pos_path, other_path, other_pos_path, H):
           and shared >= 2 * min(ends))
     detail = "%d shared instants, ends %.4f s and %.4f s; worst joint %.5f (%.5f H) at %s, worst weight %.5f at %s" % (
         shared, ends[0], ends[1], joint[0], joint[0] / H, joint[1], weight[0], weight[1])
+    return ok, detail
+
+
+def quat_mul(a, b):
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
+
+
+def quat_axis(axis, angle):
+    v = [0.0, 0.0, 0.0]
+    v[axis] = math.sin(angle / 2)
+    return (math.cos(angle / 2), v[0], v[1], v[2])
+
+
+def turn_angle(q):
+    """The angle of the rotation a unit quaternion makes, in [0, pi]."""
+    return 2 * math.acos(min(1.0, abs(q[0])))
+
+
+def bvh_rotations(path, names):
+    """Each named joint's local rotation (a quaternion) in every frame of a BVH file."""
+    with open(path) as f:
+        tok = f.read().split()
+    chans, joint, i, total = {}, None, 0, 0
+    while tok[i] != "MOTION":
+        if tok[i] in ("ROOT", "JOINT"):
+            joint = tok[i + 1]
+        elif tok[i] == "CHANNELS":
+            n = int(tok[i + 1])
+            chans[joint] = [(total + k, tok[i + 2 + k]) for k in range(n)]
+            total += n
+        i += 1
+    frames = int(tok[i + 2])
+    values = [float(x) for x in tok[i + 6:]]
+    out = {}
+    for name in names:
+        rots = [(k, "XYZ".index(c[0])) for k, c in chans[name] if c.endswith("rotation")]
+        out[name] = []
+        for f in range(frames):
+            q = (1.0, 0.0, 0.0, 0.0)
+            for k, axis in rots:  # BVH: the channels' turns in the order listed
+                q = quat_mul(q, quat_axis(axis, math.radians(values[f * total + k])))
+            out[name].append(q)
+    return out
+
+
+def skirt_limits(rows, spec):
+    """The limits check: the report inside the limits, the BVH turning as the report says."""
+    bvh, _, lim = spec.partition(":")
+    lim = [float(x) for x in lim.split(",")] if lim else [-0.5, 0.35, -0.1, 0.1]
+    lo, hi = (lim[0], lim[2], 0.0), (lim[1], lim[3], 0.0)
+    # The largest turn inside the limits: Bullet's XYZ angles with Z at 0
+    # turn by 2 acos(cos(x/2) cos(y/2)), largest at the farthest corner.
+    widest = 2 * math.acos(math.cos(max(-lo[0], hi[0]) / 2) * math.cos(max(-lo[1], hi[1]) / 2))
+    names = sorted(rows[0]["skirt"])
+    rot = bvh_rotations(bvh, names)
+    none = (-1, "")  # (frame, joint) before any
+    outside, worst_out, mismatch, too_far, swing = 0, (0.0, none), (0.0, none), (-math.inf, none), (0.0, "")
+    resting, largest = {}, {}
+    for name in names:
+        first = rot[name][0]
+        inverse = (first[0], -first[1], -first[2], -first[3])
+        at_limit = 0
+        for r, q in zip(rows, rot[name]):
+            a = r["skirt"][name]
+            past = max(max(lo[k] - a[k], a[k] - hi[k]) for k in range(3))
+            if past > 1e-4:
+                outside += 1
+                worst_out = max(worst_out, (past, (r["frame"], name)))
+            at_limit += any(abs(a[k] - lo[k]) < 1e-3 or abs(a[k] - hi[k]) < 1e-3 for k in range(2))
+            reported = turn_angle(quat_mul(quat_mul(quat_axis(0, a[0]), quat_axis(1, a[1])), quat_axis(2, a[2])))
+            written = turn_angle(quat_mul(inverse, q))
+            mismatch = max(mismatch, (abs(written - reported), (r["frame"], name)))
+            too_far = max(too_far, (written - widest, (r["frame"], name)))
+            largest[name] = max(largest.get(name, 0.0), written)
+        resting[name] = at_limit / len(rows)
+        # The bone that swings farthest without resting at a limit in most frames.
+        if resting[name] <= 0.5:
+            swing = max(swing, (largest[name], name))
+    ok = (len(rot[names[0]]) == len(rows) and outside == 0 and mismatch[0] <= 2e-3 and too_far[0] <= 2e-3
+          and swing[0] >= 0.1)
+    far = max((v, k) for k, v in largest.items())
+    detail = ("%d samples past the limits (worst %.4f at %s); BVH turns: largest %.4f of %.4f allowed (%s, at a "
+              "limit in %.0f%% of frames), largest of a bone mostly off its limits %.4f (%s), worst difference "
+              "from the report %.5f at %s, worst excess %.5f at %s") % (
+        outside, worst_out[0], worst_out[1], far[0], widest, far[1], 100 * resting[far[1]], swing[0], swing[1],
+        mismatch[0], mismatch[1], too_far[0], too_far[1])
     return ok, detail
 
 
@@ -214,6 +309,8 @@ def main():
             ok = mean <= limit * H
             detail = "%d planted pairs, mean %.4f H/s, fastest %.3f H/s" % (
                 len(speeds), mean / H, max(speeds) / H if speeds else 0)
+        elif c.startswith("limits:"):
+            ok, detail = skirt_limits(rows, c[len("limits:"):])
         elif c.startswith("pops:"):
             _, path, limit = c.split(":")
             with open(path) as f:

@@ -27,7 +27,8 @@ check "default bake exits 0" [ "$rc" -eq 0 ]
 check "default bake writes ./bake.bvh" [ -s "$T/bake.bvh" ]
 check "default bake says where it wrote" grep -q "bake.bvh" "$T/err.txt"
 ok_if "default bake reads back" ab info "$T/bake.bvh"
-bake_checks "default scene" "$T/default.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend smooth landed
+bake_checks "default scene" "$T/default.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend smooth landed \
+  "limits:$T/bake.bvh:-0.9,0.9,-0.4,0.4"
 
 # Planted feet hold where they came down, and no joint pops from one frame
 # to the next (the worst left is the landing's impact, about 200 H/s^2;
@@ -85,7 +86,9 @@ sys.exit(not (p[2] > 5.5 and abs(p[1] - 0.15) < 0.01))' "$T/step.jsonl"
 # 0.083 H into the riser; they still reach 0.03 H in, and the legs jerk at
 # the rises: not asserted yet).
 ok_if "a walk up stairs bakes" ab bake -q "$S/stairs.xml" -o "$T/stairs.bvh" --report "$T/stairs.jsonl"
-bake_checks "stairs" "$T/stairs.jsonl" feet
+# Its skirt (the reference's bodies and limits on the embedded character)
+# is pushed by the legs on every step: the legs went 0.2 rad past X's limit.
+bake_checks "stairs" "$T/stairs.jsonl" feet "limits:$T/stairs.bvh"
 check "... and ends on the landing" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
@@ -230,16 +233,22 @@ expect_exit 1 "missing scene file" ab bake "$T/nope.xml" -o "$T/bad.bvh"
 #     not step onto the obstacle's platform, so the walk starts on it;
 #   - IK stops on tolerance (1e-3 character units) with a cap of 16, not at
 #     10 iterations and 0.005 / 0.1 units;
-#   - the skirt is not asserted here: the model's skirt bones hug the thighs,
-#     so the reference's skirt bodies (capsules r 0.15, h 0.6) start inside the
-#     legs and are pushed past their limits; the default scene asserts the skirt;
+#   - the skirt's gap to the legs is not asserted here: the model's skirt
+#     bones hug the thighs, so the reference's skirt bodies (capsules r 0.15,
+#     h 0.6) start inside the legs; the legs push them to their limits (and
+#     went 0.85 rad past them before the limits were held after each step);
 #   - penetration is not asserted here either: the pose files put the hips
 #     about 0.5 units higher than the model's legs reach, so planting the feet
 #     lowers the hips that far, and walking in a deep duck under the roof the
 #     knees brush the platform (the shins' capsules reach 0.02 H into it).
 if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
   ok_if "reference scene bakes" ab bake -q "$S/thesis.xml" -o "$T/thesis.bvh" --report "$T/thesis.jsonl"
-  bake_checks "reference scene" "$T/thesis.jsonl" head ducked feet smooth
+  bake_checks "reference scene" "$T/thesis.jsonl" head ducked feet smooth "limits:$T/thesis.bvh"
+  # Ducking deep under a beam, the thighs come up under the front of the
+  # skirt: fSkirt went 0.63 rad past X's limit (1.13 rad), 65 degrees from
+  # its first frame in the BVH where the limits allow 29.
+  ok_if "a deep duck under a beam bakes" ab bake -q "$S/skirt_swing.xml" -o "$T/swing.bvh" --report "$T/swing.jsonl"
+  bake_checks "a deep duck under a beam" "$T/swing.jsonl" head ducked "limits:$T/swing.bvh"
   check "reference BVH holds the 8 skirt bones" [ "$(grep -c 'JOINT .*Skirt' "$T/thesis.bvh")" -eq 8 ]
   # Its feet hold and nothing pops (the walk starts and stops; 490 H/s^2
   # before, at the first steps).

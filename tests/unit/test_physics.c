@@ -723,6 +723,50 @@ static void test_skirt_spring(void **state)
     ab_phys_world_destroy(r.w);
 }
 
+/* A kinematic leg that sweeps fast up through the skirt would turn the
+ * bone far past its limits (a contact with a kinematic body beats the
+ * joint's limit rows): the limits hold after every step, exactly, and once
+ * the leg is gone the bone swings back to where it hangs. */
+static void test_skirt_limits_hold(void **state)
+{
+    (void)state;
+    ab_err err = {0};
+    skirt_rig r = skirt_new();
+    const ab_phys_joint lim = ab_phys_joint_default();
+    double ang[3];
+    for (int i = 0; i < 120; i++)
+        assert_true(ab_phys_step(r.w, &err));
+    assert_true(ab_phys_body_angles(r.w, r.bone, ang, &err));
+    double rest = ang[0];
+    ab_phys_shape leg = {.type = AB_PHYS_SHAPE_CAPSULE, .radius = 0.08, .half_height = 0.1};
+    ab_phys_kinematic_desc kd = {.shape = leg, .position = {0.15, 0.45, 0}, .id = 200};
+    int legh = -1;
+    assert_true(ab_phys_add_kinematic(r.w, &kd, &legh, &err));
+    double lowest = 0, highest = 0;
+    for (int i = 1; i <= 60; i++) {
+        double u = i < 20 ? i / 20.0 : 1.0; /* out and up in a third of a second */
+        ab_v3 at = ab_v3_make(0.15 + 0.8 * u, 0.45 + 0.3 * u, 0);
+        assert_true(ab_phys_kinematic_move(r.w, legh, at, ab_quat_identity(), &err));
+        assert_true(ab_phys_step(r.w, &err));
+        assert_true(ab_phys_body_angles(r.w, r.bone, ang, &err));
+        for (int k = 0; k < 3; k++) {
+            if (ang[k] < lim.lower[k] - 1e-5 || ang[k] > lim.upper[k] + 1e-5)
+                fail_msg("step %d: angle %d is %g, outside [%g, %g]", i, k, ang[k], lim.lower[k],
+                         lim.upper[k]);
+        }
+        lowest = fmin(lowest, ang[0]);
+        highest = fmax(highest, ang[0]);
+    }
+    /* The leg drove it all the way to a limit. */
+    assert_true(fabs(lowest - lim.lower[0]) < 1e-4 || fabs(highest - lim.upper[0]) < 1e-4);
+    assert_true(ab_phys_kinematic_move(r.w, legh, ab_v3_make(5, 0.45, 0), ab_quat_identity(), &err));
+    for (int i = 0; i < 240; i++)
+        assert_true(ab_phys_step(r.w, &err));
+    assert_true(ab_phys_body_angles(r.w, r.bone, ang, &err));
+    assert_near(ang[0], rest, 0.005);
+    ab_phys_world_destroy(r.w);
+}
+
 static void test_skirt_filtering(void **state)
 {
     (void)state;
@@ -1290,6 +1334,7 @@ int main(void)
         cmocka_unit_test(test_penetration),
         cmocka_unit_test(test_skirt_spring),
         cmocka_unit_test(test_skirt_filtering),
+        cmocka_unit_test(test_skirt_limits_hold),
         cmocka_unit_test(test_determinism),
         cmocka_unit_test(test_determinism_across_processes),
         cmocka_unit_test(test_long_run_finite),
