@@ -66,6 +66,25 @@ k = c["skeleton|kick1"]
 assert k["frames"] == 65 and k["fps"] == 60 and k["ticks"] == 64 and k["ticks_per_second"] == 60
 assert abs(k["duration"] - 64 / 60) < 1e-12
 PY
+  # The JSON holds every field of the text output, the same values.
+  for m in "$FBX" "$G"; do
+    ab info "$m" > "$T/info.txt"
+    ab info --json "$m" > "$T/info.json"
+    check "info --json has the skeleton root, units and up axis of the text ($(basename "$m"))" \
+      $PY - "$T/info.txt" "$T/info.json" <<'PY'
+import json, re, sys
+text = open(sys.argv[1]).read()
+d = json.load(open(sys.argv[2]))
+root = re.search(r"skeleton root (\S+)", text)
+assert d["skeleton_root"] == (root and root.group(1)), d.get("skeleton_root")
+units = re.search(r"^units: (\S+) m per unit$", text, re.M)
+got = d["meters_per_unit"]
+assert (got is None) if not units else abs(got - float(units.group(1))) < 1e-8 * got, got
+up = re.search(r"^up axis: (\S+)$", text, re.M)
+assert d["up_axis"] == (up and up.group(1)), d.get("up_axis")
+assert root and units  # both files say them: the check is not vacuous
+PY
+  done
 fi
 
 expect_exit 2 "a model needs --clip" ab convert "$FBX" -o "$T/x.bvh"
@@ -83,6 +102,17 @@ case "$OUT" in *"joints: 27 (and 0 End Sites)"*"frames: 65 read, 65 declared"*"(
 if command -v "$PY" > /dev/null 2>&1 && [ -f "$CMP" ]; then
   ab positions "$T/kick.bvh" --frames all -o "$T/kick.bvh.json" 2>/dev/null
   check "the BVH reads back to the FBX's joint positions (1e-3)" same_positions "$T/kick.model.json" "$T/kick.bvh.json" 1e-3
+  check "--positions has the shape of 'positions' (its keys, joints, frame counts, base name)" \
+    $PY - "$T/kick.model.json" "$T/kick.bvh.json" <<'PY'
+import json, sys
+m, b = (json.load(open(p)) for p in sys.argv[1:3])
+assert set(b) <= set(m), sorted(set(b) - set(m))
+assert set(m) - set(b) == {"clip"} and m["clip"] == "skeleton|kick1", sorted(m)
+assert m["tool_version"] == b["tool_version"] and m["frame_time"] == b["frame_time"]
+assert m["file"] == "protagonist.fbx" and m["axes"] == "model", (m["file"], m["axes"])
+assert m["frames_declared"] == m["frames_loaded"] == b["frames_loaded"] == len(m["frames"]) == 65
+assert m["joints"] == b["joints"] and all(list(f) == m["joints"] for f in m["frames"].values())
+PY
   ok_if "convert in the file's axes" ab convert "$FBX" --clip boxing1 --file-axes --fps 30 \
     -o "$T/box.bvh" --positions "$T/box.model.json"
   ab positions "$T/box.bvh" --frames all -o "$T/box.bvh.json" 2>/dev/null
