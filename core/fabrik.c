@@ -1080,7 +1080,7 @@ static void forward_pass(fab_run *r, const fab_group *g)
 /* Node i with one child c: the bone laid toward c's forward position (or
  * where c's pole puts it); when i is tracked, its rotation kept current,
  * with the twist a hinged child needs, and limited. */
-static inline __attribute__((always_inline)) void backward_one(fab_run *r, int i)
+static __attribute__((noinline)) void backward_one(fab_run *r, int i)
 {
     ab_fabrik_plan *p = r->p;
     const fab_node *nd = &p->nodes[i];
