@@ -996,44 +996,56 @@ static void test_hinged_limb_in_one_pass(void **state)
     (void)state;
     rng = SEED;
     double len[2] = {1.0, 0.8};
-    ab_skel s = make_chain(2, len);
-    ab_joint_limit lim[MAXJ] = {{0}};
-    ab_limit_frame fr[MAXJ];
-    lim[0].type = AB_LIMIT_BALL;
-    for (int q = 0; q < 4; q++)
-        lim[0].cone[q] = AB_PI;
-    lim[1].type = AB_LIMIT_HINGE;
-    lim[1].axis = ab_v3_make(1, 0, 0);
-    lim[1].min = 0.0;
-    lim[1].max = 150 * AB_DEG2RAD;
-    for (int j = 0; j < 2; j++) {
-        ab_err e;
-        ab_err_clear(&e);
-        assert_true(ab_limit_prepare(&lim[j], ab_v3_make(0, 1, 0), j, &fr[j], &e));
-    }
-    ab_xform rest[MAXJ];
-    ab_pose_rest(&s, rest);
-    for (int k = 0; k < 50; k++) {
-        /* a pose within the limits: any turn of the thigh, the knee bent
-         * 5 to 145 degrees */
-        ab_xform pose[MAXJ], model[MAXJ];
-        memcpy(pose, rest, sizeof pose);
-        pose[0].r = rand_bend(AB_PI);
-        pose[1].r = ab_quat_axis_angle(ab_v3_make(1, 0, 0),
-                                       unit_rng_uniform(&rng, 5, 145) * AB_DEG2RAD);
-        ab_pose_to_model(&s, pose, NULL, model);
-        ab_fabrik_effector eff = {.joint = 2, .target = model[2].t};
-        solve_out o;
-        ab_fabrik_job job;
-        job_init(&job, &s, rest, &eff, 1, &o);
-        job.limits = lim;
-        job.nlimits = s.count;
-        run_ok(&job);
-        if (o.st.iterations != 1 || !o.reached[0])
-            fail_msg("target %d: %d iterations, error %g", k, o.st.iterations, o.err[0]);
-        check_rigid(&s, rest, NULL, &o);
-        for (int j = 0; j < 2; j++)
-            assert_true(ab_limit_excess(&fr[j], o.pose[j].r) <= 1e-6);
+    /* with rest rotations of the identity (BVH) and not (a model's bind
+     * pose): the limits are taken from the rest */
+    for (int rested = 0; rested < 2; rested++) {
+        ab_skel s = make_chain(2, len);
+        for (int j = 0; rested && j < 3; j++)
+            s.joints[j].rest_rot = rand_bend(AB_PI);
+        ab_joint_limit lim[MAXJ] = {{0}};
+        ab_limit_frame fr[MAXJ];
+        lim[0].type = AB_LIMIT_BALL;
+        for (int q = 0; q < 4; q++)
+            lim[0].cone[q] = AB_PI;
+        lim[1].type = AB_LIMIT_HINGE;
+        lim[1].axis = ab_v3_make(1, 0, 0);
+        lim[1].min = 0.0;
+        lim[1].max = 150 * AB_DEG2RAD;
+        for (int j = 0; j < 2; j++) {
+            ab_err e;
+            ab_err_clear(&e);
+            ab_v3 bone = ab_quat_rotate(s.joints[j].rest_rot, s.joints[j + 1].offset);
+            assert_true(ab_limit_prepare(&lim[j], bone, j, &fr[j], &e));
+        }
+        ab_xform rest[MAXJ];
+        ab_pose_rest(&s, rest);
+        for (int k = 0; k < 50; k++) {
+            /* a pose within the limits: any turn of the thigh, the knee
+             * bent 5 to 145 degrees */
+            ab_xform pose[MAXJ], model[MAXJ];
+            memcpy(pose, rest, sizeof pose);
+            pose[0].r = ab_quat_mul(rand_bend(AB_PI), s.joints[0].rest_rot);
+            pose[1].r = ab_quat_mul(ab_quat_axis_angle(ab_v3_make(1, 0, 0),
+                                                       unit_rng_uniform(&rng, 5, 145) *
+                                                           AB_DEG2RAD),
+                                    s.joints[1].rest_rot);
+            ab_pose_to_model(&s, pose, NULL, model);
+            ab_fabrik_effector eff = {.joint = 2, .target = model[2].t};
+            solve_out o;
+            ab_fabrik_job job;
+            job_init(&job, &s, rest, &eff, 1, &o);
+            job.limits = lim;
+            job.nlimits = s.count;
+            run_ok(&job);
+            if (o.st.iterations != 1 || !o.reached[0])
+                fail_msg("rest %d, target %d: %d iterations, error %g", rested, k,
+                         o.st.iterations, o.err[0]);
+            check_rigid(&s, rest, NULL, &o);
+            for (int j = 0; j < 2; j++) {
+                ab_quat d = ab_quat_mul(o.pose[j].r, ab_quat_conj(s.joints[j].rest_rot));
+                assert_true(ab_limit_excess(&fr[j], d) <= 1e-6);
+            }
+        }
     }
 }
 
