@@ -1246,17 +1246,7 @@ static inline __attribute__((always_inline)) void backward_limb(fab_run *r, int 
     double co = ang[k - 1][0], si = ang[k - 1][1];
     p->R[i] = q;
     P[c] = ab_v3_add(P[i], ab_quat_rotate(q, p->B[c]));
-    /* the hinge's half-angle rotation of (co, si), as in ab_limit_hinge_aim */
-    ab_quat h;
-    ab_v3 ax = fr->axis;
-    if (co >= 0) {
-        double kk = ab_div_sqrt(1.0, 2.0 * (1.0 + co), fast);
-        h = (ab_quat){ax.x * si * kk, ax.y * si * kk, ax.z * si * kk, (1.0 + co) * kk};
-    } else {
-        double kk = ab_div_sqrt(1.0, 2.0 * (1.0 - co), fast), x = copysign((1.0 - co) * kk, si);
-        h = (ab_quat){ax.x * x, ax.y * x, ax.z * x, fabs(si) * kk};
-    }
-    ab_quat qc = ab_quat_mul(q, h);
+    ab_quat qc = ab_quat_mul(q, ab_limit_hinge_rot(fr, co, si, 1.0, fast));
     if (!p->nodes[c].rest_id)
         qc = ab_quat_mul(qc, p->skel->joints[p->nodes[c].joint].rest_rot);
     p->R[c] = qc;

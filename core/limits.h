@@ -261,29 +261,32 @@ AB_LIMIT_INLINE bool ab_limit_hinge_angle(const ab_limit_frame *f, ab_v3 v, doub
     return true;
 }
 
+/* HINGE: the rotation about the axis by the angle of (c, s), r = |(c, s)|
+ * > 0: (axis s, r + c) / sqrt(2 r (r + c)); past a quarter turn the same
+ * rotation as (axis sgn(s) (r - c), |s|) / sqrt(2 r (r - c)), so that
+ * neither cancels: its w stays >= 0, as qmin's and qmax's do. */
+AB_LIMIT_INLINE ab_quat ab_limit_hinge_rot(const ab_limit_frame *f, double c, double s, double r,
+                                           bool fast)
+{
+    ab_v3 h = f->axis;
+    if (c >= 0) {
+        double k = ab_div_sqrt(1.0, 2.0 * r * (r + c), fast);
+        return (ab_quat){h.x * s * k, h.y * s * k, h.z * s * k, (r + c) * k};
+    }
+    double k = ab_div_sqrt(1.0, 2.0 * r * (r - c), fast), x = copysign((r - c) * k, s);
+    return (ab_quat){h.x * x, h.y * x, h.z * x, fabs(s) * k};
+}
+
 AB_LIMIT_INLINE bool ab_limit_hinge_aim(const ab_limit_frame *f, ab_v3 v, bool fast, ab_quat *q)
 {
     double c, s;
     int side;
     if (!ab_limit_hinge_angle(f, v, &c, &s, &side))
         return false;
-    if (side) {
+    if (side)
         *q = side < 0 ? f->qmin : f->qmax;
-        return true;
-    }
-    /* the half-angle rotation, (axis s, r + c) / sqrt(2 r (r + c)) with
-     * r = |(c, s)|; past a quarter turn, the same rotation as
-     * (axis sgn(s) (r - c), |s|) / sqrt(2 r (r - c)), so that neither
-     * cancels: its w stays >= 0, as qmin's and qmax's do */
-    double r = sqrt(c * c + s * s);
-    ab_v3 h = f->axis;
-    if (c >= 0) {
-        double k = ab_div_sqrt(1.0, 2.0 * r * (r + c), fast);
-        *q = (ab_quat){h.x * s * k, h.y * s * k, h.z * s * k, (r + c) * k};
-    } else {
-        double k = ab_div_sqrt(1.0, 2.0 * r * (r - c), fast), x = copysign((r - c) * k, s);
-        *q = (ab_quat){h.x * x, h.y * x, h.z * x, fabs(s) * k};
-    }
+    else
+        *q = ab_limit_hinge_rot(f, c, s, sqrt(c * c + s * s), fast);
     return true;
 }
 
