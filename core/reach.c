@@ -887,15 +887,19 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     if (!ab_fabrik_run(&job, r->plan, err))
         return ab_err_context(err, "solving the tick's IK");
     rep->ik_iterations = stats.iterations;
-    /* The end bones take their orientations exactly (a flat planted foot, a
-     * palm on the wall): the solver limits them by the end joint's cone,
-     * which would tip a planted foot's toes into the ground where the shin
-     * leans further than the ankle's limit allows. The end joint's rotation
-     * changes nothing above it, so positions stay solved. */
+    /* The feet take their orientations exactly (flat on the ground): the
+     * solver limits them by the ankle's cone, which would tip a planted
+     * foot's toes into the ground where the shin leans further than the
+     * ankle's limit allows. The hands and the head keep the orientations
+     * the solver gave them, within their limits (a palm turns toward its
+     * wall as far as the wrist lets it, a ducking head tips with the neck
+     * past what it can hold level). An end joint's rotation changes nothing
+     * above it, so positions stay solved. */
     ab_pose_to_model(s, local, scene_root, r->model);
     for (int e = 0; e < r->neff; e++) {
         int j = r->eff[e].joint, up = s->joints[j].parent;
-        if (!r->eff[e].has_orient || up < 0)
+        bool foot = e == r->eff_slot[AB_REACH_FOOT_L] || e == r->eff_slot[AB_REACH_FOOT_R];
+        if (!r->eff[e].has_orient || up < 0 || !foot)
             continue;
         local[j].r = ab_quat_norm(ab_quat_mul(ab_quat_conj(r->model[up].r), r->eff[e].orient));
     }

@@ -193,6 +193,79 @@ def skirt_limits(rows, spec):
     return ok, detail
 
 
+def bvh_hierarchy(path):
+    """Each joint's OFFSET and its first child, from a BVH file's hierarchy."""
+    with open(path) as f:
+        tok = f.read().split()
+    offsets, first_child, stack, i = {}, {}, [], 0
+    name = None
+    while tok[i] != "MOTION":
+        if tok[i] in ("ROOT", "JOINT"):
+            name = tok[i + 1]
+            if stack:
+                first_child.setdefault(stack[-1], name)
+        elif tok[i] == "End":
+            name = (stack[-1] if stack else "") + ".End"
+            first_child.setdefault(stack[-1], name)
+        elif tok[i] == "{":
+            stack.append(name)
+        elif tok[i] == "}":
+            stack.pop()
+        elif tok[i] == "OFFSET":
+            offsets[stack[-1]] = [float(x) for x in tok[i + 1:i + 4]]
+        i += 1
+    return offsets, first_child
+
+
+def unit(v):
+    n = math.sqrt(sum(x * x for x in v))
+    return [x / n for x in v]
+
+
+def joint_limits(spec):
+    """joints:BVH:CHARDIR[:ALIAS,...]: every frame's rotation of every bone
+    that CHARDIR's limits.cfg limits, but the aliases listed, within its
+    limit: a Ball's swing within its largest half-angle (a bound on its
+    quarter ellipses) and its twist within range, a Hinge's turn about its
+    axis only, within range. Degrees, 0.01 of slack."""
+    import xml.etree.ElementTree as ET
+    parts = spec.split(":")
+    bvh, chardir = parts[0], parts[1]
+    skip = {a.upper() for a in parts[2].split(",")} if len(parts) > 2 and parts[2] else set()
+    bone = {b.get("alias").upper(): b.get("name") for b in ET.parse(chardir + "/bones.cfg").getroot()
+            if b.get("alias")}
+    limits = [e for e in ET.parse(chardir + "/limits.cfg").getroot() if e.get("alias").upper() not in skip]
+    offsets, first_child = bvh_hierarchy(bvh)
+    names = [bone[e.get("alias").upper()] for e in limits]
+    rot = bvh_rotations(bvh, names)
+    vec = lambda t: unit([float(x) for x in t.replace(",", " ").split()])
+    worst = (-math.inf, None)
+    for e, name in zip(limits, names):
+        if e.tag.lower() == "ball":
+            axis = vec(e.get("axis")) if e.get("axis") else unit(offsets[first_child[name]])
+            cone = float(e.get("cone", 180))
+            wide = max(float(e.get(k, cone)) for k in ("up", "down", "side", "other"))
+            tlo, thi = float(e.get("twist_min", -180)), float(e.get("twist_max", 180))
+        else:
+            axis = vec(e.get("axis"))
+            tlo, thi = float(e.get("min", -180)), float(e.get("max", 180))
+        for f, q in enumerate(rot[name]):
+            w, v = q[0], q[1:]
+            if w < 0:
+                w, v = -w, [-x for x in v]
+            p = sum(a * b for a, b in zip(v, axis))
+            twist = math.degrees(2 * math.atan2(p, w))
+            # the swing's angle: the rotation with the twist about the axis taken off
+            swing = math.degrees(2 * math.acos(min(1.0, math.sqrt(p * p + w * w))))
+            if e.tag.lower() == "ball":
+                past = max(swing - wide, tlo - twist, twist - thi)
+            else:
+                past = max(swing, tlo - twist, twist - thi)
+            worst = max(worst, (past, (f, name)))
+    ok = worst[0] <= 0.01
+    return ok, "%d limited bones; worst %.3f degrees past a limit at %s" % (len(names), worst[0], worst[1])
+
+
 def main():
     rows = load(sys.argv[1])
     checks = sys.argv[2:]
@@ -294,6 +367,8 @@ def main():
                     worst, where = top - d, r["frame"]
             ok = ducks > 0 and worst <= 0.01 * H
             detail = "largest fall before a deeper duck %.4f H at frame %s" % (worst / H, where)
+        elif c.startswith("joints:"):
+            ok, detail = joint_limits(c[len("joints:"):])
         elif c.startswith("skate:"):
             limit = float(c.split(":")[1])
             dt = rows[1]["time"] - rows[0]["time"]

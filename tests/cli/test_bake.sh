@@ -29,6 +29,10 @@ check "default bake says where it wrote" grep -q "bake.bvh" "$T/err.txt"
 ok_if "default bake reads back" ab info "$T/bake.bvh"
 bake_checks "default scene" "$T/default.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend smooth landed \
   "limits:$T/bake.bvh:-0.9,0.9,-0.4,0.4"
+# The character's limits.cfg holds on every bone but the planted feet
+# (bake(1)): a ducking head kept level went 35 degrees past its cone, a
+# palm laid flat on the wall twisted the wrist 52 degrees past its range.
+bake_checks "default scene" "$T/default.jsonl" "joints:$T/bake.bvh:$AB_ROOT/config/default:L_FOOT,R_FOOT"
 
 # Planted feet hold where they came down, and no joint pops from one frame
 # to the next (the worst left is the landing's impact, about 200 H/s^2;
