@@ -1658,6 +1658,43 @@ static void limb_setup(fab_run *r, int i)
     p->limbS[c] = si * k;
 }
 
+/* A chain lying straight, its target on its line (or all but) and nearer
+ * than its reach: every pull of a pass lies along the line, so FABRIK
+ * never bends it (a straight leg asked to raise its foot along itself
+ * stopped at once, the foot where it was). Such a chain starts its passes
+ * bent: each bone turns a tenth of a radian more than the one above it,
+ * toward the target's side of the line (or, on the line, some side), so
+ * the pulls have a side to pull to. The input stays the best iterate
+ * until one beats it. */
+static void bend_straight_chain(ab_fabrik_plan *p, const fab_group *g, double reach)
+{
+    int a = g->start, e = g->end - 1;
+    ab_v3 base = p->P[a], u = ab_v3_sub(p->P[e], base);
+    double ul = ab_v3_len(u);
+    /* a straight chain spans its reach; a bent one falls short of it */
+    if (!(ul > 0 && ul >= reach * (1.0 - 1e-9)) || e - a < 2)
+        return;
+    u = ab_v3_scale(u, 1.0 / ul);
+    for (int k = a + 1; k < e; k++) {
+        ab_v3 v = ab_v3_sub(p->P[k], base);
+        if (!(ab_v3_len(ab_v3_sub(v, ab_v3_scale(u, ab_v3_dot(v, u)))) <= 1e-6 * reach))
+            return; /* bent already */
+    }
+    ab_v3 t = ab_v3_sub(p->T[e], base);
+    ab_v3 side = ab_v3_sub(t, ab_v3_scale(u, ab_v3_dot(t, u)));
+    double sl = ab_v3_len(side);
+    if (sl > 1e-3 * reach)
+        return; /* the target pulls to its side */
+    side = sl > 1e-9 * reach ? ab_v3_scale(side, 1.0 / sl) : ab_v3_any_perp(u);
+    ab_v3 q = base;
+    for (int k = a + 1; k <= e; k++) {
+        double ang = 0.1 * (k - a - 1);
+        q = ab_v3_add(q, ab_v3_scale(ab_v3_add(ab_v3_scale(u, cos(ang)), ab_v3_scale(side, sin(ang))),
+                                     p->len[k]));
+        p->P[k] = q;
+    }
+}
+
 static int solve_group(fab_run *r, int gi)
 {
     ab_fabrik_plan *p = r->p;
@@ -1737,6 +1774,8 @@ static int solve_group(fab_run *r, int gi)
         if (!input_ok)
             best = INFINITY;
         iterate_copy(p, g, true);
+        if (g->plain && g->single)
+            bend_straight_chain(p, g, reach);
         bool at_best = true;
         bool plain = r->job->plain;
         double first = g->plain && !plain ? FIRST_AIM : 1.0;

@@ -126,6 +126,12 @@
  * distance from A to C puts it in the half-plane of the pole: A, B, C and
  * the pole lie in one plane with B on the pole's side.
  *
+ * A single chain without limits or poles that lies straight, its target
+ * on its line (within a thousandth of its reach) and nearer than its
+ * reach, starts its passes bent a little toward the target's side (each
+ * bone a tenth of a radian more than the one above it): along the line no
+ * pull would bend it.
+ *
  * Degenerate input gives finite output, never NaN: a joint whose only bone
  * on a chain has zero length keeps its local rotation (a sub-base whose
  * bones are all zero keeps its model rotation); a target on a joint or on

@@ -638,14 +638,15 @@ static void test_twist_survives(void **state)
         assert_memory_equal(&o.pose[5], &in[5], sizeof in[5]);
     }
     /* A bone whose direction does not change keeps its rotation, twist
-     * and all: a straight chain pushed along its own line folds nothing. */
+     * and all: a straight chain pulled along its own line past its reach
+     * stays as it is. */
     double len[4] = {1, 1, 1, 1};
     ab_skel c = make_chain(4, len);
     ab_xform cin[MAXJ];
     ab_pose_rest(&c, cin);
     for (int j = 0; j < c.count; j++)
         cin[j].r = ab_quat_axis_angle(ab_v3_make(0, 1, 0), 0.3 * (j + 1));
-    ab_fabrik_effector eff = {.joint = 4, .target = {0, 3.5, 0}};
+    ab_fabrik_effector eff = {.joint = 4, .target = {0, 5, 0}};
     solve_out o;
     ab_fabrik_job job;
     job_init(&job, &c, cin, &eff, 1, &o);
@@ -653,6 +654,36 @@ static void test_twist_survives(void **state)
     assert_true(all_finite(&c, &o));
     for (int j = 0; j < c.count; j++)
         assert_true(rot_dist(o.pose[j].r, cin[j].r) < 1e-12);
+}
+
+/* A straight chain asked to reach a point on its own line nearer than its
+ * reach (a straight leg raising its foot along itself), or all but on it:
+ * every pull lies along the line, and the chain stayed straight, its end
+ * where it was. It folds and reaches. */
+static void test_straight_chain_folds(void **state)
+{
+    (void)state;
+    for (int bones = 2; bones <= 6; bones += 2) {
+        double len[6] = {1, 1, 1, 1, 1, 1};
+        ab_skel c = make_chain(bones, len);
+        ab_xform cin[MAXJ];
+        ab_pose_rest(&c, cin);
+        for (int k = 0; k < 3; k++) {
+            /* on the line, 1e-4 off it, and on it with a twisted input */
+            ab_fabrik_effector eff = {.joint = bones, .target = {k == 1 ? 1e-4 : 0, bones - 0.5, 0}};
+            if (k == 2)
+                for (int j = 0; j < c.count; j++)
+                    cin[j].r = ab_quat_axis_angle(ab_v3_make(0, 1, 0), 0.3 * (j + 1));
+            solve_out o;
+            ab_fabrik_job job;
+            job_init(&job, &c, cin, &eff, 1, &o);
+            run_ok(&job);
+            if (!o.reached[0])
+                fail_msg("%d bones, target %d: error %g after %d iterations", bones, k, o.err[0],
+                         o.st.iterations);
+            check_rigid(&c, cin, NULL, &o);
+        }
+    }
 }
 
 static void test_orientation_target(void **state)
@@ -1489,6 +1520,7 @@ int main(void)
         cmocka_unit_test(test_orientation_within_tolerance),
         cmocka_unit_test(test_in_place_matches),
         cmocka_unit_test(test_twist_survives),
+        cmocka_unit_test(test_straight_chain_folds),
         cmocka_unit_test(test_orientation_target),
         cmocka_unit_test(test_root_transform),
         cmocka_unit_test(test_humanoid_effectors),
