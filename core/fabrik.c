@@ -1214,9 +1214,19 @@ static inline __attribute__((always_inline)) void backward_limb(fab_run *r, int 
     ab_v3 t = ab_v3_scale(ab_v3_sub(p->F[d], P[i]), p->limbL[i]);
     double t2 = ab_v3_len2(t), A = p->limbA[i], B = p->limbB[i], K = p->limbK[i];
     double ang[2][2];
-    int n = t2 > 1e-24 && A * A + B * B > 1e-24
-                ? limb_angles(fr, K, A, B, t2, p->limbC[c], p->limbS[c], fast, ang)
-                : 0;
+    int n = 0;
+    if (t2 > 1e-24 && A * A + B * B > 1e-24) {
+        n = limb_angles(fr, K, A, B, t2, p->limbC[c], p->limbS[c], fast, ang);
+    } else if (t2 > 1e-24) {
+        /* the distance does not depend on the hinge (the upper bone has no
+         * length, or lies along the hinge's axis): the angle of the last
+         * pass, within range, and the upper joint aims the limb */
+        double lc = p->limbC[c], ls = p->limbS[c];
+        int side = ab_limit_hinge_side(fr, lc, ls);
+        ang[0][0] = side < 0 ? fr->ce_min : side > 0 ? fr->ce_max : lc;
+        ang[0][1] = side < 0 ? fr->se_min : side > 0 ? fr->se_max : ls;
+        n = 1;
+    }
     ab_quat q = {0, 0, 0, 1}, q0 = q;
     bool changed = true;
     int k = 0, got = 0;
@@ -1597,8 +1607,9 @@ static void finish_group(fab_run *r, const fab_group *g)
         } else if (nd->nkids == 1) {
             /* the rotation the backward pass left (unit to 1e-8 on the
              * fast path: normalised here, once; its children's limits were
-             * taken under it) */
-            keep = p->len[nd->kid] == 0 && nd->limit < 0;
+             * taken under it); a joint with no bone keeps its own, unless
+             * it turns a limb's hinge */
+            keep = p->len[nd->kid] == 0 && nd->limit < 0 && nd->bw != BW_LIMB;
             if (p->fast)
                 p->R[i] = ab_quat_norm(p->R[i]);
         }

@@ -1080,6 +1080,44 @@ static void test_hinged_limb_in_one_pass(void **state)
     }
 }
 
+/* A hinged limb whose upper bone has no length (a hip joint in the same
+ * place as the thigh's): the upper joint still turns, as it turns the
+ * hinge's plane, so the end reaches what the lower bone can (the upper
+ * joint kept its rotation, and the end missed a point at its length). */
+static void test_hinged_limb_zero_upper_bone(void **state)
+{
+    (void)state;
+    double len[2] = {0.0, 1.0};
+    ab_skel s = make_chain(2, len);
+    ab_joint_limit lim[MAXJ] = {{0}};
+    lim[1].type = AB_LIMIT_HINGE;
+    lim[1].axis = ab_v3_make(1, 0, 0);
+    lim[1].min = 0.0;
+    lim[1].max = 150 * AB_DEG2RAD;
+    ab_xform rest[MAXJ];
+    ab_pose_rest(&s, rest);
+    /* points at the lower bone's length in three directions, off the
+     * hinge's plane at rest */
+    ab_v3 dirs[3] = {{1, 0, 0}, {0.6, 0.8, 0}, {0, 0.6, 0.8}};
+    for (int k = 0; k < 3; k++) {
+        ab_fabrik_effector eff = {.joint = 2, .target = dirs[k]};
+        solve_out o;
+        ab_fabrik_job job;
+        job_init(&job, &s, rest, &eff, 1, &o);
+        job.limits = lim;
+        job.nlimits = s.count;
+        run_ok(&job);
+        if (!o.reached[0])
+            fail_msg("target %d: error %g", k, o.err[0]);
+        check_rigid(&s, rest, NULL, &o);
+        ab_limit_frame fr;
+        ab_err e;
+        ab_err_clear(&e);
+        assert_true(ab_limit_prepare(&lim[1], ab_v3_make(0, 1, 0), 1, &fr, &e));
+        assert_true(ab_limit_excess(&fr, o.pose[1].r) <= 1e-6);
+    }
+}
+
 /* The default character's stand pose with the head pulled where the
  * limits do not let it go and both feet held: the iterates oscillate. The
  * solve returns the best one (lowest summed error), so a higher cap never
@@ -1534,6 +1572,7 @@ int main(void)
         cmocka_unit_test(test_plain_follows_targets),
         cmocka_unit_test(test_input_outside_limits),
         cmocka_unit_test(test_hinged_limb_in_one_pass),
+        cmocka_unit_test(test_hinged_limb_zero_upper_bone),
         cmocka_unit_test(test_weights_pull),
         cmocka_unit_test(test_separate_groups),
         cmocka_unit_test(test_run_does_not_allocate),
