@@ -133,8 +133,9 @@
  * pull would bend it.
  *
  * Degenerate input gives finite output, never NaN: a joint whose only bone
- * on a chain has zero length keeps its local rotation (a sub-base whose
- * bones are all zero keeps its model rotation); a target on a joint or on
+ * on a chain has zero length keeps its local rotation, unless the joint
+ * below it is a limb's hinge, whose plane it turns toward the target (a
+ * sub-base whose bones are all zero keeps its model rotation); a target on a joint or on
  * the anchor, or effectors that share a target, are solved like any other;
  * normalising a zero vector falls back to the bone's previous direction.
  * Effectors on one joint pull toward the weighted mean of their targets.
