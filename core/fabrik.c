@@ -513,14 +513,14 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
         else
             nd->bw = nd->track || p->nodes[nd->kid].pole >= 0 ? BW_ONE : BW_FAST;
     }
-    /* Two bones whose lower joint is a hinge with neither a pole nor an
-     * effector of its own: solved together (backward_limb). */
+    /* Two bones whose lower joint is a hinge without an effector of its
+     * own: solved together (backward_limb; limb_aim takes a pole). */
     for (int i = 0; i < nnodes; i++) {
         fab_node *nd = &p->nodes[i];
         if (nd->bw != BW_ONE || !nd->hinge_kid || !nd->track)
             continue;
         fab_node *kid = &p->nodes[nd->kid];
-        if (kid->pole >= 0 || kid->own || kid->bw != BW_ONE || !p->frames[kid->limit].aims)
+        if (kid->own || kid->bw != BW_ONE || !p->frames[kid->limit].aims)
             continue;
         nd->bw = BW_LIMB;
         kid->bw = BW_DONE;
@@ -1172,11 +1172,12 @@ static inline __attribute__((always_inline)) int limb_angles(const ab_limit_fram
  * along t (t2 = |t|^2): the minimal turn from its rotation of the last
  * pass (the input's, at first), so that a twist its limit imposed stays;
  * false when the limb has no length. */
-static inline __attribute__((always_inline)) bool limb_aim(const ab_fabrik_plan *p, int i,
+static inline __attribute__((always_inline)) bool limb_aim(const fab_run *r, int i,
                                                             const ab_limit_frame *fr, ab_v3 t,
                                                             double t2, double co, double si,
                                                             ab_quat *q)
 {
+    const ab_fabrik_plan *p = r->p;
     int c = p->nodes[i].kid, d = p->nodes[c].kid;
     double il = p->limbL[i], ld = p->len[d] * il;
     double rc = ld * fr->reach * co, rs = ld * fr->reach * si, la = ld * fr->lean;
@@ -1189,7 +1190,22 @@ static inline __attribute__((always_inline)) bool limb_aim(const ab_fabrik_plan 
         return false;
     ab_v3 a = ab_v3_scale(ab_quat_rotate(p->R[i], v), ab_div_sqrt(1.0, v2, p->fast));
     ab_v3 b = ab_v3_scale(t, ab_div_sqrt(1.0, t2, p->fast));
-    *q = ab_quat_mul(turn(a, b, p->fast), p->R[i]);
+    ab_quat qa = ab_quat_mul(turn(a, b, p->fast), p->R[i]);
+    if (p->nodes[c].pole >= 0) {
+        /* a pole on the hinged joint: the turn about the limb's line that
+         * puts that joint in the pole's half-plane (a pole on the line
+         * leaves the plane where it is) */
+        ab_v3 e = ab_quat_rotate(qa, p->B[c]);
+        ab_v3 f = ab_v3_sub(r->job->poles[p->nodes[c].pole].target, p->P[i]);
+        ab_v3 ep = ab_v3_sub(e, ab_v3_scale(b, ab_v3_dot(e, b)));
+        ab_v3 fp = ab_v3_sub(f, ab_v3_scale(b, ab_v3_dot(f, b)));
+        double e2 = ab_v3_len2(ep), f2 = ab_v3_len2(fp);
+        if (e2 > 1e-18 * ab_v3_len2(e) && f2 > 1e-18 * ab_v3_len2(f) && e2 > EPS2 && f2 > EPS2)
+            qa = ab_quat_mul(turn(ab_v3_scale(ep, ab_div_sqrt(1.0, e2, p->fast)),
+                                  ab_v3_scale(fp, ab_div_sqrt(1.0, f2, p->fast)), p->fast),
+                             qa);
+    }
+    *q = qa;
     return true;
 }
 
@@ -1231,7 +1247,7 @@ static inline __attribute__((always_inline)) void backward_limb(fab_run *r, int 
     bool changed = true;
     int k = 0, got = 0;
     for (; k < n && changed; k++) {
-        if (!limb_aim(p, i, fr, t, t2, ang[k][0], ang[k][1], &q))
+        if (!limb_aim(r, i, fr, t, t2, ang[k][0], ang[k][1], &q))
             break;
         if (!got++)
             q0 = q;

@@ -112,15 +112,17 @@
  * the parent of a hinged joint takes the twist about its own bone that puts
  * the hinge's plane through where the hinged bone wants to go (within the
  * parent's own limit). Where the hinged joint has one child on the chain
- * and neither a pole nor an effector of its own (a knee over the foot, an
- * elbow over the hand), the backward pass solves the two bones together:
- * the hinge angle is one that puts the child at its forward position's
- * distance from the upper joint (the triangle of the two bones; of two
- * such angles, one within range, the nearer the last pass's, and on a tie
- * the positive one), and the upper joint takes the minimal turn from its
- * rotation of the last pass that aims the limb there, so the child lands
- * on its forward position; when the upper joint's limit moves it, the
- * hinged bone aims from where it is. A pole on joint B (a knee or elbow: B on a chain
+ * and no effector of its own (a knee over the foot, an elbow over the
+ * hand), the backward pass solves the two bones together: the hinge angle
+ * is one that puts the child at its forward position's distance from the
+ * upper joint (the triangle of the two bones; of two such angles, one
+ * within range, the nearer the last pass's, and on a tie the positive
+ * one), and the upper joint takes the minimal turn from its rotation of
+ * the last pass that aims the limb there, so the child lands on its
+ * forward position; with a pole on the hinged joint, the upper joint
+ * also turns about the limb's line as far as puts the hinged joint in the
+ * pole's half-plane; when the upper joint's limit moves it, the hinged
+ * bone aims from where it is. Elsewhere, a pole on joint B (a knee or elbow: B on a chain
  * with exactly one child C on it and its parent A on it too) places B, in
  * every backward pass, where the triangle of its two bones over the
  * distance from A to C puts it in the half-plane of the pole: A, B, C and

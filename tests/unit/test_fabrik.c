@@ -1269,6 +1269,46 @@ static void test_poles_honoured(void **state)
         flips += ab_v3_dot(bp, ab_v3_sub(mi[knee].t, mi[thigh].t)) < 0;
     }
     assert_true(flips > 10); /* poles did choose bends the rest pose does not have */
+    /* With a hinged knee (0 to 150 degrees), also for targets too near for
+     * the hinge's range: the knee still in the pole's half-plane (it went
+     * up to 8 degrees off it where the target was too near) */
+    ab_joint_limit lim[MAXJ] = {{0}};
+    lim[knee].type = AB_LIMIT_HINGE;
+    lim[knee].axis = ab_v3_make(1, 0, 0);
+    lim[knee].min = 0.0;
+    lim[knee].max = 150 * AB_DEG2RAD;
+    ab_limit_frame kf;
+    ab_err e;
+    ab_err_clear(&e);
+    assert_true(ab_limit_prepare(&lim[knee], s->joints[foot].offset, knee, &kf, &e));
+    for (int t = 0; t < 200; t++) {
+        ab_v3 dir = rand_unit();
+        double d = unit_rng_uniform(&rng, 0.02, 0.95) * (l1 + l2);
+        ab_fabrik_effector eff = {.joint = foot, .chain = 2,
+                                  .target = ab_v3_add(mi[thigh].t, ab_v3_scale(dir, d))};
+        ab_fabrik_pole pole = {knee, ab_v3_add(mi[thigh].t, ab_v3_scale(rand_unit(), 30))};
+        solve_out o;
+        ab_fabrik_job job;
+        job_init(&job, s, rest, &eff, 1, &o);
+        job.poles = &pole;
+        job.npoles = 1;
+        job.limits = lim;
+        job.nlimits = s->count;
+        run_ok(&job);
+        check_rigid(s, rest, NULL, &o);
+        assert_true(ab_limit_excess(&kf, o.pose[knee].r) <= 1e-6);
+        ab_v3 A = o.pos[thigh], B = o.pos[knee], C = o.pos[foot];
+        ab_v3 u = ab_v3_norm_or(ab_v3_sub(C, A), dir);
+        ab_v3 pp = ab_v3_sub(ab_v3_sub(pole.target, A), ab_v3_scale(u, ab_v3_dot(ab_v3_sub(pole.target, A), u)));
+        ab_v3 bp = ab_v3_sub(ab_v3_sub(B, A), ab_v3_scale(u, ab_v3_dot(ab_v3_sub(B, A), u)));
+        if (ab_v3_len(pp) < 1.0 || ab_v3_len(bp) < 1e-6 * l1)
+            continue; /* no plane to speak of */
+        double cosang = ab_v3_dot(bp, pp) / (ab_v3_len(bp) * ab_v3_len(pp));
+        if (!(cosang > 1 - 1e-4))
+            fail_msg("hinged, case %d (target at %.2f of the reach): knee is %.3g rad off the pole's "
+                     "plane",
+                     t, d / (l1 + l2), acos(fmin(1, cosang)));
+    }
     ab_arena_free(&a);
 }
 
