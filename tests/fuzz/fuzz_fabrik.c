@@ -219,6 +219,33 @@ static double fuzz_fabrik_extent(const ab_v3 *p, int n)
     return e;
 }
 
+/* How far joint i's local rotation r lies outside its limit (radians; 0
+ * where the limit has no frame to be taken in); *singular when a swing of
+ * (nearly) half a turn leaves the twist undefined (ab_quat_swing_twist then
+ * calls it the identity), so that a twist range without 0 cannot be told
+ * apart there. */
+static double fuzz_fabrik_excess(const fuzz_fabrik *f, int i, ab_quat r, bool *singular)
+{
+    int n = f->skel.count;
+    ab_v3 bone = ab_v3_make(0, 0, 0);
+    for (int c = i + 1; c < n; c++)
+        if (f->joints[c].parent == i) {
+            bone = ab_quat_rotate(f->joints[i].rest_rot, f->joints[c].offset);
+            break;
+        }
+    ab_limit_frame fr;
+    ab_err le;
+    FUZZ_ERR(le);
+    *singular = false;
+    if (!ab_limit_prepare(&f->limits[i], bone, i, &fr, &le) || !(ab_v3_len(f->limits[i].axis) > 1e-6))
+        return 0.0;
+    ab_quat d = ab_quat_norm(ab_quat_mul(r, ab_quat_conj(f->joints[i].rest_rot)));
+    ab_quat sw, tw;
+    ab_quat_swing_twist(d, fr.axis, &sw, &tw);
+    *singular = fr.type == AB_LIMIT_BALL && fr.twist && ab_quat_angle(sw) > AB_PI - 1e-6;
+    return ab_limit_excess(&fr, d);
+}
+
 static void fuzz_fabrik_check(fuzz_fabrik *f, const ab_fabrik_stats *st)
 {
     const ab_fabrik_job *job = &f->job;
@@ -269,30 +296,10 @@ static void fuzz_fabrik_check(fuzz_fabrik *f, const ab_fabrik_stats *st)
          * violate limits, can come back as the best iterate, to rounding). */
         if (fuzz_fabrik_strict() && job->limits && f->limits[i].type != AB_LIMIT_NONE &&
             ab_quat_angle(ab_quat_mul(ab_quat_conj(f->pose[i].r), o->r)) > 1e-9) {
-            ab_v3 bone = ab_v3_make(0, 0, 0);
-            for (int c = i + 1; c < n; c++)
-                if (f->joints[c].parent == i) {
-                    bone = ab_quat_rotate(f->joints[i].rest_rot, f->joints[c].offset);
-                    break;
-                }
-            ab_limit_frame fr;
-            ab_err le;
-            FUZZ_ERR(le);
-            if (ab_limit_prepare(&f->limits[i], bone, i, &fr, &le) &&
-                ab_v3_len(f->limits[i].axis) > 1e-6) {
-                ab_quat d = ab_quat_norm(ab_quat_mul(o->r, ab_quat_conj(f->joints[i].rest_rot)));
-                double ex = ab_limit_excess(&fr, d);
-                /* A swing of (nearly) half a turn leaves the twist undefined
-                 * (ab_quat_swing_twist then calls it the identity): a twist
-                 * range without 0 cannot be told apart there. */
-                ab_quat sw, tw;
-                ab_quat_swing_twist(d, fr.axis, &sw, &tw);
-                bool singular =
-                    fr.type == AB_LIMIT_BALL && fr.twist && ab_quat_angle(sw) > AB_PI - 1e-6;
-                FUZZ_CHECKF(ex <= 1e-6 || singular,
-                            "joint %d (limit type %d) outside its limit by %g rad", i,
-                            (int)f->limits[i].type, ex);
-            }
+            bool singular;
+            double ex = fuzz_fabrik_excess(f, i, o->r, &singular);
+            FUZZ_CHECKF(ex <= 1e-6 || singular, "joint %d (limit type %d) outside its limit by %g rad",
+                        i, (int)f->limits[i].type, ex);
         }
     }
     int reached = 0;
@@ -337,13 +344,28 @@ static void fuzz_fabrik_check(fuzz_fabrik *f, const ab_fabrik_stats *st)
                         1 - d);
         }
     }
-    /* Nothing to reach and no orientation to take (one would turn the
-     * joints below it, which can move other effectors off their targets):
-     * no iteration, every local transform bit for bit the input's. */
-    bool any_oriented = false;
-    for (int i = 0; i < n; i++)
+    /* Nothing to reach, no orientation to take (one would turn the joints
+     * below it, which can move other effectors off their targets) and no
+     * limit the input breaks (it is then solved into its limits): no
+     * iteration, every local transform bit for bit the input's. */
+    bool any_oriented = false, input_out = false;
+    for (int i = 0; i < n; i++) {
         any_oriented = any_oriented || oriented[i];
-    if (all_reached && !any_oriented) {
+        /* the solver takes a limit's frame from the child on a chain: any
+         * child's frame that the input breaks counts */
+        for (int c = i + 1; job->limits && f->limits[i].type != AB_LIMIT_NONE && c < n; c++) {
+            if (f->joints[c].parent != i)
+                continue;
+            ab_limit_frame fr;
+            ab_err le;
+            FUZZ_ERR(le);
+            ab_v3 bone = ab_quat_rotate(f->joints[i].rest_rot, f->joints[c].offset);
+            ab_quat d = ab_quat_norm(ab_quat_mul(f->pose[i].r, ab_quat_conj(f->joints[i].rest_rot)));
+            if (!ab_limit_prepare(&f->limits[i], bone, i, &fr, &le) || ab_limit_excess(&fr, d) > 1e-7)
+                input_out = true;
+        }
+    }
+    if (all_reached && !any_oriented && !input_out) {
         FUZZ_CHECK(st->iterations == 0);
         FUZZ_CHECK(memcmp(f->out, f->pose, sizeof(ab_xform) * (size_t)n) == 0);
     }
