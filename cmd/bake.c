@@ -83,6 +83,8 @@ static void write_report(const sink *s, const ab_bake_frame *f)
     ab_jsonw_int(j, f->script_step);
     put_num(j, "run_factor", f->run_factor);
     put_num(j, "cycle_weight", f->cycle_weight);
+    put_num(j, "stride", f->stride);
+    put_num(j, "step_rate", f->step_rate);
     put_num(j, "crouch", f->crouch);
     put_num(j, "landing_factor", f->landing_factor);
     put_num(j, "fall_height", f->fall_height);

@@ -108,12 +108,12 @@ static const ab_xs_attr play_attrs[] = {
 };
 static const ab_xs_attr loco_attrs[] = {
     ENABLED_ATTR,
-    SCALED("walk_speed", 7.5, "speed at and below which the cycle is all walk (units/s)"),
-    SCALED("run_speed", 20.6, "speed at and above which the cycle is all run (units/s)"),
+    SCALED("walk_speed", 7.5, "speed of a <Walk> without speed= (units/s)"),
+    SCALED("run_speed", 20.6, "speed of a <Run> without speed= (units/s)"),
     {.name = "step_time", .type = AB_XS_NUMBER, .def = "0.4", .lo = 0, .lo_open = true,
-     .hi = 100, .unit = "s", .doc = "seconds per step at walk_speed"},
+     .hi = 100, .unit = "s", .doc = "seconds per step of the walk cycle at its own speed (its stride over this time)"},
     {.name = "step_time_run", .type = AB_XS_NUMBER, .def = "0.195", .lo = 0, .lo_open = true,
-     .hi = 100, .unit = "s", .doc = "seconds per step at run_speed (0.4 / (1 + 0.6 x 1.75))"},
+     .hi = 100, .unit = "s", .doc = "seconds per step of the run cycle at its own speed (0.4 / (1 + 0.6 x 1.75))"},
     {.name = NULL},
 };
 static const ab_xs_attr duck_attrs[] = {

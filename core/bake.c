@@ -180,14 +180,16 @@ static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, a
     lap(job, &st_t->gait, t0);
     fr->run_factor = b->gait.run_factor;
     fr->cycle_weight = b->gait.cycle_weight;
+    fr->stride = b->gait.stride;
+    fr->step_rate = b->gait.step_rate;
     fr->crouch = b->gait.crouch;
     fr->landing_factor = b->gait.landing_factor;
     fr->fall_height = b->gait.fall_height;
 
     /* Procedural IK. */
     if (!ab_reach_tick(&b->reach, b->world, &b->root, b->local, forward_of(b), b->walker.speed,
-                       ab_gait_stance(&b->gait), ab_gait_step_progress(&b->gait), st->grounded, dt,
-                       fr, err))
+                       b->gait.run_factor, ab_gait_stance(&b->gait), ab_gait_step_progress(&b->gait),
+                       st->grounded, dt, fr, err))
         return false;
     lap(job, &st_t->reach, t0);
     /* The bodies (the skirt) step once the tick's kinematic targets are known. */
@@ -229,6 +231,8 @@ static void blend_reports(const ab_bake_frame *a, const ab_bake_frame *b, double
     out->heading = remainder(a->heading + turn * u, 2 * AB_PI);
     out->run_factor = mix(a->run_factor, b->run_factor, u);
     out->cycle_weight = mix(a->cycle_weight, b->cycle_weight, u);
+    out->stride = mix(a->stride, b->stride, u);
+    out->step_rate = mix(a->step_rate, b->step_rate, u);
     out->crouch = mix(a->crouch, b->crouch, u);
     out->head_clearance = mix(a->head_clearance, b->head_clearance, u);
     out->duck = mix(a->duck, b->duck, u);
@@ -573,7 +577,7 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
     if (ok) {
         b->last_up = ab_v3_dot(b->walker.st.position, up);
         b->last_grounded = b->walker.st.grounded;
-        ok = ab_gait_init(&b->gait, b->ch, &b->f, b->height, &b->arena, err) &&
+        ok = ab_gait_init(&b->gait, b->ch, &b->f, &b->root, b->height, &b->arena, err) &&
              ab_reach_init(&b->reach, b->ch, &b->f, &b->root, b->height, up, &b->arena, err);
         if (ok) {
             /* The skirt starts from the first frame's base pose (a gait

@@ -104,6 +104,8 @@ typedef struct ab_bake_frame {
     /* Gait. */
     double run_factor;          /* walk/run blend */
     double cycle_weight;        /* weight of the walk/run cycle over the timeline pose */
+    double stride;              /* of the cycle's keys as blended (core/gait.h) */
+    double step_rate;           /* the cycle's steps per second */
     double crouch;              /* landing crouch weight */
     double landing_factor;      /* of the last landing (0 until one) */
     double fall_height;         /* of the last landing: highest point of the fall - landing */

@@ -5,8 +5,38 @@
 #include "core/blend.h"
 #include "core/interp.h"
 
+static int find_alias(const ab_bake_character *ch, const char *alias)
+{
+    for (int i = 0; i < ch->skel->count; i++)
+        if (ch->alias[i] && strcmp(ch->alias[i], alias) == 0)
+            return i;
+    return -1;
+}
+
+/* The stride of a pair of keys (right foot forward, left foot forward), in
+ * scene units: how far each foot's ankle moves back along the facing
+ * direction from the key with it forward to the other, both feet's mean.
+ * Zero when the character has no feet. */
+static double keys_stride(ab_gait *g, const ab_xform *right_ahead, const ab_xform *left_ahead)
+{
+    if (g->foot[0] < 0 || g->foot[1] < 0)
+        return 0;
+    ab_pose_to_model(g->ch->skel, right_ahead, NULL, g->fk[0]);
+    ab_pose_to_model(g->ch->skel, left_ahead, NULL, g->fk[1]);
+    /* the character faces +Z, or -Y when Z is up */
+    ab_v3 forward = g->ch->up == 2 ? ab_v3_make(0, -1, 0) : ab_v3_make(0, 0, 1);
+    int l = g->foot[AB_BAKE_LEFT], r = g->foot[AB_BAKE_RIGHT];
+    double right = ab_v3_dot(ab_v3_sub(g->fk[0][r].t, g->fk[1][r].t), forward);
+    double left = ab_v3_dot(ab_v3_sub(g->fk[1][l].t, g->fk[0][l].t), forward);
+    return 0.5 * (right + left) * g->scale;
+}
+
+/* Keys that barely step (or step backward) say nothing of the speed they
+ * cover: the cycle keeps its own step time there. */
+static bool stride_usable(const ab_gait *g, double stride) { return stride > 0.02 * g->height; }
+
 bool ab_gait_init(ab_gait *g, const ab_bake_character *ch, const ab_bake_features *f,
-                  double height, ab_arena *a, ab_err *err)
+                  const ab_xform *scene_root, double height, ab_arena *a, ab_err *err)
 {
     memset(g, 0, sizeof *g);
     g->ch = ch;
@@ -14,12 +44,33 @@ bool ab_gait_init(ab_gait *g, const ab_bake_character *ch, const ab_bake_feature
     g->n = ch->skel->count;
     g->height = height;
     g->crouch_t = -1;
-    ab_xform **bufs[] = {&g->key[0], &g->key[1], &g->cycle, &g->crouch_pose, &g->tl_pose};
+    g->phase = 0.5; /* the first walk starts mid-step on the right foot */
+    g->scale = scene_root->s.x;
+    ab_xform **bufs[] = {&g->key[0],    &g->key[1], &g->cycle, &g->crouch_pose,
+                         &g->tl_pose,   &g->fk[0],  &g->fk[1]};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; i++) {
         *bufs[i] = ab_arena_array(a, (size_t)g->n, sizeof(ab_xform));
         if (!*bufs[i])
             return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the gait");
     }
+    g->foot[AB_BAKE_LEFT] = find_alias(ch, "L_FOOT");
+    g->foot[AB_BAKE_RIGHT] = find_alias(ch, "R_FOOT");
+    /* Each cycle's own speed: its stride over its step time; the scene's
+     * speeds stand in for a stride that is not usable. */
+    g->walk_natural = f->walk_speed;
+    g->run_natural = f->run_speed;
+    if (ch->walk[0] && ch->walk[1]) {
+        g->walk_stride = keys_stride(g, ch->walk[0], ch->walk[1]);
+        if (stride_usable(g, g->walk_stride))
+            g->walk_natural = g->walk_stride / f->step_time;
+    }
+    if (ch->run[0] && ch->run[1]) {
+        g->run_stride = keys_stride(g, ch->run[0], ch->run[1]);
+        if (stride_usable(g, g->run_stride))
+            g->run_natural = g->run_stride / f->step_time_run;
+    }
+    g->stride = g->walk_stride;
+    g->step_rate = 1.0 / f->step_time;
     return ab_timeline_init(&g->tl, g->n, ch->stand, err);
 }
 
@@ -58,6 +109,18 @@ static double crouch_envelope(double t, double factor)
     return 0;
 }
 
+/* Steps per second at `speed` with the keys as blended: a step covers the
+ * body's travel (stride / speed), within RATE_MIN..RATE_MAX times the
+ * blend's own rate. */
+static double step_rate(const ab_gait *g, double speed)
+{
+    const ab_bake_features *f = g->f;
+    double own = 1.0 / (f->step_time + (f->step_time_run - f->step_time) * g->run_factor);
+    if (!stride_usable(g, g->stride))
+        return own;
+    return fmin(AB_GAIT_RATE_MAX * own, fmax(AB_GAIT_RATE_MIN * own, speed / g->stride));
+}
+
 void ab_gait_update(ab_gait *g, double speed, double dt, ab_xform *out)
 {
     const ab_bake_features *f = g->f;
@@ -71,21 +134,22 @@ void ab_gait_update(ab_gait *g, double speed, double dt, ab_xform *out)
     double want_cycle = cycle_ok ? ab_blend_factor(speed, 0, 0.15 * g->height) : 0;
     g->cycle_weight = ab_smooth(g->cycle_weight, want_cycle, dt, tau);
     bool can_run = ch->run[0] && ch->run[1];
-    double want_run = can_run ? ab_blend_factor(speed, f->walk_speed, f->run_speed) : 0;
+    double want_run = can_run ? ab_blend_factor(speed, g->walk_natural, g->run_natural) : 0;
     g->run_factor = ab_smooth(g->run_factor, want_run, dt, tau);
 
     if (cycle_ok) {
-        double step = f->step_time + (f->step_time_run - f->step_time) * g->run_factor;
-        if (speed > 0 || g->cycle_weight > 1e-3)
-            g->phase = fmod(g->phase + dt / step, 2.0);
-        if (g->cycle_weight < 1e-4 && want_cycle == 0)
-            g->phase = 0; /* the next walk starts on the right foot */
         for (int k = 0; k < 2; k++) {
             if (can_run)
                 ab_blend_pair(g->n, ch->walk[k], ch->run[k], g->run_factor, NULL, g->key[k]);
             else
                 memcpy(g->key[k], ch->walk[k], sizeof(ab_xform) * (size_t)g->n);
         }
+        g->stride = can_run ? keys_stride(g, g->key[0], g->key[1]) : g->walk_stride;
+        g->step_rate = step_rate(g, speed);
+        if (speed > 0 || g->cycle_weight > 1e-3)
+            g->phase = fmod(g->phase + dt * g->step_rate, 2.0);
+        if (g->cycle_weight < 1e-4 && want_cycle == 0)
+            g->phase = 0.5; /* the next walk starts mid-step on the right foot */
         int from = g->phase < 1 ? 0 : 1;
         double u = g->phase - from;
         ab_ease cos_ease = ab_ease_default();
@@ -111,6 +175,9 @@ int ab_gait_stance(const ab_gait *g)
 {
     if (g->cycle_weight < 0.5)
         return -1;
+    double contact = 1.0 - (1.0 - AB_GAIT_RUN_CONTACT) * g->run_factor;
+    if (fabs(ab_gait_step_progress(g) - 0.5) > 0.5 * contact)
+        return AB_GAIT_FLIGHT;
     return g->phase < 1 ? AB_BAKE_RIGHT : AB_BAKE_LEFT;
 }
 

@@ -4,11 +4,8 @@
  *                   land), through the action timeline;
  *   cycle pose      the walk/run cycle: two keys (right foot forward, left
  *                   foot forward), each the walk pose blended toward the run
- *                   pose by the run factor clamp((v - walk_speed) /
- *                   (run_speed - walk_speed)), cosine-eased from one key to
- *                   the other; the phase advances by one key per step time,
- *                   which shortens from step_time to step_time_run with the
- *                   run factor;
+ *                   pose by the run factor, cosine-eased from one key to the
+ *                   other; the phase advances by one key per step;
  *   landing crouch  on touch-down at fall speed v, factor = v * landing_scale
  *                   (at most 1); below landing_min nothing happens, else the
  *                   crouch pose (crouch_high blended toward crouch_low by the
@@ -16,11 +13,46 @@
  *                   0.25 + 0.35 factor seconds, and the land action plays.
  * base = lerp(timeline, cycle, cycle weight), then lerp(base, crouch, crouch
  * weight). The cycle weight follows the speed (full from 0.15 H/s), the run
- * factor is smoothed; every weight moves smoothly (no pops). */
+ * factor is smoothed; every weight moves smoothly (no pops).
+ *
+ * The cycle follows the ground speed, so that a planted foot stays where it
+ * came down instead of sliding (or being let go) because the animation
+ * covers less ground than the body. The stride of a pair of keys is how
+ * far a foot moves back under the body in one step: its ankle, along the
+ * facing direction, from the key with it forward to the other (both feet's
+ * mean). The walk and the run each cover their own speed, stride over step
+ * time (step_time, step_time_run); the run factor is clamp((v - walk's) /
+ * (run's - walk's)), and a step lasts the stride of the keys as blended
+ * over the speed v, so that one stride is what the body travels while the
+ * foot is down. The legs keep to sensible rates: no slower than RATE_MIN
+ * and no faster than RATE_MAX times the blend's own rate (1 / its step
+ * time, step_time toward step_time_run by the run factor). Slower (a start
+ * or a stop) the planted foot holds through a shorter step; faster than
+ * the run's own speed allows, the stride lengthens instead: the planted
+ * foot holds while the leg reaches it, and lets go when it cannot
+ * (core/reach.h). A character without usable strides (keys that do not
+ * step) blends by walk_speed and run_speed and keeps its step times.
+ *
+ * Walking a foot is on the ground through its whole step; running, only
+ * through the middle RUN_CONTACT of it (toward it as the run factor grows),
+ * with a flight between the steps. A walk starts in the middle of the
+ * right foot's step, both feet under the body as they stand (starting at
+ * its key, the right foot was a step behind where the cycle put it, and
+ * the leg lost it at once). */
 #ifndef AB_GAIT_H
 #define AB_GAIT_H
 
 #include "core/bake.h"
+
+/* The cycle's rate against the blend's own (1 / its step time): the legs
+ * go no slower than RATE_MIN and no faster than RATE_MAX times it. */
+#define AB_GAIT_RATE_MIN 0.5
+#define AB_GAIT_RATE_MAX 1.4
+/* The part of a step the stance foot is on the ground when running (all
+ * of it walking, in between as the run factor). */
+#define AB_GAIT_RUN_CONTACT 0.6
+/* ab_gait_stance in a run's flight: neither foot on the ground. */
+#define AB_GAIT_FLIGHT (-2)
 
 typedef struct ab_gait {
     const ab_bake_character *ch;
@@ -36,11 +68,20 @@ typedef struct ab_gait {
     double crouch_t;       /* seconds since the landing; < 0 when none runs */
     double landing_factor; /* of the last landing */
     double fall_height;
-    ab_xform *key[2], *cycle, *crouch_pose, *tl_pose;
+    /* The cycle's strides and speeds (scene units; see above). */
+    int foot[2];              /* L_FOOT, R_FOOT; -1 when missing */
+    double scale;             /* scene units per character unit */
+    double walk_stride, run_stride;
+    double walk_natural, run_natural; /* the speeds each covers at its own step time */
+    double stride;            /* of the keys as blended at the last update */
+    double step_rate;         /* steps per second at the last update */
+    ab_xform *key[2], *cycle, *crouch_pose, *tl_pose, *fk[2];
 } ab_gait;
 
+/* scene_root: C, character space -> scene space (ab_bake_scene_root); its
+ * scale brings the cycle's strides into scene units. */
 bool ab_gait_init(ab_gait *g, const ab_bake_character *ch, const ab_bake_features *f,
-                  double height, ab_arena *a, ab_err *err);
+                  const ab_xform *scene_root, double height, ab_arena *a, ab_err *err);
 void ab_gait_free(ab_gait *g);
 /* Starts an action by name (Play), or the jump / land actions. */
 bool ab_gait_play(ab_gait *g, const ab_action *act, ab_err *err);
@@ -53,7 +94,8 @@ bool ab_gait_landed(ab_gait *g, double impact_speed, double fall_height, ab_err 
  * (an output frame's) would make the motion depend on the output rate. */
 void ab_gait_update(ab_gait *g, double speed, double dt, ab_xform *out);
 /* Which foot carries the weight: AB_BAKE_LEFT / AB_BAKE_RIGHT while the
- * cycle leads (weight over one half), -1 for both (standing). */
+ * cycle leads (weight over one half), -1 for both (standing), and
+ * AB_GAIT_FLIGHT for neither (between a run's steps). */
 int ab_gait_stance(const ab_gait *g);
 /* Progress of the current step, 0..1 (the swing foot's progress). */
 double ab_gait_step_progress(const ab_gait *g);

@@ -253,6 +253,27 @@ static double keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
     return s * sqrt(a);
 }
 
+/* How far the hips must come down for leg k to reach its ground under
+ * where the animation has the ankle: the delta with |want - (thigh -
+ * delta up)| = 0.98 of the leg (a knee that is nearly straight converges
+ * slowly); 0 when it reaches. Where the animation has the ankle, not where
+ * the foot holds: the hips follow the ground, and a foot held out of reach
+ * slides (keep_in_reach) rather than pulling them down. */
+static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
+{
+    ab_v3 want = ab_v3_add(ankle, ab_v3_scale(r->up, ground + r->f->foot_offset - up_of(r, ankle)));
+    ab_v3 v = ab_v3_sub(want, r->model[r->thigh[k]].t);
+    double a = ab_v3_dot(v, r->up), reach = 0.98 * r->leg_len[k];
+    double h2 = ab_v3_len2(v) - a * a;
+    if (ab_v3_len(v) <= reach)
+        return 0;
+    return h2 < reach * reach ? -sqrt(reach * reach - h2) - a : -a;
+}
+
+/* How fast (H per second) the hips may come down for a held foot behind
+ * the body before it takes off instead (toe-off). */
+#define HIPS_RISE 0.5
+
 /* A held foot that has to slide further than this (a fraction of the
  * height, in one tick) to stay in the leg's reach lets go instead. */
 #define RELEASE_SLIDE 0.002
@@ -568,8 +589,8 @@ static bool touch_goal(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_
 }
 
 bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
-                   ab_v3 forward, double speed, int stance, double progress, bool grounded,
-                   double dt, ab_bake_frame *rep, ab_err *err)
+                   ab_v3 forward, double speed, double run_factor, int stance, double progress,
+                   bool grounded, double dt, ab_bake_frame *rep, ab_err *err)
 {
     const ab_skel *s = r->ch->skel;
     const ab_bake_features *f = r->f;
@@ -658,7 +679,16 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * standing, once it has let go (a step back under the body). */
         if (stance != r->last_stance || (stance < 0 && r->plant_w[k] == 0))
             r->released[k] = false;
-        bool planted = (stance < 0 || stance == k) && has_ground[k] && !r->released[k];
+        double need = leg_need(r, k, ankle, ground[k]);
+        /* Toe-off: a held foot behind the body that the leg could reach
+         * only with the hips coming down faster than HIPS_RISE lets go.
+         * The keys lift it there, the run's most: held flat on the ground
+         * to the end of its step it pulled the hips down 0.024 H a frame
+         * at every step of a jog. */
+        double rise = HIPS_RISE * r->height * dt;
+        if (stance == k && progress > 0.5 && r->locked[k] && need > r->feet_drop + rise)
+            r->released[k] = true;
+        bool planted = (stance == -1 || stance == k) && has_ground[k] && !r->released[k];
         /* Planting eases in and out over the smoothing time so the switch
          * from one foot to the other never pops. */
         r->plant_w[k] = ab_ramp(&r->plant_lin[k], planted ? 1.0 : 0.0, dt, tau);
@@ -677,29 +707,18 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         r->lock_set[k] = true;
         r->locked[k] = holds;
         if (r->plant_w[k] > 0 && r->feet_weight > 0) {
-            /* Hips too high for the leg to reach the ground: lower them by the
-             * delta with |want - (thigh - delta up)| = 0.98 of the leg (a
-             * knee that is nearly straight converges slowly). Where the
-             * animation has the ankle, not where the foot holds: the hips
-             * follow the ground, and a foot held out of reach slides
-             * (keep_in_reach) rather than pulling them down. */
-            ab_v3 want = ab_v3_add(ankle, ab_v3_scale(r->up, ground[k] + f->foot_offset - up_of(r, ankle)));
-            ab_v3 v = ab_v3_sub(want, r->model[r->thigh[k]].t);
-            double a = ab_v3_dot(v, r->up), reach = 0.98 * r->leg_len[k];
-            double h2 = ab_v3_len2(v) - a * a;
-            if (ab_v3_len(v) > reach) {
-                double delta = h2 < reach * reach ? -sqrt(reach * reach - h2) - a : -a;
-                /* as much as the foot is planted, and its ground counts: a
-                 * foot coming down ahead of the body brings the hips down
-                 * as it plants, not all at once at the switch of stance (a
-                 * 5 cm drop in one frame), and one that lets go lets them
-                 * up as it lifts off, not at once (the leg could no longer
-                 * reach the foot it was still lifting: a foot behind on a
-                 * lower step was snatched up into the next riser) */
-                delta *= r->plant_w[k] * r->ground_w[k];
-                if (delta > need_drop)
-                    need_drop = delta;
-            }
+            /* as much as the foot is planted, and its ground counts: a
+             * foot coming down ahead of the body brings the hips down as
+             * it plants, not all at once at the switch of stance (a 5 cm
+             * drop in one frame), and one that lets go lets them up as it
+             * lifts off, not at once (the leg could no longer reach the
+             * foot it was still lifting: a foot behind on a lower step was
+             * snatched up into the next riser); one that took off brings
+             * them no further down than they may come */
+            double weighted = need * r->plant_w[k] * r->ground_w[k];
+            if (!planted)
+                weighted = fmin(weighted, r->feet_drop + rise);
+            need_drop = fmax(need_drop, weighted);
         }
     }
     r->last_stance = stance;
@@ -764,8 +783,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * cover less ground than the body, and a walk whose feet let go
              * spends most of its steps in the air). */
             double slid = r->locked[k] ? keep_in_reach(r, k, ankle, &e->target) : 0;
-            if (slid > RELEASE_SLIDE * r->height &&
-                ab_blend_factor(speed, f->walk_speed, f->run_speed) >= 0.5)
+            if (slid > RELEASE_SLIDE * r->height && run_factor >= 0.5)
                 r->released[k] = true;
         }
         if (!keep_toes_back(r, world, k, e, toe_local, dt, err))
@@ -831,7 +849,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             double turned = fmin(1.0, r->hand_w[k] / 0.6);
             turned = turned * turned * (3.0 - 2.0 * turned);
             e->orient = ab_quat_slerp(r->model[r->hand[k]].r, r->hand_goal_rot[k], turned);
-            keep_off_wall(r, k, e);
+            if (found)
+                keep_off_wall(r, k, e);
             rep->hand[k].target = e->target;
         }
     }
@@ -850,12 +869,14 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     for (int k = 0; k < 2; k++) {
         if (r->feet_on)
             r->poles[p++].target = ab_v3_add(r->model[r->knee[k]].t, ab_v3_scale(forward, r->height));
-        if (r->touch_on)
-            r->poles[p++].target = ab_v3_add(
-                r->model[r->elbow[k]].t,
-                ab_v3_add(ab_v3_scale(r->up, -0.5 * r->height),
-                          ab_v3_add(ab_v3_scale(forward, -0.3 * r->height),
-                                    ab_v3_scale(left, (k == 0 ? 0.2 : -0.2) * r->height))));
+        if (r->touch_on) {
+            ab_v3 down_back = ab_v3_add(ab_v3_scale(r->up, -0.5),
+                                        ab_v3_add(ab_v3_scale(forward, -0.3),
+                                                  ab_v3_scale(left, k == 0 ? 0.2 : -0.2)));
+            double pull = r->hand_w[k] * r->hand_w[k];
+            r->poles[p++].target =
+                ab_v3_add(r->model[r->elbow[k]].t, ab_v3_scale(down_back, pull * r->height));
+        }
     }
 
     /* 3. Solve. */

@@ -26,17 +26,27 @@
  * reaches, never the other; its weight eases in and out over
  * touch_blend_time (the whole of it, by ab_ramp), its palm turning flat
  * ahead of the reach (done at 60% of it); on the way the hand and its
- * fingers keep to the near side of the wall's plane. A hand that loses its
- * wall glides back from where it was, moving on with the body.
+ * fingers keep to the near side of the wall's plane while the wall is
+ * there. A hand that loses its wall glides back from where it was, moving
+ * on with the body (past the wall's end, its plane no longer holds the
+ * hand back). The elbow is drawn down and back by the square of the
+ * hand's weight: an arm swung back has its hand near the line from the
+ * shoulder to that pole, and drawn there at once the elbow went round the
+ * line in a frame.
  *
  * Feet. A ray per foot from foot_ray_up above the ankle, foot_ray_down
  * long, finds the ground. The planted foot's ankle goes to the ground +
  * foot_offset (its foot turned onto the ground's slope) and holds where it
  * came down while the leg can reach it, so it does not slide with the
- * animation; past 0.98 of the leg it slides after the body, just far
- * enough, when walking, and when running (run factor 0.5 or more) lets go
- * and lifts off, planting again at the next step (a held foot whose shin
- * or toes meet something beside its ground, a stair's riser, lets go too);
+ * animation (the gait matches its cycle to the speed, so the leg reaches
+ * it through the step); past 0.98 of the leg it slides after the body,
+ * just far enough, when walking, and when running (run factor 0.5 or
+ * more) lets go and lifts off, planting again at the next step (a held
+ * foot whose shin or toes meet something beside its ground, a stair's
+ * riser, lets go too); a held foot behind the body that the leg could
+ * reach only with the hips coming down faster than HIPS_RISE (0.5 H/s)
+ * takes off (toe-off), and brings them no further down as it lifts; in a
+ * run's flight no foot is planted;
  * the swinging foot keeps its animated height but at least foot_offset + a
  * lift that peaks at mid-swing above the ground it clears: the ground
  * ahead of its toe (0.4 of the height), averaged with weights that rise
@@ -139,13 +149,13 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
 /* One physics tick of dt seconds (0 for the state at time 0). local: the
  * base pose with the root placed (in/out: the hips drop and the IK result
  * are written back). forward: the facing direction and speed along it;
- * stance/progress from the gait; grounded from the walker. Fills the reach
+ * run_factor, stance and progress from the gait; grounded from the walker. Fills the reach
  * part of the report. The eased weights, the locks and the duck move on
  * with the tick: run on the physics step, they are the same whatever the
  * output rate. */
 bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
-                   ab_v3 forward, double speed, int stance, double progress, bool grounded,
-                   double dt, ab_bake_frame *report, ab_err *err);
+                   ab_v3 forward, double speed, double run_factor, int stance, double progress,
+                   bool grounded, double dt, ab_bake_frame *report, ab_err *err);
 
 /* The ceiling's height above the top of the head in pose `model` (a ray up
  * from the head's parent joint); NaN when there is none within duck_ray. */

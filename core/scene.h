@@ -57,9 +57,11 @@ typedef struct ab_script_step {
 /* Procedural features and their parameters (scene units, seconds, radians). */
 typedef struct ab_bake_features {
     bool locomotion, duck, touch, feet, skirt, landing;
-    /* Walk/run blend: factor = clamp((v - walk_speed) / (run_speed - walk_speed)). */
+    /* The speeds of a Walk and a Run without speed=. */
     double walk_speed, run_speed;
-    double step_time, step_time_run; /* seconds per step at walk_speed and run_speed */
+    /* Seconds per step of the walk cycle and of the run cycle, each at its
+     * own speed (its stride over this time; core/gait.h). */
+    double step_time, step_time_run;
     /* Ducking: ray up from below the head; head kept `duck_margin` under a hit. */
     double duck_ray, duck_margin, duck_lookahead; /* lookahead in seconds of travel */
     /* Touching walls: sphere around the upper body; side test on contact normals. */

@@ -27,6 +27,10 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     skate:MAX   planted feet hold where they came down: their targets' mean speed
                 along the ground, over frames where a foot stays planted, is at most
                 MAX H per second
+    stride:TOL  the cycle matches the speed: over frames where it leads fully
+                (cycle weight 0.99 or more), on the ground at 0.5 H/s or more, the
+                body's travel in a step (speed / step_rate) is the cycle's stride
+                within TOL of it in the mean (the legs' rate limits allow a little)
     pops:FILE:MAX  no joint jumps: in FILE (`anim-bake positions --frames all` of the
                 baked BVH, in the report's units), no joint's acceleration (second
                 difference of its position over the frame time squared) exceeds
@@ -55,13 +59,18 @@ def tap(n, ok, name, detail):
 
 
 def z_up(rows):
-    """Whether the scene's up axis is Z: the feet's ground is measured along it."""
+    """Whether the scene's up axis is Z: the axis along which every planted
+    foot's target stands its reported height above its ground (one frame
+    alone can be fooled: a target at z = 0 over ground at 0 in a Y-up scene
+    looks Z up, and its skate was measured across and up, not along the walk)."""
+    off = {1: 0.0, 2: 0.0}
     for r in rows:
         for s in ("left", "right"):
             f = r["feet"][s]
-            if f["ground"] is not None:
-                return abs(f["target"][2] - f["ground"]) < abs(f["target"][1] - f["ground"])
-    return False
+            if f["planted"] and f["ground"] is not None and f["height"] is not None:
+                for axis in off:
+                    off[axis] += abs(f["target"][axis] - f["ground"] - f["height"])
+    return off[2] < off[1]
 
 
 def positions(path):
@@ -297,7 +306,7 @@ def main():
         elif c.startswith("skate:"):
             limit = float(c.split(":")[1])
             dt = rows[1]["time"] - rows[0]["time"]
-            up = 1 if abs(rows[0]["position"][1]) >= 0 and not z_up(rows) else 2
+            up = 2 if z_up(rows) else 1
             speeds = []
             for a, b in zip(rows, rows[1:]):
                 for s in ("left", "right"):
@@ -309,6 +318,17 @@ def main():
             ok = mean <= limit * H
             detail = "%d planted pairs, mean %.4f H/s, fastest %.3f H/s" % (
                 len(speeds), mean / H, max(speeds) / H if speeds else 0)
+        elif c.startswith("stride:"):
+            tol = float(c.split(":")[1])
+            steady = [r for r in rows if r["cycle_weight"] >= 0.99 and r["grounded"] and r["speed"] >= 0.5 * H]
+            if not steady or "stride" not in steady[0]:
+                ok, detail = False, "no steady cycle with a stride in the report"
+            else:
+                off = [(abs(r["speed"] / r["step_rate"] - r["stride"]) / r["stride"], r["frame"]) for r in steady]
+                mean = sum(e for e, _ in off) / len(off)
+                ok = mean <= tol
+                detail = "%d frames, mean mismatch %.4f of the stride, worst %.4f at frame %d" % (
+                    len(off), mean, *max(off))
         elif c.startswith("limits:"):
             ok, detail = skirt_limits(rows, c[len("limits:"):])
         elif c.startswith("pops:"):

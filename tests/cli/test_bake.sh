@@ -34,9 +34,12 @@ bake_checks "default scene" "$T/default.jsonl" head ducked touch penetrate feet 
 # to the next (the worst left is the landing's impact, about 200 H/s^2;
 # before feet held and weights eased it was 560 H/s^2: the head's IK
 # jumping between solutions, a foot lifting off, a hand reaching out).
+# Each step of the cycle covers the body's travel while its foot is down
+# (stride: the step time was step_time toward step_time_run whatever the
+# stride, and at 3.6 m/s a step's 1.04 m fell 0.2 m short of the body's).
 ok_if "default bake in scene space" ab bake -q --world -o "$T/world.bvh" --report "$T/world.jsonl"
 ok_if "its positions" ab positions "$T/world.bvh" --frames all -q -o "$T/world.json"
-bake_checks "default scene" "$T/world.jsonl" skate:0.05 "pops:$T/world.json:250"
+bake_checks "default scene" "$T/world.jsonl" skate:0.05 "pops:$T/world.json:250" stride:0.02
 
 # --fps changes the sampling, not the motion: every stage runs on the
 # physics step, so a bake at 30 fps is the 60 fps bake's every other frame,
@@ -61,7 +64,12 @@ done
 bake_checks "--fps 24" "$T/w24.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend landed skate:0.05 "pops:$T/w24.json:250"
 
 # A walk on flat ground: the hips came down 0.026 H in one frame at every
-# touch-down (the planted foot's need counted in full at the switch).
+# touch-down (the planted foot's need counted in full at the switch). Its
+# planted feet slid at 0.88 H/s (skate measured them across the walk and
+# up, and passed: the first frame's targets, at z = 0 over ground at 0,
+# looked Z up): its speed, 2.3 H/s, is the reference's walk, and the walk
+# cycle covered 0.39 H a step at 2.5 steps a second. The cycle now follows
+# the speed (a jog: run factor 0.67, 0.56 H at 4.1 steps a second).
 ok_if "a flat walk bakes" ab bake -q "$S/flat_walk.xml" --world -o "$T/flat.bvh" --report "$T/flat.jsonl"
 ok_if "its positions" ab positions "$T/flat.bvh" --frames all -q -o "$T/flat.json"
 bake_checks "flat walk" "$T/flat.jsonl" feet skate:0.05 hips:0.01 "pops:$T/flat.json:250"
@@ -84,7 +92,7 @@ rows = [json.loads(l) for l in open(sys.argv[1])]
 p = rows[-1]["position"]
 sys.exit(not (p[2] > 5.5 and abs(p[1] - 0.15) < 0.01))' "$T/step.jsonl"
 ok_if "its positions" ab positions "$T/step.bvh" --frames all -q -o "$T/step.json"
-bake_checks "a step" "$T/step.jsonl" feet penetrate "pops:$T/step.json:250" hips:0.015
+bake_checks "a step" "$T/step.jsonl" feet penetrate "pops:$T/step.json:250" hips:0.015 skate:0.05
 
 # Three steps: it climbs them, and its planted feet stand on them (a held
 # foot drawn against the next riser stood 0.044 H off its step, its toes
@@ -105,7 +113,7 @@ ok_if "its positions" ab positions "$T/stairs.bvh" --frames all -q -o "$T/stairs
 # Its skirt (the reference's bodies and limits on the embedded character)
 # is pushed by the legs on every step: the legs went 0.2 rad past X's limit.
 bake_checks "stairs" "$T/stairs.jsonl" feet penetrate "pops:$T/stairs.json:250" hips:0.015 \
-  "limits:$T/stairs.bvh"
+  skate:0.05 "limits:$T/stairs.bvh"
 check "... and ends on the landing" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
@@ -302,11 +310,17 @@ f = [pos["frames"][k] for k in sorted(pos["frames"], key=int)]
 worst = max(math.dist([2 * b - a - c for a, b, c in zip(f[i - 1][j], f[i][j], f[i + 1][j])], [0, 0, 0])
             for i in range(1, len(f) - 1) for j in ("lHand", "rHand", "lForeArm", "rForeArm")) / dt / dt
 sys.exit(not worst <= 150 * H)' "$T/walls.jsonl" "$T/walls.json"
-  ok_if "reference polls scene bakes" ab bake -q "$S/thesis_polls.xml" -o "$T/polls.bvh" --report "$T/polls.jsonl"
-  # (skate is not asserted here: the reference's cycle covers far less ground
-# than this walk's speed, so a held foot soon falls out of the leg's reach
-# and slides after the body, 0.62 H/s; walking, it keeps the ground)
-bake_checks "reference polls" "$T/polls.jsonl" penetrate feet smooth
+  # Its planted feet slid after the body at 0.74 H/s: the walk cycle
+  # covered 1.5 units a step at 2.5 steps a second where the body went up
+  # to 9 units a second, and a held foot soon fell out of the leg's reach.
+  # The cycle now follows the speed (run factor and step rate from the
+  # walk's and the run's strides), and a running foot behind the body
+  # takes off rather than pull the hips down: the swinging leg that went
+  # out of reach at frame 99 and jerked back (287 H/s^2) is gone with it.
+  ok_if "reference polls scene bakes" ab bake -q --world "$S/thesis_polls.xml" -o "$T/polls.bvh" --report "$T/polls.jsonl"
+  ok_if "its positions" ab positions "$T/polls.bvh" --frames all -q -o "$T/polls.json"
+  bake_checks "reference polls" "$T/polls.jsonl" penetrate feet smooth skate:0.05 "pops:$T/polls.json:250" \
+    stride:0.02
   check "the polls walk passes them" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
