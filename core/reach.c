@@ -253,6 +253,32 @@ static double keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
     return s * sqrt(a);
 }
 
+/* The slope a foot stands on, from the normal of the ground found by a ray
+ * down from `from`: a collision shape's edges are rounded (Bullet's
+ * margin), and a ray that meets the rounding finds a normal tilted on
+ * flat ground (32 degrees at the edge of testdata/scenes/skirt_swing.xml's
+ * step), which tipped a foot planted there onto its toes: they held it
+ * 0.08 H up. A second ray, EDGE_PROBE of the height uphill along
+ * that normal, finds the face beyond the rounding: the more upright of the
+ * two normals is the ground's (on a real slope both are the slope's). */
+#define EDGE_PROBE 0.02
+static bool slope_under(const ab_reach *r, ab_phys_world *w, ab_v3 from, ab_v3 normal, ab_v3 *slope,
+                        ab_err *err)
+{
+    *slope = normal;
+    ab_v3 flat = flat_part(r, normal);
+    double tilt = ab_v3_len(flat);
+    if (!(tilt > 1e-6))
+        return true;
+    ab_v3 at = ab_v3_sub(from, ab_v3_scale(flat, EDGE_PROBE * r->height / tilt));
+    ab_phys_hit hit;
+    if (!ab_phys_ray(w, at, ab_v3_sub(at, ab_v3_scale(r->up, r->f->foot_ray_down)), 0, &hit, err))
+        return false;
+    if (hit.found && ab_v3_dot(hit.normal, r->up) > ab_v3_dot(normal, r->up))
+        *slope = hit.normal;
+    return true;
+}
+
 /* How far the hips must come down for leg k to reach its ground under
  * where the animation has the ankle: the delta with |want - (thigh -
  * delta up)| = 0.98 of the leg (a knee that is nearly straight converges
@@ -642,7 +668,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         has_ground[k] = hit.found && up_of(r, hit.point) >= lowest;
         if (has_ground[k]) {
             ground[k] = r->last_ground[k] = up_of(r, hit.point);
-            gnormal[k] = hit.normal;
+            if (!slope_under(r, world, from, hit.normal, &gnormal[k], err))
+                return false;
             r->ground_seen[k] = true;
         } else {
             /* No ground: the foot lets go of the last it stood on, gently. */

@@ -35,7 +35,9 @@
  * line in a frame.
  *
  * Feet. A ray per foot from foot_ray_up above the ankle, foot_ray_down
- * long, finds the ground. The planted foot's ankle goes to the ground +
+ * long, finds the ground (and, where its normal leans, a second ray a
+ * little uphill: the more upright normal is the slope, the other a
+ * shape's rounded edge). The planted foot's ankle goes to the ground +
  * foot_offset (its foot turned onto the ground's slope) and holds where it
  * came down while the leg can reach it, so it does not slide with the
  * animation (the gait matches its cycle to the speed, so the leg reaches

@@ -286,6 +286,10 @@ if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
   # its first frame in the BVH where the limits allow 29.
   ok_if "a deep duck under a beam bakes" ab bake -q "$S/skirt_swing.xml" -o "$T/swing.bvh" --report "$T/swing.jsonl"
   bake_checks "a deep duck under a beam" "$T/swing.jsonl" head ducked "limits:$T/swing.bvh"
+  # Its walk ends with the left foot planted at the step's far edge, where
+  # the ray under it met the box's rounded edge: the foot tilted 32 degrees
+  # onto its toes stood 0.08 H off the step.
+  bake_checks "a deep duck under a beam" "$T/swing.jsonl" feet
   check "reference BVH holds the 8 skirt bones" [ "$(grep -c 'JOINT .*Skirt' "$T/thesis.bvh")" -eq 8 ]
   # Its feet hold and nothing pops (the walk starts and stops; 490 H/s^2
   # before, at the first steps).
