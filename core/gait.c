@@ -111,13 +111,19 @@ static double crouch_envelope(double t, double factor)
 
 /* Steps per second at `speed` with the keys as blended: a step covers the
  * body's travel (stride / speed), within RATE_MIN..RATE_MAX times the
- * blend's own rate. */
+ * blend's own rate, and none at rest. The legs stop where the body does:
+ * cycling on at the least rate while the cycle faded out, they were left
+ * anywhere in a step, and a walk that set off again from there (after a
+ * turn in place) had its planted foot a step behind where the cycle put
+ * it, and slid it after the body at 0.9 H/s. */
 static double step_rate(const ab_gait *g, double speed)
 {
     const ab_bake_features *f = g->f;
     double own = 1.0 / (f->step_time + (f->step_time_run - f->step_time) * g->run_factor);
     if (!stride_usable(g, g->stride))
         return own;
+    if (!(speed > 0))
+        return 0;
     return fmin(AB_GAIT_RATE_MAX * own, fmax(AB_GAIT_RATE_MIN * own, speed / g->stride));
 }
 

@@ -26,8 +26,9 @@
  * over the speed v, so that one stride is what the body travels while the
  * foot is down. The legs keep to sensible rates: no slower than RATE_MIN
  * and no faster than RATE_MAX times the blend's own rate (1 / its step
- * time, step_time toward step_time_run by the run factor). Slower (a start
- * or a stop) the planted foot holds through a shorter step; faster than
+ * time, step_time toward step_time_run by the run factor), and at rest they
+ * stop where the body does. Slower (a start or a stop) the planted foot
+ * holds through a shorter step; faster than
  * the run's own speed allows, the stride lengthens instead: the planted
  * foot holds while the leg reaches it, and lets go when it cannot
  * (core/reach.h). A character without usable strides (keys that do not

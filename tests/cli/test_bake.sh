@@ -304,7 +304,10 @@ if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
   bake_checks "a run under a beam" "$T/duck_run.jsonl" head ducked duck-rise
   ok_if "reference walls scene bakes" ab bake -q --world "$S/thesis_walls.xml" -o "$T/walls.bvh" --report "$T/walls.jsonl"
   ok_if "its positions" ab positions "$T/walls.bvh" --frames all -q -o "$T/walls.json"
-  bake_checks "reference walls" "$T/walls.jsonl" penetrate touch-any
+  # Its feet slid at 0.45 H/s (0.08 once the cycle followed the speed: the
+  # legs cycled on through the turn in place, and the walk set off with its
+  # planted foot a step behind where the cycle put it).
+  bake_checks "reference walls" "$T/walls.jsonl" penetrate touch-any skate:0.05
   check "... no hand jerks: largest hand acceleration under 150 H/s^2" python3 -c '
 import json, math, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
