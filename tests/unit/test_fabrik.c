@@ -1241,37 +1241,9 @@ static void test_poles_honoured(void **state)
     ab_pose_to_model(s, rest, NULL, mi);
     int thigh = find(s, "rThigh"), knee = find(s, "rShin"), foot = find(s, "rFoot");
     double l1 = ab_v3_dist(mi[knee].t, mi[thigh].t), l2 = ab_v3_dist(mi[foot].t, mi[knee].t);
-    int flips = 0;
-    for (int t = 0; t < 200; t++) {
-        /* a foot target well inside the leg's reach, a pole on either side */
-        ab_v3 dir = rand_unit();
-        double d = unit_rng_uniform(&rng, 0.3, 0.95) * (l1 + l2);
-        ab_fabrik_effector eff = {.joint = foot, .chain = 2,
-                                  .target = ab_v3_add(mi[thigh].t, ab_v3_scale(dir, d))};
-        ab_fabrik_pole pole = {knee, ab_v3_add(mi[thigh].t, ab_v3_scale(rand_unit(), 30))};
-        solve_out o;
-        ab_fabrik_job job;
-        job_init(&job, s, rest, &eff, 1, &o);
-        job.poles = &pole;
-        job.npoles = 1;
-        run_ok(&job);
-        check_rigid(s, rest, NULL, &o);
-        ab_v3 A = o.pos[thigh], B = o.pos[knee], C = o.pos[foot];
-        ab_v3 u = ab_v3_norm_or(ab_v3_sub(C, A), dir);
-        ab_v3 pp = ab_v3_sub(ab_v3_sub(pole.target, A), ab_v3_scale(u, ab_v3_dot(ab_v3_sub(pole.target, A), u)));
-        ab_v3 bp = ab_v3_sub(ab_v3_sub(B, A), ab_v3_scale(u, ab_v3_dot(ab_v3_sub(B, A), u)));
-        if (ab_v3_len(pp) < 1.0)
-            continue; /* pole nearly on the limb's line: no plane to speak of */
-        /* the knee bends toward the pole: same half-plane, in its plane */
-        double cosang = ab_v3_dot(bp, pp) / (ab_v3_len(bp) * ab_v3_len(pp));
-        if (!(cosang > 1 - 1e-4))
-            fail_msg("case %d: knee is %.3g rad off the pole's plane", t, acos(fmin(1, cosang)));
-        flips += ab_v3_dot(bp, ab_v3_sub(mi[knee].t, mi[thigh].t)) < 0;
-    }
-    assert_true(flips > 10); /* poles did choose bends the rest pose does not have */
-    /* With a hinged knee (0 to 150 degrees), also for targets too near for
-     * the hinge's range: the knee still in the pole's half-plane (it went
-     * up to 8 degrees off it where the target was too near) */
+    /* Free, and with a hinged knee (0 to 150 degrees) also for targets too
+     * near for the hinge's range (the knee went up to 8 degrees off the
+     * pole's plane there) */
     ab_joint_limit lim[MAXJ] = {{0}};
     lim[knee].type = AB_LIMIT_HINGE;
     lim[knee].axis = ab_v3_make(1, 0, 0);
@@ -1281,33 +1253,42 @@ static void test_poles_honoured(void **state)
     ab_err e;
     ab_err_clear(&e);
     assert_true(ab_limit_prepare(&lim[knee], s->joints[foot].offset, knee, &kf, &e));
-    for (int t = 0; t < 200; t++) {
-        ab_v3 dir = rand_unit();
-        double d = unit_rng_uniform(&rng, 0.02, 0.95) * (l1 + l2);
-        ab_fabrik_effector eff = {.joint = foot, .chain = 2,
-                                  .target = ab_v3_add(mi[thigh].t, ab_v3_scale(dir, d))};
-        ab_fabrik_pole pole = {knee, ab_v3_add(mi[thigh].t, ab_v3_scale(rand_unit(), 30))};
-        solve_out o;
-        ab_fabrik_job job;
-        job_init(&job, s, rest, &eff, 1, &o);
-        job.poles = &pole;
-        job.npoles = 1;
-        job.limits = lim;
-        job.nlimits = s->count;
-        run_ok(&job);
-        check_rigid(s, rest, NULL, &o);
-        assert_true(ab_limit_excess(&kf, o.pose[knee].r) <= 1e-6);
-        ab_v3 A = o.pos[thigh], B = o.pos[knee], C = o.pos[foot];
-        ab_v3 u = ab_v3_norm_or(ab_v3_sub(C, A), dir);
-        ab_v3 pp = ab_v3_sub(ab_v3_sub(pole.target, A), ab_v3_scale(u, ab_v3_dot(ab_v3_sub(pole.target, A), u)));
-        ab_v3 bp = ab_v3_sub(ab_v3_sub(B, A), ab_v3_scale(u, ab_v3_dot(ab_v3_sub(B, A), u)));
-        if (ab_v3_len(pp) < 1.0 || ab_v3_len(bp) < 1e-6 * l1)
-            continue; /* no plane to speak of */
-        double cosang = ab_v3_dot(bp, pp) / (ab_v3_len(bp) * ab_v3_len(pp));
-        if (!(cosang > 1 - 1e-4))
-            fail_msg("hinged, case %d (target at %.2f of the reach): knee is %.3g rad off the pole's "
-                     "plane",
-                     t, d / (l1 + l2), acos(fmin(1, cosang)));
+    for (int hinged = 0; hinged < 2; hinged++) {
+        int flips = 0;
+        for (int t = 0; t < 200; t++) {
+            /* a foot target inside the leg's reach, a pole on either side */
+            ab_v3 dir = rand_unit();
+            double d = unit_rng_uniform(&rng, hinged ? 0.02 : 0.3, 0.95) * (l1 + l2);
+            ab_fabrik_effector eff = {.joint = foot, .chain = 2,
+                                      .target = ab_v3_add(mi[thigh].t, ab_v3_scale(dir, d))};
+            ab_fabrik_pole pole = {knee, ab_v3_add(mi[thigh].t, ab_v3_scale(rand_unit(), 30))};
+            solve_out o;
+            ab_fabrik_job job;
+            job_init(&job, s, rest, &eff, 1, &o);
+            job.poles = &pole;
+            job.npoles = 1;
+            job.limits = hinged ? lim : NULL;
+            job.nlimits = hinged ? s->count : 0;
+            run_ok(&job);
+            check_rigid(s, rest, NULL, &o);
+            if (hinged)
+                assert_true(ab_limit_excess(&kf, o.pose[knee].r) <= 1e-6);
+            ab_v3 A = o.pos[thigh], B = o.pos[knee], C = o.pos[foot];
+            ab_v3 u = ab_v3_norm_or(ab_v3_sub(C, A), dir);
+            ab_v3 pp = ab_v3_sub(ab_v3_sub(pole.target, A),
+                                 ab_v3_scale(u, ab_v3_dot(ab_v3_sub(pole.target, A), u)));
+            ab_v3 bp = ab_v3_sub(ab_v3_sub(B, A), ab_v3_scale(u, ab_v3_dot(ab_v3_sub(B, A), u)));
+            if (ab_v3_len(pp) < 1.0 || ab_v3_len(bp) < 1e-6 * l1)
+                continue; /* pole nearly on the limb's line, or a straight leg: no plane */
+            /* the knee bends toward the pole: same half-plane, in its plane */
+            double cosang = ab_v3_dot(bp, pp) / (ab_v3_len(bp) * ab_v3_len(pp));
+            if (!(cosang > 1 - 1e-4))
+                fail_msg("%s, case %d (target at %.2f of the reach): knee is %.3g rad off the "
+                         "pole's plane",
+                         hinged ? "hinged" : "free", t, d / (l1 + l2), acos(fmin(1, cosang)));
+            flips += ab_v3_dot(bp, ab_v3_sub(mi[knee].t, mi[thigh].t)) < 0;
+        }
+        assert_true(flips > 10); /* poles did choose bends the rest pose does not have */
     }
     ab_arena_free(&a);
 }
