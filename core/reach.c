@@ -515,10 +515,12 @@ static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effec
                            ab_v3 toe_local, double dt, ab_err *err)
 {
     if (!r->locked[k]) {
-        double *b = &r->toe_back[k].x, *v = &r->toe_back_rate[k].x;
-        for (int c = 0; c < 3; c++)
-            ab_follow(&b[c], &v[c], 0, dt, r->f->smooth_time);
-        e->target = ab_v3_add(e->target, r->toe_back[k]);
+        ab_v3 *b = &r->toe_back[k], *v = &r->toe_back_rate[k];
+        double tau = r->f->smooth_time;
+        ab_follow(&b->x, &v->x, 0, dt, tau);
+        ab_follow(&b->y, &v->y, 0, dt, tau);
+        ab_follow(&b->z, &v->z, 0, dt, tau);
+        e->target = ab_v3_add(e->target, *b);
     }
     ab_v3 back;
     if (!toe_block(r, w, k, e, toe_local, &back, err))

@@ -18,7 +18,7 @@ for tool in cppcheck clang-tidy-14; do
   command -v "$tool" > /dev/null || { echo "lint: $tool is not installed"; exit 1; }
 done
 
-FLAGS="-std=c11 -I. -D_POSIX_C_SOURCE=200809L"
+FLAGS="-std=c11 -I. -D_POSIX_C_SOURCE=200809L -DAB_VERSION=\"lint\""
 SYS="-isystem /usr/include/bullet -isystem /usr/include/OpenEXR -isystem /usr/include/stb"
 
 # cppcheck: warnings, style, performance, portability; one line per finding.
