@@ -212,6 +212,19 @@ image_check() { # NAME CHECK ARGS...: image_check.py's verdict as one TAP line
   run $IMG "$@"
   if [ "$RC" -eq 0 ]; then _ok "$name"; else _notok "$name" "$OUT" "$ERR"; fi
 }
+# camera_in_scene NAME BVH SCENE EVERY FRAME [RENDER OPTION...]: renders every
+# EVERY-th frame of BVH in SCENE at 80x60 into $T/NAME/; each shows more than
+# a wall (100 colours), and frame FRAME rendered alone is that frame of the run
+camera_in_scene() {
+  cname=$1 cbvh=$2 cscene=$3 every=$4 one=$5; shift 5
+  ok_if "render $cname" ab render "$cbvh" -q --scene "$cscene" --effects none --size 80x60 \
+    --frames "::$every" --png "$T/$cname/%03d.png" "$@"
+  image_check "... the camera sees more than a wall" colours 100 "$T/$cname"/*.png
+  ab render "$cbvh" -q --scene "$cscene" --effects none --size 80x60 --frames "$one" \
+    --png "$T/$cname.one.png" "$@"
+  check "... a frame alone is that frame of the longer run" \
+    cmp -s "$T/$cname/$(printf %03d "$one").png" "$T/$cname.one.png"
+}
 for s in 320x240 240x320 640x360; do
   ok_if "the default walk at $s" ab render "$WALK" -q --scene "$SKY" --effects none --size $s \
     --exr "$T/fw_$s.exr" --aov depth
@@ -222,19 +235,11 @@ done
 # turns to the open side is that frame of the longer run.
 DE=$R/testdata/scenes/dead_end.xml
 ok_if "bake a walk into a dead end" ab bake -q "$DE" -o "$T/dead_end.bvh"
-ok_if "render it with the follow camera" ab render "$T/dead_end.bvh" -q --scene "$DE" --effects none \
-  --size 80x60 --frames ::30 --png "$T/de/%03d.png"
-image_check "... the camera sees the corridor, not the inside of a wall" colours 100 "$T"/de/*.png
-ab render "$T/dead_end.bvh" -q --scene "$DE" --effects none --size 80x60 --frames 90 --png "$T/de90.png"
-check "... a frame alone is that frame of the longer run" cmp -s "$T/de/090.png" "$T/de90.png"
+camera_in_scene dead_end_follow "$T/dead_end.bvh" "$DE" 30 90
 if [ -n "$PROT" ]; then
   TH=$R/testdata/scenes/thesis.xml
   ok_if "bake the reference scene" ab bake -q "$TH" -o "$T/thesis.bvh"
-  ok_if "render it in its level" ab render "$T/thesis.bvh" -q --scene "$TH" --effects none \
-    --size 80x60 --frames ::50 --png "$T/th/%03d.png"
-  image_check "... the camera sees the level, not the inside of a wall" colours 100 "$T"/th/*.png
-  ab render "$T/thesis.bvh" -q --scene "$TH" --effects none --size 80x60 --frames 150 --png "$T/th150.png"
-  check "... a frame alone is that frame of the longer run" cmp -s "$T/th/150.png" "$T/th150.png"
+  camera_in_scene thesis_follow "$T/thesis.bvh" "$TH" 50 150
   for s in 320x240 240x320; do
     ok_if "the protagonist's walk at $s" ab render "$T/thesis.bvh" -q --model "$PROT" --scene "$SKY" \
       --effects none --size $s --frames ::40 --exr "$T/fp_$s/%03d.exr" --aov depth
@@ -251,12 +256,7 @@ fi
 # where the eye goes.
 OW=$R/testdata/scenes/orbit_wall.xml
 ok_if "bake a character standing beside a wall" ab bake -q "$OW" -o "$T/orbit_wall.bvh"
-ok_if "orbit it" ab render "$T/orbit_wall.bvh" -q --scene "$OW" --camera orbit --effects none \
-  --size 80x60 --frames ::10 --png "$T/ow/%03d.png"
-image_check "... the camera sees the character, not the back of the wall" colours 100 "$T"/ow/*.png
-ab render "$T/orbit_wall.bvh" -q --scene "$OW" --camera orbit --effects none --size 80x60 --frames 40 \
-  --png "$T/ow40.png"
-check "... a frame alone is that frame of the longer run" cmp -s "$T/ow/040.png" "$T/ow40.png"
+camera_in_scene orbit_wall "$T/orbit_wall.bvh" "$OW" 10 40 --camera orbit
 
 # ---- diff on images ---------------------------------------------------------------
 cp "$T/o/f000.png" "$T/d1.png"
