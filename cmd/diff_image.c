@@ -21,7 +21,7 @@ static void usage(FILE *f)
             "                      [--heatmap OUT.png] [--json] [-q]\n"
             "       anim-bake diff A.exr B.exr [--abs X] [--psnr DB] [--percent P] ...\n"
             "\n"
-            "Compares two PNG (8-bit) or two EXR images pixel by pixel (EXR channels\n"
+            "Compares two PNG (8- or 16-bit) or two EXR images pixel by pixel (EXR channels\n"
             "by name). Exit 0 when every threshold given holds (with none, the images\n"
             "must be identical), 1 when they differ (also different sizes or channel\n"
             "names), 2 on trouble (unreadable file, usage error).\n"

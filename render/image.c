@@ -178,6 +178,7 @@ bool ab_image8_init(ab_image8 *im, int width, int height, int channels, ab_err *
 void ab_image8_free(ab_image8 *im)
 {
     ab_mem_free(im->data);
+    ab_mem_free(im->data16);
     memset(im, 0, sizeof *im);
 }
 
@@ -716,11 +717,28 @@ bool ab_png_read(const void *bytes, size_t len, const char *path, ab_image8 *im,
     if (w <= 0 || h <= 0 || w > AB_IMAGE_MAX_SIDE || h > AB_IMAGE_MAX_SIDE)
         return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "PNG size %dx%d is outside 1..%d", w, h,
                           AB_IMAGE_MAX_SIDE);
-    if ((size_t)w * (size_t)h * (size_t)(comp > 0 ? comp : 4) > AB_IMAGE_MAX_BYTES)
+    /* a 16-bit file is held twice: at full depth and rounded to 8 bits */
+    bool deep = stbi_is_16_bit_from_memory(bytes, (int)len);
+    size_t sample_bytes = deep ? 3 : 1;
+    if ((size_t)w * (size_t)h * (size_t)(comp > 0 ? comp : 4) * sample_bytes > AB_IMAGE_MAX_BYTES)
         return ab_err_set(err, AB_E_LIMIT, path, 0, 0,
-                          "PNG of %dx%d with %d channels needs more than %zu bytes", w, h, comp,
-                          AB_IMAGE_MAX_BYTES);
-    unsigned char *px = stbi_load_from_memory(bytes, (int)len, &w, &h, &comp, 0);
+                          "PNG of %dx%d with %d channels%s needs more than %zu bytes", w, h, comp,
+                          deep ? " of 16 bits" : "", AB_IMAGE_MAX_BYTES);
+    void *px = deep ? (void *)stbi_load_16_from_memory(bytes, (int)len, &w, &h, &comp, 0)
+                    : (void *)stbi_load_from_memory(bytes, (int)len, &w, &h, &comp, 0);
+    if (px && deep) {
+        size_t n = (size_t)w * (size_t)h * (size_t)comp;
+        im->data16 = px;
+        px = ab_mem_alloc(n);
+        if (!px) {
+            ab_mem_free(im->data16);
+            im->data16 = NULL;
+            return ab_err_set(err, AB_E_NOMEM, path, 0, 0, "cannot read PNG: out of memory");
+        }
+        uint8_t *d = px;
+        for (size_t i = 0; i < n; i++)
+            d[i] = (uint8_t)((im->data16[i] + 128u) / 257u);
+    }
     if (!px) {
         /* stb_image says "outofmem" when an allocation (ab_mem_alloc) failed. */
         const char *why = stbi_failure_reason();

@@ -46,10 +46,14 @@ typedef struct ab_image {
     ab_image_channel ch[AB_IMAGE_MAX_CHANNELS];
 } ab_image;
 
-/* 8-bit interleaved pixels, 1..4 channels (grey, grey+alpha, RGB, RGBA). */
+/* 8-bit interleaved pixels, 1..4 channels (grey, grey+alpha, RGB, RGBA).
+ * A 16-bit PNG read by ab_png_read also keeps its samples at full depth in
+ * data16 (data holds them rounded to 8 bits), so that comparisons see a
+ * change below 1/255. */
 typedef struct ab_image8 {
     int width, height, channels;
-    uint8_t *data; /* width*height*channels bytes */
+    uint8_t *data;    /* width*height*channels bytes */
+    uint16_t *data16; /* width*height*channels samples of a 16-bit PNG, else NULL */
 } ab_image8;
 
 /* IEEE 754 binary16 conversions: to_float is exact; from_float rounds to
@@ -87,7 +91,8 @@ bool ab_exr_read_file(const char *path, ab_image *im, ab_err *err);
 /* PNG: 8 bits per channel, zlib level 5. */
 bool ab_png_encode(const ab_image8 *im, unsigned char **bytes, size_t *len, ab_err *err);
 bool ab_png_write(ab_out *out, const ab_image8 *im, ab_err *err);
-/* Reads any PNG stb_image reads (16-bit files come back as 8 bits). */
+/* Reads any PNG stb_image reads (a 16-bit file comes back rounded to 8
+ * bits in data and at full depth in data16). */
 bool ab_png_read(const void *bytes, size_t len, const char *path, ab_image8 *im, ab_err *err);
 bool ab_png_read_file(const char *path, ab_image8 *im, ab_err *err);
 

@@ -6,18 +6,23 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* One channel value of an 8-bit image in the common layout `C`
- * (1 grey, 2 grey+alpha, 3 RGB, 4 RGBA). */
-static int value8(const ab_image8 *im, size_t px, int C, int c)
+/* One channel value of a PNG image in the common layout `C` (1 grey, 2
+ * grey+alpha, 3 RGB, 4 RGBA), on the 16-bit scale (0..65535: an 8-bit
+ * value v is v * 257, as a 16-bit PNG writes it), so that 8- and 16-bit
+ * images compare alike. */
+static int value16(const ab_image8 *im, size_t px, int C, int c)
 {
-    const uint8_t *p = im->data + px * (size_t)im->channels;
-    int n = im->channels;
+    size_t at = px * (size_t)im->channels;
+    int n = im->channels, k = c;
     bool has_alpha_target = C == 2 || C == 4;
-    if (has_alpha_target && c == C - 1) /* alpha */
-        return (n == 2 || n == 4) ? p[n - 1] : 255;
-    if (n <= 2) /* grey source: same value in every colour channel */
-        return p[0];
-    return p[c];
+    if (has_alpha_target && c == C - 1) { /* alpha */
+        if (n != 2 && n != 4)
+            return 65535;
+        k = n - 1;
+    } else if (n <= 2) { /* grey source: same value in every colour channel */
+        k = 0;
+    }
+    return im->data16 ? im->data16[at + (size_t)k] : im->data[at + (size_t)k] * 257;
 }
 
 /* Dark red through red and yellow to white, t in [0, 1]. */
@@ -87,12 +92,13 @@ bool ab_imgdiff8(const ab_image8 *a, const ab_image8 *b, ab_imgdiff *out, ab_ima
             return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the heatmap");
         }
     }
+    /* differences on the 16-bit scale, reported on the 8-bit one */
     double sq = 0;
     int maxd = 0;
     for (size_t i = 0; i < n; i++) {
         int pmax = 0;
         for (int c = 0; c < C; c++) {
-            int d = abs(value8(a, i, C, c) - value8(b, i, C, c));
+            int d = abs(value16(a, i, C, c) - value16(b, i, C, c));
             sq += (double)d * d;
             if (d > pmax)
                 pmax = d;
@@ -105,20 +111,20 @@ bool ab_imgdiff8(const ab_image8 *a, const ab_image8 *b, ab_imgdiff *out, ab_ima
         }
         if (pmax)
             out->differing++;
-        if (pd)
-            pd[i] = (uint8_t)pmax;
+        if (pd) /* in 8-bit steps, rounded up: the least difference stays visible */
+            pd[i] = (uint8_t)((pmax + 256) / 257);
     }
-    out->max_abs = maxd;
-    finish(out, sq, 255.0);
+    out->max_abs = maxd / 257.0;
+    finish(out, sq / (257.0 * 257.0), 255.0);
     if (heatmap) {
         for (size_t i = 0; i < n; i++) {
             double bg;
             if (C >= 3)
-                bg = (0.2126 * value8(a, i, C, 0) + 0.7152 * value8(a, i, C, 1) +
-                      0.0722 * value8(a, i, C, 2)) / 255.0;
+                bg = (0.2126 * value16(a, i, C, 0) + 0.7152 * value16(a, i, C, 1) +
+                      0.0722 * value16(a, i, C, 2)) / 65535.0;
             else
-                bg = value8(a, i, C, 0) / 255.0;
-            paint(heatmap, i, bg, pd[i], maxd);
+                bg = value16(a, i, C, 0) / 65535.0;
+            paint(heatmap, i, bg, pd[i], (maxd + 256) / 257);
         }
         ab_mem_free(pd);
     }

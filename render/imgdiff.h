@@ -1,7 +1,9 @@
 /* Image comparison: the metrics behind `anim-bake diff a.png b.png` and the
  * golden-image tests.
  *
- * 8-bit images: values 0..255 per channel. Images with different channel
+ * PNG images: values 0..255 per channel; a 16-bit PNG is compared at its
+ * full depth, in fractions of those steps (its value / 257), so a 16-bit
+ * change below one 8-bit step still differs. Images with different channel
  * layouts are compared in a common one: grey is repeated into R, G, B when
  * the other image has colour, and a missing alpha counts as 255 when the
  * other has alpha. EXR images: every channel by name, values as float
@@ -32,7 +34,7 @@ typedef struct ab_imgdiff {
     double percent;
 } ab_imgdiff;
 
-/* Compares two 8-bit images. When `heatmap` is not NULL it receives an RGB
+/* Compares two PNG images (8- or 16-bit). When `heatmap` is not NULL it receives an RGB
  * picture the size of the images: a dim grey copy of `a` where pixels are
  * equal, and a black-red-yellow-white ramp scaled to max_abs where they
  * differ (every differing pixel is at least dark red, so a single step of 1

@@ -10,6 +10,9 @@ ZIP, half or float channels) are decoded here.
         the character's silhouette (the pixels with a depth AOV 'Z' below
         1e9; render against a scene with nothing else in view) covers at
         least MINPART of each image and keeps MARGIN pixels from every edge
+    fill DEPTH OUT.png WIDTH HEIGHT R G B
+        writes an RGB PNG of 8 or 16 bits per channel, every pixel (R, G, B)
+        (test input for `anim-bake diff`)
 
 Prints one line per image; the exit status is 1 if any image fails.
 """
@@ -139,7 +142,22 @@ def framed(margin, minpart, path):
     return inside, "silhouette x %d..%d y %d..%d in %dx%d" % (box[0], box[2], box[1], box[3], w, h)
 
 
+def fill(depth, path, w, h, rgb):
+    """Writes a WxH RGB PNG of `depth` bits, every pixel rgb."""
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(
+            ">I", zlib.crc32(kind + body) & 0xFFFFFFFF)
+    pixel = b"".join(struct.pack(">H" if depth == 16 else "B", v) for v in rgb)
+    raw = b"".join(b"\0" + pixel * w for _ in range(h))
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, 2, 0, 0, 0))
+           + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+    open(path, "wb").write(png)
+
+
 def main(argv):
+    if len(argv) == 8 and argv[0] == "fill":
+        fill(int(argv[1]), argv[2], int(argv[3]), int(argv[4]), [int(v) for v in argv[5:8]])
+        return
     if len(argv) < 3 or argv[0] not in ("colours", "framed"):
         sys.exit(__doc__)
     failed = False

@@ -282,6 +282,17 @@ expect_exit 2 "diff: bad threshold" ab diff "$T/o/f000.png" "$T/d1.png" --max -1
 expect_exit 2 "diff: --max above 255 for PNG" ab diff "$T/o/f000.png" "$T/d2.png" --max 256
 case "$ERR" in *"--max must be a number in 0..255 for PNG"*) _ok "... is a usage error naming the range" ;;
   *) _notok "... is a usage error naming the range" "$ERR" ;; esac
+# 16-bit PNGs are compared at their depth: one 16-bit step differs (it
+# rounds away in 8 bits), and an 8-bit image equals its 16-bit copy (v * 257).
+$IMG fill 16 "$T/d16a.png" 4 3 25600 1000 65535
+$IMG fill 16 "$T/d16b.png" 4 3 25601 1000 65535
+$IMG fill 8 "$T/d8.png" 4 3 100 20 255
+$IMG fill 16 "$T/d8as16.png" 4 3 25700 5140 65535
+expect_exit 0 "diff: a 16-bit PNG is identical to itself" ab diff "$T/d16a.png" "$T/d16a.png"
+expect_exit 1 "diff: 16-bit PNGs one 16-bit step apart differ" ab diff "$T/d16a.png" "$T/d16b.png"
+check "... by 1/257 of an 8-bit step" grep -q "max difference  0.00389105058 at pixel (0, 0) channel R" "$T/.out"
+expect_exit 0 "... and pass --max 0.004" ab diff "$T/d16a.png" "$T/d16b.png" --max 0.004
+expect_exit 0 "diff: an 8-bit PNG equals its 16-bit copy" ab diff "$T/d8.png" "$T/d8as16.png"
 expect_exit 2 "diff: --abs above 255 for PNG" ab diff "$T/o/f000.png" "$T/d2.png" --abs 1e6
 expect_exit 0 "diff: EXRs take --abs above 255" ab diff "$T/o/f000.exr" "$T/o2/f000.exr" --abs 1000
 expect_exit 2 "diff: not an image" ab diff "$STAND.png" "$T/d1.png"
