@@ -10,6 +10,7 @@
 #include "cmd/options.h"
 #include "core/bvh.h"
 #include "core/convert.h"
+#include "core/worldpos.h"
 
 static void usage(FILE *f)
 {
@@ -37,18 +38,67 @@ static void usage(FILE *f)
             "  -h, --help           this help\n");
 }
 
-static bool write_clip(ab_out *out, ab_convert *cv, int precision, ab_arena *a, ab_err *err)
+/* v as written with `precision` decimals (near enough for the warning). */
+static double written(double v, int precision)
+{
+    double k = pow(10.0, precision);
+    return nearbyint(v * k) / k;
+}
+
+/* An OFFSET (a bone) that the written decimals change by more than this
+ * share of its length: the file's skeleton is not the one converted. */
+#define OFFSET_LOSS 1e-3
+
+/* Warns when the written precision loses bones: an OFFSET that rounds to
+ * zero or far from its length (a skeleton in small units, or scaled down). */
+static void warn_offset_loss(const ab_skel *s, int precision, const char *path, ab_err *err)
+{
+    int lossy = 0, worst = -1;
+    double worst_share = 0;
+    for (int j = 0; j < s->count; j++) {
+        ab_v3 o = s->joints[j].offset;
+        double len = ab_v3_len(o);
+        if (!(len > 0))
+            continue;
+        ab_v3 r = {written(o.x, precision), written(o.y, precision), written(o.z, precision)};
+        double share = ab_v3_dist(o, r) / len;
+        if (share > OFFSET_LOSS) {
+            lossy++;
+            if (share > worst_share)
+                worst_share = share, worst = j;
+        }
+    }
+    if (lossy)
+        ab_warn(err, path, 0, 0,
+                "%d OFFSET%s change by more than %g of their length at --precision %d (joint '%s' "
+                "by %.3g%%): raise --precision",
+                lossy, lossy == 1 ? "" : "s", OFFSET_LOSS, precision, s->joints[worst].name,
+                100.0 * worst_share);
+}
+
+static bool write_clip(ab_out *out, ab_convert *cv, int precision, const char *path, ab_arena *a,
+                       ab_err *err)
 {
     ab_bvh_write_opts wo = {precision, 1};
     ab_bvh_writer w;
+    ab_worldpos wp;
+    size_t nj = (size_t)(cv->skel.count > 0 ? cv->skel.count : 1);
     double *values = ab_arena_array(a, (size_t)(cv->skel.nchannels > 0 ? cv->skel.nchannels : 1),
                                     sizeof *values);
-    if (!values)
+    ab_v3 *pos = ab_arena_array(a, nj, sizeof *pos);
+    if (!values || !pos)
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+    if (!ab_worldpos_init(&wp, &cv->skel, a, err))
+        return false;
+    warn_offset_loss(&cv->skel, precision, path, err);
     if (!ab_bvh_writer_begin(&w, out, &cv->skel, cv->frames, cv->frame_time, &wo, err))
         return false;
     for (long k = 0; k < cv->frames; k++) {
-        if (!ab_convert_frame(cv, values, err) || !ab_bvh_writer_frame(&w, values, err)) {
+        /* every frame written must be one the readers take: joint
+         * positions that add up past the largest number are refused */
+        if (!ab_convert_frame(cv, values, err) ||
+            !ab_worldpos_frame_checked(&wp, values, k, path, pos, err) ||
+            !ab_bvh_writer_frame(&w, values, err)) {
             ab_bvh_writer_discard(&w);
             return false;
         }
@@ -181,7 +231,8 @@ int cmd_convert(int argc, char **argv)
     }
     if (!ab_out_open(&out, outpath, &err))
         goto done;
-    if (!write_clip(&out, &cv, (int)precision, &arena, &err) || !ab_out_commit(&out, &err)) {
+    if (!write_clip(&out, &cv, (int)precision, inpath, &arena, &err) ||
+        !ab_out_commit(&out, &err)) {
         ab_out_abort(&out);
         /* a value the conversion made (a scale past the largest number)
          * is the input's, as converted */

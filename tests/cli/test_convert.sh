@@ -342,4 +342,22 @@ case "$ERR" in *"warning:"*"'Mid'"*) _ok "root-only warns about varying position
   *) _notok "root-only warns about varying position channels" "$ERR" ;; esac
 run ab convert -q "$T/vary.bvh" --channels root-only -o "$T/vary_ro.bvh"
 check "-q silences the warning" test -z "$ERR"
+# The written decimals must keep the bones: a skeleton scaled below them
+# warns (the file's OFFSETs would all be 0), one they keep does not.
+run ab convert "$S" --scale 1e-7 -o "$T/s7.bvh"
+case "$RC:$ERR" in 0:*"warning:"*"OFFSETs change by more than"*"raise --precision"*) _ok "--scale 1e-7 warns that the OFFSETs are lost" ;;
+  *) _notok "--scale 1e-7 warns that the OFFSETs are lost" "exit $RC" "$ERR" ;; esac
+run ab convert "$S" --scale 1e-7 --precision 15 -o "$T/s7.bvh"
+check "... not with --precision 15" test -z "$ERR"
+run ab convert "$S" --scale 0.001 -o "$T/s3.bvh"
+check "... nor at --scale 0.001" test -z "$ERR"
+# A frame whose joints add up past the largest number is refused, as every
+# reader refuses it, and nothing is written.
+awk '/^MOTION/{m=1} m && /^[-0-9]/ && !d { $1 = "1.7e308"; d = 1 } {print}' "$S" |
+  sed 's/OFFSET 0 3 0/OFFSET 1e308 3 0/' > "$T/huge.bvh"
+expect_exit 1 "positions refuse a frame past the largest number" ab positions "$T/huge.bvh"
+rm -f "$T/huge_c.bvh"
+expect_exit 1 "... and convert refuses it too" ab convert "$T/huge.bvh" --fps 50 -o "$T/huge_c.bvh"
+expect_diag "... naming the file" "$T/huge.bvh"
+check "... writing nothing" test ! -e "$T/huge_c.bvh"
 echo "1..$_n"
