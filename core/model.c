@@ -1859,8 +1859,10 @@ bool ab_model_clip_frames(const ab_model *m, int clip, ab_rate rate, long *frame
         if (rate.num < 0 || rate.den <= 0)
             return ab_err_set(err, AB_E_RANGE, m->path, 0, 0, "bad frame rate %ld/%ld", rate.num,
                               rate.den);
+        /* as a BVH clip resamples (core/resample.c): frame k at k / fps
+         * for every k whose time is within the clip, none past its end */
         double fps = ab_rate_fps(rate);
-        n = round(ab_model_clip_seconds(c) * fps) + 1;
+        n = floor(ab_model_clip_seconds(c) * fps + 1e-9) + 1;
         ft = (double)rate.den / (double)rate.num;
     }
     if (!(n <= (double)AB_MODEL_MAX_FRAMES) || !(ft > 0) || !isfinite(ft))

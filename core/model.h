@@ -320,8 +320,9 @@ void ab_model_clip_sample(const ab_model *m, int clip, double t, ab_xform *local
 
 /* Frames and frame time of a clip at `rate` (num 0: the native rate, one
  * frame per tick: frames = round(duration) + 1 at 1/ticks_per_second; else
- * frames = round(seconds * fps) + 1 at 1/fps). Frame f is at f * frame_time
- * seconds, the last one clamped to the clip's end. LIMIT error beyond
+ * frames = floor(seconds * fps) + 1 at 1/fps, as a BVH clip resamples, so no
+ * frame falls past the clip's end). Frame f is at f * frame_time seconds,
+ * clamped to the clip's end. LIMIT error beyond
  * AB_MODEL_MAX_FRAMES, RANGE for a bad rate or clip index. */
 bool ab_model_clip_frames(const ab_model *m, int clip, ab_rate rate, long *frames,
                           double *frame_time, ab_err *err);

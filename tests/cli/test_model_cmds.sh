@@ -121,6 +121,13 @@ else
   skip_test "positions read back" "no python3 or crosscheck tools"
 fi
 
+# A rational rate samples a model clip as it samples a BVH clip: frames at
+# k / rate up to the clip's end, none past it (kick1 lasts 64/60 s: 32
+# frames at 30000/1001, frames 0..31).
+ab convert "$FBX" --clip kick1 -o "$T/kick60.bvh" 2>/dev/null
+ab convert "$T/kick60.bvh" --fps 30000/1001 -o "$T/kick_ntsc_b.bvh" 2>/dev/null
+ok_if "convert a model clip at 30000/1001" ab convert "$FBX" --clip kick1 --fps 30000/1001 -o "$T/kick_ntsc.bvh"
+check "... has the frames of the BVH route (32), none past the clip's end" sh -c "grep -qx 'Frames: 32' '$T/kick_ntsc.bvh' && grep -qx 'Frames: 32' '$T/kick_ntsc_b.bvh'"
 ok_if "convert every clip into a folder" ab convert "$FBX" --clip all -o "$T/clips/"
 check "ten files" test "$(ls "$T/clips" | wc -l)" -eq 10
 for f in boxing1 skeleton_boxing1 skeleton_kick1 protagonist_kick1 skeleton_Walktostop; do
