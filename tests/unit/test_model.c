@@ -715,10 +715,11 @@ static void test_clip_to_clip(void **state)
             if (jt->chan[k - jt->first_chan] >= AB_CH_XROT)
                 assert_true(fabs(ab_clip_frame(&bc, f)[k] - ab_clip_frame(&bc, f - 1)[k]) < 90);
         }
-    /* File axes and another rate: frames = round(seconds * fps) + 1. */
+    /* File axes and another rate: frames = floor(seconds * fps) + 1, none
+     * past the clip's end (as a BVH clip resamples). */
     ab_clip fc;
     assert_true(ab_model_clip_to_clip(&m, ci, (ab_rate){30, 1}, AB_MODEL_FILE_AXES, &a, &fc, &e));
-    assert_int_equal(fc.frames, (long)round(ab_model_clip_seconds(c) * 30) + 1);
+    assert_int_equal(fc.frames, (long)floor(ab_model_clip_seconds(c) * 30 + 1e-9) + 1);
     assert_near(fc.frame_time, 1.0 / 30, 1e-15);
     for (long f = 0; f < fc.frames; f += 5)
         check_baked_frame(&m, ci, &fc, f, true, tol);
@@ -726,7 +727,8 @@ static void test_clip_to_clip(void **state)
     ab_clip nc;
     assert_true(ab_model_clip_to_clip(&m, ci, (ab_rate){30000, 1001}, 0, &a, &nc, &e));
     assert_near(nc.frame_time, 1001.0 / 30000, 1e-15);
-    assert_int_equal(nc.frames, (long)round(ab_model_clip_seconds(c) * 30000 / 1001) + 1);
+    assert_int_equal(nc.frames, (long)floor(ab_model_clip_seconds(c) * 30000 / 1001) + 1);
+    assert_true((double)(nc.frames - 1) * nc.frame_time <= ab_model_clip_seconds(c));
     /* Bad arguments. */
     assert_false(ab_model_clip_to_clip(&m, m.nclips, (ab_rate){0, 1}, 0, &a, &nc, &e));
     assert_int_equal(e.code, AB_E_RANGE);
