@@ -1,5 +1,6 @@
 #include "cmd/cli.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
@@ -86,7 +87,9 @@ bool ab_cli_double(const char *s, double lo, double hi, double *out)
 
 bool ab_cli_long(const char *s, long lo, long hi, long *out)
 {
-    if (!s || !*s)
+    /* strtol skips leading blanks: a number is its digits alone, as
+     * ab_cli_double and the frame selections' other parts read them */
+    if (!s || !*s || isspace((unsigned char)*s))
         return false;
     char *end;
     errno = 0;

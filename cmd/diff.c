@@ -54,11 +54,21 @@ static void print_text(const char *pa, const char *pb, const ab_clip *a, const a
     for (int i = 0; i < b->skel.count; i++)
         if (d->match_b[i] < 0)
             printf("joint '%s' is only in %s\n", b->skel.joints[i].name, pb);
-    if (d->worst_joint >= 0)
-        printf("%s %s %s: max distance %.9g at joint '%s' frame %ld (tolerance %g)\n", pa, pb,
-               differ ? "differ" : "agree", d->max, a->skel.joints[d->worst_joint].name,
-               d->worst_frame, tol);
-    else
+    if (d->worst_joint >= 0) {
+        /* enough digits that a distance past the tolerance does not read
+         * as equal to it */
+        int digits = 9;
+        char m[40], t[40];
+        for (;; digits++) {
+            snprintf(m, sizeof m, "%.*g", digits, d->max);
+            snprintf(t, sizeof t, "%.*g", digits, tol);
+            if (digits >= 17 || d->max == tol || strcmp(m, t) != 0)
+                break;
+        }
+        printf("%s %s %s: max distance %s at joint '%s' frame %ld (tolerance %s)\n", pa, pb,
+               differ ? "differ" : "agree", m, a->skel.joints[d->worst_joint].name,
+               d->worst_frame, t);
+    } else
         printf("%s %s %s: no joint in common (tolerance %g)\n", pa, pb,
                differ ? "differ" : "agree", tol);
 }

@@ -58,6 +58,12 @@ case "$OUT" in *"differ: max distance 7.0710678"*"joint 'Arm.End' frame 2"*) _ok
   *) _notok "names the worst joint, frame and distance" "$OUT" ;; esac
 expect_exit 0 "within a large tolerance it is equal" ab diff --tol 7.1 "$T/a.bvh" "$T/turned.bvh"
 expect_exit 1 "just under the distance it differs" ab diff --tol 7.07 "$T/a.bvh" "$T/turned.bvh"
+# The report prints the distance and the tolerance with digits enough to
+# tell them apart: a root moved 0.5 against a tolerance of 0.4999999.
+printf 'HIERARCHY\nROOT A\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition Yposition Zposition\n\tEnd Site\n\t{\n\t\tOFFSET 0 1 0\n\t}\n}\nMOTION\nFrames: 1\nFrame Time: 0.5\n%s\n' "0 0 0" > "$T/h0.bvh"
+sed 's/^0 0 0$/0.5 0 0/' "$T/h0.bvh" > "$T/h5.bvh"
+expect_exit 1 "a distance of 0.5 differs at --tol 0.4999999" ab diff --tol 0.4999999 "$T/h0.bvh" "$T/h5.bvh"
+check "... and the report says so without rounding the tolerance to 0.5" grep -q "max distance 0.5 at joint 'A' frame 0 (tolerance 0.4999999)" "$T/.out"
 expect_exit 1 "a different frame count differs" ab diff "$T/a.bvh" "$T/short.bvh"
 case "$OUT" in *"frame counts differ"*"has 3"*"has 2"*) _ok "reports the frame counts" ;; *) _notok "reports the frame counts" "$OUT" ;; esac
 expect_exit 1 "a joint missing in one file differs" ab diff "$T/a.bvh" "$T/renamed.bvh"

@@ -39,7 +39,7 @@ case "$OUT" in *usage:*) _ok "--help prints usage" ;; *) _notok "--help prints u
 expect_exit 2 "unknown option is a usage error" ab positions --bogus "$T/small.bvh"
 expect_exit 2 "no file is a usage error" ab positions
 expect_exit 2 "two files are a usage error" ab positions "$T/small.bvh" "$T/small.bvh"
-for sel in "" "x" "1:2:0" "1,,2" "mid:last:abc"; do
+for sel in "" "x" "1:2:0" "1,,2" "mid:last:abc" " 1" "1 ,2" "0: 2"; do
   expect_exit 2 "malformed --frames '$sel' is a usage error" ab positions --frames "$sel" "$T/small.bvh"
 done
 
