@@ -43,7 +43,7 @@ static void usage(FILE *f)
             "                  motion's own axes and units\n"
             "  --fov DEG       vertical field of view, %g..%g (default %g)\n"
             "  --effects LIST  all (default), none, or shadows,ssao,bloom,motion-blur,god-rays\n"
-            "  --exposure E    linear exposure before tonemapping, > 0 (default 1)\n"
+            "  --exposure E    linear exposure before tonemapping, 1e-6..1e6 (default 1)\n"
             "  --aov LIST      extra EXR channels: depth,normal,velocity\n"
             "  --up y|z        the bare motion's up axis (default y)\n"
             "  -q, --quiet     no warnings or progress\n"
@@ -686,7 +686,9 @@ int cmd_render(int argc, char **argv)
             double keep = op.cam.fov_deg;
             if (!ab_camera_parse(optarg, &op.cam))
                 return ab_cli_usage_error(
-                    CMD, "malformed --camera '%s' (follow, orbit or fixed:X,Y,Z:TX,TY,TZ)", optarg);
+                    CMD, "malformed --camera '%s' (follow, orbit or fixed:X,Y,Z:TX,TY,TZ, the eye "
+                         "apart from the target)",
+                    optarg);
             op.cam.fov_deg = keep;
             break;
         }

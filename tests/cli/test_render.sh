@@ -33,6 +33,8 @@ expect_exit 2 "size without x" ab render "$STAND" --png "$T/u/a.png" --size 640
 expect_exit 2 "size beyond 4096" ab render "$STAND" --png "$T/u/a.png" --size 5000x100
 expect_exit 2 "huge size" ab render "$STAND" --png "$T/u/a.png" --size 100000x100000
 expect_exit 2 "bad camera" ab render "$STAND" --png "$T/u/a.png" --camera fixed:1,2:0,0,0
+expect_exit 2 "a fixed camera's eye on its target" ab render "$STAND" --png "$T/u/a.png" --camera fixed:0,0,0:0,0,0
+case "$ERR" in *"eye apart from the target"*) _ok "... says why" ;; *) _notok "... says why" "$ERR" ;; esac
 expect_exit 2 "fov 0" ab render "$STAND" --png "$T/u/a.png" --fov 0
 expect_exit 2 "exposure 0" ab render "$STAND" --png "$T/u/a.png" --exposure 0
 expect_exit 2 "unknown AOV" ab render "$STAND" --exr "$T/u/a.exr" --aov albedo
