@@ -12,6 +12,14 @@
 #include "core/arena.h"
 
 bool ab_cli_quiet;
+const char *ab_cli_command;
+
+/* "anim-bake CMD: ", where a diagnostic has no file to name. */
+static void print_command_prefix(void)
+{
+    if (ab_cli_command)
+        fprintf(stderr, "anim-bake %s: ", ab_cli_command);
+}
 
 static void print_warning(void *user, const char *path, int line, int col, const char *msg)
 {
@@ -26,6 +34,8 @@ static void print_warning(void *user, const char *path, int line, int col, const
                 fprintf(stderr, "%d:", col);
         }
         fputc(' ', stderr);
+    } else {
+        print_command_prefix();
     }
     fprintf(stderr, "warning: %s\n", msg);
 }
@@ -39,6 +49,8 @@ void ab_cli_err_init(ab_err *e)
 int ab_cli_fail(const ab_err *e)
 {
     char buf[AB_ERR_MSG_MAX + AB_ERR_PATH_MAX + AB_ERR_CTX_MAX * 200];
+    if (!e->path[0])
+        print_command_prefix();
     fputs(ab_err_format(e, buf, sizeof buf), stderr);
     return AB_EXIT_FAIL;
 }

@@ -20,6 +20,9 @@ typedef struct ab_command {
 
 /* Set by -q on any command: silences warnings and progress. */
 extern bool ab_cli_quiet;
+/* The command running ("bake", "ik", ...; main sets it): a diagnostic
+ * that names no file names it instead, "anim-bake ik: warning: ...". */
+extern const char *ab_cli_command;
 
 /* An ab_err whose warnings print as "path:line:col: warning: msg". */
 void ab_cli_err_init(ab_err *e);

@@ -51,6 +51,7 @@ int main(int argc, char **argv)
     for (const ab_command *c = commands; c->name; c++) {
         if (strcmp(c->name, name) != 0)
             continue;
+        ab_cli_command = c->name;
         int rc = c->run(argc - 1, argv + 1);
         /* what a command printed to standard output must have got there
          * (a full disk, /dev/full, a closed pipe) */
