@@ -102,6 +102,23 @@ void ab_jsonw_obj_end(ab_jsonw *w) { close_(w, '}'); }
 void ab_jsonw_arr_begin(ab_jsonw *w) { open_(w, '['); }
 void ab_jsonw_arr_end(ab_jsonw *w) { close_(w, ']'); }
 
+/* The length of the well-formed UTF-8 sequence at p (RFC 3629: no
+ * overlong forms, no surrogates, nothing past U+10FFFF), or 0. */
+static int utf8_len(const unsigned char *p)
+{
+    unsigned char c = p[0];
+    int n = c >= 0xf0 && c <= 0xf4 ? 4 : c >= 0xe0 ? 3 : c >= 0xc2 && c < 0xe0 ? 2 : 0;
+    if (c >= 0xf5 || n == 0)
+        return 0;
+    for (int k = 1; k < n; k++)
+        if ((p[k] & 0xc0) != 0x80)
+            return 0;
+    if ((c == 0xe0 && p[1] < 0xa0) || (c == 0xed && p[1] >= 0xa0) || (c == 0xf0 && p[1] < 0x90) ||
+        (c == 0xf4 && p[1] >= 0x90))
+        return 0;
+    return n;
+}
+
 static void string_(ab_jsonw *w, const char *s)
 {
     static const char hex[] = "0123456789abcdef";
@@ -109,8 +126,18 @@ static void string_(ab_jsonw *w, const char *s)
     const char *run = s;
     for (const char *p = s; *p; p++) {
         unsigned char c = (unsigned char)*p;
-        if (c >= 0x20 && c != '"' && c != '\\')
+        if (c >= 0x80) {
+            /* JSON is UTF-8: a byte that starts no well-formed sequence
+             * (a Latin-1 name, say) is written as the character of its
+             * value, U+0080..U+00FF, so the text stays valid */
+            int len = utf8_len((const unsigned char *)p);
+            if (len) {
+                p += len - 1;
+                continue;
+            }
+        } else if (c >= 0x20 && c != '"' && c != '\\') {
             continue;
+        }
         put(w, run, (size_t)(p - run));
         run = p + 1;
         char esc[6] = {'\\', 0, 0, 0, 0, 0};

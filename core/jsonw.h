@@ -6,7 +6,10 @@
  * with 17 significant digits (%.17g), which reads back to the same double;
  * a non-finite number (never expected) is written as null so the output stays
  * valid JSON. Output is compact; ab_jsonw_newline adds a line break between
- * values for readability (JSON allows whitespace there).
+ * values for readability (JSON allows whitespace there). Strings keep their
+ * well-formed UTF-8; any other byte (a Latin-1 joint name) is written as
+ * the character of its value (\u0080..\u00ff), so the text is always
+ * valid UTF-8 JSON.
  *
  * Write errors are sticky: the calls after a failure do nothing and
  * ab_jsonw_end reports the first error. The caller commits or aborts the

@@ -64,6 +64,29 @@ static void test_commas_and_escapes(void **state)
     ab_mem_free(t);
 }
 
+/* Strings keep well-formed UTF-8 (2, 3 and 4 bytes); every other byte
+ * (Latin-1, a lone continuation, an overlong form, a surrogate, a cut
+ * sequence) becomes the character of its value. */
+static void utf8_doc(ab_jsonw *w)
+{
+    ab_jsonw_arr_begin(w);
+    ab_jsonw_str(w, "H\xc3\xbc" "fte \xe6\xbc\xa2 \xf0\x9f\x98\x80");
+    ab_jsonw_str(w, "H\xfc" "fte");
+    ab_jsonw_str(w, "\x80\xc0\xaf\xed\xa0\x80\xe6\xbc");
+    ab_jsonw_arr_end(w);
+}
+
+static void test_utf8_stays_valid(void **state)
+{
+    (void)state;
+    bool ok;
+    char *t = render(utf8_doc, &ok);
+    assert_true(ok);
+    assert_string_equal(t, "[\"H\xc3\xbc" "fte \xe6\xbc\xa2 \xf0\x9f\x98\x80\",\"H\\u00fcfte\","
+                           "\"\\u0080\\u00c0\\u00af\\u00ed\\u00a0\\u0080\\u00e6\\u00bc\"]");
+    ab_mem_free(t);
+}
+
 static double values[5] = {0.1, -1.0 / 3.0, 123456.789012345678, 5e-324, -0.0};
 
 static void numbers_doc(ab_jsonw *w)
@@ -170,6 +193,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_commas_and_escapes),
+        cmocka_unit_test(test_utf8_stays_valid),
         cmocka_unit_test(test_numbers_read_back),
         cmocka_unit_test(test_large_output_flushes),
         cmocka_unit_test(test_misuse_fails),
