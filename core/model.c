@@ -1557,7 +1557,16 @@ static bool assimp_error(ab_err *err, const char *path)
     while (n > 0 && (buf[n - 1] == '\n' || buf[n - 1] == '\r' || buf[n - 1] == ' '))
         buf[--n] = '\0';
     ab_errcode code = strstr(buf, "No suitable reader") ? AB_E_UNSUPPORTED : AB_E_SYNTAX;
-    return ab_err_set(err, code, path, 0, 0, "cannot import: %s", buf);
+    /* A reader that says where ("(TOK_KEY, line 3, col 6)": the FBX
+     * parser) gives the diagnostic its line; not its column, which Assimp
+     * counts from 0 with a tab as four. */
+    int line = 0;
+    const char *at = strstr(buf, "line ");
+    if (at && at[5] >= '1' && at[5] <= '9') {
+        long v = strtol(at + 5, NULL, 10);
+        line = v > 0 && v < 1000000000 ? (int)v : 0;
+    }
+    return ab_err_set(err, code, path, line, 0, "cannot import: %s", buf);
 }
 
 /* Takes the raw import (NULL when Assimp failed): checks its structure,
