@@ -34,12 +34,12 @@ case "$ERR" in *"clip 'bend' is ambiguous (rig|bend, alt|bend): give the full na
   _ok "the error names both" ;; *) _notok "the error names both" "$ERR" ;; esac
 check "an ambiguous clip leaves no file" test ! -e "$T/n.bvh"
 expect_exit 1 "an unknown clip" ab convert "$G" --clip nope -o "$T/n.bvh"
+case "$ERR" in *"no clip 'nope' (the clips: rig|bend, alt|bend, rig|wave, mesh|wave, twist, rig|twist)"*)
+  _ok "the error lists every clip" ;; *) _notok "the error lists every clip" "$ERR" ;; esac
 # A model reader's error that says where gives the diagnostic its line.
 printf '; FBX 7.4.0 project file\nFBXHeaderExtension:  {\n\tx: "cut\n' > "$T/cut.fbx"
 expect_exit 1 "a cut ASCII FBX is bad input" ab info "$T/cut.fbx"
 expect_diag "... located at the line the FBX parser names" "$T/cut.fbx:3"
-case "$ERR" in *"no clip 'nope' (the clips: rig|bend, alt|bend, rig|wave, mesh|wave, twist, rig|twist)"*)
-  _ok "the error lists every clip" ;; *) _notok "the error lists every clip" "$ERR" ;; esac
 run ab info "$G"
 for c in "rig|bend" "mesh|wave" "rig|twist"; do
   n=$(printf '%s\n' "$OUT" | sed -n "s/^  \(.*\): [0-9]* frames at .*/\1/p" | grep -cxF "$c")
