@@ -78,14 +78,15 @@ typedef struct limits_check {
  * on a part with an error is not checked): its own syntax and values
  * always; its aliases when bones.cfg has no error; and, when besides there
  * is a rest skeleton holding every bone of bones.cfg, each limit put on its
- * bone there, as the bake puts it. */
+ * bone there, as the bake puts it. An element with an error defines
+ * nothing, but the others still go on the skeleton: one run reports every
+ * problem, not a layer of them. */
 static bool check_limits(const ab_character *ch, ab_arena *a, limits_check *lc, ab_diag *d)
 {
     memset(lc, 0, sizeof *lc);
-    if (!ab_limits_load_for_character(ch, NULL, a, &lc->cfg, &lc->found, d))
-        return false;
-    if (!lc->found || !ch->aliases_on_rest)
-        return true;
+    bool read_ok = ab_limits_load_for_character(ch, NULL, a, &lc->cfg, &lc->found, d);
+    if (!lc->found || !ch->aliases_on_rest || !lc->cfg.entries)
+        return read_ok;
     ab_joint_limit *lim = ab_arena_array(a, (size_t)ch->rest.count, sizeof *lim);
     if (!lim)
         return ab_diag_error(d, AB_E_NOMEM, lc->cfg.path, 0, 0, "out of memory");
@@ -94,7 +95,7 @@ static bool check_limits(const ab_character *ch, ab_arena *a, limits_check *lc, 
         lc->balls += lim[j].type == AB_LIMIT_BALL;
         lc->hinges += lim[j].type == AB_LIMIT_HINGE;
     }
-    return ok;
+    return read_ok && ok;
 }
 
 /* How far limits.cfg was checked, for the summary line. */

@@ -116,6 +116,15 @@ case "$ERR" in *"$LIM/bones_error: 2 errors, 0 warnings; limits.cfg checked for 
   _ok "the summary says how far limits.cfg was checked" ;; *) _notok "the summary says how far limits.cfg was checked" "$ERR" ;; esac
 expect_exit 1 "a limit its bone of the rest skeleton refuses is exit 1" ab config check "$LIM/on_rest"
 expect_diag "... at up_dir" "$LIM/on_rest/limits.cfg:4:22"
+# An error on one element does not keep the others off the rest skeleton:
+# one run reports the unknown alias and the up_dir along the bone.
+rm -rf "$T/lim2" && mkdir -p "$T/lim2"
+cp "$LIM/on_rest/bones.cfg" "$T/lim2/"
+sed 's|../../good/|'"$CFG"'/good/|' "$LIM/on_rest/actions.cfg" > "$T/lim2/actions.cfg"
+sed 's|</Limits>|\t<Ball alias="NOPE" cone="10"/>\n</Limits>|' "$LIM/on_rest/limits.cfg" > "$T/lim2/limits.cfg"
+expect_exit 1 "limits.cfg with an unknown alias and a limit its bone refuses" ab config check "$T/lim2"
+expect_diag "... reports the unknown alias" "$T/lim2/limits.cfg:6:8"
+expect_diag "... and, in the same run, the up_dir along its bone" "$T/lim2/limits.cfg:4:22"
 expect_exit 1 "without a rest skeleton, limits.cfg is not put on one" ab config check "$LIM/on_rest" --skeleton "$T/nowhere.bvh"
 check "... only the skeleton file is an error" test "$(printf '%s\n' "$ERR" | grep -c ': error: ')" -eq 1
 case "$ERR" in *"$LIM/on_rest: 1 error, 0 warnings; limits.cfg checked, not on the rest skeleton (there is none)"*)
