@@ -86,11 +86,16 @@ static bool pattern_check(const char *s, pattern *p)
     return true;
 }
 
-static bool pattern_format(const pattern *p, long frame, char *out, size_t size)
+/* Longest output name a pattern may give, bytes (a width of 999 digits
+ * fits with room for the folders). */
+#define NAME_MAX_BYTES 4096
+
+/* The name of frame `frame`; false (LIMIT) past `size` bytes. */
+static bool pattern_format(const pattern *p, long frame, char *out, size_t size, ab_err *err)
 {
     size_t n = 0;
     for (const char *c = p->pat; *c; c++) {
-        char piece[64];
+        char piece[1024]; /* a number of up to 999 digits */
         int len;
         if (*c != '%') {
             piece[0] = *c;
@@ -108,8 +113,9 @@ static bool pattern_format(const pattern *p, long frame, char *out, size_t size)
             snprintf(spec, sizeof spec, "%.*sld", (int)(c - start), start);
             len = snprintf(piece, sizeof piece, spec, frame);
         }
-        if (len < 0 || n + (size_t)len >= size)
-            return false;
+        if (len < 0 || (size_t)len >= sizeof piece || n + (size_t)len >= size)
+            return ab_err_set(err, AB_E_LIMIT, NULL, 0, 0,
+                              "the output name '%s' gives more than %zu bytes", p->pat, size - 1);
         memcpy(out + n, piece, (size_t)len);
         n += (size_t)len;
     }
@@ -117,10 +123,22 @@ static bool pattern_format(const pattern *p, long frame, char *out, size_t size)
     return true;
 }
 
+/* Whether two patterns name the same files (each frame's PNG would be
+ * overwritten by its EXR): the same name for frame 0, as the names of a
+ * pattern differ only in the number. */
+static bool same_names(const pattern *a, const pattern *b)
+{
+    char na[NAME_MAX_BYTES], nb[NAME_MAX_BYTES];
+    ab_err e;
+    ab_err_clear(&e);
+    return strcmp(a->pat, "-") != 0 && pattern_format(a, 0, na, sizeof na, &e) &&
+           pattern_format(b, 0, nb, sizeof nb, &e) && strcmp(na, nb) == 0;
+}
+
 /* Creates the folders above `path` that do not exist yet. */
 static bool make_parents(const char *path, ab_err *err)
 {
-    char buf[1024];
+    char buf[NAME_MAX_BYTES];
     if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf)
         return ab_err_set(err, AB_E_LIMIT, path, 0, 0, "output path too long");
     char *slash = strrchr(buf, '/');
@@ -386,7 +404,10 @@ static int render(const options *op, ab_err *err)
      * character are still read, so one run reports the errors of all. */
     bool motion_ok = ab_bvh_read_file(op->motion, &arena, &clip, err);
     if (motion_ok && !ab_frames_resolve(op->frames, clip.frames, &frames, err)) {
-        ab_err_context(err, "selecting frames of %s", op->motion);
+        /* a selection outside the motion is the motion file's error, as
+         * convert and ik report it */
+        if (!err->path[0])
+            snprintf(err->path, sizeof err->path, "%s", op->motion);
         motion_ok = false;
     }
     if (!motion_ok) {
@@ -547,12 +568,13 @@ static int render(const options *op, ab_err *err)
     light.sun_dir = ab_quat_rotate(ab_quat_axis_angle(ab_v3_make(0, 1, 0), face), light.sun_dir);
 
     /* Output folders, once everything has been checked. */
-    char path[1024];
+    char path[NAME_MAX_BYTES];
     for (int k = 0; k < 2; k++) {
         bool want = k == 0 ? op->want_png : op->want_exr;
         const pattern *pt = k == 0 ? &op->png : &op->exr;
         if (want && strcmp(pt->pat, "-") != 0 &&
-            (!pattern_format(pt, frames.index[0], path, sizeof path) || !make_parents(path, err)))
+            (!pattern_format(pt, frames.index[0], path, sizeof path, err) ||
+             !make_parents(path, err)))
             goto fail;
     }
 
@@ -584,14 +606,16 @@ static int render(const options *op, ab_err *err)
             goto fail;
         if (op->want_png) {
             if (!ab_renderer_read_ldr(r, &ldr, err) ||
-                !pattern_format(&op->png, f, path, sizeof path) || !write_png(path, &ldr, &w, err))
+                !pattern_format(&op->png, f, path, sizeof path, err) ||
+                !write_png(path, &ldr, &w, err))
                 goto fail;
             ab_image8_free(&ldr);
             ab_cli_note("frame %ld -> %s", f, path);
         }
         if (op->want_exr) {
             if (!ab_renderer_read_hdr(r, op->aovs, &hdr, err) ||
-                !pattern_format(&op->exr, f, path, sizeof path) || !write_exr(path, &hdr, &w, err))
+                !pattern_format(&op->exr, f, path, sizeof path, err) ||
+                !write_exr(path, &hdr, &w, err))
                 goto fail;
             ab_image_free(&hdr);
             ab_cli_note("frame %ld -> %s", f, path);
@@ -756,6 +780,9 @@ int cmd_render(int argc, char **argv)
     if (op.want_png && op.want_exr && strcmp(op.png.pat, "-") == 0 &&
         strcmp(op.exr.pat, "-") == 0)
         return ab_cli_usage_error(CMD, "--png and --exr cannot both write to standard output");
+    if (op.want_png && op.want_exr && same_names(&op.png, &op.exr))
+        return ab_cli_usage_error(CMD, "--png and --exr name the same files ('%s', '%s')",
+                                  op.png.pat, op.exr.pat);
     if (op.aovs && !op.want_exr)
         return ab_cli_usage_error(CMD, "--aov needs --exr (AOVs are EXR channels)");
     op.cam.fov_deg = fov;

@@ -33,6 +33,14 @@ expect_exit 2 "size without x" ab render "$STAND" --png "$T/u/a.png" --size 640
 expect_exit 2 "size beyond 4096" ab render "$STAND" --png "$T/u/a.png" --size 5000x100
 expect_exit 2 "huge size" ab render "$STAND" --png "$T/u/a.png" --size 100000x100000
 expect_exit 2 "bad camera" ab render "$STAND" --png "$T/u/a.png" --camera fixed:1,2:0,0,0
+# A wide %d gives whole names (a width of 100 once cut them at 63
+# characters, and every frame went to one file); the PNG and the EXR of a
+# frame may not share a name.
+rm -rf "$T/pw"
+awk '/^Frames:/ { print "Frames: 2"; next } { print } END { print last } { last = $0 }' "$STAND" > "$T/stand2.bvh"
+ok_if "--png and --exr with %0100d" ab render "$T/stand2.bvh" --frames 0,1 --size 8x8 --png "$T/pw/%0100d.png" --exr "$T/pw/%0100d.exr" -q
+check "... write four files, each name whole" sh -c "[ \$(ls '$T/pw' | grep -c '^0\{99\}[01]\.\(png\|exr\)\$') -eq 4 ]"
+expect_exit 2 "--png and --exr naming the same file" ab render "$STAND" --frames 0 --png "$T/u/same.png" --exr "$T/u/same.png"
 expect_exit 2 "a fixed camera's eye on its target" ab render "$STAND" --png "$T/u/a.png" --camera fixed:0,0,0:0,0,0
 case "$ERR" in *"eye apart from the target"*) _ok "... says why" ;; *) _notok "... says why" "$ERR" ;; esac
 expect_exit 2 "fov 0" ab render "$STAND" --png "$T/u/a.png" --fov 0
@@ -165,7 +173,7 @@ motion_render_errors "$BADBVH" "a bad motion with a bad scene and character" "--
 motion_render_errors "$BADBVH" "a bad motion with a bad --config" "--config $SB/$C" "$BADBVH:5:63" $CHAR_ERRORS
 motion_render_errors "$BADBVH" "a bad motion with a good scene" "--scene $R/config/default/scene.xml" "$BADBVH:5:63"
 motion_render_errors "$STAND" "frames outside the motion with a bad scene" "--frames 5 --scene $SB/two_errors.xml" \
-  two_errors.xml:5:38 two_errors.xml:8:9
+  "$STAND" two_errors.xml:5:38 two_errors.xml:8:9
 case "$ERR" in *"frame 5 is outside the clip"*) _ok "... and the frame selection is reported" ;;
   *) _notok "... and the frame selection is reported" "$ERR" ;; esac
 # The scene checked as a bake checks it (the same loader): for each bad scene
