@@ -240,24 +240,59 @@ static void clip_file_name(const char *clip, char names[][256], int nnames, char
     }
 }
 
-static bool write_bvh(const char *path, const ab_clip *clip, int precision, ab_err *err)
+/* The outputs of one convert run: each written and finished into its
+ * temporary file, all put in place together once the last is written, so
+ * that a failure part-way (a clip that cannot be converted, a target that
+ * cannot be written) leaves no file and touches no existing one. */
+typedef struct outputs {
+    ab_out *out; /* stays where it is until committed (core/io.h) */
+    int n, cap;
+} outputs;
+
+/* The next output, opened on path; NULL (err set) when it cannot be. */
+static ab_out *outputs_open(outputs *o, const char *path, ab_err *err)
 {
-    ab_out out;
-    ab_bvh_write_opts wo = {precision, 1};
-    if (!ab_out_open(&out, path, err))
-        return false;
-    if (!ab_bvh_write_clip(&out, clip, &wo, err)) {
-        ab_out_abort(&out);
-        return false;
+    if (o->n == o->cap) {
+        ab_err_set(err, AB_E_LIMIT, path, 0, 0, "too many outputs");
+        return NULL;
     }
-    return ab_out_commit(&out, err);
+    ab_out *out = &o->out[o->n];
+    if (!ab_out_open(out, path, err))
+        return NULL;
+    o->n++;
+    return out;
+}
+
+static bool outputs_commit(outputs *o, ab_err *err)
+{
+    for (int k = 0; k < o->n; k++)
+        if (!ab_out_commit(&o->out[k], err))
+            return false;
+    o->n = 0;
+    return true;
+}
+
+static void outputs_abort(outputs *o)
+{
+    for (int k = 0; k < o->n; k++)
+        ab_out_abort(&o->out[k]);
+    o->n = 0;
+}
+
+static bool write_bvh(outputs *outs, const char *path, const ab_clip *clip, int precision,
+                      ab_err *err)
+{
+    ab_bvh_write_opts wo = {precision, 1};
+    ab_out *out = outputs_open(outs, path, err);
+    return out && ab_bvh_write_clip(out, clip, &wo, err) && ab_out_finish(out, err);
 }
 
 /* The positions the model's own sampling and FK give at each frame, under
  * the joint names of the BVH written (bvh->skel: the model's skeleton,
  * white space in names turned to '_'). */
-static bool write_positions(const char *path, const ab_model *m, int clip, const ab_clip *bvh,
-                            bool file_axes, const char *model_path, ab_arena *a, ab_err *err)
+static bool write_positions(outputs *outs, const char *path, const ab_model *m, int clip,
+                            const ab_clip *bvh, bool file_axes, const char *model_path,
+                            ab_arena *a, ab_err *err)
 {
     const ab_skel *s = &m->skel;
     ab_xform *local = ab_arena_array(a, (size_t)s->count, sizeof *local);
@@ -267,14 +302,10 @@ static bool write_positions(const char *path, const ab_model *m, int clip, const
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
     ab_model_m4 root_inv;
     bool have_inv = ab_model_m4_inverse(&m->root_m4, &root_inv);
-    ab_out out;
     ab_jsonw w;
-    if (!ab_out_open(&out, path, err))
+    ab_out *out = outputs_open(outs, path, err);
+    if (!out || !ab_jsonw_init(&w, out, err))
         return false;
-    if (!ab_jsonw_init(&w, &out, err)) {
-        ab_out_abort(&out);
-        return false;
-    }
     ab_posjson_head h = {.path = model_path,
                          .clip = m->clips[clip].name,
                          .axes = file_axes ? "file" : "model",
@@ -308,11 +339,7 @@ static bool write_positions(const char *path, const ab_model *m, int clip, const
         ab_posjson_frame(&w, &h, f, pos);
     }
     ab_posjson_end(&w);
-    if (!ab_jsonw_end(&w, err)) {
-        ab_out_abort(&out);
-        return false;
-    }
-    return ab_out_commit(&out, err);
+    return ab_jsonw_end(&w, err) && ab_out_finish(out, err);
 }
 
 int ab_model_cmd_convert(int argc, char **argv)
@@ -397,6 +424,8 @@ int ab_model_cmd_convert(int argc, char **argv)
     ab_model m;
     int rc = AB_EXIT_FAIL;
     char (*names)[256] = NULL;
+    long *names_frames = NULL; /* --clip all: each clip's frames, for the notes */
+    outputs outs = {NULL, 0, 0};
     if (!load(inpath, &arena, &m, &err))
         goto fail;
     int first = 0, last = m.nclips;
@@ -426,10 +455,18 @@ int ab_model_cmd_convert(int argc, char **argv)
             goto fail;
         }
         names = ab_mem_alloc(sizeof *names * (size_t)m.nclips);
-        if (!names) {
+        names_frames = ab_mem_alloc(sizeof *names_frames * (size_t)m.nclips);
+        if (!names || !names_frames) {
             ab_err_set(&err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
             goto fail;
         }
+    }
+    /* a BVH per clip, and the positions */
+    outs.cap = last - first + 1;
+    outs.out = ab_mem_alloc(sizeof *outs.out * (size_t)outs.cap);
+    if (!outs.out) {
+        ab_err_set(&err, AB_E_NOMEM, NULL, 0, 0, "out of memory");
+        goto fail;
     }
     for (int c = first; c < last; c++) {
         ab_arena_mark mark = ab_arena_save(&arena);
@@ -447,20 +484,28 @@ int ab_model_cmd_convert(int argc, char **argv)
         } else {
             snprintf(path, sizeof path, "%s", outpath);
         }
-        if (!write_bvh(path, &clip, (int)precision, &err))
+        if (!write_bvh(&outs, path, &clip, (int)precision, &err))
             goto fail;
-        if (positions && !write_positions(positions, &m, c, &clip,
+        if (positions && !write_positions(&outs, positions, &m, c, &clip,
                                           (flags & AB_MODEL_FILE_AXES) != 0, inpath, &arena, &err))
             goto fail;
         if (all)
-            ab_cli_note("%s: %s, %ld frames", path, m.clips[c].name, clip.frames);
+            names_frames[c] = clip.frames;
         ab_arena_restore(&arena, mark);
     }
+    if (!outputs_commit(&outs, &err))
+        goto fail;
+    for (int c = first; all && c < last; c++) /* a BVH a clip, in order */
+        ab_cli_note("%s: %s, %ld frames", outs.out[c - first].path, m.clips[c].name,
+                    names_frames[c]);
     rc = AB_EXIT_OK;
     goto done;
 fail:
+    outputs_abort(&outs);
     rc = ab_cli_fail(&err);
 done:
+    ab_mem_free(outs.out);
+    ab_mem_free(names_frames);
     ab_mem_free(names);
     ab_arena_free(&arena);
     return rc;

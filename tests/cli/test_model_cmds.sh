@@ -138,6 +138,13 @@ for f in boxing1 skeleton_boxing1 skeleton_kick1 protagonist_kick1 skeleton_Walk
   check "$f.bvh was written" test -s "$T/clips/$f.bvh"
 done
 check "the files are the same clips" cmp -s "$T/clips/skeleton_kick1.bvh" "$T/kick.bvh"
+# All clips or none: a target that cannot be written (the fourth clip's
+# name is a folder) fails the run before any file is put in place, and a
+# file already there is left as it was.
+rm -rf "$T/cl2" && mkdir -p "$T/cl2/skeleton_kick1.bvh" && echo old > "$T/cl2/boxing1.bvh"
+expect_exit 1 "--clip all with a clip's target a folder is an error" ab convert "$FBX" --clip all -o "$T/cl2/"
+check "... writing no clip" test "$(ls -A "$T/cl2" | tr '\n' ' ')" = "boxing1.bvh skeleton_kick1.bvh "
+check "... and leaving the existing file as it was" grep -qx old "$T/cl2/boxing1.bvh"
 # kick1 is skeleton|kick1: protagonist|kick1 only moves the mesh object.
 ok_if "--clip kick1, as anim-bake-formats(5) names it" ab convert "$FBX" --clip kick1 -o "$T/k1.bvh"
 check "kick1 is skeleton|kick1" cmp -s "$T/k1.bvh" "$T/kick.bvh"
