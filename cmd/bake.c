@@ -124,6 +124,9 @@ static void write_report(const sink *s, const ab_bake_frame *f)
         put_num(j, "ground", f->foot[k].ground);
         put_num(j, "height", f->foot[k].height);
         put_num(j, "ground_gap", f->foot[k].ground_gap);
+        put_num(j, "pivot", f->foot[k].pivot);
+        put_v3(j, "heel", f->foot[k].heel);
+        put_v3(j, "ball", f->foot[k].ball);
         put_num(j, "ik_error", f->foot[k].ik_error);
         ab_jsonw_obj_end(j);
     }

@@ -246,6 +246,9 @@ static void blend_reports(const ab_bake_frame *a, const ab_bake_frame *b, double
         out->foot[k].ground = mix(a->foot[k].ground, b->foot[k].ground, u);
         out->foot[k].height = mix(a->foot[k].height, b->foot[k].height, u);
         out->foot[k].ground_gap = mix(a->foot[k].ground_gap, b->foot[k].ground_gap, u);
+        out->foot[k].pivot = mix(a->foot[k].pivot, b->foot[k].pivot, u);
+        out->foot[k].heel = mix_v3(a->foot[k].heel, b->foot[k].heel, u);
+        out->foot[k].ball = mix_v3(a->foot[k].ball, b->foot[k].ball, u);
         out->foot[k].ik_error = mix(a->foot[k].ik_error, b->foot[k].ik_error, u);
     }
 }

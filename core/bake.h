@@ -131,7 +131,12 @@ typedef struct ab_bake_frame {
         ab_v3 target;
         double ground;          /* ground height under the foot (up component) */
         double height;          /* the ankle's height above the ground after IK */
-        double ground_gap;      /* height - foot_offset: 0 for a foot exactly planted */
+        double ground_gap;      /* the lower of heel and ball over the ground: 0 for a foot
+                                   exactly planted, flat or pivoting */
+        double pivot;           /* radians: > 0 the heel lifted (on the ball), < 0 the toes
+                                   (on the heel) */
+        ab_v3 heel, ball;       /* the sole's edges (scene space): the ground under the ankle
+                                   and under the toe of the foot laid flat */
         double ik_error;
     } foot[2];
     int ik_iterations;

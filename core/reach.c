@@ -58,6 +58,29 @@ static int add_effector(ab_reach *r, int slot, int joint, int chain)
     return r->neff++;
 }
 
+/* The ankles' limits, prepared as the solver prepares them: about the
+ * foot's bone at rest (to its first child, its End Site). */
+static bool ankle_limits(ab_reach *r, ab_err *err)
+{
+    const ab_skel *s = r->ch->skel;
+    for (int k = 0; k < 2; k++) {
+        int j = r->foot[k];
+        r->ankle_limited[k] = r->ch->limits && r->ch->limits[j].type != AB_LIMIT_NONE;
+        if (!r->ankle_limited[k])
+            continue;
+        ab_v3 bone = ab_v3_make(0, 0, 0);
+        for (int c = j + 1; c < s->count; c++)
+            if (s->joints[c].parent == j) {
+                bone = ab_quat_rotate(s->joints[j].rest_rot,
+                                      ab_v3_mul(s->joints[j].rest_scale, s->joints[c].offset));
+                break;
+            }
+        if (!ab_limit_prepare(&r->ch->limits[j], bone, j, &r->ankle_limit[k], err))
+            return ab_err_context(err, "while reading the limit of joint '%s'", s->joints[j].name);
+    }
+    return true;
+}
+
 bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_features *f,
                    const ab_xform *scene_root, double height, ab_v3 up, ab_arena *a, ab_err *err)
 {
@@ -83,8 +106,8 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
         r->thigh[k] = find_alias(ch, thighs[k]);
     }
     r->model = ab_arena_array(a, (size_t)r->n, sizeof(ab_xform));
-    r->solved = ab_arena_array(a, (size_t)r->n, sizeof(ab_xform));
-    if (!r->model || !r->solved)
+    r->start = ab_arena_array(a, (size_t)r->n, sizeof(ab_xform));
+    if (!r->model || !r->start)
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the IK stage");
 
     /* Limb lengths and hand frames from the rest pose, in scene space. */
@@ -123,6 +146,8 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
                                                                 : ab_v3_make(0, 0, 1));
     for (int k = 0; k < 2; k++)
         r->rest_foot_rot[k] = r->foot[k] >= 0 ? r->model[r->foot[k]].r : ab_quat_identity();
+    if (legs && !ankle_limits(r, err))
+        return false;
     r->duck_on = f->duck && r->head > 0;
     r->touch_on = f->touch && arms;
     r->feet_on = f->feet && legs;
@@ -178,7 +203,7 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
     job.nlimits = ch->limits ? s->count : 0;
     job.poles = r->poles;
     job.npoles = r->npoles;
-    job.out_pose = r->solved;
+    job.out_pose = r->start;
     job.out_count = r->n;
     if (!ab_fabrik_plan_build(&job, a, &r->plan, err))
         return ab_err_context(err, "setting up the IK of the bake");
@@ -616,6 +641,169 @@ static bool touch_goal(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_
     return true;
 }
 
+/* How high p lies over the ground's plane through `on` of normal n, along
+ * the up axis. */
+static double above_ground(const ab_reach *r, ab_v3 on, ab_v3 n, ab_v3 p)
+{
+    return ab_v3_dot(ab_v3_sub(p, on), n) / fmax(ab_v3_dot(n, r->up), 0.1);
+}
+
+/* Heel and toe. A foot turns about the edge of its sole that stays on the
+ * ground: its heel, the ground under the ankle of the foot laid flat
+ * (foot_offset below it), or its ball, the ground under its toe. Both and
+ * the axis across the foot are in the foot joint's frame, from the foot
+ * laid flat (rotation `flat`) on ground of normal n; toe_local: the toe
+ * in that frame. */
+typedef struct foot_sole {
+    ab_v3 heel, ball;
+    ab_v3 across;  /* unit; a turn about it by a positive angle lifts the heel */
+    double length; /* heel to ball */
+} foot_sole;
+
+static foot_sole sole_of(const ab_reach *r, ab_quat flat, ab_v3 n, ab_v3 toe_local)
+{
+    ab_v3 heel = ab_v3_scale(r->up, -r->f->foot_offset);
+    ab_v3 toe = ab_quat_rotate(flat, toe_local);
+    /* straight down onto the ground's plane through the heel */
+    ab_v3 ball = ab_v3_sub(toe, ab_v3_scale(r->up, above_ground(r, heel, n, toe)));
+    ab_v3 along = ab_v3_sub(ball, heel);
+    ab_v3 across = ab_v3_norm_or(ab_v3_cross(n, along), ab_v3_any_perp(n));
+    ab_quat unturn = ab_quat_conj(flat);
+    return (foot_sole){ab_quat_rotate(unturn, heel), ab_quat_rotate(unturn, ball),
+                       ab_quat_rotate(unturn, across), ab_v3_len(along)};
+}
+
+/* The turn by `angle` across the sole of a foot with rotation `orient`. */
+static ab_quat across_turn(const foot_sole *sole, ab_quat orient, double angle)
+{
+    return ab_quat_axis_angle(ab_quat_rotate(orient, sole->across), angle);
+}
+
+/* The foot's rotation `orient` turned by `angle` across its sole. */
+static ab_quat pivot_turn(const foot_sole *sole, ab_quat orient, double angle)
+{
+    return ab_quat_norm(ab_quat_mul(across_turn(sole, orient, angle), orient));
+}
+
+/* The foot at *ankle with rotation *orient turned by `angle` about its
+ * ball (angle > 0: the heel lifts) or its heel (< 0: the toes lift), that
+ * edge staying where it is. */
+static void pivot_foot(const foot_sole *sole, double angle, ab_v3 *ankle, ab_quat *orient)
+{
+    if (angle == 0)
+        return;
+    ab_v3 edge = ab_v3_add(*ankle, ab_quat_rotate(*orient, angle > 0 ? sole->ball : sole->heel));
+    ab_quat turn = across_turn(sole, *orient, angle);
+    *ankle = ab_v3_add(edge, ab_quat_rotate(turn, ab_v3_sub(*ankle, edge)));
+    *orient = ab_quat_norm(ab_quat_mul(turn, *orient));
+}
+
+/* How far (radians) foot k with model rotation `orient` under a shin of
+ * model rotation `shin` lies past its ankle's limit (0 within it). */
+static double ankle_excess(const ab_reach *r, int k, ab_quat shin, ab_quat orient)
+{
+    ab_quat rest = r->ch->skel->joints[r->foot[k]].rest_rot;
+    ab_quat d = ab_quat_mul(ab_quat_mul(ab_quat_conj(shin), orient), ab_quat_conj(rest));
+    return ab_limit_excess(&r->ankle_limit[k], ab_quat_norm(d));
+}
+
+/* The pivot's search: steps of PIVOT_STEP out to PIVOT_MAX either way,
+ * then halving the step where the foot comes within its limit. */
+#define PIVOT_STEP (AB_PI / 90)
+#define PIVOT_MAX (AB_PI / 2)
+#define PIVOT_HALVINGS 24
+
+/* The pivot nearest to none that brings foot k (rotation `orient`, under a
+ * shin of rotation `shin`) within its ankle's limit: as flat as the limit
+ * lets it lie, the rest a turn on its heel or its ball. When no pivot does
+ * (the foot past the limit sideways or in twist), the one that brings it
+ * nearest, and false in *fits. */
+static double pivot_angle(const ab_reach *r, int k, ab_quat shin, const foot_sole *sole,
+                          ab_quat orient, bool *fits)
+{
+    double best = 0, least = ankle_excess(r, k, shin, orient);
+    *fits = true;
+    if (least <= 0)
+        return 0;
+    for (int i = 1; i * PIVOT_STEP <= PIVOT_MAX + 1e-12; i++) {
+        double found = NAN;
+        for (int side = 1; side >= -1; side -= 2) {
+            double in = side * i * PIVOT_STEP, out = side * (i - 1) * PIVOT_STEP;
+            double ex = ankle_excess(r, k, shin, pivot_turn(sole, orient, in));
+            if (ex > 0) {
+                if (ex < least - 1e-9)
+                    least = ex, best = in;
+                continue;
+            }
+            for (int h = 0; h < PIVOT_HALVINGS; h++) {
+                double mid = 0.5 * (in + out);
+                if (ankle_excess(r, k, shin, pivot_turn(sole, orient, mid)) > 0)
+                    out = mid;
+                else
+                    in = mid;
+            }
+            if (!(fabs(in) >= fabs(found)))
+                found = in;
+        }
+        if (!isnan(found))
+            return found;
+    }
+    *fits = false;
+    return best;
+}
+
+/* How many times a tick may solve again for the feet's pivots. */
+#define PIVOT_SOLVES 4
+
+/* After a solve that put foot k's ankle where pivot `aimed` does: the
+ * pivot its solved shin wants, in *next, and whether to keep it (true) or
+ * solve again with it. The foot keeps the pivot it was solved for where
+ * that holds the ankle within its limit and lies within `tolerance` (along
+ * the foot) of what the shin wants, so its edge on the ground is exactly
+ * where the solve put it; else the next solve aims a hair past what the
+ * shin wants (half the tolerance), so that the ankle, solved there, is
+ * within its limit. Where no pivot brings the ankle within its limit the
+ * one nearest does, once the solves agree on it. */
+static bool pivot_settled(const ab_reach *r, int k, const foot_sole *sole, ab_quat flat,
+                          double aimed, double tolerance, double *next)
+{
+    ab_quat shin = r->model[r->knee[k]].r;
+    bool fits;
+    double want = pivot_angle(r, k, shin, sole, flat, &fits);
+    double off = fabs(aimed - want) * sole->length;
+    if (fits && off <= tolerance && ankle_excess(r, k, shin, pivot_turn(sole, flat, aimed)) <= 0) {
+        *next = aimed;
+        return true;
+    }
+    if (!fits && off <= tolerance) {
+        *next = want;
+        return true;
+    }
+    *next = want;
+    if (fits && want != 0 && sole->length > 0)
+        *next += copysign(0.5 * tolerance / sole->length, want);
+    return false;
+}
+
+/* Foot k's rotation after the solve: its effector's, pivoted as its solved
+ * shin wants (r->pivot) from `flat` when it pivots, and within its ankle's
+ * limit whatever it is. */
+static void place_foot(const ab_reach *r, int k, const ab_fabrik_effector *e, const foot_sole *sole,
+                       ab_quat flat, bool pivots, ab_xform *local)
+{
+    int j = r->foot[k];
+    if (e->has_orient) {
+        ab_quat orient = pivots ? pivot_turn(sole, flat, r->pivot[k]) : e->orient;
+        local[j].r = ab_quat_norm(ab_quat_mul(ab_quat_conj(r->model[r->knee[k]].r), orient));
+    }
+    if (!r->ankle_limited[k])
+        return;
+    ab_quat rest = r->ch->skel->joints[j].rest_rot;
+    ab_quat d = ab_quat_norm(ab_quat_mul(local[j].r, ab_quat_conj(rest)));
+    if (ab_limit_excess(&r->ankle_limit[k], d) > 0)
+        local[j].r = ab_quat_norm(ab_quat_mul(ab_limit_clamp(&r->ankle_limit[k], d), rest));
+}
+
 bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
                    ab_v3 forward, double speed, double run_factor, int stance, double progress,
                    bool grounded, double dt, ab_bake_frame *rep, ab_err *err)
@@ -643,6 +831,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     rep->duck = r->duck;
 
     double ground[2] = {0, 0}, clear[2] = {0, 0};
+    ab_v3 ground_at[2]; /* where each foot's ground was found (its flat part) */
     ab_v3 gnormal[2] = {r->up, r->up};
     bool has_ground[2] = {false, false};
     double need_drop = 0;
@@ -660,6 +849,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         ab_v3 at = ab_v3_add(ankle, ab_v3_scale(flat_part(r, ab_v3_sub(r->lock[k], ankle)), held));
         if (!r->locked[k])
             at = ab_v3_add(at, r->toe_back[k]);
+        ground_at[k] = flat_part(r, at);
         ab_v3 from = ab_v3_add(at, ab_v3_scale(r->up, f->foot_ray_up));
         ab_phys_hit hit;
         if (!ab_phys_ray(world, from, ab_v3_sub(from, ab_v3_scale(r->up, f->foot_ray_down)), 0, &hit,
@@ -769,6 +959,11 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         r->eff[e].target = r->model[r->eff[e].joint].t;
         r->eff[e].has_orient = 0;
     }
+    /* Each foot's sole, and its target before it pivots. */
+    foot_sole sole[2];
+    ab_v3 flat_target[2];
+    ab_quat flat_orient[2];
+    bool pivots[2] = {false, false};
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
         ab_v3 ankle = r->model[r->foot[k]].t;
@@ -778,13 +973,14 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         ab_v3 toe_local = ab_quat_rotate(unturn, ab_v3_sub(toe, ankle));
         rep->foot[k].ground = has_ground[k] ? ground[k] : NAN;
         double pw = r->plant_w[k], pwg = pw * r->feet_weight;
+        /* Planted: flat on the ground, the rest pose's foot turned with the
+         * body's heading and tilted onto the slope, the ankle at
+         * foot_offset, where the foot came down. */
+        ab_quat flat = ab_quat_mul(ab_quat_from_to(r->up, gnormal[k]),
+                                   ab_quat_mul(heading, r->rest_foot_rot[k]));
+        sole[k] = sole_of(r, flat, gnormal[k], toe_local);
         if (r->ground_w[k] > 0) {
             double h = up_of(r, ankle) - ground[k];
-            /* Planted: flat on the ground, the rest pose's foot turned with the
-             * body's heading and tilted onto the slope, the ankle at
-             * foot_offset, where the foot came down. */
-            ab_quat flat = ab_quat_mul(ab_quat_from_to(r->up, gnormal[k]),
-                                       ab_quat_mul(heading, r->rest_foot_rot[k]));
             /* Swinging: the animated height, but the ankle clear by the lift
              * of the ground the swing clears (the ground coming toward it,
              * swing_ground). Planting blends toward the ankle at foot_offset
@@ -838,7 +1034,19 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                 ab_v3_len(push) > 0.005 * r->height)
                 r->released[k] = true;
         }
-        rep->foot[k].target = r->stand[k] = e->target;
+        /* The foot held flat stands where it came down; where the ankle's
+         * limit lets it lie only so far, it pivots on its heel or its
+         * ball. The solve finds how far, starting from where the last two
+         * ticks' pivots lead. */
+        r->stand[k] = flat_target[k] = e->target;
+        flat_orient[k] = e->orient;
+        pivots[k] = r->ankle_limited[k] && e->has_orient;
+        if (!pivots[k])
+            r->pivot[k] = r->pivot_before[k] = 0;
+        double guess = 2 * r->pivot[k] - r->pivot_before[k];
+        r->pivot_before[k] = r->pivot[k];
+        r->pivot[k] = guess;
+        pivot_foot(&sole[k], r->pivot[k], &e->target, &e->orient);
     }
     for (int k = 0; k < 2 && r->touch_on; k++) {
         bool found = false;
@@ -908,12 +1116,12 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         }
     }
 
-    /* 3. Solve. */
+    /* 3. Solve, with the feet's pivots. */
     ab_fabrik_stats stats;
     ab_fabrik_job job;
     memset(&job, 0, sizeof job);
     job.skel = s;
-    job.pose = local;
+    job.pose = r->start;
     job.root = scene_root;
     job.effectors = r->eff;
     job.neffectors = r->neff;
@@ -934,33 +1142,74 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     job.out_reached = r->reached;
     job.out_neffectors = AB_REACH_EFFECTORS;
     job.out_stats = &stats;
-    if (!ab_fabrik_run(&job, r->plan, err))
-        return ab_err_context(err, "solving the tick's IK");
-    rep->ik_iterations = stats.iterations;
-    /* The feet take their orientations exactly (flat on the ground): the
-     * solver limits them by the ankle's cone, which would tip a planted
-     * foot's toes into the ground where the shin leans further than the
-     * ankle's limit allows. The hands and the head keep the orientations
-     * the solver gave them, within their limits (a palm turns toward its
-     * wall as far as the wrist lets it, a ducking head tips with the neck
-     * past what it can hold level). An end joint's rotation changes nothing
-     * above it, so positions stay solved. */
-    ab_pose_to_model(s, local, scene_root, r->model);
-    for (int e = 0; e < r->neff; e++) {
-        int j = r->eff[e].joint, up = s->joints[j].parent;
-        bool foot = e == r->eff_slot[AB_REACH_FOOT_L] || e == r->eff_slot[AB_REACH_FOOT_R];
-        if (!r->eff[e].has_orient || up < 0 || !foot)
-            continue;
-        local[j].r = ab_quat_norm(ab_quat_mul(ab_quat_conj(r->model[up].r), r->eff[e].orient));
+    memcpy(r->start, local, (size_t)r->n * sizeof *local);
+    rep->ik_iterations = 0;
+    /* How far a foot pivots depends on how its shin leans, which depends on
+     * where the pivot puts its ankle: the solve starts from the pivots the
+     * last ticks lead to and, while the shin it gives wants another
+     * (pivot_settled: one that moves the foot's far edge by more than the
+     * solve's tolerance, which is as near as the solve places the ankle,
+     * or one the ankle needs to keep within its limit), solves again from
+     * the same pose with the ankles where that one puts them, at most
+     * PIVOT_SOLVES times. */
+    for (int solve = 0;; solve++) {
+        if (!ab_fabrik_run(&job, r->plan, err))
+            return ab_err_context(err, "solving the tick's IK");
+        rep->ik_iterations += stats.iterations;
+        ab_pose_to_model(s, local, scene_root, r->model);
+        bool settled[2] = {true, true};
+        double next[2] = {0, 0};
+        for (int k = 0; k < 2 && r->feet_on; k++)
+            if (pivots[k])
+                settled[k] = pivot_settled(r, k, &sole[k], flat_orient[k], r->pivot[k],
+                                           job.tolerance, &next[k]);
+        bool last = (settled[0] && settled[1]) || solve == PIVOT_SOLVES;
+        for (int k = 0; k < 2; k++) {
+            if (settled[k])
+                continue;
+            /* past the last solve, the pivot its shin wants: the ankle
+             * within its limit, the edge off by what is left */
+            r->pivot[k] = next[k];
+            if (last)
+                continue;
+            ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
+            e->target = flat_target[k];
+            e->orient = flat_orient[k];
+            pivot_foot(&sole[k], next[k], &e->target, &e->orient);
+        }
+        if (last)
+            break;
     }
+    /* The feet take their orientations exactly, pivoted as the solved
+     * shins want (the solver would turn them into the ankle's limit about
+     * the ankle, tipping a planted foot's toes into the ground); what a
+     * pivot cannot bring within the limit (sideways, the twist) the limit
+     * takes off. The hands and the head keep the orientations the solver
+     * gave them, within their limits (a palm turns toward its wall as far
+     * as the wrist lets it, a ducking head tips with the neck past what it
+     * can hold level). An end joint's rotation changes nothing above it,
+     * so positions stay solved. */
+    for (int k = 0; k < 2 && r->feet_on; k++)
+        place_foot(r, k, &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]], &sole[k], flat_orient[k],
+                   pivots[k], local);
     ab_pose_to_model(s, local, scene_root, r->model);
     for (int k = 0; k < 2; k++) {
         if (r->feet_on) {
+            const ab_xform *m = &r->model[r->foot[k]];
             r->toe_last[k] = ab_bake_tip(r->ch, r->model, r->foot[k]);
             r->toe_set[k] = true;
+            rep->foot[k].target = r->eff[r->eff_slot[AB_REACH_FOOT_L + k]].target;
             rep->foot[k].ik_error = r->err_out[r->eff_slot[AB_REACH_FOOT_L + k]];
-            rep->foot[k].height = has_ground[k] ? up_of(r, r->model[r->foot[k]].t) - ground[k] : NAN;
-            rep->foot[k].ground_gap = rep->foot[k].height - f->foot_offset;
+            rep->foot[k].pivot = r->pivot[k];
+            rep->foot[k].heel = ab_v3_add(m->t, ab_quat_rotate(m->r, sole[k].heel));
+            rep->foot[k].ball = ab_v3_add(m->t, ab_quat_rotate(m->r, sole[k].ball));
+            rep->foot[k].height = has_ground[k] ? up_of(r, m->t) - ground[k] : NAN;
+            rep->foot[k].ground_gap = NAN;
+            if (has_ground[k]) {
+                ab_v3 on = ab_v3_add(ground_at[k], ab_v3_scale(r->up, ground[k]));
+                rep->foot[k].ground_gap = fmin(above_ground(r, on, gnormal[k], rep->foot[k].heel),
+                                               above_ground(r, on, gnormal[k], rep->foot[k].ball));
+            }
         }
         if (r->touch_on)
             rep->hand[k].ik_error = r->err_out[r->eff_slot[AB_REACH_HAND_L + k]];

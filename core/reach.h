@@ -66,13 +66,32 @@
  * ab_ramp (gait.h): they start and stop moving with zero speed, so no
  * joint pops from one tick to the next.
  *
+ * Heel and toe. Where the character's limits give an ankle a limit, its
+ * foot lies flat (or as the blend above turns it) only as far as the limit
+ * lets it under the solved shin; the rest is a pivot across the foot about
+ * the edge of its sole that stays on the ground: the ball (the ground
+ * under the toe of the foot laid flat) when the shin leans forward, the
+ * heel lifting (heel-off, toe-off, a deep duck), or the heel (the ground
+ * under the ankle) when it leans back, the toes up. The pivot is the
+ * smallest that brings the ankle within its limit (a search in 2 degree
+ * steps out to 90 either way, then halving); what no pivot brings within
+ * it (sideways, the twist) the limit's own clamp takes off. The ankle's
+ * target turns with the pivot, so the leg is solved for where the pivot
+ * puts the ankle, and since the shin's lean depends on that, the job is
+ * solved again (at most four times, from the same pose) until the pivot
+ * the solved shin wants is, to the solver's tolerance along the foot, the
+ * one the ankle was placed for, which the foot then keeps: the edge it
+ * turns on stays where the foot came down. The first solve of a tick
+ * takes the pivot the last two ticks lead to.
+ *
  * All of it is one FABRIK job built once (feet, hands and head effectors;
  * knee and elbow poles, the character's joint limits), solved with plain
  * iterations (job.plain) so that the pose follows its targets from tick
  * to tick without jumping between solutions; an effector whose
- * target is where the pose already has it costs nothing. The end bones of
- * the feet, hands and head then take their target orientations exactly,
- * outside their own joint's limit if need be (a planted foot stays flat). */
+ * target is where the pose already has it costs nothing. The feet then
+ * take their orientations exactly, pivoted as above and within their
+ * ankles' limits; the hands and the head take theirs as far as their own
+ * limits let them. */
 #ifndef AB_REACH_H
 #define AB_REACH_H
 
@@ -95,6 +114,10 @@ typedef struct ab_reach {
     int foot[2], knee[2], thigh[2];
     ab_v3 rest_forward;         /* the rest pose's facing direction, scene space */
     ab_quat rest_foot_rot[2];   /* the feet's model rotations at rest (flat) */
+    /* Each ankle's limit, ready for use, when the character's limits give
+     * it one: the foot pivots on its heel or its ball rather than pass it. */
+    ab_limit_frame ankle_limit[2];
+    bool ankle_limited[2];
     double arm_len[2], leg_len[2];
     bool duck_on, touch_on, feet_on;
     /* Hand frames in the hand joint's local space at rest: bone and palm. */
@@ -126,6 +149,9 @@ typedef struct ab_reach {
      * nothing, its rate): see toe_block. */
     ab_v3 toe_last[2], toe_back[2], toe_back_rate[2];
     bool toe_set[2];
+    /* Each foot's pivot at the last tick (radians): > 0 its heel lifted,
+     * turning on its ball; < 0 its toes lifted, turning on its heel. */
+    double pivot[2], pivot_before[2]; /* and the tick before */
     double hand_w[2], hand_lin[2]; /* each hand's reach for its wall (eased), its ramp */
     ab_v3 hand_goal[2];
     ab_v3 hand_goal_feet[2];       /* where the body was at the last tick */
@@ -140,7 +166,8 @@ typedef struct ab_reach {
     ab_fabrik_plan *plan;
     double err_out[AB_REACH_EFFECTORS];
     unsigned char reached[AB_REACH_EFFECTORS];
-    ab_xform *model, *solved;
+    ab_xform *model;
+    ab_xform *start; /* the pose a tick's solves start from (each pivot's re-solve too) */
 } ab_reach;
 
 /* Finds the joints by alias (HEAD, L_HAND, ... ) and turns off, with a

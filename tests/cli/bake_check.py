@@ -10,7 +10,8 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     touch       a touching hand ends within 0.005 H of its wall; left hand only
     touch-any   some hand touched a wall for at least 0.5 s
     penetrate   no body part penetrates static geometry by more than 0.01 H
-    feet        planted feet stay within 0.005 H of the ground
+    feet        planted feet stay within 0.005 H of the ground (the lower of heel
+                and ball: flat or pivoting, the sole keeps an edge on it)
     skirt[:XMIN,XMAX,YMIN,YMAX]  skirt joints within the limits (+0.02 rad, Z locked) and out of the legs
     runblend    the walk/run factor grows with speed
     limits:BVH[:XMIN,XMAX,YMIN,YMAX]  the skirt honours its limits (default: the
@@ -24,9 +25,10 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     hips:MAX    the hips never drop or rise by more than MAX H from one frame to the next
     duck-rise   each duck comes in without letting go on the way: from where it
                 starts to its deepest, the duck never falls by more than 0.01 H
-    skate:MAX   planted feet hold where they came down: their targets' mean speed
-                along the ground, over frames where a foot stays planted, is at most
-                MAX H per second
+    skate:MAX   planted feet hold where they came down: the mean speed along the
+                ground of the edge of the sole that holds (the slower of its heel
+                and its ball: a foot turning on one of them moves the other), over
+                frames where a foot stays planted, is at most MAX H per second
     stride:TOL  the cycle matches the speed: over frames where it leads fully
                 (cycle weight 0.99 or more), on the ground at 0.5 H/s or more, the
                 body's travel in a step (speed / step_rate) is the cycle's stride
@@ -42,6 +44,11 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
                 cycle_weight, crouch, duck, hips_drop, both hands') within 0.01 of the
                 other report OTHER's; the bakes end within a frame of each other and share
                 at least two instants per second
+    joints:BVH:CHARDIR[:ALIAS,...]  every bone that CHARDIR's limits.cfg limits, but
+                the aliases listed, within its limit in every frame of the baked BVH
+                (a Ball's swing within the quarter ellipse of its tilt and its twist in
+                range, a Hinge's turn about its axis only and in range; 0.01 degrees of
+                slack); names the worst and counts each bone's frames past its limit
 """
 import math
 import json
@@ -231,12 +238,65 @@ def unit(v):
     return [x / n for x in v]
 
 
+def cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def dot(a, b):
+    return sum(x * y for x, y in zip(a, b))
+
+
+def any_perp(a):
+    """core/vecmath.h's ab_v3_any_perp: the default up_dir of a Ball."""
+    return unit(cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0]))
+
+
+def ball_frame(e, axis):
+    """A Ball's cone as core/limits.c reads it: its up and side directions
+    (side = axis x up) and its half-angles toward +up, +side, -up, -side
+    (radians)."""
+    up = [float(x) for x in e.get("up_dir").replace(",", " ").split()] if e.get("up_dir") else None
+    if up:
+        up = [u - a * dot(up, axis) for u, a in zip(up, axis)]
+    up = unit(up) if up and math.sqrt(dot(up, up)) > 1e-9 else any_perp(axis)
+    cone = float(e.get("cone", 180))
+    half = [math.radians(min(180.0, float(e.get(k, cone)))) for k in ("up", "side", "down", "other")]
+    return up, cross(axis, up), half
+
+
+def swing_past(q, axis, up, side, half):
+    """How far (radians) the swing of unit q (w, x, y, z) about `axis` lies
+    beyond its cone in the direction it tilts the axis: one quarter ellipse
+    per quadrant of (side, up), as core/limits.h defines it."""
+    w, v = q[0], q[1:]
+    p = dot(v, axis)
+    n = math.sqrt(p * p + w * w)
+    if n < 1e-12:  # a half turn off the axis: the axis points straight back
+        return math.pi - min(half)
+    # the swing s = q conj(t), t the twist (w, p axis) / n
+    s = quat_mul(q, (w / n, -p * axis[0] / n, -p * axis[1] / n, -p * axis[2] / n))
+    sv = s[1:]
+    sl = math.sqrt(dot(sv, sv))
+    if sl < 1e-15:
+        return 0.0
+    phi = 2 * math.atan2(sl, s[0])
+    tilt = [c / sl for c in cross(sv, axis)]
+    ex, ey = dot(tilt, side), dot(tilt, up)
+    cx = half[1] if ex >= 0 else half[3]
+    cy = half[0] if ey >= 0 else half[2]
+    if (cx <= 0 and abs(ex) > 1e-12) or (cy <= 0 and abs(ey) > 1e-12):
+        return phi
+    k = (ex / cx) ** 2 if cx > 0 else 0.0
+    k += (ey / cy) ** 2 if cy > 0 else 0.0
+    return phi - (1 / math.sqrt(k) if k > 0 else math.pi)
+
+
 def joint_limits(spec):
     """joints:BVH:CHARDIR[:ALIAS,...]: every frame's rotation of every bone
     that CHARDIR's limits.cfg limits, but the aliases listed, within its
-    limit: a Ball's swing within its largest half-angle (a bound on its
-    quarter ellipses) and its twist within range, a Hinge's turn about its
-    axis only, within range. Degrees, 0.01 of slack."""
+    limit: a Ball's swing within its cone (the quarter ellipse of the
+    direction it tilts the bone) and its twist within range, a Hinge's turn
+    about its axis only, within range. Degrees, 0.01 of slack."""
     import xml.etree.ElementTree as ET
     parts = spec.split(":")
     bvh, chardir = parts[0], parts[1]
@@ -249,11 +309,12 @@ def joint_limits(spec):
     rot = bvh_rotations(bvh, names)
     vec = lambda t: unit([float(x) for x in t.replace(",", " ").split()])
     worst = (-math.inf, None)
+    past_frames = {}  # bone -> frames past its limit
     for e, name in zip(limits, names):
-        if e.tag.lower() == "ball":
+        ball = e.tag.lower() == "ball"
+        if ball:
             axis = vec(e.get("axis")) if e.get("axis") else unit(offsets[first_child[name]])
-            cone = float(e.get("cone", 180))
-            wide = max(float(e.get(k, cone)) for k in ("up", "down", "side", "other"))
+            up, side, half = ball_frame(e, axis)
             tlo, thi = float(e.get("twist_min", -180)), float(e.get("twist_max", 180))
         else:
             axis = vec(e.get("axis"))
@@ -264,15 +325,18 @@ def joint_limits(spec):
                 w, v = -w, [-x for x in v]
             p = sum(a * b for a, b in zip(v, axis))
             twist = math.degrees(2 * math.atan2(p, w))
-            # the swing's angle: the rotation with the twist about the axis taken off
-            swing = math.degrees(2 * math.acos(min(1.0, math.sqrt(p * p + w * w))))
-            if e.tag.lower() == "ball":
-                past = max(swing - wide, tlo - twist, twist - thi)
-            else:
-                past = max(swing, tlo - twist, twist - thi)
+            if ball:
+                swing = math.degrees(swing_past((w, *v), axis, up, side, half))
+            else:  # the rotation with the twist about the axis taken off
+                swing = math.degrees(2 * math.acos(min(1.0, math.sqrt(p * p + w * w))))
+            past = max(swing, tlo - twist, twist - thi)
+            if past > 0.01:
+                past_frames[name] = past_frames.get(name, 0) + 1
             worst = max(worst, (past, (f, name)))
     ok = worst[0] <= 0.01
-    return ok, "%d limited bones; worst %.3f degrees past a limit at %s" % (len(names), worst[0], worst[1])
+    frames = ", ".join("%s %d" % kv for kv in sorted(past_frames.items()))
+    return ok, "%d limited bones; worst %.3f degrees past a limit at %s; frames past: %s" % (
+        len(names), worst[0], worst[1], frames or "none")
 
 
 def main():
@@ -383,12 +447,13 @@ def main():
             dt = rows[1]["time"] - rows[0]["time"]
             up = 2 if z_up(rows) else 1
             speeds = []
+            flat = lambda fa, fb, at: math.hypot(*[fb[at][i] - fa[at][i] for i in range(3) if i != up])
             for a, b in zip(rows, rows[1:]):
                 for s in ("left", "right"):
                     fa, fb = a["feet"][s], b["feet"][s]
                     if fa["planted"] and fb["planted"]:
-                        d = [fb["target"][i] - fa["target"][i] for i in range(3) if i != up]
-                        speeds.append(math.hypot(*d) / dt)
+                        # the edge it stands on (or turns on) holds: its heel or its ball
+                        speeds.append(min(flat(fa, fb, "heel"), flat(fa, fb, "ball")) / dt)
             mean = sum(speeds) / len(speeds) if speeds else float("inf")
             ok = mean <= limit * H
             detail = "%d planted pairs, mean %.4f H/s, fastest %.3f H/s" % (

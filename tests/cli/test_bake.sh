@@ -8,17 +8,21 @@ CHECK="python3 $AB_ROOT/tests/cli/bake_check.py"
 S=$AB_ROOT/testdata/scenes
 
 # bake_checks LABEL REPORT CHECK...: bake_check.py's lines as this script's
-# tests, each named after LABEL.
+# tests, each named after LABEL; bake_check.py failing without saying which
+# check failed (a report without a field a check reads) fails too.
 bake_checks() {
   label=$1
   shift
-  $CHECK "$@" > "$T/bake_checks.txt"
+  $CHECK "$@" > "$T/bake_checks.txt" 2> "$T/bake_checks.err"; rc=$?
   while read -r line; do
     case "$line" in
       "ok "*) _ok "$label: ${line#ok * - }" ;;
       *) _notok "$label: ${line#not ok * - }" ;;
     esac
   done < "$T/bake_checks.txt"
+  if [ "$rc" -ne 0 ] && ! grep -q "^not ok" "$T/bake_checks.txt"; then
+    _notok "$label: bake_check.py $*" "exit $rc" "$(cat "$T/bake_checks.err")"
+  fi
 }
 
 # The default run: writes bake.bvh in the current folder and says so.
@@ -29,10 +33,13 @@ check "default bake says where it wrote" grep -q "bake.bvh" "$T/err.txt"
 ok_if "default bake reads back" ab info "$T/bake.bvh"
 bake_checks "default scene" "$T/default.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend smooth landed \
   "limits:$T/bake.bvh:-0.9,0.9,-0.4,0.4"
-# The character's limits.cfg holds on every bone but the planted feet
-# (bake(1)): a ducking head kept level went 35 degrees past its cone, a
-# palm laid flat on the wall twisted the wrist 52 degrees past its range.
-bake_checks "default scene" "$T/default.jsonl" "joints:$T/bake.bvh:$AB_ROOT/config/default:L_FOOT,R_FOOT"
+# The character's limits.cfg holds on every bone in every frame (bake(1)):
+# a ducking head kept level went 35 degrees past its cone, a palm laid flat
+# on the wall twisted the wrist 52 degrees past its range, and a planted
+# foot laid flat went up to 32 degrees past its ankle's (in 353 foot-frames
+# of 1186 frames: toe-off with the foot still flat, the duck); it now
+# pivots on its ball, the heel lifting.
+bake_checks "default scene" "$T/default.jsonl" "joints:$T/bake.bvh:$AB_ROOT/config/default"
 
 # Planted feet hold where they came down, and no joint pops from one frame
 # to the next (the worst left is the landing's impact, about 200 H/s^2;
@@ -77,6 +84,36 @@ bake_checks "--fps 24" "$T/w24.jsonl" head ducked touch penetrate feet skirt:-0.
 ok_if "a flat walk bakes" ab bake -q "$S/flat_walk.xml" --world -o "$T/flat.bvh" --report "$T/flat.jsonl"
 ok_if "its positions" ab positions "$T/flat.bvh" --frames all -q -o "$T/flat.json"
 bake_checks "flat walk" "$T/flat.jsonl" feet skate:0.05 hips:0.01 "pops:$T/flat.json:250"
+# Its trailing foot rolls onto its ball before it lifts (it lay flat 15
+# degrees past the ankle's limit at toe-off, 59 foot-frames), and what the
+# foot turns on holds: skate takes the slower of heel and ball.
+bake_checks "flat walk" "$T/flat.jsonl" "joints:$T/flat.bvh:$AB_ROOT/config/default" penetrate
+
+# The same walk on ankles that bend little (15 degrees up and 5 down, where
+# the default's bend 35 and 50): the planted foot rolls further onto its
+# ball (to 47 degrees, where the default's rolls to 21), and the swinging
+# foot, whose keys point its toes down further than 5 degrees, turns up on
+# its heel; every joint keeps within its limit, the planted feet on the
+# ground and where they came down.
+mkdir "$T/stiff"
+cp "$AB_ROOT/config/default/bones.cfg" "$AB_ROOT/config/default/actions.cfg" "$T/stiff/"
+ln -s "$AB_ROOT/config/default/keyframes" "$T/stiff/keyframes"
+sed 's/\(alias="[LR]_FOOT" up_dir="0 1 0"\) up="35" down="50"/\1 up="15" down="5"/' \
+  "$AB_ROOT/config/default/limits.cfg" > "$T/stiff/limits.cfg"
+check "stiff ankles: both narrowed" [ "$(grep -c 'up="15" down="5"' "$T/stiff/limits.cfg")" -eq 2 ]
+sed 's|<Character |<Character config="stiff" |' "$S/flat_walk.xml" > "$T/stiff_walk.xml"
+ok_if "a walk on stiff ankles bakes" ab bake -q "$T/stiff_walk.xml" --world -o "$T/stiff.bvh" \
+  --report "$T/stiff.jsonl"
+ok_if "its positions" ab positions "$T/stiff.bvh" --frames all -q -o "$T/stiff.json"
+bake_checks "stiff ankles" "$T/stiff.jsonl" "joints:$T/stiff.bvh:$T/stiff" feet penetrate skate:0.05 \
+  "pops:$T/stiff.json:250"
+check "... planted feet turn on their balls, swinging ones on their heels" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+feet = [r["feet"][s] for r in rows for s in ("left", "right")]
+ball = max(f["pivot"] for f in feet if f["planted"])
+heel = min(f["pivot"] for f in feet)
+sys.exit(not (ball > 0.6 and heel < -0.1))' "$T/stiff.jsonl"
 
 # Under a thin beam the head went 0.03 H into it while head_gap said it
 # cleared: the clearance was taken from the neck's ray to a point on top of
@@ -118,6 +155,10 @@ ok_if "its positions" ab positions "$T/stairs.bvh" --frames all -q -o "$T/stairs
 # is pushed by the legs on every step: the legs went 0.2 rad past X's limit.
 bake_checks "stairs" "$T/stairs.jsonl" feet penetrate "pops:$T/stairs.json:250" hips:0.015 \
   skate:0.05 "limits:$T/stairs.bvh"
+# The ankles within their limits going up (10 degrees past them at
+# toe-off, 66 foot-frames), and on a step.
+bake_checks "stairs" "$T/stairs.jsonl" "joints:$T/stairs.bvh:$AB_ROOT/config/default"
+bake_checks "a step" "$T/step.jsonl" "joints:$T/step.bvh:$AB_ROOT/config/default"
 check "... and ends on the landing" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
