@@ -147,7 +147,7 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
     for (int k = 0; k < 2; k++)
         r->rest_foot_rot[k] = r->foot[k] >= 0 ? r->model[r->foot[k]].r : ab_quat_identity();
     if (legs && !ankle_limits(r, err))
-        return false;
+        return ab_err_context(err, "setting up the IK of the bake");
     r->duck_on = f->duck && r->head > 0;
     r->touch_on = f->touch && arms;
     r->feet_on = f->feet && legs;
