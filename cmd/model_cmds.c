@@ -358,7 +358,9 @@ int ab_model_cmd_convert(int argc, char **argv)
     };
     const char *clip_name = NULL, *outpath = NULL, *positions = NULL;
     ab_rate rate = {0, 1};
-    unsigned flags = 0;
+    /* the BVH's rest is the model's bind pose, as the rest skeleton of a
+     * character with this model is, so the clip written plays on it */
+    unsigned flags = AB_MODEL_BIND_SKEL;
     long precision = 6;
     int opt;
     optind = 1;

@@ -1994,7 +1994,9 @@ static void pose_model(const ab_model *m, int clip, double t, unsigned flags,
     double T = c ? clip_ticks(c, t) : 0;
     for (int j = 0; j < m->skel.count; j++) {
         int tr = c ? c->joint_track[j] : -1;
-        if (tr < 0) {
+        if (!c && (flags & AB_MODEL_BIND_SKEL)) {
+            local[j] = ab_model_m4_from_xform(m->bind_local[j]);
+        } else if (tr < 0) {
             local[j] = m->nodes[m->joint_node[j]].local;
         } else {
             ab_xform base = joint_node_xform(m, j);

@@ -329,6 +329,9 @@ bool ab_model_clip_frames(const ab_model *m, int clip, ab_rate rate, long *frame
 
 /* ab_model_bvh_skel / ab_model_clip_to_clip flags. */
 #define AB_MODEL_FILE_AXES 1u /* file space (root_xform applied above the root), else model space */
+#define AB_MODEL_BIND_SKEL 2u /* the BVH's rest (its OFFSETs, zero rotations) is the bind pose
+                                 (bind_local), as a character's rest skeleton is, rather than
+                                 the file's node pose */
 
 /* The file's node pose as a BVH skeleton can hold it: same joints, names and
  * parents as model->skel (whitespace in names becomes '_'), rest_rot

@@ -138,6 +138,27 @@ for f in boxing1 skeleton_boxing1 skeleton_kick1 protagonist_kick1 skeleton_Walk
   check "$f.bvh was written" test -s "$T/clips/$f.bvh"
 done
 check "the files are the same clips" cmp -s "$T/clips/skeleton_kick1.bvh" "$T/kick.bvh"
+# A clip converted to BVH plays on the character of its model as the clip
+# itself does: the BVH's rest is the model's bind pose, which the
+# character's rest skeleton (the thesis keyframes) holds too. (Its OFFSETs
+# were the FBX nodes' pose, a frame of motion: played by path= the hands
+# were 36 units off.)
+THESIS=$AB_SHARED/testdata/thesis/animations/protagonist
+if [ -d "$THESIS" ]; then
+  rm -rf "$T/ch5" && cp -r "$THESIS" "$T/ch5"
+  sed "s|<Bones>|<Bones model=\"$FBX\">|" "$THESIS/bones.cfg" > "$T/ch5/bones.cfg"
+  sed 's|</Animation_config>|<Action name="kick" cancelable="false" clip="kick1"/><Action name="kickp" cancelable="false" path="kick.bvh"/></Animation_config>|' \
+    "$THESIS/actions.cfg" > "$T/ch5/actions.cfg"
+  ab convert "$FBX" --clip kick1 -o "$T/ch5/keyframes/kick.bvh" 2>/dev/null
+  run ab config check "$T/ch5"
+  case "$ERR" in *"kick.bvh: the OFFSETs"*) _notok "the converted clip's OFFSETs are the character's rest skeleton's" "$ERR" ;;
+    *) _ok "the converted clip's OFFSETs are the character's rest skeleton's" ;; esac
+  ab play "$T/ch5" --script "kick@0" --duration 2 -o "$T/pk.bvh" -q
+  ab play "$T/ch5" --script "kickp@0" --duration 2 -o "$T/pkp.bvh" -q
+  expect_exit 0 "... and it plays as the model's clip does (diff --tol 0.01)" ab diff --tol 0.01 "$T/pk.bvh" "$T/pkp.bvh"
+else
+  skip_test "a converted clip on its character" "no thesis character"
+fi
 # All clips or none: a target that cannot be written (the fourth clip's
 # name is a folder) fails the run before any file is put in place, and a
 # file already there is left as it was.
