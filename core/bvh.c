@@ -962,6 +962,26 @@ bool ab_bvh_read(const char *bytes, size_t len, const char *path, ab_arena *a, a
     return true;
 }
 
+/* The first bytes of a BVH stream (ab_file_look): a stream whose first
+ * word is not HIERARCHY fails there, with the error the reader gives
+ * there, before the rest of it is read. */
+static bool bvh_look(const char *bytes, size_t n, bool ended, const char *path, ab_err *err)
+{
+    if (ended)
+        return true; /* all of it is read anyway */
+    size_t i = n >= 3 && memcmp(bytes, "\xef\xbb\xbf", 3) == 0 ? 3 : 0;
+    while (i < n && strchr(" \t\r\n\v\f", bytes[i]) && bytes[i])
+        i++;
+    if (n - i < 9 || memcmp(bytes + i, "HIERARCHY", 9) == 0)
+        return true;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_clip c;
+    bool ok = ab_bvh_read(bytes, n, path, &a, &c, err);
+    ab_arena_free(&a);
+    return ok;
+}
+
 bool ab_bvh_read_file(const char *path, ab_arena *a, ab_clip *out, ab_err *err)
 {
     memset(out, 0, sizeof *out);
@@ -998,7 +1018,7 @@ bool ab_bvh_read_file(const char *path, ab_arena *a, ab_clip *out, ab_err *err)
     }
     char *bytes;
     size_t len;
-    if (!ab_file_read(path, AB_IO_MAX_FILE, &bytes, &len, err))
+    if (!ab_file_read_looking(path, AB_IO_MAX_FILE, bvh_look, &bytes, &len, err))
         return false;
     bool ok = ab_bvh_read(bytes, len, path, a, out, err);
     ab_mem_free(bytes);

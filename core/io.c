@@ -12,6 +12,12 @@
 
 bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_err *err)
 {
+    return ab_file_read_looking(path, max, NULL, bytes, len, err);
+}
+
+bool ab_file_read_looking(const char *path, size_t max, ab_file_look look, char **bytes,
+                          size_t *len, ab_err *err)
+{
     int is_stdin = strcmp(path, "-") == 0;
     FILE *f = is_stdin ? stdin : fopen(path, "rb");
     *bytes = NULL;
@@ -38,7 +44,7 @@ bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_er
         rewind(f);
     }
     if (cap == 0)
-        cap = 1 << 16;
+        cap = AB_IO_FIRST_LOOK + 1;
     buf = ab_mem_alloc(cap);
     if (!buf) {
         if (!is_stdin)
@@ -64,8 +70,22 @@ bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_er
             buf = nb;
             cap = ncap;
         }
-        size_t got = fread(buf + n, 1, cap - 1 - n, f);
+        size_t want = cap - 1 - n;
+        if (look && n < AB_IO_FIRST_LOOK && want > AB_IO_FIRST_LOOK - n)
+            want = AB_IO_FIRST_LOOK - n; /* the first look comes at this many */
+        size_t got = fread(buf + n, 1, want, f);
         n += got;
+        if (look && (n >= AB_IO_FIRST_LOOK || got < want)) {
+            buf[n] = '\0';
+            bool fine = look(buf, n, got < want, path, err);
+            look = NULL;
+            if (!fine) {
+                ab_mem_free(buf);
+                if (!is_stdin)
+                    fclose(f);
+                return false;
+            }
+        }
         if (got == 0)
             break;
     }

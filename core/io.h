@@ -18,6 +18,19 @@
  * ab_mem_free). A NUL byte is appended (not counted in len). */
 bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_err *err);
 
+/* A look at the first bytes of an input as they come (at most
+ * AB_IO_FIRST_LOOK of them, fewer when the input ends sooner; `ended` says
+ * so): false (with err set) when they show the input is not what the
+ * reader takes, so that a stream is not read to its end (an endless one,
+ * /dev/zero, never ends) only to be refused at its first byte. */
+typedef bool (*ab_file_look)(const char *bytes, size_t n, bool ended, const char *path,
+                             ab_err *err);
+#define AB_IO_FIRST_LOOK ((size_t)1 << 16)
+/* ab_file_read, with `look` (may be NULL) run on the first bytes before
+ * the rest is read. */
+bool ab_file_read_looking(const char *path, size_t max, ab_file_look look, char **bytes,
+                          size_t *len, ab_err *err);
+
 typedef struct ab_out {
     FILE *f;
     int is_stdout;
