@@ -511,6 +511,18 @@ static int render(const options *op, ab_err *err)
     }
     if (!ok)
         goto done;
+    /* The GPU draws in 32-bit floats: past this, squared lengths (lighting,
+     * normals) overflow and the picture comes out empty or black. */
+    double reach = 0;
+    for (int k = 0; k < 3; k++)
+        reach = fmax(reach, fmax(fabs((&fig.clip_min.x)[k]), fabs((&fig.clip_max.x)[k])));
+    if (!(reach <= AB_RENDER_MAX_COORD)) {
+        ab_err_set(err, AB_E_RANGE, op->motion, 0, 0,
+                   "the motion reaches %g units from the origin, past the %g that 32-bit "
+                   "rendering holds (scale it down: anim-bake convert --scale)",
+                   reach, AB_RENDER_MAX_COORD);
+        goto done;
+    }
 
     /* Ground: 30 figure heights around the whole motion, unless the scene
      * has planes of its own. */

@@ -55,6 +55,10 @@
 
 /* Image side limit for rendering, both sides. Default: 4096 */
 #define AB_RENDER_MAX_SIDE 4096
+/* Largest joint coordinate (absolute, in the motion's units) render draws:
+ * the GPU's 32-bit floats square lengths, so 1e18 keeps them finite with
+ * room to spare (at 1e20 the lighting already overflows). */
+#define AB_RENDER_MAX_COORD 1e18
 /* HDR luminance above which bloom picks light up. */
 #define AB_BLOOM_THRESHOLD 1.2f
 /* Bloom reaches at most this far (pixels, each axis) from a source pixel:

@@ -41,6 +41,12 @@ awk '/^Frames:/ { print "Frames: 2"; next } { print } END { print last } { last 
 ok_if "--png and --exr with %0100d" ab render "$T/stand2.bvh" --frames 0,1 --size 8x8 --png "$T/pw/%0100d.png" --exr "$T/pw/%0100d.exr" -q
 check "... write four files, each name whole" sh -c "[ \$(ls '$T/pw' | grep -c '^0\{99\}[01]\.\(png\|exr\)\$') -eq 4 ]"
 expect_exit 2 "--png and --exr naming the same file" ab render "$STAND" --frames 0 --png "$T/u/same.png" --exr "$T/u/same.png"
+# A motion past what 32-bit rendering holds is refused, not drawn empty.
+ab convert "$STAND" --scale 1e20 --precision 0 -o "$T/huge.bvh" 2>/dev/null
+rm -rf "$T/hg"
+expect_exit 1 "a motion 1e20 units out is bad input" ab render "$T/huge.bvh" --png "$T/hg/a.png" --size 8x8
+case "$ERR" in *"past the 1e+18 that 32-bit rendering holds"*) _ok "... that says why" ;; *) _notok "... that says why" "$ERR" ;; esac
+check "... and writes nothing" empty_dir "$T/hg"
 expect_exit 2 "a fixed camera's eye on its target" ab render "$STAND" --png "$T/u/a.png" --camera fixed:0,0,0:0,0,0
 case "$ERR" in *"eye apart from the target"*) _ok "... says why" ;; *) _notok "... says why" "$ERR" ;; esac
 expect_exit 2 "fov 0" ab render "$STAND" --png "$T/u/a.png" --fov 0
