@@ -246,6 +246,16 @@ bool ab_frames_check_slice(const char *spec)
     return !(c2 && c2[1]) || ab_cli_long(c2 + 1, 1, 1000000000L, &step);
 }
 
+long ab_frames_slice_step(const char *spec)
+{
+    const char *c1 = strchr(spec, ':');
+    const char *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
+    long step;
+    if (strchr(spec, ',') || !c2 || !c2[1] || !ab_cli_long(c2 + 1, 1, LONG_MAX / 4, &step))
+        return 1;
+    return step;
+}
+
 bool ab_frames_resolve(const char *spec, long nframes, ab_frames *out, ab_err *err)
 {
     out->index = NULL;

@@ -56,6 +56,8 @@ bool ab_frames_check(const char *spec);
 /* One slice or one index with a positive step (trims, ik's --frames). */
 bool ab_frames_check_slice(const char *spec);
 bool ab_frames_resolve(const char *spec, long nframes, ab_frames *out, ab_err *err);
+/* The step of a selection that is one slice (a:b:step), else 1. */
+long ab_frames_slice_step(const char *spec);
 void ab_frames_free(ab_frames *f);
 
 #endif

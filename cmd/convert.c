@@ -223,6 +223,7 @@ int cmd_convert(int argc, char **argv)
         }
         co.frames = fr.index;
         co.nframes = fr.count;
+        co.step = ab_frames_slice_step(frames);
     }
     if (!ab_convert_begin(&cv, &clip, &co, &arena, &err)) {
         if (!err.path[0])

@@ -146,7 +146,7 @@ static bool trim(ab_convert *c, const ab_clip *in, const ab_convert_opts *o, ab_
     *step = 1;
     if (!o->frames)
         return true;
-    *step = o->nframes > 1 ? o->frames[1] - o->frames[0] : 1;
+    *step = o->nframes > 1 ? o->frames[1] - o->frames[0] : o->step > 1 ? o->step : 1;
     c->src.frames = o->nframes;
     c->src.declared_frames = o->nframes;
     c->src.frame_time = ab_frame_time_stepped(in->frame_time, *step);

@@ -66,6 +66,9 @@ typedef struct ab_convert_opts {
      * Applied before resampling. */
     const long *frames;
     long nframes;
+    /* The selection's step where one frame is kept (the frames cannot
+     * show it): 0 or 1 for none. Default: 0 */
+    long step;
     bool reorder;       /* false keeps each joint's order (default) */
     ab_order order;     /* when reorder */
     bool resample;      /* false keeps the source frames (default) */

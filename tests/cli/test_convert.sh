@@ -317,6 +317,7 @@ fi
 sed 's/^Frame Time: .*/Frame Time: 0.0159/' "$S" > "$T/odd_rate.bvh"
 ab convert "$T/odd_rate.bvh" --frames ::3 -o "$T/odd_rate3.bvh"
 check "--frames ::3 of 0.0159 s writes 0.0477" grep -qx 'Frame Time: 0.0477' "$T/odd_rate3.bvh"
+check "... and so does --frames 0:1:3, one frame kept" sh -c "'$AB_BIN' convert '$T/odd_rate.bvh' --frames 0:1:3 -o - | grep -qx 'Frame Time: 0.0477'"
 check "--frames :2 (step 1) keeps the frame time as read" sh -c "'$AB_BIN' convert '$T/odd_rate.bvh' --frames :2 -o - | grep -qx 'Frame Time: 0.0159'"
 # Partial position channels: readers disagree on them (Blender takes 0 for
 # a missing component, Assimp ignores the set, three.js adds it to the
