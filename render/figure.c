@@ -575,8 +575,10 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m,
             f->mdl_root = j;
     }
     /* The bind pose: joint j's model transform when the skin was bound is
-     * to_model * inverse(inv_bind[j]) of a bound mesh; the node tree's rest
-     * pose where that matrix is singular. */
+     * bind_space * inverse(inv_bind[j]) of a bound mesh (bind_space, not
+     * the mesh node's to_model: glTF ignores a skinned mesh's node
+     * transform, and BCN_Epileptic's -90 degrees there laid it flat); the
+     * node tree's rest pose where that matrix is singular. */
     ab_pose_rest(ms, ml);
     ab_pose_to_model(ms, ml, NULL, f->rest_model);
     const ab_model_mesh *bm = NULL;
@@ -587,7 +589,7 @@ bool ab_figure_model(ab_figure *f, const ab_clip *clip, const ab_model *m,
         ab_model_m4 ib, bj;
         if (!ab_model_m4_inverse(&bm->inv_bind[j], &ib))
             continue;
-        bj = ab_model_m4_mul(&bm->to_model, &ib);
+        bj = ab_model_m4_mul(&bm->bind_space, &ib);
         ab_xform x;
         ab_model_m4_decompose(&bj, &x);
         if (ab_v3_finite(x.t) && ab_v3_finite(x.s))
