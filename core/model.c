@@ -1860,9 +1860,12 @@ bool ab_model_clip_frames(const ab_model *m, int clip, ab_rate rate, long *frame
         return ab_err_set(err, AB_E_RANGE, m->path, 0, 0, "no clip %d (the model has %d)", clip,
                           m->nclips);
     const ab_model_clip *c = &m->clips[clip];
+    /* the frames whose times are within the clip; a duration a rounding
+     * short of a whole number of frames (276.9999999987 ticks) still ends
+     * on that frame */
     double n, ft;
     if (rate.num == 0) {
-        n = round(c->duration) + 1;
+        n = floor(c->duration + 1e-9 * fmax(1.0, c->duration)) + 1;
         ft = 1.0 / c->ticks_per_second;
     } else {
         if (rate.num < 0 || rate.den <= 0)
@@ -1870,8 +1873,8 @@ bool ab_model_clip_frames(const ab_model *m, int clip, ab_rate rate, long *frame
                               rate.den);
         /* as a BVH clip resamples (core/resample.c): frame k at k / fps
          * for every k whose time is within the clip, none past its end */
-        double fps = ab_rate_fps(rate);
-        n = floor(ab_model_clip_seconds(c) * fps + 1e-9) + 1;
+        double fps = ab_rate_fps(rate), x = ab_model_clip_seconds(c) * fps;
+        n = floor(x + 1e-9 * fmax(1.0, x)) + 1;
         ft = (double)rate.den / (double)rate.num;
     }
     if (!(n <= (double)AB_MODEL_MAX_FRAMES) || !(ft > 0) || !isfinite(ft))

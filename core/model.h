@@ -319,7 +319,7 @@ double ab_model_clip_seconds(const ab_model_clip *c);
 void ab_model_clip_sample(const ab_model *m, int clip, double t, ab_xform *local, ab_xform *root);
 
 /* Frames and frame time of a clip at `rate` (num 0: the native rate, one
- * frame per tick: frames = round(duration) + 1 at 1/ticks_per_second; else
+ * frame per tick: frames = floor(duration) + 1 at 1/ticks_per_second; else
  * frames = floor(seconds * fps) + 1 at 1/fps, as a BVH clip resamples, so no
  * frame falls past the clip's end). Frame f is at f * frame_time seconds,
  * clamped to the clip's end. LIMIT error beyond

@@ -1389,6 +1389,38 @@ static void test_fail_every_allocation(void **state)
 
 /* An optional argument runs only the tests whose names match it (cmocka's
  * filter syntax, e.g. "test_clip*"). */
+/* A clip's frames are those whose times lie within it, at the native rate
+ * and at another: none past its end, and a duration a rounding short of a
+ * whole number of frames still ends on that frame. */
+static void test_clip_frames_within_clip(void **state)
+{
+    (void)state;
+    ab_model_clip c;
+    memset(&c, 0, sizeof c);
+    c.name = "c";
+    c.ticks_per_second = 1000;
+    ab_model m;
+    memset(&m, 0, sizeof m);
+    m.path = "m";
+    m.nclips = 1;
+    m.clips = &c;
+    long frames;
+    double ft;
+    c.duration = 11966.6672; /* frames 0..11966 */
+    assert_true(ab_model_clip_frames(&m, 0, (ab_rate){0, 1}, &frames, &ft, NULL));
+    assert_int_equal(frames, 11967);
+    c.duration = 276.9999999987; /* frames 0..277 */
+    assert_true(ab_model_clip_frames(&m, 0, (ab_rate){0, 1}, &frames, &ft, NULL));
+    assert_int_equal(frames, 278);
+    c.ticks_per_second = 60;
+    c.duration = 64; /* 1.0667 s: at 30000/1001, frames 0..31 */
+    assert_true(ab_model_clip_frames(&m, 0, (ab_rate){30000, 1001}, &frames, &ft, NULL));
+    assert_int_equal(frames, 32);
+    assert_true((double)(frames - 1) * ft <= ab_model_clip_seconds(&c));
+    assert_true(ab_model_clip_frames(&m, 0, (ab_rate){30, 1}, &frames, &ft, NULL));
+    assert_int_equal(frames, 33); /* exactly 32 frame times long */
+}
+
 int main(int argc, char **argv)
 {
     if (argc > 1)
@@ -1404,6 +1436,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_clip_untracked_rest),
         cmocka_unit_test(test_clip_resolve),
         cmocka_unit_test(test_clip_to_clip),
+        cmocka_unit_test(test_clip_frames_within_clip),
         cmocka_unit_test(test_bvh_skel),
         cmocka_unit_test(test_bvh_through_assimp),
         cmocka_unit_test(test_scene_flatten),
