@@ -47,7 +47,10 @@ bool ab_posdiff_run(const ab_clip *a, const char *path_a, const ab_clip *b, cons
             int k = d->match_a[i];
             if (k < 0)
                 continue;
-            double dist = ab_v3_dist(pa[i], pb[k]);
+            /* hypot: squares of differences past 1e154 overflow where
+             * the distance itself does not */
+            ab_v3 e = ab_v3_sub(pa[i], pb[k]);
+            double dist = hypot(hypot(e.x, e.y), e.z);
             if (dist > d->joint_max[i])
                 d->joint_max[i] = dist;
             /* The first pair compared is the worst until a larger one shows. */

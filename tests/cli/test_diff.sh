@@ -64,6 +64,12 @@ printf 'HIERARCHY\nROOT A\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition Yposition Z
 sed 's/^0 0 0$/0.5 0 0/' "$T/h0.bvh" > "$T/h5.bvh"
 expect_exit 1 "a distance of 0.5 differs at --tol 0.4999999" ab diff --tol 0.4999999 "$T/h0.bvh" "$T/h5.bvh"
 check "... and the report says so without rounding the tolerance to 0.5" grep -q "max distance 0.5 at joint 'A' frame 0 (tolerance 0.4999999)" "$T/.out"
+# Distances are not squared past the largest number: roots at +-1e200 are
+# 2e200 apart, not infinitely.
+sed 's/^0 0 0$/1e200 0 0/' "$T/h0.bvh" > "$T/hp.bvh"
+sed 's/^0 0 0$/-1e200 0 0/' "$T/h0.bvh" > "$T/hm.bvh"
+expect_exit 1 "roots 2e200 apart differ" ab diff "$T/hp.bvh" "$T/hm.bvh"
+check "... by 2e200, not inf" grep -q "max distance 2e+200 at joint 'A'" "$T/.out"
 expect_exit 1 "a different frame count differs" ab diff "$T/a.bvh" "$T/short.bvh"
 case "$OUT" in *"frame counts differ"*"has 3"*"has 2"*) _ok "reports the frame counts" ;; *) _notok "reports the frame counts" "$OUT" ;; esac
 expect_exit 1 "a joint missing in one file differs" ab diff "$T/a.bvh" "$T/renamed.bvh"
