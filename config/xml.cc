@@ -23,6 +23,12 @@ namespace {
 
 bool is_ws(char ch) { return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n'; }
 
+// Whether byte i ends a line: an LF, or a CR that no LF follows.
+bool is_line_end(const char *s, size_t len, size_t i)
+{
+    return s[i] == '\n' || (s[i] == '\r' && (i + 1 >= len || s[i + 1] != '\n'));
+}
+
 void *xml_alloc(size_t n) { return ab_mem_alloc(n); }
 void xml_free(void *p) { ab_mem_free(p); }
 
@@ -475,14 +481,16 @@ bool parse_impl(Ctx &c, ab_xml_doc *out)
     if (c.len >= 3 && (unsigned char)c.orig[0] == 0xEF && (unsigned char)c.orig[1] == 0xBB &&
         (unsigned char)c.orig[2] == 0xBF)
         c.base = 3;
+    // Lines end in LF, CR LF or a lone CR (as XML 1.0 reads them, and as
+    // the BVH reader counts them).
     size_t nnl = 0;
     for (size_t i = 0; i < c.len; i++)
-        nnl += c.orig[i] == '\n';
+        nnl += is_line_end(c.orig, c.len, i);
     c.nl = (size_t *)ab_mem_alloc(sizeof(size_t) * (nnl ? nnl : 1));
     if (!c.nl)
         return ab_err_set(c.err, AB_E_NOMEM, c.path, 0, 0, "out of memory reading XML");
     for (size_t i = 0; i < c.len; i++)
-        if (c.orig[i] == '\n')
+        if (is_line_end(c.orig, c.len, i))
             c.nl[c.nnl++] = i;
     Flaw flaw;
     memset(&flaw, 0, sizeof flaw);

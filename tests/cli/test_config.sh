@@ -79,6 +79,12 @@ for loc in bones.cfg:2:32 actions.cfg:3:23 bones.cfg:3:8 ../../good/keyframes/br
   expect_diag "check reports $loc" "$MANY/$loc"
 done
 case "$ERR" in *"$MANY: 5 errors, 0 warnings"*) _ok "the summary counts them" ;; *) _notok "the summary counts them" "$ERR" ;; esac
+# Lines end in LF, CR LF or a lone CR in XML configs too: an error in a
+# bones.cfg of lone CRs is on its line, not on line 1.
+rm -rf "$T/crb" && mkdir -p "$T/crb"
+printf '<Bones>\r\t<Bone name="hip" alias="HIP"/>\r\t<Bone name="nope" alias="X" bad="1"/>\r</Bones>\r' > "$T/crb/bones.cfg"
+expect_exit 1 "a bones.cfg of lone CRs with an error is exit 1" ab config check "$T/crb"
+expect_diag "... located on its line" "$T/crb/bones.cfg:3:30"
 # limits.cfg: every error of its own, counted with the rest; its aliases
 # against bones.cfg unless bones.cfg has an error; each limit on its bone of
 # the rest skeleton when there is one holding every bone of bones.cfg.

@@ -82,6 +82,10 @@ check "duration 2 s at 10 fps is 21 frames" test "$(frame_count "$T/s.bvh")" = 2
 printf 'bend@0\n  idle@x\n' > "$T/bad.txt"
 expect_exit 1 "a bad time in a script file is exit 1" ab play "$GOOD" --script-file "$T/bad.txt" --duration 1 -o "$T/x.bvh"
 expect_diag "the bad time is located in the file" "$T/bad.txt:2:8"
+# Lines end in LF, CR LF or a lone CR (old Mac files), as in every file read.
+printf 'bend@0\r  idle@x\r' > "$T/bad_cr.txt"
+expect_exit 1 "a bad time in a script file of lone CRs is exit 1" ab play "$GOOD" --script-file "$T/bad_cr.txt" --duration 1 -o "$T/x.bvh"
+expect_diag "... located on its line" "$T/bad_cr.txt:2:8"
 printf 'bend@0\nidle@0.5 walk@0.7\n' > "$T/unknown.txt"
 expect_exit 1 "an unknown action in a script file is exit 1" ab play "$GOOD" --script-file "$T/unknown.txt" --duration 1 -o "$T/x.bvh"
 expect_diag "the unknown action is located in the file" "$T/unknown.txt:2:10"
