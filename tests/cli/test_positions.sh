@@ -128,6 +128,13 @@ fi
 # output; info's extent and diff (where NaN would compare as equal) alike.
 # (not among testdata/bvh/*.bvh, which every round trip reads: its positions
 # cannot be compared)
+# A model file where a BVH is read: the error says what reads it.
+PROT=$(need_shared thesis/models/protagonist.fbx)
+if [ -n "$PROT" ]; then
+  expect_exit 1 "positions of a model file is bad input" ab positions "$PROT"
+  case "$ERR" in *"is a model file: 'anim-bake convert "*"--clip NAME"*) _ok "... with a hint to convert its clips" ;;
+    *) _notok "... with a hint to convert its clips" "$ERR" ;; esac
+fi
 OVF=$AB_ROOT/testdata/bvh/overflow/positions.bvh
 expect_exit 1 "positions past the largest number are an error" ab positions "$OVF" --frames all -o "$T/ovf.json"
 check "... naming the frame and the joint" sh -c "printf '%s' \"\$1\" | grep -q \"positions.bvh: error: frame 1: the position of 'Spine'\"" _ "$ERR"
