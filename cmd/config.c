@@ -232,7 +232,7 @@ static const char *type_name(ab_xs_type t)
     case AB_XS_PATH:
         return "path";
     case AB_XS_BOOL:
-        return "true|false";
+        return "true|false|1|0";
     case AB_XS_NUMBER:
         return "number";
     case AB_XS_CHOICE:

@@ -1108,12 +1108,14 @@ bool ab_character_load(const char *dir, const ab_char_opts *opts, ab_arena *a, a
     if (!ch->bones_path || !ch->actions_path || !kdir)
         return nomem(&d, ch->dir);
     if (!L.embedded && !is_dir(ch->dir)) {
+        /* a file where the folder should be is not a missing folder */
+        struct stat st;
+        const char *why = stat(ch->dir, &st) == 0 ? "it is a file" : "no such directory";
         const ab_char_where *at = &L.o->dir_at;
         if (at->path) /* at the attribute that names the folder */
             return ab_diag_error(&d, AB_E_IO, at->path, at->line, at->col,
-                                 "character folder %s: no such directory", ch->dir);
-        return ab_diag_error(&d, AB_E_IO, ch->dir, 0, 0, "not a character folder (no such "
-                             "directory)");
+                                 "character folder %s: %s", ch->dir, why);
+        return ab_diag_error(&d, AB_E_IO, ch->dir, 0, 0, "not a character folder (%s)", why);
     }
     ch->keyframe_dir = L.embedded || is_dir(kdir) ? kdir : ch->dir;
 

@@ -79,6 +79,10 @@ for loc in bones.cfg:2:32 actions.cfg:3:23 bones.cfg:3:8 ../../good/keyframes/br
   expect_diag "check reports $loc" "$MANY/$loc"
 done
 case "$ERR" in *"$MANY: 5 errors, 0 warnings"*) _ok "the summary counts them" ;; *) _notok "the summary counts them" "$ERR" ;; esac
+# A file where the folder should be is said to be one.
+expect_exit 1 "config check of a file is bad input" ab config check "$CFG/good/bones.cfg"
+case "$ERR" in *"$CFG/good/bones.cfg: error: not a character folder (it is a file)"*) _ok "... that says it is a file" ;;
+  *) _notok "... that says it is a file" "$ERR" ;; esac
 # Lines end in LF, CR LF or a lone CR in XML configs too: an error in a
 # bones.cfg of lone CRs is on its line, not on line 1.
 rm -rf "$T/crb" && mkdir -p "$T/crb"
@@ -186,7 +190,7 @@ case "$OUT" in *"dynamic bones (no alias): 8 skirt_"*) _ok "the default's skirt 
 ok_if "config reference" ab config reference
 for want in "<Bones> (root)" "<Bone> in <Bones>" "<Animation_config> (root)" \
             "<Keyframe> in <Animation_config>" "<Action> in <Animation_config>" "<Keyframe> in <Action>" \
-            "cancelable=true|false  default: false" "interpolation_duration=number >= 0 (s)  default: 0.3" \
+            "cancelable=true|false|1|0  default: false" "interpolation_duration=number >= 0 (s)  default: 0.3" \
             "time=number >= 0 (s)  default: 1.0" "interpolation=linear|cosine|spring  default: cosine" \
             "spring_decay=number > 0  default: 1" "spring_frequency=number >= 0 (rad)  default: 8" \
             "default=name  default: the first action" "skeleton=path" "alias=name  required"; do
