@@ -5,6 +5,7 @@
 #include <getopt.h>
 #include <math.h>
 #include <string.h>
+#include <strings.h>
 
 #include "cmd/cli.h"
 #include "core/arena.h"
@@ -61,6 +62,13 @@ static void pair_free(pair *p)
     ab_image_free(&p->bf);
 }
 
+/* Whether path's name ends in ext (".png"), in any case. */
+static bool ext_is(const char *path, const char *ext)
+{
+    size_t n = strlen(path), k = strlen(ext);
+    return n >= k && strcasecmp(path + n - k, ext) == 0;
+}
+
 /* Reads both files; the kind comes from the first file's signature. */
 static bool load(const char *pa, const char *pb, pair *p, ab_err *err)
 {
@@ -76,9 +84,13 @@ static bool load(const char *pa, const char *pb, pair *p, ab_err *err)
             ok = ab_err_set(err, AB_E_SYNTAX, pa, 0, 0, "neither a PNG nor an EXR file");
         else if (!pb_png && !pb_exr)
             ok = ab_err_set(err, AB_E_SYNTAX, pb, 0, 0, "neither a PNG nor an EXR file");
-        else if (pa_png != pb_png)
-            ok = ab_err_set(err, AB_E_MISMATCH, pb, 0, 0, "cannot compare %s with %s",
-                            pa_png ? "a PNG" : "an EXR", pb_png ? "a PNG" : "an EXR");
+        else if (pa_png != pb_png) {
+            /* name the file whose content its name belies, if one does */
+            bool a_belied = ext_is(pa, pa_png ? ".exr" : ".png");
+            ok = ab_err_set(err, AB_E_MISMATCH, a_belied ? pa : pb, 0, 0,
+                            "cannot compare %s (%s) with %s (%s)", pa, pa_png ? "a PNG" : "an EXR",
+                            pb, pb_png ? "a PNG" : "an EXR");
+        }
         else if ((p->png = pa_png))
             ok = ab_png_read(ba, la, pa, &p->a8, err) && ab_png_read(bb, lb, pb, &p->b8, err);
         else

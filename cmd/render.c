@@ -735,9 +735,13 @@ int cmd_render(int argc, char **argv)
             break;
         case 'e':
             if (!ab_fx_parse(optarg, &op.rs.effects, bad, sizeof bad))
-                return ab_cli_usage_error(CMD, "unknown effect '%s' (all, none, shadows, ssao, "
-                                               "bloom, motion-blur, god-rays)",
-                                          bad);
+                return strcmp(bad, "all") == 0 || strcmp(bad, "none") == 0
+                           ? ab_cli_usage_error(CMD, "--effects %s stands alone, not in a list",
+                                                bad)
+                           : ab_cli_usage_error(CMD,
+                                                "unknown effect '%s' (all, none, shadows, ssao, "
+                                                "bloom, motion-blur, god-rays)",
+                                                bad);
             break;
         case 'x': {
             double e;

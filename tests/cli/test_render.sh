@@ -28,6 +28,8 @@ expect_exit 2 "no output" ab render "$STAND"
 expect_exit 2 "unknown option" ab render "$STAND" --png "$T/u/a.png" --glow
 expect_exit 2 "unknown effect" ab render "$STAND" --png "$T/u/a.png" --effects ssao,glow
 case "$ERR" in *"unknown effect 'glow'"*) _ok "the unknown effect is named" ;; *) _notok "the unknown effect is named" "$ERR" ;; esac
+expect_exit 2 "none in a list of effects" ab render "$STAND" --png "$T/u/a.png" --effects none,shadows
+case "$ERR" in *"--effects none stands alone"*) _ok "... says it stands alone" ;; *) _notok "... says it stands alone" "$ERR" ;; esac
 expect_exit 2 "size 0" ab render "$STAND" --png "$T/u/a.png" --size 0x10
 expect_exit 2 "size without x" ab render "$STAND" --png "$T/u/a.png" --size 640
 expect_exit 2 "size beyond 4096" ab render "$STAND" --png "$T/u/a.png" --size 5000x100
@@ -293,6 +295,9 @@ ab render "$WALK" -q --size 64x48 --effects all --exr "$T/e.exr"
 expect_exit 1 "diff: EXRs with different channels differ" ab diff "$T/o/f000.exr" "$T/e.exr"
 expect_exit 1 "diff: different sizes differ" ab diff "$T/o/f000.png" "$T/stdout.png"
 expect_exit 2 "diff: PNG against EXR is trouble" ab diff "$T/o/f000.png" "$T/e.exr"
+cp "$T/e.exr" "$T/exr_named.png"
+expect_exit 2 "diff: an EXR named .png against a PNG is trouble" ab diff "$T/exr_named.png" "$T/o/f000.png"
+expect_diag "... naming the file whose name belies it" "$T/exr_named.png"
 expect_exit 2 "diff: missing image is trouble" ab diff "$T/o/f000.png" "$T/none.png"
 expect_exit 2 "diff: bad threshold" ab diff "$T/o/f000.png" "$T/d1.png" --max -1
 expect_exit 2 "diff: --max above 255 for PNG" ab diff "$T/o/f000.png" "$T/d2.png" --max 256
