@@ -970,10 +970,10 @@ static bool bvh_look(const char *bytes, size_t n, bool ended, const char *path, 
     if (ended)
         return true; /* all of it is read anyway */
     size_t i = n >= 3 && memcmp(bytes, "\xef\xbb\xbf", 3) == 0 ? 3 : 0;
-    while (i < n && strchr(" \t\r\n\v\f", bytes[i]) && bytes[i])
+    while (i < n && bytes[i] && strchr(" \t\r\n\v\f", bytes[i]))
         i++;
-    if (n - i < 9 || memcmp(bytes + i, "HIERARCHY", 9) == 0)
-        return true;
+    if (i + 9 > n || memcmp(bytes + i, "HIERARCHY", 9) == 0)
+        return true; /* too few words yet to tell, or a BVH */
     ab_arena a;
     ab_arena_init(&a);
     ab_clip c;
