@@ -502,13 +502,10 @@ static bool read_targets(ik_run *r)
     int col0 = p == bytes ? 0 : 3; /* the byte order mark shifts line 1 */
     while (*p) {
         lineno++;
-        char *nl = strchr(p, '\n');
-        char *next = nl ? nl + 1 : p + strlen(p);
-        if (nl)
-            *nl = '\0';
-        size_t ll = strlen(p);
-        if (ll > 0 && p[ll - 1] == '\r')
-            p[ll - 1] = '\0';
+        /* lines end in LF, CR LF or a lone CR, as in every file read */
+        char *nl = p + strcspn(p, "\r\n");
+        char *next = *nl == '\r' && nl[1] == '\n' ? nl + 2 : *nl ? nl + 1 : nl;
+        *nl = '\0';
         char *line = p;
         int shift = lineno == 1 ? col0 : 0;
         p = next;

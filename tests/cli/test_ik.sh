@@ -118,6 +118,7 @@ csv_case "duplicate row" 3:4 'frame,effector,x,y,z\n0,a.End,1,1,0\n0, a.End,1,1,
 csv_case "incomplete orientation" 2:19 'frame,effector,x,y,z,qx,qy,qz,qw\n0,a.End,1,1,0,0,0,,1\n'
 csv_case "zero orientation" 2:15 'frame,effector,x,y,z,qx,qy,qz,qw\n0,a.End,1,1,0,0,0,0,0\n'
 csv_case "CRLF and comments keep the line count" 5:9 '# targets\r\n\r\nframe,effector,x,y,z\r\n0,a.End,1,1,0\r\n0,a.End,x,1,0\r\n'
+csv_case "lone CRs end lines too" 4:9 '# targets\rframe,effector,x,y,z\r0,a.End,1,1,0\r0,a.End,x,1,0\r'
 
 # A CSV that is fine: comments, blank lines, spaces, CRLF, an orientation.
 printf '# frame 0\r\nframe, effector, x, y, z, qx, qy, qz, qw\r\n\r\n0, a.End, 1, 1, 0, , , ,\r\n' > "$T/ok.csv"
