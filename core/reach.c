@@ -1008,7 +1008,12 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * cover less ground than the body, and a walk whose feet let go
              * spends most of its steps in the air). */
             double slid = r->locked[k] ? keep_in_reach(r, k, ankle, &e->target) : 0;
-            if (slid > RELEASE_SLIDE * r->height && run_factor >= 0.5)
+            /* Standing (the walk stopped, a landing's crouch rising), a
+             * foot the leg cannot keep steps instead: it lets go, the pose
+             * takes it under the body and it plants again; one foot at a
+             * time, the other holding. */
+            bool steps = stance < 0 && !r->released[1 - k] && r->plant_w[1 - k] > 0.99;
+            if (slid > RELEASE_SLIDE * r->height && (run_factor >= 0.5 || steps))
                 r->released[k] = true;
         }
         if (!keep_toes_back(r, world, k, e, toe_local, dt, err))
