@@ -56,12 +56,13 @@ expect_exit 1 "an empty file is exit 1" ab info "$T/empty.bvh"
 expect_diag "the empty file's error is at 1:1" "$T/empty.bvh:1:1"
 expect_exit 1 "a missing file is exit 1" ab info "$T/missing.bvh"
 # A stream that is not BVH fails at its first word, not after it has been
-# read to its end: an endless one (yes, /dev/zero) is refused at once,
-# within a memory bound it would pass reading it all.
-run sh -c "yes | (ulimit -v 1000000; '$AB_BIN' info -)"
+# read to its end: an endless one (yes, /dev/zero) is refused at once, not
+# after 4 GiB of it (the input limit). (No ulimit -v: the sanitizer build
+# reserves more address space than any bound would leave.)
+run sh -c "yes | '$AB_BIN' info -"
 case "$RC:$ERR" in 1:*"-:1:1: error: expected HIERARCHY, found 'y'"*) _ok "an endless stream that is not BVH is refused at its first word" ;;
   *) _notok "an endless stream that is not BVH is refused at its first word" "exit $RC" "$ERR" ;; esac
-run sh -c "ulimit -v 1000000; '$AB_BIN' positions /dev/zero"
+run "$AB_BIN" positions /dev/zero
 case "$RC:$ERR" in 1:*"/dev/zero:1:1: error: expected HIERARCHY"*) _ok "... /dev/zero too" ;;
   *) _notok "... /dev/zero too" "exit $RC" "$ERR" ;; esac
 
