@@ -228,21 +228,31 @@ static bool ceiling(const ab_reach *r, ab_phys_world *w, ab_v3 p, double *c, ab_
     return true;
 }
 
+/* The height the ceiling rays start from: the hips' (below the neck,
+ * where they started, a ceiling lower than the neck stood pose was missed:
+ * a ray that starts inside an obstacle does not see it, and a slab 1.3 m up
+ * went through the head and chest of a 1.8 m character). */
+static double ceiling_rays_from(const ab_reach *r, const ab_xform *model)
+{
+    int below = r->ch->skel->joints[r->head].parent;
+    double neck = up_of(r, model[below >= 0 ? below : r->head].t);
+    return fmin(neck, up_of(r, model[r->root].t));
+}
+
 bool ab_reach_head_clearance(const ab_reach *r, ab_phys_world *w, const ab_xform *model,
                              double *clearance, ab_err *err)
 {
-    /* From just below the head (the neck's height: a ray that starts inside
-     * an obstacle would not see it), under the neck, the head joint and the
-     * top of the head: a ducking head leans forward, and a thin beam over
-     * its top is missed by a ray from the neck alone. The lowest ceiling
-     * over any of them counts. */
+    /* From the hips' height (ceiling_rays_from), under the neck, the head
+     * joint and the top of the head: a ducking head leans forward, and a
+     * thin beam over its top is missed by a ray from the neck alone. The
+     * lowest ceiling over any of them counts. */
     int below = r->ch->skel->joints[r->head].parent;
     ab_v3 neck = model[below >= 0 ? below : r->head].t;
     ab_v3 tip = ab_bake_tip(r->ch, model, r->head);
     ab_v3 over[3] = {neck, model[r->head].t, tip};
-    double lowest = INFINITY;
+    double lowest = INFINITY, base = ceiling_rays_from(r, model);
     for (int k = 0; k < 3; k++) {
-        ab_v3 from = ab_v3_add(flat_part(r, over[k]), ab_v3_scale(r->up, up_of(r, neck)));
+        ab_v3 from = ab_v3_add(flat_part(r, over[k]), ab_v3_scale(r->up, base));
         double c;
         if (!ceiling(r, w, from, &c, err))
             return false;
@@ -340,6 +350,7 @@ static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v
 {
     int below = r->ch->skel->joints[r->head].parent;
     ab_v3 head = model[below >= 0 ? below : r->head].t;
+    head = ab_v3_add(flat_part(r, head), ab_v3_scale(r->up, ceiling_rays_from(r, model)));
     /* the top of the head's capsule, as ab_reach_head_clearance takes it */
     double top = up_of(r, ab_bake_tip(r->ch, model, r->head)) + AB_BAKE_HEAD_RADIUS * r->height;
     double c;

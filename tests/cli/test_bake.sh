@@ -120,6 +120,12 @@ sys.exit(not (ball > 0.6 and heel < -0.1))' "$T/stiff.jsonl"
 # the head, not from the head's own capsule.
 ok_if "a walk under a thin beam bakes" ab bake -q "$S/thin_beam.xml" -o "$T/beam.bvh" --report "$T/beam.jsonl"
 bake_checks "thin beam" "$T/beam.jsonl" head ducked penetrate duck-rise
+# Under a slab lower than the neck the duck holds all the way through: the
+# ceiling rays start at the hips' height (from the neck's, inside the slab,
+# they missed it: the duck let go halfway and the head and chest went 0.19
+# into it).
+ok_if "a walk under a low slab bakes" ab bake -q "$S/low_slab.xml" -o "$T/slab.bvh" --report "$T/slab.jsonl"
+bake_checks "low slab" "$T/slab.jsonl" head ducked penetrate duck-rise
 
 # A 0.15 step stopped the walk at its riser (the round bottom met the
 # corner with a steep normal); the walk now ends on top of it. The foot
