@@ -53,6 +53,10 @@ bool ab_gait_init(ab_gait *g, const ab_bake_character *ch, const ab_bake_feature
         if (!*bufs[i])
             return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the gait");
     }
+    if (ch->land) {
+        g->land = *ch->land;
+        g->land.blend_in = fmax(g->land.blend_in, f->smooth_time);
+    }
     g->foot[AB_BAKE_LEFT] = find_alias(ch, "L_FOOT");
     g->foot[AB_BAKE_RIGHT] = find_alias(ch, "R_FOOT");
     /* Each cycle's own speed: its stride over its step time; the scene's
@@ -90,7 +94,7 @@ bool ab_gait_landed(ab_gait *g, double impact_speed, double fall_height, ab_err 
         return true;
     g->crouch_factor = factor;
     g->crouch_t = 0;
-    return ab_gait_play(g, g->ch->land, err);
+    return ab_gait_play(g, &g->land, err);
 }
 
 /* The crouch envelope: quick in, hold, eased out; longer for harder falls. */

@@ -77,6 +77,10 @@ typedef struct ab_gait {
     double stride;            /* of the keys as blended at the last update */
     double step_rate;         /* steps per second at the last update */
     ab_xform *key[2], *cycle, *crouch_pose, *tl_pose, *fk[2];
+    /* The land action as a landing plays it: blending in over at least the
+     * smoothing time (the reference's blends in over 0 s, a snap of the hips
+     * into its first key as the feet touch down) */
+    ab_action land;
 } ab_gait;
 
 /* scene_root: C, character space -> scene space (ab_bake_scene_root); its

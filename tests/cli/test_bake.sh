@@ -126,6 +126,12 @@ bake_checks "thin beam" "$T/beam.jsonl" head ducked penetrate duck-rise
 # into it).
 ok_if "a walk under a low slab bakes" ab bake -q "$S/low_slab.xml" -o "$T/slab.bvh" --report "$T/slab.jsonl"
 bake_checks "low slab" "$T/slab.jsonl" head ducked penetrate duck-rise
+# A landing eases into its crouch: the land action, whose own blend-in is
+# 0 s, blends in over the smoothing time (it snapped the hips 0.18 down at
+# touch-down, 584 H/s^2; the jump's own take-off is about 350).
+ok_if "a jump in place bakes" ab bake -q "$S/jump_land.xml" -o "$T/jl.bvh" --report "$T/jl.jsonl"
+ab positions "$T/jl.bvh" --frames all -o "$T/jl.json"
+bake_checks "a jump in place" "$T/jl.jsonl" landed "pops:$T/jl.json:400"
 
 # A 0.15 step stopped the walk at its riser (the round bottom met the
 # corner with a steep normal); the walk now ends on top of it. The foot
