@@ -307,9 +307,8 @@ static bool slope_under(const ab_reach *r, ab_phys_world *w, ab_v3 from, ab_v3 n
 /* How far the hips must come down for leg k to reach its ground under
  * where the animation has the ankle: the delta with |want - (thigh -
  * delta up)| = 0.98 of the leg (a knee that is nearly straight converges
- * slowly); 0 when it reaches. Where the animation has the ankle, not where
- * the foot holds: the hips follow the ground, and a foot held out of reach
- * slides (keep_in_reach) rather than pulling them down. */
+ * slowly); 0 when it reaches. `ankle` gives the place (the pose's ankle,
+ * or where a held foot stands); the ground, its height. */
 static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
 {
     ab_v3 want = ab_v3_add(ankle, ab_v3_scale(r->up, ground + r->f->foot_offset - up_of(r, ankle)));
@@ -328,6 +327,10 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
 /* A held foot that has to slide further than this (a fraction of the
  * height, in one tick) to stay in the leg's reach lets go instead. */
 #define RELEASE_SLIDE 0.002
+
+/* Standing, a held foot that keeps the hips lower than this (a fraction
+ * of the height) below where the pose has them steps into the pose. */
+#define STAND_STEP 0.002
 
 /* The duck's probes ahead: spacing as a fraction of the height, and how
  * many at most (a run's look-ahead is about 0.8 H long). */
@@ -898,14 +901,32 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * standing, once it has let go (a step back under the body). */
         if (stance != r->last_stance || (stance < 0 && r->plant_w[k] == 0))
             r->released[k] = false;
-        double need = leg_need(r, k, ankle, ground[k]);
+        /* How far the hips must come down for the leg to reach the ground
+         * under the pose's ankle, and under where the foot stands (its
+         * lock, as far as it holds). A held foot keeps the hips as low as
+         * it needs, coming down no faster than HIPS_RISE, rather than slide
+         * as they rise with the pose: a landing's crouch rising, the stand
+         * pose taking over at a stop (a planted foot slid 0.1 H there). */
+        double need_pose = leg_need(r, k, ankle, ground[k]);
+        double need_at = leg_need(r, k, at, ground[k]);
+        double rise = HIPS_RISE * r->height * dt;
+        double need_held = fmax(need_pose, fmin(need_at, r->feet_drop + rise));
+        double need = need_pose + (need_held - need_pose) * r->hold_w[k];
+        /* Standing, a held foot that keeps the hips lower than the pose
+         * would have them steps into the pose instead: it lets go, lifts,
+         * and plants again where the pose has it; one foot at a time, the
+         * other holding. */
+        bool other_holds = !r->released[1 - k] && r->plant_w[1 - k] > 0.99;
+        if (stance < 0 && r->locked[k] && r->plant_w[k] > 0.99 && other_holds &&
+            need_at > need_pose + STAND_STEP * r->height)
+            r->released[k] = true;
         /* Toe-off: a held foot behind the body that the leg could reach
          * only with the hips coming down faster than HIPS_RISE lets go.
          * The keys lift it there, the run's most: held flat on the ground
          * to the end of its step it pulled the hips down 0.024 H a frame
          * at every step of a jog. */
-        double rise = HIPS_RISE * r->height * dt;
-        if (stance == k && progress > 0.5 && r->locked[k] && need > r->feet_drop + rise)
+        if (stance == k && progress > 0.5 && r->locked[k] &&
+            fmax(need_pose, need_at) > r->feet_drop + rise)
             r->released[k] = true;
         bool planted = (stance == -1 || stance == k) && has_ground[k] && !r->released[k];
         /* Planting eases in and out over the smoothing time so the switch

@@ -41,14 +41,20 @@
  * foot_offset (its foot turned onto the ground's slope) and holds where it
  * came down while the leg can reach it, so it does not slide with the
  * animation (the gait matches its cycle to the speed, so the leg reaches
- * it through the step); past 0.98 of the leg it slides after the body,
- * just far enough, when walking, and when running (run factor 0.5 or
- * more) lets go and lifts off, planting again at the next step (a held
- * foot whose shin or toes meet something beside its ground, a stair's
- * riser, lets go too); a held foot behind the body that the leg could
- * reach only with the hips coming down faster than HIPS_RISE (0.5 H/s)
- * takes off (toe-off), and brings them no further down as it lifts; in a
- * run's flight no foot is planted;
+ * it through the step): the hips come down as far as a held foot needs
+ * (a landing's crouch rising, the stand pose taking over at a stop), no
+ * faster than HIPS_RISE (0.5 H/s); a held foot behind the body that the
+ * leg could reach only with the hips coming down faster takes off
+ * (toe-off), and brings them no further down as it lifts; standing, a
+ * held foot that keeps them more than STAND_STEP lower than the pose
+ * would steps into the pose (it lets go, lifts and plants again), while
+ * the other holds, so one foot at a time. What the hips do not make up,
+ * past 0.98 of the leg, the foot slides after the body, just far enough,
+ * when walking, and when running (run factor 0.5 or more) or standing
+ * with the other foot holding lets go and lifts off, planting again at
+ * the next step (a held foot whose shin or toes meet something beside
+ * its ground, a stair's riser, lets go too); in a run's flight no foot is
+ * planted;
  * the swinging foot keeps its animated height but at least foot_offset + a
  * lift that peaks at mid-swing above the ground it clears: the ground
  * ahead of its toe (0.4 of the height), averaged with weights that rise

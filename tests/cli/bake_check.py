@@ -25,6 +25,10 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     hips:MAX    the hips never drop or rise by more than MAX H from one frame to the next
     duck-rise   each duck comes in without letting go on the way: from where it
                 starts to its deepest, the duck never falls by more than 0.01 H
+    hold:DRIFT:STEP  no planted foot skates: over each stretch of frames a foot stays
+                planted, the edge of its sole that holds (the one of heel and ball that
+                moves less from frame to frame) travels at most DRIFT H along the ground
+                in all, and at most STEP H in any one frame (names the worst stretches)
     skate:MAX   planted feet hold where they came down: the mean speed along the
                 ground of the edge of the sole that holds (the slower of its heel
                 and its ball: a foot turning on one of them moves the other), over
@@ -339,6 +343,37 @@ def joint_limits(spec):
         len(names), worst[0], worst[1], frames or "none")
 
 
+def planted_hold(rows, drift_max, step_max):
+    """How far the holding edge of each planted foot travels over each stretch
+    of frames it stays planted: in all and in one frame, in H."""
+    H = rows[0]["height"]
+    up = 2 if z_up(rows) else 1
+    flat = lambda fa, fb, at: math.hypot(*[fb[at][i] - fa[at][i] for i in range(3) if i != up])
+    worst_drift, worst_step = (0.0, None), (0.0, None)
+    pairs = 0
+    for s in ("left", "right"):
+        start, drift = None, 0.0
+        for a, b in zip(rows, rows[1:]):
+            fa, fb = a["feet"][s], b["feet"][s]
+            if not (fa["planted"] and fb["planted"]):
+                start, drift = None, 0.0
+                continue
+            if start is None:
+                start = a["frame"]
+            move = min(flat(fa, fb, "heel"), flat(fa, fb, "ball"))
+            pairs += 1
+            drift += move
+            if drift > worst_drift[0]:
+                worst_drift = (drift, (s, start, b["frame"]))
+            if move > worst_step[0]:
+                worst_step = (move, (s, b["frame"]))
+    ok = pairs > 0 and worst_drift[0] <= drift_max * H and worst_step[0] <= step_max * H
+    detail = "%d planted pairs, largest drift %.4f H (%s foot, planted from frame %s to %s), " % (
+        pairs, worst_drift[0] / H, *(worst_drift[1] or (None, None, None)))
+    detail += "largest step %.4f H (%s foot, frame %s)" % (worst_step[0] / H, *(worst_step[1] or (None, None)))
+    return ok, detail
+
+
 def main():
     rows = load(sys.argv[1])
     checks = sys.argv[2:]
@@ -442,6 +477,8 @@ def main():
             detail = "largest fall before a deeper duck %.4f H at frame %s" % (worst / H, where)
         elif c.startswith("joints:"):
             ok, detail = joint_limits(c[len("joints:"):])
+        elif c.startswith("hold:"):
+            ok, detail = planted_hold(rows, *[float(x) for x in c.split(":")[1:]])
         elif c.startswith("skate:"):
             limit = float(c.split(":")[1])
             dt = rows[1]["time"] - rows[0]["time"]

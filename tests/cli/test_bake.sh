@@ -51,6 +51,15 @@ bake_checks "default scene" "$T/default.jsonl" "joints:$T/bake.bvh:$AB_ROOT/conf
 ok_if "default bake in scene space" ab bake -q --world -o "$T/world.bvh" --report "$T/world.jsonl"
 ok_if "its positions" ab positions "$T/world.bvh" --frames all -q -o "$T/world.json"
 bake_checks "default scene" "$T/world.jsonl" skate:0.05 "pops:$T/world.json:250" stride:0.02
+# No planted foot skates, however briefly (skate's mean hides it): the
+# edge of the sole that holds moves at most 0.005 H over a plant and 0.002 H
+# in a frame. After the landing a planted left foot slid 0.064 H (3.5 cm in
+# a frame) as the crouch rose, and at the <Stop/> the forward left foot slid
+# 0.097 H back into the stand pose while the right still swung in: the hips
+# rose with the pose, out of the held feet's reach. The hips now stay as low
+# as a held foot needs (coming down no faster than a toe-off allows), and
+# standing, a foot that keeps them lower than the pose would steps into it.
+bake_checks "default scene" "$T/world.jsonl" hold:0.005:0.002
 
 # --fps changes the sampling, not the motion: every stage runs on the
 # physics step, so a bake at 30 fps is the 60 fps bake's every other frame,
@@ -202,6 +211,18 @@ ok_if "a walk blocked by a wall, then Stop" ab bake -q "$T/blocked.xml" -o "$T/b
 run ab info "$T/blocked.bvh"
 check "... its BVH reads back" [ "$RC" -eq 0 ]
 
+# A walk off a 0.9 m ledge that stops soon after the landing, jumps on the
+# spot and stands: the feet hold through the crouch and the stop (the foot
+# behind slid 0.028 H in a frame as the crouch rose, 0.08 H over one plant
+# after the jump) and step into the stand pose, which the hips end in.
+ok_if "a landing, a stop and a jump bake" ab bake -q "$S/land_stop.xml" --world -o "$T/land.bvh" \
+  --report "$T/land.jsonl"
+bake_checks "a landing and a stop" "$T/land.jsonl" landed feet penetrate hold:0.005:0.002 skate:0.05
+check "... standing, the hips as at the start" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+sys.exit(not abs(rows[-1]["hips_drop"] - rows[0]["hips_drop"]) <= 0.002 * rows[0]["height"])' "$T/land.jsonl"
+
 # Landing crouch depth grows with the height of the fall.
 for h in 03 06 10; do
   ok_if "drop $h bakes" ab bake -q "$S/drop_$h.xml" -o "$T/drop$h.bvh" --report "$T/drop$h.jsonl"
@@ -352,7 +373,8 @@ if [ -n "$(need_shared thesis/models/protagonist.fbx)" ]; then
   # Its feet slid at 0.45 H/s (0.08 once the cycle followed the speed: the
   # legs cycled on through the turn in place, and the walk set off with its
   # planted foot a step behind where the cycle put it).
-  bake_checks "reference walls" "$T/walls.jsonl" penetrate touch-any skate:0.05
+  # A planted foot there slid 0.075 H at the walk's stop.
+  bake_checks "reference walls" "$T/walls.jsonl" penetrate touch-any skate:0.05 hold:0.005:0.002
   check "... no hand jerks: largest hand acceleration under 150 H/s^2" python3 -c '
 import json, math, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
