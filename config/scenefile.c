@@ -8,6 +8,7 @@
 #include "core/euler.h"
 #include "core/io.h"
 #include "core/model.h"
+#include "core/physics.h"
 
 #define DEFAULT_SCENE "config/default/scene.xml"
 
@@ -227,6 +228,19 @@ static bool nomem(reader *r)
 }
 
 /* Three numbers separated by white space or commas. */
+/* A position the physics holds: each coordinate within AB_PHYS_MAX_VALUE
+ * (scene units, as the physics takes them), else an error at v. */
+static bool position_in_range(reader *r, const ab_xs_value *v, ab_v3 p)
+{
+    double m = AB_PHYS_MAX_VALUE;
+    if (fabs(p.x) <= m && fabs(p.y) <= m && fabs(p.z) <= m)
+        return true;
+    return ab_diag_error(r->d, AB_E_RANGE, r->doc->path, v->line, v->col,
+                         "a position must be within %g of the origin on every axis (the "
+                         "physics' range)",
+                         m);
+}
+
 static bool parse_vec(reader *r, const ab_xs_value *v, ab_v3 *out)
 {
     if (!v->text)
@@ -297,7 +311,8 @@ static bool read_object(reader *r, const ab_xml_elem *e, const ab_xs_elem *spec,
     o->scale = ab_v3_make(1, 1, 1);
     o->friction = num_or(spec, v, "friction", 0.8);
     o->restitution = num_or(spec, v, "restitution", 0.2);
-    ok &= parse_vec(r, get(spec, v, "position"), &o->position);
+    const ab_xs_value *posv = get(spec, v, "position");
+    ok &= parse_vec(r, posv, &o->position) && position_in_range(r, posv, o->position);
     const ab_xs_value *rot = get(spec, v, "rotation");
     if (rot) {
         ab_v3 deg = {0, 0, 0};
@@ -322,9 +337,16 @@ static bool read_object(reader *r, const ab_xml_elem *e, const ab_xs_elem *spec,
         ab_v3 size = {0, 0, 0};
         const ab_xs_value *sv = get(spec, v, "size");
         ok &= parse_vec(r, sv, &size);
+        double lo = 2 * AB_PHYS_MIN_SIZE, hi = 2 * AB_PHYS_MAX_VALUE;
         if (ok && !(size.x > 0 && size.y > 0 && size.z > 0))
             ok = ab_diag_error(r->d, AB_E_RANGE, r->doc->path, sv->line, sv->col,
                                "a box's size must be positive on every axis");
+        else if (ok && !(size.x >= lo && size.y >= lo && size.z >= lo && size.x <= hi &&
+                         size.y <= hi && size.z <= hi))
+            ok = ab_diag_error(r->d, AB_E_RANGE, r->doc->path, sv->line, sv->col,
+                               "a box's size must be within %g..%g on every axis (what the "
+                               "physics holds)",
+                               lo, hi);
         o->half_extents = ab_v3_scale(size, 0.5);
         snprintf(label, sizeof label, "box#%d", index);
     } else {
@@ -592,7 +614,8 @@ static bool read_root(reader *r)
             s->character_scale = num_or(spec, cv, "scale", 1);
             const ab_xs_value *cup = get(spec, cv, "up");
             s->character_up = cup->text && cup->choice == 1 ? 2 : 1;
-            ok &= parse_vec(r, get(spec, cv, "position"), &s->start);
+            const ab_xs_value *spos = get(spec, cv, "position");
+            ok &= parse_vec(r, spos, &s->start) && position_in_range(r, spos, s->start);
             s->start_heading = num_or(spec, cv, "heading", 0) * AB_DEG2RAD;
             if (e->nchildren > 0)
                 ok = ab_xs_unknown_child(r->doc, &scene_schema, spec, &e->children[0], r->d);

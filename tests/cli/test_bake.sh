@@ -303,6 +303,11 @@ bad "unknown action" unknown_action.xml unknown_action.xml:4:3
 bad "malformed XML" malformed.xml malformed.xml:4:3
 bad "missing mesh" missing_mesh.xml missing_mesh.xml:4:9
 bad "zero-size box" zero_box.xml zero_box.xml:4:25
+# What the physics cannot hold is the scene's error at its attribute (it
+# was the physics' own message, "box half_extents.z must be in ...", with
+# no location).
+bad "sizes and positions past the physics' range" physics_range.xml physics_range.xml:2:13 \
+  physics_range.xml:4:25 physics_range.xml:5:8
 # Errors that do not depend on each other are all reported: a bad attribute
 # in <Static> and a bad script step; two unknown actions and a bad box.
 bad "two errors" two_errors.xml two_errors.xml:5:38 two_errors.xml:8:9
