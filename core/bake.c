@@ -135,7 +135,16 @@ bool ab_bake_count_frames(const ab_bake_job *job, long *frames, ab_err *err)
     j.no_measure = true;
     j.stats = NULL;
     *frames = 0;
-    return ab_bake_run(&j, err);
+    /* the same run again writes the frames: its warnings are said once, there */
+    ab_err quiet = *err;
+    quiet.warn = NULL;
+    if (ab_bake_run(&j, &quiet))
+        return true;
+    quiet.warn = err->warn;
+    quiet.warn_user = err->warn_user;
+    quiet.warnings = err->warnings;
+    *err = quiet;
+    return false;
 }
 
 /* ---------------------------------------------------------------- stages */

@@ -143,9 +143,15 @@ bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab
                     w->best_dist = dist;
                     w->stall_time = 0;
                 } else if ((w->stall_time += w->dt) > 2.0) {
-                    /* Blocked: give the step up rather than walk into a wall forever. */
+                    /* Blocked: give the step up rather than walk into a wall
+                     * forever, and say so (a bake in CI could not tell the
+                     * character never got there) */
                     w->stalled_steps++;
                     finished = true;
+                    ab_warn(err, sc->path, s->line, s->col,
+                            "this step gave up %.3g short of its point after 2 s without "
+                            "progress: something blocks the way",
+                            dist);
                 }
             }
         } else if (s->kind == AB_STEP_STOP) {

@@ -135,6 +135,14 @@ bake_checks "thin beam" "$T/beam.jsonl" head ducked penetrate duck-rise
 # into it).
 ok_if "a walk under a low slab bakes" ab bake -q "$S/low_slab.xml" -o "$T/slab.bvh" --report "$T/slab.jsonl"
 bake_checks "low slab" "$T/slab.jsonl" head ducked penetrate duck-rise
+# A walk the way blocks gives up after 2 s without progress, and says so at
+# its step (it was silent: a bake in CI could not tell the character never
+# got there); once, though the bake runs its script twice (frames, then
+# output).
+run ab bake "$S/dead_end.xml" -o "$T/dead.bvh"
+case "$RC:$ERR" in 0:"$S/dead_end.xml:"*": warning: this step gave up"*"something blocks the way"*) _ok "a blocked walk warns at its step" ;;
+  *) _notok "a blocked walk warns at its step" "exit $RC" "$ERR" ;; esac
+check "... once" [ "$(printf '%s\n' "$ERR" | grep -c 'gave up')" -eq 1 ]
 # A landing eases into its crouch: the land action, whose own blend-in is
 # 0 s, blends in over the smoothing time (it snapped the hips 0.18 down at
 # touch-down, 584 H/s^2; the jump's own take-off is about 350).
