@@ -545,6 +545,35 @@ static bool toe_block(const ab_reach *r, ab_phys_world *w, int k, const ab_fabri
     return true;
 }
 
+/* The foot short of a riser ahead of its sole, however it comes to be
+ * there: a level ray at the sole's height (half the ankle's over it) from
+ * the ankle along the foot to its toe, TOE_ROOM past it; a steep face met
+ * there pushes the foot back along itself. toe_block sees a riser the toe
+ * moves into; a foot that came down from above in front of one (its swing
+ * had cleared the step, its step ended short of it) sank its toes 8 cm
+ * into the step as it planted. */
+static bool toe_riser(const ab_reach *r, ab_phys_world *w, const ab_fabrik_effector *e, int k,
+                      ab_v3 toe_local, ab_v3 *back, ab_err *err)
+{
+    *back = ab_v3_make(0, 0, 0);
+    ab_quat rot = e->has_orient ? e->orient : r->model[r->foot[k]].r;
+    ab_v3 along = flat_part(r, ab_quat_rotate(rot, toe_local));
+    double len = ab_v3_len(along), room = TOE_ROOM * r->height;
+    if (!(len > 1e-9 * r->height))
+        return true;
+    ab_v3 dir = ab_v3_scale(along, 1.0 / len);
+    ab_v3 from = ab_v3_sub(e->target, ab_v3_scale(r->up, 0.5 * r->f->foot_offset));
+    ab_phys_hit hit;
+    if (!ab_phys_ray(w, from, ab_v3_add(from, ab_v3_scale(dir, len + room)), 0, &hit, err))
+        return false;
+    if (!hit.found || fabs(ab_v3_dot(hit.normal, r->up)) > 0.7071)
+        return true;
+    double need = len + room - ab_v3_dot(ab_v3_sub(hit.point, from), dir);
+    if (need > 0)
+        *back = ab_v3_scale(dir, -need);
+    return true;
+}
+
 /* The toes keep to the near side of a riser until the foot has risen over
  * it (toe_block). A held foot stops where they meet it and lets go (it can
  * slide no further); a foot on its way anywhere else is held back, and
@@ -561,9 +590,14 @@ static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effec
         ab_follow(&b->z, &v->z, 0, dt, tau);
         e->target = ab_v3_add(e->target, *b);
     }
-    ab_v3 back;
-    if (!toe_block(r, w, k, e, toe_local, &back, err))
+    ab_v3 back, short_of;
+    if (!toe_block(r, w, k, e, toe_local, &back, err) ||
+        !toe_riser(r, w, e, k, toe_local, &short_of, err))
         return false;
+    /* a foot short of a riser stands there: its lock goes with it */
+    e->target = ab_v3_add(e->target, short_of);
+    if (r->locked[k])
+        r->lock[k] = ab_v3_add(r->lock[k], short_of);
     e->target = ab_v3_add(e->target, back);
     if (r->locked[k]) {
         r->lock[k] = ab_v3_add(r->lock[k], back);

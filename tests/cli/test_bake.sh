@@ -187,6 +187,11 @@ bake_checks "stairs" "$T/stairs.jsonl" feet penetrate "pops:$T/stairs.json:250" 
 # The ankles within their limits going up (10 degrees past them at
 # toe-off, 66 foot-frames), and on a step.
 bake_checks "stairs" "$T/stairs.jsonl" "joints:$T/stairs.bvh:$AB_ROOT/config/default"
+# Stairs whose first riser a step ends just short of: the foot comes down
+# from above in front of it, and its toes stay short of the riser (they
+# went 0.034 H into the step as it planted).
+ok_if "a walk up stairs a step short of the first riser bakes" ab bake -q "$S/stairs_near.xml" -o "$T/sn.bvh" --report "$T/sn.jsonl"
+bake_checks "stairs near" "$T/sn.jsonl" penetrate feet skate:0.05 "hold:0.005:0.002"
 bake_checks "a step" "$T/step.jsonl" "joints:$T/step.bvh:$AB_ROOT/config/default"
 check "... and ends on the landing" python3 -c '
 import json, sys
