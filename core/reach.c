@@ -1178,9 +1178,15 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         if (r->feet_on)
             r->poles[p++].target = ab_v3_add(r->model[r->knee[k]].t, ab_v3_scale(forward, r->height));
         if (r->touch_on) {
+            /* out to the side, or, reaching a wall, away from it: the elbow
+             * of a hand laid on a close wall was bent out through it */
+            ab_v3 side = ab_v3_scale(left, k == 0 ? 0.2 : -0.2);
+            if (r->hand_has_goal[k]) {
+                ab_v3 n = flat_part(r, ab_quat_rotate(r->hand_goal_rot[k], r->hand_palm[k]));
+                side = ab_v3_scale(ab_v3_norm_or(n, ab_v3_scale(side, -5.0)), -0.3);
+            }
             ab_v3 down_back = ab_v3_add(ab_v3_scale(r->up, -0.5),
-                                        ab_v3_add(ab_v3_scale(forward, -0.3),
-                                                  ab_v3_scale(left, k == 0 ? 0.2 : -0.2)));
+                                        ab_v3_add(ab_v3_scale(forward, -0.3), side));
             double pull = r->hand_w[k] * r->hand_w[k];
             r->poles[p++].target =
                 ab_v3_add(r->model[r->elbow[k]].t, ab_v3_scale(down_back, pull * r->height));

@@ -9,6 +9,9 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     ducked      the character ducked at least once (duck > 0.05 H)
     touch       a touching hand ends within 0.005 H of its wall; left hand only
     touch-any   some hand touched a wall for at least 0.5 s
+    touch-clear while a hand lies on its wall (weight 1), nothing of the body
+                penetrates static geometry by more than 0.01 H (the arm stays
+                on the near side)
     penetrate   no body part penetrates static geometry by more than 0.01 H
     feet        planted feet stay within 0.005 H of the ground (the lower of heel
                 and ball: flat or pivoting, the sole keeps an edge on it)
@@ -405,6 +408,13 @@ def main():
             ok = worst["penetration"] <= 0.01 * H
             detail = "deepest %.4f (%.4f H) by %s at frame %d" % (
                 worst["penetration"], worst["penetration"] / H, worst["penetration_part"], worst["frame"])
+        elif c == "touch-clear":
+            held = [r for r in rows if any(r["hands"][s]["weight"] >= 0.999 for s in ("left", "right"))]
+            worst = max(held, key=lambda r: r["penetration"], default=None)
+            ok = bool(held) and worst["penetration"] <= 0.01 * H
+            detail = ("%d frames with a hand on its wall, deepest %.4f (%.4f H) by %s at frame %d"
+                      % (len(held), worst["penetration"], worst["penetration"] / H,
+                         worst["penetration_part"], worst["frame"]) if held else "no hand on a wall")
         elif c == "feet":
             worst, where = 0.0, None
             count = 0

@@ -135,6 +135,11 @@ bake_checks "thin beam" "$T/beam.jsonl" head ducked penetrate duck-rise
 # into it).
 ok_if "a walk under a low slab bakes" ab bake -q "$S/low_slab.xml" -o "$T/slab.bvh" --report "$T/slab.jsonl"
 bake_checks "low slab" "$T/slab.jsonl" head ducked penetrate duck-rise
+# A hand laid on a close wall bends its elbow away from it: the arm stays on
+# the near side while the hand lies there (the elbow was bent out through
+# the wall, the upper arm 0.03 H in, for 4.9 s).
+ok_if "a walk along a close wall bakes" ab bake -q "$S/close_wall.xml" -o "$T/cw.bvh" --report "$T/cw.jsonl"
+bake_checks "close wall" "$T/cw.jsonl" touch touch-clear
 # A walk the way blocks gives up after 2 s without progress, and says so at
 # its step (it was silent: a bake in CI could not tell the character never
 # got there); once, though the bake runs its script twice (frames, then
