@@ -107,9 +107,12 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err)
         if (b.done_tick >= 0 && at >= (long long)b.done_tick * b.fps.num)
             break; /* the first frame at or after the script's end is the last */
         if ((double)k * dt > b.job->max_seconds) {
-            ok = ab_err_set(err, AB_E_LIMIT, b.scene->path, 0, 0,
+            /* at the step that does not end (a jump that never lands) */
+            int st = b.walker.step;
+            const ab_script_step *sp = st < b.scene->nsteps ? &b.scene->steps[st] : NULL;
+            ok = ab_err_set(err, AB_E_LIMIT, b.scene->path, sp ? sp->line : 0, sp ? sp->col : 0,
                             "the script is still running after %g seconds (step %d of %d)",
-                            b.job->max_seconds, b.walker.step + 1, b.scene->nsteps);
+                            b.job->max_seconds, st + 1, b.scene->nsteps);
         }
     }
     teardown(&b);
