@@ -954,6 +954,14 @@ static bool clip_keys(loader *L, ab_char_action *ca, const ab_xform *frames, lon
         if (!keys[f].label)
             return nomem(L->d, L->ch->actions_path);
     }
+    /* The last frame blends into what follows over the action's
+     * interpolation_duration, eased as its blend in: over its one frame
+     * time a clip ended in a snap into the stand pose (a hip 10 units and
+     * a foot 31 down in one frame, at the end of a kick). */
+    if (nframes > 0 && ca->act.blend_in > frame_time) {
+        keys[nframes - 1].time = ca->act.blend_in;
+        keys[nframes - 1].ease = ca->act.blend_ease;
+    }
     ca->act.keys = keys;
     ca->act.nkeys = (int)nframes;
     return true;

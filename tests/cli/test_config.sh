@@ -29,7 +29,7 @@ ok_if "check a good character" ab config check "$CFG/good"
 for want in "rest skeleton: " "(skeleton=): 4 joints, 2 End Sites, 15 channels" "aliases: 3" \
             "dynamic bones (no alias): 1 head" "standalone keyframes: 2" "neutral: " \
             "bend: cancelable, blend in 0.25 s spring (a 0.5, w 6)" "idle (default): not cancelable" \
-            "swing: cancelable" "3 frames, 0.3 s"; do
+            "swing: cancelable" "3 frames, 0.5 s"; do
   case "$OUT" in *"$want"*) _ok "check shows '$want'" ;; *) _notok "check shows '$want'" "$OUT" ;; esac
 done
 case "$ERR" in *"$CFG/good/actions.cfg:15:13: warning: "*offsets.bvh*"the OFFSET of 1 joint differs"*)

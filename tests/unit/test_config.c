@@ -387,14 +387,18 @@ static void test_good_character(void **state)
     assert_near(idle->blend_in, 0.3, 0);     /* interpolation_duration 0.3 */
     assert_near(idle->keys[0].time, 1.0, 0); /* time 1.0 */
     assert_int_equal(idle->blend_ease.kind, AB_EASE_COSINE);
-    /* path=: every frame of the clip, at its frame time, linearly. */
+    /* path=: every frame of the clip, at its frame time, linearly; the
+     * last blends into what follows over the interpolation_duration, eased
+     * as the blend in (over its frame time it snapped). */
     const ab_char_action *swing = &ch.actions[ab_character_find_action(&ch, "swing")];
     assert_int_equal(swing->act.nkeys, 3);
     assert_true(swing->file >= 0);
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < 2; k++) {
         assert_near(swing->act.keys[k].time, 0.1, 1e-15);
         assert_int_equal(swing->act.keys[k].ease.kind, AB_EASE_LINEAR);
     }
+    assert_near(swing->act.keys[2].time, 0.3, 1e-15);
+    assert_int_equal(swing->act.keys[2].ease.kind, AB_EASE_COSINE);
     ab_quat rz45 = ab_quat_axis_angle(ab_v3_make(0, 0, 1), 45 * AB_DEG2RAD);
     assert_near(fabs(ab_quat_dot(swing->act.keys[1].pose[spine].r, rz45)), 1.0, 1e-14);
     /* Every pose file once, however often it is named. */
