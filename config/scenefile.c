@@ -220,6 +220,9 @@ typedef struct reader {
     ab_diag *d;
     const char *base;  /* folder relative paths resolve against; NULL = current */
     ab_scene *s;
+    /* the feature elements read so far (each may be given once) */
+    const ab_xml_elem *feature[16];
+    int nfeatures;
 } reader;
 
 static bool nomem(reader *r)
@@ -523,12 +526,26 @@ static bool read_children(reader *r, const ab_xml_elem *parent, const ab_xs_elem
             ok = ab_xs_unknown_child(r->doc, &scene_schema, spec, &e->children[0], r->d);
             continue;
         }
-        if (ab_xml_name_is(pspec->name, "Static"))
+        if (ab_xml_name_is(pspec->name, "Static")) {
             ok &= read_object(r, e, spec, v, &s->objects[s->nobjects], s->nobjects), s->nobjects++;
-        else if (ab_xml_name_is(pspec->name, "Script"))
+        } else if (ab_xml_name_is(pspec->name, "Script")) {
             ok &= read_step(r, e, spec, v, &s->steps[s->nsteps]), s->nsteps++;
-        else
+        } else {
+            /* a feature given twice is a slip, not a setting the last wins */
+            const ab_xml_elem *first = NULL;
+            for (int k = 0; k < r->nfeatures && !first; k++)
+                if (ab_xml_name_is(r->feature[k]->name, e->name))
+                    first = r->feature[k];
+            if (first) {
+                ok = ab_diag_error(r->d, AB_E_DUPLICATE, r->doc->path, e->line, e->col,
+                                   "<%s> is given twice (first at %d:%d)", e->name, first->line,
+                                   first->col);
+                continue;
+            }
+            if (r->nfeatures < (int)(sizeof r->feature / sizeof r->feature[0]))
+                r->feature[r->nfeatures++] = e;
             read_feature(e, spec, v, s);
+        }
     }
     return ok;
 }
@@ -564,7 +581,7 @@ static bool read_root(reader *r)
     s->character_up = 1;
 
     /* Count first so the arrays are allocated once. */
-    int nobj = 0, nsteps = 0, ncharacter = 0;
+    int nobj = 0, nsteps = 0, ncharacter = 0, nscripts = 0;
     for (int i = 0; i < root->nchildren; i++) {
         const ab_xml_elem *c = &root->children[i];
         if (ab_xml_name_is(c->name, "Static"))
@@ -590,6 +607,9 @@ static bool read_root(reader *r)
         if (is_character && ncharacter++)
             ok = ab_diag_error(r->d, AB_E_DUPLICATE, r->doc->path, e->line, e->col,
                                "a scene has one <Character>");
+        if (ab_xml_name_is(e->name, "Script") && nscripts++)
+            ok = ab_diag_error(r->d, AB_E_DUPLICATE, r->doc->path, e->line, e->col,
+                               "a scene has one <Script> (its steps run in order)");
         int errors_before = r->d->errors;
         ab_xs_value cv[AB_XS_MAX_ATTRS];
         if (!ab_xs_read(r->doc, e, spec, cv, r->d)) {
@@ -667,7 +687,7 @@ bool ab_scene_read(const char *bytes, size_t len, const char *path, const char *
     out->path = ab_arena_strdup(a, path ? path : "");
     if (!out->path)
         return ab_diag_error(d, AB_E_NOMEM, path, 0, 0, "out of memory reading the scene");
-    reader r = {&doc, a, d, base_dir, out};
+    reader r = {&doc, a, d, base_dir, out, {NULL}, 0};
     int before = d->errors;
     bool ok = read_root(&r);
     return ok && d->errors == before;

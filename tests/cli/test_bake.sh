@@ -324,6 +324,9 @@ bad "zero-size box" zero_box.xml zero_box.xml:4:25
 # What the physics cannot hold is the scene's error at its attribute (it
 # was the physics' own message, "box half_extents.z must be in ...", with
 # no location).
+# A feature or a script given twice is a slip, not a setting the last one
+# wins (or scripts joined).
+bad "a feature and a script given twice" twice.xml twice.xml:4:12 twice.xml:6:2
 bad "sizes and positions past the physics' range" physics_range.xml physics_range.xml:2:13 \
   physics_range.xml:4:25 physics_range.xml:5:8
 # Errors that do not depend on each other are all reported: a bad attribute
