@@ -636,6 +636,8 @@ static bool read_root(reader *r)
             s->character_up = cup->text && cup->choice == 1 ? 2 : 1;
             const ab_xs_value *spos = get(spec, cv, "position");
             ok &= parse_vec(r, spos, &s->start) && position_in_range(r, spos, s->start);
+            s->start_line = spos->attr ? spos->line : e->line;
+            s->start_col = spos->attr ? spos->col : e->col;
             s->start_heading = num_or(spec, cv, "heading", 0) * AB_DEG2RAD;
             if (e->nchildren > 0)
                 ok = ab_xs_unknown_child(r->doc, &scene_schema, spec, &e->children[0], r->d);

@@ -98,6 +98,7 @@ typedef struct ab_scene {
      * file's, so a reader that failed leaves no character to check. */
     bool character_unknown;
     ab_v3 start;                 /* where the character stands at t = 0 */
+    int start_line, start_col;   /* where the file says so (its <Character>, or position=) */
     double start_heading;        /* radians about the up axis */
     ab_scene_object *objects;
     int nobjects;

@@ -56,6 +56,25 @@ bool ab_walker_init(ab_walker *w, const ab_scene *scene, ab_phys_world *world, d
             return ab_err_context(err, "placing the character at the scene's start");
         ab_phys_character_get(w->ctl, &w->st);
     }
+    /* A character that starts inside an object walks inside it until the
+     * controller pushes it out, a pop of up to a metre in one frame: a
+     * scene error at its start. Spheres along the capsule, as deep as a
+     * quarter of its radius. */
+    double worst = 0;
+    for (int k = 0; k < 3; k++) {
+        double along = d.radius + (d.height - 2 * d.radius) * 0.5 * k;
+        ab_phys_shape ball = {AB_PHYS_SHAPE_SPHERE, 0.9 * d.radius, 0, {0, 0, 0}, {0, 0, 0}, {0, 0, 0, 1}};
+        double depth = 0;
+        if (!ab_phys_penetration(world, &ball, ab_v3_add(w->st.position, ab_v3_scale(w->up, along)),
+                                 ab_quat_identity(), 0, &depth, NULL, err))
+            return false;
+        worst = fmax(worst, depth);
+    }
+    if (worst > 0.25 * d.radius)
+        return ab_err_set(err, AB_E_RANGE, scene->path, scene->start_line, scene->start_col,
+                          "the character starts inside a scene object (%.3g into it): start it "
+                          "clear of them",
+                          worst);
     w->top = ab_v3_dot(w->st.position, w->up);
     return true;
 }

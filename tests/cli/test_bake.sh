@@ -324,6 +324,9 @@ bad "zero-size box" zero_box.xml zero_box.xml:4:25
 # What the physics cannot hold is the scene's error at its attribute (it
 # was the physics' own message, "box half_extents.z must be in ...", with
 # no location).
+# A character that starts inside an object is the scene's error at its
+# position (it walked inside the box, then popped out 1 m in one frame).
+bad "a character inside a box" start_inside.xml start_inside.xml:2:13
 # A feature or a script given twice is a slip, not a setting the last one
 # wins (or scripts joined).
 bad "a feature and a script given twice" twice.xml twice.xml:4:12 twice.xml:6:2

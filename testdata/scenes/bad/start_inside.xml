@@ -1,0 +1,8 @@
+<Scene>
+	<Character position="0 0 0"/>
+	<Static>
+		<Plane/>
+		<Box name="crate" position="0 1 0" size="2 2 2"/>
+	</Static>
+	<Script><Walk to="0 0 4" speed="1"/></Script>
+</Scene>
