@@ -45,7 +45,14 @@ typedef struct sink {
     ab_jsonw *report;
     const ab_scene *scene;
     long frames;
+    /* feet the IK could not bring to their targets (limits): how far at
+     * most, on how many frames, from which */
+    double foot_miss[2];
+    long miss_frames[2], miss_first[2];
 } sink;
+
+/* A foot that misses its target by more than this share of the height. */
+#define FOOT_MISS 0.02
 
 static void put_v3(ab_jsonw *j, const char *key, ab_v3 v)
 {
@@ -171,6 +178,14 @@ static bool on_frame(void *user, const ab_bake_frame *f, ab_err *err)
     memcpy(s->prev, s->values, sizeof(double) * (size_t)s->skel->nchannels);
     if (!ab_bvh_writer_frame(&s->bvh, s->values, err))
         return false;
+    for (int k = 0; k < 2; k++) {
+        double miss = f->foot[k].ik_error;
+        if (!(miss > FOOT_MISS * f->height))
+            continue;
+        if (!s->miss_frames[k]++)
+            s->miss_first[k] = f->index;
+        s->foot_miss[k] = fmax(s->foot_miss[k], miss);
+    }
     if (s->report)
         write_report(s, f);
     if (s->report && s->report->failed) {
@@ -299,6 +314,13 @@ int cmd_bake(int argc, char **argv)
     if (ok && report_path)
         ok = ab_jsonw_end(&rep, &err) && ab_out_commit(&rep_out, &err);
     ok = ok && ab_out_commit(&bvh_out, &err);
+    for (int k = 0; ok && k < 2; k++)
+        if (s.miss_frames[k])
+            ab_warn(&err, scene.path, 0, 0,
+                    "the %s foot misses its target by up to %.3g on %ld frame%s, from frame %ld: "
+                    "the character's joint limits keep the leg from reaching it",
+                    k == 0 ? "left" : "right", s.foot_miss[k], s.miss_frames[k],
+                    s.miss_frames[k] == 1 ? "" : "s", s.miss_first[k]);
     if (ok && says_where)
         ab_cli_note("wrote %s (%ld frames)", out_path, frames);
 done:

@@ -99,6 +99,7 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err)
         sample(&b, rem, &fr); /* at tick `whole`, or between */
         fr.index = k;
         fr.time = (double)k * dt;
+        fr.height = b.height;
         ok = job->no_measure || measure(&b, &fr, err);
         lap(job, &st_t->measure, &t0);
         ok = ok && job->sink(job->user, &fr, err);

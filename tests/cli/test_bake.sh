@@ -140,6 +140,18 @@ bake_checks "low slab" "$T/slab.jsonl" head ducked penetrate duck-rise
 # the wall, the upper arm 0.03 H in, for 4.9 s).
 ok_if "a walk along a close wall bakes" ab bake -q "$S/close_wall.xml" -o "$T/cw.bvh" --report "$T/cw.jsonl"
 bake_checks "close wall" "$T/cw.jsonl" touch touch-clear
+# Knees its limits keep from bending as the walk needs: the feet miss their
+# targets (they ended up to 0.24 under the floor), and the bake says so.
+rm -rf "$T/stiffknee" && cp -r "$AB_ROOT/config/default" "$T/stiffknee"
+sed 's/alias="\(L\|R\)_L_LEG" axis="1 0 0" min="0" max="150"/alias="\1_L_LEG" axis="1 0 0" min="0" max="30"/' \
+  "$AB_ROOT/config/default/limits.cfg" > "$T/stiffknee/limits.cfg"
+sed "s|<Character position=\"0 0 0\" heading=\"0\"/>|<Character config=\"$T/stiffknee\" position=\"0 0 0\" heading=\"0\"/>|" \
+  "$S/flat_walk.xml" > "$T/stiffknee.xml"
+run ab bake "$T/stiffknee.xml" -o "$T/stiffknee.bvh"
+case "$RC:$ERR" in 0:*"warning: the left foot misses its target by up to"*"joint limits keep the leg from reaching it"*) _ok "feet the knee limits keep from their targets warn" ;;
+  *) _notok "feet the knee limits keep from their targets warn" "exit $RC" "$ERR" ;; esac
+run ab bake "$S/flat_walk.xml" -o "$T/flat2.bvh"
+check "... and feet that reach them do not" sh -c "! printf '%s' \"\$0\" | grep -q 'misses its target'" "$ERR"
 # A walk the way blocks gives up after 2 s without progress, and says so at
 # its step (it was silent: a bake in CI could not tell the character never
 # got there); once, though the bake runs its script twice (frames, then
