@@ -105,13 +105,19 @@ int ab_gait_stance(const ab_gait *g);
 /* Progress of the current step, 0..1 (the swing foot's progress). */
 double ab_gait_step_progress(const ab_gait *g);
 
+/* Within this (relative to the target, at least 1) a smoothed value has
+ * arrived and takes the target exactly. */
+#define AB_GAIT_ARRIVED 1e-12
+
 /* Exponential approach of x to target with time constant tau (tau <= 0:
  * jump). Every procedural weight moves this way. */
 static inline double ab_smooth(double x, double target, double dt, double tau)
 {
     if (!(tau > 0))
         return target;
-    return x + (target - x) * (1.0 - exp(-dt / tau));
+    x += (target - x) * (1.0 - exp(-dt / tau));
+    /* it arrives: an exponential never would, and went on into subnormals */
+    return fabs(target - x) <= AB_GAIT_ARRIVED * fmax(1.0, fabs(target)) ? target : x;
 }
 
 /* x follows target as a critically damped spring (*v its rate): it sets
@@ -128,6 +134,11 @@ static inline double ab_follow(double *x, double *v, double target, double dt, d
     double w = 1.58 / tau, e = *x - target, k = *v + w * e, decay = exp(-w * dt);
     *x = target + (e + k * dt) * decay;
     *v = (*v - w * k * dt) * decay;
+    if (fabs(*x - target) <= AB_GAIT_ARRIVED * fmax(1.0, fabs(target)) &&
+        fabs(*v) * tau <= AB_GAIT_ARRIVED * fmax(1.0, fabs(target))) {
+        *x = target; /* arrived (see ab_smooth) */
+        *v = 0;
+    }
     return *x;
 }
 
