@@ -337,8 +337,12 @@ bad "zero-size box" zero_box.xml zero_box.xml:4:25
 # was the physics' own message, "box half_extents.z must be in ...", with
 # no location).
 # A character that starts inside an object is the scene's error at its
-# position (it walked inside the box, then popped out 1 m in one frame).
-bad "a character inside a box" start_inside.xml start_inside.xml:2:13
+# position (it walked inside the box, then popped out 1 m in one frame); the
+# scene reads (render draws it), the bake does not start.
+rm -f "$T/inside.bvh"
+expect_exit 1 "a character inside a box at the start" ab bake "$S/start_inside.xml" -o "$T/inside.bvh"
+expect_diag "... is an error at its position" "$S/start_inside.xml:4:13"
+check "... writing nothing" test ! -e "$T/inside.bvh"
 # A feature or a script given twice is a slip, not a setting the last one
 # wins (or scripts joined).
 bad "a feature and a script given twice" twice.xml twice.xml:4:12 twice.xml:6:2

@@ -1,3 +1,5 @@
+<!-- The character stands inside a crate at the start: an error at its
+     position, not a walk inside the crate and a 1 m pop out of it. -->
 <Scene>
 	<Character position="0 0 0"/>
 	<Static>
