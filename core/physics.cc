@@ -356,12 +356,68 @@ const Object *object_of(const ab_phys_world *w, const btCollisionObject *obj)
 // Closest ray hit with a total order: equal fractions go to the lower
 // handle. Bullet only offers hits strictly closer than m_closestHitFraction,
 // so that is kept one float above the best fraction.
+// A static box, which rays meet by ray_box rather than through Bullet:
+// Bullet's GJK cast misses a box 1000 long from 0.65 away (single
+// precision), and a hand never found the wall nor a foot a long floor.
+bool exact_box(const ab_phys_world *w, const btCollisionObject *co)
+{
+    const Object *o = object_of(w, co);
+    return o && o->kind == AB_PHYS_STATIC &&
+           co->getCollisionShape()->getShapeType() == BOX_SHAPE_PROXYTYPE;
+}
+
+// Where the segment from + f (to - from), f in [0, 1], enters box co (slabs,
+// in the box's frame): false when it does not, or starts inside it (as a
+// Bullet ray does not see what it starts in). *normal: the face's, world.
+bool ray_box(const btCollisionObject *co, const btVector3 &from, const btVector3 &to, double *f,
+             btVector3 *normal)
+{
+    const btBoxShape *box = static_cast<const btBoxShape *>(co->getCollisionShape());
+    btVector3 he = box->getHalfExtentsWithMargin();
+    const btTransform &t = co->getWorldTransform();
+    btVector3 a = t.invXform(from), b = t.invXform(to), d = b - a;
+    double enter = -1, leave = 2;
+    int axis = -1;
+    double sign = 0;
+    for (int k = 0; k < 3; k++) {
+        double lo = -he[k], hi = he[k];
+        if (std::fabs(d[k]) < 1e-300) {
+            if (a[k] < lo || a[k] > hi)
+                return false;
+            continue;
+        }
+        double t0 = (lo - a[k]) / d[k], t1 = (hi - a[k]) / d[k], s = -1;
+        if (t0 > t1) {
+            std::swap(t0, t1);
+            s = 1;
+        }
+        if (t0 > enter) {
+            enter = t0;
+            axis = k;
+            sign = s;
+        }
+        leave = std::min(leave, t1);
+    }
+    if (axis < 0 || !(enter > 0) || enter > leave || enter > 1)
+        return false;
+    btVector3 n(0, 0, 0);
+    n[axis] = btScalar(sign);
+    *f = enter;
+    *normal = t.getBasis() * n;
+    return true;
+}
+
 struct RayCallback : btCollisionWorld::RayResultCallback {
     const ab_phys_world *w;
     btScalar best = 2;
     int best_handle = -1;
     btVector3 best_normal{0, 0, 0};
     explicit RayCallback(const ab_phys_world *world) : w(world) {}
+    bool needsCollision(btBroadphaseProxy *proxy) const override
+    {
+        return RayResultCallback::needsCollision(proxy) &&
+               !exact_box(w, static_cast<const btCollisionObject *>(proxy->m_clientObject));
+    }
     btScalar addSingleResult(btCollisionWorld::LocalRayResult &r, bool normal_in_world) override
     {
         const Object *o = object_of(w, r.m_collisionObject);
@@ -381,6 +437,57 @@ struct RayCallback : btCollisionWorld::RayResultCallback {
         return m_closestHitFraction;
     }
 };
+
+// Bullet's ray test (set up in cb), with the static boxes it skips met by
+// ray_box: the nearest hit of either in cb.
+void ray_nearest(const ab_phys_world *w, const btVector3 &from, const btVector3 &to,
+                 RayCallback *cb)
+{
+    w->world->rayTest(from, to, *cb);
+    if (!(cb->m_collisionFilterMask & G_STATIC))
+        return;
+    for (const auto &op : w->objects) {
+        double f;
+        btVector3 n;
+        if (!op->obj || !exact_box(w, op->obj.get()) || !ray_box(op->obj.get(), from, to, &f, &n))
+            continue;
+        if (f < cb->best || (f == cb->best && op->handle < cb->best_handle)) {
+            cb->best = btScalar(f);
+            cb->best_handle = op->handle;
+            cb->best_normal = n;
+        }
+    }
+}
+
+// A sphere against a box, the box's closest point worked out exactly:
+// Bullet's answer drifts with the box's size in single precision (a wall
+// 1000 long, 0.65 from a sphere's centre, came back 0.72 away with its
+// normal tilted 16 degrees, and a hand never found it). A centre inside
+// the box keeps Bullet's answer.
+void exact_sphere_box(const btCollisionObject *a, const btCollisionObject *b, ab_v3 *point,
+                      ab_v3 *normal, double *distance)
+{
+    if (a->getCollisionShape()->getShapeType() != SPHERE_SHAPE_PROXYTYPE ||
+        b->getCollisionShape()->getShapeType() != BOX_SHAPE_PROXYTYPE)
+        return;
+    const btSphereShape *sphere = static_cast<const btSphereShape *>(a->getCollisionShape());
+    const btBoxShape *box = static_cast<const btBoxShape *>(b->getCollisionShape());
+    btVector3 he = box->getHalfExtentsWithMargin();
+    const btTransform &t = b->getWorldTransform();
+    btVector3 centre = a->getWorldTransform().getOrigin();
+    btVector3 local = t.invXform(centre), q = local;
+    for (int k = 0; k < 3; k++)
+        q[k] = std::max(-he[k], std::min(he[k], q[k]));
+    if (q == local)
+        return;
+    ab_v3 p = av(t(q)), c = av(centre), diff = sub(c, p);
+    double len = std::sqrt(dot(diff, diff));
+    if (!(len > 0) || !std::isfinite(len))
+        return;
+    *point = p;
+    *normal = scale(diff, 1.0 / len);
+    *distance = len - sphere->getRadius();
+}
 
 struct ContactCallback : btCollisionWorld::ContactResultCallback {
     const ab_phys_world *w;
@@ -413,6 +520,7 @@ struct ContactCallback : btCollisionWorld::ContactResultCallback {
         const Object *o = object_of(w, other);
         if (!o || !(d <= limit) || !std::isfinite(d) || !ab_v3_finite(p))
             return 0;
+        exact_sphere_box(self, other, &p, &n, &d);
         ab_v3 nn = norm_or(n, w->up);
         ab_phys_contact c;
         c.point = p;
@@ -721,7 +829,7 @@ bool on_step_edge(const ab_phys_character *c, ab_v3 start_foot, ab_v3 centre, ab
     cb.m_collisionFilterGroup = G_QUERY;
     cb.m_collisionFilterMask = G_STATIC;
     cb.m_flags = btTriangleRaycastCallback::kF_UseGjkConvexCastRaytest;
-    c->w->world->rayTest(bv(from), bv(to), cb);
+    ray_nearest(c->w, bv(from), bv(to), &cb);
     if (cb.best_handle < 0 || cb.best > 1)
         return false;
     ab_v3 rn = norm_or(av(cb.best_normal), up);
@@ -1443,7 +1551,7 @@ bool ab_phys_ray(const ab_phys_world *w, ab_v3 from, ab_v3 to, unsigned mask, ab
             // The default subsimplex cast stops up to ~0.005 short on
             // round shapes; the GJK cast is accurate to Bullet's 0.001.
             cb.m_flags = btTriangleRaycastCallback::kF_UseGjkConvexCastRaytest;
-            w->world->rayTest(bv(from), bv(to), cb);
+            ray_nearest(w, bv(from), bv(to), &cb);
             if (cb.best_handle >= 0 && cb.best <= 1) {
                 const Object &o = *w->objects[(size_t)cb.best_handle];
                 double f = std::max(0.0, std::min(1.0, (double)cb.best));

@@ -152,6 +152,10 @@ case "$RC:$ERR" in 0:*"warning: the left foot misses its target by up to"*"joint
   *) _notok "feet the knee limits keep from their targets warn" "exit $RC" "$ERR" ;; esac
 run ab bake "$S/flat_walk.xml" -o "$T/flat2.bvh"
 check "... and feet that reach them do not" sh -c "! printf '%s' \"\$0\" | grep -q 'misses its target'" "$ERR"
+# A wall 100 long is touched as a short one is: static boxes are met
+# exactly, not by Bullet's single-precision tests (which missed it).
+ok_if "a walk along a wall 100 long bakes" ab bake -q "$S/long_wall.xml" -o "$T/lw.bvh" --report "$T/lw.jsonl"
+bake_checks "long wall" "$T/lw.jsonl" touch penetrate feet
 # A walk the way blocks gives up after 2 s without progress, and says so at
 # its step (it was silent: a bake in CI could not tell the character never
 # got there); once, though the bake runs its script twice (frames, then
