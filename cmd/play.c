@@ -80,10 +80,10 @@ static bool parse_script(const ab_character *ch, const char *text, const char *s
 {
     int line = 1;
     const char *line_start = text;
+    size_t len = strlen(text);
     double last = 0.0;
     for (const char *p = text; *p;) {
-        /* lines end in LF, CR LF or a lone CR, as every reader counts them */
-        if (*p == '\n' || (*p == '\r' && p[1] != '\n')) {
+        if (ab_is_line_end(text, len, (size_t)(p - text))) {
             line++;
             line_start = ++p;
             continue;
@@ -283,7 +283,7 @@ static int run(play_opts *po)
         if (nul != len) {
             int line = 1, col = 1;
             for (size_t i = 0; i < nul; i++, col++)
-                if (script_bytes[i] == '\n' || (script_bytes[i] == '\r' && script_bytes[i + 1] != '\n'))
+                if (ab_is_line_end(script_bytes, nul, i))
                     line++, col = 0;
             ab_err_set(&err, AB_E_SYNTAX, po->script_file, line, col, "a NUL byte in the script");
             goto fail;

@@ -23,11 +23,6 @@ namespace {
 
 bool is_ws(char ch) { return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n'; }
 
-// Whether byte i ends a line: an LF, or a CR that no LF follows.
-bool is_line_end(const char *s, size_t len, size_t i)
-{
-    return s[i] == '\n' || (s[i] == '\r' && (i + 1 >= len || s[i + 1] != '\n'));
-}
 
 void *xml_alloc(size_t n) { return ab_mem_alloc(n); }
 void xml_free(void *p) { ab_mem_free(p); }
@@ -485,12 +480,12 @@ bool parse_impl(Ctx &c, ab_xml_doc *out)
     // the BVH reader counts them).
     size_t nnl = 0;
     for (size_t i = 0; i < c.len; i++)
-        nnl += is_line_end(c.orig, c.len, i);
+        nnl += ab_is_line_end(c.orig, c.len, i);
     c.nl = (size_t *)ab_mem_alloc(sizeof(size_t) * (nnl ? nnl : 1));
     if (!c.nl)
         return ab_err_set(c.err, AB_E_NOMEM, c.path, 0, 0, "out of memory reading XML");
     for (size_t i = 0; i < c.len; i++)
-        if (is_line_end(c.orig, c.len, i))
+        if (ab_is_line_end(c.orig, c.len, i))
             c.nl[c.nnl++] = i;
     Flaw flaw;
     memset(&flaw, 0, sizeof flaw);

@@ -14,6 +14,14 @@
 /* Default: 4 GiB. Files larger than this are refused before reading. */
 #define AB_IO_MAX_FILE ((size_t)4 << 30)
 
+/* Whether byte i of s (len bytes) ends a line: every text file anim-bake
+ * reads has its lines end in LF, CR LF or a lone CR (old Mac files), so
+ * that its diagnostics' lines are the same whatever the line ends. */
+static inline bool ab_is_line_end(const char *s, size_t len, size_t i)
+{
+    return s[i] == '\n' || (s[i] == '\r' && (i + 1 >= len || s[i + 1] != '\n'));
+}
+
 /* Reads a whole file into a buffer from ab_mem_alloc (free it with
  * ab_mem_free). A NUL byte is appended (not counted in len). */
 bool ab_file_read(const char *path, size_t max, char **bytes, size_t *len, ab_err *err);
