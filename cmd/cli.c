@@ -53,13 +53,6 @@ int ab_cli_fail(const ab_err *e)
     if (!e->path[0])
         print_command_prefix();
     fputs(ab_err_format(e, buf, sizeof buf), stderr);
-    /* a model given where a BVH is read fails at its first word: say what
-     * reads it */
-    if (e->code == AB_E_SYNTAX && e->line == 1 && e->col == 1 && ab_model_ext_known(e->path))
-        fprintf(stderr,
-                "  %s is a model file: 'anim-bake convert %s --clip NAME -o OUT.bvh' writes a "
-                "clip of it as BVH (anim-bake info lists its clips)\n",
-                e->path, e->path);
     return AB_EXIT_FAIL;
 }
 

@@ -10,6 +10,7 @@
 #define _DEFAULT_SOURCE 1
 
 #include "core/bvh.h"
+#include "core/model.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -569,9 +570,16 @@ static bool parse_hierarchy(rd *r, jtab *t)
     static const char *const w_end[] = {"OFFSET", NULL};
     if (!at_word(r, r->p, "HIERARCHY") && cut_inside(r, r->p, w_hier, false))
         return cut_fail(r, r->p);
-    if (!at_word(r, r->p, "HIERARCHY"))
-        return rfail(r, r->p, AB_E_SYNTAX, "expected HIERARCHY, found %s",
-                     show(r, r->p, b, sizeof b));
+    if (!at_word(r, r->p, "HIERARCHY")) {
+        rfail(r, r->p, AB_E_SYNTAX, "expected HIERARCHY, found %s", show(r, r->p, b, sizeof b));
+        /* a model given where a BVH is read: say what reads it */
+        if (r->path && ab_model_ext_known(r->path))
+            ab_err_hint(r->err,
+                        "%s is a model file: 'anim-bake convert %s --clip NAME -o OUT.bvh' writes "
+                        "a clip of it as BVH (anim-bake info lists its clips)",
+                        r->path, r->path);
+        return false;
+    }
     r->p += 9;
     /* One level per open joint; an End Site may sit one below the deepest. */
     static const int max_depth = AB_SKEL_MAX_JOINTS;

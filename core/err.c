@@ -92,6 +92,17 @@ static void append(char *buf, size_t size, size_t *n, const char *fmt, ...)
         *n += (size_t)w < size - *n ? (size_t)w : size - *n - 1;
 }
 
+bool ab_err_hint(ab_err *e, const char *fmt, ...)
+{
+    if (!e)
+        return false;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(e->hint, sizeof e->hint, fmt, ap);
+    va_end(ap);
+    return false;
+}
+
 char *ab_err_format(const ab_err *e, char *buf, size_t size)
 {
     size_t n = 0;
@@ -109,6 +120,8 @@ char *ab_err_format(const ab_err *e, char *buf, size_t size)
     append(buf, size, &n, "error: %s\n", e->msg[0] ? e->msg : ab_err_code_text(e->code));
     for (int i = 0; i < e->nctx; i++)
         append(buf, size, &n, "  while %s\n", e->ctx[i]);
+    if (e->hint[0])
+        append(buf, size, &n, "  %s\n", e->hint);
     return buf;
 }
 

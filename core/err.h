@@ -47,6 +47,9 @@ typedef struct ab_err {
     char msg[AB_ERR_MSG_MAX];
     int nctx;
     char ctx[AB_ERR_CTX_MAX][160];
+    /* What to do about it, a line after the context ("" for none): set by
+     * the code that knows, e.g. the BVH reader given a model file. */
+    char hint[2 * AB_ERR_PATH_MAX + 160];
     /* Optional warning sink; NULL drops warnings. Survives ab_err_clear. */
     ab_warn_fn warn;
     void *warn_user;
@@ -64,12 +67,16 @@ bool ab_err_set(ab_err *e, ab_errcode code, const char *path, int line, int col,
 /* Adds a "while ..." line, outermost last. Returns false. */
 bool ab_err_context(ab_err *e, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/* Sets the error's hint (the last call wins). Returns false. */
+bool ab_err_hint(ab_err *e, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
 /* For static analysis (clang-tidy, scan-build) only: the analyzer sees one
  * file at a time and cannot know that these always return false, so every
  * `return ab_err_set(...)` would look like a path that may succeed. */
 #if defined(__clang_analyzer__) && !defined(AB_ERR_IMPL)
 #define ab_err_set(...) (ab_err_set(__VA_ARGS__), false)
 #define ab_err_context(...) (ab_err_context(__VA_ARGS__), false)
+#define ab_err_hint(...) (ab_err_hint(__VA_ARGS__), false)
 #endif
 
 /* Sends a warning to the sink (and counts it). */

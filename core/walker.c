@@ -130,6 +130,34 @@ static void next_step(ab_walker *w)
     w->airborne_seen = false;
 }
 
+/* Whether step s (the current one) is over in the walker's present state;
+ * a Move step's stall is decided where its speed is (ab_walker_tick). */
+static bool step_done(ab_walker *w, const ab_script_step *s)
+{
+    switch (s->kind) {
+    case AB_STEP_WALK:
+    case AB_STEP_RUN: {
+        double dist = ab_v3_len(flat(w, ab_v3_sub(s->target, w->st.position)));
+        return dist <= fmax(0.01 * w->height, w->speed * w->dt * 1.01);
+    }
+    case AB_STEP_STOP:
+        return w->speed <= 1e-6 && w->st.grounded;
+    case AB_STEP_WAIT:
+        return w->step_elapsed >= s->seconds - 1e-9;
+    case AB_STEP_TURN:
+        return fabs(wrap_angle(s->heading - w->heading)) < 1e-6;
+    case AB_STEP_JUMP:
+        if (!w->st.grounded)
+            w->airborne_seen = true;
+        return w->airborne_seen && w->st.grounded;
+    case AB_STEP_PLAY: {
+        const ab_action *a = w->play_actions ? w->play_actions[w->step] : NULL;
+        return !a || w->step_elapsed >= ab_walker_action_seconds(a) - 1e-9;
+    }
+    }
+    return true;
+}
+
 bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab_err *err)
 {
     memset(ev, 0, sizeof *ev);
@@ -140,46 +168,36 @@ bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab
     /* Steps that finish without moving hand over in the same tick. */
     for (int guard = 0; guard < 4 && !ab_walker_done(w); guard++) {
         const ab_script_step *s = &sc->steps[w->step];
-        bool finished = false;
-        if (is_move(s)) {
+        bool finished = step_done(w, s);
+        if (!finished && is_move(s)) {
             ab_v3 to = flat(w, ab_v3_sub(s->target, pos));
             double dist = ab_v3_len(to);
             double v = step_speed(w, s);
             bool keep_going = w->step + 1 < sc->nsteps && is_move(&sc->steps[w->step + 1]);
-            double reach = fmax(0.01 * w->height, w->speed * w->dt * 1.01);
-            if (dist <= reach) {
+            want_heading = heading_of(w, to);
+            /* Brake so as to stop on the point when nothing follows. */
+            if (!keep_going)
+                v = fmin(v, sqrt(2.0 * w->accel * dist));
+            want_speed = fmin(v, dist / w->dt);
+            /* Turning sharply slows the walk. */
+            double turn = fabs(wrap_angle(want_heading - w->heading));
+            want_speed *= fmax(0.2, cos(fmin(turn, AB_PI / 2)));
+            if (dist < w->best_dist - 0.005 * w->height) {
+                w->best_dist = dist;
+                w->stall_time = 0;
+            } else if ((w->stall_time += w->dt) > 2.0) {
+                /* Blocked: give the step up rather than walk into a wall
+                 * forever, and say so (a bake in CI could not tell the
+                 * character never got there) */
+                w->stalled_steps++;
                 finished = true;
-            } else {
-                want_heading = heading_of(w, to);
-                /* Brake so as to stop on the point when nothing follows. */
-                if (!keep_going)
-                    v = fmin(v, sqrt(2.0 * w->accel * dist));
-                want_speed = fmin(v, dist / w->dt);
-                /* Turning sharply slows the walk. */
-                double turn = fabs(wrap_angle(want_heading - w->heading));
-                want_speed *= fmax(0.2, cos(fmin(turn, AB_PI / 2)));
-                if (dist < w->best_dist - 0.005 * w->height) {
-                    w->best_dist = dist;
-                    w->stall_time = 0;
-                } else if ((w->stall_time += w->dt) > 2.0) {
-                    /* Blocked: give the step up rather than walk into a wall
-                     * forever, and say so (a bake in CI could not tell the
-                     * character never got there) */
-                    w->stalled_steps++;
-                    finished = true;
-                    ab_warn(err, sc->path, s->line, s->col,
-                            "this step gave up %.3g short of its point after 2 s without "
-                            "progress: something blocks the way",
-                            dist);
-                }
+                ab_warn(err, sc->path, s->line, s->col,
+                        "this step gave up %.3g short of its point after 2 s without "
+                        "progress: something blocks the way",
+                        dist);
             }
-        } else if (s->kind == AB_STEP_STOP) {
-            finished = w->speed <= 1e-6 && w->st.grounded;
-        } else if (s->kind == AB_STEP_WAIT) {
-            finished = w->step_elapsed >= s->seconds - 1e-9;
-        } else if (s->kind == AB_STEP_TURN) {
+        } else if (!finished && s->kind == AB_STEP_TURN) {
             want_heading = s->heading;
-            finished = fabs(wrap_angle(s->heading - w->heading)) < 1e-6;
         } else if (s->kind == AB_STEP_JUMP) {
             want_speed = w->speed;
             if (w->step_elapsed == 0 && w->st.grounded) {
@@ -187,14 +205,10 @@ bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab
                                     : sqrt(2.0 * ab_v3_len(sc->gravity) * 0.25 * w->height);
                 ev->jumped = true;
             }
-            if (!w->st.grounded)
-                w->airborne_seen = true;
-            finished = w->airborne_seen && w->st.grounded;
         } else if (s->kind == AB_STEP_PLAY) {
             const ab_action *a = w->play_actions ? w->play_actions[w->step] : NULL;
             if (w->step_elapsed == 0 && a)
                 ev->play = a;
-            finished = !a || w->step_elapsed >= ab_walker_action_seconds(a) - 1e-9;
         }
         if (!finished)
             break;
@@ -228,5 +242,11 @@ bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab
     if (w->st.grounded && real < w->speed)
         w->speed = real;
     w->step_elapsed += w->dt;
+    /* A step this tick finished hands over now, not at the next tick's
+     * start: the frame where one step ends is the first of the next (its
+     * report names that step, and a script ends on the frame it finishes).
+     * The next step starts at the next tick, so its events still fire. */
+    if (!ab_walker_done(w) && step_done(w, &sc->steps[w->step]))
+        next_step(w);
     return true;
 }

@@ -293,6 +293,28 @@ ok_if "--world matches the character-space bake" ab diff "$T/bake.bvh" "$T/world
 # Output to standard output, the rate option.
 ab bake -q -o - > "$T/stdout.bvh" 2> "$T/stdout.err"
 check "-o - writes BVH to standard output" cmp -s "$T/stdout.bvh" "$T/bake.bvh"
+# A step ends on the frame where the next begins, and that frame's report
+# names the next step; the last frame is the script's end. Two Waits of 1 s
+# and 0.5 s at 60 frames a second: step 1 from frame 60 (it was 61, the tick
+# after, so a <Play> after the first Wait started on a frame that still
+# named the Wait), and 91 frames, the last at 1.5 s (there were 92).
+printf '%s\n' '<Scene><Character/><Static><Plane/></Static>' \
+  '<Script><Wait seconds="1"/><Wait seconds="0.5"/></Script></Scene>' > "$T/waits.xml"
+ok_if "two Waits bake" ab bake -q "$T/waits.xml" -o "$T/waits.bvh" --report "$T/waits.jsonl"
+check "... the second Wait's first frame names it, the last frame is the end" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+steps = [r["script_step"] for r in rows]
+sys.exit(not (steps.index(1) == 60 and len(rows) == 91 and abs(rows[-1]["time"] - 1.5) < 1e-9
+              and steps[-1] == -1 and steps[-2] == 1))' "$T/waits.jsonl"
+
+# A scene's error at its first byte is not taken for a model given as BVH
+# (the convert hint followed "the scene has no <Character>").
+printf '%s\n' '<Scene><Static><Plane/></Static></Scene>' > "$T/nochar.xml"
+ab bake -q "$T/nochar.xml" -o "$T/nochar.bvh" 2> "$T/nochar.err"
+check "a scene without a character: a located error and no model hint" sh -c '
+grep -q "nochar.xml:1:1: error: the scene has no <Character>" "$1" && ! grep -q "model file" "$1"' _ "$T/nochar.err"
+
 ok_if "--fps 30 bakes" ab bake -q --fps 30 -o "$T/b30.bvh"
 check "--fps 30 writes frame time 1/30" grep -q "Frame Time: 0.0333333" "$T/b30.bvh"
 
