@@ -350,6 +350,103 @@ ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d)
     }
 }
 
+/* ---------------------------------------------------- clamping a motion */
+
+/* The angle of unit q's twist about unit `axis`, in [-pi, pi]: 0 when q
+ * turns the axis by a half turn, where ab_quat_swing_twist takes the
+ * identity. */
+static double twist_angle(ab_v3 axis, ab_quat q)
+{
+    double p = q.x * axis.x + q.y * axis.y + q.z * axis.z, w = q.w;
+    if (w < 0)
+        p = -p, w = -w;
+    if (p * p + w * w < 1e-24)
+        return 0.0;
+    return 2.0 * atan2(p, w);
+}
+
+/* For an angle `to` outside [lo, hi]: the end by which a turn from `from`
+ * (inside) to `to`, the shorter way round, leaves the range: -1 (lo) or +1
+ * (hi). From outside the range too, the nearer end. */
+static int exit_side(double from, double to, double lo, double hi)
+{
+    double lifted = from + remainder(to - from, 2.0 * AB_PI);
+    if (from >= lo && from <= hi && (lifted > hi || lifted < lo))
+        return lifted > hi ? 1 : -1;
+    return wrap_dist(to, lo) <= wrap_dist(to, hi) ? -1 : 1;
+}
+
+/* The hinge angle of unit q: the one that best aims the bone where q sends
+ * it, or, with no bone to aim, q's twist about the axis (clamp_hinge's
+ * choice). */
+static double hinge_angle(const ab_limit_frame *f, ab_quat q)
+{
+    double c, s;
+    if (f->aims && ab_limit_hinge_cs(f, ab_quat_rotate(q, f->bone), &c, &s))
+        return atan2(s, c);
+    return twist_angle(f->axis, q);
+}
+
+static ab_quat clamp_hinge_from(const ab_limit_frame *f, ab_quat d, ab_quat prev)
+{
+    double a = hinge_angle(f, d);
+    double c = cos(a), s = sin(a);
+    if (ab_limit_hinge_side(f, c, s) == 0)
+        return ab_limit_hinge_rot(f, c, s, 1.0, false);
+    return exit_side(hinge_angle(f, prev), a, f->tw_min, f->tw_max) < 0 ? f->qmin : f->qmax;
+}
+
+static ab_quat clamp_ball_from(const ab_limit_frame *f, ab_quat d, ab_quat prev)
+{
+    /* the twist: kept within range, else the end by which turning from
+     * prev's twist leaves the range */
+    double tw = twist_angle(f->axis, d);
+    int side = 0;
+    if (f->twist && !(tw >= f->tw_min && tw <= f->tw_max))
+        side = exit_side(twist_angle(f->axis, prev), tw, f->tw_min, f->tw_max);
+    /* the swing, pulled back radially as clamp_ball pulls it */
+    ab_v3 a = ab_quat_rotate(d, f->axis);
+    double ca = ab_v3_dot(a, f->axis), xs = ab_v3_dot(a, f->side), yu = ab_v3_dot(a, f->up);
+    double ex0 = 0.0, ey0 = 1.0, sp2 = xs * xs + yu * yu;
+    ab_quat s, t;
+    ab_quat_swing_twist(d, f->axis, &s, &t);
+    if (ca < 0 && sp2 <= 1e-12 * ca * ca) {
+        /* (nearly) straight back, where every tilt direction is as near:
+         * the one prev tilts the axis in, else the swing's own */
+        ab_v3 b = ab_quat_rotate(prev, f->axis);
+        double ex = ab_v3_dot(b, f->side), ey = ab_v3_dot(b, f->up), phi;
+        if (!(ex * ex + ey * ey > 1e-24) &&
+            !(swing_tilt(f, s, &phi, &ex, &ey) && ex * ex + ey * ey > 1e-24))
+            ex = 0.0, ey = 1.0;
+        double el = sqrt(ex * ex + ey * ey);
+        ex0 = ex / el, ey0 = ey / el;
+        xs = ex0 * sqrt(sp2), yu = ey0 * sqrt(sp2);
+    }
+    ab_v3 nb;
+    bool cone_in = cone_limit(f, ca, xs, yu, ex0, ey0, &nb);
+    if (cone_in && !side)
+        return d;
+    if (side)
+        t = end_rotation(f, side);
+    if (!cone_in) {
+        ab_v3 e = ab_v3_add(ab_v3_scale(f->side, ex0), ab_v3_scale(f->up, ey0));
+        s = swing_to(f->axis, nb, e);
+    }
+    return ab_quat_norm(ab_quat_mul(s, t));
+}
+
+ab_quat ab_limit_clamp_from(const ab_limit_frame *f, ab_quat d, ab_quat prev)
+{
+    switch (f->type) {
+    case AB_LIMIT_BALL:
+        return clamp_ball_from(f, d, prev);
+    case AB_LIMIT_HINGE:
+        return clamp_hinge_from(f, d, prev);
+    default:
+        return d;
+    }
+}
+
 double ab_limit_excess(const ab_limit_frame *f, ab_quat d)
 {
     ab_quat s, t;

@@ -117,6 +117,22 @@ bool ab_limit_prepare(const ab_joint_limit *l, ab_v3 bone, int index, ab_limit_f
  * allows. D must be a unit quaternion; the result is unit. */
 ab_quat ab_limit_clamp(const ab_limit_frame *f, ab_quat d);
 
+/* As ab_limit_clamp, for a joint that moves: `prev` is its rotation a
+ * moment before (the last result), within the limit. D within the limit
+ * is kept (a hinge: as ab_limit_clamp gives it); outside it, where the
+ * nearest allowed rotation jumps from one side of the limit to the other
+ * as D moves on, this one goes the way prev does: a twist or hinge angle
+ * past its range stops at the end by which a turn from prev's angle to
+ * D's, the shorter way round, leaves the range (ab_limit_clamp takes the
+ * nearer end, which changes as D crosses the middle of the angles the
+ * range leaves out: a jump of the range's whole width), and a swing that
+ * turns the axis straight back, where every tilt is as near, is pulled
+ * back along prev's tilt. So a rotation that moves a little from one
+ * moment to the next moves as little limited, but where it comes back
+ * into a range by the end it did not leave by. (The solver's passes
+ * take ab_limit_clamp: an iterate has no past to follow.) */
+ab_quat ab_limit_clamp_from(const ab_limit_frame *f, ab_quat d, ab_quat prev);
+
 /* HINGE: the allowed rotation that best aims the bone along v (a direction
  * in the parent's frame, any length), written to *q; false when v lies
  * along the axis or the bone does, so that no angle is better than another.

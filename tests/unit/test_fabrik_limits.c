@@ -400,6 +400,212 @@ static void test_hinge(void **state)
     }
 }
 
+/* ------------------------------------------------- clamping a motion */
+
+/* The angle of q's twist about unit axis, in [-pi, pi]. */
+static double twist_of(ab_quat q, ab_v3 axis)
+{
+    double p = ab_v3_dot((ab_v3){q.x, q.y, q.z}, axis), w = q.w;
+    return w < 0 ? 2 * atan2(-p, -w) : 2 * atan2(p, w);
+}
+
+/* The angle a limit's range limits: a ball's twist, a hinge's angle that
+ * best aims the bone (its direction in the plane square to the axis). */
+static double wanted_angle(const ab_limit_frame *f, ab_quat d)
+{
+    if (f->type == AB_LIMIT_BALL)
+        return twist_of(d, f->axis);
+    ab_v3 v = ab_quat_rotate(d, f->bone);
+    return atan2(ab_v3_dot(v, f->w0), ab_v3_dot(v, f->u0));
+}
+
+/* The limits the tests of ab_limit_clamp_from share: a ball with an
+ * elliptical cone and a twist range narrower than a half turn, one as
+ * wide as the shoulder's (a half turn), and an elbow-like hinge. */
+static ab_limit_frame follow_ball(double twist_min, double twist_max)
+{
+    ab_joint_limit l = {0};
+    l.type = AB_LIMIT_BALL;
+    l.axis = ab_v3_make(-1, 0, 0);
+    l.up = ab_v3_make(0, 1, 0);
+    l.cone[AB_CONE_UP] = 1.7;
+    l.cone[AB_CONE_SIDE] = 1.2;
+    l.cone[AB_CONE_DOWN] = 1.7;
+    l.cone[AB_CONE_OTHER] = 1.9;
+    l.twist = 1;
+    l.twist_min = twist_min;
+    l.twist_max = twist_max;
+    return prepare(&l, ab_v3_make(0, 0, 0));
+}
+
+static ab_limit_frame follow_hinge(void)
+{
+    ab_joint_limit l = {0};
+    l.type = AB_LIMIT_HINGE;
+    l.axis = ab_v3_make(0, 1, 0);
+    l.min = 0.0;
+    l.max = 2.6;
+    return prepare(&l, ab_v3_make(-0.26, 0, 0));
+}
+
+/* Within the limit D is kept; outside, the result is within it, and from
+ * the nearest allowed rotation (ab_limit_clamp's) it is that rotation
+ * again, but where D lies (nearly) as far from both ends of a range. */
+static void test_clamp_from_agrees_with_clamp(void **state)
+{
+    (void)state;
+    ab_limit_frame fs[3] = {follow_ball(-0.4, 0.6), follow_ball(-AB_PI / 2, AB_PI / 2),
+                            follow_hinge()};
+    for (int k = 0; k < 3; k++) {
+        const ab_limit_frame *f = &fs[k];
+        int inside = 0, outside = 0;
+        for (int t = 0; t < 4000; t++) {
+            /* every other D a turn about the axis alone (a hinge's own) */
+            ab_quat d = t % 2 ? ab_quat_axis_angle(f->axis, unit_rng_uniform(&rng, -AB_PI, AB_PI))
+                              : rand_rot(AB_PI);
+            ab_quat prev = ab_limit_clamp(f, rand_rot(AB_PI));
+            ab_quat c = ab_limit_clamp_from(f, d, prev);
+            assert_true(ab_limit_excess(f, c) < 1e-9);
+            if (f->type == AB_LIMIT_BALL ? ab_limit_excess(f, d) == 0
+                                         : ab_limit_excess(f, d) < 1e-12) {
+                /* a ball keeps D bit for bit, a hinge its own rotation */
+                inside++;
+                if (f->type == AB_LIMIT_BALL)
+                    assert_true(memcmp(&c, &d, sizeof c) == 0);
+                else
+                    assert_true(rot_dist(c, d) < 1e-9);
+                continue;
+            }
+            outside++;
+            /* a range's ends as far from D: either is as near */
+            double a = wanted_angle(f, d);
+            if (fabs(fabs(remainder(a - f->tw_min, 2 * AB_PI)) -
+                     fabs(remainder(a - f->tw_max, 2 * AB_PI))) < 1e-6)
+                continue;
+            ab_quat near = ab_limit_clamp(f, d);
+            assert_true(rot_dist(ab_limit_clamp_from(f, d, near), near) < 1e-9);
+        }
+        assert_true(inside > 100 && outside > 100);
+    }
+    ab_limit_frame none = {0};
+    ab_quat d = rand_rot(AB_PI);
+    ab_quat c = ab_limit_clamp_from(&none, d, ab_quat_identity());
+    assert_true(memcmp(&c, &d, sizeof c) == 0);
+}
+
+/* Follows angle path a(t) (radians about f's axis, on top of `tilt`) with
+ * ab_limit_clamp_from, each step from the last result, and with
+ * ab_limit_clamp: the largest turn of each result from one step to the
+ * next. */
+static void follow_path(const ab_limit_frame *f, ab_quat tilt, const double *a, int n,
+                        double *from_step, double *clamp_step)
+{
+    ab_quat last = ab_limit_clamp(f, ab_quat_mul(tilt, ab_quat_axis_angle(f->axis, a[0])));
+    ab_quat last_near = last;
+    *from_step = *clamp_step = 0;
+    for (int i = 1; i < n; i++) {
+        ab_quat d = ab_quat_mul(tilt, ab_quat_axis_angle(f->axis, a[i]));
+        ab_quat c = ab_limit_clamp_from(f, d, last), near = ab_limit_clamp(f, d);
+        *from_step = fmax(*from_step, rot_dist(c, last));
+        *clamp_step = fmax(*clamp_step, rot_dist(near, last_near));
+        last = c;
+        last_near = near;
+    }
+}
+
+/* A twist or hinge angle that leaves its range by one end and wanders to
+ * and fro across the middle of the angles the range leaves out before it
+ * comes back by the same end: the nearest allowed rotation jumps from end
+ * to end at every crossing (the width of the range in one step), the
+ * followed one holds the end it left by and moves no more than D does. */
+static void test_clamp_from_is_continuous(void **state)
+{
+    (void)state;
+    enum { N = 2000 };
+    static double a[N];
+    const double step = 0.01;
+    struct {
+        ab_limit_frame f;
+        double start, mid;
+    } cases[3] = {
+        {follow_ball(-0.4, 0.6), 0.3, 0.1 + AB_PI},       /* the twist, a narrow range */
+        {follow_ball(-AB_PI / 2, AB_PI / 2), 1.0, AB_PI}, /* the twist, a half turn */
+        {follow_hinge(), 1.0, 1.3 + AB_PI},               /* the hinge: 0 to 2.6 */
+    };
+    /* a tilt within the cones: the swing is not limited */
+    ab_quat tilt = ab_quat_axis_angle(ab_v3_make(0, 0, 1), 0.5);
+    for (int k = 0; k < 3; k++) {
+        const ab_limit_frame *f = &cases[k].f;
+        ab_quat on = f->type == AB_LIMIT_BALL ? tilt : ab_quat_identity();
+        /* out by the upper end (the hinge: down, by 0), to the middle of
+         * what the range leaves out, back and forth across it by 0.3
+         * four times, and back by the same end */
+        double dir = f->type == AB_LIMIT_BALL ? 1 : -1;
+        double mid = f->type == AB_LIMIT_BALL ? cases[k].mid : cases[k].mid - 2 * AB_PI;
+        int n = 0;
+        double x = cases[k].start;
+        while (dir * (mid - x) > 0 && n < N)
+            a[n++] = x, x += dir * step;
+        for (int swing = 0; swing < 4; swing++) {
+            for (int i = 0; i < 30 && n < N; i++)
+                a[n++] = x, x += dir * step;
+            for (int i = 0; i < 60 && n < N; i++)
+                a[n++] = x, x -= dir * step;
+            for (int i = 0; i < 30 && n < N; i++)
+                a[n++] = x, x += dir * step;
+        }
+        while (dir * (x - cases[k].start) > 0 && n < N)
+            a[n++] = x, x -= dir * step;
+        assert_true(n < N);
+        double from_step, clamp_step;
+        follow_path(f, on, a, n, &from_step, &clamp_step);
+        assert_true(from_step <= step + 1e-9);
+        double width = f->tw_max - f->tw_min;
+        assert_true(clamp_step > width - 0.05);
+        /* the end it left by, all the way through the excursion */
+        ab_quat prev = ab_limit_clamp(f, ab_quat_mul(on, ab_quat_axis_angle(f->axis, a[0])));
+        for (int i = 1; i < n; i++) {
+            ab_quat d = ab_quat_mul(on, ab_quat_axis_angle(f->axis, a[i]));
+            prev = ab_limit_clamp_from(f, d, prev);
+            if (ab_limit_excess(f, d) > 1e-6) {
+                ab_quat s, t;
+                ab_quat_swing_twist(prev, f->axis, &s, &t);
+                double held = twist_of(t, f->axis);
+                assert_near(held, f->type == AB_LIMIT_BALL ? f->tw_max : f->tw_min, 1e-9);
+            }
+        }
+    }
+}
+
+/* A swing that sends the axis straight back, where every tilt is as near:
+ * pulled back along the tilt of the last result, or, from no tilt, along
+ * the swing's own plane (as ab_limit_clamp pulls it). */
+static void test_clamp_from_straight_back(void **state)
+{
+    (void)state;
+    ab_limit_frame f = follow_ball(-0.4, 0.6);
+    for (int t = 0; t < 200; t++) {
+        ab_v3 n = ab_v3_norm_or(ab_v3_cross(f.axis, rand_unit()), f.up);
+        ab_quat d = ab_quat_axis_angle(n, AB_PI);
+        /* the last result tilts the axis toward a random direction, inside */
+        double th = unit_rng_uniform(&rng, 0, 2 * AB_PI);
+        ab_v3 e = ab_v3_add(ab_v3_scale(f.side, cos(th)), ab_v3_scale(f.up, sin(th)));
+        ab_quat prev = ab_quat_axis_angle(ab_v3_cross(f.axis, e), 0.5);
+        ab_quat c = ab_limit_clamp_from(&f, d, prev);
+        assert_true(ab_limit_excess(&f, c) < 1e-9);
+        double x, y;
+        tilt_of(ab_quat_rotate(c, f.axis), &f, &x, &y);
+        assert_near(atan2(y, x), atan2(sin(th), cos(th)), 1e-7);
+        /* on the boundary of the cone in that direction */
+        double cx = x >= 0 ? f.cone[AB_CONE_SIDE] : f.cone[AB_CONE_OTHER];
+        double cy = y >= 0 ? f.cone[AB_CONE_UP] : f.cone[AB_CONE_DOWN];
+        assert_near((x / cx) * (x / cx) + (y / cy) * (y / cy), 1.0, 1e-7);
+        /* from the rest rotation: as ab_limit_clamp */
+        ab_quat near = ab_limit_clamp(&f, d);
+        assert_true(rot_dist(ab_limit_clamp_from(&f, d, ab_quat_identity()), near) < 1e-9);
+    }
+}
+
 /* The hinge's aim and direction against a reference made with atan2: for
  * ranges of no width, under a quarter turn, under a half turn, a half turn,
  * wider, and a whole turn, the angle that best aims the bone is taken when
@@ -742,6 +948,9 @@ int main(void)
         cmocka_unit_test(test_ball_shut_side_and_twist),
         cmocka_unit_test(test_hinge),
         cmocka_unit_test(test_hinge_aim_ranges),
+        cmocka_unit_test(test_clamp_from_agrees_with_clamp),
+        cmocka_unit_test(test_clamp_from_is_continuous),
+        cmocka_unit_test(test_clamp_from_straight_back),
         cmocka_unit_test(test_fast_paths_match_clamp),
         cmocka_unit_test(test_inside_is_conservative),
         cmocka_unit_test(test_limit_errors),
