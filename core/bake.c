@@ -21,6 +21,12 @@ typedef struct bake {
     ab_gait gait;
     ab_reach reach;
     ab_skirt skirt;
+    /* The character's joint limits that limit_pose applies, prepared (type
+     * NONE for a joint without one, or whose limit the reach applies its
+     * own way; NULL when the character has none), and each limited joint's
+     * rotation from rest within its limit at the last tick. */
+    ab_limit_frame *limit;
+    ab_quat *limited;
     ab_bake_features f;      /* the scene's features, defaults filled in */
     ab_xform root;           /* C: character space -> scene space */
     double height;
@@ -54,6 +60,8 @@ static bool tick(bake *b, bool step, ab_bake_stats *st, struct timespec *t0, ab_
 static void sample(bake *b, long long rem, ab_bake_frame *fr);
 static void place_root(bake *b, const ab_xform *base_root, ab_xform *out);
 static void follow_steps(bake *b, double dt);
+static bool limits_init(bake *b, ab_err *err);
+static void limit_pose(bake *b);
 static ab_v3 scene_up(const ab_scene *sc);
 static ab_v3 forward_of(const bake *b);
 static bool measure(bake *b, ab_bake_frame *fr, ab_err *err);
@@ -190,6 +198,7 @@ static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, a
 
     ab_gait_update(&b->gait, b->walker.speed, dt, b->local); /* base pose */
     place_root(b, &b->local[0], &b->local[0]);
+    limit_pose(b);
     lap(job, &st_t->gait, t0);
     fr->run_factor = b->gait.run_factor;
     fr->cycle_weight = b->gait.cycle_weight;
@@ -342,6 +351,75 @@ static void place_root(bake *b, const ab_xform *base_root, ab_xform *out)
     m.r = ab_quat_mul(ab_quat_mul(inv, heading), b->root.r);
     m.s = ab_v3_make(1, 1, 1);
     *out = ab_xform_mul(m, *base_root);
+}
+
+/* ---------------------------------------------------------------- limits */
+
+/* Joint j's rotation from rest (the frame its limit is written in). */
+static ab_quat from_rest(const bake *b, int j)
+{
+    return ab_quat_mul(b->local[j].r, ab_quat_conj(b->ch->skel->joints[j].rest_rot));
+}
+
+/* The limits prepared about each joint's bone at rest, to its first child
+ * (as limits.cfg is read), and each limited joint's starting rotation:
+ * the first base pose's, or the nearest within the limit. */
+static bool limits_init(bake *b, ab_err *err)
+{
+    const ab_skel *s = b->ch->skel;
+    if (!b->ch->limits)
+        return true;
+    b->limit = ab_arena_array(&b->arena, (size_t)s->count, sizeof *b->limit);
+    b->limited = ab_arena_array(&b->arena, (size_t)s->count, sizeof *b->limited);
+    if (!b->limit || !b->limited)
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory setting up the bake");
+    for (int j = 0; j < s->count; j++) {
+        const ab_joint *jt = &s->joints[j];
+        ab_v3 bone = ab_v3_make(0, 0, 0);
+        for (int c = j + 1; c < s->count; c++)
+            if (s->joints[c].parent == j) {
+                bone = ab_quat_rotate(jt->rest_rot, ab_v3_mul(jt->rest_scale, s->joints[c].offset));
+                break;
+            }
+        if (!ab_limit_prepare(&b->ch->limits[j], bone, j, &b->limit[j], err))
+            return ab_err_context(err, "while reading the limit of joint '%s'", jt->name);
+        b->limited[j] = ab_limit_clamp(&b->limit[j], from_rest(b, j));
+    }
+    /* Where a planted foot's animated orientation would pass its ankle's
+     * limit, the foot pivots on its heel or its ball instead (bake(1)):
+     * the reach needs that orientation as animated. */
+    for (int k = 0; k < 2 && b->reach.feet_on; k++)
+        b->limit[b->reach.foot[k]].type = AB_LIMIT_NONE;
+    return true;
+}
+
+/* The base pose within the joint limits. The solver keeps the joints it
+ * turns within theirs, but from the pose it is given: one past a limit
+ * (an action whose spring ease overshoots it) it brings back however its
+ * targets pull, and an elbow bent a degree the wrong way came back with
+ * the arm turned a quarter turn about itself in one tick, while the other
+ * joints were left past their limits. Each joint past its limit comes
+ * back here, following its rotation of the last tick
+ * (ab_limit_clamp_from), so that the limited pose moves as smoothly as
+ * the pose; the targets and poles of the solve are then taken from it. A
+ * root's rotation (the walk's heading) is not a joint's. */
+static void limit_pose(bake *b)
+{
+    if (!b->limit)
+        return;
+    const ab_skel *s = b->ch->skel;
+    for (int j = 0; j < s->count; j++) {
+        const ab_limit_frame *f = &b->limit[j];
+        if (f->type == AB_LIMIT_NONE || s->joints[j].parent < 0)
+            continue;
+        ab_quat d = ab_quat_norm(from_rest(b, j));
+        /* within rounding of the limit: the pose as it is, bit for bit */
+        if (!ab_limit_inside(f, d) && ab_limit_excess(f, d) > 1e-9) {
+            d = ab_limit_clamp_from(f, d, b->limited[j]);
+            b->local[j].r = ab_quat_norm(ab_quat_mul(d, s->joints[j].rest_rot));
+        }
+        b->limited[j] = d;
+    }
 }
 
 /* ------------------------------------------------------------ measuring */
@@ -600,10 +678,13 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
              * update of zero time changes no state). */
             ab_gait_update(&b->gait, 0, 0, b->local);
             place_root(b, &b->local[0], &b->local[0]);
+            ok = limits_init(b, err);
+            if (ok)
+                limit_pose(b);
             ab_pose_to_model(b->ch->skel, b->local, &b->root, b->model);
             ab_v3 left = ab_v3_norm_or(ab_v3_cross(up, forward_of(b)), ab_v3_make(1, 0, 0));
-            ok = ab_skirt_init(&b->skirt, b->ch, &b->f, b->world, b->model, left, b->height,
-                                     err);
+            ok = ok && ab_skirt_init(&b->skirt, b->ch, &b->f, b->world, b->model, left,
+                                     b->height, err);
         }
     }
     if (!ok)

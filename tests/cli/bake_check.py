@@ -51,6 +51,9 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
                 cycle_weight, crouch, duck, hips_drop, both hands') within 0.01 of the
                 other report OTHER's; the bakes end within a frame of each other and share
                 at least two instants per second
+    turns:BVH:MAX[:JOINT,...]  no joint turns by more than MAX degrees from one frame
+                of the baked BVH to the next (its local rotation; every joint with
+                rotation channels, or those named); names the worst
     joints:BVH:CHARDIR[:ALIAS,...]  every bone that CHARDIR's limits.cfg limits, but
                 the aliases listed, within its limit in every frame of the baked BVH
                 (a Ball's swing within the quarter ellipse of its tilt and its twist in
@@ -346,6 +349,35 @@ def joint_limits(spec):
         len(names), worst[0], worst[1], frames or "none")
 
 
+def frame_turns(spec):
+    """turns:BVH:MAX[:JOINT,...]: the largest turn of a joint's local
+    rotation between two frames in a row, in degrees, at most MAX."""
+    parts = spec.split(":")
+    bvh, limit = parts[0], float(parts[1])
+    with open(bvh) as f:
+        tok = f.read().split()
+    names, i = [], 0
+    while tok[i] != "MOTION":
+        if tok[i] in ("ROOT", "JOINT"):
+            name = tok[i + 1]
+        elif tok[i] == "CHANNELS" and any(c.endswith("rotation") for c in tok[i + 2:i + 2 + int(tok[i + 1])]):
+            names.append(name)
+        i += 1
+    if len(parts) > 2 and parts[2]:
+        names = parts[2].split(",")
+    rot = bvh_rotations(bvh, names)
+    worst = (0.0, None)
+    for name in names:
+        q = rot[name]
+        for f in range(1, len(q)):
+            a = q[f - 1]
+            turn = math.degrees(turn_angle(quat_mul((a[0], -a[1], -a[2], -a[3]), q[f])))
+            if turn > worst[0]:
+                worst = (turn, (f, name))
+    ok = worst[0] <= limit
+    return ok, "%d joints; largest turn in one frame %.2f degrees at %s" % (len(names), worst[0], worst[1])
+
+
 def planted_hold(rows, drift_max, step_max):
     """How far the holding edge of each planted foot travels over each stretch
     of frames it stays planted: in all and in one frame, in H."""
@@ -487,6 +519,8 @@ def main():
             detail = "largest fall before a deeper duck %.4f H at frame %s" % (worst / H, where)
         elif c.startswith("joints:"):
             ok, detail = joint_limits(c[len("joints:"):])
+        elif c.startswith("turns:"):
+            ok, detail = frame_turns(c[len("turns:"):])
         elif c.startswith("hold:"):
             ok, detail = planted_hold(rows, *[float(x) for x in c.split(":")[1:]])
         elif c.startswith("skate:"):

@@ -40,6 +40,12 @@ bake_checks "default scene" "$T/default.jsonl" head ducked touch penetrate feet 
 # of 1186 frames: toe-off with the foot still flat, the duck); it now
 # pivots on its ball, the heel lifting.
 bake_checks "default scene" "$T/default.jsonl" "joints:$T/bake.bvh:$AB_ROOT/config/default"
+# The arms turn no more than 20 degrees a frame (16.5 at most, the left
+# reaching for its wall). Not yet the neck and head, which bend to their
+# limits at the first centimetre of the duck (51 degrees in a frame), nor
+# the palm turning flat onto the wall (30).
+bake_checks "default scene" "$T/default.jsonl" \
+  "turns:$T/bake.bvh:20:l_upper_arm,r_upper_arm,l_forearm,r_forearm"
 
 # Planted feet hold where they came down, and no joint pops from one frame
 # to the next (the worst left is the landing's impact, about 200 H/s^2;
@@ -123,6 +129,30 @@ feet = [r["feet"][s] for r in rows for s in ("left", "right")]
 ball = max(f["pivot"] for f in feet if f["planted"])
 heel = min(f["pivot"] for f in feet)
 sys.exit(not (ball > 0.6 and heel < -0.1))' "$T/stiff.jsonl"
+
+# An action whose spring ease overshoots a joint limit: the wave swings the
+# right arm up past its pose (up to 42 degrees a frame in anim-bake play)
+# and bends the elbow up to 1.8 degrees the wrong way, past its hinge. The
+# solver, given that elbow, bent it the right way by turning the arm a
+# quarter turn about itself: 93 degrees in one frame, and back 90 degrees
+# seven frames later. The bake now brings the pose within the limits before
+# the solve, and no joint turns faster than the action turns it. With the
+# spring's default decay (it overshoots 59%, not 21%, 46 degrees a frame in
+# play) the upper arm flipped 180 degrees about itself twice.
+ok_if "a wave that overshoots bakes" ab bake -q "$S/wave_overshoot.xml" -o "$T/wave.bvh" \
+  --report "$T/wave.jsonl"
+bake_checks "spring overshoot" "$T/wave.jsonl" "turns:$T/wave.bvh:48" \
+  "joints:$T/wave.bvh:$AB_ROOT/config/default"
+mkdir "$T/springy"
+cp "$AB_ROOT/config/default/bones.cfg" "$AB_ROOT/config/default/limits.cfg" "$T/springy/"
+ln -s "$AB_ROOT/config/default/keyframes" "$T/springy/keyframes"
+sed 's/ spring_decay="0.25"//' "$AB_ROOT/config/default/actions.cfg" > "$T/springy/actions.cfg"
+check "springy wave: the spring's default decay" [ "$(grep -c 'spring_decay' "$T/springy/actions.cfg")" -eq 0 ]
+sed 's|<Character |<Character config="springy" |' "$S/wave_overshoot.xml" > "$T/springy_wave.xml"
+ok_if "a wave that overshoots further bakes" ab bake -q "$T/springy_wave.xml" -o "$T/springy.bvh" \
+  --report "$T/springy.jsonl"
+bake_checks "springier overshoot" "$T/springy.jsonl" "turns:$T/springy.bvh:48" \
+  "joints:$T/springy.bvh:$T/springy"
 
 # Under a thin beam the head went 0.03 H into it while head_gap said it
 # cleared: the clearance was taken from the neck's ray to a point on top of
