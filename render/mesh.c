@@ -83,23 +83,62 @@ static ab_v3 m4f_point(const float *q, ab_v3 p)
                       q[2] * p.x + q[6] * p.y + q[10] * p.z + q[14]);
 }
 
+/* Where the renderer puts vertex v with the joint matrices mats (n). */
+static ab_v3 skinned_point(const ab_vertex *v, const float *mats, int n)
+{
+    ab_v3 p = ab_v3_make(v->pos[0], v->pos[1], v->pos[2]), s = {0, 0, 0};
+    for (int k = 0; k < 4; k++) {
+        if (!(v->weight[k] > 0))
+            continue;
+        int j = v->joint[k];
+        ab_v3 q = j > 0 && j < n ? m4f_point(mats + (size_t)j * 16, p) : p;
+        s = ab_v3_add(s, ab_v3_scale(q, v->weight[k]));
+    }
+    return s;
+}
+
 bool ab_mesh_skinned_bounds(const ab_mesh *m, const float *mats, int n, ab_box *out)
 {
     *out = ab_box_empty();
     for (size_t i = 0; i < m->nv; i++) {
-        const ab_vertex *v = &m->v[i];
-        ab_v3 p = ab_v3_make(v->pos[0], v->pos[1], v->pos[2]), s = {0, 0, 0};
-        for (int k = 0; k < 4; k++) {
-            if (!(v->weight[k] > 0))
-                continue;
-            int j = v->joint[k];
-            ab_v3 q = j > 0 && j < n ? m4f_point(mats + (size_t)j * 16, p) : p;
-            s = ab_v3_add(s, ab_v3_scale(q, v->weight[k]));
-        }
+        ab_v3 s = skinned_point(&m->v[i], mats, n);
         if (ab_v3_finite(s))
             ab_box_grow(out, s);
     }
     return !ab_box_is_empty(out);
+}
+
+bool ab_mesh_skinned(const ab_mesh *m, const float *mats, int n, ab_mesh *out, ab_err *err)
+{
+    if (out->cap_v < m->nv || out->cap_i < m->ni) {
+        ab_vertex *v = ab_mem_realloc(out->v, (m->nv ? m->nv : 1) * sizeof *v);
+        if (v) {
+            out->v = v;
+            out->cap_v = m->nv;
+        }
+        uint32_t *idx = ab_mem_realloc(out->idx, (m->ni ? m->ni : 1) * sizeof *idx);
+        if (idx) {
+            out->idx = idx;
+            out->cap_i = m->ni;
+        }
+        if (!v || !idx)
+            return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the posed mesh");
+    }
+    for (size_t i = 0; i < m->nv; i++) {
+        ab_v3 s = skinned_point(&m->v[i], mats, n);
+        ab_vertex *v = &out->v[i];
+        *v = m->v[i];
+        v->pos[0] = (float)s.x;
+        v->pos[1] = (float)s.y;
+        v->pos[2] = (float)s.z;
+        memset(v->joint, 0, sizeof v->joint);
+        memset(v->weight, 0, sizeof v->weight);
+        v->weight[0] = 1.0f;
+    }
+    memcpy(out->idx, m->idx, m->ni * sizeof *out->idx);
+    out->nv = m->nv;
+    out->ni = m->ni;
+    return true;
 }
 
 static ab_vertex rigid_vertex(ab_v3 p, ab_v3 n, const float color[4], int joint)

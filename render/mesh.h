@@ -72,6 +72,11 @@ static inline void ab_box_grow(ab_box *b, ab_v3 p)
  * there, and a joint at or above n counts as joint 0). False (out empty)
  * when no vertex lands on a finite point. */
 bool ab_mesh_skinned_bounds(const ab_mesh *m, const float *mats, int n, ab_box *out);
+/* out = m posed as the renderer skins it with `mats` (as above): the same
+ * triangles, each vertex's position where it is drawn (its normal as it
+ * was), bound to joint 0 as static geometry is. out's arrays are reused,
+ * grown when too small. */
+bool ab_mesh_skinned(const ab_mesh *m, const float *mats, int n, ab_mesh *out, ab_err *err);
 
 /* A horizontal square (normal +Y) at height y, centred on (cx, cz). */
 bool ab_mesh_add_ground(ab_mesh *m, double cx, double cz, double y, double half,

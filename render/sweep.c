@@ -280,3 +280,25 @@ double ab_sweep_sphere(const ab_sweep_tree *t, ab_v3 from, ab_v3 dir, double len
     }
     return best;
 }
+
+double ab_sweep_sphere_mesh(const ab_mesh *m, ab_v3 from, ab_v3 dir, double len, double radius)
+{
+    if (!(len > 0))
+        return 0;
+    double best = len;
+    for (size_t i = 0; i + 2 < m->ni; i += 3) {
+        ab_v3 c[3];
+        ab_box box = ab_box_empty();
+        bool finite = true;
+        for (int k = 0; k < 3; k++) {
+            uint32_t vi = m->idx[i + (size_t)k];
+            const float *p = vi < m->nv ? m->v[vi].pos : NULL;
+            c[k] = p ? ab_v3_make(p[0], p[1], p[2]) : ab_v3_make(NAN, NAN, NAN);
+            finite = finite && ab_v3_finite(c[k]);
+            ab_box_grow(&box, c[k]);
+        }
+        if (finite && ray_meets_box(&box, from, dir, radius, best))
+            best = fmin(best, triangle_entry(c, from, dir, radius));
+    }
+    return best;
+}

@@ -44,5 +44,8 @@ void ab_sweep_free(ab_sweep_tree *t);
  * are ignored (nothing can be done about them; the caller starts from a
  * point it knows to be free, such as the middle of the character). */
 double ab_sweep_sphere(const ab_sweep_tree *t, ab_v3 from, ab_v3 dir, double len, double radius);
+/* The same against m's triangles as stored, without a tree: for geometry
+ * swept once, such as a figure posed for one frame. */
+double ab_sweep_sphere_mesh(const ab_mesh *m, ab_v3 from, ab_v3 dir, double len, double radius);
 
 #endif

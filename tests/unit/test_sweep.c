@@ -67,7 +67,8 @@ static void test_sweep_one_triangle(void **state)
     ab_mesh_free(&m);
 }
 
-/* The tree finds what every triangle on its own finds. */
+/* The tree, and a sweep over the whole mesh without one, find what every
+ * triangle on its own finds. */
 static void test_sweep_tree_is_exhaustive(void **state)
 {
     (void)state;
@@ -100,6 +101,7 @@ static void test_sweep_tree_is_exhaustive(void **state)
             brute = fmin(brute, sweep_mesh(&single[i], from, dir, len, radius));
         double fast = ab_sweep_sphere(&t, from, dir, len, radius);
         assert_float_equal(fast, brute, 0);
+        assert_float_equal(ab_sweep_sphere_mesh(&soup, from, dir, len, radius), brute, 0);
         hits += brute < len;
     }
     assert_true(hits > 50); /* the case tests something */
@@ -110,7 +112,8 @@ static void test_sweep_tree_is_exhaustive(void **state)
 }
 
 /* Bounds of the vertices as the renderer skins them: weighted means of
- * their joints' matrices (joint 0 the identity). */
+ * their joints' matrices (joint 0 the identity); and the mesh posed so, as
+ * static geometry (every vertex on joint 0). */
 static void test_skinned_bounds(void **state)
 {
     (void)state;
@@ -144,9 +147,29 @@ static void test_skinned_bounds(void **state)
     assert_float_equal(b.min.y, 0.0, 0);
     assert_float_equal(b.max.x, 1.0, 0);
     assert_float_equal(b.max.y, 3.0, 0);
+    assert_true(ab_mesh_tri(&m, 0, 1, 2, &err));
+    ab_mesh posed;
+    memset(&posed, 0, sizeof posed);
+    assert_true(ab_mesh_skinned(&m, mats, 2, &posed, &err));
+    assert_int_equal(posed.nv, 3);
+    assert_int_equal(posed.ni, 3);
+    ab_v3 lo, hi;
+    ab_mesh_bounds(&posed, &lo, &hi);
+    assert_float_equal(lo.y, 0.0, 0);
+    assert_float_equal(hi.y, 3.0, 0);
+    assert_float_equal(hi.x, 1.0, 0);
+    for (size_t i = 0; i < posed.nv; i++) {
+        assert_int_equal(posed.v[i].joint[0], 0);
+        assert_float_equal(posed.v[i].weight[0], 1.0, 0);
+        assert_float_equal(posed.v[i].weight[1], 0.0, 0);
+    }
     /* A joint beyond the matrices counts as joint 0. */
     assert_true(ab_mesh_skinned_bounds(&m, mats, 1, &b));
     assert_float_equal(b.max.y, 1.0, 0);
+    assert_true(ab_mesh_skinned(&m, mats, 1, &posed, &err)); /* the arrays reused */
+    ab_mesh_bounds(&posed, &lo, &hi);
+    assert_float_equal(hi.y, 1.0, 0);
+    ab_mesh_free(&posed);
     ab_mesh_free(&m);
 }
 
