@@ -17,7 +17,8 @@
  *           the clip (angle 2 pi frame / frames, starting where follow
  *           looks from), far enough to keep the whole motion in view
  *           (ab_camera_orbit); with a shot (render/follow.h keeps the
- *           orbit's path out of the scene's geometry), the frame's shot.
+ *           orbit's path out of the scene's geometry, coming in toward
+ *           the character where it is in the way), the frame's shot.
  *   fixed   the given eye and target.
  * The up direction is +Y (+Z when looking straight up or down). */
 #ifndef AB_RENDER_CAMERA_H

@@ -280,38 +280,55 @@ static bool choose_directions(planner *p, double *az, double *el, ab_err *err)
     return true;
 }
 
-/* 4 and 5: shots[i] holds frame i's target and the eye it wants; the eye
- * comes in along that line where the scene is in the way (the smallest
- * clearance within AB_FOLLOW_EASE, eased by the Gaussian), keeps at least
- * its room, and gets its near plane. When the room is more than the
- * clearance (the scene nearer the target than the figure's side), the eye
- * is in or behind the obstacle: the near plane then passes through the last
- * point the sphere reached, cutting the obstacle away instead of the eye
- * sitting in the figure. a, b, dist: scratch, a frame each. */
-static void keep_clear(const planner *p, ab_camera_shot *shots, double *a, double *b, double *dist)
+/* 4 and 5 (render/follow.h): shots[i] holds frame i's target and the eye
+ * it wants; the subject is p->target[i], the character's eased middle. The
+ * eye comes in along its line from the subject to the part k of the way,
+ * the target by k^2 of its offset from the subject. Where the bounds leave
+ * no room in front of the obstacle, the eye comes in front of it all the
+ * same if the character's surface allows (in->surface_exit); else it keeps
+ * the room, and the near plane passes through the last point the sphere
+ * reached. part, least, k: scratch, a frame each. False (NOMEM) only when
+ * memory runs out. */
+static bool keep_clear(const planner *p, ab_camera_shot *shots, double *part, double *least,
+                       double *k, ab_err *err)
 {
     const ab_follow_input *in = p->in;
     long n = p->n;
     for (long i = 0; i < n; i++) {
-        ab_v3 t = shots[i].target, d = ab_v3_sub(shots[i].eye, t);
-        double want = ab_v3_len(d);
-        a[i] = want > 0 ? clearance(p, t, ab_v3_scale(d, 1.0 / want), want) : 0.0;
+        ab_v3 line = ab_v3_sub(shots[i].eye, p->target[i]);
+        double len = ab_v3_len(line);
+        part[i] =
+            len > 0 ? clearance(p, p->target[i], ab_v3_scale(line, 1.0 / len), len) / len : 1.0;
     }
-    extreme_filter(a, n, p->reach, -1.0, b);
-    gauss_filter(b, n, p->w, p->reach, false, dist);
+    extreme_filter(part, n, p->reach, -1.0, least);
+    gauss_filter(least, n, p->w, p->reach, false, k);
     /* The near plane's corners lie within half the sphere's radius of the
      * eye. */
     double aspect = in->height > 0 ? (double)in->width / in->height : 1.0;
     double ky = tan(in->fov_deg * AB_DEG2RAD * 0.5), kx = ky * aspect;
     double znear = 0.5 * p->radius / sqrt(1.0 + kx * kx + ky * ky);
     for (long i = 0; i < n; i++) {
-        ab_v3 t = shots[i].target, d = ab_v3_sub(shots[i].eye, t);
-        double want = ab_v3_len(d);
-        ab_v3 u = want > 0 ? ab_v3_scale(d, 1.0 / want) : p->in->dir;
-        double away = fmax(dist[i], room(p, i, t, u));
-        shots[i].eye = ab_v3_add(t, ab_v3_scale(u, away));
-        shots[i].znear = fmax(znear, away - a[i]);
+        ab_v3 subject = p->target[i], line = ab_v3_sub(shots[i].eye, subject);
+        double len = ab_v3_len(line);
+        ab_v3 u = len > 0 ? ab_v3_scale(line, 1.0 / len) : in->dir;
+        double least_room = room(p, i, subject, u);
+        double clear = len > 0 ? part[i] * len : clearance(p, subject, u, least_room);
+        double away = fmax(k[i] * len, least_room);
+        if (away > clear && in->surface_exit) {
+            double skin;
+            if (!in->surface_exit(in->surface_ctx, i, subject, u, away, p->radius, &skin, err))
+                return false;
+            away = fmax(clear, skin);
+        }
+        double pull = len > 0 ? fmin(away / len, 1.0) : 1.0;
+        ab_v3 aim = ab_v3_sub(shots[i].target, subject);
+        shots[i].eye = ab_v3_add(subject, ab_v3_scale(u, away));
+        shots[i].target = ab_v3_add(subject, ab_v3_scale(aim, pull * pull));
+        /* Depth along the view of the point the sphere reached. */
+        ab_v3 view = ab_v3_norm_or(ab_v3_sub(shots[i].eye, shots[i].target), u);
+        shots[i].znear = fmax(znear, (away - clear) * ab_v3_dot(u, view));
     }
+    return true;
 }
 
 /* The planner for `in`, its scratch and weights in one allocation of
@@ -356,15 +373,18 @@ bool ab_follow_plan(const ab_follow_input *in, ab_camera_shot *shots, ab_err *er
     bool ok = choose_directions(&p, a, b, err);
     if (ok) {
         /* 3. The fit along the chosen direction, the largest around each
-         * frame; then 4 and 5. */
+         * frame, eased: the Gaussian of the smallest of those within reach,
+         * which each bound the frame's own fit from above. Then 4 and 5. */
         for (long i = 0; i < n; i++)
             a[i] = fit(&p, i, dir_of(p.az[i], p.el[i]));
         extreme_filter(a, n, 2 * p.reach, 1.0, b);
+        extreme_filter(b, n, p.reach, -1.0, a);
+        gauss_filter(a, n, p.w, p.reach, false, b);
         for (long i = 0; i < n; i++) {
             shots[i].target = p.target[i];
             shots[i].eye = ab_v3_add(p.target[i], ab_v3_scale(dir_of(p.az[i], p.el[i]), b[i]));
         }
-        keep_clear(&p, shots, a, b, buf + 6 * nn);
+        ok = keep_clear(&p, shots, a, b, buf + 6 * nn, err);
     }
     ab_mem_free(buf);
     ab_mem_free(p.target);
@@ -378,11 +398,13 @@ bool ab_follow_keep_clear(const ab_follow_input *in, ab_camera_shot *shots, ab_e
     size_t nn = (size_t)in->frames;
     planner p;
     double *buf;
-    if (!planner_start(&p, in, 3, false, &buf, err))
+    if (!planner_start(&p, in, 4, true, &buf, err))
         return false;
-    keep_clear(&p, shots, buf, buf + nn, buf + 2 * nn);
+    ease_target(&p, buf, buf + nn, buf + 2 * nn, buf + 3 * nn);
+    bool ok = keep_clear(&p, shots, buf, buf + nn, buf + 2 * nn, err);
     ab_mem_free(buf);
-    return true;
+    ab_mem_free(p.target);
+    return ok;
 }
 
 /* The orbit's shots as ab_camera_orbit places them, the scene left out. */
@@ -395,6 +417,28 @@ static void orbit_shots(const ab_figure *fig, long n, double fov_deg, int width,
                                  fig->clip->frames, NULL};
         ab_camera_orbit(&sub, fov_deg, width, height, &shots[f].eye, &shots[f].target);
     }
+}
+
+/* The figure's own surface (ab_follow_input.surface_exit): posed at the
+ * frame and swept from the far end of the line back toward `from`, where
+ * the sphere first touches it is where the line leaves it for good. */
+typedef struct {
+    ab_figure *fig;
+    float *mats;
+    int slots;
+    ab_mesh posed;
+} figure_surface;
+
+static bool figure_exit(void *ctx, long frame, ab_v3 from, ab_v3 dir, double len, double radius,
+                        double *exit, ab_err *err)
+{
+    figure_surface *s = ctx;
+    ab_figure_pose(s->fig, frame, s->mats, NULL);
+    if (!ab_mesh_skinned(&s->fig->mesh, s->mats, s->slots, &s->posed, err))
+        return false;
+    ab_v3 end = ab_v3_add(from, ab_v3_scale(dir, len));
+    *exit = len - ab_sweep_sphere_mesh(&s->posed, end, ab_v3_scale(dir, -1.0), len, radius);
+    return true;
 }
 
 bool ab_camera_plan(ab_figure *fig, const ab_mesh *statics, const ab_camera_spec *spec, int width,
@@ -410,6 +454,7 @@ bool ab_camera_plan(ab_figure *fig, const ab_mesh *statics, const ab_camera_spec
     ab_camera_shot *shots = ab_mem_alloc((size_t)n * sizeof *shots);
     ab_sweep_tree tree;
     memset(&tree, 0, sizeof tree);
+    figure_surface surface = {fig, mats, slots, {0}};
     bool ok = false;
     if (!mats || !bounds || !shots) {
         ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the camera's path");
@@ -433,7 +478,9 @@ bool ab_camera_plan(ab_figure *fig, const ab_mesh *statics, const ab_camera_spec
                           .width = width,
                           .height = height,
                           .scale = fig->height,
-                          .statics = &tree};
+                          .statics = &tree,
+                          .surface_exit = figure_exit,
+                          .surface_ctx = &surface};
     if (spec->mode == AB_CAM_ORBIT) {
         orbit_shots(fig, n, fov, width, height, shots);
         ok = ab_follow_keep_clear(&in, shots, err);
@@ -442,6 +489,7 @@ bool ab_camera_plan(ab_figure *fig, const ab_mesh *statics, const ab_camera_spec
     }
 done:
     ab_sweep_free(&tree);
+    ab_mesh_free(&surface.posed);
     ab_mem_free(mats);
     ab_mem_free(bounds);
     if (ok)

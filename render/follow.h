@@ -16,37 +16,50 @@
  *   3. fit: the distance at which the character's bounds fill at most
  *      AB_CAMERA_FOLLOW_FILL of the view's half-width and half-height
  *      (both fields of view: any aspect ratio), then the largest fit within
- *      2 AB_FOLLOW_EASE either side: the camera holds the distance a gait
- *      needs instead of breathing with it;
+ *      2 AB_FOLLOW_EASE either side, eased (the Gaussian of the smallest of
+ *      those within AB_FOLLOW_EASE, each at least the frame's own fit): the
+ *      camera holds the distance a gait needs instead of breathing with it;
  *   then steps 4 and 5.
  * The orbit camera (ab_follow_keep_clear): ab_camera_orbit's eye and target
- * at each frame, then steps 4 and 5, which keep the orbit's angle and only
- * bring the eye in:
+ * at each frame, then steps 4 and 5. Both start from the subject, the
+ * middle of the character's bounds eased as in step 1 (the follow camera's
+ * target), and bring the shot in toward it, the eye along its line from
+ * the subject, keeping the angle the eye is seen at from the character:
  *   4. collision: a sphere of AB_FOLLOW_RADIUS figure heights swept from
- *      the target toward the eye against the static geometry; the eye may
- *      go no farther than where it first touches;
- *   5. distance: the Gaussian of the smallest value of step 4 within
- *      AB_FOLLOW_EASE either side, and at least the room: where the ray
- *      from the target leaves the character's bounds at that frame, grown
- *      by the sphere's radius on every side.
- * Each easing of the distance takes only values that bound it from the side
- * that matters: the eye is never beyond a frame's collision distance, unless
- * that is less than the room (below), so the camera stays out of walls; and
- * when nothing is in the way within 2 AB_FOLLOW_EASE it is at least the
- * frame's fit (nothing is cut off), while the distance still changes
- * smoothly: the camera comes in before a wall passes behind it and eases out
- * after. The near plane (shot znear) lies inside the collision sphere, so it
- * cannot cut a wall either.
+ *      the subject toward the eye against the static geometry; the part of
+ *      the way it goes before it first touches;
+ *   5. distance: the Gaussian of the smallest part of step 4 within
+ *      AB_FOLLOW_EASE either side, k; the eye at subject + k (eye -
+ *      subject), but at least the room: where the ray from the subject
+ *      leaves the character's bounds at that frame, grown by the sphere's
+ *      radius on every side. With k the part of the way the eye then
+ *      comes, the target comes to subject + k^2 (target - subject): an
+ *      orbit come in close looks at the character, not at the middle of
+ *      the whole motion (the follow camera's target is the subject and
+ *      stays).
+ * Each easing takes only values that bound it from the side that matters:
+ * the eye is never beyond a frame's collision distance, unless that is less
+ * than the room (below), so the camera stays out of walls; and when nothing
+ * is in the way within 2 AB_FOLLOW_EASE the shot is the one wanted (for the
+ * follow camera at least the frame's fit: nothing is cut off), while the
+ * distance still changes smoothly: the camera comes in before a wall passes
+ * behind it and eases out after. The near plane (shot znear) lies inside
+ * the collision sphere, so it cannot cut a wall either.
  *
- * A wall nearer the target than the room (nearer the character's middle
- * than its side) leaves no place for the eye on that side: not outside the
- * figure and in front of the wall at once. The follow camera looks from
- * another side: a direction that will be that cramped within AB_FOLLOW_EASE
- * costs more than any other (AB_FOLLOW_CRAMPED). Where every side is that
- * cramped (or while the camera turns past one), the eye keeps its room,
- * in or behind the wall, and the near plane moves out to the last point the
- * sphere reached: the wall is cut away rather than the eye sitting in the
- * figure. Everything is deterministic double arithmetic. */
+ * A wall nearer the subject than the room (nearer the character's middle
+ * than the side of its bounds, say with a hand on it) leaves no place for
+ * the eye on that side outside the bounds and in front of the wall at
+ * once. The follow camera looks from another side: a direction that will
+ * be that cramped within AB_FOLLOW_EASE costs more than any other
+ * (AB_FOLLOW_CRAMPED). Where every side is that cramped, while the camera
+ * turns past one, and for the orbit, which keeps its angle, the eye comes
+ * in front of the wall all the same where that keeps its sphere out of the
+ * character's own surface (surface_exit: the mesh as drawn). Where the
+ * surface is in the way too (the character against the wall), or is not
+ * known, the eye keeps that room, in or behind the wall, and the near plane
+ * moves out to the last point the sphere reached: the wall is cut away
+ * rather than the eye sitting in the figure. Everything is deterministic
+ * double arithmetic. */
 #ifndef AB_RENDER_FOLLOW_H
 #define AB_RENDER_FOLLOW_H
 
@@ -82,6 +95,13 @@ typedef struct ab_follow_input {
     int width, height;            /* the picture, pixels */
     double scale;                 /* the figure's standing height, > 0 */
     const ab_sweep_tree *statics; /* what the camera must stay out of; may be NULL */
+    /* The character's own surface, when known (NULL: its bounds stand for
+     * it): *exit = how far the ray from `from` along the unit `dir` goes
+     * until it leaves the figure at `frame`, grown by `radius`, for good
+     * (0..len; 0 when it misses it). False only when memory runs out. */
+    bool (*surface_exit)(void *ctx, long frame, ab_v3 from, ab_v3 dir, double len, double radius,
+                         double *exit, ab_err *err);
+    void *surface_ctx;
 } ab_follow_input;
 
 /* The follow camera: fills shots[0 .. frames-1]. False (NOMEM) only when
@@ -89,10 +109,10 @@ typedef struct ab_follow_input {
 bool ab_follow_plan(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err);
 
 /* Steps 4 and 5 for any path: shots[i] holds frame i's target and the eye
- * wanted there (the orbit's); each eye comes in along its line to the
- * target as the scene requires, and gets its near plane (in->dir is the
- * line of a shot whose eye is its target). False (NOMEM) only when memory
- * runs out. */
+ * wanted there (the orbit's); each shot comes in toward the character's
+ * middle as the scene requires, the eye along its line from that middle,
+ * and gets its near plane (in->dir is the line of a shot whose eye is that
+ * middle). False (NOMEM) only when memory runs out. */
 bool ab_follow_keep_clear(const ab_follow_input *in, ab_camera_shot *shots, ab_err *err);
 
 /* The path of camera `spec` for a figure: poses it at every frame of its

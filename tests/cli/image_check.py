@@ -6,6 +6,10 @@ ZIP, half or float channels) are decoded here.
     image_check.py colours MIN FILE.png...
         every image has at least MIN distinct RGB values (a camera inside a
         wall sees one flat colour)
+    skirt MIN FILE.png...
+        every image shows at least MIN pixels of the default character's
+        skirt (its red, lit or in shade; nothing else in the test scenes is
+        that red)
     framed MARGIN MINPART FILE.exr...
         the character's silhouette (the pixels with a depth AOV 'Z' below
         1e9; render against a scene with nothing else in view) covers at
@@ -131,6 +135,13 @@ def colours(minimum, path):
     return len(distinct) >= minimum, "%d distinct colours" % len(distinct)
 
 
+def skirt(minimum, path):
+    w, h, rows = read_png(path)
+    red = sum(1 for row in rows for i in range(0, 3 * w, 3)
+              if row[i] >= 40 and row[i] > 2 * row[i + 1] and row[i] > 1.4 * row[i + 2])
+    return red >= minimum, "%d skirt pixels" % red
+
+
 def framed(margin, minpart, path):
     w, h, z = read_exr_channel(path, "Z")
     xs = [i % w for i, v in enumerate(z) if v < 1e9]
@@ -158,11 +169,12 @@ def main(argv):
     if len(argv) == 8 and argv[0] == "fill":
         fill(int(argv[1]), argv[2], int(argv[3]), int(argv[4]), [int(v) for v in argv[5:8]])
         return
-    if len(argv) < 3 or argv[0] not in ("colours", "framed"):
+    if len(argv) < 3 or argv[0] not in ("colours", "skirt", "framed"):
         sys.exit(__doc__)
     failed = False
-    if argv[0] == "colours":
-        results = [(f, colours(int(argv[1]), f)) for f in argv[2:]]
+    if argv[0] in ("colours", "skirt"):
+        count = colours if argv[0] == "colours" else skirt
+        results = [(f, count(int(argv[1]), f)) for f in argv[2:]]
     else:
         results = [(f, framed(int(argv[1]), float(argv[2]), f)) for f in argv[3:]]
     for f, (ok, what) in results:

@@ -275,6 +275,16 @@ fi
 OW=$R/testdata/scenes/orbit_wall.xml
 ok_if "bake a character standing beside a wall" ab bake -q "$OW" -o "$T/orbit_wall.bvh"
 camera_in_scene orbit_wall "$T/orbit_wall.bvh" "$OW" 10 40 --camera orbit
+# Down a corridor, away from the middle of the walk the orbit circles: the
+# eye comes in toward the character, not toward that middle, so every frame
+# shows the character (its skirt), not only the walls. test_follow's
+# test_orbit_down_a_corridor measures where the eye goes.
+OC=$R/testdata/scenes/orbit_corridor.xml
+ok_if "bake a walk down a corridor" ab bake -q "$OC" -o "$T/orbit_corridor.bvh"
+camera_in_scene orbit_corridor "$T/orbit_corridor.bvh" "$OC" 40 200 --camera orbit
+ok_if "render the corridor's orbit larger" ab render "$T/orbit_corridor.bvh" -q --scene "$OC" \
+  --camera orbit --effects none --size 160x120 --frames ::20 --png "$T/orbit_corridor_l/%03d.png"
+image_check "... the character is in every frame" skirt 10 "$T/orbit_corridor_l"/*.png
 
 # ---- diff on images ---------------------------------------------------------------
 cp "$T/o/f000.png" "$T/d1.png"

@@ -28,15 +28,15 @@ static void plan(const ab_box *bounds, long n, int w, int h, const ab_mesh *stat
     memset(&tree, 0, sizeof tree);
     if (statics)
         assert_true(ab_sweep_build(&tree, statics, &err));
-    ab_follow_input in = {n,
-                          1.0 / FPS,
-                          bounds,
-                          ab_camera_follow_dir(ab_v3_make(0, 0, 1)),
-                          50,
-                          w,
-                          h,
-                          HEIGHT,
-                          statics ? &tree : NULL};
+    ab_follow_input in = {.frames = n,
+                          .frame_time = 1.0 / FPS,
+                          .bounds = bounds,
+                          .dir = ab_camera_follow_dir(ab_v3_make(0, 0, 1)),
+                          .fov_deg = 50,
+                          .width = w,
+                          .height = h,
+                          .scale = HEIGHT,
+                          .statics = statics ? &tree : NULL};
     assert_true(ab_follow_plan(&in, shots, &err));
     ab_sweep_free(&tree);
 }
@@ -261,7 +261,15 @@ static void test_orbit_in_front_of_a_wall(void **state)
     ab_sweep_tree tree;
     ab_err err = {0};
     assert_true(ab_sweep_build(&tree, &mesh, &err));
-    ab_follow_input in = {N, 1.0 / FPS, bounds, ab_v3_make(0, 0, 1), 50, 320, 240, HEIGHT, &tree};
+    ab_follow_input in = {.frames = N,
+                          .frame_time = 1.0 / FPS,
+                          .bounds = bounds,
+                          .dir = ab_v3_make(0, 0, 1),
+                          .fov_deg = 50,
+                          .width = 320,
+                          .height = 240,
+                          .scale = HEIGHT,
+                          .statics = &tree};
     assert_true(ab_follow_keep_clear(&in, shots, &err));
     double r = AB_FOLLOW_RADIUS * HEIGHT;
     long reach = (long)(AB_FOLLOW_EASE * FPS + 0.5), behind = 0, untouched = 0;
@@ -308,6 +316,161 @@ static void test_orbit_in_front_of_a_wall(void **state)
     ab_mesh_free(&mesh);
 }
 
+/* How far p is from box b (0 inside). */
+static double distance_to_box(ab_v3 p, const ab_box *b)
+{
+    double dx = fmax(0, fmax(b->min.x - p.x, p.x - b->max.x)),
+           dy = fmax(0, fmax(b->min.y - p.y, p.y - b->max.y)),
+           dz = fmax(0, fmax(b->min.z - p.z, p.z - b->max.z));
+    return sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+/* Where the ray from `from` along the unit d leaves box b for good (0 when
+ * it misses it or leaves it behind `from`). */
+static double exit_of_box(const ab_box *b, ab_v3 from, ab_v3 d)
+{
+    const double o[3] = {from.x, from.y, from.z}, v[3] = {d.x, d.y, d.z};
+    const double lo[3] = {b->min.x, b->min.y, b->min.z}, hi[3] = {b->max.x, b->max.y, b->max.z};
+    double enter = -INFINITY, leave = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        if (v[a] == 0.0) {
+            if (o[a] < lo[a] || o[a] > hi[a])
+                return 0.0;
+            continue;
+        }
+        double t0 = (lo[a] - o[a]) / v[a], t1 = (hi[a] - o[a]) / v[a];
+        enter = fmax(enter, fmin(t0, t1));
+        leave = fmin(leave, fmax(t0, t1));
+    }
+    return enter <= leave && leave > 0 ? leave : 0.0;
+}
+
+/* The figure's own surface for ab_follow_input.surface_exit: a box per
+ * frame (ctx), grown by the radius. */
+static bool body_exit(void *ctx, long frame, ab_v3 from, ab_v3 dir, double len, double radius,
+                      double *exit, ab_err *err)
+{
+    (void)err;
+    const ab_box *body = (const ab_box *)ctx + frame;
+    ab_v3 grow = ab_v3_make(radius, radius, radius);
+    ab_box grown = {ab_v3_sub(body->min, grow), ab_v3_add(body->max, grow)};
+    *exit = fmin(len, exit_of_box(&grown, from, dir));
+    return true;
+}
+
+/* Where p is in the picture of shot (-1..1 across and up); false behind the
+ * eye. */
+static bool on_screen(const ab_camera_shot *shot, ab_v3 p, int w, int h, double *x, double *y)
+{
+    ab_camera_spec spec;
+    ab_camera_parse("orbit", &spec);
+    ab_camera_subject sub;
+    memset(&sub, 0, sizeof sub);
+    sub.height = HEIGHT;
+    sub.shot = shot;
+    ab_view v;
+    ab_camera_view(&spec, &sub, w, h, &v);
+    const double *m = v.viewproj;
+    double cw = m[3] * p.x + m[7] * p.y + m[11] * p.z + m[15];
+    *x = (m[0] * p.x + m[4] * p.y + m[8] * p.z + m[12]) / cw;
+    *y = (m[1] * p.x + m[5] * p.y + m[9] * p.z + m[13]) / cw;
+    return cw > v.znear;
+}
+
+/* The orbit round a box walking 7 down a corridor 1.2 wide, its arms out
+ * for the middle of the walk, one hand on the left wall (its bounds 0.01
+ * into it; its body, the figure's surface, 0.2 from its middle). The orbit
+ * circles the middle of the whole walk; the walls stand between that
+ * circle and the box for most of the turn. At every frame the eye is on
+ * the line from the box's middle toward the orbit's eye, no farther than
+ * it, with the sphere clear of the walls all the way from that middle (it
+ * was swept from the orbit's target, the middle of the walk: the frames
+ * showed only wall, the eye sat in one); out of the walls and of the body
+ * though the bounds reach the wall; the box's middle in the picture; and
+ * the part of the way the eye comes changes smoothly. */
+static void test_orbit_down_a_corridor(void **state)
+{
+    (void)state;
+    enum { N = 420, W = 320, H = 240 };
+    static ab_box bounds[N], body[N];
+    static ab_camera_shot open[N], shots[N];
+    ab_box clip = ab_box_empty();
+    for (long i = 0; i < N; i++) {
+        double z = 7.0 * (double)i / (N - 1);
+        double arm = z > 2.0 && z < 5.0 ? 0.56 : 0.25;
+        bounds[i] = (ab_box){ab_v3_make(-arm, 0, z - 0.15), ab_v3_make(arm, HEIGHT, z + 0.15)};
+        body[i] = (ab_box){ab_v3_make(-0.2, 0, z - 0.15), ab_v3_make(0.2, HEIGHT, z + 0.15)};
+        ab_box_grow(&clip, bounds[i].min);
+        ab_box_grow(&clip, bounds[i].max);
+    }
+    for (long i = 0; i < N; i++) {
+        ab_camera_subject sub = {clip.min, clip.max, HEIGHT, ab_v3_make(0, 0, 1), 0, i, N, NULL};
+        ab_camera_orbit(&sub, 50, W, H, &open[i].eye, &open[i].target);
+        shots[i] = open[i];
+    }
+    static const double walls[][6] = {
+        {0.6, 1.2, 3.5, 0.05, 1.2, 2.5},  /* left: face at x = 0.55, z 1..6 */
+        {-0.7, 1.2, 4.0, 0.05, 1.2, 1.5}, /* right: face at x = -0.65, z 2.5..5.5 */
+    };
+    ab_box wall_box[2];
+    for (int b = 0; b < 2; b++) {
+        ab_v3 c = ab_v3_make(walls[b][0], walls[b][1], walls[b][2]),
+              half = ab_v3_make(walls[b][3], walls[b][4], walls[b][5]);
+        wall_box[b] = (ab_box){ab_v3_sub(c, half), ab_v3_add(c, half)};
+    }
+    ab_mesh mesh;
+    boxes(&mesh, walls, 2);
+    ab_sweep_tree tree;
+    ab_err err = {0};
+    assert_true(ab_sweep_build(&tree, &mesh, &err));
+    ab_follow_input in = {.frames = N,
+                          .frame_time = 1.0 / FPS,
+                          .bounds = bounds,
+                          .dir = ab_v3_make(0, 0, 1),
+                          .fov_deg = 50,
+                          .width = W,
+                          .height = H,
+                          .scale = HEIGHT,
+                          .statics = &tree,
+                          .surface_exit = body_exit,
+                          .surface_ctx = body};
+    assert_true(ab_follow_keep_clear(&in, shots, &err));
+    double r = AB_FOLLOW_RADIUS * HEIGHT, most = 0, last = 0;
+    long close = 0;
+    for (long i = 0; i < N; i++) {
+        ab_v3 mid = ab_v3_scale(ab_v3_add(body[i].min, body[i].max), 0.5);
+        ab_v3 d = ab_v3_sub(shots[i].eye, mid), o = ab_v3_sub(open[i].eye, mid);
+        double len = ab_v3_len(d), open_len = ab_v3_len(o);
+        assert_true(ab_v3_dist(ab_v3_scale(d, 1 / len), ab_v3_scale(o, 1 / open_len)) < 1e-9);
+        assert_true(len <= open_len * (1 + 1e-12));
+        if (ab_sweep_sphere(&tree, mid, ab_v3_scale(d, 1 / len), len, r) < len * (1 - 1e-9))
+            fail_msg("frame %ld: a wall between the box and the eye", i);
+        for (int b = 0; b < 2; b++) /* the mesh holds the walls as float */
+            if (distance_to_box(shots[i].eye, &wall_box[b]) < r - 1e-6)
+                fail_msg("frame %ld: the eye is %.4f from wall %d", i,
+                         distance_to_box(shots[i].eye, &wall_box[b]), b);
+        assert_true(out_of_box(shots[i].eye, &body[i]) >= r * (1 - 1e-9));
+        double x, y;
+        assert_true(on_screen(&shots[i], mid, W, H, &x, &y));
+        if (!(fabs(x) < 1 && fabs(y) < 1))
+            fail_msg("frame %ld: the box's middle is at %.3f, %.3f on the screen", i, x, y);
+        double part = len / open_len;
+        if (i > 0)
+            most = fmax(most, fabs(part - last));
+        last = part;
+        close += len < 1.5;
+    }
+    assert_true(close > N / 3);
+    /* The part eases at most as fast as the Gaussian (sigma a third of
+     * AB_FOLLOW_EASE) takes a step from 0 to 1: 1 / (sigma sqrt(2 pi)) a
+     * frame. */
+    double sigma = AB_FOLLOW_EASE * FPS / 3.0;
+    if (!(most < 1.0 / (sigma * sqrt(2.0 * AB_PI)) + 1e-3))
+        fail_msg("the eye's part of the way changes by %.4f in a frame", most);
+    ab_sweep_free(&tree);
+    ab_mesh_free(&mesh);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -316,6 +479,7 @@ int main(void)
         cmocka_unit_test(test_turns_away_from_a_wall),
         cmocka_unit_test(test_dead_end),
         cmocka_unit_test(test_orbit_in_front_of_a_wall),
+        cmocka_unit_test(test_orbit_down_a_corridor),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
