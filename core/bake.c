@@ -326,7 +326,7 @@ static void follow_steps(bake *b, double dt)
         b->step_offset -= up - b->last_up;
     b->last_up = up;
     b->last_grounded = st->grounded;
-    ab_follow(&b->step_offset, &b->step_rate, 0, dt, b->f.smooth_time);
+    ab_follow(&b->step_offset, &b->step_rate, 0, dt, b->f.smooth_time, b->height);
 }
 
 /* The root joint in character space: the walker's position and heading

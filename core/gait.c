@@ -142,10 +142,10 @@ void ab_gait_update(ab_gait *g, double speed, double dt, ab_xform *out)
 
     bool cycle_ok = f->locomotion && ch->walk[0] && ch->walk[1];
     double want_cycle = cycle_ok ? ab_blend_factor(speed, 0, 0.15 * g->height) : 0;
-    g->cycle_weight = ab_smooth(g->cycle_weight, want_cycle, dt, tau);
+    g->cycle_weight = ab_smooth(g->cycle_weight, want_cycle, dt, tau, 1.0);
     bool can_run = ch->run[0] && ch->run[1];
     double want_run = can_run ? ab_blend_factor(speed, g->walk_natural, g->run_natural) : 0;
-    g->run_factor = ab_smooth(g->run_factor, want_run, dt, tau);
+    g->run_factor = ab_smooth(g->run_factor, want_run, dt, tau, 1.0);
 
     if (cycle_ok) {
         for (int k = 0; k < 2; k++) {

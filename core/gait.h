@@ -110,22 +110,25 @@ double ab_gait_step_progress(const ab_gait *g);
 #define AB_GAIT_ARRIVED 1e-12
 
 /* Exponential approach of x to target with time constant tau (tau <= 0:
- * jump). Every procedural weight moves this way. */
-static inline double ab_smooth(double x, double target, double dt, double tau)
+ * jump). Every procedural weight moves this way. `size` is what x is
+ * measured against: 1 for a weight, the character's height for a length
+ * (so that a length arrives alike in every scene unit). */
+static inline double ab_smooth(double x, double target, double dt, double tau, double size)
 {
     if (!(tau > 0))
         return target;
     x += (target - x) * (1.0 - exp(-dt / tau));
     /* it arrives: an exponential never would, and went on into subnormals */
-    return fabs(target - x) <= AB_GAIT_ARRIVED * fmax(1.0, fabs(target)) ? target : x;
+    return fabs(target - x) <= AB_GAIT_ARRIVED * fmax(size, fabs(target)) ? target : x;
 }
 
 /* x follows target as a critically damped spring (*v its rate): it sets
  * off with the speed it had, not with a jump of speed as ab_smooth does, so
  * what it drives does not jerk when the target leaps. Exact over dt for a
  * target that holds; about as quick as ab_smooth with the same tau (95% of
- * a step in 3 tau). tau <= 0: jump. */
-static inline double ab_follow(double *x, double *v, double target, double dt, double tau)
+ * a step in 3 tau). tau <= 0: jump. size: as for ab_smooth. */
+static inline double ab_follow(double *x, double *v, double target, double dt, double tau,
+                               double size)
 {
     if (!(tau > 0)) {
         *v = 0;
@@ -134,8 +137,8 @@ static inline double ab_follow(double *x, double *v, double target, double dt, d
     double w = 1.58 / tau, e = *x - target, k = *v + w * e, decay = exp(-w * dt);
     *x = target + (e + k * dt) * decay;
     *v = (*v - w * k * dt) * decay;
-    if (fabs(*x - target) <= AB_GAIT_ARRIVED * fmax(1.0, fabs(target)) &&
-        fabs(*v) * tau <= AB_GAIT_ARRIVED * fmax(1.0, fabs(target))) {
+    double near = AB_GAIT_ARRIVED * fmax(size, fabs(target));
+    if (fabs(*x - target) <= near && fabs(*v) * tau <= near) {
         *x = target; /* arrived (see ab_smooth) */
         *v = 0;
     }

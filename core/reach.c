@@ -347,6 +347,9 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
 #define DUCK_PROBE_STEP 0.05
 #define DUCK_PROBES_MAX 32
 
+/* A duck need within this share of the height of the duck is at it. */
+#define DUCK_TIE 1e-6
+
 /* How far the head must come down now (0 when it clears everything). */
 static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v3 forward,
                       double speed, double *now, double *ahead, double *clearance, ab_err *err)
@@ -478,7 +481,14 @@ static bool swing_ground(const ab_reach *r, ab_phys_world *w, int k, ab_v3 shift
  * as the current pose has them but shifted with the ankle, clear static
  * geometry: spheres along the shin (0.02 H) and the foot (0.005 H), each
  * pushed out along its contact normal, the push scaled by how far along
- * the shin the sphere sits (the knee barely moves with the ankle). */
+ * the shin the sphere sits (the knee barely moves with the ankle). Each
+ * push is the sphere's depth and as much again, at most LEG_PUSH_HAIR of
+ * the height more, so that it ends clear of what it met. It grows from
+ * nothing with the depth: a toe resting just on the ground (its sphere
+ * touching it, as a foot laid flat has it) got the whole hair for a depth
+ * of 1e-9 or no push at all as rounding fell, 2 mm between the same scene
+ * in metres and in centimetres. */
+#define LEG_PUSH_HAIR 0.001
 static bool leg_push(const ab_reach *r, ab_phys_world *w, int k, ab_v3 target, ab_v3 *push,
                      ab_err *err)
 {
@@ -501,7 +511,8 @@ static bool leg_push(const ab_reach *r, ab_phys_world *w, int k, ab_v3 target, a
             return false;
         if (n == 0 || c[0].distance >= rad)
             continue;
-        double depth = (rad - c[0].distance + 0.001 * r->height) / probe[i].lever;
+        double into = rad - c[0].distance;
+        double depth = (into + fmin(into, LEG_PUSH_HAIR * r->height)) / probe[i].lever;
         if (depth > ab_v3_len(*push))
             *push = ab_v3_scale(c[0].normal, depth);
     }
@@ -585,9 +596,9 @@ static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effec
     if (!r->locked[k]) {
         ab_v3 *b = &r->toe_back[k], *v = &r->toe_back_rate[k];
         double tau = r->f->smooth_time;
-        ab_follow(&b->x, &v->x, 0, dt, tau);
-        ab_follow(&b->y, &v->y, 0, dt, tau);
-        ab_follow(&b->z, &v->z, 0, dt, tau);
+        ab_follow(&b->x, &v->x, 0, dt, tau, r->height);
+        ab_follow(&b->y, &v->y, 0, dt, tau, r->height);
+        ab_follow(&b->z, &v->z, 0, dt, tau, r->height);
         e->target = ab_v3_add(e->target, *b);
     }
     ab_v3 back, short_of;
@@ -869,7 +880,13 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     if (r->duck_on && !duck_need(r, world, r->model, forward, speed, &now, &ahead, &clearance, err))
         return false;
     double attack = tau * 0.5, release = tau * 2.0;
-    ab_follow(&r->duck, &r->duck_rate, ahead, dt, ahead > r->duck ? attack : release);
+    /* Attack while the need is at the duck or above: held at the ceiling's
+     * need (`now`) in one tick, the duck meets the same need measured
+     * again in the next, equal but for rounding, and the last bit chose the
+     * attack or the slow release (the bake in centimetres ducked 8e-6 H
+     * apart from the one in metres, and the feet followed). */
+    bool rising = ahead > r->duck - DUCK_TIE * r->height;
+    ab_follow(&r->duck, &r->duck_rate, ahead, dt, rising ? attack : release, r->height);
     if (r->duck < now) {
         /* never less than the ceiling over the head needs now */
         r->duck = now;
@@ -931,7 +948,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->clear_rate[k] = 0;
             r->clear_set[k] = true;
         }
-        ab_follow(&r->clear[k], &r->clear_rate[k], coming, dt, CLEAR_TAU * tau);
+        ab_follow(&r->clear[k], &r->clear_rate[k], coming, dt, CLEAR_TAU * tau, r->height);
         double under = has_ground[k] ? fmax(hard, ground[k]) : hard;
         if (r->clear[k] < under) {
             r->clear[k] = under;
@@ -1008,7 +1025,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     }
     r->last_stance = stance;
     need_drop = fmin(need_drop, 0.2 * r->height) * r->feet_weight;
-    r->feet_drop = fmax(ab_smooth(r->feet_drop, need_drop, dt, tau), need_drop);
+    r->feet_drop = fmax(ab_smooth(r->feet_drop, need_drop, dt, tau, r->height), need_drop);
     double drop = 0.5 * r->duck + r->feet_drop;
     rep->hips_drop = drop;
     if (drop > 0) {

@@ -174,7 +174,7 @@ bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab
                 }
             }
         } else if (s->kind == AB_STEP_STOP) {
-            finished = w->speed <= 1e-6 && w->st.grounded;
+            finished = w->speed <= 1e-6 * w->height && w->st.grounded;
         } else if (s->kind == AB_STEP_WAIT) {
             finished = w->step_elapsed >= s->seconds - 1e-9;
         } else if (s->kind == AB_STEP_TURN) {
@@ -204,7 +204,7 @@ bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab
     /* Ease speed and heading toward what the step wants. */
     double dv = want_speed - w->speed, lim = w->accel * w->dt;
     w->speed += dv > lim ? lim : dv < -lim ? -lim : dv;
-    if (w->speed < 1e-9)
+    if (w->speed < 1e-9 * w->height) /* at rest, in any unit */
         w->speed = 0;
     double dh = wrap_angle(want_heading - w->heading), hl = w->turn_rate * w->dt;
     w->heading = wrap_angle(w->heading + (dh > hl ? hl : dh < -hl ? -hl : dh));
