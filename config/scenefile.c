@@ -85,7 +85,8 @@ static const ab_xs_attr move_attrs[] = {
     {.name = "to", .type = AB_XS_STRING, .required = true,
      .doc = "point to reach; its up component is ignored" VEC_DOC},
     {.name = "speed", .type = AB_XS_NUMBER, .def_doc = "Locomotion walk_speed (Run: run_speed)",
-     .lo = 0, .lo_open = true, .hi = 1e6, .unit = "units/s", .doc = "horizontal speed"},
+     .lo = 0, .lo_open = true, .hi = INFINITY, .unit = "units/s",
+     .doc = "horizontal speed, at most 1e6 m/s"},
     {.name = NULL},
 };
 static const ab_xs_attr turn_attrs[] = {
@@ -95,7 +96,7 @@ static const ab_xs_attr turn_attrs[] = {
 };
 static const ab_xs_attr jump_attrs[] = {
     {.name = "speed", .type = AB_XS_NUMBER, .def_doc = "enough to rise 0.25 H", .lo = 0,
-     .lo_open = true, .hi = 1e6, .unit = "units/s", .doc = "take-off speed"},
+     .lo_open = true, .hi = INFINITY, .unit = "units/s", .doc = "take-off speed, at most 1e6 m/s"},
     {.name = NULL},
 };
 static const ab_xs_attr wait_attrs[] = {
@@ -230,20 +231,34 @@ static bool nomem(reader *r)
     return ab_diag_error(r->d, AB_E_NOMEM, r->doc->path, 0, 0, "out of memory reading the scene");
 }
 
-/* Three numbers separated by white space or commas. */
 /* A position the physics holds: each coordinate within AB_PHYS_MAX_VALUE
- * (scene units, as the physics takes them), else an error at v. */
+ * metres (the physics runs in metres; the message gives it in scene
+ * units), else an error at v. */
 static bool position_in_range(reader *r, const ab_xs_value *v, ab_v3 p)
 {
-    double m = AB_PHYS_MAX_VALUE;
+    double m = AB_PHYS_MAX_VALUE / r->s->unit;
     if (fabs(p.x) <= m && fabs(p.y) <= m && fabs(p.z) <= m)
         return true;
     return ab_diag_error(r->d, AB_E_RANGE, r->doc->path, v->line, v->col,
-                         "a position must be within %g of the origin on every axis (the "
+                         "a position must be within %g of the origin on every axis (%g m, the "
                          "physics' range)",
-                         m);
+                         m, AB_PHYS_MAX_VALUE);
 }
 
+/* A speed (or the gravity's size) the physics holds: at most
+ * AB_PHYS_MAX_VALUE metres per second (squared), else an error at v. */
+static bool speed_in_range(reader *r, const ab_xs_value *v, double speed, const char *what,
+                           const char *per)
+{
+    double m = AB_PHYS_MAX_VALUE / r->s->unit;
+    if (fabs(speed) <= m)
+        return true;
+    return ab_diag_error(r->d, AB_E_RANGE, r->doc->path, v->line, v->col,
+                         "%s must be at most %g (%g m/%s, the physics' range)", what, m,
+                         AB_PHYS_MAX_VALUE, per);
+}
+
+/* Three numbers separated by white space or commas. */
 static bool parse_vec(reader *r, const ab_xs_value *v, ab_v3 *out)
 {
     if (!v->text)
@@ -340,16 +355,16 @@ static bool read_object(reader *r, const ab_xml_elem *e, const ab_xs_elem *spec,
         ab_v3 size = {0, 0, 0};
         const ab_xs_value *sv = get(spec, v, "size");
         ok &= parse_vec(r, sv, &size);
-        double lo = 2 * AB_PHYS_MIN_SIZE, hi = 2 * AB_PHYS_MAX_VALUE;
+        double lo = 2 * AB_PHYS_MIN_SIZE / r->s->unit, hi = 2 * AB_PHYS_MAX_VALUE / r->s->unit;
         if (ok && !(size.x > 0 && size.y > 0 && size.z > 0))
             ok = ab_diag_error(r->d, AB_E_RANGE, r->doc->path, sv->line, sv->col,
                                "a box's size must be positive on every axis");
         else if (ok && !(size.x >= lo && size.y >= lo && size.z >= lo && size.x <= hi &&
                          size.y <= hi && size.z <= hi))
             ok = ab_diag_error(r->d, AB_E_RANGE, r->doc->path, sv->line, sv->col,
-                               "a box's size must be within %g..%g on every axis (what the "
-                               "physics holds)",
-                               lo, hi);
+                               "a box's size must be within %g..%g on every axis (%g..%g m, "
+                               "what the physics holds)",
+                               lo, hi, 2 * AB_PHYS_MIN_SIZE, 2 * AB_PHYS_MAX_VALUE);
         o->half_extents = ab_v3_scale(size, 0.5);
         snprintf(label, sizeof label, "box#%d", index);
     } else {
@@ -422,12 +437,14 @@ static bool read_step(reader *r, const ab_xml_elem *e, const ab_xs_elem *spec,
         st->kind = ab_xml_name_is(e->name, "Walk") ? AB_STEP_WALK : AB_STEP_RUN;
         ok &= parse_vec(r, get(spec, v, "to"), &st->target);
         st->speed = num_or(spec, v, "speed", 0);
+        ok &= speed_in_range(r, get(spec, v, "speed"), st->speed, "a speed", "s");
     } else if (ab_xml_name_is(e->name, "Turn")) {
         st->kind = AB_STEP_TURN;
         st->heading = num_or(spec, v, "heading", 0) * AB_DEG2RAD;
     } else if (ab_xml_name_is(e->name, "Jump")) {
         st->kind = AB_STEP_JUMP;
         st->speed = num_or(spec, v, "speed", 0);
+        ok &= speed_in_range(r, get(spec, v, "speed"), st->speed, "a take-off speed", "s");
     } else if (ab_xml_name_is(e->name, "Wait")) {
         st->kind = AB_STEP_WAIT;
         st->seconds = num_or(spec, v, "seconds", 0);
@@ -562,11 +579,17 @@ static bool read_root(reader *r)
     ab_xs_value v[AB_XS_MAX_ATTRS];
     bool ok = ab_xs_read(r->doc, root, rspec, v, r->d);
     s->unit = num_or(rspec, v, "unit", 1);
+    /* ab_xs_read reported a unit out of its range; the lengths that follow
+     * are checked in metres, so they take 1 rather than an error each */
+    if (!(s->unit > 0 && s->unit <= 1e9))
+        s->unit = 1;
     const ab_xs_value *up = get(rspec, v, "up");
     s->up = up && up->text && up->choice == 1 ? 2 : 1;
     double g = 9.8 / s->unit;
     s->gravity = s->up == 2 ? ab_v3_make(0, 0, -g) : ab_v3_make(0, -g, 0);
-    ok &= parse_vec(r, get(rspec, v, "gravity"), &s->gravity);
+    const ab_xs_value *gv = get(rspec, v, "gravity");
+    ok &= parse_vec(r, gv, &s->gravity) &&
+          speed_in_range(r, gv, ab_v3_len(s->gravity), "the gravity's size", "s^2");
     const ab_xs_value *rate = get(rspec, v, "step_rate");
     s->step_rate = 60;
     /* Out of range is reported by ab_xs_read (and must not reach the cast). */

@@ -582,6 +582,7 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
     }
     ab_phys_world_desc wd;
     memset(&wd, 0, sizeof wd);
+    wd.unit = b->scene->unit; /* the physics runs in metres */
     wd.gravity = b->scene->gravity;
     wd.weightless = ab_v3_len(b->scene->gravity) == 0;
     wd.step = 1.0 / (double)b->scene->step_rate;

@@ -100,25 +100,29 @@ struct Bad {
     throw Bad();
 }
 
-void need_finite(ab_err *e, const char *what, double v)
+// The checks take the caller's value and, for lengths (and speeds and
+// accelerations), `unit`, the world's metres per unit: the limits hold in
+// metres, where Bullet works, and the messages give them in the caller's
+// units.
+void need_finite(ab_err *e, const char *what, double v, double unit = 1)
 {
     if (!std::isfinite(v))
         fail(e, AB_E_NUMBER, "%s is not a finite number", what);
-    if (std::fabs(v) > AB_PHYS_MAX_VALUE)
-        fail(e, AB_E_RANGE, "%s is beyond %g", what, AB_PHYS_MAX_VALUE);
+    if (!(std::fabs(v * unit) <= AB_PHYS_MAX_VALUE))
+        fail(e, AB_E_RANGE, "%s is beyond %g", what, AB_PHYS_MAX_VALUE / unit);
 }
-void need_range(ab_err *e, const char *what, double v, double lo, double hi)
+void need_range(ab_err *e, const char *what, double v, double lo, double hi, double unit = 1)
 {
     if (!std::isfinite(v))
         fail(e, AB_E_NUMBER, "%s is not a finite number", what);
-    if (!(v >= lo && v <= hi))
-        fail(e, AB_E_RANGE, "%s must be in [%g, %g]", what, lo, hi);
+    if (!(v * unit >= lo && v * unit <= hi))
+        fail(e, AB_E_RANGE, "%s must be in [%g, %g]", what, lo / unit, hi / unit);
 }
-void need_v3(ab_err *e, const char *what, ab_v3 v)
+void need_v3(ab_err *e, const char *what, ab_v3 v, double unit = 1)
 {
-    need_finite(e, what, v.x);
-    need_finite(e, what, v.y);
-    need_finite(e, what, v.z);
+    need_finite(e, what, v.x, unit);
+    need_finite(e, what, v.y, unit);
+    need_finite(e, what, v.z, unit);
 }
 void need_quat(ab_err *e, const char *what, ab_quat q)
 {
@@ -188,6 +192,7 @@ struct Object {
 
 } // namespace
 
+// Everything in it is in metres (see ab_phys_world).
 struct ab_phys_character {
     ab_phys_world *w = nullptr;
     std::unique_ptr<btCapsuleShape> shape;
@@ -196,6 +201,16 @@ struct ab_phys_character {
     double vy = 0; // integrated vertical speed while airborne
     ab_phys_character_state st{};
 };
+
+// The world works in metres whatever the caller's unit: Bullet's own
+// tolerances are absolute lengths made for metre-sized things (GJK stops
+// within 0.001, contacts break at 0.02, edges round by the margin), and so
+// are this shim's (the default margin and skin), so a scene in centimetres
+// met them a hundred times finer and walked differently (a step climbed in
+// metres stopped the capsule in centimetres). Every length, speed and
+// acceleration is converted once where it comes in, and back where it goes
+// out; masses (kg), times and angles are the same in every unit, and
+// torques are N m.
 
 struct ab_phys_world {
     std::unique_ptr<btDefaultCollisionConfiguration> config;
@@ -209,7 +224,8 @@ struct ab_phys_world {
     int up_axis = 1;
     ab_v3 up{0, 1, 0};
     ab_v3 gravity{0, -AB_PHYS_GRAVITY_DEFAULT, 0};
-    double margin = AB_PHYS_MARGIN_DEFAULT;
+    double margin = AB_PHYS_MARGIN_DEFAULT; // metres
+    double unit = 1; // metres per caller unit
     long ticks = 0;
     std::vector<ab_phys_contact> scratch;
 
@@ -234,6 +250,22 @@ struct ab_phys_world {
 };
 
 namespace {
+
+// Lengths (and speeds, accelerations) between the caller's units and metres.
+inline double to_m(const ab_phys_world *w, double v) { return v * w->unit; }
+inline ab_v3 to_m(const ab_phys_world *w, ab_v3 v) { return scale(v, w->unit); }
+inline double from_m(const ab_phys_world *w, double v) { return v / w->unit; }
+inline ab_v3 from_m(const ab_phys_world *w, ab_v3 v)
+{
+    return v3(v.x / w->unit, v.y / w->unit, v.z / w->unit);
+}
+
+ab_phys_contact contact_out(const ab_phys_world *w, ab_phys_contact c)
+{
+    c.point = from_m(w, c.point);
+    c.distance = from_m(w, c.distance);
+    return c;
+}
 
 Object &object_at(const ab_phys_world *w, int handle, ab_err *e)
 {
@@ -277,15 +309,36 @@ void check_material(ab_err *e, const ab_phys_material *m)
     }
 }
 
+void need_half_extents(ab_err *e, const char *what, ab_v3 h, double unit)
+{
+    const double axes[3] = {h.x, h.y, h.z};
+    for (int k = 0; k < 3; k++) {
+        char name[64];
+        snprintf(name, sizeof name, "%s.%c", what, "xyz"[k]);
+        need_range(e, name, axes[k], AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE, unit);
+    }
+}
+
+// A caller's shape in metres (checked first).
+ab_phys_shape shape_to_m(const ab_phys_world *w, const ab_phys_shape *s)
+{
+    ab_phys_shape m = *s;
+    m.radius = to_m(w, s->radius);
+    m.half_height = to_m(w, s->half_height);
+    m.half_extents = to_m(w, s->half_extents);
+    m.offset = to_m(w, s->offset);
+    return m;
+}
+
 double box_margin(const ab_phys_world *w, ab_v3 h)
 {
     double m = std::min(std::min(h.x, h.y), h.z) * 0.25;
     return std::min(w->margin, m);
 }
 
-void check_shape(ab_err *e, const ab_phys_shape *s, bool allow_none)
+void check_shape(ab_err *e, const ab_phys_shape *s, bool allow_none, double unit)
 {
-    need_v3(e, "shape offset", s->offset);
+    need_v3(e, "shape offset", s->offset, unit);
     need_quat(e, "shape rotation", s->rotation);
     switch (s->type) {
     case AB_PHYS_SHAPE_NONE:
@@ -293,16 +346,14 @@ void check_shape(ab_err *e, const ab_phys_shape *s, bool allow_none)
             fail(e, AB_E_RANGE, "%s needs a sphere, capsule or box", "shape");
         break;
     case AB_PHYS_SHAPE_SPHERE:
-        need_range(e, "sphere radius", s->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        need_range(e, "sphere radius", s->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE, unit);
         break;
     case AB_PHYS_SHAPE_CAPSULE:
-        need_range(e, "capsule radius", s->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
-        need_range(e, "capsule half_height", s->half_height, 0, AB_PHYS_MAX_VALUE);
+        need_range(e, "capsule radius", s->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE, unit);
+        need_range(e, "capsule half_height", s->half_height, 0, AB_PHYS_MAX_VALUE, unit);
         break;
     case AB_PHYS_SHAPE_BOX:
-        need_range(e, "box half_extents.x", s->half_extents.x, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
-        need_range(e, "box half_extents.y", s->half_extents.y, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
-        need_range(e, "box half_extents.z", s->half_extents.z, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        need_half_extents(e, "box half_extents", s->half_extents, unit);
         break;
     default:
         fail(e, AB_E_RANGE, "%s type is unknown", "shape");
@@ -567,7 +618,7 @@ void copy_contacts(const ab_phys_world *w, ab_phys_contact *out, int cap, int *c
         *count = n;
     int k = std::min(n, cap);
     for (int i = 0; i < k; i++)
-        out[i] = w->scratch[(size_t)i];
+        out[i] = contact_out(w, w->scratch[(size_t)i]);
 }
 
 void deepest_of(const ab_phys_world *w, double *depth, ab_phys_contact *deepest)
@@ -580,9 +631,9 @@ void deepest_of(const ab_phys_world *w, double *depth, ab_phys_contact *deepest)
         d = -best.distance;
     }
     if (depth)
-        *depth = d;
+        *depth = from_m(w, d);
     if (deepest)
-        *deepest = best;
+        *deepest = best.handle >= 0 ? contact_out(w, best) : best;
 }
 
 // ---------------------------------------------------------------- character
@@ -1057,13 +1108,16 @@ bool ab_phys_world_create(const ab_phys_world_desc *desc, ab_phys_world **out, a
             d = *desc;
         if (d.up != 0 && d.up != 1 && d.up != 2)
             fail(err, AB_E_RANGE, "%s must be 1 (Y) or 2 (Z)", "up axis");
-        need_v3(err, "gravity", d.gravity);
+        if (d.unit != 0)
+            need_range(err, "unit", d.unit, 1e-300, 1e300);
+        double unit = d.unit != 0 ? d.unit : 1.0;
+        need_v3(err, "gravity", d.gravity, unit);
         if (d.step != 0)
             need_range(err, "step", d.step, 1e-6, 1);
         if (d.solver_iterations != 0 && (d.solver_iterations < 1 || d.solver_iterations > 1000))
             fail(err, AB_E_RANGE, "%s must be in [1, 1000]", "solver_iterations");
         if (d.margin != 0)
-            need_range(err, "margin", d.margin, 1e-6, 1e3);
+            need_range(err, "margin", d.margin, 1e-6, 1e3, unit);
         mem = ab_mem_alloc(sizeof(ab_phys_world));
         if (!mem)
             throw std::bad_alloc();
@@ -1072,13 +1126,14 @@ bool ab_phys_world_create(const ab_phys_world_desc *desc, ab_phys_world **out, a
             w->up_axis = d.up == 2 ? 2 : 1;
             w->up = w->up_axis == 2 ? v3(0, 0, 1) : v3(0, 1, 0);
             w->step = d.step != 0 ? d.step : AB_PHYS_STEP_DEFAULT;
-            w->margin = d.margin != 0 ? d.margin : AB_PHYS_MARGIN_DEFAULT;
+            w->unit = unit;
+            w->margin = d.margin != 0 ? to_m(w, d.margin) : AB_PHYS_MARGIN_DEFAULT;
             if (d.weightless)
                 w->gravity = v3(0, 0, 0);
             else if (d.gravity.x == 0 && d.gravity.y == 0 && d.gravity.z == 0)
                 w->gravity = scale(w->up, -AB_PHYS_GRAVITY_DEFAULT);
             else
-                w->gravity = d.gravity;
+                w->gravity = to_m(w, d.gravity);
             w->config.reset(new btDefaultCollisionConfiguration());
             w->dispatcher.reset(new btCollisionDispatcher(w->config.get()));
             w->broadphase.reset(new btDbvtBroadphase());
@@ -1113,7 +1168,8 @@ void ab_phys_world_destroy(ab_phys_world *w)
 
 double ab_phys_world_step_length(const ab_phys_world *w) { return w->step; }
 ab_v3 ab_phys_world_up(const ab_phys_world *w) { return w->up; }
-ab_v3 ab_phys_world_gravity(const ab_phys_world *w) { return w->gravity; }
+ab_v3 ab_phys_world_gravity(const ab_phys_world *w) { return from_m(w, w->gravity); }
+double ab_phys_world_unit(const ab_phys_world *w) { return w->unit; }
 long ab_phys_world_ticks(const ab_phys_world *w) { return w->ticks; }
 int ab_phys_object_count(const ab_phys_world *w) { return (int)w->objects.size(); }
 
@@ -1158,24 +1214,20 @@ bool ab_phys_add_box(ab_phys_world *w, const ab_phys_box *box, int *handle, ab_e
     return guard(err, [&] {
         need_ptr(err, "world", w);
         need_ptr(err, "box", box);
-        need_range(err, "box half_extents.x", box->half_extents.x, AB_PHYS_MIN_SIZE,
-                   AB_PHYS_MAX_VALUE);
-        need_range(err, "box half_extents.y", box->half_extents.y, AB_PHYS_MIN_SIZE,
-                   AB_PHYS_MAX_VALUE);
-        need_range(err, "box half_extents.z", box->half_extents.z, AB_PHYS_MIN_SIZE,
-                   AB_PHYS_MAX_VALUE);
-        need_v3(err, "box position", box->position);
+        need_half_extents(err, "box half_extents", box->half_extents, w->unit);
+        need_v3(err, "box position", box->position, w->unit);
         need_quat(err, "box rotation", box->rotation);
         check_material(err, &box->material);
         std::unique_ptr<Object> o(new Object());
         o->kind = AB_PHYS_STATIC;
         o->id = box->id;
-        std::unique_ptr<btBoxShape> s(new btBoxShape(bv(box->half_extents)));
-        s->setMargin(btScalar(box_margin(w, box->half_extents)));
+        ab_v3 half = to_m(w, box->half_extents);
+        std::unique_ptr<btBoxShape> s(new btBoxShape(bv(half)));
+        s->setMargin(btScalar(box_margin(w, half)));
         o->shape.reset(s.release());
         o->obj.reset(new btCollisionObject());
         o->obj->setCollisionShape(o->shape.get());
-        o->obj->setWorldTransform(xf(box->position, box->rotation));
+        o->obj->setWorldTransform(xf(to_m(w, box->position), box->rotation));
         material_in(err, &box->material, o->obj.get());
         int h = push_object(w, std::move(o), G_STATIC, M_STATIC);
         if (handle)
@@ -1189,7 +1241,7 @@ bool ab_phys_add_plane(ab_phys_world *w, const ab_phys_plane *plane, int *handle
         need_ptr(err, "world", w);
         need_ptr(err, "plane", plane);
         need_v3(err, "plane normal", plane->normal);
-        need_finite(err, "plane constant", plane->constant);
+        need_finite(err, "plane constant", plane->constant, w->unit);
         check_material(err, &plane->material);
         double l = len(plane->normal);
         if (!(l > 1e-9))
@@ -1198,7 +1250,7 @@ bool ab_phys_add_plane(ab_phys_world *w, const ab_phys_plane *plane, int *handle
         std::unique_ptr<Object> o(new Object());
         o->kind = AB_PHYS_STATIC;
         o->id = plane->id;
-        o->shape.reset(new btStaticPlaneShape(bv(n), btScalar(plane->constant)));
+        o->shape.reset(new btStaticPlaneShape(bv(n), btScalar(to_m(w, plane->constant))));
         o->obj.reset(new btCollisionObject());
         o->obj->setCollisionShape(o->shape.get());
         o->obj->setWorldTransform(btTransform::getIdentity());
@@ -1221,7 +1273,7 @@ bool ab_phys_add_mesh(ab_phys_world *w, const ab_phys_mesh *mesh, int *handle, a
             fail(err, AB_E_RANGE, "%s must be in [1, %g]", "mesh triangle count", (double)limit);
         need_ptr(err, "mesh vertices", mesh->vertices);
         need_ptr(err, "mesh indices", mesh->indices);
-        need_v3(err, "mesh position", mesh->position);
+        need_v3(err, "mesh position", mesh->position, w->unit);
         need_quat(err, "mesh rotation", mesh->rotation);
         need_v3(err, "mesh scale", mesh->scale);
         check_material(err, &mesh->material);
@@ -1237,7 +1289,8 @@ bool ab_phys_add_mesh(ab_phys_world *w, const ab_phys_mesh *mesh, int *handle, a
         for (int i = 0; i < mesh->nvertices; i++) {
             ab_v3 v = v3(mesh->vertices[3 * i] * sc.x, mesh->vertices[3 * i + 1] * sc.y,
                          mesh->vertices[3 * i + 2] * sc.z);
-            need_v3(err, "mesh vertex (scaled)", v);
+            need_v3(err, "mesh vertex (scaled)", v, w->unit);
+            v = to_m(w, v);
             o->verts[(size_t)3 * i] = btScalar(v.x);
             o->verts[(size_t)3 * i + 1] = btScalar(v.y);
             o->verts[(size_t)3 * i + 2] = btScalar(v.z);
@@ -1280,7 +1333,7 @@ bool ab_phys_add_mesh(ab_phys_world *w, const ab_phys_mesh *mesh, int *handle, a
         o->shape.reset(s.release());
         o->obj.reset(new btCollisionObject());
         o->obj->setCollisionShape(o->shape.get());
-        o->obj->setWorldTransform(xf(mesh->position, mesh->rotation));
+        o->obj->setWorldTransform(xf(to_m(w, mesh->position), mesh->rotation));
         material_in(err, &mesh->material, o->obj.get());
         int h = push_object(w, std::move(o), G_STATIC, M_STATIC);
         if (handle)
@@ -1356,18 +1409,19 @@ bool ab_phys_add_kinematic(ab_phys_world *w, const ab_phys_kinematic_desc *desc,
     return guard(err, [&] {
         need_ptr(err, "world", w);
         need_ptr(err, "kinematic desc", desc);
-        check_shape(err, &desc->shape, true);
-        need_v3(err, "kinematic position", desc->position);
+        check_shape(err, &desc->shape, true, w->unit);
+        need_v3(err, "kinematic position", desc->position, w->unit);
         need_quat(err, "kinematic rotation", desc->rotation);
         check_material(err, &desc->material);
+        ab_phys_shape shape = shape_to_m(w, &desc->shape);
         std::unique_ptr<Object> o(new Object());
         o->kind = AB_PHYS_KINEMATIC;
         o->id = desc->id;
-        o->anchor = desc->shape.type == AB_PHYS_SHAPE_NONE;
-        o->local = shape_local(&desc->shape);
-        o->shape = make_shape(w, &desc->shape);
+        o->anchor = shape.type == AB_PHYS_SHAPE_NONE;
+        o->local = shape_local(&shape);
+        o->shape = make_shape(w, &shape);
         btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, o->shape.get());
-        ci.m_startWorldTransform = xf(desc->position, desc->rotation) * o->local;
+        ci.m_startWorldTransform = xf(to_m(w, desc->position), desc->rotation) * o->local;
         std::unique_ptr<btRigidBody> b(new btRigidBody(ci));
         b->setCollisionFlags(b->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
         b->setActivationState(DISABLE_DEACTIVATION);
@@ -1391,9 +1445,9 @@ static bool kinematic_set(ab_phys_world *w, int handle, ab_v3 position, ab_quat 
             snprintf(what, sizeof what, "handle %d", handle);
             fail(err, AB_E_MISMATCH, "%s is not a kinematic body", what);
         }
-        need_v3(err, "kinematic position", position);
+        need_v3(err, "kinematic position", position, w->unit);
         need_quat(err, "kinematic rotation", rotation);
-        btTransform t = xf(position, rotation) * o.local;
+        btTransform t = xf(to_m(w, position), rotation) * o.local;
         btRigidBody *b = o.body();
         b->setWorldTransform(t);
         if (teleport) {
@@ -1426,9 +1480,9 @@ bool ab_phys_add_dynamic(ab_phys_world *w, const ab_phys_dynamic_desc *desc, int
         need_ptr(err, "world", w);
         need_ptr(err, "dynamic desc", desc);
         Object &parent = body_at(w, desc->parent, err);
-        check_shape(err, &desc->shape, false);
+        check_shape(err, &desc->shape, false, w->unit);
         need_range(err, "mass", desc->mass, 1e-9, AB_PHYS_MAX_VALUE);
-        need_v3(err, "dynamic position", desc->position);
+        need_v3(err, "dynamic position", desc->position, w->unit);
         need_quat(err, "dynamic rotation", desc->rotation);
         need_range(err, "linear_damping", desc->linear_damping, 0, 1);
         need_range(err, "angular_damping", desc->angular_damping, 0, 1);
@@ -1436,14 +1490,15 @@ bool ab_phys_add_dynamic(ab_phys_world *w, const ab_phys_dynamic_desc *desc, int
         ab_phys_joint j = desc->joint.set ? desc->joint : ab_phys_joint_default();
         check_joint(err, &j);
 
+        ab_phys_shape shape = shape_to_m(w, &desc->shape);
         std::unique_ptr<Object> o(new Object());
         o->kind = AB_PHYS_DYNAMIC;
         o->id = desc->id;
-        o->local = shape_local(&desc->shape);
-        o->shape = make_shape(w, &desc->shape);
+        o->local = shape_local(&shape);
+        o->shape = make_shape(w, &shape);
         btVector3 inertia(0, 0, 0);
         o->shape->calculateLocalInertia(btScalar(desc->mass), inertia);
-        btTransform frame = xf(desc->position, desc->rotation);
+        btTransform frame = xf(to_m(w, desc->position), desc->rotation);
         btRigidBody::btRigidBodyConstructionInfo ci(btScalar(desc->mass), nullptr,
                                                     o->shape.get(), inertia);
         ci.m_startWorldTransform = frame * o->local;
@@ -1492,7 +1547,7 @@ bool ab_phys_body_transform(const ab_phys_world *w, int handle, ab_v3 *position,
         const Object &o = body_at(w, handle, err);
         btTransform t = body_frame(o);
         if (position)
-            *position = av(t.getOrigin());
+            *position = from_m(w, av(t.getOrigin()));
         if (rotation)
             *rotation = quat_in(aq(t.getRotation()));
     });
@@ -1505,7 +1560,7 @@ bool ab_phys_body_velocity(const ab_phys_world *w, int handle, ab_v3 *linear, ab
         need_ptr(err, "world", w);
         const Object &o = body_at(w, handle, err);
         if (linear)
-            *linear = av(o.body()->getLinearVelocity());
+            *linear = from_m(w, av(o.body()->getLinearVelocity()));
         if (angular)
             *angular = av(o.body()->getAngularVelocity());
     });
@@ -1537,21 +1592,23 @@ bool ab_phys_ray(const ab_phys_world *w, ab_v3 from, ab_v3 to, unsigned mask, ab
     return guard(err, [&] {
         need_ptr(err, "world", w);
         need_ptr(err, "hit", hit);
-        need_v3(err, "ray start", from);
-        need_v3(err, "ray end", to);
+        need_v3(err, "ray start", from, w->unit);
+        need_v3(err, "ray end", to, w->unit);
         int m = query_mask(err, mask);
         ab_phys_hit r{};
         r.handle = r.id = -1;
+        // The hit is worked out in metres, the point and distance along the
+        // caller's own segment.
         ab_v3 d = sub(to, from);
         double l = len(d);
-        if (l > 1e-9) {
+        if (to_m(w, l) > 1e-9) {
             RayCallback cb(w);
             cb.m_collisionFilterGroup = G_QUERY;
             cb.m_collisionFilterMask = m;
             // The default subsimplex cast stops up to ~0.005 short on
             // round shapes; the GJK cast is accurate to Bullet's 0.001.
             cb.m_flags = btTriangleRaycastCallback::kF_UseGjkConvexCastRaytest;
-            ray_nearest(w, bv(from), bv(to), &cb);
+            ray_nearest(w, bv(to_m(w, from)), bv(to_m(w, to)), &cb);
             if (cb.best_handle >= 0 && cb.best <= 1) {
                 const Object &o = *w->objects[(size_t)cb.best_handle];
                 double f = std::max(0.0, std::min(1.0, (double)cb.best));
@@ -1579,18 +1636,19 @@ bool ab_phys_sphere_query(ab_phys_world *w, ab_v3 centre, double radius, unsigne
         *count = 0;
     return guard(err, [&] {
         need_ptr(err, "world", w);
-        need_v3(err, "sphere centre", centre);
-        need_range(err, "sphere radius", radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        need_v3(err, "sphere centre", centre, w->unit);
+        need_range(err, "sphere radius", radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE, w->unit);
         if (cap < 0)
             fail(err, AB_E_RANGE, "%s is negative", "contact capacity");
         if (cap > 0)
             need_ptr(err, "contact array", out);
         int m = query_mask(err, mask);
-        btSphereShape sphere{btScalar(radius)};
+        double r = to_m(w, radius);
+        btSphereShape sphere{btScalar(r)};
         btCollisionObject obj;
         obj.setCollisionShape(&sphere);
-        obj.setWorldTransform(btTransform(btQuaternion::getIdentity(), bv(centre)));
-        collect_contacts(w, &obj, m, 0.0, radius);
+        obj.setWorldTransform(btTransform(btQuaternion::getIdentity(), bv(to_m(w, centre))));
+        collect_contacts(w, &obj, m, 0.0, r);
         copy_contacts(w, out, cap, count);
     });
 }
@@ -1602,14 +1660,15 @@ void shape_query(ab_phys_world *w, ab_err *err, const ab_phys_shape *shape, ab_v
                  ab_quat rotation, unsigned mask)
 {
     need_ptr(err, "shape", shape);
-    check_shape(err, shape, false);
-    need_v3(err, "shape position", position);
+    check_shape(err, shape, false, w->unit);
+    need_v3(err, "shape position", position, w->unit);
     need_quat(err, "shape rotation", rotation);
     int m = query_mask(err, mask);
-    std::unique_ptr<btCollisionShape> s = make_shape(w, shape);
+    ab_phys_shape sm = shape_to_m(w, shape);
+    std::unique_ptr<btCollisionShape> s = make_shape(w, &sm);
     btCollisionObject obj;
     obj.setCollisionShape(s.get());
-    obj.setWorldTransform(xf(position, rotation) * shape_local(shape));
+    obj.setWorldTransform(xf(to_m(w, position), rotation) * shape_local(&sm));
     collect_contacts(w, &obj, m, 0.0, 0.0);
 }
 
@@ -1669,32 +1728,35 @@ bool ab_phys_character_add(ab_phys_world *w, const ab_phys_character_desc *desc,
         need_ptr(err, "world", w);
         need_ptr(err, "out", out);
         need_ptr(err, "character desc", desc);
-        need_range(err, "character radius", desc->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
-        need_range(err, "character height", desc->height, 2 * desc->radius, AB_PHYS_MAX_VALUE);
-        need_v3(err, "character position", desc->position);
+        const double unit = w->unit;
+        need_range(err, "character radius", desc->radius, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE,
+                   unit);
+        double radius = to_m(w, desc->radius);
+        need_range(err, "character height", desc->height, 2 * radius, AB_PHYS_MAX_VALUE, unit);
+        need_v3(err, "character position", desc->position, unit);
         if (desc->step_height != 0)
             need_range(err, "character step_height", desc->step_height, 0, desc->height * 0.5);
         if (desc->max_slope != 0)
             need_range(err, "character max_slope", desc->max_slope, 1e-3, AB_PI / 2 - 1e-3);
         if (desc->skin != 0)
-            need_range(err, "character skin", desc->skin, 1e-6, desc->radius * 0.5);
+            need_range(err, "character skin", desc->skin, 1e-6, radius * 0.5, unit);
         std::unique_ptr<ab_phys_character> c(new ab_phys_character());
         c->w = w;
-        c->radius = desc->radius;
-        c->height = desc->height;
-        c->step_h = desc->step_height != 0 ? desc->step_height : 0.5 * desc->radius;
+        c->radius = radius;
+        c->height = to_m(w, desc->height);
+        c->step_h = desc->step_height != 0 ? to_m(w, desc->step_height) : 0.5 * radius;
         double slope = desc->max_slope != 0 ? desc->max_slope : AB_PI / 4;
         c->cos_slope = std::cos(slope);
         c->tan_slope = std::min(10.0, std::tan(slope));
-        c->skin = desc->skin != 0 ? desc->skin : std::max(0.002, 0.01 * desc->radius);
-        c->skin = std::min(c->skin, 0.5 * desc->radius);
-        btScalar r = btScalar(desc->radius);
-        btScalar cyl = btScalar(desc->height - 2 * desc->radius);
+        c->skin = desc->skin != 0 ? to_m(w, desc->skin) : std::max(0.002, 0.01 * radius);
+        c->skin = std::min(c->skin, 0.5 * radius);
+        btScalar r = btScalar(radius);
+        btScalar cyl = btScalar(c->height - 2 * radius);
         if (w->up_axis == 2)
             c->shape.reset(new btCapsuleShapeZ(r, cyl));
         else
             c->shape.reset(new btCapsuleShape(r, cyl));
-        c->foot = desc->position;
+        c->foot = to_m(w, desc->position);
         ground_probe(c.get());
         w->characters.reserve(w->characters.size() + 1);
         *out = c.get();
@@ -1710,12 +1772,12 @@ bool ab_phys_character_move(ab_phys_world *w, ab_phys_character *c, ab_v3 veloci
         need_ptr(err, "character", c);
         if (c->w != w)
             fail(err, AB_E_MISMATCH, "%s belongs to another world", "character");
-        need_v3(err, "character velocity", velocity);
-        need_range(err, "jump speed", jump_speed, 0, AB_PHYS_MAX_VALUE);
+        need_v3(err, "character velocity", velocity, w->unit);
+        need_range(err, "jump speed", jump_speed, 0, AB_PHYS_MAX_VALUE, w->unit);
         ab_v3 foot = c->foot;
         double vy = c->vy;
         ab_phys_character_state st = c->st;
-        character_move(c, velocity, jump_speed);
+        character_move(c, to_m(w, velocity), to_m(w, jump_speed));
         if (!ab_v3_finite(c->st.position) || !ab_v3_finite(c->st.velocity) ||
             !std::isfinite(c->vy) || std::fabs(c->vy) > AB_PHYS_MAX_VALUE) {
             c->foot = foot;
@@ -1724,13 +1786,18 @@ bool ab_phys_character_move(ab_phys_world *w, ab_phys_character *c, ab_v3 veloci
             fail(err, AB_E_FAILED, "%s state is not finite", "character");
         }
         if (state)
-            *state = c->st;
+            ab_phys_character_get(c, state);
     });
 }
 
 void ab_phys_character_get(const ab_phys_character *c, ab_phys_character_state *state)
 {
+    const ab_phys_world *w = c->w;
     *state = c->st;
+    state->position = from_m(w, c->st.position);
+    state->velocity = from_m(w, c->st.velocity);
+    state->vertical_speed = from_m(w, c->st.vertical_speed);
+    state->impact_speed = from_m(w, c->st.impact_speed);
 }
 
 bool ab_phys_character_teleport(ab_phys_world *w, ab_phys_character *c, ab_v3 position,
@@ -1741,8 +1808,8 @@ bool ab_phys_character_teleport(ab_phys_world *w, ab_phys_character *c, ab_v3 po
         need_ptr(err, "character", c);
         if (c->w != w)
             fail(err, AB_E_MISMATCH, "%s belongs to another world", "character");
-        need_v3(err, "character position", position);
-        c->foot = position;
+        need_v3(err, "character position", position, w->unit);
+        c->foot = to_m(w, position);
         ground_probe(c);
     });
 }

@@ -40,8 +40,16 @@
  * So a skirt of dynamic bodies on a hip anchor collides with the scene and
  * with kinematic leg capsules, not with itself or the hip.
  *
- * Units are the caller's (scene units and seconds); the defaults below that
- * are lengths assume metres or similar (a character about 1-3 units tall). */
+ * Units. Lengths, positions, speeds and accelerations are the caller's
+ * (scene units), times are seconds; the world's `unit` says how many metres
+ * one of them is. Inside, the world runs in metres: Bullet's tolerances are
+ * absolute lengths made for metre-sized things (its GJK stops within 0.001,
+ * contacts break at 0.02, edges are rounded by the margin), so the same
+ * scene in centimetres or in metres meets them alike. Every length is
+ * converted once where it comes in and once where it goes out. Masses are
+ * kg and torques N m in every unit; the limits and defaults below that are
+ * lengths are metres (AB_PHYS_MAX_VALUE and AB_PHYS_MIN_SIZE as well: an
+ * error message gives them in the caller's units). */
 #ifndef AB_PHYSICS_H
 #define AB_PHYSICS_H
 
@@ -54,13 +62,13 @@
 extern "C" {
 #endif
 
-/* Largest absolute coordinate, size or speed accepted (Bullet computes in
- * float, whose steps at 1e6 are already 0.06 units). */
+/* Largest absolute coordinate, size (m) or speed (m/s) accepted (Bullet
+ * computes in float, whose steps at 1e6 are already 0.06 m). */
 #define AB_PHYS_MAX_VALUE 1e6
-/* Smallest radius, half extent or character height accepted. */
+/* Smallest radius, half extent or character radius accepted, metres. */
 #define AB_PHYS_MIN_SIZE 1e-4
-/* Defaults: step, gravity, friction and restitution are the reference
- * system's values. */
+/* Defaults: step, gravity (m/s^2), friction and restitution are the
+ * reference system's values; the margin is metres. */
 #define AB_PHYS_STEP_DEFAULT (1.0 / 60.0)
 #define AB_PHYS_GRAVITY_DEFAULT 9.8
 #define AB_PHYS_FRICTION_DEFAULT 0.8
@@ -83,9 +91,12 @@ typedef enum ab_phys_kind {
 /* ------------------------------------------------------------------ world */
 
 typedef struct ab_phys_world_desc {
+    /* Metres per unit of every length given to the world or read from it
+     * (see Units above), in (0, 1e300]. Default (0): 1. */
+    double unit;
     /* Acceleration of dynamic bodies and falling characters, units/s^2.
-     * Default (the zero vector): AB_PHYS_GRAVITY_DEFAULT down the up axis.
-     * Set `weightless` for no gravity at all. */
+     * Default (the zero vector): AB_PHYS_GRAVITY_DEFAULT m/s^2 down the up
+     * axis. Set `weightless` for no gravity at all. */
     ab_v3 gravity;
     bool weightless;
     /* Seconds per tick, in (0, 1]. Default: 1/60. */
@@ -94,11 +105,11 @@ typedef struct ab_phys_world_desc {
     int up;
     /* Sequential impulse solver iterations per tick, 1..1000. Default: 10. */
     int solver_iterations;
-    /* Collision margin of static boxes and meshes, units. A box keeps its
-     * size (Bullet rounds its edges by the margin, capped at a quarter of
-     * its smallest half extent); a mesh surface is thickened by it for
-     * contacts and sweeps (rays see the bare triangles).
-     * Default: AB_PHYS_MARGIN_DEFAULT (0.01). */
+    /* Collision margin of static boxes and meshes, units, within 1e-6..1e3
+     * m. A box keeps its size (Bullet rounds its edges by the margin,
+     * capped at a quarter of its smallest half extent); a mesh surface is
+     * thickened by it for contacts and sweeps (rays see the bare
+     * triangles). Default: AB_PHYS_MARGIN_DEFAULT (0.01 m). */
     double margin;
 } ab_phys_world_desc;
 
@@ -112,7 +123,8 @@ void ab_phys_world_destroy(ab_phys_world *w);
 /* The effective settings (defaults filled in). */
 double ab_phys_world_step_length(const ab_phys_world *w); /* seconds */
 ab_v3 ab_phys_world_up(const ab_phys_world *w);           /* unit up vector */
-ab_v3 ab_phys_world_gravity(const ab_phys_world *w);
+ab_v3 ab_phys_world_gravity(const ab_phys_world *w);     /* units/s^2 */
+double ab_phys_world_unit(const ab_phys_world *w);       /* metres per unit */
 /* Ticks taken by ab_phys_step so far. */
 long ab_phys_world_ticks(const ab_phys_world *w);
 /* Number of objects (static + bodies); handles run from 0 to this - 1. */
@@ -257,6 +269,8 @@ typedef struct ab_phys_joint {
     /* lower == upper locks an axis. X and Z within [-pi, pi], Y within
      * [-pi/2, pi/2] (Bullet's XYZ order); lower <= upper. */
     double lower[3], upper[3];
+    /* N m whatever the world's unit (the moment of inertia it acts on is
+     * in kg m^2), so a body swings alike in every unit. */
     double stiffness[3]; /* torque per radian, [0, 1e6]; 0 = no spring */
     double damping[3];   /* torque per radian per second, [0, 1e6] */
 } ab_phys_joint;
@@ -315,7 +329,7 @@ typedef struct ab_phys_hit {
  * inside a box, sphere or capsule does not hit that object. from == to hits
  * nothing. Ties in distance go to the lower handle. Accuracy: planes, boxes
  * and triangles to float precision; round shapes (bodies) to about 0.002
- * units (Bullet's GJK cast). Bodies are seen where the last step (or the
+ * m (Bullet's GJK cast). Bodies are seen where the last step (or the
  * last kinematic move) put them. */
 bool ab_phys_ray(const ab_phys_world *w, ab_v3 from, ab_v3 to, unsigned mask, ab_phys_hit *hit,
                  ab_err *err);
@@ -380,7 +394,7 @@ typedef struct ab_phys_character_desc {
      * Default (0): 45 deg. */
     double max_slope;
     /* Gap kept to surfaces, units, in (0, radius / 2]. Default: 0.01 *
-     * radius, at least 0.002 (Bullet's sweeps stop within 0.001 units). */
+     * radius, at least 0.002 m (Bullet's sweeps stop within 0.001 m). */
     double skin;
 } ab_phys_character_desc;
 

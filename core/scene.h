@@ -82,7 +82,8 @@ typedef struct ab_bake_features {
 
 typedef struct ab_scene {
     const char *path;            /* file the scene came from ("" for built-in) */
-    double unit;                 /* metres per scene unit. Default: 1 */
+    double unit;                 /* metres per scene unit (the physics runs in metres).
+                                    Default: 1 */
     int up;                      /* 1 = Y up, 2 = Z up. Default: 1 */
     ab_v3 gravity;               /* Default: 9.8 m/s^2 down, in scene units */
     long step_rate;              /* physics steps per second. Default: 60 */

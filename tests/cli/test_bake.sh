@@ -219,6 +219,29 @@ import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 sys.exit(not abs(rows[-1]["position"][1] - 0.6) < 0.01)' "$T/stairs.jsonl"
 
+# One scene in metres, centimetres and kilometres (unit and the
+# character's scale set so that it is the same 1.825 m character in the
+# same world) bakes the same motion: the BVH is in the character's own
+# units, so the files agree (to 1e-5, printed to 1e-6). In centimetres the
+# capsule stopped in front of the 0.15 m step and the Walks gave up (126
+# frames more, 2.8 m apart): the physics ran in scene units, where Bullet's
+# absolute tolerances (its margins rounding the step's edge by 0.1 mm
+# instead of 1 cm) meant another world; the skirt's springs met moments of
+# inertia 1e4 times larger. In kilometres its boxes were too small for the
+# physics.
+for u in m cm km; do
+  ok_if "a scene in $u bakes" ab bake -q "$S/units_$u.xml" -o "$T/units_$u.bvh" --report "$T/units_$u.jsonl"
+done
+check "... and climbs the step in every unit" python3 -c '
+import json, sys
+for path, per_metre in zip(sys.argv[1:], (1, 100, 0.001)):
+    rows = [json.loads(l) for l in open(path)]
+    p = [v / per_metre for v in rows[-1]["position"]]
+    if not (rows[-1]["script_step"] == -1 and p[2] > 7.5 and abs(p[1] - 0.15) < 0.01):
+        sys.exit("%s ends at %s" % (path, p))' "$T/units_m.jsonl" "$T/units_cm.jsonl" "$T/units_km.jsonl"
+ok_if "centimetres bake what metres bake" ab diff "$T/units_m.bvh" "$T/units_cm.bvh" --tol 1e-5
+ok_if "kilometres bake what metres bake" ab diff "$T/units_m.bvh" "$T/units_km.bvh" --tol 1e-5
+
 # Every joint is written, dynamic bones included.
 check "the BVH holds the skirt" grep -q "JOINT skirt_front" "$T/bake.bvh"
 

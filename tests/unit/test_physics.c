@@ -1153,6 +1153,129 @@ static void test_reference_level(void **state)
     ab_phys_world_destroy(w);
 }
 
+/* One small world in any unit: `per_metre` scene units to the metre (100:
+ * centimetres), every length and speed scaled by it. What it reports, back
+ * in metres, for the comparison below. */
+typedef struct unit_run {
+    ab_v3 climb; /* the character after walking onto a 0.15 m step */
+    bool grounded;
+    int ground_id;
+    double gap;    /* a sphere's gap to the step's top */
+    ab_v3 hit;     /* a ray down onto the step */
+    double angle;  /* a skirt bone's swing after 2 s and a jerk of its hip */
+    ab_v3 bone_at; /* the bone's joint point then */
+} unit_run;
+
+static unit_run run_in_unit(double per_metre)
+{
+    const double k = per_metre;
+    ab_err err = {0};
+    ab_phys_world *w = NULL;
+    ab_phys_world_desc d = {.unit = 1.0 / k, .gravity = {0, -G * k, 0}};
+    assert_true(ab_phys_world_create(&d, &w, &err));
+    assert_near(ab_phys_world_unit(w), 1.0 / k, 0);
+    add_plane_y(w, 0, 1);
+    /* the bake's capsule for a 1.825 m character, a 0.15 m step from x = 1 */
+    add_box(w, ab_v3_make(4 * k, 0.075 * k, 0), ab_v3_make(3 * k, 0.075 * k, 2 * k), 2);
+    ab_phys_character_desc cd = {.radius = 0.219 * k, .height = 1.00375 * k,
+                                 .step_height = 0.219 * k};
+    ab_phys_character *c = NULL;
+    assert_true(ab_phys_character_add(w, &cd, &c, &err));
+    ab_phys_character_state s;
+    for (int i = 0; i < 120; i++)
+        if (!ab_phys_character_move(w, c, ab_v3_make(1.5 * k, 0, 0), 0, &s, &err))
+            fail_msg("move failed: %s", err.msg);
+    unit_run r;
+    r.climb = ab_v3_scale(s.position, 1 / k);
+    r.grounded = s.grounded;
+    r.ground_id = s.ground_id;
+    ab_phys_contact ct[2];
+    int n = 0;
+    assert_true(ab_phys_sphere_query(w, ab_v3_make(4 * k, 0.2 * k, 0), 0.1 * k, 0, ct, 2, &n,
+                                     &err));
+    assert_true(n >= 1);
+    r.gap = ct[0].distance / k;
+    ab_phys_hit hit;
+    assert_true(ab_phys_ray(w, ab_v3_make(4 * k, k, 0), ab_v3_make(4 * k, -k, 0), 0, &hit, &err));
+    assert_true(hit.found);
+    r.hit = ab_v3_scale(hit.point, 1 / k);
+    ab_phys_kinematic_desc hip = {.position = {0, 3 * k, 0}, .id = 100};
+    int hh = -1;
+    assert_true(ab_phys_add_kinematic(w, &hip, &hh, &err));
+    ab_phys_dynamic_desc bd = {
+        .parent = hh,
+        .shape = {.type = AB_PHYS_SHAPE_CAPSULE, .radius = 0.15 * k, .half_height = 0.3 * k,
+                  .offset = {0, 0.3 * k, 0}},
+        .mass = 1,
+        .position = {0.2 * k, 3 * k, 0},
+        .rotation = skirt_rotation(30 * AB_DEG2RAD),
+        .id = 101,
+    };
+    int bone = -1;
+    assert_true(ab_phys_add_dynamic(w, &bd, &bone, &err));
+    for (int i = 0; i < 126; i++) {
+        if (i >= 120)
+            assert_true(ab_phys_kinematic_move(w, hh, ab_v3_make(0.05 * k * (i - 119), 3 * k, 0),
+                                               ab_quat_identity(), &err));
+        assert_true(ab_phys_step(w, &err));
+    }
+    double ang[3];
+    assert_true(ab_phys_body_angles(w, bone, ang, &err));
+    r.angle = ang[0];
+    assert_true(ab_phys_body_transform(w, bone, &r.bone_at, NULL, &err));
+    r.bone_at = ab_v3_scale(r.bone_at, 1 / k);
+    ab_phys_world_destroy(w);
+    return r;
+}
+
+/* The world runs in metres whatever the caller's unit: the same world in
+ * centimetres (and in kilometres) moves as in metres. In centimetres the
+ * capsule stopped in front of the step it climbs in metres (Bullet's
+ * 0.01 margin rounded the step's edge by 0.1 mm instead of 1 cm), and the
+ * skirt's spring, against a moment of inertia 1e4 times larger, hardly
+ * held the bone. */
+static void test_units(void **state)
+{
+    (void)state;
+    unit_run m = run_in_unit(1);
+    assert_true(m.grounded);
+    assert_int_equal(m.ground_id, 2);
+    assert_near(m.climb.y, 0.15, 0.01);
+    assert_true(m.climb.x > 2.5);
+    const double per_metre[] = {100, 0.001, 1000};
+    for (int i = 0; i < 3; i++) {
+        unit_run u = run_in_unit(per_metre[i]);
+        assert_true(u.grounded);
+        assert_int_equal(u.ground_id, 2);
+        assert_true(ab_v3_dist(u.climb, m.climb) < 1e-6);
+        assert_near(u.gap, m.gap, 1e-6);
+        assert_true(ab_v3_dist(u.hit, m.hit) < 1e-6);
+        assert_near(u.angle, m.angle, 1e-5);
+        assert_true(ab_v3_dist(u.bone_at, m.bone_at) < 1e-6);
+    }
+    /* Limits hold in metres and are told in the caller's units. */
+    ab_err err = {0};
+    ab_phys_world *w = NULL;
+    ab_phys_world_desc d = {.unit = 0.01};
+    assert_true(ab_phys_world_create(&d, &w, &err));
+    ab_v3 g = ab_phys_world_gravity(w);
+    assert_near(g.y, -980, 1e-9);
+    int n = 0;
+    assert_true(ab_phys_sphere_query(w, ab_v3_make(0, 1e7, 0), 0.5, 0, NULL, 0, &n, &err));
+    assert_false(ab_phys_sphere_query(w, ab_v3_make(0, 0, 0), 0.005, 0, NULL, 0, &n, &err));
+    assert_int_equal(err.code, AB_E_RANGE);
+    assert_non_null(strstr(err.msg, "[0.01, 1e+08]"));
+    ab_err_clear(&err);
+    ab_phys_box big = {.half_extents = {1, 1, 1}, .position = {0, 2e8, 0}};
+    assert_false(ab_phys_add_box(w, &big, NULL, &err));
+    assert_int_equal(err.code, AB_E_RANGE);
+    assert_non_null(strstr(err.msg, "beyond 1e+08"));
+    ab_phys_world_destroy(w);
+    d = (ab_phys_world_desc){.unit = -1};
+    assert_false(ab_phys_world_create(&d, &w, &err));
+    assert_int_equal(err.code, AB_E_RANGE);
+}
+
 static void test_bad_inputs(void **state)
 {
     (void)state;
@@ -1340,6 +1463,7 @@ int main(void)
         cmocka_unit_test(test_long_run_finite),
         cmocka_unit_test(test_reference_level),
         cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_units),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
