@@ -655,6 +655,9 @@ static bool read_root(reader *r)
             if (!s->character || (mdl->text && !s->model))
                 return nomem(r);
             s->character_scale = num_or(spec, cv, "scale", 1);
+            const ab_xs_value *scv = get(spec, cv, "scale");
+            s->scale_line = scv->attr ? scv->line : e->line;
+            s->scale_col = scv->attr ? scv->col : e->col;
             const ab_xs_value *cup = get(spec, cv, "up");
             s->character_up = cup->text && cup->choice == 1 ? 2 : 1;
             const ab_xs_value *spos = get(spec, cv, "position");

@@ -502,6 +502,14 @@ bool ab_bake_validate(const ab_bake_job *job, ab_err *err)
     if (!(height > 0))
         return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
                           "the character's stand pose has no height along the up axis");
+    double unit = sc->unit > 0 ? sc->unit : 1.0; /* 0: the default */
+    double metres = height * unit;
+    if (!(metres >= AB_BAKE_MIN_HEIGHT && metres <= AB_BAKE_MAX_HEIGHT))
+        return ab_err_set(err, AB_E_RANGE, sc->path, sc->scale_line, sc->scale_col,
+                          "the character stands %g m tall (%g scene units at scale %g, unit "
+                          "%g m): the bake takes %g m to %g m",
+                          metres, height, sc->character_scale, unit, AB_BAKE_MIN_HEIGHT,
+                          AB_BAKE_MAX_HEIGHT);
     for (int i = 0; i < sc->nsteps; i++) {
         const ab_script_step *st = &sc->steps[i];
         if (st->kind == AB_STEP_PLAY && ab_bake_find_action(ch, st->action) < 0)

@@ -89,6 +89,13 @@ enum { AB_BAKE_LEFT = 0, AB_BAKE_RIGHT = 1 };
 #define AB_BAKE_HEAD_RADIUS 0.05
 #define AB_BAKE_HAND_RADIUS 0.012
 
+/* The character's standing height the bake takes, in metres (the physics
+ * runs in metres, core/physics.h): its smallest query, around a foot (0.004
+ * H), must stay within what the physics holds (0.1 mm), and a giant's
+ * reach within its 1e6 m. */
+#define AB_BAKE_MIN_HEIGHT 0.025
+#define AB_BAKE_MAX_HEIGHT 1e5
+
 /* One output frame and its report (see Sampling above). */
 typedef struct ab_bake_frame {
     long index;

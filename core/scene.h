@@ -93,6 +93,8 @@ typedef struct ab_scene {
     int character_line, character_col; /* where config= and model= are written (0: nowhere) */
     int model_line, model_col;
     double character_scale;      /* scene units per character unit. Default: 1 */
+    int scale_line, scale_col;   /* where the character's size is set: its scale=, or its
+                                    <Character> (0: nowhere) */
     int character_up;            /* the character's own up axis: 1 = Y, 2 = Z. Default: 1 */
     /* Set by the scene reader when the file has no sound <Character> (none,
      * more than one, or one with an error): the fields above are not the

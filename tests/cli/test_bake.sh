@@ -375,6 +375,18 @@ check "... writing nothing" test ! -e "$T/inside.bvh"
 bad "a feature and a script given twice" twice.xml twice.xml:4:12 twice.xml:6:2
 bad "sizes and positions past the physics' range" physics_range.xml physics_range.xml:2:13 \
   physics_range.xml:4:25 physics_range.xml:5:8
+# The physics' range is in metres: in centimetres a box 0.001 across is
+# too small, a position 5e7 from the origin within it (it was the other way
+# round).
+bad "the physics' range in centimetres" physics_range_cm.xml physics_range_cm.xml:2:13 \
+  physics_range_cm.xml:4:25 physics_range_cm.xml:6:8
+# A character too small for the physics is an error at its scale (it was
+# the physics' own message, "capsule radius must be in ...", with no
+# location); the scene reads (render draws it), the bake does not start.
+rm -f "$T/tiny.bvh"
+expect_exit 1 "a character too small for the physics" ab bake "$S/tiny_character.xml" -o "$T/tiny.bvh"
+expect_diag "... is an error at its scale" "$S/tiny_character.xml:6:31"
+check "... writing nothing" test ! -e "$T/tiny.bvh"
 # Errors that do not depend on each other are all reported: a bad attribute
 # in <Static> and a bad script step; two unknown actions and a bad box.
 bad "two errors" two_errors.xml two_errors.xml:5:38 two_errors.xml:8:9
