@@ -335,7 +335,7 @@ static void follow_steps(bake *b, double dt)
         b->step_offset -= up - b->last_up;
     b->last_up = up;
     b->last_grounded = st->grounded;
-    ab_follow(&b->step_offset, &b->step_rate, 0, dt, b->f.smooth_time);
+    ab_follow(&b->step_offset, &b->step_rate, 0, dt, b->f.smooth_time, b->height);
 }
 
 /* The root joint in character space: the walker's position and heading
@@ -580,6 +580,14 @@ bool ab_bake_validate(const ab_bake_job *job, ab_err *err)
     if (!(height > 0))
         return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
                           "the character's stand pose has no height along the up axis");
+    double unit = sc->unit > 0 ? sc->unit : 1.0; /* 0: the default */
+    double metres = height * unit;
+    if (!(metres >= AB_BAKE_MIN_HEIGHT && metres <= AB_BAKE_MAX_HEIGHT))
+        return ab_err_set(err, AB_E_RANGE, sc->path, sc->scale_line, sc->scale_col,
+                          "the character stands %g m tall (%g scene units at scale %g, unit "
+                          "%g m): the bake takes %g m to %g m",
+                          metres, height, sc->character_scale, unit, AB_BAKE_MIN_HEIGHT,
+                          AB_BAKE_MAX_HEIGHT);
     for (int i = 0; i < sc->nsteps; i++) {
         const ab_script_step *st = &sc->steps[i];
         if (st->kind == AB_STEP_PLAY && ab_bake_find_action(ch, st->action) < 0)
@@ -660,6 +668,7 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
     }
     ab_phys_world_desc wd;
     memset(&wd, 0, sizeof wd);
+    wd.unit = b->scene->unit; /* the physics runs in metres */
     wd.gravity = b->scene->gravity;
     wd.weightless = ab_v3_len(b->scene->gravity) == 0;
     wd.step = 1.0 / (double)b->scene->step_rate;

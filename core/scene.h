@@ -82,7 +82,8 @@ typedef struct ab_bake_features {
 
 typedef struct ab_scene {
     const char *path;            /* file the scene came from ("" for built-in) */
-    double unit;                 /* metres per scene unit. Default: 1 */
+    double unit;                 /* metres per scene unit (the physics runs in metres).
+                                    Default: 1 */
     int up;                      /* 1 = Y up, 2 = Z up. Default: 1 */
     ab_v3 gravity;               /* Default: 9.8 m/s^2 down, in scene units */
     long step_rate;              /* physics steps per second. Default: 60 */
@@ -92,6 +93,8 @@ typedef struct ab_scene {
     int character_line, character_col; /* where config= and model= are written (0: nowhere) */
     int model_line, model_col;
     double character_scale;      /* scene units per character unit. Default: 1 */
+    int scale_line, scale_col;   /* where the character's size is set: its scale=, or its
+                                    <Character> (0: nowhere) */
     int character_up;            /* the character's own up axis: 1 = Y, 2 = Z. Default: 1 */
     /* Set by the scene reader when the file has no sound <Character> (none,
      * more than one, or one with an error): the fields above are not the

@@ -141,7 +141,7 @@ static bool step_done(ab_walker *w, const ab_script_step *s)
         return dist <= fmax(0.01 * w->height, w->speed * w->dt * 1.01);
     }
     case AB_STEP_STOP:
-        return w->speed <= 1e-6 && w->st.grounded;
+        return w->speed <= 1e-6 * w->height && w->st.grounded;
     case AB_STEP_WAIT:
         return w->step_elapsed >= s->seconds - 1e-9;
     case AB_STEP_TURN:
@@ -218,7 +218,7 @@ bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab
     /* Ease speed and heading toward what the step wants. */
     double dv = want_speed - w->speed, lim = w->accel * w->dt;
     w->speed += dv > lim ? lim : dv < -lim ? -lim : dv;
-    if (w->speed < 1e-9)
+    if (w->speed < 1e-9 * w->height) /* at rest, in any unit */
         w->speed = 0;
     double dh = wrap_angle(want_heading - w->heading), hl = w->turn_rate * w->dt;
     w->heading = wrap_angle(w->heading + (dh > hl ? hl : dh < -hl ? -hl : dh));
