@@ -127,6 +127,19 @@ static int split_commas(char *s, char **tok, int max)
 
 /* NAME[=X,Y,Z][,key=value...] for --effector (allow_keys) or NAME=X,Y,Z for
  * --pole. False: a usage error was printed, *rc holds the status. */
+/* The unit quaternion of q (finite), scaled first by its largest part so
+ * that a tiny one (1e-20 each) does not square to zero; false for zero. */
+static bool unit_orient(ab_quat *q)
+{
+    double m = fmax(fmax(fabs(q->x), fabs(q->y)), fmax(fabs(q->z), fabs(q->w)));
+    if (!(m > 0))
+        return false;
+    ab_quat a = {q->x / m, q->y / m, q->z / m, q->w / m};
+    double l = sqrt(ab_quat_dot(a, a));
+    *q = (ab_quat){a.x / l, a.y / l, a.z / l, a.w / l};
+    return true;
+}
+
 static bool parse_spec(const char *opt, char *arg, bool allow_keys, eff_spec *e, int *rc)
 {
     const char *orig = e->arg;
@@ -239,7 +252,7 @@ static bool parse_spec(const char *opt, char *arg, bool allow_keys, eff_spec *e,
             }
             e->has_orient = true;
             e->orient = (ab_quat){q[0], q[1], q[2], q[3]};
-            if (!e->nonfinite && !(sqrt(ab_quat_dot(e->orient, e->orient)) > AB_EPS_LEN)) {
+            if (!e->nonfinite && !unit_orient(&e->orient)) {
                 *rc = ab_cli_usage_error("ik", "%s '%s': q= must not be the zero quaternion", opt,
                                          orig);
                 return false;
@@ -267,6 +280,7 @@ typedef struct row {
     long frame;
     int eff;
     ab_v3 target;
+    bool orient_given; /* 9 columns: the orientation is the row's (none when empty) */
     bool has_orient;
     ab_quat orient;
     int line;
@@ -373,6 +387,10 @@ static bool setup_effectors(ik_run *r)
             return ab_err_set(r->err, AB_E_NUMBER, NULL, 0, 0,
                               "--effector %s: the target, weight and orientation must be finite",
                               e->arg);
+        if (e->has_target && !ab_fabrik_coord_ok(e->target))
+            return ab_err_set(r->err, AB_E_RANGE, NULL, 0, 0,
+                              "--effector %s: a target coordinate is beyond %g", e->arg,
+                              AB_FABRIK_MAX_COORD);
         int j = resolve(r, e->name, "--effector", NULL, 0, 0);
         if (j < 0)
             return false;
@@ -393,6 +411,9 @@ static bool setup_effectors(ik_run *r)
         if (p->nonfinite)
             return ab_err_set(r->err, AB_E_NUMBER, NULL, 0, 0,
                               "--pole %s: the pole position must be finite", p->arg);
+        if (!ab_fabrik_coord_ok(p->target))
+            return ab_err_set(r->err, AB_E_RANGE, NULL, 0, 0,
+                              "--pole %s: a coordinate is beyond %g", p->arg, AB_FABRIK_MAX_COORD);
         int j = resolve(r, p->name, "--pole", NULL, 0, 0);
         if (j < 0)
             return false;
@@ -578,14 +599,21 @@ static bool read_targets(ik_run *r)
                 goto done;
             e = r->neffs - 1;
         }
-        row rw = {frame, e, {0, 0, 0}, false, {0, 0, 0, 1}, lineno, -1};
+        row rw = {frame, e, {0, 0, 0}, false, false, {0, 0, 0, 1}, lineno, -1};
         double v[4];
         static const char *const axes[4] = {"x", "y", "z", "qx"};
         for (int k = 0; k < 3; k++)
             if (!csv_number(r, path, lineno, &fl[2 + k], axes[k], &v[k]))
                 goto done;
         rw.target = ab_v3_make(v[0], v[1], v[2]);
+        for (int k = 0; k < 3; k++)
+            if (!(fabs(v[k]) <= AB_FABRIK_MAX_COORD)) {
+                ab_err_set(r->err, AB_E_RANGE, path, lineno, fl[2 + k].col,
+                           "%s %s is beyond %g", axes[k], fl[2 + k].s, AB_FABRIK_MAX_COORD);
+                goto done;
+            }
         if (ncols == 9) {
+            rw.orient_given = true;
             int empty = 0;
             for (int k = 0; k < 4; k++)
                 empty += fl[5 + k].s[0] == '\0';
@@ -596,7 +624,7 @@ static bool read_targets(ik_run *r)
                         goto done;
                 rw.has_orient = true;
                 rw.orient = (ab_quat){v[0], v[1], v[2], v[3]};
-                if (!(sqrt(ab_quat_dot(rw.orient, rw.orient)) > AB_EPS_LEN)) {
+                if (!unit_orient(&rw.orient)) {
                     ab_err_set(r->err, AB_E_RANGE, path, lineno, fl[5].col,
                                "the orientation is the zero quaternion");
                     goto done;
@@ -874,10 +902,18 @@ static int run(const ik_opts *o)
         nomem(&r);
         goto fail;
     }
+    /* w=0 pulls least: a billionth of the largest weight (the solver reads
+     * 0 as its default, 1), so a sub-base follows the other effectors, and
+     * effectors all of weight 0 pull alike */
+    double wmax = 1.0;
+    for (int i = 0; i < r.neffs; i++)
+        if (r.effs[i].spec)
+            wmax = fmax(wmax, r.effs[i].spec->weight);
     for (int i = 0; i < r.neffs; i++) {
         const eff_spec *sp = r.effs[i].spec;
-        fe[i] = (ab_fabrik_effector){r.effs[i].joint,       {0, 0, 0},         0, {0, 0, 0, 1},
-                                     sp ? sp->weight : 1.0, sp ? sp->chain : 0};
+        double pull = !sp ? 1.0 : sp->weight > 0 ? sp->weight : 1e-9 * wmax;
+        fe[i] = (ab_fabrik_effector){r.effs[i].joint, {0, 0, 0}, 0, {0, 0, 0, 1}, pull,
+                                     sp ? sp->chain : 0};
     }
     /* with two-channel joints, a skeleton of their rest rotations per frame
      * and a plan per frame (two_channel_rests) */
@@ -949,9 +985,11 @@ static int run(const ik_opts *o)
         for (int i = 0; i < r.neffs; i++) {
             const eff_spec *sp = r.effs[i].spec;
             if (frow[i]) {
+                /* a row of positions alone leaves the --effector's q */
+                bool own = frow[i]->orient_given || !sp;
                 fe[i].target = frow[i]->target;
-                fe[i].has_orient = frow[i]->has_orient;
-                fe[i].orient = frow[i]->orient;
+                fe[i].has_orient = own ? frow[i]->has_orient : sp->has_orient;
+                fe[i].orient = own ? frow[i]->orient : sp->orient;
             } else if (sp && sp->has_target) {
                 fe[i].target = sp->target;
                 fe[i].has_orient = sp->has_orient;

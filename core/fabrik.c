@@ -129,6 +129,12 @@ static bool quat_usable(ab_quat q)
     return ab_quat_dot(q, q) > AB_EPS_LEN;
 }
 
+bool ab_fabrik_coord_ok(ab_v3 v)
+{
+    return fabs(v.x) <= AB_FABRIK_MAX_COORD && fabs(v.y) <= AB_FABRIK_MAX_COORD &&
+           fabs(v.z) <= AB_FABRIK_MAX_COORD;
+}
+
 /* What may change from one run of a plan to the next. */
 static bool validate_frame(const ab_fabrik_job *job, const ab_fabrik_plan *p, ab_err *err)
 {
@@ -154,6 +160,9 @@ static bool validate_frame(const ab_fabrik_job *job, const ab_fabrik_plan *p, ab
         if (!ab_v3_finite(f->target))
             return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0,
                               "effector %d: target is not finite", e);
+        if (!ab_fabrik_coord_ok(f->target))
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
+                              "effector %d: target coordinate beyond %g", e, AB_FABRIK_MAX_COORD);
         if (f->has_orient && !quat_usable(f->orient))
             return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0,
                               "effector %d: orientation is not a finite nonzero quaternion", e);
@@ -161,9 +170,13 @@ static bool validate_frame(const ab_fabrik_job *job, const ab_fabrik_plan *p, ab
             return ab_err_set(err, AB_E_RANGE, NULL, 0, 0,
                               "effector %d: weight %g is not a finite value >= 0", e, f->weight);
     }
-    for (int k = 0; k < job->npoles; k++)
+    for (int k = 0; k < job->npoles; k++) {
         if (!ab_v3_finite(job->poles[k].target))
             return ab_err_set(err, AB_E_NUMBER, NULL, 0, 0, "pole %d: target is not finite", k);
+        if (!ab_fabrik_coord_ok(job->poles[k].target))
+            return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "pole %d: target coordinate beyond %g",
+                              k, AB_FABRIK_MAX_COORD);
+    }
     if (job->iterations < 0 || job->iterations > AB_FABRIK_MAX_ITERATIONS)
         return ab_err_set(err, AB_E_RANGE, NULL, 0, 0, "ik: iteration cap %d not in 0..%d",
                           job->iterations, AB_FABRIK_MAX_ITERATIONS);
@@ -1209,6 +1222,51 @@ static inline __attribute__((always_inline)) bool limb_aim(const fab_run *r, int
     return true;
 }
 
+/* Swivel steps (radians) and how many each way, then bisection steps:
+ * limb_swivel's search. */
+#define SWIVEL_STEP (AB_PI / 12)
+#define SWIVEL_STEPS 12
+#define SWIVEL_REFINE 6
+
+/* Node i's aim q (limb_aim) of a limb whose end lies along unit b from i,
+ * and which i's limit moves: the end stays where q puts it for any turn of
+ * the limb about b (its swivel), so the swivel nearest q's that the limit
+ * allows is searched, out both ways in SWIVEL_STEP steps, then narrowed
+ * toward q's by bisection. Without it, a limit (a shoulder's twist) that
+ * moved the aim left the end off its target pass after pass, the chain
+ * jammed on its limits short of a target they allow; a pole the limit
+ * does not allow is met as nearly as it allows. False when no swivel is
+ * allowed. */
+static bool limb_swivel(const fab_run *r, int i, ab_v3 b, ab_quat q, ab_quat *out)
+{
+    bool changed;
+    for (int k = 1; k <= SWIVEL_STEPS; k++) {
+        for (int side = -1; side <= 1; side += 2) {
+            double hi = side * k * SWIVEL_STEP;
+            ab_quat t = norm_pass(ab_quat_mul(ab_quat_axis_angle(b, hi), q), r->p->fast);
+            apply_limit(r, i, t, &changed, r->p->fast);
+            if (changed)
+                continue;
+            /* allowed at hi, not at lo: the boundary lies between */
+            double lo = side * (k - 1) * SWIVEL_STEP;
+            for (int n = 0; n < SWIVEL_REFINE; n++) {
+                double mid = 0.5 * (lo + hi);
+                ab_quat m = norm_pass(ab_quat_mul(ab_quat_axis_angle(b, mid), q), r->p->fast);
+                apply_limit(r, i, m, &changed, r->p->fast);
+                if (changed) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                    t = m;
+                }
+            }
+            *out = t;
+            return true;
+        }
+    }
+    return false;
+}
+
 /* Node i, its hinged child c and c's child d, solved as one limb: the
  * hinge angle is one that puts d at its forward position's distance from
  * i (the triangle of the two bones), and i turns (limb_aim) to aim the
@@ -1261,7 +1319,19 @@ static inline __attribute__((always_inline)) void backward_limb(fab_run *r, int 
         return;
     }
     if (changed) {
-        /* every aim was limited: the first, limited, and c from there */
+        /* every aim was limited: the nearest swivel of an aim that the
+         * limit allows */
+        ab_v3 b = ab_v3_scale(t, ab_div_sqrt(1.0, t2, fast));
+        for (k = 0; k < got && changed; k++) {
+            ab_quat a = k == 0 ? q0 : q;
+            if (k > 0 && !limb_aim(r, i, fr, t, t2, ang[k][0], ang[k][1], &a))
+                break;
+            if (limb_swivel(r, i, b, a, &q))
+                changed = false;
+        }
+    }
+    if (changed) {
+        /* no swivel is allowed: the first aim, limited, and c from there */
         if (got > 1 && nd->limit >= 0)
             q = apply_limit(r, i, q0, &changed, fast);
         p->R[i] = q;
@@ -1804,6 +1874,11 @@ static int solve_group(fab_run *r, int gi)
         if (g->plain && g->single)
             bend_straight_chain(p, g, reach);
         bool at_best = true;
+        /* Progress is measured against the iterates: a first limited pass
+         * may well end farther off than the input (a pose the limits turn
+         * away from a reach it needs), and the iterations after it still
+         * get there. The input stays the answer until an iterate beats it. */
+        double best_it = INFINITY;
         bool plain = r->job->plain;
         double first = g->plain && !plain ? FIRST_AIM : 1.0;
         accel_reset(p, g, first);
@@ -1828,8 +1903,9 @@ static int solve_group(fab_run *r, int gi)
              * overshoot that straightened a limb leaves plain FABRIK
              * crawling), and a plain step that gains nothing from there
              * ends the solve. */
-            bool stalled = best - now < 0.01 * r->tol;
+            bool stalled = best_it - now < 0.01 * r->tol;
             at_best = now < best;
+            best_it = fmin(best_it, now);
             if (at_best) {
                 best = now;
                 if (it < cap)

@@ -153,6 +153,9 @@
 
 #define AB_FABRIK_DEFAULT_ITERATIONS 16
 #define AB_FABRIK_DEFAULT_TOLERANCE 1e-3
+/* Largest target or pole coordinate accepted (in absolute value): the
+ * solver squares distances, and beyond this they would overflow. */
+#define AB_FABRIK_MAX_COORD 1e150
 /* Largest iteration cap accepted. */
 #define AB_FABRIK_MAX_ITERATIONS 100000
 
@@ -224,6 +227,9 @@ typedef struct ab_fabrik_plan ab_fabrik_plan;
  * NaN/Inf, AB_E_RANGE for values out of range, AB_E_USAGE for missing
  * arrays. The message names the effector, pole or joint by index. */
 bool ab_fabrik_validate(const ab_fabrik_job *job, ab_err *err);
+
+/* Whether every coordinate of v is within AB_FABRIK_MAX_COORD. */
+bool ab_fabrik_coord_ok(ab_v3 v);
 
 /* Validates the job and builds the plan for its structure in arena a (the
  * plan lives as long as the arena). A pole on a joint that is not the middle
