@@ -32,6 +32,15 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
                 planted, the edge of its sole that holds (the one of heel and ball that
                 moves less from frame to frame) travels at most DRIFT H along the ground
                 in all, and at most STEP H in any one frame (names the worst stretches)
+    skid:GAP:MAX[:RUN]  a foot comes down onto its ground point and lifts off it
+                without sliding: next to each stretch of frames a foot stays planted, over
+                the frames before it and after it in which the foot is not planted but its
+                sole (the lower of heel and ball) is within GAP H of the ground, the edge
+                that moves less travels at most MAX H along the ground (names the worst);
+                with RUN, only plants made at a run factor of RUN or more
+    run-planted:MIN  a steady full run (run factor 0.99 or more, grounded) has a foot
+                planted on at least MIN of its frames (its contact is 0.6 of each
+                step, a flight between)
     skate:MAX   planted feet hold where they came down: the mean speed along the
                 ground of the edge of the sole that holds (the slower of its heel
                 and its ball: a foot turning on one of them moves the other), over
@@ -377,6 +386,40 @@ def planted_hold(rows, drift_max, step_max):
     return ok, detail
 
 
+def skid(rows, gap_max, travel_max, run=0.0):
+    """How far each foot slides along the ground, not planted but within
+    gap_max H of it, as it comes down to a plant and as it lifts off one
+    (plants at a run factor of `run` or more)."""
+    H = rows[0]["height"]
+    up = 2 if z_up(rows) else 1
+    flat = lambda fa, fb, at: math.hypot(*[fb[at][i] - fa[at][i] for i in range(3) if i != up])
+    def low(f):
+        return f["ground_gap"] is not None and not f["planted"] and f["ground_gap"] <= gap_max * H
+    worst, where, plants = 0.0, None, 0
+    for s in ("left", "right"):
+        feet = [r["feet"][s] for r in rows]
+        for i in range(len(feet)):
+            if not feet[i]["planted"] or rows[i]["run_factor"] < run:
+                continue
+            # each end of a stretch of planted frames: walk away from it
+            for step, label in ((-1, "coming down to"), (1, "lifting off")):
+                if 0 <= i + step < len(feet) and feet[i + step]["planted"]:
+                    continue
+                plants += step == -1
+                j, travel = i, 0.0
+                while 0 <= j + step < len(feet) and low(feet[j + step]):
+                    a, b = feet[j], feet[j + step]
+                    travel += min(flat(a, b, "heel"), flat(a, b, "ball"))
+                    j += step
+                if travel > worst:
+                    worst, where = travel, (s, label, rows[i]["frame"])
+    ok = plants > 0 and worst <= travel_max * H
+    detail = "%d plants, largest slide %.4f H" % (plants, worst / H)
+    if where:
+        detail += " (%s foot, %s the plant at frame %s)" % where
+    return ok, detail
+
+
 def main():
     rows = load(sys.argv[1])
     checks = sys.argv[2:]
@@ -489,6 +532,15 @@ def main():
             ok, detail = joint_limits(c[len("joints:"):])
         elif c.startswith("hold:"):
             ok, detail = planted_hold(rows, *[float(x) for x in c.split(":")[1:]])
+        elif c.startswith("skid:"):
+            ok, detail = skid(rows, *[float(x) for x in c.split(":")[1:]])
+        elif c.startswith("run-planted:"):
+            least = float(c.split(":")[1])
+            steady = [r for r in rows if r["run_factor"] >= 0.99 and r["grounded"]]
+            down = sum(1 for r in steady if any(r["feet"][s]["planted"] for s in ("left", "right")))
+            share = down / len(steady) if steady else 0.0
+            ok = bool(steady) and share >= least
+            detail = "%d frames of a full run, a foot planted on %d (%.3f)" % (len(steady), down, share)
         elif c.startswith("skate:"):
             limit = float(c.split(":")[1])
             dt = rows[1]["time"] - rows[0]["time"]
