@@ -200,9 +200,14 @@ static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, a
     fr->fall_height = b->gait.fall_height;
 
     /* Procedural IK. */
+    ab_reach_gait cycle = {b->gait.run_factor, ab_gait_stance(&b->gait),
+                           ab_gait_step_progress(&b->gait),
+                           {ab_gait_until_down(&b->gait, AB_BAKE_LEFT),
+                            ab_gait_until_down(&b->gait, AB_BAKE_RIGHT)},
+                           {ab_gait_swing(&b->gait, AB_BAKE_LEFT),
+                            ab_gait_swing(&b->gait, AB_BAKE_RIGHT)}};
     if (!ab_reach_tick(&b->reach, b->world, &b->root, b->local, forward_of(b), b->walker.speed,
-                       b->gait.run_factor, ab_gait_stance(&b->gait), ab_gait_step_progress(&b->gait),
-                       st->grounded, dt, fr, err))
+                       &cycle, st->grounded, dt, fr, err))
         return false;
     lap(job, &st_t->reach, t0);
     /* The bodies (the skirt) step once the tick's kinematic targets are known. */

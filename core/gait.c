@@ -185,10 +185,46 @@ int ab_gait_stance(const ab_gait *g)
 {
     if (g->cycle_weight < 0.5)
         return -1;
-    double contact = 1.0 - (1.0 - AB_GAIT_RUN_CONTACT) * g->run_factor;
-    if (fabs(ab_gait_step_progress(g) - 0.5) > 0.5 * contact)
+    if (fabs(ab_gait_step_progress(g) - 0.5) > 0.5 * ab_gait_contact(g))
         return AB_GAIT_FLIGHT;
     return g->phase < 1 ? AB_BAKE_RIGHT : AB_BAKE_LEFT;
 }
 
 double ab_gait_step_progress(const ab_gait *g) { return g->phase < 1 ? g->phase : g->phase - 1; }
+
+double ab_gait_contact(const ab_gait *g)
+{
+    return 1.0 - (1.0 - AB_GAIT_RUN_CONTACT) * g->run_factor;
+}
+
+/* Steps (of phase) until foot `side` comes down: its step is phase 0..1
+ * (the right foot's) or 1..2, and it comes down where the middle `contact`
+ * of that step begins. */
+static double steps_until_down(const ab_gait *g, int side)
+{
+    double down = (side == AB_BAKE_RIGHT ? 0.0 : 1.0) + 0.5 * (1.0 - ab_gait_contact(g));
+    return fmod(down - g->phase + 2.0, 2.0);
+}
+
+static bool on_ground(const ab_gait *g, int side)
+{
+    int stance = ab_gait_stance(g);
+    return stance == -1 || stance == side;
+}
+
+double ab_gait_until_down(const ab_gait *g, int side)
+{
+    if (on_ground(g, side))
+        return 0;
+    if (!(g->step_rate > 0))
+        return INFINITY;
+    return steps_until_down(g, side) / g->step_rate;
+}
+
+double ab_gait_swing(const ab_gait *g, int side)
+{
+    if (on_ground(g, side))
+        return 0;
+    double air = 2.0 - ab_gait_contact(g); /* steps from lifting off to coming down */
+    return fmin(1.0, fmax(0.0, 1.0 - steps_until_down(g, side) / air));
+}

@@ -104,6 +104,18 @@ void ab_gait_update(ab_gait *g, double speed, double dt, ab_xform *out);
 int ab_gait_stance(const ab_gait *g);
 /* Progress of the current step, 0..1 (the swing foot's progress). */
 double ab_gait_step_progress(const ab_gait *g);
+/* The part of its step a foot is on the ground: 1 walking, RUN_CONTACT in
+ * a full run, in between as the run factor. */
+double ab_gait_contact(const ab_gait *g);
+/* Seconds until foot `side` (AB_BAKE_LEFT / AB_BAKE_RIGHT) comes down at
+ * the current step rate: 0 while it is on the ground (ab_gait_stance is it
+ * or both), INFINITY when the legs stand still. */
+double ab_gait_until_down(const ab_gait *g, int side);
+/* How far foot `side` is through its swing, 0..1, from where it lifted off
+ * to where it comes down (walking, the other foot's step; running, 1.4
+ * steps, from the end of its own step's contact to the start of the next
+ * one's); 0 on the ground. */
+double ab_gait_swing(const ab_gait *g, int side);
 
 /* Within this (relative to the target, at least 1) a smoothed value has
  * arrived and takes the target exactly. */

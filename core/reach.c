@@ -330,6 +330,18 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
     return h2 < reach * reach ? -sqrt(reach * reach - h2) - a : -a;
 }
 
+/* How far (a fraction of the height) the ground around a foot may lie
+ * off the ground under it for the foot to come down ahead of its stance:
+ * level ground, not a stair (nor a slope steeper than about 5 degrees up
+ * or 13 down, where it plants at its stance). */
+#define LANDING_LEVEL 0.02
+
+/* The part of foot_swing_lift a walking foot's swing lifts it (all of it
+ * in a full run, the run's foot swinging high behind and ahead: with the
+ * walk's lift a running foot's toes dragged 5 mm over the floor through
+ * mid-swing). */
+#define WALK_LIFT 0.2
+
 /* How fast (H per second) the hips may come down for a held foot behind
  * the body before it takes off instead (toe-off). */
 #define HIPS_RISE 0.5
@@ -853,9 +865,11 @@ static void place_foot(const ab_reach *r, int k, const ab_fabrik_effector *e, co
 }
 
 bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
-                   ab_v3 forward, double speed, double run_factor, int stance, double progress,
-                   bool grounded, double dt, ab_bake_frame *rep, ab_err *err)
+                   ab_v3 forward, double speed, const ab_reach_gait *gait, bool grounded,
+                   double dt, ab_bake_frame *rep, ab_err *err)
 {
+    int stance = gait->stance;
+    double progress = gait->progress, run_factor = gait->run_factor;
     const ab_skel *s = r->ch->skel;
     const ab_bake_features *f = r->f;
     double tau = f->smooth_time;
@@ -938,6 +952,11 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->clear_rate[k] = fmax(r->clear_rate[k], 0);
         }
         clear[k] = r->clear[k];
+        /* Level ground: what the swing clears and the ground under the toe
+         * are the ground under the foot (no step's nose ahead or below). */
+        double level_tol = LANDING_LEVEL * r->height;
+        bool level = has_ground[k] && clear[k] <= ground[k] + level_tol &&
+                     hard >= ground[k] - level_tol;
         bool any = has_ground[k] || seen;
         r->ground_w[k] = ab_ramp(&r->ground_lin[k], any ? 1.0 : 0.0, dt, tau);
         /* A foot the leg could no longer reach was let go: it lifts off
@@ -975,9 +994,21 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->released[k] = true;
         bool planted = (stance == -1 || stance == k) && has_ground[k] && !r->released[k];
         /* Planting eases in and out over the smoothing time so the switch
-         * from one foot to the other never pops. */
-        r->plant_w[k] = ab_ramp(&r->plant_lin[k], planted ? 1.0 : 0.0, dt, tau);
-        bool holds = planted && grounded;
+         * from one foot to the other never pops. Over level ground a foot
+         * comes down ahead of its stance, its plant starting when what is
+         * left of the ramp takes as long as is left until then, so that it
+         * is on the ground through the whole of its stance: eased in as the
+         * stance began, a running foot was fully down only for the last
+         * frame or two of its 0.15 s on the ground, and hovered over it the
+         * rest. Where a step lies ahead or below, the ground under the foot
+         * is not yet where it comes down: it keeps clear of the edge and
+         * plants at its stance. */
+        bool landing = !planted && level && !r->released[k] &&
+                       gait->until_down[k] <= (1.0 - r->plant_lin[k]) * tau + 0.5 * dt;
+        r->plant_w[k] = ab_ramp(&r->plant_lin[k], planted || landing ? 1.0 : 0.0, dt, tau);
+        /* It holds its ground point once it is down: at its stance, or as
+         * the plant ramp arrives just ahead of it. */
+        bool holds = (planted || (landing && r->plant_lin[k] >= 1.0)) && grounded;
         if (holds && !r->locked[k]) {
             /* It holds where it is now: where the animation put it, or on
              * the way there from where it last held. */
@@ -986,7 +1017,12 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             /* where a riser held it back is where it stands */
             r->toe_back[k] = r->toe_back_rate[k] = ab_v3_make(0, 0, 0);
         }
-        r->hold_w[k] = ab_ramp(&r->hold_lin[k], holds ? 1.0 : 0.0, dt, tau);
+        /* Letting go, the foot leaves its ground point as it rises, not
+         * along the ground: the hold eases out by the square of what it
+         * has let go (a running foot slid 0.07 H back to the pose with its
+         * ball on the ground as its plant eased out). */
+        double hold = ab_ramp(&r->hold_lin[k], holds ? 1.0 : 0.0, dt, tau);
+        r->hold_w[k] = 1.0 - (1.0 - hold) * (1.0 - hold);
         if (!r->lock_set[k])
             r->lock[k] = ankle;
         r->lock_set[k] = true;
@@ -1047,13 +1083,19 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         sole[k] = sole_of(r, flat, gnormal[k], toe_local);
         if (r->ground_w[k] > 0) {
             double h = up_of(r, ankle) - ground[k];
-            /* Swinging: the animated height, but the ankle clear by the lift
-             * of the ground the swing clears (the ground coming toward it,
-             * swing_ground). Planting blends toward the ankle at foot_offset
-             * over the ground under it. */
-            double lift = f->foot_offset + 0.2 * f->foot_swing_lift * sin(AB_PI * progress);
-            double swing_dh = fmax(0, lift - (up_of(r, ankle) - clear[k]));
-            double dh = swing_dh + (f->foot_offset - h - swing_dh) * pwg;
+            /* The animated height, planting blended toward the ankle at
+             * foot_offset over the ground under it; but the ankle at least
+             * a lift over its swing clear of the ground the swing clears
+             * (the ground coming toward it, swing_ground; the ground under
+             * it, as the foot plants). The lift alone brings a foot coming
+             * down ahead of its stance onto the ground, so it lands from
+             * above: blended down with the plant, a runner's foot skimmed
+             * the floor 1-2 cm up for the last 20 cm before it landed. */
+            double peak = f->foot_swing_lift * (WALK_LIFT + (1.0 - WALK_LIFT) * run_factor);
+            double lift = peak * sin(AB_PI * gait->swing[k]);
+            double posed = h + (f->foot_offset - h) * pwg;
+            double floor = f->foot_offset + lift + (clear[k] - ground[k]) * (1 - pwg);
+            double dh = fmax(posed, floor) - h;
             ab_quat orient = ab_quat_slerp(r->model[r->foot[k]].r, flat, pwg);
             /* Whatever the blend, the toes stay above what the swing clears
              * (the ground, once planted): where the toe lands with this
@@ -1084,7 +1126,11 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         }
         if (!keep_toes_back(r, world, k, e, toe_local, dt, err))
             return false;
-        rep->foot[k].planted = has_ground[k] && pw > 0.99 && r->feet_weight > 0.99;
+        /* on the ground: at its stance (coming down ahead of it, the foot
+         * is fully planted a tick early with the last of its swing's lift
+         * still under it) */
+        bool stands = stance == -1 || stance == k;
+        rep->foot[k].planted = stands && has_ground[k] && pw > 0.99 && r->feet_weight > 0.99;
         if (!rep->foot[k].planted) {
             /* Off the ground or swinging, a leg can still meet an edge. A
              * foot that lifts off starts flat on the ground, its toe

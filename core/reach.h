@@ -54,9 +54,19 @@
  * with the other foot holding lets go and lifts off, planting again at
  * the next step (a held foot whose shin or toes meet something beside
  * its ground, a stair's riser, lets go too); in a run's flight no foot is
- * planted;
- * the swinging foot keeps its animated height but at least foot_offset + a
- * lift that peaks at mid-swing above the ground it clears: the ground
+ * planted. Over level ground (what the swing clears and the ground under
+ * the toe within LANDING_LEVEL of the ground under the foot) a foot comes
+ * down ahead of its stance: its plant eases in to end as the stance begins
+ * (the gait's ab_gait_until_down), so that it is on the ground through all
+ * of it, and it holds from the tick it is down; elsewhere (a step's nose
+ * ahead or below) it plants as its stance begins. Letting go, the hold
+ * eases out by the square of what it has let go, so the foot leaves its
+ * ground point as it rises, not along the ground;
+ * the swinging foot keeps its animated height, blended toward the ground
+ * as it plants, but at least foot_offset + a lift above the ground it
+ * clears: a sine over its swing (ab_gait_swing, 0 where it lifted off and
+ * where it comes down), foot_swing_lift at its peak in a full run and 0.2
+ * of it walking (0.03 H over the ground walking, 0.15 H running), the ground
  * ahead of its toe (0.4 of the height), averaged with weights that rise
  * from the toe and fall to the far end, so that it rises over a step's
  * nose before it gets there, along a smoothstep, and its toes clear that
@@ -181,16 +191,25 @@ typedef struct ab_reach {
 bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_features *f,
                    const ab_xform *scene_root, double height, ab_v3 up, ab_arena *a, ab_err *err);
 
+/* What a tick of the reach takes from the gait (core/gait.h). */
+typedef struct ab_reach_gait {
+    double run_factor;
+    int stance;           /* ab_gait_stance */
+    double progress;      /* ab_gait_step_progress */
+    double until_down[2]; /* ab_gait_until_down, per foot (AB_BAKE_LEFT, AB_BAKE_RIGHT) */
+    double swing[2];      /* ab_gait_swing, per foot */
+} ab_reach_gait;
+
 /* One physics tick of dt seconds (0 for the state at time 0). local: the
  * base pose with the root placed (in/out: the hips drop and the IK result
  * are written back). forward: the facing direction and speed along it;
- * run_factor, stance and progress from the gait; grounded from the walker. Fills the reach
+ * gait: the cycle's state; grounded from the walker. Fills the reach
  * part of the report. The eased weights, the locks and the duck move on
  * with the tick: run on the physics step, they are the same whatever the
  * output rate. */
 bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
-                   ab_v3 forward, double speed, double run_factor, int stance, double progress,
-                   bool grounded, double dt, ab_bake_frame *report, ab_err *err);
+                   ab_v3 forward, double speed, const ab_reach_gait *gait, bool grounded,
+                   double dt, ab_bake_frame *report, ab_err *err);
 
 /* The ceiling's height above the top of the head in pose `model` (a ray up
  * from the head's parent joint); NaN when there is none within duck_ray. */

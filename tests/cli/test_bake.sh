@@ -124,6 +124,19 @@ ball = max(f["pivot"] for f in feet if f["planted"])
 heel = min(f["pivot"] for f in feet)
 sys.exit(not (ball > 0.6 and heel < -0.1))' "$T/stiff.jsonl"
 
+# A steady full run (4 m/s, 15.6 frames a step): each foot is on the ground
+# through the middle of its step, coming down onto its ground point from
+# its swing and lifting off it. A foot was planted only for the last frame
+# or two of its contact (a foot planted on 0.10 of the frames: its plant
+# eased in over 0.12 s as its 0.15 s on the ground began), hovered 1-5 cm
+# over the floor the rest of it, came in along the floor at its swing's
+# low lift (0.92 H within 0.02 H of the ground before a plant) and slid
+# back to the pose as it let go.
+ok_if "a steady run bakes" ab bake -q "$S/steady_run.xml" --world -o "$T/run.bvh" --report "$T/run.jsonl"
+ok_if "its positions" ab positions "$T/run.bvh" --frames all -q -o "$T/run.json"
+bake_checks "steady run" "$T/run.jsonl" run-planted:0.4 skid:0.02:0.02:0.99 hold:0.005:0.002 feet \
+  penetrate "pops:$T/run.json:250" "joints:$T/run.bvh:$AB_ROOT/config/default"
+
 # Under a thin beam the head went 0.03 H into it while head_gap said it
 # cleared: the clearance was taken from the neck's ray to a point on top of
 # the head, not from the head's own capsule.
