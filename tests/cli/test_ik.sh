@@ -459,4 +459,58 @@ done
 check "the two poles bend the knee apart" sh -c "! cmp -s '$T/pole_front.bvh' '$T/pole_back.bvh'"
 check "pole front: the knee is not on the back side" sh -c "! $PY '$CHECK' side '$T/pole_front.json' lThigh lShin lFoot 4.8 30 15 1 > /dev/null"
 
+# ---- limited solves that a first pass sends the wrong way ---------------------------
+# The default character's limits, its feet held, a hand reaching down and
+# forward: the first limited pass ends farther off than the stand pose,
+# which counted as no progress, and the frame was written as the input,
+# 0.42-0.46 off (a reach animated down 1 cm a frame popped back upright).
+DEF=$AB_ROOT/config/default
+maxerr() { $PY -c 'import json, sys; print(json.load(open(sys.argv[1]))["summary"]["max_error"])' "$1"; }
+for y in 0.66 0.60; do
+  ok_if "a low reach with the feet held (y $y)" ab ik "$DEF/keyframes/stand.bvh" -q --config "$DEF" \
+    --effector L_FOOT --effector R_FOOT --effector "L_HAND=0.2,$y,0.35" --stats "$T/low.json" -o "$T/low.bvh"
+  check "... comes within 0.005 of every target" $PY -c 'import sys; sys.exit(not float(sys.argv[1]) < 0.005)' "$(maxerr "$T/low.json")"
+done
+# A pole where the shoulder's twist limit does not let the elbow go: the
+# limb turns about the line to its target as far round toward the pole as
+# the limit allows (the hand was left 0.17 off), and a knee pole behind
+# the leg no longer keeps the foot 0.23 from its target.
+for c in "L_HAND=0.35,1.25,0.25,chain=2 --pole L_L_ARM=0.3,1.1,0.6" "L_FOOT=0.12,0.25,0.1,chain=2 --pole L_L_LEG=0.09,0.5,-0.6"; do
+  # shellcheck disable=SC2086
+  ok_if "a pole the limits forbid: $c" ab ik "$DEF/keyframes/stand.bvh" -q --config "$DEF" --effector $c \
+    --stats "$T/fp.json" -o "$T/fp.bvh"
+  check "... the target is reached" $PY -c 'import sys; sys.exit(not float(sys.argv[1]) <= 1e-3)' "$(maxerr "$T/fp.json")"
+done
+
+# ---- weights, orientations and ranges on the command line ----------------------------
+# w=0 pulls least: two hands pulling the chest apart, the one of weight 0
+# leaves it where the other alone puts it (w=0 counted as w=1).
+ok_if "w=0 bakes" ab ik "$STAND" -q --config "$P" --effector L_HAND=60,-10,40,w=1 --effector R_HAND=-60,-10,40,w=0 -o "$T/w0.bvh"
+ok_if "... as the left hand alone" ab ik "$STAND" -q --config "$P" --effector L_HAND=60,-10,40 -o "$T/w0a.bvh"
+run ab positions "$T/w0.bvh" --frames 0 -o "$T/w0.json"
+run ab positions "$T/w0a.bvh" --frames 0 -o "$T/w0a.json"
+check "... the chest where the left hand alone puts it" $PY -c '
+import json, math, sys
+a, b = (json.load(open(p))["frames"]["0"]["chest"] for p in sys.argv[1:])
+sys.exit(not math.dist(a, b) < 0.05)' "$T/w0.json" "$T/w0a.json"
+ok_if "w=0 on every effector pulls alike" ab ik "$STAND" -q --config "$P" --effector L_HAND=60,-10,40,w=0 --effector R_HAND=-60,-10,40,w=0 -o "$T/w00.bvh"
+ok_if "... as w=1 on every one" ab ik "$STAND" -q --config "$P" --effector L_HAND=60,-10,40 --effector R_HAND=-60,-10,40 -o "$T/w11.bvh"
+check "... the same pose" cmp -s "$T/w00.bvh" "$T/w11.bvh"
+# A --targets row of positions alone keeps the --effector's q= (it was
+# dropped, 118 degrees off, without a word).
+printf 'frame,effector,x,y,z\n0,L_HAND,0.35,1.1,0.2\n' > "$T/pos_only.csv"
+ok_if "a 5-column row with q= on the --effector" ab ik "$DEF/keyframes/stand.bvh" -q --config "$DEF" --no-limits \
+  --targets "$T/pos_only.csv" --effector L_HAND,chain=3,q=0.3,0.2,0.1,0.9 -o "$T/q5.bvh"
+check "... the hand takes q" chk orient "$T/q5.bvh" l_hand 0.3 0.2 0.1 0.9 1e-5
+# q= of any length but zero: a tiny one is a direction like any other.
+ok_if "q= of length 1e-20" ab ik "$DEF/keyframes/stand.bvh" -q --config "$DEF" --no-limits \
+  --effector L_HAND=0.35,1.1,0.2,chain=3,q=3e-21,2e-21,1e-21,9e-21 -o "$T/qt.bvh"
+check "... as the unit one" chk orient "$T/qt.bvh" l_hand 0.3 0.2 0.1 0.9 1e-5
+# Targets past 1e150 would overflow the squared distances (the error was
+# inf, the chain left as it was): refused, the CSV's located.
+bad_case "an --effector target past 1e150" "$STAND" --config "$P" --effector L_HAND=1e155,0,0
+printf 'frame,effector,x,y,z\n0,L_HAND,1,2e200,3\n' > "$T/far.csv"
+bad_case "a CSV target past 1e150" "$STAND" --config "$P" --targets "$T/far.csv"
+expect_diag "... located" "$T/far.csv:2:12"
+
 echo "1..$_n"
