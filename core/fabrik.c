@@ -1224,44 +1224,71 @@ static inline __attribute__((always_inline)) bool limb_aim(const fab_run *r, int
 
 /* Swivel steps (radians) and how many each way, then bisection steps:
  * limb_swivel's search. */
-#define SWIVEL_STEP (AB_PI / 12)
-#define SWIVEL_STEPS 12
+#define SWIVEL_STEP (AB_PI / 6)
+#define SWIVEL_STEPS 6
 #define SWIVEL_REFINE 6
+
+/* Whether node i's limit allows model rotation q: with `exact`, as
+ * apply_limit finds (trig where the quick test cannot tell), else by the
+ * limit's quick test alone (ab_limit_inside: certainly allowed). */
+static inline bool limit_allows(const fab_run *r, int i, ab_quat q, bool exact)
+{
+    const ab_fabrik_plan *p = r->p;
+    const fab_node *nd = &p->nodes[i];
+    if (exact) {
+        bool changed;
+        apply_limit(r, i, q, &changed, p->fast);
+        return !changed;
+    }
+    ab_quat d = ab_quat_mul(ab_quat_conj(parent_rot(r, i)), q);
+    if (!nd->rest_id)
+        d = ab_quat_mul(d, ab_quat_conj(p->skel->joints[nd->joint].rest_rot));
+    return ab_limit_inside(&p->frames[nd->limit], d);
+}
 
 /* Node i's aim q (limb_aim) of a limb whose end lies along unit b from i,
  * and which i's limit moves: the end stays where q puts it for any turn of
  * the limb about b (its swivel), so the swivel nearest q's that the limit
  * allows is searched, out both ways in SWIVEL_STEP steps, then narrowed
- * toward q's by bisection. Without it, a limit (a shoulder's twist) that
- * moved the aim left the end off its target pass after pass, the chain
- * jammed on its limits short of a target they allow; a pole the limit
- * does not allow is met as nearly as it allows. False when no swivel is
- * allowed. */
-static bool limb_swivel(const fab_run *r, int i, ab_v3 b, ab_quat q, ab_quat *out)
+ * toward q's by bisection: first by the quick test (no trig), then, when
+ * that finds none (an elliptical cone's quick test is its smaller
+ * half-angle), by the exact one. For limbs with a pole (backward_limb):
+ * the pole's swivel is a preference, and where the limit does not allow
+ * it the limb's end missed its target pass after pass (0.17 to 0.23 off
+ * targets the limits allow); it now meets the pole as nearly as the limit
+ * allows. Without a pole the aim is the minimal turn from the last pass
+ * and the passes move it on: searching there too gained 0.4% of the
+ * limited humanoid's sets and cost 2-3% (bench_fabrik). False when no
+ * swivel is found. */
+static __attribute__((noinline)) bool limb_swivel(const fab_run *r, int i, ab_v3 b, ab_quat q,
+                                                 ab_quat *out)
 {
-    bool changed;
-    for (int k = 1; k <= SWIVEL_STEPS; k++) {
-        for (int side = -1; side <= 1; side += 2) {
-            double hi = side * k * SWIVEL_STEP;
-            ab_quat t = norm_pass(ab_quat_mul(ab_quat_axis_angle(b, hi), q), r->p->fast);
-            apply_limit(r, i, t, &changed, r->p->fast);
-            if (changed)
-                continue;
-            /* allowed at hi, not at lo: the boundary lies between */
-            double lo = side * (k - 1) * SWIVEL_STEP;
-            for (int n = 0; n < SWIVEL_REFINE; n++) {
-                double mid = 0.5 * (lo + hi);
-                ab_quat m = norm_pass(ab_quat_mul(ab_quat_axis_angle(b, mid), q), r->p->fast);
-                apply_limit(r, i, m, &changed, r->p->fast);
-                if (changed) {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                    t = m;
+    const bool fast = r->p->fast;
+    /* a step each way, its sine and cosine constants: no trig per step */
+    const double hs = sin(0.5 * SWIVEL_STEP), hc = cos(0.5 * SWIVEL_STEP);
+    const ab_quat step[2] = {{-b.x * hs, -b.y * hs, -b.z * hs, hc}, {b.x * hs, b.y * hs, b.z * hs, hc}};
+    for (int exact = 0; exact < 2; exact++) {
+        ab_quat at[2] = {q, q};
+        for (int k = 1; k <= SWIVEL_STEPS; k++) {
+            for (int side = 0; side < 2; side++) {
+                ab_quat t = at[side] = norm_pass(ab_quat_mul(step[side], at[side]), fast);
+                if (!limit_allows(r, i, t, exact))
+                    continue;
+                /* allowed at hi, not at lo: the boundary lies between */
+                double sgn = side ? 1.0 : -1.0, hi = sgn * k * SWIVEL_STEP, lo = hi - sgn * SWIVEL_STEP;
+                for (int n = 0; n < SWIVEL_REFINE; n++) {
+                    double mid = 0.5 * (lo + hi);
+                    ab_quat m = norm_pass(ab_quat_mul(ab_quat_axis_angle(b, mid), q), fast);
+                    if (limit_allows(r, i, m, exact)) {
+                        hi = mid;
+                        t = m;
+                    } else {
+                        lo = mid;
+                    }
                 }
+                *out = t;
+                return true;
             }
-            *out = t;
-            return true;
         }
     }
     return false;
@@ -1319,10 +1346,10 @@ static inline __attribute__((always_inline)) void backward_limb(fab_run *r, int 
         return;
     }
     if (changed) {
-        /* every aim was limited: the nearest swivel of an aim that the
-         * limit allows */
+        /* every aim was limited: under a pole, the nearest swivel of an
+         * aim that the limit allows (limb_swivel) */
         ab_v3 b = ab_v3_scale(t, ab_div_sqrt(1.0, t2, fast));
-        for (k = 0; k < got && changed; k++) {
+        for (k = 0; k < got && changed && p->nodes[c].pole >= 0; k++) {
             ab_quat a = k == 0 ? q0 : q;
             if (k > 0 && !limb_aim(r, i, fr, t, t2, ang[k][0], ang[k][1], &a))
                 break;
