@@ -818,7 +818,24 @@ typedef struct totals {
     long *unreached; /* per effector: frames not reached */
     long *turned;    /* per effector: frames whose wanted orientation was missed */
     double *max_turn; /* per effector: the largest such miss, degrees */
+    long rounded;     /* frames the solve reached that the written digits do not */
+    double rounded_error; /* the largest error of those */
 } totals;
+
+/* values as the BVH writer writes them with `prec` decimals (its text is
+ * "%.*f"'s), read back. */
+static void as_written(const double *values, int count, int prec, double *out)
+{
+    char buf[400];
+    for (int i = 0; i < count; i++) {
+        if (fabs(values[i]) < 1e300) {
+            snprintf(buf, sizeof buf, "%.*f", prec, values[i]);
+            out[i] = strtod(buf, NULL);
+        } else {
+            out[i] = values[i];
+        }
+    }
+}
 
 /* An orientation the limits kept the joint from taking counts as missed
  * beyond this (degrees; the limits hold to 1e-4 rad). */
@@ -888,6 +905,7 @@ static int run(const ik_opts *o)
     ab_xform *model = ab_arena_array(&arena, (size_t)n, sizeof *model);
     double *values = ab_arena_array(&arena, (size_t)nch + 1, sizeof *values);
     double *hint = ab_arena_array(&arena, (size_t)nch + 1, sizeof *hint);
+    double *written = ab_arena_array(&arena, (size_t)nch + 1, sizeof *written);
     ab_fabrik_effector *fe = ab_arena_array(&arena, (size_t)r.neffs, sizeof *fe);
     double *error = ab_arena_array(&arena, (size_t)r.neffs, sizeof *error);
     unsigned char *reached = ab_arena_array(&arena, (size_t)r.neffs, 1);
@@ -896,9 +914,9 @@ static int run(const ik_opts *o)
     double *turn = ab_arena_array(&arena, (size_t)r.neffs, sizeof *turn);
     totals tot = {0, 0, 0, 0, 0, -1, -1, ab_arena_array(&arena, (size_t)r.neffs, sizeof(long)),
                   ab_arena_array(&arena, (size_t)r.neffs, sizeof(long)),
-                  ab_arena_array(&arena, (size_t)r.neffs, sizeof(double))};
-    if (!pose || !opose || !model || !omodel || !turn || !values || !hint || !fe || !error ||
-        !reached || !frow || !tot.unreached || !tot.turned || !tot.max_turn) {
+                  ab_arena_array(&arena, (size_t)r.neffs, sizeof(double)), 0, 0};
+    if (!pose || !opose || !model || !omodel || !turn || !values || !hint || !written || !fe ||
+        !error || !reached || !frow || !tot.unreached || !tot.turned || !tot.max_turn) {
         nomem(&r);
         goto fail;
     }
@@ -1030,13 +1048,29 @@ static int run(const ik_opts *o)
             goto fail;
         memcpy(hint, values, sizeof *values * (size_t)nch);
 
-        /* how far each wanted orientation is from the one written (forward
-         * kinematics only on frames that ask for one) */
-        bool orients = false;
-        for (int i = 0; i < r.neffs; i++)
-            orients |= fe[i].has_orient;
-        if (orients)
-            ab_pose_to_model(s, opose, NULL, omodel);
+        /* The errors and orientations reported are the written file's:
+         * its digits may not hold what the solve reached (the angles' 6
+         * decimals are 2e-8 radians, 0.09 units 5e6 units out). */
+        as_written(values, nch, wo.precision, written);
+        ab_pose_from_channels(s, written, pose);
+        ab_pose_to_model(s, pose, NULL, omodel);
+        st.reached = 0;
+        st.max_error = 0;
+        bool solved = true;
+        double worst = 0;
+        for (int i = 0; i < r.neffs; i++) {
+            solved = solved && reached[i];
+            error[i] = ab_v3_dist(omodel[fe[i].joint].t, fe[i].target);
+            reached[i] = error[i] <= tol;
+            st.reached += reached[i];
+            st.max_error = fmax(st.max_error, error[i]);
+            if (!reached[i])
+                worst = fmax(worst, error[i]);
+        }
+        if (solved && st.reached < r.neffs) {
+            tot.rounded++;
+            tot.rounded_error = fmax(tot.rounded_error, worst);
+        }
         for (int i = 0; i < r.neffs; i++) {
             turn[i] = fe[i].has_orient ? orient_miss(omodel[fe[i].joint].r, fe[i].orient) : 0.0;
             if (turn[i] > ORIENT_TOL_DEG)
@@ -1139,6 +1173,12 @@ static int run(const ik_opts *o)
                     r.effs[i].name, tot.turned[i], tot.frames, tot.frames == 1 ? "" : "s",
                     tot.max_turn[i]);
     }
+    if (tot.rounded)
+        ab_warn(&err, "", 0, 0,
+                "on %ld frame%s the solve reached every target but the file's %d decimals put "
+                "an effector up to %.3g from its target (a skeleton this large needs more "
+                "digits than the angles have)",
+                tot.rounded, tot.rounded == 1 ? "" : "s", wo.precision, tot.rounded_error);
     ab_cli_note("ik: %ld frame%s, %d effector%s, %ld with every target reached; iterations "
                 "mean %.2f, max %d; largest error %.3g (%s, frame %ld)",
                 tot.frames, tot.frames == 1 ? "" : "s", r.neffs, r.neffs == 1 ? "" : "s",

@@ -513,4 +513,18 @@ printf 'frame,effector,x,y,z\n0,L_HAND,1,2e200,3\n' > "$T/far.csv"
 bad_case "a CSV target past 1e150" "$STAND" --config "$P" --targets "$T/far.csv"
 expect_diag "... located" "$T/far.csv:2:12"
 
+# The stats and the summary are the written file's: at a scale of 1e6 the
+# angles' 6 decimals put the hand 0.09 from a target the solve reached
+# (reported as reached, 4e-6 off), and a warning says why.
+ok_if "a skeleton a million times larger" ab convert "$CMU" --frames 0:1 --scale 1e6 -o "$T/big.bvh" -q
+ab ik "$T/big.bvh" --effector LeftHand=14e6,20e6,-12e6 --stats "$T/big.json" -o "$T/bigo.bvh" 2> "$T/big.err"
+run ab positions "$T/bigo.bvh" --frames 0 -o "$T/bigo.json"
+check "... its stats give the written file's error" $PY -c '
+import json, math, sys
+s = json.load(open(sys.argv[1]))
+p = json.load(open(sys.argv[2]))["frames"]["0"]["LeftHand"]
+e = s["frames"][0]["effectors"][0]
+sys.exit(not (abs(e["error"] - math.dist(p, [14e6, 20e6, -12e6])) < 1e-6 and not e["reached"]))' "$T/big.json" "$T/bigo.json"
+check "... and a warning says the digits are short" grep -q "decimals put an effector" "$T/big.err"
+
 echo "1..$_n"
