@@ -270,6 +270,33 @@ static ab_quat swing_to(ab_v3 axis, ab_v3 b, ab_v3 e)
     return ab_quat_norm((ab_quat){x.x, x.y, x.z, w});
 }
 
+/* The end of a ball clamp: D with its swing pulled into the cone (the
+ * axis's direction ca, xs, yu and the tilt's unit direction ex0, ey0, as
+ * cone_limit takes them) and its twist put at range end `side` (0: kept).
+ * s and t are D's swing and twist when known, else NULL. */
+static ab_quat ball_limited(const ab_limit_frame *f, ab_quat d, const double dir[5], int side,
+                            const ab_quat *s_known, const ab_quat *t_known)
+{
+    ab_v3 nb;
+    bool cone_in = cone_limit(f, dir[0], dir[1], dir[2], dir[3], dir[4], &nb);
+    if (cone_in && !side)
+        return d;
+    ab_quat s, t;
+    if (s_known) {
+        s = *s_known;
+        t = *t_known;
+    } else {
+        ab_quat_swing_twist(d, f->axis, &s, &t);
+    }
+    if (side)
+        t = end_rotation(f, side);
+    if (!cone_in) {
+        ab_v3 e = ab_v3_add(ab_v3_scale(f->side, dir[3]), ab_v3_scale(f->up, dir[4]));
+        s = swing_to(f->axis, nb, e);
+    }
+    return ab_quat_norm(ab_quat_mul(s, t));
+}
+
 static ab_quat clamp_ball(const ab_limit_frame *f, ab_quat d)
 {
     /* twist T = (p axis, w) / |.| with w >= 0 (the identity when D turns
@@ -299,19 +326,8 @@ static ab_quat clamp_ball(const ab_limit_frame *f, ab_quat d)
             ex0 = ex, ey0 = ey, xs = ex * k, yu = ey * k;
         }
     }
-    ab_v3 nb;
-    bool cone_in = cone_limit(f, ca, xs, yu, ex0, ey0, &nb);
-    if (cone_in && !side)
-        return d;
-    if (!split)
-        ab_quat_swing_twist(d, f->axis, &s, &t);
-    if (side)
-        t = end_rotation(f, side);
-    if (!cone_in) {
-        ab_v3 e = ab_v3_add(ab_v3_scale(f->side, ex0), ab_v3_scale(f->up, ey0));
-        s = swing_to(f->axis, nb, e);
-    }
-    return ab_quat_norm(ab_quat_mul(s, t));
+    return ball_limited(f, d, (double[5]){ca, xs, yu, ex0, ey0}, side, split ? &s : NULL,
+                        split ? &t : NULL);
 }
 
 bool ab_limit_cone_dir_slow(const ab_limit_frame *f, ab_v3 a, ab_v3 *out)
@@ -422,17 +438,7 @@ static ab_quat clamp_ball_from(const ab_limit_frame *f, ab_quat d, ab_quat prev)
         ex0 = ex / el, ey0 = ey / el;
         xs = ex0 * sqrt(sp2), yu = ey0 * sqrt(sp2);
     }
-    ab_v3 nb;
-    bool cone_in = cone_limit(f, ca, xs, yu, ex0, ey0, &nb);
-    if (cone_in && !side)
-        return d;
-    if (side)
-        t = end_rotation(f, side);
-    if (!cone_in) {
-        ab_v3 e = ab_v3_add(ab_v3_scale(f->side, ex0), ab_v3_scale(f->up, ey0));
-        s = swing_to(f->axis, nb, e);
-    }
-    return ab_quat_norm(ab_quat_mul(s, t));
+    return ball_limited(f, d, (double[5]){ca, xs, yu, ex0, ey0}, side, &s, &t);
 }
 
 ab_quat ab_limit_clamp_from(const ab_limit_frame *f, ab_quat d, ab_quat prev)
