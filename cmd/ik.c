@@ -4,6 +4,7 @@
  * input's joints and channel orders, and optionally per-frame stats. */
 #include <getopt.h>
 #include <limits.h>
+#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -567,11 +568,15 @@ static bool read_targets(ik_run *r)
         long frame;
         if (!ab_cli_long(fl[0].s, 0, LONG_MAX, &frame)) {
             char *end;
+            errno = 0;
             (void)strtol(fl[0].s, &end, 10);
-            bool neg = fl[0].s[0] == '-' && end != fl[0].s && !*end;
-            ab_err_set(r->err, neg ? AB_E_RANGE : AB_E_NUMBER, path, lineno, fl[0].col,
-                       neg ? "frame %s is negative (frames count from 0)"
-                           : "frame '%s' is not a whole number",
+            bool whole = end != fl[0].s && !*end;
+            bool neg = whole && fl[0].s[0] == '-';
+            bool huge = whole && !neg && errno == ERANGE;
+            ab_err_set(r->err, neg || huge ? AB_E_RANGE : AB_E_NUMBER, path, lineno, fl[0].col,
+                       neg    ? "frame %s is negative (frames count from 0)"
+                       : huge ? "frame %s is outside every clip (too large)"
+                              : "frame '%s' is not a whole number",
                        fl[0].s);
             goto done;
         }
@@ -884,7 +889,8 @@ static int run(const ik_opts *o)
     if (o->targets && !read_targets(&r))
         goto fail;
     if (r.neffs == 0) {
-        ab_err_set(&err, AB_E_SYNTAX, o->targets, 0, 0,
+        /* located at the header, which no row follows */
+        ab_err_set(&err, AB_E_SYNTAX, o->targets, 1, 1,
                    "no effector: the CSV has no rows and no --effector was given");
         goto fail;
     }

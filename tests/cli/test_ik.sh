@@ -527,4 +527,15 @@ e = s["frames"][0]["effectors"][0]
 sys.exit(not (abs(e["error"] - math.dist(p, [14e6, 20e6, -12e6])) < 1e-6 and not e["reached"]))' "$T/big.json" "$T/bigo.json"
 check "... and a warning says the digits are short" grep -q "decimals put an effector" "$T/big.err"
 
+# A frame number too large for any clip says so (it was "not a whole
+# number"), and a CSV of a header alone is located at it.
+printf 'frame,effector,x,y,z\n99999999999999999999,L_HAND,1,2,3\n' > "$T/hugeframe.csv"
+bad_case "a frame number past every clip" "$STAND" --config "$P" --targets "$T/hugeframe.csv"
+printf "%s\n" "$ERR" > "$T/hf.err"
+expect_diag "... located" "$T/hugeframe.csv:2:1"
+check "... and says it is too large" grep -q "is outside every clip" "$T/hf.err"
+printf 'frame,effector,x,y,z\n' > "$T/header_only.csv"
+bad_case "a CSV of its header alone" "$STAND" --config "$P" --targets "$T/header_only.csv"
+expect_diag "... located at the header" "$T/header_only.csv:1:1"
+
 echo "1..$_n"
