@@ -1489,6 +1489,13 @@ static double group_errors(fab_run *r, const fab_group *g, bool *all)
  * aim at the target). It counts as an accelerated step: if it makes no
  * progress the solve goes on plain. */
 #define ACCEL_TRUST 30.0
+/* Plain steps in a row that gain nothing, from the best iterate on, before
+ * a solve ends: plain FABRIK with several effectors does not lower the
+ * summed error every step (one effector gains what another loses), and
+ * one such step had ended solves that plain steps reach in a few dozen
+ * (five effectors, 25 tolerances off at 14 iterations whatever the cap;
+ * reached in 38 with 4). bench_fabrik: within 0.08 of the mean iterations. */
+#define PLAIN_PATIENCE 4
 #define FIRST_AIM 1.5
 /* A group whose anchor is a sub-base (a hip with legs and a spine) and
  * that has no limits or poles starts H as ACCEL_BODY_H0 I rather than I:
@@ -1906,6 +1913,7 @@ static int solve_group(fab_run *r, int gi)
          * away from a reach it needs), and the iterations after it still
          * get there. The input stays the answer until an iterate beats it. */
         double best_it = INFINITY;
+        int plain_stalls = 0;
         bool plain = r->job->plain;
         double first = g->plain && !plain ? FIRST_AIM : 1.0;
         accel_reset(p, g, first);
@@ -1928,8 +1936,8 @@ static int solve_group(fab_run *r, int gi)
              * often finds a better way; when that gains less than tol/100
              * too, it takes one more step from the best iterate (an
              * overshoot that straightened a limb leaves plain FABRIK
-             * crawling), and a plain step that gains nothing from there
-             * ends the solve. */
+             * crawling), and PLAIN_PATIENCE plain steps in a row that gain
+             * nothing from there end the solve. */
             bool stalled = best_it - now < 0.01 * r->tol;
             at_best = now < best;
             best_it = fmin(best_it, now);
@@ -1938,9 +1946,13 @@ static int solve_group(fab_run *r, int gi)
                 if (it < cap)
                     iterate_copy(p, g, true);
             }
+            if (!stalled)
+                plain_stalls = 0;
             if (stalled && !accel) {
-                if (!retry)
+                if (!retry && ++plain_stalls >= PLAIN_PATIENCE)
                     break;
+                if (!retry)
+                    continue;
                 retry = false;
                 iterate_copy(p, g, false);
                 group_errors(r, g, &all); /* the errors reported are the iterate's */

@@ -538,4 +538,14 @@ printf 'frame,effector,x,y,z\n' > "$T/header_only.csv"
 bad_case "a CSV of its header alone" "$STAND" --config "$P" --targets "$T/header_only.csv"
 expect_diag "... located at the header" "$T/header_only.csv:1:1"
 
+# Five effectors whose plain steps trade one effector's error for another's:
+# one plain step that gained nothing ended the solve at 14 iterations, 25
+# tolerances off, whatever the cap; with a higher cap it now goes on.
+printf '%s\n' frame,effector,x,y,z 0,L_HAND,5.643835118,9.322905589,39.763765530 \
+  0,R_HAND,-5.347789460,-9.300753380,16.927044023 0,L_FOOT,3.362805032,13.294436992,4.486155489 \
+  0,R_FOOT,-3.724139264,-14.937185496,6.441908153 0,HEAD,-9.474669296,-6.598825669,41.174208521 > "$T/five.csv"
+ok_if "five effectors with a higher cap" ab ik "$STAND" -q --config "$P" --targets "$T/five.csv" --iterations 200 \
+  --stats "$T/five.json" -o "$T/five.bvh"
+check "... are reached" $PY -c 'import sys; sys.exit(not float(sys.argv[1]) <= 1e-3)' "$(maxerr "$T/five.json")"
+
 echo "1..$_n"
