@@ -143,26 +143,6 @@ static double clearance(const planner *p, ab_v3 target, ab_v3 d, double want)
     return t ? ab_sweep_sphere(t, target, d, want, p->radius) : want;
 }
 
-/* Where the ray from `from` along d leaves the box for good (0 when it
- * misses the box or leaves it behind `from`). */
-static double box_exit(const ab_box *b, ab_v3 from, ab_v3 d)
-{
-    const double o[3] = {from.x, from.y, from.z}, v[3] = {d.x, d.y, d.z};
-    const double lo[3] = {b->min.x, b->min.y, b->min.z}, hi[3] = {b->max.x, b->max.y, b->max.z};
-    double enter = -INFINITY, leave = INFINITY;
-    for (int a = 0; a < 3; a++) {
-        if (v[a] == 0.0) {
-            if (o[a] < lo[a] || o[a] > hi[a])
-                return 0.0;
-            continue;
-        }
-        double t0 = (lo[a] - o[a]) / v[a], t1 = (hi[a] - o[a]) / v[a];
-        enter = fmax(enter, fmin(t0, t1));
-        leave = fmin(leave, fmax(t0, t1));
-    }
-    return enter <= leave && leave > 0 && isfinite(leave) ? leave : 0.0;
-}
-
 /* The least distance from `target` along d at frame i: where the ray
  * leaves the character's bounds grown by the sphere's radius, so that
  * neither the eye nor the near plane (inside the sphere) is in the figure. */
@@ -171,7 +151,7 @@ static double room(const planner *p, long i, ab_v3 target, ab_v3 d)
     const ab_box *b = &p->in->bounds[i];
     ab_v3 grow = ab_v3_make(p->radius, p->radius, p->radius);
     ab_box grown = {ab_v3_sub(b->min, grow), ab_v3_add(b->max, grow)};
-    return box_exit(&grown, target, d);
+    return ab_box_exit(&grown, target, d);
 }
 
 static double fit(const planner *p, long i, ab_v3 d)

@@ -97,6 +97,24 @@ static ab_v3 skinned_point(const ab_vertex *v, const float *mats, int n)
     return s;
 }
 
+double ab_box_exit(const ab_box *b, ab_v3 from, ab_v3 d)
+{
+    const double o[3] = {from.x, from.y, from.z}, v[3] = {d.x, d.y, d.z};
+    const double lo[3] = {b->min.x, b->min.y, b->min.z}, hi[3] = {b->max.x, b->max.y, b->max.z};
+    double enter = -INFINITY, leave = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        if (v[a] == 0.0) {
+            if (o[a] < lo[a] || o[a] > hi[a])
+                return 0.0;
+            continue;
+        }
+        double t0 = (lo[a] - o[a]) / v[a], t1 = (hi[a] - o[a]) / v[a];
+        enter = fmax(enter, fmin(t0, t1));
+        leave = fmin(leave, fmax(t0, t1));
+    }
+    return enter <= leave && leave > 0 && isfinite(leave) ? leave : 0.0;
+}
+
 bool ab_mesh_skinned_bounds(const ab_mesh *m, const float *mats, int n, ab_box *out)
 {
     *out = ab_box_empty();

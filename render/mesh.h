@@ -67,6 +67,10 @@ static inline void ab_box_grow(ab_box *b, ab_v3 p)
     b->max = ab_v3_make(fmax(b->max.x, p.x), fmax(b->max.y, p.y), fmax(b->max.z, p.z));
 }
 
+/* Where the ray from `from` along d leaves box b for good (0 when it
+ * misses the box or leaves it behind `from`). */
+double ab_box_exit(const ab_box *b, ab_v3 from, ab_v3 d);
+
 /* Bounds of the mesh as the renderer skins it with `mats` (n column-major
  * float 4x4, one per joint; joint 0 is the identity whatever mats holds
  * there, and a joint at or above n counts as joint 0). False (out empty)

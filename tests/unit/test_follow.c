@@ -325,26 +325,6 @@ static double distance_to_box(ab_v3 p, const ab_box *b)
     return sqrt(dx * dx + dy * dy + dz * dz);
 }
 
-/* Where the ray from `from` along the unit d leaves box b for good (0 when
- * it misses it or leaves it behind `from`). */
-static double exit_of_box(const ab_box *b, ab_v3 from, ab_v3 d)
-{
-    const double o[3] = {from.x, from.y, from.z}, v[3] = {d.x, d.y, d.z};
-    const double lo[3] = {b->min.x, b->min.y, b->min.z}, hi[3] = {b->max.x, b->max.y, b->max.z};
-    double enter = -INFINITY, leave = INFINITY;
-    for (int a = 0; a < 3; a++) {
-        if (v[a] == 0.0) {
-            if (o[a] < lo[a] || o[a] > hi[a])
-                return 0.0;
-            continue;
-        }
-        double t0 = (lo[a] - o[a]) / v[a], t1 = (hi[a] - o[a]) / v[a];
-        enter = fmax(enter, fmin(t0, t1));
-        leave = fmin(leave, fmax(t0, t1));
-    }
-    return enter <= leave && leave > 0 ? leave : 0.0;
-}
-
 /* The figure's own surface for ab_follow_input.surface_exit: a box per
  * frame (ctx), grown by the radius. */
 static bool body_exit(void *ctx, long frame, ab_v3 from, ab_v3 dir, double len, double radius,
@@ -354,7 +334,7 @@ static bool body_exit(void *ctx, long frame, ab_v3 from, ab_v3 dir, double len, 
     const ab_box *body = (const ab_box *)ctx + frame;
     ab_v3 grow = ab_v3_make(radius, radius, radius);
     ab_box grown = {ab_v3_sub(body->min, grow), ab_v3_add(body->max, grow)};
-    *exit = fmin(len, exit_of_box(&grown, from, dir));
+    *exit = fmin(len, ab_box_exit(&grown, from, dir));
     return true;
 }
 
