@@ -58,25 +58,63 @@ static int add_effector(ab_reach *r, int slot, int joint, int chain)
     return r->neff++;
 }
 
-/* The ankles' limits, prepared as the solver prepares them: about the
- * foot's bone at rest (to its first child, its End Site). */
-static bool ankle_limits(ab_reach *r, ab_err *err)
+/* Joint j's limit, prepared as the solver prepares it: about its bone at
+ * rest (to its first child; a foot's is its End Site). False in *limited
+ * when the character gives it none. */
+static bool joint_limit(const ab_reach *r, int j, ab_limit_frame *out, bool *limited, ab_err *err)
 {
     const ab_skel *s = r->ch->skel;
+    *limited = r->ch->limits && r->ch->limits[j].type != AB_LIMIT_NONE;
+    if (!*limited)
+        return true;
+    ab_v3 bone = ab_v3_make(0, 0, 0);
+    for (int c = j + 1; c < s->count; c++)
+        if (s->joints[c].parent == j) {
+            bone = ab_quat_rotate(s->joints[j].rest_rot,
+                                  ab_v3_mul(s->joints[j].rest_scale, s->joints[c].offset));
+            break;
+        }
+    if (!ab_limit_prepare(&r->ch->limits[j], bone, j, out, err))
+        return ab_err_context(err, "while reading the limit of joint '%s'", s->joints[j].name);
+    return true;
+}
+
+/* The ankles' limits: the foot pivots rather than pass its ankle's. */
+static bool ankle_limits(ab_reach *r, ab_err *err)
+{
+    for (int k = 0; k < 2; k++)
+        if (!joint_limit(r, r->foot[k], &r->ankle_limit[k], &r->ankle_limited[k], err))
+            return false;
+    return true;
+}
+
+/* The joints a duck bends: those between the root and the head, the
+ * nearest AB_REACH_BEND_MAX below the head, from the bottom up, then the
+ * head itself, with their limits. */
+static bool bend_joints(ab_reach *r, ab_err *err)
+{
+    const ab_skel *s = r->ch->skel;
+    int below[AB_REACH_BEND_MAX], n = 0;
+    for (int j = s->joints[r->head].parent; j >= 0 && j != r->root && n < AB_REACH_BEND_MAX;
+         j = s->joints[j].parent)
+        below[n++] = j;
+    r->nbend = n;
+    for (int i = 0; i < n; i++)
+        r->bend_joint[i] = below[n - 1 - i];
+    r->bend_joint[n] = r->head;
+    for (int i = 0; i <= n; i++)
+        if (!joint_limit(r, r->bend_joint[i], &r->bend_limit[i], &r->bend_limited[i], err))
+            return false;
     for (int k = 0; k < 2; k++) {
-        int j = r->foot[k];
-        r->ankle_limited[k] = r->ch->limits && r->ch->limits[j].type != AB_LIMIT_NONE;
-        if (!r->ankle_limited[k])
+        r->arm_below[k] = 0;
+        if (r->shoulder[k] < 0)
             continue;
-        ab_v3 bone = ab_v3_make(0, 0, 0);
-        for (int c = j + 1; c < s->count; c++)
-            if (s->joints[c].parent == j) {
-                bone = ab_quat_rotate(s->joints[j].rest_rot,
-                                      ab_v3_mul(s->joints[j].rest_scale, s->joints[c].offset));
-                break;
-            }
-        if (!ab_limit_prepare(&r->ch->limits[j], bone, j, &r->ankle_limit[k], err))
-            return ab_err_context(err, "while reading the limit of joint '%s'", s->joints[j].name);
+        for (int j = s->joints[r->shoulder[k]].parent; j >= 0 && !r->arm_below[k]; j = s->joints[j].parent)
+            for (int i = 0; i < n; i++)
+                if (r->bend_joint[i] == j)
+                    r->arm_below[k] = i + 1;
+        if (!joint_limit(r, r->shoulder[k], &r->arm_limit[k], &r->arm_limited[k], err))
+            return false;
     }
     return true;
 }
@@ -149,6 +187,8 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
     if (legs && !ankle_limits(r, err))
         return ab_err_context(err, "setting up the IK of the bake");
     r->duck_on = f->duck && r->head > 0;
+    if (r->duck_on && !bend_joints(r, err))
+        return ab_err_context(err, "setting up the IK of the bake");
     r->touch_on = f->touch && arms;
     r->feet_on = f->feet && legs;
     if (f->duck && !r->duck_on)
@@ -354,6 +394,181 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
  * of the height) below where the pose has them steps into the pose. */
 #define STAND_STEP 0.002
 
+/* The duck's bend. A duck of depth d bends the spine so that the top of
+ * the head comes down by d^2 / 2 (d + DUCK_BEND_ONSET H), the hips taking
+ * the rest: at the first centimetres the hips take nearly all
+ * of it (a head's drop from a bend grows with the square of its angle, so
+ * the angle grows with the duck itself, not with its square root: where
+ * the head's chain had only the neck to bend, the first 2 cm of a duck
+ * took the neck to its limit in a frame), at a deep duck about half. Every
+ * joint between the root and the head bends forward by the same angle, as
+ * far as its limit lets it (BEND_JOINT_MAX at most), about the body's
+ * left, and the head turns back by DUCK_HEAD_LEVEL of the bend below it
+ * (the face tips down by half of it), as far as its limit lets it. */
+#define DUCK_BEND_ONSET 0.03
+#define DUCK_HEAD_LEVEL 0.5
+#define BEND_JOINT_MAX (AB_PI / 3)
+/* The search for a joint's room: steps of BEND_STEP, then halvings; and
+ * the halvings of the search for the angle. */
+#define BEND_STEP (AB_PI / 90)
+#define BEND_HALVINGS 24
+#define BEND_SOLVE_HALVINGS 48
+
+typedef struct duck_bend {
+    int n;                            /* the joints below the head; the head is n */
+    ab_v3 left;                       /* the axis of the bend, scene space, unit */
+    ab_v3 at[AB_REACH_BEND_MAX + 1];  /* each joint, unbent */
+    ab_v3 axis[AB_REACH_BEND_MAX + 1]; /* the left in its parent's frame */
+    double room[AB_REACH_BEND_MAX + 1]; /* the most it turns (the head: back, < 0) */
+    double most;                      /* the largest room below the head */
+    ab_v3 tip;                        /* the top of the head (its bone's end), unbent */
+    ab_v3 forward;
+    ab_v3 arm_axis[2];                /* the upper arms': the left in its parent's frame */
+    double arm_room[2];               /* the most it turns back (< 0) */
+} duck_bend;
+
+/* How far joint j, at local rotation q, turns about `axis` (in its
+ * parent's frame) toward `most` before it passes its limit `lim` (NULL:
+ * none), |most| at most: where it would leave its limit along the way. */
+static double bend_room(const ab_reach *r, int j, const ab_limit_frame *lim, ab_v3 axis, ab_quat q,
+                        double most)
+{
+    if (!lim)
+        return most;
+    ab_quat d = ab_quat_mul(q, ab_quat_conj(r->ch->skel->joints[j].rest_rot));
+    double slack = 1e-9; /* limit_pose leaves a joint this far past */
+    if (ab_limit_excess(lim, ab_quat_norm(d)) > slack)
+        return 0;
+    double in = 0, step = copysign(BEND_STEP, most);
+    for (;;) {
+        double out = fabs(in + step) < fabs(most) ? in + step : most;
+        ab_quat turned = ab_quat_norm(ab_quat_mul(ab_quat_axis_angle(axis, out), d));
+        if (ab_limit_excess(lim, turned) > slack) {
+            for (int h = 0; h < BEND_HALVINGS; h++) {
+                double mid = 0.5 * (in + out);
+                turned = ab_quat_norm(ab_quat_mul(ab_quat_axis_angle(axis, mid), d));
+                if (ab_limit_excess(lim, turned) > slack)
+                    out = mid;
+                else
+                    in = mid;
+            }
+            return in;
+        }
+        if (out == most)
+            return most;
+        in = out;
+    }
+}
+
+/* Joint i's turn in a bend by `angle` (the head's, i == b->n, from the
+ * turns below it). */
+static double bend_turn(const duck_bend *b, int i, double angle, double below)
+{
+    if (i < b->n)
+        return fmin(angle, b->room[i]);
+    return fmax(-DUCK_HEAD_LEVEL * below, b->room[i]);
+}
+
+/* The top of the head in a bend by `angle`: every turn is about the same
+ * axis, so each turns what lies above it about where the joint was. */
+static ab_v3 bent_tip(const duck_bend *b, double angle)
+{
+    double turn[AB_REACH_BEND_MAX + 1], below = 0;
+    for (int i = 0; i <= b->n; i++) {
+        turn[i] = bend_turn(b, i, angle, below);
+        below += turn[i];
+    }
+    ab_v3 p = b->tip;
+    for (int i = b->n; i >= 0; i--)
+        p = ab_v3_add(b->at[i], ab_quat_rotate(ab_quat_axis_angle(b->left, turn[i]),
+                                               ab_v3_sub(p, b->at[i])));
+    return p;
+}
+
+/* The bend's joints as `local` (whose model is r->model) has them, for a
+ * body facing `forward`. */
+static void bend_plan(const ab_reach *r, const ab_xform *local, ab_v3 forward, duck_bend *b)
+{
+    const ab_skel *s = r->ch->skel;
+    b->n = r->nbend;
+    b->forward = forward;
+    b->left = ab_v3_norm_or(ab_v3_cross(r->up, forward), ab_v3_make(1, 0, 0));
+    b->tip = ab_bake_tip(r->ch, r->model, r->head);
+    b->most = 0;
+    for (int i = 0; i <= b->n; i++) {
+        int j = r->bend_joint[i];
+        b->at[i] = r->model[j].t;
+        b->axis[i] = ab_quat_rotate(ab_quat_conj(r->model[s->joints[j].parent].r), b->left);
+        double reach = i < b->n ? BEND_JOINT_MAX : -BEND_JOINT_MAX;
+        b->room[i] = bend_room(r, j, r->bend_limited[i] ? &r->bend_limit[i] : NULL, b->axis[i],
+                               local[j].r, reach);
+        if (i < b->n)
+            b->most = fmax(b->most, b->room[i]);
+    }
+    for (int k = 0; k < 2; k++) {
+        int j = r->shoulder[k];
+        if (!r->arm_below[k])
+            continue;
+        b->arm_axis[k] = ab_quat_rotate(ab_quat_conj(r->model[s->joints[j].parent].r), b->left);
+        b->arm_room[k] = bend_room(r, j, r->arm_limited[k] ? &r->arm_limit[k] : NULL,
+                                   b->arm_axis[k], local[j].r, -AB_PI);
+    }
+}
+
+/* How far a bend by `angle` brings the top of the head down. */
+static double bend_drop(const ab_reach *r, const duck_bend *b, double angle)
+{
+    return up_of(r, b->tip) - up_of(r, bent_tip(b, angle));
+}
+
+/* The bend for a duck of depth `duck`: the bend's share of it, or as
+ * much as the joints' limits allow. */
+static double bend_angle(const ab_reach *r, const duck_bend *b, double duck)
+{
+    if (!(duck > 0))
+        return 0;
+    double want = 0.5 * duck * duck / (duck + DUCK_BEND_ONSET * r->height);
+    double lo = 0, hi = b->most;
+    if (bend_drop(r, b, hi) <= want)
+        return hi;
+    for (int h = 0; h < BEND_SOLVE_HALVINGS; h++) {
+        double mid = 0.5 * (lo + hi);
+        if (bend_drop(r, b, mid) > want)
+            hi = mid;
+        else
+            lo = mid;
+    }
+    return hi;
+}
+
+/* How far ahead of where it was a bend by `angle` puts the top of the head. */
+static double bend_lead(const duck_bend *b, double angle)
+{
+    return fmax(0, ab_v3_dot(ab_v3_sub(bent_tip(b, angle), b->tip), b->forward));
+}
+
+/* Bends the spine of `local` by `angle`; returns how far the top of the
+ * head came down. */
+static double bend_apply(const duck_bend *b, const ab_reach *r, double angle, ab_xform *local)
+{
+    double below = 0, under[AB_REACH_BEND_MAX + 1];
+    for (int i = 0; i <= b->n; i++) {
+        int j = r->bend_joint[i];
+        double turn = bend_turn(b, i, angle, below);
+        under[i] = below;
+        below += turn;
+        local[j].r = ab_quat_norm(ab_quat_mul(ab_quat_axis_angle(b->axis[i], turn), local[j].r));
+    }
+    for (int k = 0; k < 2; k++) {
+        int m = r->arm_below[k], j = r->shoulder[k];
+        if (!m)
+            continue;
+        double turn = fmax(-(under[m - 1] + bend_turn(b, m - 1, angle, under[m - 1])), b->arm_room[k]);
+        local[j].r = ab_quat_norm(ab_quat_mul(ab_quat_axis_angle(b->arm_axis[k], turn), local[j].r));
+    }
+    return bend_drop(r, b, angle);
+}
+
 /* The duck's probes ahead: spacing as a fraction of the height, and how
  * many at most (a run's look-ahead is about 0.8 H long). */
 #define DUCK_PROBE_STEP 0.05
@@ -362,9 +577,15 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
 /* A duck need within this share of the height of the duck is at it. */
 #define DUCK_TIE 1e-6
 
-/* How far the head must come down now (0 when it clears everything). */
-static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v3 forward,
-                      double speed, double *now, double *ahead, double *clearance, ab_err *err)
+/* How far the head must come down now (0 when it clears everything), and
+ * ahead on its way. The duck's bend (bend: the pose's, unbent) puts the
+ * head ahead of where the pose has it: the probes ahead look further by as
+ * far as a bend for the duck each one asks for would lead the head, and
+ * what lies over where the bend put the head at the last tick (duck_lead)
+ * counts now. */
+static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, const duck_bend *bend,
+                      ab_v3 forward, double speed, double *now, double *ahead, double *clearance,
+                      ab_err *err)
 {
     int below = r->ch->skel->joints[r->head].parent;
     ab_v3 head = model[below >= 0 ? below : r->head].t;
@@ -381,7 +602,8 @@ static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v
      * DUCK_PROBE_STEP of the height apart: a beam narrower than the gap
      * between probes would slip between them, the duck would let go just
      * before it and snap back under it (a pop of the head and hips). */
-    double reach = speed * r->f->duck_lookahead;
+    double look = speed * r->f->duck_lookahead;
+    double reach = look + bend_lead(bend, bend->most);
     int probes = (int)fmin(DUCK_PROBES_MAX, fmax(3.0, ceil(reach / (DUCK_PROBE_STEP * r->height))));
     for (int k = 1; k <= probes; k++) {
         double dist = reach * k / probes;
@@ -389,8 +611,13 @@ static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, ab_v
             break;
         if (!ceiling(r, w, ab_v3_add(head, ab_v3_scale(forward, dist)), &c, err))
             return false;
-        if (isfinite(c))
-            *ahead = fmax(*ahead, top + r->f->duck_margin - c);
+        double need = isfinite(c) ? top + r->f->duck_margin - c : 0;
+        if (!(need > 0))
+            continue;
+        if (dist <= look || dist <= look + bend_lead(bend, bend_angle(r, bend, need)))
+            *ahead = fmax(*ahead, need);
+        if (dist <= r->duck_lead)
+            *now = fmax(*now, need);
     }
     *ahead = fmax(*ahead, *now);
     return true;
@@ -891,8 +1118,12 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
 
     /* 1. How low must the hips go: ducking and reaching the ground. */
     double now = 0, ahead = 0, clearance = NAN;
-    if (r->duck_on && !duck_need(r, world, r->model, forward, speed, &now, &ahead, &clearance, err))
-        return false;
+    duck_bend bend;
+    if (r->duck_on) {
+        bend_plan(r, local, forward, &bend);
+        if (!duck_need(r, world, r->model, &bend, forward, speed, &now, &ahead, &clearance, err))
+            return false;
+    }
     double attack = tau * 0.5, release = tau * 2.0;
     /* Attack while the need is at the duck or above: held at the ceiling's
      * need (`now`) in one tick, the duck meets the same need measured
@@ -1062,9 +1293,16 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     r->last_stance = stance;
     need_drop = fmin(need_drop, 0.2 * r->height) * r->feet_weight;
     r->feet_drop = fmax(ab_smooth(r->feet_drop, need_drop, dt, tau, r->height), need_drop);
-    double drop = 0.5 * r->duck + r->feet_drop;
+    /* The duck bends the spine, the hips take what the bend does not. */
+    double bent = 0;
+    if (r->duck_on) {
+        double angle = bend_angle(r, &bend, r->duck);
+        r->duck_lead = bend_lead(&bend, angle);
+        bent = bend_apply(&bend, r, angle, local);
+    }
+    double drop = r->duck - bent + r->feet_drop;
     rep->hips_drop = drop;
-    if (drop > 0) {
+    if (drop > 0 || bent > 0) {
         local[r->root].t = ab_v3_sub(local[r->root].t, ab_v3_scale(up_char, drop * to_char));
         ab_pose_to_model(s, local, scene_root, r->model);
     }
@@ -1227,10 +1465,9 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     }
     if (r->duck_on) {
         ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_HEAD]];
-        double lower = 0.5 * r->duck; /* the hips took the other half */
-        if (lower > 0) {
-            e->target = ab_v3_add(r->model[r->head].t,
-                                  ab_v3_add(ab_v3_scale(r->up, -lower), ab_v3_scale(forward, 0.5 * lower)));
+        /* The head stays where the duck's bend put it (the solve keeps
+         * the bend rather than undo it), turned as it has it. */
+        if (r->duck > 0) {
             e->has_orient = 1;
             e->orient = r->model[r->head].r;
         }

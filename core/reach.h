@@ -7,12 +7,23 @@
  * duck starts before the obstacle and holds until it is past. Where a
  * ceiling lies less than duck_margin above the top of the head (of its
  * capsule, AB_BAKE_HEAD_RADIUS above the top joint), the head
- * must come down by the difference: the hips drop by half of it and the
- * head effector is lowered by the other half (and leans forward by a
- * quarter), its model rotation kept so the skull stays upright. The amount
- * follows as a critically damped spring (ab_follow: it starts and settles
- * without a jerk), but never falls below what the ceiling over the head
- * needs right now.
+ * must come down by the difference, the duck d. The duck bends the spine:
+ * every joint between the root and the head turns forward about the
+ * body's left by the same angle (as far as its limit lets it, 60 degrees
+ * at most), the head back by half of the bend below it and the upper arms
+ * back by the bend they hang from (the arms hang as the pose has them),
+ * by as much as brings the top of the head down by d^2 / 2 (d + 0.03 H);
+ * the hips drop by the rest. At the first centimetres of a duck the hips
+ * take nearly all of it and the bend's angle grows in proportion to the
+ * duck (a head's drop from a bend grows with the square of the angle);
+ * at a deep duck the bend takes about half. The head effector aims where
+ * the bend puts the head, turned as it has it, so the solve keeps the
+ * bend. The bend leads the head forward of the pose's: the probes ahead
+ * reach further by the lead of the bend for the duck each one asks for,
+ * and a ceiling over where the last tick's bend put the head counts as
+ * over the head now. The amount follows as a critically damped spring
+ * (ab_follow: it starts and settles without a jerk), but never falls
+ * below what the ceiling over the head needs right now.
  *
  * Touching walls. A sphere (touch_radius, centred touch_height above the
  * feet) collects static surfaces. Per side, a contact counts when the
@@ -115,6 +126,9 @@
 #include "core/fabrik.h"
 #include "core/physics.h"
 
+/* The most spine joints a duck bends. */
+#define AB_REACH_BEND_MAX 8
+
 enum { AB_REACH_FOOT_L, AB_REACH_FOOT_R, AB_REACH_HAND_L, AB_REACH_HAND_R, AB_REACH_HEAD,
        AB_REACH_EFFECTORS };
 
@@ -134,6 +148,19 @@ typedef struct ab_reach {
      * it one: the foot pivots on its heel or its ball rather than pass it. */
     ab_limit_frame ankle_limit[2];
     bool ankle_limited[2];
+    /* The duck's bend (duck_bend): the joints between the root and the
+     * head, from the bottom up (the nearest AB_REACH_BEND_MAX below the
+     * head), then the head; each one's limit, ready, when it has one. */
+    int bend_joint[AB_REACH_BEND_MAX + 1];
+    ab_limit_frame bend_limit[AB_REACH_BEND_MAX + 1];
+    bool bend_limited[AB_REACH_BEND_MAX + 1];
+    int nbend; /* the joints below the head */
+    /* The arms hang as the pose has them whatever the bend: each upper
+     * arm turns back by the bend of the first arm_below[k] of them (those
+     * it hangs from), as far as its limit lets it. */
+    int arm_below[2];
+    ab_limit_frame arm_limit[2];
+    bool arm_limited[2];
     double arm_len[2], leg_len[2];
     bool duck_on, touch_on, feet_on;
     /* Hand frames in the hand joint's local space at rest: bone and palm. */
@@ -141,6 +168,7 @@ typedef struct ab_reach {
     double hand_radius;
     /* State. */
     double duck, duck_rate, feet_drop, feet_weight;
+    double duck_lead; /* how far ahead the duck's bend puts the head (the probes look further) */
     double plant_w[2];          /* how planted each foot is, 0..1 (eased) */
     double plant_lin[2];        /* its ramp (ab_ramp) */
     double feet_lin;            /* feet_weight's ramp */

@@ -41,11 +41,15 @@ bake_checks "default scene" "$T/default.jsonl" head ducked touch penetrate feet 
 # pivots on its ball, the heel lifting.
 bake_checks "default scene" "$T/default.jsonl" "joints:$T/bake.bvh:$AB_ROOT/config/default"
 # The arms turn no more than 20 degrees a frame (16.5 at most, the left
-# reaching for its wall). Not yet the neck and head, which bend to their
-# limits at the first centimetre of the duck (51 degrees in a frame), nor
-# the palm turning flat onto the wall (30).
+# reaching for its wall). Not yet the palm turning flat onto the wall (30).
 bake_checks "default scene" "$T/default.jsonl" \
   "turns:$T/bake.bvh:20:l_upper_arm,r_upper_arm,l_forearm,r_forearm"
+# Nor do the neck and the head as the duck begins: the head's chain had
+# only the neck to bend between the chest and the head, and a head 2 cm
+# lower took it to its limit in a frame (51 degrees; the head 39). The duck
+# now bends the spine by an angle that grows with the duck: 3.3 and 5
+# degrees a frame at most.
+bake_checks "default scene" "$T/default.jsonl" "turns:$T/bake.bvh:10:neck,head"
 
 # Planted feet hold where they came down, and no joint pops from one frame
 # to the next (the worst left is the landing's impact, about 200 H/s^2;
@@ -172,12 +176,21 @@ bake_checks "steady run" "$T/run.jsonl" run-planted:0.4 skid:0.02:0.02:0.99 hold
 # the head, not from the head's own capsule.
 ok_if "a walk under a thin beam bakes" ab bake -q "$S/thin_beam.xml" -o "$T/beam.bvh" --report "$T/beam.jsonl"
 bake_checks "thin beam" "$T/beam.jsonl" head ducked penetrate duck-rise
+# Its duck begins with the neck and the head turning 3.1 and 4.7 degrees a
+# frame at most (50 and 38 in a frame when the neck alone bent).
+bake_checks "thin beam" "$T/beam.jsonl" "turns:$T/beam.bvh:10:neck,head" "joints:$T/beam.bvh:$AB_ROOT/config/default"
 # Under a slab lower than the neck the duck holds all the way through: the
 # ceiling rays start at the hips' height (from the neck's, inside the slab,
 # they missed it: the duck let go halfway and the head and chest went 0.19
 # into it).
 ok_if "a walk under a low slab bakes" ab bake -q "$S/low_slab.xml" -o "$T/slab.bvh" --report "$T/slab.jsonl"
 bake_checks "low slab" "$T/slab.jsonl" head ducked penetrate duck-rise
+# The duck's bend leads the head forward of the pose's: the duck's probes
+# look as much further ahead, so the head is down before it gets
+# under the slab's edge (it met the edge 0.036 into the slab when they did
+# not). The neck and the head turn 5.8 and 8.7 degrees a frame at most
+# (44 and 33 in a frame when the neck alone bent).
+bake_checks "low slab" "$T/slab.jsonl" "turns:$T/slab.bvh:10:neck,head" "joints:$T/slab.bvh:$AB_ROOT/config/default"
 # A hand laid on a close wall bends its elbow away from it: the arm stays on
 # the near side while the hand lies there (the elbow was bent out through
 # the wall, the upper arm 0.03 H in, for 4.9 s).
