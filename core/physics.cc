@@ -21,6 +21,7 @@ extern "C" {
 #include <BulletDynamics/ConstraintSolver/btGeneric6DofSpring2Constraint.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -185,9 +186,88 @@ struct Object {
     // shape frame, so the centre of mass is the shape centre).
     btTransform local = btTransform::getIdentity();
     bool anchor = false;
+    // Kinematic bodies: the pose ab_phys_kinematic_move asked for, which the
+    // body reaches at the end of the next step (see World below).
+    bool moving = false;
+    btTransform target = btTransform::getIdentity();
     std::unique_ptr<btGeneric6DofSpring2Constraint> joint;
 
     btRigidBody *body() const { return static_cast<btRigidBody *>(obj.get()); }
+};
+
+// Bullet's world, but with kinematic bodies that move during a step rather
+// than before it. Bullet takes a kinematic body's pose as where it already
+// is when the step begins and its velocity (worked out from the last step's
+// pose) as the motion still to come: the dynamic bodies meet it there at
+// their poses of the step before. A leg carried 6 cm a step by a run was
+// 6 cm ahead of the skirt hung from the hips that carried it, too far for a
+// contact (Bullet makes them within 2 cm), and the skirt, following the
+// hips during the step, sank 1.5 cm into the thigh with no contact to stop
+// it. Here a kinematic body starts the step where it was, with the velocity
+// that takes it to its target (set by ab_phys_kinematic_move), so contacts
+// and joints see one moment and the solver the motion between; the step
+// then puts it at the target.
+class World : public btDiscreteDynamicsWorld {
+  public:
+    using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;
+    btScalar step = btScalar(AB_PHYS_STEP_DEFAULT);
+
+  protected:
+    // The velocities are the shim's (kinematic_set, ab_phys_step), not
+    // Bullet's guess from the last two poses.
+    void saveKinematicState(btScalar) override {}
+    // A moving kinematic body's box covers its whole move of the step, so
+    // the pairs it meets on the way get their contacts (KINEMATIC_REACH).
+    void updateAabbs() override
+    {
+        btDiscreteDynamicsWorld::updateAabbs();
+        for (int i = 0; i < m_collisionObjects.size(); i++) {
+            btRigidBody *b = btRigidBody::upcast(m_collisionObjects[i]);
+            if (!b || !b->isKinematicObject() || !b->getBroadphaseHandle() ||
+                (b->getLinearVelocity().isZero() && b->getAngularVelocity().isZero()))
+                continue;
+            btTransform end;
+            btTransformUtil::integrateTransform(b->getWorldTransform(), b->getLinearVelocity(),
+                                                b->getAngularVelocity(), step, end);
+            btVector3 lo, hi, lo2, hi2;
+            b->getCollisionShape()->getAabb(b->getWorldTransform(), lo, hi);
+            b->getCollisionShape()->getAabb(end, lo2, hi2);
+            lo.setMin(lo2);
+            hi.setMax(hi2);
+            btVector3 margin(gContactBreakingThreshold, gContactBreakingThreshold,
+                             gContactBreakingThreshold);
+            m_broadphasePairCache->setAabb(b->getBroadphaseHandle(), lo - margin, hi + margin,
+                                           m_dispatcher1);
+        }
+    }
+};
+
+// How near (metres) a kinematic and a dynamic body come before Bullet makes
+// a contact between them: one that closes a gap faster than the gap allows
+// over a step is stopped at the surface. Bullet's own 0.02 let a thigh a
+// run swings 5 cm a step pass into the skirt beside it before any contact
+// was made. A kinematic body's bounding box covers its whole move of the
+// step (place_kinematic), so every such pair is met.
+const double KINEMATIC_REACH = 0.1;
+
+bool kinematic_and_dynamic(const btCollisionObject *a, const btCollisionObject *b)
+{
+    return (a->isKinematicObject() && !b->isStaticOrKinematicObject()) ||
+           (b->isKinematicObject() && !a->isStaticOrKinematicObject());
+}
+
+class Dispatcher : public btCollisionDispatcher {
+  public:
+    using btCollisionDispatcher::btCollisionDispatcher;
+    btPersistentManifold *getNewManifold(const btCollisionObject *a,
+                                         const btCollisionObject *b) override
+    {
+        btPersistentManifold *m = btCollisionDispatcher::getNewManifold(a, b);
+        if (kinematic_and_dynamic(a, b))
+            m->setContactBreakingThreshold(
+                btMax(m->getContactBreakingThreshold(), btScalar(KINEMATIC_REACH)));
+        return m;
+    }
 };
 
 } // namespace
@@ -214,10 +294,10 @@ struct ab_phys_character {
 
 struct ab_phys_world {
     std::unique_ptr<btDefaultCollisionConfiguration> config;
-    std::unique_ptr<btCollisionDispatcher> dispatcher;
+    std::unique_ptr<Dispatcher> dispatcher;
     std::unique_ptr<btDbvtBroadphase> broadphase;
     std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
-    std::unique_ptr<btDiscreteDynamicsWorld> world;
+    std::unique_ptr<World> world;
     std::vector<std::unique_ptr<Object>> objects;
     std::vector<std::unique_ptr<ab_phys_character>> characters;
     double step = AB_PHYS_STEP_DEFAULT;
@@ -228,6 +308,7 @@ struct ab_phys_world {
     double unit = 1; // metres per caller unit
     long ticks = 0;
     std::vector<ab_phys_contact> scratch;
+    std::vector<std::array<int, 3>> pressed; // per object, for ab_phys_step
 
     ~ab_phys_world()
     {
@@ -1019,52 +1100,131 @@ btMatrix3x3 euler_xyz(const btVector3 &a)
     return (rx * ry * rz).transpose();
 }
 
-// Puts a dynamic body that the step left past its joint's angular limits
-// back at them. The solver treats a limit as one more constraint row, as
-// soft as a contact, so a kinematic body (a leg, an anchor jerked along)
-// that drives a body outwards turns it as far as it likes; the limits are
-// the joint's promise, so they win here. The body turns about its joint
-// point, where the step left it, to the nearest pose inside them, and its
-// turning further out stops (an inelastic stop). Nothing else of its state
-// changes: the joint point keeps its velocity (the solver's pull towards
-// the parent included), and turning back inwards, springs and gravity go
-// on as before, so it still moves physically.
-void hold_joint_limits(Object &o)
+// Turns dynamic body o about its joint point, where the step left it, to
+// the joint angles `to`, and stops its turning on each axis i the way
+// stop[i] says (+1: its angle growing, -1: shrinking, 0: neither). Nothing
+// else of its state changes: the joint point keeps its velocity (the
+// solver's pull towards the parent included), and turning the other way,
+// springs and gravity go on as before, so it still moves physically.
+void turn_to(Object &o, const btVector3 &to, const int stop[3])
 {
     btGeneric6DofSpring2Constraint *c = o.joint.get();
-    c->calculateTransforms();
-    btVector3 angle, held;
-    bool past = false;
-    for (int i = 0; i < 3; i++) {
-        const btRotationalLimitMotor2 *m = c->getRotationalLimitMotor(i);
-        angle[i] = c->getAngle(i);
-        held[i] = btMin(btMax(angle[i], m->m_loLimit), m->m_hiLimit);
-        past |= held[i] != angle[i];
-    }
-    if (!past)
-        return;
     btRigidBody *a = &c->getRigidBodyA(), *b = o.body();
     btVector3 pivot = c->getCalculatedTransformB().getOrigin();
     btVector3 pivot_velocity = b->getVelocityInLocalPoint(pivot - b->getCenterOfMassPosition());
-    btTransform joint(c->getCalculatedTransformA().getBasis() * euler_xyz(held), pivot);
+    btTransform joint(c->getCalculatedTransformA().getBasis() * euler_xyz(to), pivot);
     b->setCenterOfMassTransform(joint * c->getFrameOffsetB().inverse());
     c->calculateTransforms();
-    // Turning relative to the parent: its outward part about each held
-    // axis goes (the axes the limit rows of the solver use). Bullet's angles
-    // count against the right-hand turn about their axis: an angle grows
-    // as the body turns the other way.
+    // Turning relative to the parent: the stopped part about each axis goes
+    // (the axes the limit rows of the solver use). Bullet's angles count
+    // against the right-hand turn about their axis: an angle grows as the
+    // body turns the other way.
     btVector3 turn = b->getAngularVelocity() - a->getAngularVelocity();
     for (int i = 0; i < 3; i++) {
-        if (held[i] == angle[i])
-            continue;
         btVector3 axis = c->getAxis(i);
         btScalar growth = -turn.dot(axis);
-        if ((angle[i] > held[i] && growth > 0) || (angle[i] < held[i] && growth < 0))
+        if ((stop[i] > 0 && growth > 0) || (stop[i] < 0 && growth < 0))
             turn += growth * axis;
     }
     btVector3 spin = a->getAngularVelocity() + turn;
     b->setAngularVelocity(spin);
     b->setLinearVelocity(pivot_velocity + spin.cross(b->getCenterOfMassPosition() - pivot));
+}
+
+// Puts a dynamic body that the step left past its joint's angular limits
+// back at them. The solver treats a limit as one more constraint row, as
+// soft as a contact, so a kinematic body (a leg, an anchor jerked along)
+// that drives a body outwards turns it as far as it likes; the limits are
+// the joint's promise, so they win here. The body turns to the nearest pose
+// inside them and its turning further out stops (an inelastic stop).
+void hold_joint_limits(Object &o)
+{
+    btGeneric6DofSpring2Constraint *c = o.joint.get();
+    c->calculateTransforms();
+    btVector3 held;
+    int stop[3] = {0, 0, 0};
+    for (int i = 0; i < 3; i++) {
+        const btRotationalLimitMotor2 *m = c->getRotationalLimitMotor(i);
+        btScalar angle = c->getAngle(i);
+        held[i] = btMin(btMax(angle, m->m_loLimit), m->m_hiLimit);
+        stop[i] = angle > held[i] ? 1 : angle < held[i] ? -1 : 0;
+    }
+    if (stop[0] || stop[1] || stop[2])
+        turn_to(o, held, stop);
+}
+
+// Deepest overlap (metres, 0 for none) of dynamic body o with kinematic
+// bodies.
+double kinematic_overlap(ab_phys_world *w, Object &o)
+{
+    collect_contacts(w, o.obj.get(), G_KINEMATIC, 0.0, 0.0);
+    return w->scratch.empty() ? 0.0 : std::max(0.0, -w->scratch[0].distance);
+}
+
+// A bone a leg holds at a limit stays there while it overlaps the leg. Past
+// the contact's first centimetres (where the leg pushed it to the limit) a
+// capsule's contact normal is the shortest way out, which for a thigh
+// coming up through a strip held at its limit is sideways: nothing then
+// stopped the spring from swinging the strip back down through the thigh
+// (the front of the skirt hung straight through the thighs of a landing
+// crouch, well inside its limits). pressed[i] says which limit of axis i
+// (+1 upper, -1 lower) the body was at, overlapping, when the step began.
+const double PRESSED_OVERLAP = 0.002; // metres
+const double AT_LIMIT = 2e-3;         // radians
+
+void limits_pressed(ab_phys_world *w, Object &o, int pressed[3])
+{
+    btGeneric6DofSpring2Constraint *c = o.joint.get();
+    c->calculateTransforms();
+    bool any = false;
+    for (int i = 0; i < 3; i++) {
+        const btRotationalLimitMotor2 *m = c->getRotationalLimitMotor(i);
+        btScalar angle = c->getAngle(i);
+        pressed[i] = 0;
+        if (m->m_loLimit < m->m_hiLimit)
+            pressed[i] = angle >= m->m_hiLimit - AT_LIMIT   ? 1
+                         : angle <= m->m_loLimit + AT_LIMIT ? -1
+                                                            : 0;
+        any |= pressed[i] != 0;
+    }
+    if (any && !(kinematic_overlap(w, o) > PRESSED_OVERLAP))
+        pressed[0] = pressed[1] = pressed[2] = 0;
+}
+
+void hold_pressed(ab_phys_world *w, Object &o, const int pressed[3])
+{
+    if (!pressed[0] && !pressed[1] && !pressed[2])
+        return;
+    btGeneric6DofSpring2Constraint *c = o.joint.get();
+    c->calculateTransforms();
+    btVector3 to;
+    int stop[3] = {0, 0, 0};
+    bool off = false;
+    for (int i = 0; i < 3; i++) {
+        const btRotationalLimitMotor2 *m = c->getRotationalLimitMotor(i);
+        to[i] = c->getAngle(i);
+        if ((pressed[i] > 0 && to[i] < m->m_hiLimit) || (pressed[i] < 0 && to[i] > m->m_loLimit)) {
+            to[i] = pressed[i] > 0 ? m->m_hiLimit : m->m_loLimit;
+            stop[i] = -pressed[i]; // no turning back off the limit
+            off = true;
+        }
+    }
+    if (off && kinematic_overlap(w, o) > PRESSED_OVERLAP)
+        turn_to(o, to, stop);
+}
+
+// Puts kinematic body b at t (metres) with the velocity it moves at in the
+// next step.
+void place_kinematic(ab_phys_world *w, btRigidBody *b, const btTransform &t, const btVector3 &v,
+                     const btVector3 &spin)
+{
+    b->setWorldTransform(t);
+    b->setInterpolationWorldTransform(t);
+    b->setLinearVelocity(v);
+    b->setAngularVelocity(spin);
+    b->setInterpolationLinearVelocity(v);
+    b->setInterpolationAngularVelocity(spin);
+    w->world->updateSingleAabb(b);
 }
 
 void check_finite_bodies(ab_phys_world *w, ab_err *e)
@@ -1135,11 +1295,12 @@ bool ab_phys_world_create(const ab_phys_world_desc *desc, ab_phys_world **out, a
             else
                 w->gravity = to_m(w, d.gravity);
             w->config.reset(new btDefaultCollisionConfiguration());
-            w->dispatcher.reset(new btCollisionDispatcher(w->config.get()));
+            w->dispatcher.reset(new Dispatcher(w->config.get()));
             w->broadphase.reset(new btDbvtBroadphase());
             w->solver.reset(new btSequentialImpulseConstraintSolver());
-            w->world.reset(new btDiscreteDynamicsWorld(w->dispatcher.get(), w->broadphase.get(),
-                                                       w->solver.get(), w->config.get()));
+            w->world.reset(new World(w->dispatcher.get(), w->broadphase.get(), w->solver.get(),
+                                     w->config.get()));
+            w->world->step = btScalar(w->step);
             w->world->setGravity(bv(w->gravity));
             w->world->getSolverInfo().m_numIterations =
                 d.solver_iterations ? d.solver_iterations : AB_PHYS_ITERATIONS_DEFAULT;
@@ -1191,14 +1352,36 @@ bool ab_phys_step(ab_phys_world *w, ab_err *err)
     return guard(err, [&] {
         need_ptr(err, "world", w);
         btScalar dt = btScalar(w->step);
+        // A kinematic body not moved since the last step stands still in
+        // this one.
+        for (auto &o : w->objects)
+            if (o->kind == AB_PHYS_KINEMATIC && !o->moving)
+                place_kinematic(w, o->body(), o->body()->getWorldTransform(), btVector3(0, 0, 0),
+                                btVector3(0, 0, 0));
+        std::vector<std::array<int, 3>> &pressed = w->pressed;
+        pressed.assign(w->objects.size(), {0, 0, 0});
+        for (size_t i = 0; i < w->objects.size(); i++)
+            if (w->objects[i]->joint)
+                limits_pressed(w, *w->objects[i], pressed[i].data());
         w->world->stepSimulation(dt, 1, dt);
         w->ticks++;
+        // Bullet leaves kinematic bodies where the step began: they end it
+        // at their targets, with the velocity that took them there.
+        for (auto &o : w->objects)
+            if (o->kind == AB_PHYS_KINEMATIC && o->moving) {
+                btRigidBody *b = o->body();
+                place_kinematic(w, b, o->target, b->getLinearVelocity(), b->getAngularVelocity());
+                o->moving = false;
+            }
         check_finite_bodies(w, err);
         // In creation order: a parent is back inside its limits before its
         // children are measured against it.
-        for (auto &o : w->objects)
-            if (o->joint)
-                hold_joint_limits(*o);
+        for (size_t i = 0; i < w->objects.size(); i++)
+            if (w->objects[i]->joint) {
+                w->world->updateSingleAabb(w->objects[i]->obj.get());
+                hold_joint_limits(*w->objects[i]);
+                hold_pressed(w, *w->objects[i], pressed[i].data());
+            }
         // Bullet refreshes bounding boxes before it integrates; queries
         // right after the step must see the bodies where they are now.
         for (auto &o : w->objects)
@@ -1449,15 +1632,18 @@ static bool kinematic_set(ab_phys_world *w, int handle, ab_v3 position, ab_quat 
         need_quat(err, "kinematic rotation", rotation);
         btTransform t = xf(to_m(w, position), rotation) * o.local;
         btRigidBody *b = o.body();
-        b->setWorldTransform(t);
         if (teleport) {
-            b->setInterpolationWorldTransform(t);
-            b->setLinearVelocity(btVector3(0, 0, 0));
-            b->setAngularVelocity(btVector3(0, 0, 0));
-            b->setInterpolationLinearVelocity(btVector3(0, 0, 0));
-            b->setInterpolationAngularVelocity(btVector3(0, 0, 0));
+            o.moving = false;
+            place_kinematic(w, b, t, btVector3(0, 0, 0), btVector3(0, 0, 0));
+        } else {
+            // It gets there during the next step (see World).
+            o.moving = true;
+            o.target = t;
+            btVector3 v, spin;
+            btTransformUtil::calculateVelocity(b->getWorldTransform(), t, btScalar(w->step), v,
+                                               spin);
+            place_kinematic(w, b, b->getWorldTransform(), v, spin);
         }
-        w->world->updateSingleAabb(b);
     });
 }
 

@@ -233,9 +233,12 @@ typedef struct ab_phys_kinematic_desc {
 bool ab_phys_add_kinematic(ab_phys_world *w, const ab_phys_kinematic_desc *desc, int *handle,
                            ab_err *err);
 /* Where kinematic body `handle`'s frame is at the end of the next
- * ab_phys_step. During that step Bullet gives it the linear and angular
- * velocity that takes it from its last pose there, so dynamic bodies it
- * touches get pushed. A zero quaternion means identity. */
+ * ab_phys_step. It stays where it is until then; during that step it moves
+ * there with the linear and angular velocity that takes it from its last
+ * pose, so the dynamic bodies it meets on the way get pushed (contacts
+ * between them are made from 0.1 m apart, and its bounding box covers the
+ * whole move). A kinematic body not moved before a step stands still in
+ * it. A zero quaternion means identity. */
 bool ab_phys_kinematic_move(ab_phys_world *w, int handle, ab_v3 position, ab_quat rotation,
                             ab_err *err);
 /* Puts the body there at once with zero velocity (no push): for the first
@@ -256,7 +259,10 @@ bool ab_phys_kinematic_teleport(ab_phys_world *w, int handle, ab_v3 position, ab
  * solver's limit rows are no stronger than a contact, so a kinematic body
  * (or a jerked parent) can drive a body past them, and ab_phys_step then
  * turns it back to the nearest pose inside them about its joint point and
- * stops its turning further out. It may then overlap what pushed it. The
+ * stops its turning further out. It may then overlap what pushed it, and
+ * while it overlaps a kinematic body (by more than 2 mm) it stays at the
+ * limits it was at when the step began: deep in a capsule, a contact's
+ * normal no longer says where the push came from. The
  * linear lock is the solver's alone: a hard push can pull the joint point
  * off its place for a while. Angles count as Bullet counts them, against
  * the right-hand turn about their axis.

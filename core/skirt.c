@@ -26,6 +26,61 @@ static ab_phys_shape bone_capsule(ab_xform joint, ab_v3 tip, double radius)
     return sh;
 }
 
+/* A dynamic bone's capsule in its joint frame (Z up the bone, from the tip
+ * at -len to the joint at 0), the capsule's axis along Z from `near` to
+ * `far` below the joint (near < far). */
+static ab_phys_shape strip_capsule(double near, double far, double radius)
+{
+    ab_phys_shape sh;
+    memset(&sh, 0, sizeof sh);
+    sh.type = AB_PHYS_SHAPE_CAPSULE;
+    sh.radius = radius;
+    sh.half_height = fmax(0.0, 0.5 * (far - near) - radius);
+    sh.offset = ab_v3_make(0, 0, -0.5 * (near + far));
+    sh.rotation = ab_quat_axis_angle(ab_v3_make(1, 0, 0), AB_PI / 2);
+    return sh;
+}
+
+/* The body of a dynamic bone of length `len`, at rest at `at` (its joint
+ * frame): it ends at the bone's tip; a bone longer than the body leaves the
+ * part next to its joint (where it cannot swing away from a leg) without
+ * collision. Nor does the body start inside a leg: where the rest pose puts
+ * its end next to the joint inside one (the reference's bodies on a short
+ * bone reach past its joint into the thigh, and every standing frame had
+ * them 3 cm into it, a spring pulling them back in), that end is moved down
+ * the bone, to no shorter than a ball at the far end, as far as clears the
+ * legs. The gap is a leg's alone to close: a leg that comes up pushes the
+ * body, which then stops only at its limits. */
+static bool strip_body(ab_phys_world *w, const ab_bake_features *f, ab_v3 at, ab_quat frame,
+                       double len, ab_phys_shape *out, ab_err *err)
+{
+    double r = f->skirt_radius, reach = f->skirt_half_height + r;
+    /* centred on a bone shorter than the body */
+    double centre = fmax(0.5 * len, len - reach);
+    double near = centre - reach, far = centre + reach;
+    double depth;
+    *out = strip_capsule(near, far, r);
+    if (!ab_phys_penetration(w, out, at, frame, AB_PHYS_KINEMATIC, &depth, NULL, err))
+        return false;
+    if (!(depth > 0))
+        return true;
+    /* Bisect on the near end: overlapping below lo, clear at hi (or the
+     * ball at the far end, if even that overlaps). */
+    double lo = near, hi = far - 2 * r;
+    for (int it = 0; it < 30; it++) {
+        double mid = 0.5 * (lo + hi);
+        ab_phys_shape sh = strip_capsule(mid, far, r);
+        if (!ab_phys_penetration(w, &sh, at, frame, AB_PHYS_KINEMATIC, &depth, NULL, err))
+            return false;
+        if (depth > 0)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    *out = strip_capsule(hi, far, r);
+    return true;
+}
+
 bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_features *f,
                    ab_phys_world *w, const ab_xform *model, ab_v3 left, double height, ab_err *err)
 {
@@ -91,15 +146,8 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
         ab_phys_dynamic_desc d;
         memset(&d, 0, sizeof d);
         d.parent = k->anchor[i];
-        d.shape.type = AB_PHYS_SHAPE_CAPSULE;
-        d.shape.radius = f->skirt_radius;
-        d.shape.half_height = f->skirt_half_height;
-        /* The body ends at the bone's tip; a bone longer than the body
-         * leaves the part next to its joint (where it cannot swing away from
-         * a leg) without collision. */
-        double reach = f->skirt_half_height + f->skirt_radius;
-        d.shape.offset = ab_v3_make(0, 0, -fmax(0.5 * len, len - reach));
-        d.shape.rotation = ab_quat_axis_angle(ab_v3_make(1, 0, 0), AB_PI / 2);
+        if (!strip_body(w, f, model[j].t, rf, len, &d.shape, err))
+            return ab_err_context(err, "fitting dynamic bone '%s' to the legs", jt->name);
         d.mass = f->skirt_mass;
         d.position = model[j].t;
         d.rotation = rf;

@@ -11,9 +11,12 @@
  * sideways, as the reference system set its skirt up. The thighs and shins
  * are kinematic capsules (0.02 H) the skirt collides with, as it does with
  * the scene; where one pushes a bone against its limits the limits win
- * (ab_phys_step holds them), so the written rotations and the angles stay
- * inside them. Only the bodies' rotations drive the bones: their positions
- * stay where the skeleton puts them, so the skirt never stretches. */
+ * (ab_phys_step holds them, and keeps a bone a leg overlaps at them), so the
+ * written rotations and the angles stay inside them. A body whose end next
+ * to its joint lies inside a leg at rest is shortened there until it is
+ * clear, so the skirt does not start in the legs. Only the bodies'
+ * rotations drive the bones: their positions stay where the skeleton puts
+ * them, so the skirt never stretches. */
 #ifndef AB_SKIRT_H
 #define AB_SKIRT_H
 

@@ -16,6 +16,9 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     feet        planted feet stay within 0.005 H of the ground (the lower of heel
                 and ball: flat or pivoting, the sole keeps an edge on it)
     skirt[:XMIN,XMAX,YMIN,YMAX]  skirt joints within the limits (+0.02 rad, Z locked) and out of the legs
+    skirt-gap:MAX[:XMIN,XMAX,YMIN,YMAX]  the skirt overlaps the legs only at its limits: no
+                frame has skirt_leg_gap below -MAX H while every skirt angle is more than
+                0.002 rad inside the limits (default: the reference's)
     runblend    the walk/run factor grows with speed
     limits:BVH[:XMIN,XMAX,YMIN,YMAX]  the skirt honours its limits (default: the
                 reference's) and still swings: every reported joint angle is inside
@@ -502,6 +505,18 @@ def main():
                             worst, where = abs(f["ground_gap"]), (r["frame"], s)
             ok = count > 0 and worst <= 0.005 * H
             detail = "%d planted foot-frames, worst %.4f (%.4f H) at %s" % (count, worst, worst / H, where)
+        elif c.startswith("skirt-gap:"):
+            most, _, lim = c[len("skirt-gap:"):].partition(":")
+            lim = [float(x) for x in lim.split(",")] if lim else [-0.5, 0.35, -0.1, 0.1]
+            near = lambda a, k: abs(a[k] - lim[2 * k]) < 2e-3 or abs(a[k] - lim[2 * k + 1]) < 2e-3 or \
+                not lim[2 * k] < a[k] < lim[2 * k + 1]
+            free = [r for r in rows if r["skirt_leg_gap"] is not None and r["skirt_leg_gap"] < -float(most) * H
+                    and not any(near(a, k) for a in r["skirt"].values() for k in (0, 1))]
+            worst = min(free, key=lambda r: r["skirt_leg_gap"], default=None)
+            ok = not free
+            detail = "%d frames overlap the legs by more than %s H inside the limits%s" % (
+                len(free), most, " (worst %.4f H at frame %d)" % (-worst["skirt_leg_gap"] / H, worst["frame"])
+                if worst else "")
         elif c.startswith("skirt"):
             # skirt[:XMIN,XMAX,YMIN,YMAX]: the scene's limits (default: the reference's)
             lim = [float(x) for x in c.split(":")[1].split(",")] if ":" in c else [-0.5, 0.35, -0.1, 0.1]
@@ -510,8 +525,8 @@ def main():
             bad = [(r["frame"], k, a) for r in rows for k, a in r["skirt"].items()
                    if not (lo[0] <= a[0] <= hi[0] and lo[1] <= a[1] <= hi[1] and abs(a[2]) <= 0.02)]
             gap = min(r["skirt_leg_gap"] for r in rows if r["skirt_leg_gap"] is not None)
-            # Bullet resolves contacts with kinematic legs a step late: a skirt
-            # body may sink into a leg by a little, never through it.
+            # A leg holding a skirt body at its limit may sink into it by a
+            # little, never through it.
             ok = not bad and gap >= -0.015 * H
             detail = "%d out-of-limit samples %s, deepest leg overlap %.4f (%.4f H)" % (
                 len(bad), bad[:2], -gap, -gap / H)

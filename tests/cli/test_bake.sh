@@ -33,6 +33,12 @@ check "default bake says where it wrote" grep -q "bake.bvh" "$T/err.txt"
 ok_if "default bake reads back" ab info "$T/bake.bvh"
 bake_checks "default scene" "$T/default.jsonl" head ducked touch penetrate feet skirt:-0.9,0.9,-0.4,0.4 runblend smooth landed \
   "limits:$T/bake.bvh:-0.9,0.9,-0.4,0.4"
+# The skirt overlaps the legs only where they hold it at a limit. The legs
+# moved before each physics step and the skirt met them a step late: a run
+# swung a thigh 5 cm a step, past Bullet's 2 cm of contact reach, and 21
+# frames had a body 0.009 H into a thigh with every angle well inside its
+# limits.
+bake_checks "default scene" "$T/default.jsonl" "skirt-gap:0.005:-0.9,0.9,-0.4,0.4"
 # The character's limits.cfg holds on every bone in every frame (bake(1)):
 # a ducking head kept level went 35 degrees past its cone, a palm laid flat
 # on the wall twisted the wrist 52 degrees past its range, and a planted
@@ -213,6 +219,9 @@ check "... once" [ "$(printf '%s\n' "$ERR" | grep -c 'gave up')" -eq 1 ]
 ok_if "a jump in place bakes" ab bake -q "$S/jump_land.xml" -o "$T/jl.bvh" --report "$T/jl.jsonl"
 ab positions "$T/jl.bvh" --frames all -o "$T/jl.json"
 bake_checks "a jump in place" "$T/jl.jsonl" landed "pops:$T/jl.json:400"
+# Standing, the reference's skirt bodies (which reach past their short bones'
+# joints) started 0.027 H inside the thighs, at angles of 0.
+bake_checks "a jump in place" "$T/jl.jsonl" skirt-gap:0.005
 
 # A 0.15 step stopped the walk at its riser (the round bottom met the
 # corner with a steep normal); the walk now ends on top of it. The foot
@@ -330,6 +339,10 @@ check "... its BVH reads back" [ "$RC" -eq 0 ]
 ok_if "a landing, a stop and a jump bake" ab bake -q "$S/land_stop.xml" --world -o "$T/land.bvh" \
   --report "$T/land.jsonl"
 bake_checks "a landing and a stop" "$T/land.jsonl" landed feet penetrate hold:0.005:0.002 skate:0.05
+# In the landing's crouch the thighs came up through the front of the skirt:
+# held at its limit, a strip met them with sideways contact normals, and its
+# spring swung it back down through them (0.023 H in, inside its limits).
+bake_checks "a landing and a stop" "$T/land.jsonl" skirt-gap:0.005 "limits:$T/land.bvh"
 check "... standing, the hips as at the start" python3 -c '
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
