@@ -1102,6 +1102,27 @@ static void place_foot(const ab_reach *r, int k, const ab_fabrik_effector *e, co
         local[j].r = ab_quat_norm(ab_quat_mul(ab_limit_clamp(&r->ankle_limit[k], d), rest));
 }
 
+/* The lift's shape over foot k's swing, 0 to 1 and back: a sine over the
+ * part of the swing since it began here (swing_from). A walk from standing
+ * starts its cycle part way through a swing: the cycle's own progress
+ * there snapped the ankle 5 cm up in a frame as the foot let go (21
+ * degrees of knee). A squared sine, which would also start with zero
+ * speed, rises later and steeper: 17.8 degrees of knee in a frame of the
+ * flat walk where the sine gives 14.7. */
+static double swing_lift_shape(ab_reach *r, int k, double swing)
+{
+    if (!(swing > 0)) {
+        r->swing_last[k] = 0;
+        return 0;
+    }
+    if (!(r->swing_last[k] > 0) || swing < r->swing_last[k])
+        r->swing_from[k] = r->swing_last[k] > 0 ? 0 : swing; /* a swing begins */
+    r->swing_last[k] = swing;
+    double left = 1.0 - r->swing_from[k];
+    double u = left > 1e-3 ? fmin(1.0, fmax(0.0, (swing - r->swing_from[k]) / left)) : 1.0;
+    return sin(AB_PI * u);
+}
+
 bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
                    ab_v3 forward, double speed, const ab_reach_gait *gait, bool grounded,
                    double dt, ab_bake_frame *rep, ab_err *err)
@@ -1347,7 +1368,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * above: blended down with the plant, a runner's foot skimmed
              * the floor 1-2 cm up for the last 20 cm before it landed. */
             double peak = f->foot_swing_lift * (WALK_LIFT + (1.0 - WALK_LIFT) * run_factor);
-            double lift = peak * sin(AB_PI * gait->swing[k]);
+            double lift = peak * swing_lift_shape(r, k, gait->swing[k]);
             double posed = h + (f->foot_offset - h) * pwg;
             double floor = f->foot_offset + lift + (clear[k] - ground[k]) * (1 - pwg);
             double dh = fmax(posed, floor) - h;

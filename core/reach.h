@@ -75,7 +75,8 @@
  * ground point as it rises, not along the ground;
  * the swinging foot keeps its animated height, blended toward the ground
  * as it plants, but at least foot_offset + a lift above the ground it
- * clears: a sine over its swing (ab_gait_swing, 0 where it lifted off and
+ * clears: a sine over its swing since it lifted off here
+ * (ab_gait_swing from swing_from, 0 where it lifted off and
  * where it comes down), foot_swing_lift at its peak in a full run and 0.2
  * of it walking (0.03 H over the ground walking, 0.15 H running), the ground
  * ahead of its toe (0.4 of the height), averaged with weights that rise
@@ -188,6 +189,10 @@ typedef struct ab_reach {
      * ground ahead of its toe (swing_ground); set once seen. */
     double clear[2], clear_rate[2];
     bool clear_set[2];
+    /* The cycle's swing progress (ab_reach_gait.swing) where each foot's
+     * swing began here, and at the last tick: a walk from standing starts
+     * its cycle part way through a swing, and the lift starts from there. */
+    double swing_from[2], swing_last[2];
     /* Each toe where the last tick left it (scene space), and how far a
      * riser in its way holds an unheld foot back (flat; followed back to
      * nothing, its rate): see toe_block. */

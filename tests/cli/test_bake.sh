@@ -107,6 +107,10 @@ bake_checks "--fps 24" "$T/w24.jsonl" head ducked touch penetrate feet skirt:-0.
 # cycle covered 0.39 H a step at 2.5 steps a second. The cycle now follows
 # the speed (a jog: run factor 0.67, 0.56 H at 4.1 steps a second).
 ok_if "a flat walk bakes" ab bake -q "$S/flat_walk.xml" --world -o "$T/flat.bvh" --report "$T/flat.jsonl"
+# A walk from standing starts its cycle part way through the left foot's
+# swing: the foot's lift came at once as it let go, the ankle 5 cm up and
+# the knee 21 degrees in a frame; it now lifts from where it let go.
+bake_checks "a flat walk" "$T/flat.jsonl" "turns:$T/flat.bvh:16:l_shin,r_shin"
 ok_if "its positions" ab positions "$T/flat.bvh" --frames all -q -o "$T/flat.json"
 bake_checks "flat walk" "$T/flat.jsonl" feet skate:0.05 hips:0.01 "pops:$T/flat.json:250"
 # Its trailing foot rolls onto its ball before it lifts (it lay flat 15
