@@ -866,6 +866,12 @@ static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effec
  * where the goal turns the palm from. */
 static void keep_off_wall(const ab_reach *r, int k, ab_fabrik_effector *e)
 {
+    /* eased in with the reach (all of it from a weight of 0.2): the
+     * walking pose can swing the hand into a wall before the wall is in
+     * reach, and the whole push at once moved it 10 cm and turned the
+     * upper arm 57 degrees in the reach's first frame */
+    double in = fmin(1.0, r->hand_w[k] / 0.2);
+    in = in * in * (3.0 - 2.0 * in);
     ab_v3 n = ab_v3_scale(ab_quat_rotate(r->hand_goal_rot[k], r->hand_palm[k]), -1);
     ab_v3 on_wall = ab_v3_sub(r->hand_goal[k], ab_v3_scale(n, r->hand_radius * 1.15));
     ab_v3 tip = ab_v3_add(e->target, ab_quat_rotate(e->orient, r->hand_bone[k]));
@@ -873,7 +879,7 @@ static void keep_off_wall(const ab_reach *r, int k, ab_fabrik_effector *e)
     double need = 0;
     for (int q = 0; q < 3; q++)
         need = fmax(need, AB_BAKE_HAND_RADIUS * r->height - ab_v3_dot(ab_v3_sub(points[q], on_wall), n));
-    e->target = ab_v3_add(e->target, ab_v3_scale(n, need));
+    e->target = ab_v3_add(e->target, ab_v3_scale(n, need * in));
 }
 
 /* The best wall contact for side k (0 left, 1 right) and the hand goal on

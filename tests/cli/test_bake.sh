@@ -205,7 +205,11 @@ bake_checks "low slab" "$T/slab.jsonl" "turns:$T/slab.bvh:10:neck,head" "joints:
 # the near side while the hand lies there (the elbow was bent out through
 # the wall, the upper arm 0.03 H in, for 4.9 s).
 ok_if "a walk along a close wall bakes" ab bake -q "$S/close_wall.xml" -o "$T/cw.bvh" --report "$T/cw.jsonl"
-bake_checks "close wall" "$T/cw.jsonl" touch touch-clear
+bake_checks "close wall" "$T/cw.jsonl" touch touch-clear "turns:$T/cw.bvh:40:l_upper_arm,r_upper_arm"
+# (The walking arm swings the hand into that wall before it is in reach:
+# the whole push out of it came in the reach's first frame, the hand 10 cm
+# and the upper arm 57 degrees; it now eases in with the reach, 33 degrees
+# a frame at most.)
 # Knees its limits keep from bending as the walk needs: the feet miss their
 # targets (they ended up to 0.24 under the floor), and the bake says so.
 rm -rf "$T/stiffknee" && cp -r "$AB_ROOT/config/default" "$T/stiffknee"
