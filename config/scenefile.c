@@ -110,8 +110,12 @@ static const ab_xs_attr play_attrs[] = {
 };
 static const ab_xs_attr loco_attrs[] = {
     ENABLED_ATTR,
-    SCALED("walk_speed", 7.5, "speed of a <Walk> without speed= (units/s)"),
-    SCALED("run_speed", 20.6, "speed of a <Run> without speed= (units/s)"),
+    {.name = "walk_speed", .type = AB_XS_NUMBER, .lo = 0, .lo_open = true, .hi = 1e9,
+     .def_doc = "the walk cycle's own speed (its stride over step_time), else reference 7.5 x H/3.3",
+     .doc = "speed of a <Walk> without speed= (units/s)"},
+    {.name = "run_speed", .type = AB_XS_NUMBER, .lo = 0, .lo_open = true, .hi = 1e9,
+     .def_doc = "the run cycle's own speed (its stride over step_time_run), else reference 20.6 x H/3.3",
+     .doc = "speed of a <Run> without speed= (units/s)"},
     {.name = "step_time", .type = AB_XS_NUMBER, .def = "0.4", .lo = 0, .lo_open = true,
      .hi = 100, .unit = "s", .doc = "seconds per step of the walk cycle at its own speed (its stride over this time)"},
     {.name = "step_time_run", .type = AB_XS_NUMBER, .def = "0.195", .lo = 0, .lo_open = true,

@@ -688,6 +688,15 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
         ok = ab_gait_init(&b->gait, b->ch, &b->f, &b->root, b->height, &b->arena, err) &&
              ab_reach_init(&b->reach, b->ch, &b->f, &b->root, b->height, up, &b->arena, err);
         if (ok) {
+            /* A <Walk> or <Run> without speed= moves at its cycle's own
+             * speed where the scene gives none: the reference's speeds
+             * scaled to the character (4.15 and 11.4 m/s for the embedded
+             * one) made a walk a fast run and a run a sprint the legs
+             * could not keep up with. */
+            if (!(b->scene->features.walk_speed > 0))
+                b->walker.walk_speed = b->gait.walk_natural;
+            if (!(b->scene->features.run_speed > 0))
+                b->walker.run_speed = b->gait.run_natural;
             /* The skirt starts from the first frame's base pose (a gait
              * update of zero time changes no state). */
             ab_gait_update(&b->gait, 0, 0, b->local);

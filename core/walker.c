@@ -37,7 +37,8 @@ bool ab_walker_init(ab_walker *w, const ab_scene *scene, ab_phys_world *world, d
     w->play_actions = play_actions;
     w->best_dist = 1e300;
     /* the speeds a Walk or Run without speed= takes: the scene's, or the
-     * reference's scaled to the character (as the bake's features) */
+     * reference's scaled to the character (as the bake's features), until
+     * the bake sets the cycles' own (setup in core/bake.c) */
     ab_bake_features f = scene->features;
     ab_scene_defaults(&f, height);
     w->walk_speed = f.walk_speed;

@@ -130,7 +130,11 @@ ln -s "$AB_ROOT/config/default/keyframes" "$T/stiff/keyframes"
 sed 's/\(alias="[LR]_FOOT" up_dir="0 1 0"\) up="35" down="50"/\1 up="15" down="5"/' \
   "$AB_ROOT/config/default/limits.cfg" > "$T/stiff/limits.cfg"
 check "stiff ankles: both narrowed" [ "$(grep -c 'up="15" down="5"' "$T/stiff/limits.cfg")" -eq 2 ]
-sed 's|<Character |<Character config="stiff" |' "$S/flat_walk.xml" > "$T/stiff_walk.xml"
+# (at 4.15 m/s, the reference speed for this character, which a <Walk>
+# without speed= took before it took the walk cycle's own)
+sed -e 's|<Character |<Character config="stiff" |' -e 's|<Walk to="0 0 12"/>|<Walk to="0 0 12" speed="4.15"/>|' \
+  "$S/flat_walk.xml" > "$T/stiff_walk.xml"
+check "stiff ankles: the walk at 4.15" grep -q 'speed="4.15"' "$T/stiff_walk.xml"
 ok_if "a walk on stiff ankles bakes" ab bake -q "$T/stiff_walk.xml" --world -o "$T/stiff.bvh" \
   --report "$T/stiff.jsonl"
 ok_if "its positions" ab positions "$T/stiff.bvh" --frames all -q -o "$T/stiff.json"
@@ -414,6 +418,19 @@ printf '%s\n' '<Scene><Static><Plane/></Static></Scene>' > "$T/nochar.xml"
 ab bake -q "$T/nochar.xml" -o "$T/nochar.bvh" 2> "$T/nochar.err"
 check "a scene without a character: a located error and no model hint" sh -c '
 grep -q "nochar.xml:1:1: error: the scene has no <Character>" "$1" && ! grep -q "model file" "$1"' _ "$T/nochar.err"
+
+# A <Walk> and a <Run> without speed= move at the cycles' own speeds: the
+# reference's speeds scaled to the embedded character made the walk 4.15
+# m/s (a run) and the run 11.4 m/s, the feet 0.33 off their targets.
+printf '%s\n' '<Scene><Character/><Static><Plane/></Static>' \
+  '<Script><Walk to="0 0 8"/><Run to="0 0 30"/><Stop/></Script></Scene>' > "$T/defspeed.xml"
+ok_if "a walk and a run without speeds bake" ab bake -q "$T/defspeed.xml" -o "$T/defspeed.bvh" --report "$T/defspeed.jsonl"
+check "... at the cycles' own speeds" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+walk = max(r["speed"] for r in rows if r["script_step"] == 0)
+run = max(r["speed"] for r in rows if r["script_step"] == 1)
+sys.exit(not (1.0 < walk < 2.5 and 3.0 < run < 6.0))' "$T/defspeed.jsonl"
 
 ok_if "--fps 30 bakes" ab bake -q --fps 30 -o "$T/b30.bvh"
 check "--fps 30 writes frame time 1/30" grep -q "Frame Time: 0.0333333" "$T/b30.bvh"
