@@ -256,6 +256,21 @@ static ab_v3 flat_part(const ab_reach *r, ab_v3 v)
     return ab_v3_sub(v, ab_v3_scale(r->up, up_of(r, v)));
 }
 
+/* The heading of direction `dir`: its turn about the up axis from the rest
+ * pose's forward, in radians. */
+static double heading_of(const ab_reach *r, ab_v3 dir)
+{
+    ab_v3 d = flat_part(r, dir);
+    return atan2(ab_v3_dot(ab_v3_cross(r->rest_forward, d), r->up), ab_v3_dot(r->rest_forward, d));
+}
+
+/* Angle a brought within (-pi, pi]. */
+static double wrap_angle(double a)
+{
+    a = fmod(a + AB_PI, 2 * AB_PI);
+    return a <= 0 ? a + AB_PI : a - AB_PI;
+}
+
 /* Ceiling above point p within the duck ray: its up coordinate, or +inf. */
 static bool ceiling(const ab_reach *r, ab_phys_world *w, ab_v3 p, double *c, ab_err *err)
 {
@@ -393,6 +408,15 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
 /* Standing, a held foot that keeps the hips lower than this (a fraction
  * of the height) below where the pose has them steps into the pose. */
 #define STAND_STEP 0.002
+
+/* A held foot keeps its heading while the body turns: standing, one the
+ * body has turned more than STEP_TURN from steps into the pose (as one
+ * that keeps the hips low does); walking, it keeps it until its next step,
+ * but lags the body by TURN_HOLD at most (past what the hip's and the
+ * ankle's twist let the leg take, it turns with the body). */
+#define STEP_TURN (AB_PI / 18)
+#define TURN_HOLD (AB_PI / 3)
+#define KNEE_TURN 1.0
 
 /* The duck's bend. A duck of depth d bends the spine so that the top of
  * the head comes down by d^2 / 2 (d + DUCK_BEND_ONSET H), the hips taking
@@ -1102,6 +1126,16 @@ static void place_foot(const ab_reach *r, int k, const ab_fabrik_effector *e, co
         local[j].r = ab_quat_norm(ab_quat_mul(ab_limit_clamp(&r->ankle_limit[k], d), rest));
 }
 
+/* Whether the foot other than k holds the body while k steps: it has not
+ * let go and is more down than up (coming down from a step of its own,
+ * it lets the next foot lift: a body turning in place turns on, and the
+ * foot that waited for the other to be all the way down had been left
+ * that much further behind). */
+static bool other_foot_holds(const ab_reach *r, int k)
+{
+    return !r->released[1 - k] && r->plant_w[1 - k] > 0.5;
+}
+
 bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
                    ab_v3 forward, double speed, const ab_reach_gait *gait, bool grounded,
                    double dt, ab_bake_frame *rep, ab_err *err)
@@ -1115,6 +1149,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     ab_v3 up_char = ab_quat_rotate(ab_quat_conj(scene_root->r), r->up);
     ab_pose_to_model(s, local, scene_root, r->model);
     ab_v3 feet = rep->position;
+    double body_heading = heading_of(r, forward);
 
     /* 1. How low must the hips go: ducking and reaching the ground. */
     double now = 0, ahead = 0, clearance = NAN;
@@ -1228,17 +1263,18 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * would have them steps into the pose instead: it lets go, lifts,
          * and plants again where the pose has it; one foot at a time, the
          * other holding. */
-        bool other_holds = !r->released[1 - k] && r->plant_w[1 - k] > 0.99;
+        bool other_holds = other_foot_holds(r, k);
+        double turned = fabs(wrap_angle(r->held_heading[k] - body_heading));
         if (stance < 0 && r->locked[k] && r->plant_w[k] > 0.99 && other_holds &&
-            need_at > need_pose + STAND_STEP * r->height)
-            r->released[k] = true;
+            (need_at > need_pose + STAND_STEP * r->height || turned > STEP_TURN))
+            r->released[k] = r->stepping[k] = true;
         /* Toe-off: a held foot behind the body that the leg could reach
          * only with the hips coming down faster than HIPS_RISE lets go.
          * The keys lift it there, the run's most: held flat on the ground
          * to the end of its step it pulled the hips down 0.024 H a frame
          * at every step of a jog. */
         if (stance == k && progress > 0.5 && r->locked[k] &&
-            fmax(need_pose, need_at) > r->feet_drop + rise)
+            (fmax(need_pose, need_at) > r->feet_drop + rise || turned >= TURN_HOLD))
             r->released[k] = true;
         bool planted = (stance == -1 || stance == k) && has_ground[k] && !r->released[k];
         /* Planting eases in and out over the smoothing time so the switch
@@ -1264,6 +1300,16 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->hold_lin[k] = 1;
             /* where a riser held it back is where it stands */
             r->toe_back[k] = r->toe_back_rate[k] = ab_v3_make(0, 0, 0);
+            /* and it keeps the heading it came down with */
+            r->held_heading[k] = r->heading_set[k] ? r->foot_heading[k] : body_heading;
+        }
+        if (holds && r->plant_w[k] < 1.0) {
+            /* on its way down it turns with the body, to keep the heading
+             * it has as it lands */
+            r->held_heading[k] = body_heading;
+        } else if (holds) {
+            double lag = wrap_angle(r->held_heading[k] - body_heading);
+            r->held_heading[k] = body_heading + fmax(-TURN_HOLD, fmin(TURN_HOLD, lag));
         }
         /* Letting go, the foot leaves its ground point as it rises, not
          * along the ground: the hold eases out by the square of what it
@@ -1271,6 +1317,12 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * ball on the ground as its plant eased out). */
         double hold = ab_ramp(&r->hold_lin[k], holds ? 1.0 : 0.0, dt, tau);
         r->hold_w[k] = 1.0 - (1.0 - hold) * (1.0 - hold);
+        /* the foot turns from the heading it holds to the body's as it lets go */
+        r->foot_heading[k] =
+            body_heading + wrap_angle(r->held_heading[k] - body_heading) * r->hold_w[k];
+        r->heading_set[k] = true;
+        if (stance >= 0 || (r->plant_w[k] >= 1.0 && !r->released[k]))
+            r->stepping[k] = false;
         if (!r->lock_set[k])
             r->lock[k] = ankle;
         r->lock_set[k] = true;
@@ -1311,7 +1363,6 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
 
     /* 2. Targets. Unused effectors aim where the pose has them (no work). */
     ab_v3 left = ab_v3_norm_or(ab_v3_cross(r->up, forward), ab_v3_make(1, 0, 0));
-    ab_quat heading = ab_quat_from_to(r->rest_forward, forward);
     for (int e = 0; e < r->neff; e++) {
         r->eff[e].target = r->model[r->eff[e].joint].t;
         r->eff[e].has_orient = 0;
@@ -1330,9 +1381,10 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         ab_v3 toe_local = ab_quat_rotate(unturn, ab_v3_sub(toe, ankle));
         rep->foot[k].ground = has_ground[k] ? ground[k] : NAN;
         double pw = r->plant_w[k], pwg = pw * r->feet_weight;
-        /* Planted: flat on the ground, the rest pose's foot turned with the
-         * body's heading and tilted onto the slope, the ankle at
-         * foot_offset, where the foot came down. */
+        /* Planted: flat on the ground, the rest pose's foot turned to its
+         * heading (the body's, or the one it holds) and tilted onto the
+         * slope, the ankle at foot_offset, where the foot came down. */
+        ab_quat heading = ab_quat_axis_angle(r->up, r->foot_heading[k]);
         ab_quat flat = ab_quat_mul(ab_quat_from_to(r->up, gnormal[k]),
                                    ab_quat_mul(heading, r->rest_foot_rot[k]));
         sole[k] = sole_of(r, flat, gnormal[k], toe_local);
@@ -1348,6 +1400,10 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * the floor 1-2 cm up for the last 20 cm before it landed. */
             double peak = f->foot_swing_lift * (WALK_LIFT + (1.0 - WALK_LIFT) * run_factor);
             double lift = peak * sin(AB_PI * gait->swing[k]);
+            /* a step standing lifts the foot as its plant lets go and sets
+             * it down as it plants again (the pose has it on the ground) */
+            if (r->stepping[k])
+                lift = f->foot_swing_lift * WALK_LIFT * (1.0 - pw);
             double posed = h + (f->foot_offset - h) * pwg;
             double floor = f->foot_offset + lift + (clear[k] - ground[k]) * (1 - pwg);
             double dh = fmax(posed, floor) - h;
@@ -1375,9 +1431,11 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * foot the leg cannot keep steps instead: it lets go, the pose
              * takes it under the body and it plants again; one foot at a
              * time, the other holding. */
-            bool steps = stance < 0 && !r->released[1 - k] && r->plant_w[1 - k] > 0.99;
-            if (slid > RELEASE_SLIDE * r->height && (run_factor >= 0.5 || steps))
+            bool steps = stance < 0 && other_foot_holds(r, k);
+            if (slid > RELEASE_SLIDE * r->height && (run_factor >= 0.5 || steps)) {
                 r->released[k] = true;
+                r->stepping[k] = steps;
+            }
         }
         if (!keep_toes_back(r, world, k, e, toe_local, dt, err))
             return false;
@@ -1472,11 +1530,16 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             e->orient = r->model[r->head].r;
         }
     }
-    /* Knees bend forward, elbows down and back. */
+    /* Knees bend forward (over the foot's toes: halfway to the heading it
+     * holds, the hip's twist and the ankle's taking a share each), elbows
+     * down and back. */
     int p = 0;
     for (int k = 0; k < 2; k++) {
-        if (r->feet_on)
-            r->poles[p++].target = ab_v3_add(r->model[r->knee[k]].t, ab_v3_scale(forward, r->height));
+        if (r->feet_on) {
+            double knee = body_heading + KNEE_TURN * wrap_angle(r->foot_heading[k] - body_heading);
+            ab_v3 toward = ab_quat_rotate(ab_quat_axis_angle(r->up, knee), r->rest_forward);
+            r->poles[p++].target = ab_v3_add(r->model[r->knee[k]].t, ab_v3_scale(toward, r->height));
+        }
         if (r->touch_on) {
             /* out to the side, or, reaching a wall, away from it: the elbow
              * of a hand laid on a close wall was bent out through it */

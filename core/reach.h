@@ -58,8 +58,17 @@
  * leg could reach only with the hips coming down faster takes off
  * (toe-off), and brings them no further down as it lifts; standing, a
  * held foot that keeps them more than STAND_STEP lower than the pose
- * would steps into the pose (it lets go, lifts and plants again), while
- * the other holds, so one foot at a time. What the hips do not make up,
+ * would, or that the body has turned more than STEP_TURN (10 degrees)
+ * from, steps into the pose (it lets go, lifts by the walk's swing lift as
+ * its plant lets go and comes down as it plants again), while the other
+ * holds (not let go, its plant more than half in), so one foot at a time.
+ * A held foot keeps the heading it landed with (a foot on its way down
+ * turns with the body until it is down), its knee's pole turned over its
+ * toes so that the hip's twist takes the turn rather than the ankle's
+ * limit (which tipped the toes into the floor); walking, the body turning
+ * past TURN_HOLD (60 degrees) from it turns it along, and in the second
+ * half of its stance lets it go; letting go, it turns to the body's
+ * heading as its hold eases out. What the hips do not make up,
  * past 0.98 of the leg, the foot slides after the body, just far enough,
  * when walking, and when running (run factor 0.5 or more) or standing
  * with the other foot holding lets go and lifts off, planting again at
@@ -181,6 +190,12 @@ typedef struct ab_reach {
     int last_stance;               /* the gait's stance at the last tick */
     double hold_w[2], hold_lin[2]; /* how much the lock counts (eased), its ramp */
     ab_v3 stand[2];                /* each foot's target at the last tick */
+    /* Each foot's heading (radians about the up axis from rest_forward):
+     * the one a held foot keeps, and the one its flat foot had at the last
+     * tick (the body's, turned toward the held one as far as it holds). */
+    double held_heading[2], foot_heading[2];
+    bool heading_set[2];
+    bool stepping[2]; /* standing, let go to step into the pose: it lifts */
     double last_ground[2];      /* the ground under each foot when last seen */
     bool ground_seen[2];
     double ground_w[2], ground_lin[2]; /* how much the ground under each foot counts (eased) */

@@ -28,10 +28,13 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
     hips:MAX    the hips never drop or rise by more than MAX H from one frame to the next
     duck-rise   each duck comes in without letting go on the way: from where it
                 starts to its deepest, the duck never falls by more than 0.01 H
-    hold:DRIFT:STEP  no planted foot skates: over each stretch of frames a foot stays
-                planted, the edge of its sole that holds (the one of heel and ball that
-                moves less from frame to frame) travels at most DRIFT H along the ground
-                in all, and at most STEP H in any one frame (names the worst stretches)
+    hold:DRIFT:STEP[:TURN]  no planted foot skates: over each stretch of frames a foot
+                stays planted, the edge of its sole that holds (the one of heel and ball
+                that moves less from frame to frame) travels at most DRIFT H along the
+                ground in all, and at most STEP H in any one frame; with TURN, the foot's
+                heading (from its heel to its ball, along the ground) turns at most TURN
+                degrees from where it was at the stretch's first frame (a foot swivelling
+                on its heel moves its toe, not its heel) (names the worst stretches)
     skid:GAP:MAX[:RUN]  a foot comes down onto its ground point and lifts off it
                 without sliding: next to each stretch of frames a foot stays planted, over
                 the frames before it and after it in which the foot is not planted but its
@@ -387,34 +390,50 @@ def frame_turns(spec):
     return ok, "%d joints; largest turn in one frame %.2f degrees at %s" % (len(names), worst[0], worst[1])
 
 
-def planted_hold(rows, drift_max, step_max):
+def sole_heading(f, up):
+    """The heading of a foot's sole, from its heel to its ball along the ground
+    (radians about the up axis)."""
+    across = [i for i in range(3) if i != up]
+    d = [f["ball"][i] - f["heel"][i] for i in across]
+    return math.atan2(d[0], d[1])
+
+
+def planted_hold(rows, drift_max, step_max, turn_max=None):
     """How far the holding edge of each planted foot travels over each stretch
-    of frames it stays planted: in all and in one frame, in H."""
+    of frames it stays planted: in all and in one frame, in H; and how far its
+    heading turns from the stretch's first frame, in degrees."""
     H = rows[0]["height"]
     up = 2 if z_up(rows) else 1
     flat = lambda fa, fb, at: math.hypot(*[fb[at][i] - fa[at][i] for i in range(3) if i != up])
-    worst_drift, worst_step = (0.0, None), (0.0, None)
+    worst_drift, worst_step, worst_turn = (0.0, None), (0.0, None), (0.0, None)
     pairs = 0
     for s in ("left", "right"):
-        start, drift = None, 0.0
+        start, drift, first = None, 0.0, None
         for a, b in zip(rows, rows[1:]):
             fa, fb = a["feet"][s], b["feet"][s]
             if not (fa["planted"] and fb["planted"]):
                 start, drift = None, 0.0
                 continue
             if start is None:
-                start = a["frame"]
+                start, first = a["frame"], sole_heading(fa, up)
             move = min(flat(fa, fb, "heel"), flat(fa, fb, "ball"))
+            turn = abs(math.degrees(math.remainder(sole_heading(fb, up) - first, 2 * math.pi)))
             pairs += 1
             drift += move
             if drift > worst_drift[0]:
                 worst_drift = (drift, (s, start, b["frame"]))
             if move > worst_step[0]:
                 worst_step = (move, (s, b["frame"]))
+            if turn > worst_turn[0]:
+                worst_turn = (turn, (s, start, b["frame"]))
     ok = pairs > 0 and worst_drift[0] <= drift_max * H and worst_step[0] <= step_max * H
+    if turn_max is not None:
+        ok = ok and worst_turn[0] <= turn_max
     detail = "%d planted pairs, largest drift %.4f H (%s foot, planted from frame %s to %s), " % (
         pairs, worst_drift[0] / H, *(worst_drift[1] or (None, None, None)))
     detail += "largest step %.4f H (%s foot, frame %s)" % (worst_step[0] / H, *(worst_step[1] or (None, None)))
+    detail += ", largest turn %.1f degrees (%s foot, planted from frame %s to %s)" % (
+        worst_turn[0], *(worst_turn[1] or (None, None, None)))
     return ok, detail
 
 

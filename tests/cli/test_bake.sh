@@ -269,6 +269,16 @@ bake_checks "stairs" "$T/stairs.jsonl" "joints:$T/stairs.bvh:$AB_ROOT/config/def
 # went 0.034 H into the step as it planted).
 ok_if "a walk up stairs a step short of the first riser bakes" ab bake -q "$S/stairs_near.xml" -o "$T/sn.bvh" --report "$T/sn.jsonl"
 bake_checks "stairs near" "$T/sn.jsonl" penetrate feet skate:0.05 "hold:0.005:0.002"
+# Turning on the spot, and as a walk stops: the feet step round with the
+# body. Held with it, a planted foot swivelled round its heel as the body
+# turned, the whole figure like a statue on a turntable (the toes swept
+# 12-25 cm along the floor, the feet turned by up to 112 degrees while
+# planted); now each planted foot keeps its heading (within 5 degrees),
+# its toes out of the floor, its ankle within its limit.
+ok_if "turns on the spot bake" ab bake -q "$S/turn_in_place.xml" -o "$T/turn.bvh" --report "$T/turn.jsonl"
+ok_if "their positions" ab positions "$T/turn.bvh" --frames all -q -o "$T/turn.json"
+bake_checks "turns on the spot" "$T/turn.jsonl" "hold:0.005:0.002:5" feet penetrate skate:0.05 \
+  "pops:$T/turn.json:250" "joints:$T/turn.bvh:$AB_ROOT/config/default"
 bake_checks "a step" "$T/step.jsonl" "joints:$T/step.bvh:$AB_ROOT/config/default"
 check "... and ends on the landing" python3 -c '
 import json, sys
