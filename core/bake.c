@@ -37,7 +37,8 @@ typedef struct bake {
     double last_up;
     bool last_grounded;
     long ticks;              /* physics ticks taken */
-    long done_tick;          /* ticks taken when the script finished; -1 before */
+    long done_tick;          /* ticks taken when the bake may end (settled); -1 before */
+    long script_end_tick;    /* ticks taken when the script's last step finished; -1 before */
     const ab_action **play;  /* per script step */
     ab_rate fps;
     /* The state at the last tick: its pose (local and scene-space model)
@@ -161,6 +162,23 @@ bool ab_bake_count_frames(const ab_bake_job *job, long *frames, ab_err *err)
 
 /* ---------------------------------------------------------------- stages */
 
+/* Seconds a script that ends at rest waits at most for its feet. */
+#define SETTLE_SECONDS 1.0
+
+/* Whether the bake may end on this tick, its script over: at once when the
+ * character is moving or in the air (the clip ends where the script does),
+ * but at rest on the ground once both feet are down, or SETTLE_SECONDS
+ * after the script's end: a script ending in <Stop/> ended mid-step, a foot
+ * in the air. */
+static bool settled(const bake *b, const ab_bake_frame *fr)
+{
+    if (b->walker.speed > 0 || !b->walker.st.grounded || !b->reach.feet_on)
+        return true;
+    if (fr->foot[0].planted && fr->foot[1].planted)
+        return true;
+    return (double)(b->ticks - b->script_end_tick) >= SETTLE_SECONDS * b->scene->step_rate;
+}
+
 /* One physics tick of every stage (step = false: the state at time 0,
  * before any tick). The last tick's state moves to b->prev first. */
 static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, ab_err *err)
@@ -184,8 +202,8 @@ static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, a
         if (!ok)
             return false;
     }
-    if (b->done_tick < 0 && ab_walker_done(&b->walker))
-        b->done_tick = b->ticks;
+    if (b->script_end_tick < 0 && ab_walker_done(&b->walker))
+        b->script_end_tick = b->ticks;
     ab_bake_frame *fr = &b->now;
     const ab_phys_character_state *st = &b->walker.st;
     memset(fr, 0, sizeof *fr);
@@ -225,6 +243,8 @@ static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, a
         return false;
     ab_pose_to_model(b->ch->skel, b->local, &b->root, b->model);
     lap(job, &st_t->skirt, t0);
+    if (b->done_tick < 0 && b->script_end_tick >= 0 && settled(b, fr))
+        b->done_tick = b->ticks;
     return true;
 }
 
@@ -647,6 +667,7 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
     b->ch = job->ch;
     b->fps = job->fps.num > 0 ? job->fps : (ab_rate){job->scene->step_rate, 1};
     b->done_tick = -1;
+    b->script_end_tick = -1;
     b->root = ab_bake_scene_root(b->scene, b->ch);
     b->height = ab_bake_height(b->scene, b->ch);
     if (isnan(b->height))

@@ -111,6 +111,12 @@ ok_if "a flat walk bakes" ab bake -q "$S/flat_walk.xml" --world -o "$T/flat.bvh"
 # swing: the foot's lift came at once as it let go, the ankle 5 cm up and
 # the knee 21 degrees in a frame; it now lifts from where it let go.
 bake_checks "a flat walk" "$T/flat.jsonl" "turns:$T/flat.bvh:16:l_shin,r_shin"
+# A script that ends in <Stop/> ends standing: the bake runs on until both
+# feet are down (a second at most). It ended mid-step, a foot 4 cm up.
+check "... and ends with both feet down" python3 -c '
+import json, sys
+last = [json.loads(l) for l in open(sys.argv[1])][-1]
+sys.exit(not (last["feet"]["left"]["planted"] and last["feet"]["right"]["planted"]))' "$T/flat.jsonl"
 ok_if "its positions" ab positions "$T/flat.bvh" --frames all -q -o "$T/flat.json"
 bake_checks "flat walk" "$T/flat.jsonl" feet skate:0.05 hips:0.01 "pops:$T/flat.json:250"
 # Its trailing foot rolls onto its ball before it lifts (it lay flat 15
