@@ -503,13 +503,17 @@ static bool measure(bake *b, ab_bake_frame *fr, ab_err *err)
         int h = b->reach.hand[k];
         if (!b->reach.touch_on || fr->hand[k].object < 0 || h < 0)
             continue;
-        /* Gap between the palm (the hand joint's sphere) and the surface. */
-        ab_phys_contact c[8];
+        /* Gap between the palm (the hand joint's sphere) and the surface,
+         * as far as the touched wall may be (within the character's
+         * height: it came within 0.05 H only late in the reach, and the
+         * report said -1, none, for a wall it was reaching for). */
+        enum { MAXC = 32 };
+        ab_phys_contact c[MAXC];
         int n = 0;
         double r = b->reach.hand_radius;
-        if (!ab_phys_sphere_query(b->world, model[h].t, r + 0.05 * b->height, 0, c, 8, &n, err))
+        if (!ab_phys_sphere_query(b->world, model[h].t, r + b->height, 0, c, MAXC, &n, err))
             return false;
-        for (int i = 0; i < n && i < 8; i++)
+        for (int i = 0; i < n && i < MAXC; i++)
             if (c[i].id == fr->hand[k].object) {
                 fr->hand[k].gap = c[i].distance - r;
                 break;

@@ -332,6 +332,12 @@ for path, per_metre in zip(sys.argv[1:], (1, 100, 0.001)):
     p = [v / per_metre for v in rows[-1]["position"]]
     if not (rows[-1]["script_step"] == -1 and p[2] > 7.5 and abs(p[1] - 0.15) < 0.01):
         sys.exit("%s ends at %s" % (path, p))' "$T/units_m.jsonl" "$T/units_cm.jsonl" "$T/units_km.jsonl"
+# A hand in contact with a wall has its gap to it from the first frame of
+# the reach (it was -1, none, until the hand came within 0.05 H).
+check "a hand in contact has a gap" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+sys.exit(any(r["hands"][k]["contact"] and r["hands"][k]["gap"] == -1 for r in rows for k in ("left", "right")))' "$T/units_m.jsonl"
 ok_if "centimetres bake what metres bake" ab diff "$T/units_m.bvh" "$T/units_cm.bvh" --tol 1e-5
 ok_if "kilometres bake what metres bake" ab diff "$T/units_m.bvh" "$T/units_km.bvh" --tol 1e-5
 
