@@ -524,6 +524,11 @@ static int render(const options *op, ab_err *err)
         goto done;
     }
 
+    /* From here on every position is relative to a local origin near the
+     * motion (the scene's too, through ab_figure_motion_point), so that the
+     * GPU's floats draw a motion kilometres out as they draw it at home. */
+    ab_figure_set_origin(&fig, ab_figure_local_origin(&fig));
+
     /* Ground: 30 figure heights around the whole motion, unless the scene
      * has planes of its own. */
     double H = fig.height;
@@ -602,6 +607,7 @@ static int render(const options *op, ab_err *err)
         psub.shot = shots ? &shots[psub.frame] : NULL;
         ab_frame fr;
         memset(&fr, 0, sizeof fr);
+        fr.origin = fig.origin;
         fr.matrices = mats;
         fr.prev_matrices = prev;
         fr.nmatrices = (int)nm;

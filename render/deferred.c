@@ -462,7 +462,13 @@ static void pass_gbuffer(ab_renderer *r, const ab_frame *f)
     ab_um4(r->p_gbuf, "u_viewproj", f->view.viewproj);
     ab_um4(r->p_gbuf, "u_prev_viewproj", f->prev_view.viewproj);
     ab_u2f(r->p_gbuf, "u_size", (float)r->w, (float)r->h);
-    ab_u1f(r->p_gbuf, "u_checker_size", (float)(f->checker_size > 0 ? f->checker_size : 1.0));
+    double cell = f->checker_size > 0 ? f->checker_size : 1.0;
+    ab_u1f(r->p_gbuf, "u_checker_size", (float)cell);
+    /* The checker stays fixed in the world: positions come relative to
+     * f->origin, so its pattern (two cells a period) starts where the
+     * origin falls in it, worked out in double. */
+    ab_u2f(r->p_gbuf, "u_checker_offset", (float)fmod(f->origin.x / cell, 2.0),
+           (float)fmod(f->origin.z / cell, 2.0));
     draw_meshes(r, r->p_gbuf, f, false);
     glDisable(GL_DEPTH_TEST);
 }

@@ -109,7 +109,12 @@ typedef struct ab_draw {
 } ab_draw;
 
 typedef struct ab_frame {
-    /* Joint matrices (world space, column-major 4x4) for this frame and
+    /* Every position of the frame (matrices, views, shadow centre) is
+     * relative to this world point, which keeps the 32-bit floats the GPU
+     * draws in small (render/figure.h, ab_figure_local_origin); the
+     * renderer uses it only to keep the ground checker fixed in the world. */
+    ab_v3 origin;
+    /* Joint matrices (world space less origin, column-major 4x4) for this frame and
      * for the previous one (velocity); prev may be NULL (= no motion). Index
      * 0 is reserved for the identity: matrices[0] is ignored. */
     const float *matrices, *prev_matrices;

@@ -26,11 +26,16 @@ static void xform_to_m4f(ab_xform x, float *out)
     out[15] = 1.0f;
 }
 
-static void m4d_to_m4f(const ab_model_m4 *m, float *out)
+/* Column-major float 4x4 of m followed by a move by -origin, the move
+ * done in double before anything is rounded to float. */
+static void m4d_to_m4f(const ab_model_m4 *m, ab_v3 origin, float *out)
 {
     for (int c = 0; c < 4; c++)
         for (int r = 0; r < 4; r++)
             out[c * 4 + r] = (float)m->m[r][c];
+    out[12] = (float)(m->m[0][3] - origin.x);
+    out[13] = (float)(m->m[1][3] - origin.y);
+    out[14] = (float)(m->m[2][3] - origin.z);
 }
 
 /* Inverse of a rigid transform with uniform scale s (s = 0 gives 0). */
@@ -57,6 +62,8 @@ static void clip_pose(ab_figure *fg, long f, ab_xform *model)
     ab_xform root = ab_xform_identity();
     root.r = fg->up;
     ab_pose_to_model(&c->skel, fg->local, &root, model);
+    for (int j = 0; j < c->skel.count; j++)
+        model[j].t = ab_v3_sub(model[j].t, fg->origin);
 }
 
 static void grow(ab_v3 *mn, ab_v3 *mx, ab_v3 p)
@@ -229,6 +236,10 @@ static bool ground_from_mesh(ab_figure *f, ab_arena *a, ab_err *err)
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory for the figure");
     long frames = f->clip->frames;
     long samples = frames < AB_FIGURE_GROUND_SAMPLES ? frames : AB_FIGURE_GROUND_SAMPLES;
+    /* Posed near the clip's middle: the float matrices would round the
+     * height of a motion far from the origin. */
+    ab_v3 keep = f->origin;
+    f->origin = ab_figure_local_origin(f);
     bool first = true;
     double low = 0;
     for (long k = 0; k < samples; k++) {
@@ -250,7 +261,8 @@ static bool ground_from_mesh(ab_figure *f, ab_arena *a, ab_err *err)
             }
         }
     }
-    f->ground = first ? f->clip_min.y : low;
+    f->ground = first ? f->clip_min.y : low + (f->origin.y - keep.y);
+    f->origin = keep;
     return true;
 }
 
@@ -735,7 +747,7 @@ static void pose_model_matrices(ab_figure *f, float *out)
         const ab_model_mesh *mm = &m->meshes[i];
         if (mm->binding == AB_MODEL_STATIC) {
             ab_model_m4 t = ab_model_m4_mul(&W, &mm->to_model);
-            m4d_to_m4f(&t, out + (size_t)slot * 16);
+            m4d_to_m4f(&t, f->origin, out + (size_t)slot * 16);
             slot++;
             continue;
         }
@@ -743,7 +755,7 @@ static void pose_model_matrices(ab_figure *f, float *out)
             ab_model_m4 jm = ab_model_m4_from_xform(f->mpose[j]);
             ab_model_m4 wj = ab_model_m4_mul(&W, &jm);
             ab_model_m4 s = ab_model_m4_mul(&wj, &mm->inv_bind[j]);
-            m4d_to_m4f(&s, out + (size_t)(slot + j) * 16);
+            m4d_to_m4f(&s, f->origin, out + (size_t)(slot + j) * 16);
         }
         slot += n;
     }
@@ -758,7 +770,7 @@ static void pose_any(ab_figure *f, long frame, float *out, ab_v3 *root)
         pose_model_matrices(f, out);
         if (root) {
             int r = f->mdl_root >= 0 ? f->mdl_root : 0;
-            *root = ab_xform_point(f->world, f->mpose[r].t);
+            *root = ab_v3_sub(ab_xform_point(f->world, f->mpose[r].t), f->origin);
         }
         return;
     }
@@ -779,11 +791,32 @@ void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root)
     pose_any(f, frame, out, root);
 }
 
+ab_v3 ab_figure_local_origin(const ab_figure *f)
+{
+    /* The grid: the power of two at or above AB_FIGURE_ORIGIN_GRID heights. */
+    double grid = exp2(ceil(log2(AB_FIGURE_ORIGIN_GRID * f->height)));
+    ab_v3 o = ab_v3_add(f->origin, ab_v3_scale(ab_v3_add(f->clip_min, f->clip_max), 0.5));
+    for (int k = 0; k < 3; k++) {
+        double *c = &o.x + k;
+        *c = isfinite(*c) ? grid * round(*c / grid) : 0.0;
+    }
+    return o;
+}
+
+void ab_figure_set_origin(ab_figure *f, ab_v3 origin)
+{
+    ab_v3 move = ab_v3_sub(f->origin, origin);
+    f->clip_min = ab_v3_add(f->clip_min, move);
+    f->clip_max = ab_v3_add(f->clip_max, move);
+    f->ground += move.y;
+    f->origin = origin;
+}
+
 ab_v3 ab_figure_motion_point(const ab_figure *f, ab_v3 p)
 {
-    if (f->kind == AB_FIGURE_MODEL)
-        return ab_xform_point(f->world, ab_v3_scale(p, f->mscale));
-    return ab_quat_rotate(f->up, p);
+    ab_v3 w = f->kind == AB_FIGURE_MODEL ? ab_xform_point(f->world, ab_v3_scale(p, f->mscale))
+                                         : ab_quat_rotate(f->up, p);
+    return ab_v3_sub(w, f->origin);
 }
 
 ab_v3 ab_figure_motion_dir(const ab_figure *f, ab_v3 d)

@@ -38,6 +38,9 @@ typedef struct ab_figure {
     double height;     /* standing height (rest pose extent along world Y), > 0 */
     double ground;     /* world Y of the ground plane */
     ab_v3 clip_min, clip_max; /* joint positions over the whole clip, world */
+    ab_v3 origin;      /* the world point every position the figure gives is
+                          relative to (bounds, ground, matrices, root, motion
+                          points); 0 when built, see ab_figure_set_origin */
     ab_v3 facing;      /* horizontal unit vector the figure faces at frame 0:
                           from its right-side joints to its left-side ones (by
                           name) turned about +Y; +Z when names tell no side */
@@ -98,6 +101,21 @@ ab_v3 ab_figure_motion_dir(const ab_figure *f, ab_v3 d);
  * column-major 4x4 floats (slot 0 is left alone); root gets the world
  * position of the root joint (may be NULL). */
 void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root);
+
+/* The GPU draws in 32-bit floats, whose steps are a millimetre at 10 km:
+ * drawn in world coordinates, a motion far from the origin comes out with
+ * a wobbling mesh and speckled shadows. The renderer is given everything
+ * relative to a local origin instead, subtracted in double.
+ *
+ * ab_figure_local_origin: the middle of the clip's bounds (world), on a
+ * grid of the power of two at or above AB_FIGURE_ORIGIN_GRID figure heights
+ * (a motion within half a grid step of the world origin keeps it and draws
+ * exactly as it did; coordinates relative to it stay within half a step
+ * plus the clip's half extent). ab_figure_set_origin makes the figure's
+ * positions relative to `origin` (world), moving its bounds and ground. */
+#define AB_FIGURE_ORIGIN_GRID 100.0
+ab_v3 ab_figure_local_origin(const ab_figure *f);
+void ab_figure_set_origin(ab_figure *f, ab_v3 origin);
 void ab_figure_free(ab_figure *f);
 
 #endif

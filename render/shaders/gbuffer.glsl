@@ -34,6 +34,7 @@ void main()
 #ifdef FRAGMENT
 uniform vec2 u_size;          // viewport in pixels
 uniform float u_checker_size; // ground checker cell, world units
+uniform vec2 u_checker_offset; // where the local origin falls in the pattern, cells
 in vec3 v_nrm;
 in vec4 v_color;
 in vec3 v_world;
@@ -59,7 +60,7 @@ void main()
         n = -n;
     vec3 albedo = v_color.rgb;
     if (v_color.a > 0.0) {
-        float c = checker(v_world.xz / u_checker_size);
+        float c = checker(v_world.xz / u_checker_size + u_checker_offset);
         albedo *= mix(1.0, 0.72, c * v_color.a);
     }
     o_albedo = vec4(albedo, 1.0);
