@@ -113,7 +113,7 @@ void ab_figure_pose(ab_figure *f, long frame, float *out, ab_v3 *root);
  * exactly as it did; coordinates relative to it stay within half a step
  * plus the clip's half extent). ab_figure_set_origin makes the figure's
  * positions relative to `origin` (world), moving its bounds and ground. */
-#define AB_FIGURE_ORIGIN_GRID 100.0
+#define AB_FIGURE_ORIGIN_GRID 4.0
 ab_v3 ab_figure_local_origin(const ab_figure *f);
 void ab_figure_set_origin(ab_figure *f, ab_v3 origin);
 void ab_figure_free(ab_figure *f);

@@ -137,6 +137,45 @@ else
   skip_test "several frames of a clip" "no shared test data"
 fi
 
+# ---- far from the origin ---------------------------------------------------------------
+# The same scene and motion moved 10 km along X and 30 km along Z draw the
+# same picture as at the origin: the renderer draws relative to a local
+# origin, so the GPU's floats do not round the mesh, the camera or the
+# shadows (drawn in world coordinates, 30 km out, the mesh wobbled and the
+# shadows broke up). The offsets are multiples of the ground checker's
+# period (the default character's height, 1.71), so its world-fixed pattern
+# matches too. Two frames, so motion blur and velocity take part.
+far_motion() { # DX DZ: the walk pose, a second frame 3 cm on, moved by (DX, 0, DZ)
+  awk -v dx="$1" -v dz="$2" '
+    /^Frames:/ { print "Frames: 2"; next }
+    frames && NF { x = $1; z = $3
+      for (k = 0; k < 2; k++) { $1 = sprintf("%.17g", x + dx); $3 = sprintf("%.17g", z + dz + 0.03 * k); print }
+      next }
+    /^Frame Time:/ { frames = 1 }
+    { print }' "$WALK"
+}
+far_scene() { # DX DZ: a ground plane, a beam and a wall around the figure, moved by (DX, 0, DZ)
+  awk -v dx="$1" -v dz="$2" 'BEGIN {
+    p = "%.17g %.17g %.17g"
+    printf "<Scene unit=\"1\" up=\"y\">\n\t<Character position=\"" p "\"/>\n\t<Static>\n", dx, 0, dz
+    printf "\t\t<Plane name=\"ground\" position=\"" p "\" normal=\"0 1 0\"/>\n", dx, 0, dz
+    printf "\t\t<Box name=\"beam\" position=\"" p "\" size=\"3 0.3 0.4\"/>\n", dx, 1.9, dz - 0.6
+    printf "\t\t<Box name=\"wall\" position=\"" p "\" size=\"0.1 2.4 3\"/>\n", dx - 0.7, 1.2, dz
+    printf "\t</Static>\n</Scene>\n" }'
+}
+FAR_X=10000.08 FAR_Z=30000.24 # 5848 and 17544 checker periods
+far_motion 0 0 > "$T/far0.bvh"
+far_scene 0 0 > "$T/far0.xml"
+far_motion $FAR_X $FAR_Z > "$T/far1.bvh"
+far_scene $FAR_X $FAR_Z > "$T/far1.xml"
+for k in 0 1; do
+  ok_if "a scene $([ $k = 0 ] && echo at the origin || echo '30 km out') renders" ab render "$T/far$k.bvh" -q --frames 1 --size 160x120 \
+    --scene "$T/far$k.xml" --png "$T/far$k.png" --exr "$T/far$k.exr" --aov depth,normal,velocity
+done
+# Measured: at most 2 steps in a pixel, PSNR above 70 dB (before: PSNR 30 dB).
+ok_if "... 30 km out, the same picture as at the origin" ab diff "$T/far0.png" "$T/far1.png" --max 16 --psnr 55 --percent 2
+ok_if "... with the same depth, normals and velocity" ab diff "$T/far0.exr" "$T/far1.exr" --psnr 55
+
 # ---- scenes and characters -------------------------------------------------------------
 ok_if "--scene draws the scene's objects" ab render "$STAND" -q --size 48x48 --scene "$R/config/default/scene.xml" --png "$T/s1.png"
 ab render "$STAND" -q --size 48x48 --png "$T/s0.png"
