@@ -511,8 +511,9 @@ static int render(const options *op, ab_err *err)
     }
     if (!ok)
         goto done;
-    /* The GPU draws in 32-bit floats: past this, squared lengths (lighting,
-     * normals) overflow and the picture comes out empty or black. */
+    /* Past this a motion's doubles are too coarse to draw, and one scaled
+     * this large squares lengths (lighting, normals) past the GPU's 32-bit
+     * floats: the picture would come out empty or black. */
     double reach = 0;
     for (int k = 0; k < 3; k++)
         reach = fmax(reach, fmax(fabs((&fig.clip_min.x)[k]), fabs((&fig.clip_max.x)[k])));

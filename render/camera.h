@@ -1,7 +1,8 @@
 /* Cameras: how `--camera follow|orbit|fixed:x,y,z:tx,ty,tz` and `--fov`
  * turn into view and projection matrices, and the sun's shadow camera.
  *
- * The render world is Y-up, in the figure's units; cmd/ converts fixed
+ * The render world is Y-up, in the figure's units, relative to the
+ * figure's local origin (render/figure.h); cmd/ converts fixed
  * camera coordinates from the motion's axes (--up z) before they get here.
  * Matrices are 4x4, column-major (as GL takes them), computed in double
  * and handed to GL as float. Projection: OpenGL clip space (z in -1..1).

@@ -55,9 +55,12 @@
 
 /* Image side limit for rendering, both sides. Default: 4096 */
 #define AB_RENDER_MAX_SIDE 4096
-/* Largest joint coordinate (absolute, in the motion's units) render draws:
- * the GPU's 32-bit floats square lengths, so 1e18 keeps them finite with
- * room to spare (at 1e20 the lighting already overflows). */
+/* Largest joint coordinate (absolute, in the motion's units) render draws.
+ * Positions reach the GPU relative to a local origin near the motion
+ * (ab_figure_local_origin), so where a motion is does not matter below
+ * this; past it, its double positions are over a hundred units apart, and
+ * a motion scaled that large has lengths whose squares overflow the GPU's
+ * 32-bit floats (at 1e20 the lighting does). */
 #define AB_RENDER_MAX_COORD 1e18
 /* HDR luminance above which bloom picks light up. */
 #define AB_BLOOM_THRESHOLD 1.2f
