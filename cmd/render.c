@@ -511,8 +511,9 @@ static int render(const options *op, ab_err *err)
     }
     if (!ok)
         goto done;
-    /* The GPU draws in 32-bit floats: past this, squared lengths (lighting,
-     * normals) overflow and the picture comes out empty or black. */
+    /* Past this a motion's doubles are too coarse to draw, and one scaled
+     * this large squares lengths (lighting, normals) past the GPU's 32-bit
+     * floats: the picture would come out empty or black. */
     double reach = 0;
     for (int k = 0; k < 3; k++)
         reach = fmax(reach, fmax(fabs((&fig.clip_min.x)[k]), fabs((&fig.clip_max.x)[k])));
@@ -523,6 +524,11 @@ static int render(const options *op, ab_err *err)
                    reach, AB_RENDER_MAX_COORD);
         goto done;
     }
+
+    /* From here on every position is relative to a local origin near the
+     * motion (the scene's too, through ab_figure_motion_point), so that the
+     * GPU's floats draw a motion kilometres out as they draw it at home. */
+    ab_figure_set_origin(&fig, ab_figure_local_origin(&fig));
 
     /* Ground: 30 figure heights around the whole motion, unless the scene
      * has planes of its own. */
@@ -602,6 +608,7 @@ static int render(const options *op, ab_err *err)
         psub.shot = shots ? &shots[psub.frame] : NULL;
         ab_frame fr;
         memset(&fr, 0, sizeof fr);
+        fr.origin = fig.origin;
         fr.matrices = mats;
         fr.prev_matrices = prev;
         fr.nmatrices = (int)nm;
