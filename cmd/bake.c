@@ -318,9 +318,11 @@ int cmd_bake(int argc, char **argv)
         if (s.miss_frames[k])
             ab_warn(&err, scene.path, 0, 0,
                     "the %s foot misses its target by up to %.3g on %ld frame%s, from frame %ld: "
-                    "the character's joint limits keep the leg from reaching it",
+                    "the leg cannot reach it%s",
                     k == 0 ? "left" : "right", s.foot_miss[k], s.miss_frames[k],
-                    s.miss_frames[k] == 1 ? "" : "s", s.miss_first[k]);
+                    s.miss_frames[k] == 1 ? "" : "s", s.miss_first[k],
+                    bc.bc.limits ? " (too far, or kept by the character's joint limits)"
+                              : " (too far)");
     if (ok && says_where)
         ab_cli_note("wrote %s (%ld frames)", out_path, frames);
 done:

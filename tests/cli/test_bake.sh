@@ -228,7 +228,7 @@ sed 's/alias="\(L\|R\)_L_LEG" axis="1 0 0" min="0" max="150"/alias="\1_L_LEG" ax
 sed "s|<Character position=\"0 0 0\" heading=\"0\"/>|<Character config=\"$T/stiffknee\" position=\"0 0 0\" heading=\"0\"/>|" \
   "$S/flat_walk.xml" > "$T/stiffknee.xml"
 run ab bake "$T/stiffknee.xml" -o "$T/stiffknee.bvh"
-case "$RC:$ERR" in 0:*"warning: the left foot misses its target by up to"*"joint limits keep the leg from reaching it"*) _ok "feet the knee limits keep from their targets warn" ;;
+case "$RC:$ERR" in 0:*"warning: the left foot misses its target by up to"*"the leg cannot reach it (too far, or kept by the character's joint limits)"*) _ok "feet the knee limits keep from their targets warn" ;;
   *) _notok "feet the knee limits keep from their targets warn" "exit $RC" "$ERR" ;; esac
 run ab bake "$S/flat_walk.xml" -o "$T/flat2.bvh"
 check "... and feet that reach them do not" sh -c "! printf '%s' \"\$0\" | grep -q 'misses its target'" "$ERR"
