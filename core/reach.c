@@ -827,7 +827,7 @@ static bool toe_block(const ab_reach *r, ab_phys_world *w, int k, const ab_fabri
  * had cleared the step, its step ended short of it) sank its toes 8 cm
  * into the step as it planted. */
 static bool toe_riser(const ab_reach *r, ab_phys_world *w, const ab_fabrik_effector *e, int k,
-                      ab_v3 toe_local, ab_v3 *back, ab_err *err)
+                      ab_v3 toe_local, double sole_up, ab_v3 *back, ab_err *err)
 {
     *back = ab_v3_make(0, 0, 0);
     ab_quat rot = e->has_orient ? e->orient : r->model[r->foot[k]].r;
@@ -836,7 +836,7 @@ static bool toe_riser(const ab_reach *r, ab_phys_world *w, const ab_fabrik_effec
     if (!(len > 1e-9 * r->height))
         return true;
     ab_v3 dir = ab_v3_scale(along, 1.0 / len);
-    ab_v3 from = ab_v3_sub(e->target, ab_v3_scale(r->up, 0.5 * r->f->foot_offset));
+    ab_v3 from = ab_v3_add(flat_part(r, e->target), ab_v3_scale(r->up, sole_up));
     ab_phys_hit hit;
     if (!ab_phys_ray(w, from, ab_v3_add(from, ab_v3_scale(dir, len + room)), 0, &hit, err))
         return false;
@@ -854,7 +854,8 @@ static bool toe_riser(const ab_reach *r, ab_phys_world *w, const ab_fabrik_effec
  * what holds it back eases off (ab_follow, smooth_time) once it is clear,
  * rather than letting it catch up with the animation in one tick. */
 static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effector *e,
-                           ab_v3 toe_local, double dt, ab_err *err)
+                           ab_v3 toe_local, double ground, double planting, double dt,
+                           ab_err *err)
 {
     if (!r->locked[k]) {
         ab_v3 *b = &r->toe_back[k], *v = &r->toe_back_rate[k];
@@ -864,9 +865,21 @@ static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effec
         ab_follow(&b->z, &v->z, 0, dt, tau, r->height);
         e->target = ab_v3_add(e->target, *b);
     }
-    ab_v3 back, short_of;
+    /* A foot coming down in front of a riser draws back from it as it
+     * plants: how far its sole would stand short of the riser on the
+     * ground, eased in with the plant weight. Found only once the sole had
+     * sunk below the step's top, the whole of it came at once (the ankle
+     * moved 9 cm back in a frame). */
+    ab_v3 back, short_of, planted_short = ab_v3_make(0, 0, 0);
+    double sole_planted = ground + 0.5 * r->f->foot_offset;
+    if (planting > 0 &&
+        !toe_riser(r, w, e, k, toe_local, sole_planted, &planted_short, err))
+        return false;
+    e->target = ab_v3_add(e->target, ab_v3_scale(planted_short, planting));
+    /* what is still short where the sole is now moves the foot at once */
+    double sole_now = up_of(r, e->target) - 0.5 * r->f->foot_offset;
     if (!toe_block(r, w, k, e, toe_local, &back, err) ||
-        !toe_riser(r, w, e, k, toe_local, &short_of, err))
+        !toe_riser(r, w, e, k, toe_local, sole_now, &short_of, err))
         return false;
     /* a foot short of a riser stands there: its lock goes with it */
     e->target = ab_v3_add(e->target, short_of);
@@ -1464,7 +1477,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                 r->stepping[k] = steps;
             }
         }
-        if (!keep_toes_back(r, world, k, e, toe_local, dt, err))
+        double planting = has_ground[k] && r->ground_w[k] > 0 ? pwg : 0;
+        if (!keep_toes_back(r, world, k, e, toe_local, ground[k], planting, dt, err))
             return false;
         /* on the ground: at its stance (coming down ahead of it, the foot
          * is fully planted a tick early with the last of its swing's lift
@@ -1478,7 +1492,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             ab_v3 push;
             if (!leg_push(r, world, k, e->target, &push, err))
                 return false;
-            double keep = has_ground[k] ? 1.0 - pwg : 1.0;
+            double keep = 1.0 - pwg;
             e->target = ab_v3_add(e->target, ab_v3_scale(push, keep));
         } else if (r->locked[k]) {
             /* A held foot whose shin or toes meet something other than the

@@ -66,6 +66,11 @@ Checks (each prints one TAP line; the exit status is 1 if any fails):
                 cycle_weight, crouch, duck, hips_drop, both hands') within 0.01 of the
                 other report OTHER's; the bakes end within a frame of each other and share
                 at least two instants per second
+    jerk:FILE:MAX:JOINT,...  no joint jumps from one frame to the next: in FILE
+                (`anim-bake positions --frames all`), each named joint's move over a
+                frame differs from its move over the frame before by at most MAX H (a
+                foot standing still that leaps, or one that turns back at once); names
+                the worst
     turns:BVH:MAX[:JOINT,...]  no joint turns by more than MAX degrees from one frame
                 of the baked BVH to the next (its local rotation; every joint with
                 rotation channels, or those named); names the worst
@@ -653,6 +658,18 @@ def main():
                         worst, where = acc, (i, j)
             ok = worst <= float(limit) * H
             detail = "largest joint acceleration %.1f H/s^2 at %s" % (worst / H, where)
+        elif c.startswith("jerk:"):
+            _, path, limit, names = c.split(":")
+            frames, _ = positions(path)
+            worst, where = 0.0, None
+            for i in range(2, len(frames)):
+                for j in names.split(","):
+                    a, b, p = frames[i - 2][j], frames[i - 1][j], frames[i][j]
+                    change = math.sqrt(sum((p[t] - 2 * b[t] + a[t]) ** 2 for t in range(3)))
+                    if change > worst:
+                        worst, where = change, (i, j)
+            ok = worst <= float(limit) * H
+            detail = "largest change of a frame's move %.4f (%.4f H) at %s" % (worst, worst / H, where)
         elif c.startswith("motion:"):
             _, pos_path, other, other_pos = c.split(":")
             ok, detail = same_motion(rows, pos_path, other, other_pos, H)

@@ -290,6 +290,14 @@ bake_checks "stairs" "$T/stairs.jsonl" "joints:$T/stairs.bvh:$AB_ROOT/config/def
 # went 0.034 H into the step as it planted).
 ok_if "a walk up stairs a step short of the first riser bakes" ab bake -q "$S/stairs_near.xml" -o "$T/sn.bvh" --report "$T/sn.jsonl"
 bake_checks "stairs near" "$T/sn.jsonl" penetrate feet skate:0.05 "hold:0.005:0.002"
+# Its feet get over the risers without a jump: the planted foot behind,
+# left on the floor as the body climbs two steps, lifted at once by all of
+# its shin's push off the step (the knee turned 41 degrees in a frame, the
+# ankle 0.076 H off its way); the foot coming down in front of the riser
+# drew back from it all at once as its sole sank below the step's top.
+ok_if "its positions" ab positions "$T/sn.bvh" --frames all -q -o "$T/sn.json"
+bake_checks "stairs near" "$T/sn.jsonl" "turns:$T/sn.bvh:25:l_shin,r_shin" \
+  "jerk:$T/sn.json:0.06:l_foot,r_foot"
 # Turning on the spot, and as a walk stops: the feet step round with the
 # body. Held with it, a planted foot swivelled round its heel as the body
 # turned, the whole figure like a statue on a turntable (the toes swept
