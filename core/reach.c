@@ -657,6 +657,10 @@ static bool duck_need(ab_reach *r, ab_phys_world *w, const ab_xform *model, cons
 /* The followed ground's time constant, as a fraction of smooth_time. */
 #define CLEAR_TAU 0.25
 
+/* Ground further than this (of the height) below the body is past a ledge:
+ * not for standing on, nor within the feet's reach in the air. */
+#define LEDGE_DROP 0.1
+
 /* The ground under p (its flat part) from from_up down: false in *found
  * when there is none, or it lies below `lowest` (past a ledge). */
 static bool ground_under(const ab_reach *r, ab_phys_world *w, ab_v3 p, double from_up,
@@ -672,6 +676,14 @@ static bool ground_under(const ab_reach *r, ab_phys_world *w, ab_v3 p, double fr
         *g = up_of(r, hit.point);
     return true;
 }
+
+/* The room a toe keeps from a riser or wall ahead of it, as a fraction of
+ * the height (the foot's capsule in the penetration measure and a hair). */
+#define TOE_ROOM 0.005
+
+/* How far (of the height) above a riser's top a foot coming down in front
+ * of it starts to draw back from it. */
+#define RISER_EASE 0.1
 
 static double smoothstep(double x)
 {
@@ -714,7 +726,7 @@ static bool swing_ground(const ab_reach *r, ab_phys_world *w, int k, ab_v3 shift
             g[i] = none;
     }
     *hard = g[0];
-    double sum = 0;
+    double sum = 0, nearest = g[0];
     for (int i = 0; i < SWING_PROBES; i++) {
         double lo = step * i, hi = step * (i + 1);
         if (fabs(g[i + 1] - g[i]) > 1e-4 * r->height) {
@@ -735,8 +747,32 @@ static bool swing_ground(const ab_reach *r, ab_phys_world *w, int k, ab_v3 shift
         double edge = 0.5 * (lo + hi), at = step * i / len;
         sum += g[i] * (smoothstep(edge / len) - smoothstep(at)) +
                g[i + 1] * (smoothstep(step * (i + 1) / len) - smoothstep(edge / len));
+        /* the nearest point of each stretch of ground, its rise over the
+         * ground at the toe weighted as the average weighs an edge there */
+        nearest = fmax(nearest, g[0] + (g[i] - g[0]) * (1.0 - smoothstep(at)));
+        nearest = fmax(nearest, g[0] + (g[i + 1] - g[0]) * (1.0 - smoothstep(edge / len)));
     }
-    *ahead = sum;
+    /* Something thinner than the probes' spacing (a 10 cm bar, 5 cm deep)
+     * can lie between two of them unseen: a level ray along the way, a
+     * sole's height over the ground at the toe, meets its near face, and
+     * the ground just past that is its top. */
+    ab_v3 low = ab_v3_add(flat_part(r, toe), ab_v3_scale(r->up, g[0] + 0.5 * r->f->foot_offset));
+    ab_phys_hit face;
+    if (!ab_phys_ray(w, low, ab_v3_add(low, ab_v3_scale(dir, len)), 0, &face, err))
+        return false;
+    if (face.found && fabs(ab_v3_dot(face.normal, r->up)) <= 0.7071) {
+        double d = ab_v3_dot(ab_v3_sub(face.point, low), dir), top = none;
+        bool ok;
+        ab_v3 past = ab_v3_add(toe, ab_v3_scale(dir, d + TOE_ROOM * r->height));
+        if (!ground_under(r, w, past, from_up, lowest, &top, &ok, err))
+            return false;
+        if (ok)
+            nearest = fmax(nearest, g[0] + (top - g[0]) * (1.0 - smoothstep(d / len)));
+    }
+    /* A thin bar ahead is a sliver of the average (0.5 cm of a 10 cm bar):
+     * the foot clears the highest ground coming as well, weighted by how
+     * near it is, which for a single step is the average itself. */
+    *ahead = fmax(sum, nearest);
     return true;
 }
 
@@ -782,9 +818,6 @@ static bool leg_push(const ab_reach *r, ab_phys_world *w, int k, ab_v3 target, a
     return true;
 }
 
-/* The room a toe keeps from a riser or wall ahead of it, as a fraction of
- * the height (the foot's capsule in the penetration measure and a hair). */
-#define TOE_ROOM 0.005
 
 /* How far (flat) foot k's target must move back so that its toe, on the
  * way from where the last tick left it to where effector e puts it, stops
@@ -827,9 +860,10 @@ static bool toe_block(const ab_reach *r, ab_phys_world *w, int k, const ab_fabri
  * had cleared the step, its step ended short of it) sank its toes 8 cm
  * into the step as it planted. */
 static bool toe_riser(const ab_reach *r, ab_phys_world *w, const ab_fabrik_effector *e, int k,
-                      ab_v3 toe_local, double sole_up, ab_v3 *back, ab_err *err)
+                      ab_v3 toe_local, double sole_up, ab_v3 *back, double *top, ab_err *err)
 {
     *back = ab_v3_make(0, 0, 0);
+    *top = -INFINITY;
     ab_quat rot = e->has_orient ? e->orient : r->model[r->foot[k]].r;
     ab_v3 along = flat_part(r, ab_quat_rotate(rot, toe_local));
     double len = ab_v3_len(along), room = TOE_ROOM * r->height;
@@ -843,8 +877,17 @@ static bool toe_riser(const ab_reach *r, ab_phys_world *w, const ab_fabrik_effec
     if (!hit.found || fabs(ab_v3_dot(hit.normal, r->up)) > 0.7071)
         return true;
     double need = len + room - ab_v3_dot(ab_v3_sub(hit.point, from), dir);
-    if (need > 0)
-        *back = ab_v3_scale(dir, -need);
+    if (!(need > 0))
+        return true;
+    *back = ab_v3_scale(dir, -need);
+    /* the riser's top: the ground just past its face */
+    bool found;
+    double from_up = up_of(r, e->target) + r->f->foot_ray_up;
+    if (!ground_under(r, w, ab_v3_add(hit.point, ab_v3_scale(dir, room)), from_up, -INFINITY, top,
+                      &found, err))
+        return false;
+    if (!found)
+        *top = up_of(r, e->target) + r->f->foot_ray_up;
     return true;
 }
 
@@ -865,21 +908,35 @@ static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effec
         ab_follow(&b->z, &v->z, 0, dt, tau, r->height);
         e->target = ab_v3_add(e->target, *b);
     }
-    /* A foot coming down in front of a riser draws back from it as it
-     * plants: how far its sole would stand short of the riser on the
-     * ground, eased in with the plant weight. Found only once the sole had
-     * sunk below the step's top, the whole of it came at once (the ankle
-     * moved 9 cm back in a frame). */
-    ab_v3 back, short_of, planted_short = ab_v3_make(0, 0, 0);
+    /* A foot coming down in front of a riser draws back from it on its way
+     * down: by how far its sole would stand short of the riser on the
+     * ground, eased in (from rest) as the sole comes down to within
+     * RISER_EASE of the riser's top, and as the foot plants. Found only
+     * once the sole had sunk below the step's top, the whole of it came
+     * at once (the ankle moved 9 cm back in a frame, 10 cm at a bar). */
+    ab_v3 back, short_of, planted_short;
+    double top, sole_now = up_of(r, e->target) - 0.5 * r->f->foot_offset;
     double sole_planted = ground + 0.5 * r->f->foot_offset;
-    if (planting > 0 &&
-        !toe_riser(r, w, e, k, toe_local, sole_planted, &planted_short, err))
+    if (!toe_riser(r, w, e, k, toe_local, sole_planted, &planted_short, &top, err))
         return false;
-    e->target = ab_v3_add(e->target, ab_v3_scale(planted_short, planting));
+    double near = 1.0 - smoothstep((sole_now - top) / (RISER_EASE * r->height));
+    double want = ab_v3_len(planted_short) * fmax(planting, near);
+    /* It lets go of it smoothly: passing over the riser, the ground under
+     * the ankle becomes the step's and the riser is gone at once. */
+    double *drawn = &r->riser_back[k], *rate = &r->riser_back_rate[k];
+    ab_follow(drawn, rate, want, dt, r->f->smooth_time, r->height);
+    if (*drawn <= want) {
+        /* drawn in as the riser comes: already eased, and at rest
+         * where it stops (no further, as a rate kept would carry it) */
+        *drawn = want;
+        *rate = 0;
+    }
+    ab_quat rot = e->has_orient ? e->orient : r->model[r->foot[k]].r;
+    ab_v3 along = ab_v3_norm_or(flat_part(r, ab_quat_rotate(rot, toe_local)), ab_v3_make(0, 0, 0));
+    e->target = ab_v3_sub(e->target, ab_v3_scale(along, *drawn));
     /* what is still short where the sole is now moves the foot at once */
-    double sole_now = up_of(r, e->target) - 0.5 * r->f->foot_offset;
     if (!toe_block(r, w, k, e, toe_local, &back, err) ||
-        !toe_riser(r, w, e, k, toe_local, sole_now, &short_of, err))
+        !toe_riser(r, w, e, k, toe_local, sole_now, &short_of, &top, err))
         return false;
     /* a foot short of a riser stands there: its lock goes with it */
     e->target = ab_v3_add(e->target, short_of);
@@ -1220,10 +1277,22 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     ab_v3 gnormal[2] = {r->up, r->up};
     bool has_ground[2] = {false, false};
     double need_drop = 0;
-    /* Feet let go gradually in the air and hold the ground at once on landing. */
+    /* Feet let go gradually in the air and hold the ground at once on
+     * landing; but not while the body, not rising, is still within a
+     * ledge's height over the ground they last stood on (a capsule rolling
+     * off a 10 cm bar left the ground for a few frames: the feet let go,
+     * and the landing snapped a foot 12 cm back onto its plant in a
+     * frame). A jump rises: its feet let go as it takes off. */
+    bool near_ground = false;
+    double body_up = up_of(r, feet);
+    for (int k = 0; k < 2; k++)
+        near_ground |= r->body_up_set && body_up <= r->body_up_last && r->ground_seen[k] &&
+                       body_up - r->last_ground[k] < LEDGE_DROP * r->height;
+    r->body_up_last = body_up;
+    r->body_up_set = true;
     if (grounded)
         r->feet_lin = 1.0;
-    r->feet_weight = ab_ramp(&r->feet_lin, grounded ? 1.0 : 0.0, dt, tau);
+    r->feet_weight = ab_ramp(&r->feet_lin, grounded || near_ground ? 1.0 : 0.0, dt, tau);
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_v3 ankle = r->model[r->foot[k]].t;
         /* The ground under where the foot stands: its lock while it holds,
@@ -1241,7 +1310,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                          err))
             return false;
         /* Ground far below the feet (past a ledge) is not for standing on. */
-        double lowest = up_of(r, feet) - 0.1 * r->height;
+        double lowest = up_of(r, feet) - LEDGE_DROP * r->height;
         has_ground[k] = hit.found && up_of(r, hit.point) >= lowest;
         if (has_ground[k]) {
             ground[k] = r->last_ground[k] = up_of(r, hit.point);
@@ -1340,6 +1409,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->hold_lin[k] = 1;
             /* where a riser held it back is where it stands */
             r->toe_back[k] = r->toe_back_rate[k] = ab_v3_make(0, 0, 0);
+            r->riser_back[k] = r->riser_back_rate[k] = 0;
             /* and it keeps the heading it came down with */
             r->held_heading[k] = r->heading_set[k] ? r->foot_heading[k] : body_heading;
         }

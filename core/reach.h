@@ -212,6 +212,12 @@ typedef struct ab_reach {
      * riser in its way holds an unheld foot back (flat; followed back to
      * nothing, its rate): see toe_block. */
     ab_v3 toe_last[2], toe_back[2], toe_back_rate[2];
+    /* how far a foot coming down in front of a riser stands drawn back from
+     * it (along the foot), followed with its rate */
+    double riser_back[2], riser_back_rate[2];
+    /* the body's height (along up) at the last tick */
+    double body_up_last;
+    bool body_up_set;
     bool toe_set[2];
     /* Each foot's pivot at the last tick (radians): > 0 its heel lifted,
      * turning on its ball; < 0 its toes lifted, turning on its heel. */
