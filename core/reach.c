@@ -1279,15 +1279,18 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     double need_drop = 0;
     /* Feet let go gradually in the air and hold the ground at once on
      * landing; but not while the body, not rising, is still within a
-     * ledge's height over the ground they last stood on (a capsule rolling
-     * off a 10 cm bar left the ground for a few frames: the feet let go,
-     * and the landing snapped a foot 12 cm back onto its plant in a
-     * frame). A jump rises: its feet let go as it takes off. */
-    bool near_ground = false;
+     * ledge's height over the ground both last stood on: they keep it, a
+     * held foot its hold (a capsule rolling off a 10 cm bar or a step's
+     * nose leaves the ground for a few frames: the feet let go, the
+     * landing snapped a foot 12 cm back onto its plant in a frame, and a
+     * foot let go on a step slid back under the pose onto the step above,
+     * 17 cm up). A jump rises: its feet let go as it takes off. */
     double body_up = up_of(r, feet);
-    for (int k = 0; k < 2; k++)
-        near_ground |= r->body_up_set && body_up <= r->body_up_last && r->ground_seen[k] &&
-                       body_up - r->last_ground[k] < LEDGE_DROP * r->height;
+    bool near_ground = r->body_up_set && body_up <= r->body_up_last;
+    for (int k = 0; k < 2; k++) {
+        double over = body_up - r->last_ground[k];
+        near_ground &= r->ground_seen[k] && over >= 0 && over < LEDGE_DROP * r->height;
+    }
     r->body_up_last = body_up;
     r->body_up_set = true;
     if (grounded)
@@ -1401,7 +1404,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         r->plant_w[k] = ab_ramp(&r->plant_lin[k], planted || landing ? 1.0 : 0.0, dt, tau);
         /* It holds its ground point once it is down: at its stance, or as
          * the plant ramp arrives just ahead of it. */
-        bool holds = (planted || (landing && r->plant_lin[k] >= 1.0)) && grounded;
+        bool holds = (planted || (landing && r->plant_lin[k] >= 1.0)) && (grounded || near_ground);
         if (holds && !r->locked[k]) {
             /* It holds where it is now: where the animation put it, or on
              * the way there from where it last held. */

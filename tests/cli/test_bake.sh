@@ -297,7 +297,16 @@ bake_checks "stairs near" "$T/sn.jsonl" penetrate feet skate:0.05 "hold:0.005:0.
 # drew back from it all at once as its sole sank below the step's top.
 ok_if "its positions" ab positions "$T/sn.bvh" --frames all -q -o "$T/sn.json"
 bake_checks "stairs near" "$T/sn.jsonl" "turns:$T/sn.bvh:25:l_shin,r_shin" \
-  "jerk:$T/sn.json:0.06:l_foot,r_foot"
+  "jerk:$T/sn.json:0.03:l_foot,r_foot"
+# A 10 cm bar across a walk: the feet get over it without a jump (the knee
+# turned 64 degrees in a frame and the ankle's move changed by 0.09 H: the
+# body rolled off the bar, the feet let go in its few frames off the
+# ground, and the landing snapped the foot back onto its plant; the swing
+# did not see the bar between its probes and met it with the toe).
+ok_if "a walk over a bar bakes" ab bake -q "$S/bar_walk.xml" -o "$T/bar.bvh" --report "$T/bar.jsonl"
+ok_if "its positions" ab positions "$T/bar.bvh" --frames all -q -o "$T/bar.json"
+bake_checks "bar" "$T/bar.jsonl" penetrate feet skate:0.05 "hold:0.005:0.002" \
+  "turns:$T/bar.bvh:25:l_shin,r_shin" "jerk:$T/bar.json:0.06:l_foot,r_foot"
 # Turning on the spot, and as a walk stops: the feet step round with the
 # body. Held with it, a planted foot swivelled round its heel as the body
 # turned, the whole figure like a statue on a turntable (the toes swept
