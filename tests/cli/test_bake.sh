@@ -508,6 +508,7 @@ bad() { # NAME FILE LOC...: LOC relative to the scene's folder
   check "$what writes nothing" sh -c "[ ! -e '$T/bad.bvh' ] && [ ! -e '$T/bad.jsonl' ] && ! ls '$T' | grep -q '^bad\.'"
 }
 bad "unknown element" unknown_elem.xml unknown_elem.xml:4:3
+bad "a skirt past the physics' ranges" skirt_range.xml skirt_range.xml:10:12 skirt_range.xml:10:28
 bad "bad vector" bad_vector.xml bad_vector.xml:2:13
 bad "no character" no_character.xml no_character.xml:1:1
 bad "negative time" bad_number.xml bad_number.xml:4:9
