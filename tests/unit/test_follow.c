@@ -237,6 +237,22 @@ static void test_dead_end(void **state)
     ab_mesh_free(&mesh);
 }
 
+/* The follow input of an orbit at 50 degrees facing +Z round `bounds`
+ * (n frames), the scene's statics in `tree`. */
+static ab_follow_input orbit_input(long n, const ab_box *bounds, int width, int height,
+                                   const ab_sweep_tree *tree)
+{
+    return (ab_follow_input){.frames = n,
+                             .frame_time = 1.0 / FPS,
+                             .bounds = bounds,
+                             .dir = ab_v3_make(0, 0, 1),
+                             .fov_deg = 50,
+                             .width = width,
+                             .height = height,
+                             .scale = HEIGHT,
+                             .statics = tree};
+}
+
 /* The orbit round a box standing still, a wall 1.4 to the side of its
  * middle, inside the orbit's circle: where the orbit would pass behind the
  * wall, the eye comes in on its line to the target, in front of the wall
@@ -261,15 +277,7 @@ static void test_orbit_in_front_of_a_wall(void **state)
     ab_sweep_tree tree;
     ab_err err = {0};
     assert_true(ab_sweep_build(&tree, &mesh, &err));
-    ab_follow_input in = {.frames = N,
-                          .frame_time = 1.0 / FPS,
-                          .bounds = bounds,
-                          .dir = ab_v3_make(0, 0, 1),
-                          .fov_deg = 50,
-                          .width = 320,
-                          .height = 240,
-                          .scale = HEIGHT,
-                          .statics = &tree};
+    ab_follow_input in = orbit_input(N, bounds, 320, 240, &tree);
     assert_true(ab_follow_keep_clear(&in, shots, &err));
     double r = AB_FOLLOW_RADIUS * HEIGHT;
     long reach = (long)(AB_FOLLOW_EASE * FPS + 0.5), behind = 0, untouched = 0;
@@ -403,17 +411,9 @@ static void test_orbit_down_a_corridor(void **state)
     ab_sweep_tree tree;
     ab_err err = {0};
     assert_true(ab_sweep_build(&tree, &mesh, &err));
-    ab_follow_input in = {.frames = N,
-                          .frame_time = 1.0 / FPS,
-                          .bounds = bounds,
-                          .dir = ab_v3_make(0, 0, 1),
-                          .fov_deg = 50,
-                          .width = W,
-                          .height = H,
-                          .scale = HEIGHT,
-                          .statics = &tree,
-                          .surface_exit = body_exit,
-                          .surface_ctx = body};
+    ab_follow_input in = orbit_input(N, bounds, W, H, &tree);
+    in.surface_exit = body_exit;
+    in.surface_ctx = body;
     assert_true(ab_follow_keep_clear(&in, shots, &err));
     double r = AB_FOLLOW_RADIUS * HEIGHT, most = 0, last = 0;
     long close = 0;
