@@ -964,8 +964,7 @@ static void keep_off_wall(const ab_reach *r, int k, ab_fabrik_effector *e)
      * walking pose can swing the hand into a wall before the wall is in
      * reach, and the whole push at once moved it 10 cm and turned the
      * upper arm 57 degrees in the reach's first frame */
-    double in = fmin(1.0, r->hand_w[k] / 0.2);
-    in = in * in * (3.0 - 2.0 * in);
+    double in = smoothstep(r->hand_w[k] / 0.2);
     ab_v3 n = ab_v3_scale(ab_quat_rotate(r->hand_goal_rot[k], r->hand_palm[k]), -1);
     ab_v3 on_wall = ab_v3_sub(r->hand_goal[k], ab_v3_scale(n, r->hand_radius * 1.15));
     ab_v3 tip = ab_v3_add(e->target, ab_quat_rotate(e->orient, r->hand_bone[k]));
@@ -1627,8 +1626,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             /* The palm turns flat ahead of the reach (done at 60% of it), so
              * the fingers come to the wall along it instead of poking in as
              * a half-turned hand arrives. */
-            double turned = fmin(1.0, r->hand_w[k] / 0.6);
-            turned = turned * turned * (3.0 - 2.0 * turned);
+            double turned = smoothstep(r->hand_w[k] / 0.6);
             e->orient = ab_quat_slerp(r->model[r->hand[k]].r, r->hand_goal_rot[k], turned);
             if (found)
                 keep_off_wall(r, k, e);
