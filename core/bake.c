@@ -407,7 +407,7 @@ static bool limits_init(bake *b, ab_err *err)
                 break;
             }
         if (!ab_limit_prepare(&b->ch->limits[j], bone, j, &b->limit[j], err))
-            return ab_err_context(err, "while reading the limit of joint '%s'", jt->name);
+            return ab_err_context(err, "reading the limit of joint '%s'", jt->name);
         b->limited[j] = ab_limit_clamp(&b->limit[j], from_rest(b, j));
     }
     /* Where a planted foot's animated orientation would pass its ankle's

@@ -470,7 +470,7 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
             int child = nd->nkids ? p->nodes[p->kids[nd->kid0]].joint : -1;
             if (!ab_limit_prepare(l, rest_bone(s, nd->joint, child), nd->joint, &p->frames[nf],
                                   err))
-                return ab_err_context(err, "while reading the limit of joint '%s'",
+                return ab_err_context(err, "reading the limit of joint '%s'",
                                       s->joints[nd->joint].name);
             nd->limit = nf++;
         }

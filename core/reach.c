@@ -75,7 +75,7 @@ static bool joint_limit(const ab_reach *r, int j, ab_limit_frame *out, bool *lim
             break;
         }
     if (!ab_limit_prepare(&r->ch->limits[j], bone, j, out, err))
-        return ab_err_context(err, "while reading the limit of joint '%s'", s->joints[j].name);
+        return ab_err_context(err, "reading the limit of joint '%s'", s->joints[j].name);
     return true;
 }
 
