@@ -1,5 +1,6 @@
 #include "config/bakechar.h"
 
+#include <math.h>
 #include <string.h>
 
 #include "config/limits.h"
@@ -115,6 +116,86 @@ static bool find_tips(const ab_character *ch, ab_arena *a, ab_bake_character *bc
     return true;
 }
 
+/* The lowest point (along the character's up axis `up`, 1 = Y, 2 = Z) of
+ * either ankle in a local pose, in character space. */
+static double lowest_ankle(const ab_skel *s, const ab_xform *pose, const int foot[2], int up,
+                           ab_xform *model)
+{
+    ab_pose_to_model(s, pose, NULL, model);
+    double lo = INFINITY;
+    for (int k = 0; k < 2; k++) {
+        ab_v3 t = model[foot[k]].t;
+        lo = fmin(lo, up == 2 ? t.z : t.y);
+    }
+    return lo;
+}
+
+/* The first root joint's translation in a local pose. */
+static ab_v3 root_at(const ab_skel *s, const ab_xform *pose)
+{
+    for (int j = 0; j < s->count; j++)
+        if (s->joints[j].parent < 0)
+            return pose[j].t;
+    return ab_v3_make(0, 0, 0);
+}
+
+/* A clip action (path= or clip=) stands where its data puts its root, and
+ * a clip made away from the character's own origin is off where the bake
+ * has the character: the reference model's kick1 starts 60 units ahead of
+ * it, with both feet 14 units up (a fifth of the figure). The bake held
+ * the standing foot where it stood, the body slid on over the blend in,
+ * the leg stretched, let go and flipped its knee 85 degrees in a frame;
+ * held on the ground, the foot pulled the hips down as far as they may
+ * go. So each clip's frames move together: across the up axis by what
+ * puts its first frame's root over the stand pose's, and along it by what
+ * puts its lowest ankle over the whole clip where the stand pose's is.
+ * What the clip does from there (a step, a hop) stays. Play plays the
+ * data as it is. */
+static bool place_clips(const ab_character *ch, ab_bake_character *bc, ab_action *actions,
+                        ab_arena *a, ab_diag *d)
+{
+    const ab_skel *s = &ch->rest;
+    int foot[2] = {ab_character_find_alias(ch, "L_FOOT"), ab_character_find_alias(ch, "R_FOOT")};
+    if (foot[0] < 0 || foot[1] < 0 || !bc->stand || bc->stand->nkeys < 1)
+        return true;
+    size_t n = (size_t)s->count;
+    ab_xform *model = ab_arena_array(a, n, sizeof *model);
+    if (!model)
+        return nomem(d, ch->dir);
+    ab_v3 up = bc->up == 2 ? ab_v3_make(0, 0, 1) : ab_v3_make(0, 1, 0);
+    const ab_xform *stand = bc->stand->keys[0].pose;
+    double floor = lowest_ankle(s, stand, foot, bc->up, model);
+    for (int i = 0; i < ch->nactions; i++) {
+        ab_action *act = &actions[i];
+        if ((ch->actions[i].file < 0 && ch->actions[i].model_clip < 0) || act == bc->stand ||
+            act->nkeys < 1)
+            continue;
+        double lo = INFINITY;
+        for (int k = 0; k < act->nkeys; k++)
+            lo = fmin(lo, lowest_ankle(s, act->keys[k].pose, foot, bc->up, model));
+        ab_v3 across = ab_v3_sub(root_at(s, stand), root_at(s, act->keys[0].pose));
+        ab_v3 shift = ab_v3_add(ab_v3_sub(across, ab_v3_scale(up, ab_v3_dot(across, up))),
+                                ab_v3_scale(up, floor - lo));
+        if (!(ab_v3_len2(shift) > 0) || !isfinite(ab_v3_len2(shift)))
+            continue;
+        ab_key *keys = ab_arena_array(a, (size_t)act->nkeys, sizeof *keys);
+        ab_xform *frames = ab_arena_array(a, (size_t)act->nkeys * n, sizeof *frames);
+        if (!keys || !frames)
+            return nomem(d, ch->dir);
+        for (int k = 0; k < act->nkeys; k++) {
+            keys[k] = act->keys[k];
+            ab_xform *f = frames + (size_t)k * n;
+            memcpy(f, act->keys[k].pose, n * sizeof *f);
+            for (size_t j = 0; j < n; j++)
+                if (s->joints[j].parent < 0)
+                    f[j].t = ab_v3_add(f[j].t, shift);
+            keys[k].pose = f;
+        }
+        act->keys = keys;
+    }
+    return true;
+}
+
 bool ab_bake_character_load(const ab_scene *sc, ab_arena *a, ab_baked_char *b, ab_diag *d)
 {
     return ab_bake_character_load_with(sc, NULL, NULL, a, b, d);
@@ -172,6 +253,7 @@ bool ab_bake_character_load_with(const ab_scene *sc, const char *dir, const char
     /* Each of these has errors of its own. */
     ok &= check_plays(sc, bc, d);
     ok &= find_tips(ch, a, bc, d);
+    ok &= place_clips(ch, bc, b->actions, a, d);
     if (ok && (!bc->walk[0] || !bc->walk[1]))
         ab_warn(d->err, ch->actions_path, 0, 0,
                 "no walk_slowest_right/left standalone keyframes: the walk cycle is off");

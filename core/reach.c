@@ -385,6 +385,11 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
     return h2 < reach * reach ? -sqrt(reach * reach - h2) - a : -a;
 }
 
+/* How far (a fraction of the leg's length) the pose's knee must lie off
+ * the line from its hip to its ankle (about 23 degrees of bend) for a
+ * foot the pose moves on its own to bend its knee wholly the pose's way. */
+#define POSE_BEND 0.1
+
 /* How far (a fraction of the height) the ground around a foot may lie
  * off the ground under it for the foot to come down ahead of its stance:
  * level ground, not a stair (nor a slope steeper than about 5 degrees up
@@ -408,6 +413,16 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
 /* Standing, a held foot that keeps the hips lower than this (a fraction
  * of the height) below where the pose has them steps into the pose. */
 #define STAND_STEP 0.002
+
+/* Standing (no step cycle under the pose), a foot the pose itself lifts
+ * more than this (a fraction of the height) over the body's own ground
+ * follows the pose: a clip's kick or hop lifts the foot it stands on.
+ * Held there, its leg pulled the hips down the whole 0.2 H they may go,
+ * and the kicking leg, aimed from hips that low, flipped its knee 90
+ * degrees in a frame. A stand pose's feet lie on that ground whatever
+ * the ground under them (a step down is reached for), and a weight shift
+ * lifts a heel by less. */
+#define POSE_LIFT 0.02
 
 /* A held foot keeps its heading while the body turns: standing, one the
  * body has turned more than STEP_TURN from steps into the pose (as one
@@ -689,6 +704,27 @@ static double smoothstep(double x)
 {
     x = fmin(1.0, fmax(0.0, x));
     return x * x * (3.0 - 2.0 * x);
+}
+
+/* The way knee k bends (unit, `toward` for a held foot): a foot that is
+ * not held, as far as it is not, bends its knee where the pose bends it.
+ * A kick lifts the thigh level, where the heading lies along the leg and
+ * gives the bend no side: the kicking knee flipped 85 degrees in a frame.
+ * A straight knee in the pose says nothing, and bends toward `toward`. */
+static ab_v3 pose_knee_bend(const ab_reach *r, int k, ab_v3 toward)
+{
+    ab_v3 hip = r->model[r->thigh[k]].t;
+    ab_v3 line = ab_v3_sub(r->model[r->foot[k]].t, hip), kv = ab_v3_sub(r->model[r->knee[k]].t, hip);
+    double ll = ab_v3_len2(line);
+    if (!(ll > 0))
+        return toward;
+    ab_v3 bend = ab_v3_sub(kv, ab_v3_scale(line, ab_v3_dot(kv, line) / ll));
+    double bl = ab_v3_len(bend);
+    double own = (1.0 - r->plant_w[k]) * smoothstep(bl / (POSE_BEND * r->leg_len[k]));
+    if (!(own > 0))
+        return toward;
+    return ab_v3_norm_or(ab_v3_add(ab_v3_scale(toward, 1.0 - own), ab_v3_scale(bend, own / bl)),
+                         toward);
 }
 
 /* The ground that foot k, swinging, should clear: the ground ahead of its
@@ -1387,7 +1423,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         if (stance == k && progress > 0.5 && r->locked[k] &&
             (fmax(need_pose, need_at) > r->feet_drop + rise || turned >= TURN_HOLD))
             r->released[k] = true;
-        bool planted = (stance == -1 || stance == k) && has_ground[k] && !r->released[k];
+        bool lifted = stance == -1 && up_of(r, ankle) - body_up - f->foot_offset > POSE_LIFT * r->height;
+        bool planted = (stance == -1 || stance == k) && has_ground[k] && !r->released[k] && !lifted;
         /* Planting eases in and out over the smoothing time so the switch
          * from one foot to the other never pops. Over level ground a foot
          * comes down ahead of its stance, its plant starting when what is
@@ -1398,7 +1435,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * rest. Where a step lies ahead or below, the ground under the foot
          * is not yet where it comes down: it keeps clear of the edge and
          * plants at its stance. */
-        bool landing = !planted && level && !r->released[k] &&
+        bool landing = !planted && level && !r->released[k] && !lifted &&
                        gait->until_down[k] <= (1.0 - r->plant_lin[k]) * tau + 0.5 * dt;
         r->plant_w[k] = ab_ramp(&r->plant_lin[k], planted || landing ? 1.0 : 0.0, dt, tau);
         /* It holds its ground point once it is down: at its stance, or as
@@ -1650,6 +1687,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         if (r->feet_on) {
             double knee = body_heading + KNEE_TURN * wrap_angle(r->foot_heading[k] - body_heading);
             ab_v3 toward = ab_quat_rotate(ab_quat_axis_angle(r->up, knee), r->rest_forward);
+            toward = pose_knee_bend(r, k, toward);
             r->poles[p++].target = ab_v3_add(r->model[r->knee[k]].t, ab_v3_scale(toward, r->height));
         }
         if (r->touch_on) {

@@ -651,6 +651,31 @@ sys.exit(not worst <= 150 * H)' "$T/walls.jsonl" "$T/walls.json"
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 sys.exit(not (rows[0]["position"][0] < 20 and rows[-1]["position"][0] > 36))' "$T/polls.jsonl"
+  # A clip action is played where the character stands. The model's kick1
+  # starts 60 units ahead of the character with both feet 14 units up:
+  # the standing foot was held where it stood while the body slid on over
+  # the blend in, and held on the ground it pulled the hips down the
+  # whole 0.2 H they may go; the kicking knee flipped 90 degrees in a
+  # frame (the clip itself turns it 28 at most).
+  K=$T/kickchar
+  cp -R "$(need_shared thesis/animations/protagonist)" "$K"
+  sed "s|<Bones>|<Bones model=\"$(need_shared thesis/models/protagonist.fbx)\">|" \
+    "$(need_shared thesis/animations/protagonist/bones.cfg)" > "$K/bones.cfg"
+  sed 's|</Animation_config>|<Action name="kick" cancelable="false" interpolation_duration="0.2" clip="kick1"/></Animation_config>|' \
+    "$(need_shared thesis/animations/protagonist/actions.cfg)" > "$K/actions.cfg"
+  cat > "$T/kick.xml" <<EOF
+<Scene><Character config="$K" up="z" scale="0.05"/><Static><Plane/></Static>
+<Script><Wait seconds="0.5"/><Play action="kick"/><Wait seconds="0.5"/></Script></Scene>
+EOF
+  ok_if "a model clip's kick bakes" ab bake -q "$T/kick.xml" -o "$T/kick.bvh" --report "$T/kick.jsonl"
+  # Its knees bend as the clip bends them where the feet are not held (a
+  # thigh turned 46 degrees in a frame with the bend toward the heading).
+  bake_checks "a kick" "$T/kick.jsonl" feet hips:0.02 "turns:$T/kick.bvh:65:rShin,lShin" \
+    "turns:$T/kick.bvh:35:rThigh,rFoot,lThigh,lFoot"
+  check "... the hips come down at most 0.05 H" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+sys.exit(not max(r["hips_drop"] for r in rows) <= 0.05 * rows[0]["height"])' "$T/kick.jsonl"
 else
   skip_test "reference scene" "../shared/testdata is not there"
 fi
