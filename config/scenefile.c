@@ -23,7 +23,10 @@
 /* A length whose default is a reference value scaled to the character. */
 #define SCALED(n, ref, what)                                                                \
     {.name = n, .type = AB_XS_NUMBER, .lo = 0, .lo_open = true, .hi = 1e9,                  \
-     .def_doc = "reference " #ref " x H/3.3", .doc = what}
+     .def_doc = "reference " #ref " x H/3.3", .unit = SCENE_UNITS, .doc = what}
+/* The unit of a length the physics is given (a radius, a ray, a lift):
+ * lengths_in_range checks what it holds. */
+#define SCENE_UNITS "scene units"
 
 static const ab_xs_attr scene_attrs[] = {
     {.name = "unit", .type = AB_XS_NUMBER, .def = "1", .lo = 0, .lo_open = true, .hi = 1e9,
@@ -260,6 +263,36 @@ static bool speed_in_range(reader *r, const ab_xs_value *v, double speed, const 
     return ab_diag_error(r->d, AB_E_RANGE, r->doc->path, v->line, v->col,
                          "%s must be at most %g (%g m/%s, the physics' range)", what, m,
                          AB_PHYS_MAX_VALUE, per);
+}
+
+/* A feature's lengths (its attributes in SCENE_UNITS) as written: what
+ * the physics holds, at most AB_PHYS_MAX_VALUE metres, and a radius at
+ * least AB_PHYS_MIN_SIZE (the physics runs in metres; the message gives
+ * both in scene units), else an error at the attribute. A skirt's or the
+ * touch sphere's radius past them failed as the physics' own error, with
+ * no place in the scene. */
+static bool lengths_in_range(reader *r, const ab_xs_elem *spec, const ab_xs_value *v)
+{
+    bool ok = true;
+    for (int i = 0; spec->attrs[i].name; i++) {
+        const ab_xs_attr *a = &spec->attrs[i];
+        if (!a->unit || strcmp(a->unit, SCENE_UNITS) != 0 || !v[i].attr)
+            continue;
+        bool radius = strcmp(a->name, "radius") == 0;
+        double lo = radius ? AB_PHYS_MIN_SIZE / r->s->unit : 0, hi = AB_PHYS_MAX_VALUE / r->s->unit;
+        if (v[i].num >= lo && v[i].num <= hi)
+            continue;
+        if (radius)
+            ok = ab_diag_error(r->d, AB_E_RANGE, r->doc->path, v[i].line, v[i].col,
+                               "a radius must be within %g..%g (%g..%g m, what the physics "
+                               "holds)",
+                               lo, hi, AB_PHYS_MIN_SIZE, AB_PHYS_MAX_VALUE);
+        else
+            ok = ab_diag_error(r->d, AB_E_RANGE, r->doc->path, v[i].line, v[i].col,
+                               "%s must be at most %g (%g m, the physics' range)", a->name, hi,
+                               AB_PHYS_MAX_VALUE);
+    }
+    return ok;
 }
 
 /* Three numbers separated by white space or commas. */
@@ -566,6 +599,7 @@ static bool read_children(reader *r, const ab_xml_elem *parent, const ab_xs_elem
             if (r->nfeatures < (int)(sizeof r->feature / sizeof r->feature[0]))
                 r->feature[r->nfeatures++] = e;
             read_feature(e, spec, v, s);
+            ok &= lengths_in_range(r, spec, v);
         }
     }
     return ok;

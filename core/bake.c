@@ -1,5 +1,6 @@
 #include "core/bake.h"
 
+#include <stdio.h>
 #include <string.h>
 #include <time.h>
 
@@ -67,6 +68,24 @@ static ab_v3 scene_up(const ab_scene *sc);
 static ab_v3 forward_of(const bake *b);
 static bool measure(bake *b, ab_bake_frame *fr, ab_err *err);
 
+/* A value the physics does not hold, met on the way (a jump that rises
+ * past its range, gravity that never brings it down): the error is the
+ * scene's, at the script step that was running, and says when. Returns
+ * false. */
+static bool at_script_step(const bake *b, ab_err *err)
+{
+    if (err->code != AB_E_RANGE || err->path[0])
+        return false;
+    int st = b->walker.step;
+    const ab_script_step *sp = st < b->scene->nsteps ? &b->scene->steps[st] : NULL;
+    snprintf(err->path, sizeof err->path, "%s", b->scene->path);
+    err->line = sp ? sp->line : 0;
+    err->col = sp ? sp->col : 0;
+    return ab_err_context(err, "baking step %d of %d of the script, %.3g s in: the character went "
+                          "past what the physics holds", st + 1, b->scene->nsteps,
+                          (double)b->ticks / b->scene->step_rate);
+}
+
 /* Adds the time since *t0 to *acc (when timing) and restarts the clock. */
 static void lap(const ab_bake_job *job, double *acc, struct timespec *t0)
 {
@@ -101,7 +120,7 @@ bool ab_bake_run(const ab_bake_job *job, ab_err *err)
         long whole = (long)(at / b.fps.num);
         long long rem = at % b.fps.num;
         while (ok && b.ticks < whole + (rem > 0))
-            ok = tick(&b, true, st_t, &t0, err);
+            ok = tick(&b, true, st_t, &t0, err) || at_script_step(&b, err);
         if (!ok)
             break;
         ab_bake_frame fr;
