@@ -511,9 +511,14 @@ bad "unknown element" unknown_elem.xml unknown_elem.xml:4:3
 bad "a skirt past the physics' ranges" skirt_range.xml skirt_range.xml:10:12 skirt_range.xml:10:28
 bad "lengths past the physics' range" length_range.xml length_range.xml:10:12 length_range.xml:11:12 \
   length_range.xml:12:11
-bad "a jump that rises past the physics' range" runaway_jump.xml runaway_jump.xml:10:5
+# A scene that reads (render draws it) but whose bake leaves the physics'
+# range: the error is at the step that was running, and says when.
+rm -f "$T/runaway.bvh"
+expect_exit 1 "a jump that rises past the physics' range" ab bake "$S/runaway_jump.xml" -o "$T/runaway.bvh"
+expect_diag "... is located at its step" "$S/runaway_jump.xml:10:5"
 check "... says when and that the character went past it" \
   sh -c "printf '%s\n' \"\$1\" | grep -q 'step 2 of 3 of the script, 1.22 s in: the character went past what the physics holds'" _ "$ERR"
+check "... writing nothing" test ! -e "$T/runaway.bvh"
 bad "bad vector" bad_vector.xml bad_vector.xml:2:13
 bad "no character" no_character.xml no_character.xml:1:1
 bad "negative time" bad_number.xml bad_number.xml:4:9
