@@ -186,6 +186,9 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
         r->rest_foot_rot[k] = r->foot[k] >= 0 ? r->model[r->foot[k]].r : ab_quat_identity();
     if (legs && !ankle_limits(r, err))
         return ab_err_context(err, "setting up the IK of the bake");
+    for (int k = 0; k < 2 && arms; k++)
+        if (!joint_limit(r, r->hand[k], &r->wrist_limit[k], &r->wrist_limited[k], err))
+            return ab_err_context(err, "setting up the IK of the bake");
     r->duck_on = f->duck && r->head > 0;
     if (r->duck_on && !bend_joints(r, err))
         return ab_err_context(err, "setting up the IK of the bake");
@@ -1237,6 +1240,28 @@ static void place_foot(const ab_reach *r, int k, const ab_fabrik_effector *e, co
         local[j].r = ab_quat_norm(ab_quat_mul(ab_limit_clamp(&r->ankle_limit[k], d), rest));
 }
 
+/* Hand k's rotation after the solve: the orientation its effector asks
+ * for, within the wrist's limit continuously from the last tick's (a
+ * twist past its range stays at the end it left by). The solver takes the
+ * nearer end, and a palm turned onto a wall that asks for a twist about a
+ * half turn past the range swapped ends as the turn crossed it: the hand
+ * flipped 180 degrees in a frame while it held the wall. The hand's end
+ * joint turns nothing above it. */
+static void place_hand(ab_reach *r, int k, const ab_fabrik_effector *e, ab_xform *local)
+{
+    int j = r->hand[k];
+    ab_quat rest = r->ch->skel->joints[j].rest_rot;
+    if (e->has_orient && r->wrist_limited[k] && r->hand_last_set[k]) {
+        ab_quat parent = r->model[r->ch->skel->joints[j].parent].r;
+        ab_quat d = ab_quat_norm(
+            ab_quat_mul(ab_quat_mul(ab_quat_conj(parent), e->orient), ab_quat_conj(rest)));
+        d = ab_limit_clamp_from(&r->wrist_limit[k], d, r->hand_last[k]);
+        local[j].r = ab_quat_norm(ab_quat_mul(d, rest));
+    }
+    r->hand_last[k] = ab_quat_norm(ab_quat_mul(local[j].r, ab_quat_conj(rest)));
+    r->hand_last_set[k] = true;
+}
+
 /* The lift's shape over foot k's swing, 0 to 1 and back: a sine over the
  * part of the swing since it began here (swing_from). A walk from standing
  * starts its cycle part way through a swing: the cycle's own progress
@@ -1782,6 +1807,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     for (int k = 0; k < 2 && r->feet_on; k++)
         place_foot(r, k, &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]], &sole[k], flat_orient[k],
                    pivots[k], local);
+    for (int k = 0; k < 2 && r->touch_on; k++)
+        place_hand(r, k, &r->eff[r->eff_slot[AB_REACH_HAND_L + k]], local);
     ab_pose_to_model(s, local, scene_root, r->model);
     for (int k = 0; k < 2; k++) {
         if (r->feet_on) {

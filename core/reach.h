@@ -158,6 +158,12 @@ typedef struct ab_reach {
      * it one: the foot pivots on its heel or its ball rather than pass it. */
     ab_limit_frame ankle_limit[2];
     bool ankle_limited[2];
+    /* Each wrist's limit, ready, when it has one, and the hand's rotation
+     * from rest of the last tick (see place_hand). */
+    ab_limit_frame wrist_limit[2];
+    bool wrist_limited[2];
+    ab_quat hand_last[2];
+    bool hand_last_set[2];
     /* The duck's bend (duck_bend): the joints between the root and the
      * head, from the bottom up (the nearest AB_REACH_BEND_MAX below the
      * head), then the head; each one's limit, ready, when it has one. */

@@ -220,6 +220,12 @@ bake_checks "close wall" "$T/cw.jsonl" touch touch-clear "turns:$T/cw.bvh:40:l_u
 # the whole push out of it came in the reach's first frame, the hand 10 cm
 # and the upper arm 57 degrees; it now eases in with the reach, 33 degrees
 # a frame at most.)
+# A palm turned onto a wall further than the wrist's twist allows stays at
+# the end of its range: the solver took the nearer end, and the hand flipped
+# 180 degrees in a frame as the twist asked for crossed a half turn.
+ok_if "a walk along a diagonal wall bakes" ab bake -q "$S/diagonal_wall.xml" -o "$T/dw.bvh" --report "$T/dw.jsonl"
+bake_checks "diagonal wall" "$T/dw.jsonl" touch-any "turns:$T/dw.bvh:60:l_hand,r_hand" \
+  "joints:$T/dw.bvh:$AB_ROOT/config/default"
 # Knees its limits keep from bending as the walk needs: the feet miss their
 # targets (they ended up to 0.24 under the floor), and the bake says so.
 rm -rf "$T/stiffknee" && cp -r "$AB_ROOT/config/default" "$T/stiffknee"
