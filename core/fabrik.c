@@ -52,6 +52,7 @@ typedef struct fab_group {
     int fw_limits;  /* some node's forward pass applies its limit */
     int plain;      /* chain, and no limits or poles: the backward pass's tight loop too */
     int body_anchor; /* no limits or poles, and the anchor is a sub-base */
+    int limited;    /* some joint it turns has a limit (see unjam) */
     int eff0, neff; /* its effectors, in plan->geff */
     int own0, nown; /* its nodes with effectors, in plan->own_nodes */
 } fab_group;
@@ -93,6 +94,7 @@ struct ab_fabrik_plan {
     ab_quat *R, *Rin;
     ab_v3 *Pbest, *Bmbest; /* the group's best iterate so far (solve_group) */
     ab_quat *Rbest;
+    ab_quat *Mold; /* unjam: the model rotations before easing */
     ab_v3 *fa, *fv;
     double *fw;
     double *err;
@@ -486,6 +488,9 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
             if (p->nodes[i].limit >= 0 || p->nodes[i].pole >= 0)
                 gr->plain = 0;
         gr->body_anchor = p->nodes[gr->start].nkids >= 2;
+        for (int i = gr->start; i < gr->end; i++)
+            if (p->nodes[i].limit >= 0 && p->nodes[i].nkids > 0)
+                gr->limited = 1;
         for (int i = gr->start; i < gr->end && gr->body_anchor; i++)
             if (p->nodes[i].limit >= 0 || p->nodes[i].pole >= 0)
                 gr->body_anchor = 0;
@@ -604,6 +609,7 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
     ALLOC(p->Pbest, nnodes);
     ALLOC(p->Bmbest, nnodes);
     ALLOC(p->Rbest, nnodes);
+    ALLOC(p->Mold, nnodes);
     ALLOC(p->fa, p->maxkids);
     ALLOC(p->fv, p->maxkids);
     ALLOC(p->fw, p->maxkids);
@@ -1826,6 +1832,102 @@ static void bend_straight_chain(ab_fabrik_plan *p, const fab_group *g, double re
     }
 }
 
+/* Un-jamming. A limited solve can stall with the chain's joints parked on
+ * their limits: each pass pulls them against the bound they sit on, the
+ * clamp puts them back, and the pose the targets need lies elsewhere in
+ * the ranges. When such a group stalls, the solve goes on from its best
+ * iterate with every joint that lies on a bound turned part of the way
+ * back into its range (ab_limit_ease: UNJAM_EASE of the way toward the
+ * middle, for bounds within UNJAM_MARGIN radians), the joints below it
+ * carried along rigidly, at most UNJAM_TRIES times a solve. The best
+ * iterate is kept throughout, so the result is never worse than without. */
+#define UNJAM_MARGIN 1e-3
+#define UNJAM_EASE 0.8
+#define UNJAM_TRIES 2
+
+/* Node i's model rotation in the iterate (as finish_group takes it). */
+static ab_quat iterate_rot(const fab_run *r, int i)
+{
+    const ab_fabrik_plan *p = r->p;
+    const fab_node *nd = &p->nodes[i];
+    if (nd->track || nd->nkids >= 2)
+        return ab_quat_norm(p->R[i]);
+    int c = nd->kid;
+    if (p->len[c] > 0) {
+        ab_v3 dir = ab_v3_norm_or(ab_v3_sub(p->P[c], p->P[i]), p->Din[i]);
+        return ab_quat_mul(turn(p->Din[i], dir, false), p->Rin[i]);
+    }
+    ab_quat par = nd->parent >= 0 ? p->Mold[nd->parent] : parent_rot(r, i);
+    return ab_quat_mul(par, r->pose[nd->joint].r);
+}
+
+/* The local rotation (rest taken out) of limited node i in the best
+ * iterate: a limited joint's rotation and its parent's are kept current. */
+static ab_quat best_local(const fab_run *r, int i)
+{
+    const ab_fabrik_plan *p = r->p;
+    const fab_node *nd = &p->nodes[i];
+    ab_quat par = nd->parent >= 0 ? p->Rbest[nd->parent] : parent_rot(r, i);
+    ab_quat d = ab_quat_mul(ab_quat_conj(par), p->Rbest[i]);
+    if (!nd->rest_id)
+        d = ab_quat_mul(d, ab_quat_conj(p->skel->joints[nd->joint].rest_rot));
+    return ab_quat_norm(d);
+}
+
+/* Whether some limited joint of the group lies on a bound in the best
+ * iterate (what unjam would ease). */
+static bool best_on_bound(const fab_run *r, const fab_group *g)
+{
+    const ab_fabrik_plan *p = r->p;
+    for (int i = g->start; i < g->end; i++) {
+        const fab_node *nd = &p->nodes[i];
+        ab_quat e;
+        if (nd->limit >= 0 && nd->nkids > 0 &&
+            ab_limit_ease(&p->frames[nd->limit], best_local(r, i), UNJAM_MARGIN, UNJAM_EASE, &e))
+            return true;
+    }
+    return false;
+}
+
+/* Eases the group's joints that lie on a bound of their limits back into
+ * range and lays the bones below them anew (forward kinematics from the
+ * anchor, every other joint's local rotation kept). False when no joint
+ * lies on a bound (nothing changed). */
+static bool unjam(fab_run *r, const fab_group *g)
+{
+    ab_fabrik_plan *p = r->p;
+    const ab_skel *s = p->skel;
+    for (int i = g->start; i < g->end; i++)
+        if (p->nodes[i].nkids > 0)
+            p->Mold[i] = iterate_rot(r, i);
+    bool eased = false;
+    for (int i = g->start; i < g->end; i++) {
+        const fab_node *nd = &p->nodes[i];
+        if (nd->nkids == 0)
+            continue;
+        ab_quat above = nd->parent >= 0 ? p->Mold[nd->parent] : parent_rot(r, i);
+        ab_quat now = nd->parent >= 0 ? p->R[nd->parent] : above;
+        ab_quat local = ab_quat_mul(ab_quat_conj(above), p->Mold[i]);
+        if (nd->limit >= 0) {
+            ab_quat rest = s->joints[nd->joint].rest_rot;
+            ab_quat d = nd->rest_id ? local : ab_quat_mul(local, ab_quat_conj(rest));
+            ab_quat e;
+            if (ab_limit_ease(&p->frames[nd->limit], ab_quat_norm(d), UNJAM_MARGIN, UNJAM_EASE,
+                              &e)) {
+                local = nd->rest_id ? e : ab_quat_mul(e, rest);
+                eased = true;
+            }
+        }
+        p->R[i] = ab_quat_norm(ab_quat_mul(now, local));
+        for (int k = 0; k < nd->nkids; k++) {
+            int c = p->kids[nd->kid0 + k];
+            p->Bm[c] = ab_quat_rotate(p->R[i], p->B[c]);
+            p->P[c] = ab_v3_add(p->P[i], p->Bm[c]);
+        }
+    }
+    return eased;
+}
+
 static int solve_group(fab_run *r, int gi)
 {
     ab_fabrik_plan *p = r->p;
@@ -1913,7 +2015,8 @@ static int solve_group(fab_run *r, int gi)
          * away from a reach it needs), and the iterations after it still
          * get there. The input stays the answer until an iterate beats it. */
         double best_it = INFINITY;
-        int plain_stalls = 0;
+        int plain_stalls = 0, unjams = 0;
+        bool unjammed = false; /* the iteration starts from an unjam */
         bool plain = r->job->plain;
         double first = g->plain && !plain ? FIRST_AIM : 1.0;
         accel_reset(p, g, first);
@@ -1948,7 +2051,27 @@ static int solve_group(fab_run *r, int gi)
             }
             if (!stalled)
                 plain_stalls = 0;
+            /* an iterate after an unjam that does not beat the best ends
+             * the solve (the best is kept) */
+            if (unjammed && !at_best)
+                break;
+            unjammed = false;
             if (stalled && !accel) {
+                /* a limited group whose best iterate has joints on their
+                 * bounds goes on from it with them eased (unjam),
+                 * progress counted afresh */
+                if (!retry && g->limited && unjams < UNJAM_TRIES && it < cap &&
+                    best_on_bound(r, g)) {
+                    iterate_copy(p, g, false);
+                    unjam(r, g);
+                    unjams++;
+                    unjammed = true;
+                    plain_stalls = 0;
+                    best_it = INFINITY;
+                    accel_reset(p, g, 1.0);
+                    at_best = false;
+                    continue;
+                }
                 if (!retry && ++plain_stalls >= PLAIN_PATIENCE)
                     break;
                 if (!retry)

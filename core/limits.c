@@ -529,3 +529,43 @@ int ab_limits_from_channels(const ab_skel *s, ab_joint_limit *lim, const unsigne
     }
     return count;
 }
+
+/* An angle a within `margin` of an end of [lo, hi], turned the fraction k
+ * of the way to the range's middle; false when it is not that near. */
+static bool ease_angle(double *a, double lo, double hi, double margin, double k)
+{
+    if (!(fabs(*a - lo) <= margin || fabs(*a - hi) <= margin))
+        return false;
+    *a += k * (0.5 * (lo + hi) - *a);
+    return true;
+}
+
+bool ab_limit_ease(const ab_limit_frame *f, ab_quat d, double margin, double k, ab_quat *out)
+{
+    if (f->type == AB_LIMIT_NONE)
+        return false;
+    ab_quat s, t;
+    ab_quat_swing_twist(d, f->axis, &s, &t);
+    double a = 2.0 * atan2(ab_v3_dot((ab_v3){t.x, t.y, t.z}, f->axis), t.w);
+    bool eased = false;
+    if (f->type == AB_LIMIT_HINGE || f->twist)
+        eased = ease_angle(&a, f->tw_min, f->tw_max, margin, k);
+    if (f->type == AB_LIMIT_BALL) {
+        double phi, ex, ey;
+        if (swing_tilt(f, s, &phi, &ex, &ey) && phi >= cone_reach(f, ex, ey) - margin) {
+            /* the swing's own angle shortened: its tilt direction kept */
+            ab_v3 v = {s.x, s.y, s.z};
+            double h = 0.5 * (1.0 - k) * phi, sl = ab_v3_len(v);
+            v = ab_v3_scale(v, sin(h) / sl);
+            s = (ab_quat){v.x, v.y, v.z, cos(h)};
+            eased = true;
+        }
+    } else {
+        s = ab_quat_identity(); /* a hinge turns about its axis alone */
+    }
+    if (!eased)
+        return false;
+    ab_quat tw = ab_quat_axis_angle(f->axis, a);
+    *out = ab_quat_mul(s, tw);
+    return true;
+}

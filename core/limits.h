@@ -228,6 +228,15 @@ int ab_limits_from_channels(const ab_skel *s, ab_joint_limit *lim, const unsigne
  * the angle's distance from its range. */
 double ab_limit_excess(const ab_limit_frame *f, ab_quat d);
 
+/* Eases D (unit) back into the limit where it lies on a bound: a twist or
+ * hinge angle within `margin` radians of an end of its range turns the
+ * fraction k of the way to the range's middle, and a swing within margin
+ * of the cone's boundary shortens by the fraction k along its own tilt. A
+ * hinge also drops any turn off its axis. True, with the result in *out,
+ * when some part was eased; false (and *out untouched) when D lies clear
+ * of every bound. A D within the limit stays within it. */
+bool ab_limit_ease(const ab_limit_frame *f, ab_quat d, double margin, double k, ab_quat *out);
+
 /* Splits unit q into swing * twist with twist about unit `axis` and swing
  * about an axis perpendicular to it. When q turns `axis` by pi the twist is
  * the identity. Both results are unit with w >= 0. */

@@ -17,12 +17,14 @@
 #endif
 static uint64_t rng = SEED;
 
-static ab_v3 rand_unit(void)
+static ab_v3 rand_unit_from(uint64_t *state)
 {
-    double z = unit_rng_uniform(&rng, -1, 1), t = unit_rng_uniform(&rng, 0, 2 * AB_PI);
+    double z = unit_rng_uniform(state, -1, 1), t = unit_rng_uniform(state, 0, 2 * AB_PI);
     double r = sqrt(1 - z * z);
     return ab_v3_make(r * cos(t), r * sin(t), z);
 }
+
+static ab_v3 rand_unit(void) { return rand_unit_from(&rng); }
 
 /* A bend of up to max_angle about a random axis (the benchmark's protocol). */
 static ab_quat rand_bend(double max_angle)
@@ -1227,6 +1229,98 @@ static void test_limits_keep_best_iterate(void **state)
     ab_arena_free(&a);
 }
 
+/* Targets for the left hand (chain up to the spine) from the stand pose
+ * bent inside the default character's limits: spine, chest, collar, upper
+ * arm by up to 40 degrees about a random axis, the elbow hinge by up to 40
+ * either way, each bend kept only when the joint stays within its limit.
+ * Every target is reachable within the limits, from where the solve
+ * starts. Solves that stalled with the arm's joints parked on their limits
+ * (collar and upper arm on their cones, the upper arm's twist or the elbow
+ * at an end of its range) missed 17 of these 1000 targets; going on from
+ * the best iterate with those joints eased back into range misses 10, and
+ * the limits, bone lengths and forward kinematics still hold. */
+
+
+
+static void test_limits_unjam(void **state)
+{
+    (void)state;
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_err err;
+    ab_err_clear(&err);
+    ab_character ch;
+    if (!ab_character_load(NULL, NULL, &a, &ch, &err))
+        fail_msg("default character: %s", err.msg);
+    const struct ab_embedded_file *f = ab_embedded_find("config/default/keyframes/stand.bvh");
+    assert_non_null(f);
+    ab_clip clip;
+    if (!ab_bvh_read((const char *)f->data, f->size, "stand.bvh", &a, &clip, &err))
+        fail_msg("stand.bvh: %s", err.msg);
+    const ab_skel *s = &clip.skel;
+    assert_true(s->count <= MAXJ);
+    ab_diag d = {&err, NULL, NULL, 0};
+    ab_limits_cfg cfg;
+    bool found = false;
+    ab_joint_limit lim[MAXJ];
+    if (!ab_limits_load_for_character(&ch, NULL, &a, &cfg, &found, &d) || !found ||
+        !ab_limits_map(&cfg, &ch, s, lim, &d))
+        fail_msg("limits: %s", err.msg);
+    ab_limit_frame fr[MAXJ];
+    for (int j = 0; j < s->count; j++) {
+        int c = -1;
+        for (int k = j + 1; k < s->count && c < 0; k++)
+            if (s->joints[k].parent == j)
+                c = k;
+        ab_v3 bone = c >= 0 ? ab_quat_rotate(s->joints[j].rest_rot, s->joints[c].offset)
+                            : ab_v3_make(0, 0, 0);
+        assert_true(ab_limit_prepare(&lim[j], bone, j, &fr[j], &err));
+    }
+    ab_xform stand[MAXJ], bent[MAXJ], model[MAXJ];
+    ab_pose_from_channels(s, clip.values, stand);
+    const char *names[5] = {"spine", "chest", "l_collar", "l_upper_arm", "l_forearm"};
+    int hand = find(s, "l_hand");
+    uint64_t seed = 0x2545F4914F6CDD1Dull; /* its own: the count below is for this set */
+    int reached = 0;
+    for (int t = 0; t < 1000; t++) {
+        memcpy(bent, stand, (size_t)s->count * sizeof *bent);
+        for (int k = 0; k < 5; k++) {
+            int j = find(s, names[k]);
+            for (int tries = 0; tries < 100; tries++) {
+                double ang = unit_rng_uniform(&seed, 0, 40 * AB_DEG2RAD);
+                ab_v3 axis = fr[j].type == AB_LIMIT_HINGE ? fr[j].axis : rand_unit_from(&seed);
+                if (fr[j].type == AB_LIMIT_HINGE && unit_rng_uniform(&seed, 0, 1) < 0.5)
+                    ang = -ang;
+                ab_quat q = ab_quat_mul(ab_quat_axis_angle(axis, ang), stand[j].r);
+                ab_quat dq = ab_quat_mul(q, ab_quat_conj(s->joints[j].rest_rot));
+                if (ab_limit_excess(&fr[j], ab_quat_norm(dq)) == 0.0) {
+                    bent[j].r = q;
+                    break;
+                }
+            }
+        }
+        ab_pose_to_model(s, bent, NULL, model);
+        ab_fabrik_effector eff = {.joint = hand, .target = model[hand].t, .chain = 5};
+        solve_out o;
+        ab_fabrik_job job;
+        job_init(&job, s, stand, &eff, 1, &o);
+        job.limits = lim;
+        job.nlimits = s->count;
+        run_ok(&job);
+        reached += o.reached[0];
+        check_rigid(s, stand, NULL, &o);
+        for (int k = 0; k < 5; k++) {
+            int j = find(s, names[k]);
+            ab_quat dq = ab_quat_mul(o.pose[j].r, ab_quat_conj(s->joints[j].rest_rot));
+            if (!(ab_limit_excess(&fr[j], ab_quat_norm(dq)) <= 1e-4))
+                fail_msg("target %d: %s outside its limit", t, names[k]);
+        }
+    }
+    if (reached < 988)
+        fail_msg("%d of 1000 feasible targets reached, want at least 988", reached);
+    ab_arena_free(&a);
+}
+
 static void test_poles_honoured(void **state)
 {
     (void)state;
@@ -1588,6 +1682,7 @@ int main(void)
         cmocka_unit_test(test_fast_matches_exact),
         cmocka_unit_test(test_limits_honoured),
         cmocka_unit_test(test_limits_keep_best_iterate),
+        cmocka_unit_test(test_limits_unjam),
         cmocka_unit_test(test_poles_honoured),
         cmocka_unit_test(test_degenerate_inputs),
         cmocka_unit_test(test_plain_follows_targets),

@@ -451,6 +451,58 @@ static ab_limit_frame follow_hinge(void)
 /* Within the limit D is kept; outside, the result is within it, and from
  * the nearest allowed rotation (ab_limit_clamp's) it is that rotation
  * again, but where D lies (nearly) as far from both ends of a range. */
+/* ab_limit_ease: what lies on a bound turns back toward the range's
+ * middle, what lies clear of every bound is left alone, and the result
+ * stays within the limit. */
+static void test_ease(void **state)
+{
+    (void)state;
+    ab_joint_limit h = {0};
+    h.type = AB_LIMIT_HINGE;
+    h.axis = ab_v3_make(1, 0, 0);
+    h.min = 0.0;
+    h.max = 2.0;
+    ab_limit_frame hf = prepare(&h, ab_v3_make(0, -1, 0));
+    ab_quat e;
+    /* at either end: a quarter of the way to the middle (1.0) */
+    assert_true(ab_limit_ease(&hf, ab_quat_axis_angle(hf.axis, 2.0), 1e-3, 0.25, &e));
+    assert_true(rot_dist(e, ab_quat_axis_angle(hf.axis, 1.75)) < 1e-12);
+    assert_true(ab_limit_ease(&hf, ab_quat_identity(), 1e-3, 0.25, &e));
+    assert_true(rot_dist(e, ab_quat_axis_angle(hf.axis, 0.25)) < 1e-12);
+    assert_false(ab_limit_ease(&hf, ab_quat_axis_angle(hf.axis, 1.99), 1e-3, 0.25, &e));
+    /* a cone of 60 degrees with a twist of -30..30 about its axis (+Y) */
+    ab_joint_limit b = {0};
+    b.type = AB_LIMIT_BALL;
+    b.axis = ab_v3_make(0, 1, 0);
+    for (int k = 0; k < 4; k++)
+        b.cone[k] = 60 * AB_DEG2RAD;
+    b.twist = 1;
+    b.twist_min = -30 * AB_DEG2RAD;
+    b.twist_max = 30 * AB_DEG2RAD;
+    ab_limit_frame bf = prepare(&b, ab_v3_make(0, 1, 0));
+    ab_quat tw = ab_quat_axis_angle(bf.axis, 10 * AB_DEG2RAD);
+    ab_quat sw = ab_quat_axis_angle(ab_v3_make(0, 0, 1), 60 * AB_DEG2RAD);
+    /* the swing on the cone halves, its tilt kept; the twist within range stays */
+    assert_true(ab_limit_ease(&bf, ab_quat_mul(sw, tw), 1e-3, 0.5, &e));
+    assert_true(rot_dist(e, ab_quat_mul(ab_quat_axis_angle(ab_v3_make(0, 0, 1), 30 * AB_DEG2RAD), tw)) <
+                1e-12);
+    /* the twist at its end moves, a swing inside stays */
+    ab_quat sw2 = ab_quat_axis_angle(ab_v3_make(1, 0, 0), 20 * AB_DEG2RAD);
+    assert_true(ab_limit_ease(&bf, ab_quat_mul(sw2, ab_quat_axis_angle(bf.axis, -30 * AB_DEG2RAD)),
+                              1e-3, 0.5, &e));
+    assert_true(rot_dist(e, ab_quat_mul(sw2, ab_quat_axis_angle(bf.axis, -15 * AB_DEG2RAD))) < 1e-12);
+    assert_false(ab_limit_ease(&bf, ab_quat_mul(sw2, tw), 1e-3, 0.5, &e));
+    /* clamped rotations, eased, stay within the limit */
+    for (int t = 0; t < 2000; t++) {
+        ab_quat c = ab_limit_clamp(&bf, rand_rot(AB_PI));
+        if (ab_limit_ease(&bf, c, 1e-3, 0.5, &e))
+            assert_true(ab_limit_excess(&bf, e) < 1e-9);
+        c = ab_limit_clamp(&hf, rand_rot(AB_PI));
+        if (ab_limit_ease(&hf, c, 1e-3, 0.5, &e))
+            assert_true(ab_limit_excess(&hf, e) < 1e-9);
+    }
+}
+
 static void test_clamp_from_agrees_with_clamp(void **state)
 {
     (void)state;
@@ -948,6 +1000,7 @@ int main(void)
         cmocka_unit_test(test_ball_shut_side_and_twist),
         cmocka_unit_test(test_hinge),
         cmocka_unit_test(test_hinge_aim_ranges),
+        cmocka_unit_test(test_ease),
         cmocka_unit_test(test_clamp_from_agrees_with_clamp),
         cmocka_unit_test(test_clamp_from_is_continuous),
         cmocka_unit_test(test_clamp_from_straight_back),
