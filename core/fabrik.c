@@ -51,7 +51,7 @@ typedef struct fab_group {
     int chain;      /* single, its nodes in chain order: the forward pass's tight loop */
     int fw_limits;  /* some node's forward pass applies its limit */
     int plain;      /* chain, and no limits or poles: the backward pass's tight loop too */
-    int body_anchor; /* no limits or poles, and the anchor is a sub-base */
+    int body_anchor; /* no poles, and the anchor is a sub-base */
     int limited;    /* some joint it turns has a limit (see unjam) */
     int eff0, neff; /* its effectors, in plan->geff */
     int own0, nown; /* its nodes with effectors, in plan->own_nodes */
@@ -492,7 +492,7 @@ bool ab_fabrik_plan_build(const ab_fabrik_job *job, ab_arena *a, ab_fabrik_plan 
             if (p->nodes[i].limit >= 0 && p->nodes[i].nkids > 0)
                 gr->limited = 1;
         for (int i = gr->start; i < gr->end && gr->body_anchor; i++)
-            if (p->nodes[i].limit >= 0 || p->nodes[i].pole >= 0)
+            if (p->nodes[i].pole >= 0)
                 gr->body_anchor = 0;
     }
     /* Which rotations the backward pass must keep current: a sub-base's
@@ -1504,7 +1504,7 @@ static double group_errors(fab_run *r, const fab_group *g, bool *all)
 #define PLAIN_PATIENCE 4
 #define FIRST_AIM 1.5
 /* A group whose anchor is a sub-base (a hip with legs and a spine) and
- * that has no limits or poles starts H as ACCEL_BODY_H0 I rather than I:
+ * that has no poles starts H as ACCEL_BODY_H0 I rather than I:
  * the anchor stays, but its rotation is the compromise of all its child
  * chains, so each effector answers a pull with less than the pull (the
  * other chains turn the body back). Measured on the humanoid with hands
@@ -1515,8 +1515,13 @@ static double group_errors(fab_run *r, const fab_group *g, bool *all)
  * 10.46 -> 10.01) with no target set fewer reached (1.10-1.15 lost one
  * of the five-effector sets). Where the anchor
  * is not a sub-base (both hands; hands and head) the scale made both
- * hands slower and lost target sets, so those groups start from I, and so
- * do limited groups. After a step without progress H restarts as I. */
+ * hands slower and lost target sets, so those groups start from I. With
+ * limits the same holds (bench_fabrik --limits, hands and feet and all
+ * five, 1000 / 5000 / 10000 sets: mean iterations 6.75 / 6.85 / 6.89 ->
+ * 6.66 / 6.81 / 6.82 and 11.42 / 11.35 / 11.34 -> 11.04 / 11.09 / 11.06,
+ * reached 97.6 / 97.9 / 97.5 -> 97.5 / 98.1 / 97.7% and 86.6 / 86.2 /
+ * 87.1 -> 88.1 / 88.2 / 88.5%; 1.10 and 1.20 gained less). After a step
+ * without progress H restarts as I. */
 #define ACCEL_BODY_H0 1.16
 
 /* Restarts H as the identity; the next forward pass aims `aim` times the

@@ -53,7 +53,7 @@
  * no limits or poles, whose answer to a first pull falls short of it,
  * aims its first pass 1.5 times the error past the joint (an accelerated
  * step: without progress the solve goes on plain). A group with no
- * limits or poles whose anchor is a sub-base (the hip of hands and feet)
+ * poles whose anchor is a sub-base (the hip of hands and feet)
  * starts its estimate at 1.16 times the identity rather than the identity
  * (the anchor's rotation is a compromise of its chains, so each effector
  * answers a pull with less than the pull), until a step without

@@ -1321,6 +1321,60 @@ static void test_limits_unjam(void **state)
     ab_arena_free(&a);
 }
 
+/* All five effectors with the benchmark's limits, on targets from rest
+ * poses bent inside them (reachable at once): the hip, a sub-base, turns
+ * as the compromise of its five chains, so its effectors answer a pull
+ * with less than the pull, and the limited solve starts its estimate as
+ * the free one does (1.16 times the identity: see fabrik.h). At the
+ * default cap it then reaches more of the sets in fewer iterations
+ * (2639 of 3000 in 33381, from 2590 in 34255). */
+
+
+
+
+
+static void test_limits_body_anchor(void **state)
+{
+    (void)state;
+    rng = 0x9E3779B97F4A7C15ull; /* the counts below are for this set */
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_clip clip;
+    NEED_STAND(&a, &clip);
+    const ab_skel *s = &clip.skel;
+    ab_joint_limit lim[MAXJ];
+    ab_limit_frame fr[MAXJ];
+    make_limits(s, lim, fr);
+    ab_xform rest[MAXJ];
+    ab_pose_rest(s, rest);
+    const char *names[5] = {"rHand", "lHand", "rFoot", "lFoot", "head"};
+    int ej[5];
+    ab_fabrik_effector eff[5];
+    memset(eff, 0, sizeof eff);
+    for (int e = 0; e < 5; e++)
+        eff[e].joint = ej[e] = find(s, names[e]);
+    int reached = 0, iterations = 0, sets = 3000;
+    for (int k = 0; k < sets; k++) {
+        ab_v3 t[5];
+        bent_targets(s, fr, 60 * AB_DEG2RAD, ej, 5, t);
+        for (int e = 0; e < 5; e++)
+            eff[e].target = t[e];
+        solve_out o;
+        ab_fabrik_job job;
+        job_init(&job, s, rest, eff, 5, &o);
+        job.limits = lim;
+        job.nlimits = s->count;
+        run_ok(&job);
+        reached += o.st.reached == 5;
+        iterations += o.st.iterations;
+    }
+    /* from I: 2590 sets reached in 34255 iterations */
+    if (reached < 2620 || iterations > 33750)
+        fail_msg("%d of %d sets reached in %d iterations, want at least 2620 in at most 33750",
+                 reached, sets, iterations);
+    ab_arena_free(&a);
+}
+
 static void test_poles_honoured(void **state)
 {
     (void)state;
@@ -1683,6 +1737,7 @@ int main(void)
         cmocka_unit_test(test_limits_honoured),
         cmocka_unit_test(test_limits_keep_best_iterate),
         cmocka_unit_test(test_limits_unjam),
+        cmocka_unit_test(test_limits_body_anchor),
         cmocka_unit_test(test_poles_honoured),
         cmocka_unit_test(test_degenerate_inputs),
         cmocka_unit_test(test_plain_follows_targets),
