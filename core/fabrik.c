@@ -2064,8 +2064,9 @@ static int solve_group(fab_run *r, int gi)
             if (stalled && !accel) {
                 /* a limited group whose best iterate has joints on their
                  * bounds goes on from it with them eased (unjam),
-                 * progress counted afresh */
-                if (!retry && g->limited && unjams < UNJAM_TRIES && it < cap &&
+                 * progress counted afresh; not under job.plain, whose
+                 * solves must vary continuously with their targets */
+                if (!retry && g->limited && !plain && unjams < UNJAM_TRIES && it < cap &&
                     best_on_bound(r, g)) {
                     iterate_copy(p, g, false);
                     unjam(r, g);

@@ -75,8 +75,8 @@
  * on a bound of their limits (limits can park a chain there, each pass
  * pulling the joints against the bounds they sit on) goes on from that
  * iterate with those joints turned most of the way back into their ranges
- * (ab_limit_ease), at most twice a solve; an iterate after such a step
- * that does not beat the best ends the solve. Iterates need not improve (limits can make them
+ * (ab_limit_ease), at most twice a solve (not with job.plain); an
+ * iterate after such a step that does not beat the best ends the solve. Iterates need not improve (limits can make them
  * oscillate): unless the last one reached every target, the group ends on
  * its best iterate (the lowest summed error met; the input pose when none
  * beat it, unless the input is outside a limit of a joint the solver turns:
