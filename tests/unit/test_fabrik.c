@@ -1167,30 +1167,37 @@ static void test_input_outside_limits(void **state)
     }
 }
 
+/* The embedded character's stand pose (its clip) and its limits.cfg mapped
+ * onto that skeleton (lim holds MAXJ entries). */
+static void default_stand_limits(ab_arena *a, ab_clip *clip, ab_joint_limit *lim)
+{
+    ab_err err;
+    ab_err_clear(&err);
+    ab_character ch;
+    if (!ab_character_load(NULL, NULL, a, &ch, &err))
+        fail_msg("default character: %s", err.msg);
+    const struct ab_embedded_file *f = ab_embedded_find("config/default/keyframes/stand.bvh");
+    assert_non_null(f);
+    if (!ab_bvh_read((const char *)f->data, f->size, "stand.bvh", a, clip, &err))
+        fail_msg("stand.bvh: %s", err.msg);
+    assert_true(clip->skel.count <= MAXJ);
+    ab_diag d = {&err, NULL, NULL, 0};
+    ab_limits_cfg cfg;
+    bool found = false;
+    if (!ab_limits_load_for_character(&ch, NULL, a, &cfg, &found, &d) || !found ||
+        !ab_limits_map(&cfg, &ch, &clip->skel, lim, &d))
+        fail_msg("limits: %s", err.msg);
+}
+
 static void test_limits_keep_best_iterate(void **state)
 {
     (void)state;
     ab_arena a;
     ab_arena_init(&a);
-    ab_err err;
-    ab_err_clear(&err);
-    ab_character ch;
-    if (!ab_character_load(NULL, NULL, &a, &ch, &err))
-        fail_msg("default character: %s", err.msg);
-    const struct ab_embedded_file *f = ab_embedded_find("config/default/keyframes/stand.bvh");
-    assert_non_null(f);
     ab_clip clip;
-    if (!ab_bvh_read((const char *)f->data, f->size, "stand.bvh", &a, &clip, &err))
-        fail_msg("stand.bvh: %s", err.msg);
-    const ab_skel *s = &clip.skel;
-    assert_true(s->count <= MAXJ);
-    ab_diag d = {&err, NULL, NULL, 0};
-    ab_limits_cfg cfg;
-    bool found = false;
     ab_joint_limit lim[MAXJ];
-    if (!ab_limits_load_for_character(&ch, NULL, &a, &cfg, &found, &d) || !found ||
-        !ab_limits_map(&cfg, &ch, s, lim, &d))
-        fail_msg("limits: %s", err.msg);
+    default_stand_limits(&a, &clip, lim);
+    const ab_skel *s = &clip.skel;
     ab_xform pose[MAXJ], model[MAXJ], mo[MAXJ];
     ab_pose_from_channels(s, clip.values, pose);
     ab_pose_to_model(s, pose, NULL, model);
@@ -1239,33 +1246,17 @@ static void test_limits_keep_best_iterate(void **state)
  * at an end of its range) missed 17 of these 1000 targets; going on from
  * the best iterate with those joints eased back into range misses 10, and
  * the limits, bone lengths and forward kinematics still hold. */
-
-
-
 static void test_limits_unjam(void **state)
 {
     (void)state;
     ab_arena a;
     ab_arena_init(&a);
+    ab_clip clip;
+    ab_joint_limit lim[MAXJ];
+    default_stand_limits(&a, &clip, lim);
+    const ab_skel *s = &clip.skel;
     ab_err err;
     ab_err_clear(&err);
-    ab_character ch;
-    if (!ab_character_load(NULL, NULL, &a, &ch, &err))
-        fail_msg("default character: %s", err.msg);
-    const struct ab_embedded_file *f = ab_embedded_find("config/default/keyframes/stand.bvh");
-    assert_non_null(f);
-    ab_clip clip;
-    if (!ab_bvh_read((const char *)f->data, f->size, "stand.bvh", &a, &clip, &err))
-        fail_msg("stand.bvh: %s", err.msg);
-    const ab_skel *s = &clip.skel;
-    assert_true(s->count <= MAXJ);
-    ab_diag d = {&err, NULL, NULL, 0};
-    ab_limits_cfg cfg;
-    bool found = false;
-    ab_joint_limit lim[MAXJ];
-    if (!ab_limits_load_for_character(&ch, NULL, &a, &cfg, &found, &d) || !found ||
-        !ab_limits_map(&cfg, &ch, s, lim, &d))
-        fail_msg("limits: %s", err.msg);
     ab_limit_frame fr[MAXJ];
     for (int j = 0; j < s->count; j++) {
         int c = -1;
@@ -1328,11 +1319,6 @@ static void test_limits_unjam(void **state)
  * the free one does (1.16 times the identity: see fabrik.h). At the
  * default cap it then reaches more of the sets in fewer iterations
  * (2639 of 3000 in 33381, from 2590 in 34255). */
-
-
-
-
-
 static void test_limits_body_anchor(void **state)
 {
     (void)state;
