@@ -1234,38 +1234,40 @@ static inline __attribute__((always_inline)) bool limb_aim(const fab_run *r, int
 #define SWIVEL_STEPS 6
 #define SWIVEL_REFINE 6
 
-/* Whether node i's limit allows model rotation q: with `exact`, as
- * apply_limit finds (trig where the quick test cannot tell), else by the
- * limit's quick test alone (ab_limit_inside: certainly allowed). */
-static inline bool limit_allows(const fab_run *r, int i, ab_quat q, bool exact)
+/* Whether node i's limit allows model rotation q: the limit's quick test
+ * first (ab_limit_inside: certainly allowed, without trig), then as
+ * apply_limit finds. */
+static inline bool limit_allows(const fab_run *r, int i, ab_quat q)
 {
     const ab_fabrik_plan *p = r->p;
     const fab_node *nd = &p->nodes[i];
-    if (exact) {
-        bool changed;
-        apply_limit(r, i, q, &changed, p->fast);
-        return !changed;
-    }
     ab_quat d = ab_quat_mul(ab_quat_conj(parent_rot(r, i)), q);
     if (!nd->rest_id)
         d = ab_quat_mul(d, ab_quat_conj(p->skel->joints[nd->joint].rest_rot));
-    return ab_limit_inside(&p->frames[nd->limit], d);
+    if (ab_limit_inside(&p->frames[nd->limit], d))
+        return true;
+    bool changed;
+    apply_limit(r, i, q, &changed, p->fast);
+    return !changed;
 }
 
 /* Node i's aim q (limb_aim) of a limb whose end lies along unit b from i,
  * and which i's limit moves: the end stays where q puts it for any turn of
  * the limb about b (its swivel), so the swivel nearest q's that the limit
- * allows is searched, out both ways in SWIVEL_STEP steps, then narrowed
- * toward q's by bisection: first by the quick test (no trig), then, when
- * that finds none (an elliptical cone's quick test is its smaller
- * half-angle), by the exact one. For limbs with a pole (backward_limb):
- * the pole's swivel is a preference, and where the limit does not allow
- * it the limb's end missed its target pass after pass (0.17 to 0.23 off
- * targets the limits allow); it now meets the pole as nearly as the limit
- * allows. Without a pole the aim is the minimal turn from the last pass
- * and the passes move it on: searching there too gained 0.4% of the
- * limited humanoid's sets and cost 2-3% (bench_fabrik). False when no
- * swivel is found. */
+ * allows is searched, out both ways in SWIVEL_STEP steps, the nearer
+ * first, then narrowed toward q's by bisection. For limbs with a pole
+ * (backward_limb): the pole's swivel is a preference, and where the limit
+ * does not allow it the limb's end missed its target pass after pass
+ * (0.17 to 0.23 off targets the limits allow); it now meets the pole as
+ * nearly as the limit allows. Each step takes the exact test where the
+ * quick one cannot tell: searched by the quick test alone first (an
+ * elliptical cone's quick test is its smaller half-angle), a swivel it
+ * allowed far out won over a nearer one it could not tell, and as the
+ * pole's own came within the quick test the elbow of a hand reaching for
+ * a wall swung 35 degrees about the arm in a frame. Without a pole the aim
+ * is the minimal turn from the last pass and the passes move it on:
+ * searching there too gained 0.4% of the limited humanoid's sets and cost
+ * 2-3% (bench_fabrik). False when no swivel is found. */
 static __attribute__((noinline)) bool limb_swivel(const fab_run *r, int i, ab_v3 b, ab_quat q,
                                                  ab_quat *out)
 {
@@ -1273,28 +1275,26 @@ static __attribute__((noinline)) bool limb_swivel(const fab_run *r, int i, ab_v3
     /* a step each way, its sine and cosine constants: no trig per step */
     const double hs = sin(0.5 * SWIVEL_STEP), hc = cos(0.5 * SWIVEL_STEP);
     const ab_quat step[2] = {{-b.x * hs, -b.y * hs, -b.z * hs, hc}, {b.x * hs, b.y * hs, b.z * hs, hc}};
-    for (int exact = 0; exact < 2; exact++) {
-        ab_quat at[2] = {q, q};
-        for (int k = 1; k <= SWIVEL_STEPS; k++) {
-            for (int side = 0; side < 2; side++) {
-                ab_quat t = at[side] = norm_pass(ab_quat_mul(step[side], at[side]), fast);
-                if (!limit_allows(r, i, t, exact))
-                    continue;
-                /* allowed at hi, not at lo: the boundary lies between */
-                double sgn = side ? 1.0 : -1.0, hi = sgn * k * SWIVEL_STEP, lo = hi - sgn * SWIVEL_STEP;
-                for (int n = 0; n < SWIVEL_REFINE; n++) {
-                    double mid = 0.5 * (lo + hi);
-                    ab_quat m = norm_pass(ab_quat_mul(ab_quat_axis_angle(b, mid), q), fast);
-                    if (limit_allows(r, i, m, exact)) {
-                        hi = mid;
-                        t = m;
-                    } else {
-                        lo = mid;
-                    }
+    ab_quat at[2] = {q, q};
+    for (int k = 1; k <= SWIVEL_STEPS; k++) {
+        for (int side = 0; side < 2; side++) {
+            ab_quat t = at[side] = norm_pass(ab_quat_mul(step[side], at[side]), fast);
+            if (!limit_allows(r, i, t))
+                continue;
+            /* allowed at hi, not at lo: the boundary lies between */
+            double sgn = side ? 1.0 : -1.0, hi = sgn * k * SWIVEL_STEP, lo = hi - sgn * SWIVEL_STEP;
+            for (int n = 0; n < SWIVEL_REFINE; n++) {
+                double mid = 0.5 * (lo + hi);
+                ab_quat m = norm_pass(ab_quat_mul(ab_quat_axis_angle(b, mid), q), fast);
+                if (limit_allows(r, i, m)) {
+                    hi = mid;
+                    t = m;
+                } else {
+                    lo = mid;
                 }
-                *out = t;
-                return true;
             }
+            *out = t;
+            return true;
         }
     }
     return false;

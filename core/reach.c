@@ -1240,6 +1240,26 @@ static void place_foot(const ab_reach *r, int k, const ab_fabrik_effector *e, co
         local[j].r = ab_quat_norm(ab_quat_mul(ab_limit_clamp(&r->ankle_limit[k], d), rest));
 }
 
+/* How fast (radians per second) a reaching hand may turn. */
+#define HAND_TURN_RATE 24.0
+
+/* The orientation hand k reaches with: `want`, as far as HAND_TURN_RATE
+ * lets it turn from where the last tick left the hand, while it reaches
+ * in or lets go (on its wall, it lies as the wall does). A walking hand
+ * hangs palm in, and one laid on a wall on its side turns it out, most of
+ * a half turn: eased in over the reach, it turned 51 degrees in a frame. */
+static ab_quat hand_turn(const ab_reach *r, int k, ab_quat want, double dt)
+{
+    if (!r->hand_model_set[k] || r->hand_w[k] >= 1.0)
+        return want;
+    ab_quat last = r->hand_model[k];
+    double ang = ab_quat_angle(ab_quat_mul(want, ab_quat_conj(last)));
+    double most = HAND_TURN_RATE * dt;
+    if (!(ang > most))
+        return want;
+    return ab_quat_slerp(last, want, most / ang);
+}
+
 /* Hand k's rotation after the solve: the orientation its effector asks
  * for, within the wrist's limit continuously from the last tick's (a
  * twist past its range stays at the end it left by). The solver takes the
@@ -1689,7 +1709,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * the fingers come to the wall along it instead of poking in as
              * a half-turned hand arrives. */
             double turned = smoothstep(r->hand_w[k] / 0.6);
-            e->orient = ab_quat_slerp(r->model[r->hand[k]].r, r->hand_goal_rot[k], turned);
+            e->orient = hand_turn(r, k, ab_quat_slerp(r->model[r->hand[k]].r, r->hand_goal_rot[k], turned), dt);
             if (found)
                 keep_off_wall(r, k, e);
             rep->hand[k].target = e->target;
@@ -1810,6 +1830,10 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     for (int k = 0; k < 2 && r->touch_on; k++)
         place_hand(r, k, &r->eff[r->eff_slot[AB_REACH_HAND_L + k]], local);
     ab_pose_to_model(s, local, scene_root, r->model);
+    for (int k = 0; k < 2 && r->touch_on; k++) {
+        r->hand_model[k] = r->model[r->hand[k]].r;
+        r->hand_model_set[k] = true;
+    }
     for (int k = 0; k < 2; k++) {
         if (r->feet_on) {
             const ab_xform *m = &r->model[r->foot[k]];

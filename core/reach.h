@@ -164,6 +164,9 @@ typedef struct ab_reach {
     bool wrist_limited[2];
     ab_quat hand_last[2];
     bool hand_last_set[2];
+    /* Each hand's model rotation as the last tick left it (hand_turn). */
+    ab_quat hand_model[2];
+    bool hand_model_set[2];
     /* The duck's bend (duck_bend): the joints between the root and the
      * head, from the bottom up (the nearest AB_REACH_BEND_MAX below the
      * head), then the head; each one's limit, ready, when it has one. */

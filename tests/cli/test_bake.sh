@@ -215,16 +215,22 @@ bake_checks "low slab" "$T/slab.jsonl" "turns:$T/slab.bvh:10:neck,head" "joints:
 # the near side while the hand lies there (the elbow was bent out through
 # the wall, the upper arm 0.03 H in, for 4.9 s).
 ok_if "a walk along a close wall bakes" ab bake -q "$S/close_wall.xml" -o "$T/cw.bvh" --report "$T/cw.jsonl"
-bake_checks "close wall" "$T/cw.jsonl" touch touch-clear "turns:$T/cw.bvh:40:l_upper_arm,r_upper_arm"
+bake_checks "close wall" "$T/cw.jsonl" touch touch-clear "turns:$T/cw.bvh:40:l_upper_arm,r_upper_arm,l_hand,r_hand"
 # (The walking arm swings the hand into that wall before it is in reach:
 # the whole push out of it came in the reach's first frame, the hand 10 cm
 # and the upper arm 57 degrees; it now eases in with the reach, 33 degrees
-# a frame at most.)
+# a frame at most. The palm turns out to the wall, most of a half turn,
+# at a bounded rate: eased in over the reach, it turned 51 degrees in a
+# frame.)
 # A palm turned onto a wall further than the wrist's twist allows stays at
 # the end of its range: the solver took the nearer end, and the hand flipped
-# 180 degrees in a frame as the twist asked for crossed a half turn.
+# 180 degrees in a frame as the twist asked for crossed a half turn. The
+# elbow keeps to the swivel nearest its pole that the shoulder allows: it
+# swung 35 degrees about the arm in a frame (the upper arm 36.5) where the
+# search took a far swivel the limit's quick test allowed over a nearer one.
 ok_if "a walk along a diagonal wall bakes" ab bake -q "$S/diagonal_wall.xml" -o "$T/dw.bvh" --report "$T/dw.jsonl"
 bake_checks "diagonal wall" "$T/dw.jsonl" touch-any "turns:$T/dw.bvh:60:l_hand,r_hand" \
+  "turns:$T/dw.bvh:30:l_upper_arm,r_upper_arm" \
   "joints:$T/dw.bvh:$AB_ROOT/config/default"
 # Knees its limits keep from bending as the walk needs: the feet miss their
 # targets (they ended up to 0.24 under the floor), and the bake says so.
