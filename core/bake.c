@@ -610,6 +610,14 @@ int ab_bake_find_action(const ab_bake_character *ch, const char *name)
     return -1;
 }
 
+int ab_bake_find_alias(const ab_bake_character *ch, const char *alias)
+{
+    for (int i = 0; i < ch->skel->count; i++)
+        if (ch->alias[i] && strcmp(ch->alias[i], alias) == 0)
+            return i;
+    return -1;
+}
+
 bool ab_bake_validate(const ab_bake_job *job, ab_err *err)
 {
     const ab_scene *sc = job->scene;

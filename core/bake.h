@@ -185,6 +185,8 @@ typedef struct ab_bake_job {
 /* Index in ch->actions of the action called `name` (what a <Play> names),
  * or -1. */
 int ab_bake_find_action(const ab_bake_character *ch, const char *name);
+/* The joint that carries `alias`, or -1. */
+int ab_bake_find_alias(const ab_bake_character *ch, const char *alias);
 
 bool ab_bake_validate(const ab_bake_job *job, ab_err *err);
 /* How many frames the job produces (runs the whole bake without its sink

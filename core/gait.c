@@ -5,14 +5,6 @@
 #include "core/blend.h"
 #include "core/interp.h"
 
-static int find_alias(const ab_bake_character *ch, const char *alias)
-{
-    for (int i = 0; i < ch->skel->count; i++)
-        if (ch->alias[i] && strcmp(ch->alias[i], alias) == 0)
-            return i;
-    return -1;
-}
-
 /* The stride of a pair of keys (right foot forward, left foot forward), in
  * scene units: how far each foot's ankle moves back along the facing
  * direction from the key with it forward to the other, both feet's mean.
@@ -57,8 +49,8 @@ bool ab_gait_init(ab_gait *g, const ab_bake_character *ch, const ab_bake_feature
         g->land = *ch->land;
         g->land.blend_in = fmax(g->land.blend_in, f->smooth_time);
     }
-    g->foot[AB_BAKE_LEFT] = find_alias(ch, "L_FOOT");
-    g->foot[AB_BAKE_RIGHT] = find_alias(ch, "R_FOOT");
+    g->foot[AB_BAKE_LEFT] = ab_bake_find_alias(ch, "L_FOOT");
+    g->foot[AB_BAKE_RIGHT] = ab_bake_find_alias(ch, "R_FOOT");
     /* Each cycle's own speed: its stride over its step time; the scene's
      * speeds stand in for a stride that is not usable. */
     g->walk_natural = f->walk_speed;

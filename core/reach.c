@@ -5,14 +5,6 @@
 #include "core/blend.h"
 #include "core/gait.h"
 
-static int find_alias(const ab_bake_character *ch, const char *alias)
-{
-    for (int i = 0; i < ch->skel->count; i++)
-        if (ch->alias[i] && strcmp(ch->alias[i], alias) == 0)
-            return i;
-    return -1;
-}
-
 static double up_of(const ab_reach *r, ab_v3 p) { return ab_v3_dot(p, r->up); }
 
 /* A frame's rotation from two directions: `a` exactly, `b` as near as it
@@ -130,18 +122,18 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
     r->height = height;
     r->up = up;
     r->root = 0;
-    r->head = find_alias(ch, "HEAD");
+    r->head = ab_bake_find_alias(ch, "HEAD");
     static const char *const hands[2] = {"L_HAND", "R_HAND"}, *const elbows[2] = {"L_L_ARM", "R_L_ARM"},
                              *const shoulders[2] = {"L_U_ARM", "R_U_ARM"},
                              *const feet[2] = {"L_FOOT", "R_FOOT"}, *const knees[2] = {"L_L_LEG", "R_L_LEG"},
                              *const thighs[2] = {"L_U_LEG", "R_U_LEG"};
     for (int k = 0; k < 2; k++) {
-        r->hand[k] = find_alias(ch, hands[k]);
-        r->elbow[k] = find_alias(ch, elbows[k]);
-        r->shoulder[k] = find_alias(ch, shoulders[k]);
-        r->foot[k] = find_alias(ch, feet[k]);
-        r->knee[k] = find_alias(ch, knees[k]);
-        r->thigh[k] = find_alias(ch, thighs[k]);
+        r->hand[k] = ab_bake_find_alias(ch, hands[k]);
+        r->elbow[k] = ab_bake_find_alias(ch, elbows[k]);
+        r->shoulder[k] = ab_bake_find_alias(ch, shoulders[k]);
+        r->foot[k] = ab_bake_find_alias(ch, feet[k]);
+        r->knee[k] = ab_bake_find_alias(ch, knees[k]);
+        r->thigh[k] = ab_bake_find_alias(ch, thighs[k]);
     }
     r->model = ab_arena_array(a, (size_t)r->n, sizeof(ab_xform));
     r->start = ab_arena_array(a, (size_t)r->n, sizeof(ab_xform));

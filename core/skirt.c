@@ -2,14 +2,6 @@
 
 #include <string.h>
 
-static int find_alias(const ab_bake_character *ch, const char *alias)
-{
-    for (int i = 0; i < ch->skel->count; i++)
-        if (ch->alias[i] && strcmp(ch->alias[i], alias) == 0)
-            return i;
-    return -1;
-}
-
 /* A capsule lying along the bone from a joint to `tip` (model positions),
  * in the joint's body frame. */
 static ab_phys_shape bone_capsule(ab_xform joint, ab_v3 tip, double radius)
@@ -91,7 +83,7 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
     k->leg_radius = 0.02 * height;
     static const char *const legs[4] = {"L_U_LEG", "L_L_LEG", "R_U_LEG", "R_L_LEG"};
     for (int i = 0; i < 4; i++) {
-        int j = find_alias(ch, legs[i]);
+        int j = ab_bake_find_alias(ch, legs[i]);
         if (j < 0)
             continue;
         ab_phys_kinematic_desc d;
