@@ -10,6 +10,7 @@
 #include "config/config.h"
 #include "config/limits.h"
 #include "config/scenefile.h"
+#include "core/bake.h"
 
 static void usage(FILE *f)
 {
@@ -128,7 +129,7 @@ static void print_summary(const ab_character *ch, const limits_check *lc)
     int ndyn = ab_character_dynamic(ch, NULL, 0);
     printf("dynamic bones (no alias): %d", ndyn);
     for (int j = 0; j < s->count; j++)
-        if (!s->joints[j].end_site && !ch->alias[j])
+        if (ab_bake_dynamic(s, (const char *const *)ch->alias, j))
             printf(" %s", s->joints[j].name);
     putchar('\n');
     int nlimited = lc->balls + lc->hinges;

@@ -5,6 +5,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "core/bake.h"
 #include "core/bvh.h"
 #include "core/embedded.h"
 #include "core/io.h"
@@ -30,7 +31,7 @@ static const ab_xs_attr bone_attrs[] = {
      .doc = "joint name in the rest skeleton (case-sensitive)"},
     {.name = "alias", .type = AB_XS_NAME, .required = true,
      .doc = "the name the rest of the tool uses for the bone (IK effectors, layer masks); "
-            "rest-skeleton bones without an alias are dynamic (physics-driven)"},
+            "rest-skeleton bones without an alias are dynamic (physics-driven), but for those below a hand, a foot or the head and those above a bone with an alias"},
     {.name = NULL},
 };
 static const ab_xs_elem bones_elems[] = {
@@ -1221,7 +1222,7 @@ int ab_character_dynamic(const ab_character *ch, int *out, int max)
 {
     int n = 0;
     for (int j = 0; j < ch->rest.count; j++) {
-        if (ch->rest.joints[j].end_site || ch->alias[j])
+        if (!ab_bake_dynamic(&ch->rest, (const char *const *)ch->alias, j))
             continue;
         if (out && n < max)
             out[n] = j;

@@ -285,8 +285,9 @@ int ab_character_find_alias(const ab_character *ch, const char *alias);
 const char *ab_character_alias_bone(const ab_character *ch, const char *alias);
 /* The stand fallback for ab_timeline_init. */
 const ab_action *ab_character_fallback(const ab_character *ch);
-/* Dynamic bones (rest joints without an alias, End Sites excluded): fills
- * up to max joint indices, returns how many there are. */
+/* Dynamic bones (ab_bake_dynamic: rest joints without an alias the bake's
+ * physics drives): fills up to max joint indices, returns how many there
+ * are. */
 int ab_character_dynamic(const ab_character *ch, int *out, int max);
 /* A per-joint mask from a comma-separated alias list ("R_COLLAR,R_HAND"):
  * 1 for the listed joints, 0 elsewhere (mask holds rest.count factors).

@@ -618,6 +618,33 @@ int ab_bake_find_alias(const ab_bake_character *ch, const char *alias)
     return -1;
 }
 
+static bool is_end(const char *alias)
+{
+    static const char *const ends[] = {"L_HAND", "R_HAND", "L_FOOT", "R_FOOT", "HEAD"};
+    for (size_t i = 0; alias && i < sizeof ends / sizeof ends[0]; i++)
+        if (strcmp(alias, ends[i]) == 0)
+            return true;
+    return false;
+}
+
+bool ab_bake_dynamic(const ab_skel *s, const char *const *alias, int j)
+{
+    if (alias[j] || s->joints[j].end_site || s->joints[j].parent < 0)
+        return false;
+    for (int a = s->joints[j].parent; a >= 0; a = s->joints[a].parent)
+        if (is_end(alias[a]))
+            return false;
+    /* joints come after their parents: those below j follow it */
+    for (int c = j + 1; c < s->count; c++) {
+        int a = s->joints[c].parent;
+        while (a > j)
+            a = s->joints[a].parent;
+        if (a == j && alias[c])
+            return false;
+    }
+    return true;
+}
+
 bool ab_bake_validate(const ab_bake_job *job, ab_err *err)
 {
     const ab_scene *sc = job->scene;
@@ -688,6 +715,52 @@ static bool add_statics(bake *b, ab_err *err)
     return true;
 }
 
+/* How high the stand pose holds its ankles over the soles of its feet:
+ * each foot's ankle over the lowest point of the joints and bone tips
+ * below it (its toes), both feet's mean; 0 when that gives nothing
+ * between 0 and a fifth of the height. A planted foot's ankle stands no
+ * lower over its ground than this (<Feet offset> left out: the
+ * reference's share of the height, 3%, where that is more): the share
+ * alone put a rig's ankle 10.5 cm over its toe joint at 5.4 cm, its toes
+ * in the floor, and a character standing in its own rest pose bent its
+ * knees and dropped 5.6 cm. */
+static double stand_ankle_height(const bake *b)
+{
+    const ab_skel *s = b->ch->skel;
+    const ab_xform *pose = b->ch->stand->keys[0].pose;
+    ab_v3 up = scene_up(b->scene);
+    ab_xform *model = ab_mem_alloc(sizeof(ab_xform) * (size_t)s->count);
+    if (!model)
+        return 0;
+    ab_pose_to_model(s, pose, &b->root, model);
+    const char *const feet[2] = {"L_FOOT", "R_FOOT"};
+    double sum = 0;
+    int n = 0;
+    for (int k = 0; k < 2; k++) {
+        int f = ab_bake_find_alias(b->ch, feet[k]);
+        if (f < 0)
+            continue;
+        double ankle = ab_v3_dot(model[f].t, up), low = INFINITY;
+        for (int j = f; j < s->count; j++) {
+            bool below = j == f;
+            for (int a = s->joints[j].parent; a >= f && !below; a = s->joints[a].parent)
+                below = a == f;
+            if (!below)
+                continue;
+            /* an End Site is a tip itself (its own tip lies beyond it) */
+            low = fmin(low, ab_v3_dot(model[j].t, up));
+            if (!s->joints[j].end_site)
+                low = fmin(low, ab_v3_dot(ab_bake_tip(b->ch, model, j), up));
+        }
+        if (ankle - low > 0 && ankle - low < 0.2 * b->height) {
+            sum += ankle - low;
+            n++;
+        }
+    }
+    ab_mem_free(model);
+    return n ? sum / n : 0;
+}
+
 static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
 {
     memset(b, 0, sizeof *b);
@@ -704,7 +777,10 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
     if (isnan(b->height))
         return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory measuring the character");
     b->f = b->scene->features;
+    bool own_offset = b->f.foot_offset != 0;
     ab_scene_defaults(&b->f, b->height);
+    if (!own_offset)
+        b->f.foot_offset = fmax(b->f.foot_offset, stand_ankle_height(b));
     ab_arena_init(&b->arena);
     int n = b->ch->skel->count;
     b->local = ab_arena_array(&b->arena, (size_t)n, sizeof(ab_xform));

@@ -187,6 +187,13 @@ typedef struct ab_bake_job {
 int ab_bake_find_action(const ab_bake_character *ch, const char *name);
 /* The joint that carries `alias`, or -1. */
 int ab_bake_find_alias(const ab_bake_character *ch, const char *alias);
+/* Whether joint j of skeleton s (alias: per joint, its alias or NULL) is a
+ * dynamic bone, one the bake's physics drives: a joint without an alias,
+ * not an End Site nor the root, that neither hangs from a hand, a foot or
+ * the head (L_HAND, R_HAND, L_FOOT, R_FOOT, HEAD: a rig's fingers, toes and
+ * eyes ride with them) nor carries a joint with an alias below it (a spine
+ * joint between two with aliases turns with the pose). */
+bool ab_bake_dynamic(const ab_skel *s, const char *const *alias, int j);
 
 bool ab_bake_validate(const ab_bake_job *job, ab_err *err);
 /* How many frames the job produces (runs the whole bake without its sink

@@ -50,6 +50,31 @@ static int add_effector(ab_reach *r, int slot, int joint, int chain)
     return r->neff++;
 }
 
+/* The last joint of the chain of bones below foot f (each time its first
+ * child that is not an End Site), f itself when it has none: its tip is the
+ * foot's toe. A rig's foot ends at its ball (the toe joint), and its toes
+ * reach 10 cm further: taken at the ball, they went 9 cm into a riser. */
+static int toe_joint(const ab_skel *s, int f)
+{
+    if (f < 0)
+        return f;
+    for (int j = f;;) {
+        int next = -1;
+        for (int c = j + 1; c < s->count && next < 0; c++)
+            if (s->joints[c].parent == j && !s->joints[c].end_site)
+                next = c;
+        if (next < 0)
+            return j;
+        j = next;
+    }
+}
+
+/* Where foot k's toe is in `model`. */
+static ab_v3 toe_at(const ab_reach *r, const ab_xform *model, int k)
+{
+    return ab_bake_tip(r->ch, model, r->toe[k]);
+}
+
 /* Joint j's limit, prepared as the solver prepares it: about its bone at
  * rest (to its first child; a foot's is its End Site). False in *limited
  * when the character gives it none. */
@@ -134,6 +159,7 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
         r->foot[k] = ab_bake_find_alias(ch, feet[k]);
         r->knee[k] = ab_bake_find_alias(ch, knees[k]);
         r->thigh[k] = ab_bake_find_alias(ch, thighs[k]);
+        r->toe[k] = toe_joint(s, r->foot[k]);
     }
     r->model = ab_arena_array(a, (size_t)r->n, sizeof(ab_xform));
     r->start = ab_arena_array(a, (size_t)r->n, sizeof(ab_xform));
@@ -740,7 +766,7 @@ static bool swing_ground(const ab_reach *r, ab_phys_world *w, int k, ab_v3 shift
                          ab_err *err)
 {
     ab_v3 ankle = r->model[r->foot[k]].t;
-    ab_v3 toe = ab_v3_add(ab_bake_tip(r->ch, r->model, r->foot[k]), shift);
+    ab_v3 toe = ab_v3_add(toe_at(r, r->model, k), shift);
     double from_up = up_of(r, ankle) + r->f->foot_ray_up;
     double len = SWING_AHEAD * r->height, step = len / SWING_PROBES;
     ab_v3 dir = ab_v3_norm_or(flat_part(r, forward), ab_v3_make(0, 0, 0));
@@ -825,7 +851,7 @@ static bool leg_push(const ab_reach *r, ab_phys_world *w, int k, ab_v3 target, a
     *push = ab_v3_make(0, 0, 0);
     ab_v3 knee = r->model[r->knee[k]].t, ankle = r->model[r->foot[k]].t;
     ab_v3 shift = ab_v3_sub(target, ankle);
-    ab_v3 toe = ab_v3_add(ab_bake_tip(r->ch, r->model, r->foot[k]), shift);
+    ab_v3 toe = ab_v3_add(toe_at(r, r->model, k), shift);
     struct { ab_v3 p; double radius, lever; } probe[5] = {
         {ab_v3_lerp(knee, target, 0.5), 0.02, 0.5},
         {ab_v3_lerp(knee, target, 0.75), 0.02, 0.75},
@@ -1562,7 +1588,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
         ab_v3 ankle = r->model[r->foot[k]].t;
         /* the toe in the foot joint's frame */
-        ab_v3 toe = ab_bake_tip(r->ch, r->model, r->foot[k]);
+        ab_v3 toe = toe_at(r, r->model, k);
         ab_quat unturn = ab_quat_conj(r->model[r->foot[k]].r);
         ab_v3 toe_local = ab_quat_rotate(unturn, ab_v3_sub(toe, ankle));
         rep->foot[k].ground = has_ground[k] ? ground[k] : NAN;
@@ -1829,7 +1855,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     for (int k = 0; k < 2; k++) {
         if (r->feet_on) {
             const ab_xform *m = &r->model[r->foot[k]];
-            r->toe_last[k] = ab_bake_tip(r->ch, r->model, r->foot[k]);
+            r->toe_last[k] = toe_at(r, r->model, k);
             r->toe_set[k] = true;
             rep->foot[k].target = r->eff[r->eff_slot[AB_REACH_FOOT_L + k]].target;
             rep->foot[k].ik_error = r->err_out[r->eff_slot[AB_REACH_FOOT_L + k]];

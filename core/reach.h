@@ -152,6 +152,7 @@ typedef struct ab_reach {
     int root, head;
     int hand[2], elbow[2], shoulder[2];
     int foot[2], knee[2], thigh[2];
+    int toe[2];                 /* the joint whose tip is each foot's toe (toe_joint) */
     ab_v3 rest_forward;         /* the rest pose's facing direction, scene space */
     ab_quat rest_foot_rot[2];   /* the feet's model rotations at rest (flat) */
     /* Each ankle's limit, ready for use, when the character's limits give

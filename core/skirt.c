@@ -102,11 +102,11 @@ bool ab_skirt_init(ab_skirt *k, const ab_bake_character *ch, const ab_bake_featu
     }
     for (int j = 0; j < s->count; j++) {
         const ab_joint *jt = &s->joints[j];
-        if (ch->alias[j] || jt->end_site || jt->parent < 0)
+        if (!ab_bake_dynamic(s, ch->alias, j))
             continue;
         if (k->n == AB_SKIRT_MAX)
             return ab_err_set(err, AB_E_LIMIT, NULL, 0, 0,
-                              "more than %d dynamic bones (joints without an alias)", AB_SKIRT_MAX);
+                              "more than %d dynamic bones (joints without an alias the physics drives)", AB_SKIRT_MAX);
         int i = k->n++;
         k->joint[i] = j;
         k->parent[i] = jt->parent;

@@ -232,6 +232,38 @@ ok_if "a walk along a diagonal wall bakes" ab bake -q "$S/diagonal_wall.xml" -o 
 bake_checks "diagonal wall" "$T/dw.jsonl" touch-any "turns:$T/dw.bvh:60:l_hand,r_hand" \
   "turns:$T/dw.bvh:30:l_upper_arm,r_upper_arm" \
   "joints:$T/dw.bvh:$AB_ROOT/config/default"
+# A rig with toes (a toe joint under each foot, without an alias): its
+# planted ankles stand as high over the floor as its stand pose holds them
+# (the reference's 3% of the height put them 3.5 cm lower, the toes in the
+# floor, and the hips came down 5.4 cm standing), the toes ride with the
+# foot (they were physics bodies), and the toes' tips, not the toe joint,
+# keep off a step's riser (6.9 cm into the floor or the step in all).
+python3 "$AB_ROOT/tests/cli/toe_char.py" "$AB_ROOT/config/default" "$T/toes"
+sed "s|<Character position=\"0 0 0\" heading=\"0\"/>|<Character config=\"$T/toes\" position=\"0 0 0\" heading=\"0\"/>|" \
+  "$S/step_up.xml" > "$T/toes.xml"
+ok_if "a rig with toes walks onto a step" ab bake -q "$T/toes.xml" -o "$T/toes.bvh" --report "$T/toes.jsonl"
+ok_if "its positions" ab positions "$T/toes.bvh" --frames all -q -o "$T/toes.json"
+bake_checks "a rig with toes" "$T/toes.jsonl" feet penetrate
+check "... its toes no more than 0.005 H into the floor or the step" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+H = rows[0]["height"]
+worst = 0
+for v in json.load(open(sys.argv[2]))["frames"].values():
+    for k in ("l_toe", "l_toe.End", "r_toe", "r_toe.End"):
+        x, y, z = v[k]
+        d = max(0, -y)
+        if -1.5 < x < 1.5 and 0 < y < 0.15 and 3 < z < 7:
+            d = max(d, min(z - 3, 0.15 - y))
+        worst = max(worst, d)
+sys.exit(not worst <= 0.005 * H)' "$T/toes.jsonl" "$T/toes.json"
+check "... standing, the hips come down less than 0.015 H" python3 -c '
+import json, sys
+r = json.loads(open(sys.argv[1]).readline())
+sys.exit(not r["hips_drop"] < 0.015 * r["height"])' "$T/toes.jsonl"
+ok_if "its character check" ab config check "$T/toes"
+case "$OUT" in *"dynamic bones (no alias): 8 skirt_"*) _ok "... its toes are not dynamic bones" ;;
+  *) _notok "... its toes are not dynamic bones" "$OUT" ;; esac
 # Knees its limits keep from bending as the walk needs: the feet miss their
 # targets (they ended up to 0.24 under the floor), and the bake says so.
 rm -rf "$T/stiffknee" && cp -r "$AB_ROOT/config/default" "$T/stiffknee"
