@@ -30,6 +30,7 @@ typedef struct bake {
     ab_quat *limited;
     ab_bake_features f;      /* the scene's features, defaults filled in */
     ab_xform root;           /* C: character space -> scene space */
+    ab_v3 stand_at;          /* every pose's move onto the character's origin (stand_feet) */
     double height;
     /* The drawn body follows the controller over a step (follow_steps):
      * how far it is above (below: < 0) the controller's feet point, its
@@ -383,8 +384,9 @@ static void follow_steps(bake *b, double dt)
 }
 
 /* The root joint in character space: the walker's position and heading
- * (in scene space) brought back through C, above the pose's own root, and
- * the drawn body's offset over a step. */
+ * (in scene space) brought back through C, above the pose's own root moved
+ * onto the character's origin (stand_at), and the drawn body's offset over
+ * a step. */
 static void place_root(bake *b, const ab_xform *base_root, ab_xform *out)
 {
     ab_quat heading = ab_quat_axis_angle(scene_up(b->scene), b->walker.heading);
@@ -394,7 +396,9 @@ static void place_root(bake *b, const ab_xform *base_root, ab_xform *out)
     m.t = ab_v3_scale(ab_quat_rotate(inv, at), 1.0 / b->root.s.x);
     m.r = ab_quat_mul(ab_quat_mul(inv, heading), b->root.r);
     m.s = ab_v3_make(1, 1, 1);
-    *out = ab_xform_mul(m, *base_root);
+    ab_xform base = *base_root;
+    base.t = ab_v3_add(base.t, b->stand_at);
+    *out = ab_xform_mul(m, base);
 }
 
 /* ---------------------------------------------------------------- limits */
@@ -715,32 +719,39 @@ static bool add_statics(bake *b, ab_err *err)
     return true;
 }
 
-/* How high the stand pose holds its ankles over the soles of its feet:
- * each foot's ankle over the lowest point of the joints and bone tips
- * below it (its toes), both feet's mean; 0 when that gives nothing
- * between 0 and a fifth of the height. A planted foot's ankle stands no
- * lower over its ground than this (<Feet offset> left out: the
- * reference's share of the height, 3%, where that is more): the share
- * alone put a rig's ankle 10.5 cm over its toe joint at 5.4 cm, its toes
- * in the floor, and a character standing in its own rest pose bent its
- * knees and dropped 5.6 cm. */
-static double stand_ankle_height(const bake *b)
+/* Where the stand pose stands, in character space, found once: *ankle,
+ * how high it holds its ankles over the soles of its feet (each foot's
+ * ankle over the lowest point of the joints and bone tips below it, its
+ * toes; both feet's mean, in scene units; 0 when that gives nothing
+ * between 0 and a fifth of the height), and *at, the move that puts its
+ * root over the character's origin and its lowest foot on its floor (the
+ * whole pose's lowest point without feet).
+ *
+ * A planted foot's ankle stands no lower over its ground than *ankle
+ * (<Feet offset> left out: the reference's share of the height, 3%, where
+ * that is more): the share alone put a rig's ankle 10.5 cm over its toe
+ * joint at 5.4 cm, its toes in the floor, and a character standing in its
+ * own rest pose bent its knees and dropped 5.6 cm. Every pose moves by
+ * *at (place_root): a skeleton whose origin is not under its feet (a
+ * model's at its pelvis, a mocap clip's root a metre off its origin)
+ * stood waist-deep in the floor, or a metre beside its capsule. */
+static bool stand_feet(const bake *b, double *ankle, ab_v3 *at)
 {
     const ab_skel *s = b->ch->skel;
     const ab_xform *pose = b->ch->stand->keys[0].pose;
-    ab_v3 up = scene_up(b->scene);
+    ab_v3 up = b->ch->up == 2 ? ab_v3_make(0, 0, 1) : ab_v3_make(0, 1, 0);
     ab_xform *model = ab_mem_alloc(sizeof(ab_xform) * (size_t)s->count);
     if (!model)
-        return 0;
-    ab_pose_to_model(s, pose, &b->root, model);
+        return false;
+    ab_pose_to_model(s, pose, NULL, model);
     const char *const feet[2] = {"L_FOOT", "R_FOOT"};
-    double sum = 0;
+    double sum = 0, floor = INFINITY;
     int n = 0;
     for (int k = 0; k < 2; k++) {
         int f = ab_bake_find_alias(b->ch, feet[k]);
         if (f < 0)
             continue;
-        double ankle = ab_v3_dot(model[f].t, up), low = INFINITY;
+        double high = ab_v3_dot(model[f].t, up), low = INFINITY;
         for (int j = f; j < s->count; j++) {
             bool below = j == f;
             for (int a = s->joints[j].parent; a >= f && !below; a = s->joints[a].parent)
@@ -752,13 +763,20 @@ static double stand_ankle_height(const bake *b)
             if (!s->joints[j].end_site)
                 low = fmin(low, ab_v3_dot(ab_bake_tip(b->ch, model, j), up));
         }
-        if (ankle - low > 0 && ankle - low < 0.2 * b->height) {
-            sum += ankle - low;
+        floor = fmin(floor, low);
+        double h = (high - low) * b->root.s.x;
+        if (h > 0 && h < 0.2 * b->height) {
+            sum += h;
             n++;
         }
     }
+    for (int j = 0; j < s->count && !isfinite(floor); j++)
+        floor = fmin(floor, ab_v3_dot(model[j].t, up));
+    ab_v3 root = model[0].t;
+    *ankle = n ? sum / n : 0;
+    *at = ab_v3_sub(ab_v3_scale(up, ab_v3_dot(root, up) - floor), root);
     ab_mem_free(model);
-    return n ? sum / n : 0;
+    return true;
 }
 
 static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
@@ -779,8 +797,11 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err)
     b->f = b->scene->features;
     bool own_offset = b->f.foot_offset != 0;
     ab_scene_defaults(&b->f, b->height);
+    double ankle;
+    if (!stand_feet(b, &ankle, &b->stand_at))
+        return ab_err_set(err, AB_E_NOMEM, NULL, 0, 0, "out of memory measuring the character");
     if (!own_offset)
-        b->f.foot_offset = fmax(b->f.foot_offset, stand_ankle_height(b));
+        b->f.foot_offset = fmax(b->f.foot_offset, ankle);
     ab_arena_init(&b->arena);
     int n = b->ch->skel->count;
     b->local = ab_arena_array(&b->arena, (size_t)n, sizeof(ab_xform));
