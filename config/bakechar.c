@@ -149,8 +149,12 @@ static ab_v3 root_at(const ab_skel *s, const ab_xform *pose)
  * go. So each clip's frames move together: across the up axis by what
  * puts its first frame's root over the stand pose's, and along it by what
  * puts its lowest ankle over the whole clip where the stand pose's is.
- * What the clip does from there (a step, a hop) stays. Play plays the
- * data as it is. */
+ * What it does above that floor (a hop) stays in the pose; how far its
+ * root travels across the up axis from its first frame goes to each key's
+ * travel, which the bake carries the character along: kept in the pose,
+ * the body went with the clip and, as the clip ended, slid back to the
+ * capsule it had left, 1.6 m in 0.2 s with both feet in the air. Play
+ * plays the data as it is. */
 static bool place_clips(const ab_character *ch, ab_bake_character *bc, ab_action *actions,
                         ab_arena *a, ab_diag *d)
 {
@@ -176,19 +180,24 @@ static bool place_clips(const ab_character *ch, ab_bake_character *bc, ab_action
         ab_v3 across = ab_v3_sub(root_at(s, stand), root_at(s, act->keys[0].pose));
         ab_v3 shift = ab_v3_add(ab_v3_sub(across, ab_v3_scale(up, ab_v3_dot(across, up))),
                                 ab_v3_scale(up, floor - lo));
-        if (!(ab_v3_len2(shift) > 0) || !isfinite(ab_v3_len2(shift)))
+        if (!isfinite(ab_v3_len2(shift)))
             continue;
         ab_key *keys = ab_arena_array(a, (size_t)act->nkeys, sizeof *keys);
         ab_xform *frames = ab_arena_array(a, (size_t)act->nkeys * n, sizeof *frames);
         if (!keys || !frames)
             return nomem(d, ch->dir);
+        ab_v3 first = root_at(s, act->keys[0].pose);
         for (int k = 0; k < act->nkeys; k++) {
             keys[k] = act->keys[k];
             ab_xform *f = frames + (size_t)k * n;
             memcpy(f, act->keys[k].pose, n * sizeof *f);
+            /* the travel across the up axis goes to the character */
+            ab_v3 go = ab_v3_sub(root_at(s, f), first);
+            go = ab_v3_sub(go, ab_v3_scale(up, ab_v3_dot(go, up)));
+            keys[k].travel = go;
             for (size_t j = 0; j < n; j++)
                 if (s->joints[j].parent < 0)
-                    f[j].t = ab_v3_add(f[j].t, shift);
+                    f[j].t = ab_v3_sub(ab_v3_add(f[j].t, shift), go);
             keys[k].pose = f;
         }
         act->keys = keys;

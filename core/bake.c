@@ -31,6 +31,10 @@ typedef struct bake {
     ab_bake_features f;      /* the scene's features, defaults filled in */
     ab_xform root;           /* C: character space -> scene space */
     ab_v3 stand_at;          /* every pose's move onto the character's origin (stand_feet) */
+    /* A clip's travel (carry_clip): this tick's, not yet the walker's, and
+     * where it stood at the last tick in which clip. */
+    ab_v3 pending, travel_last;
+    const ab_action *travel_of;
     double height;
     /* The drawn body follows the controller over a step (follow_steps):
      * how far it is above (below: < 0) the controller's feet point, its
@@ -61,6 +65,7 @@ static bool setup(bake *b, const ab_bake_job *job, ab_err *err);
 static void teardown(bake *b);
 static bool tick(bake *b, bool step, ab_bake_stats *st, struct timespec *t0, ab_err *err);
 static void sample(bake *b, long long rem, ab_bake_frame *fr);
+static void carry_clip(bake *b, double dt);
 static void place_root(bake *b, const ab_xform *base_root, ab_xform *out);
 static void follow_steps(bake *b, double dt);
 static bool limits_init(bake *b, ab_err *err);
@@ -235,6 +240,7 @@ static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, a
     fr->script_step = ab_walker_done(&b->walker) ? -1 : b->walker.step;
 
     ab_gait_update(&b->gait, b->walker.speed, dt, b->local); /* base pose */
+    carry_clip(b, dt);
     place_root(b, &b->local[0], &b->local[0]);
     limit_pose(b);
     lap(job, &st_t->gait, t0);
@@ -383,6 +389,29 @@ static void follow_steps(bake *b, double dt)
     ab_follow(&b->step_offset, &b->step_rate, 0, dt, b->f.smooth_time, b->height);
 }
 
+/* A clip's travel goes to the character (ab_key.travel): this tick's share
+ * of it is drawn on top of the pose at once (b->pending) and the walker
+ * moves by it over the next tick, so walls and steps meet the capsule
+ * where the body is. */
+static void carry_clip(bake *b, double dt)
+{
+    ab_v3 at;
+    const ab_action *act;
+    b->pending = ab_v3_make(0, 0, 0);
+    if (!ab_gait_travel(&b->gait, &at, &act)) {
+        b->travel_of = NULL;
+    } else {
+        if (act != b->travel_of)
+            b->travel_last = act->keys[0].travel;
+        b->pending = ab_v3_sub(at, b->travel_last);
+        b->travel_last = at;
+        b->travel_of = act;
+    }
+    ab_quat heading = ab_quat_axis_angle(scene_up(b->scene), b->walker.heading);
+    ab_v3 go = ab_quat_rotate(ab_quat_mul(heading, b->root.r), b->pending);
+    b->walker.carry = dt > 0 ? ab_v3_scale(go, b->root.s.x / dt) : ab_v3_make(0, 0, 0);
+}
+
 /* The root joint in character space: the walker's position and heading
  * (in scene space) brought back through C, above the pose's own root moved
  * onto the character's origin (stand_at), and the drawn body's offset over
@@ -397,7 +426,7 @@ static void place_root(bake *b, const ab_xform *base_root, ab_xform *out)
     m.r = ab_quat_mul(ab_quat_mul(inv, heading), b->root.r);
     m.s = ab_v3_make(1, 1, 1);
     ab_xform base = *base_root;
-    base.t = ab_v3_add(base.t, b->stand_at);
+    base.t = ab_v3_add(base.t, ab_v3_add(b->stand_at, b->pending));
     *out = ab_xform_mul(m, base);
 }
 
@@ -719,13 +748,14 @@ static bool add_statics(bake *b, ab_err *err)
     return true;
 }
 
-/* Where the stand pose stands, in character space, found once: *ankle,
- * how high it holds its ankles over the soles of its feet (each foot's
- * ankle over the lowest point of the joints and bone tips below it, its
- * toes; both feet's mean, in scene units; 0 when that gives nothing
- * between 0 and a fifth of the height), and *at, the move that puts its
- * root over the character's origin and its lowest foot on its floor (the
- * whole pose's lowest point without feet).
+/* Where the stand pose stands, in character space, found once: its floor,
+ * the higher of its feet's lowest points (of the joints and bone tips
+ * below each foot, its toes: the reference's stand pose holds one toe
+ * 2.3 units under the other's); *ankle, how high it holds its lower ankle
+ * over that floor (scene units; 0 unless between 0 and a fifth of the
+ * height); and *at, the move that puts its root over the character's
+ * origin and the floor on the origin's (the whole pose's lowest point
+ * without feet).
  *
  * A planted foot's ankle stands no lower over its ground than *ankle
  * (<Feet offset> left out: the reference's share of the height, 3%, where
@@ -745,13 +775,12 @@ static bool stand_feet(const bake *b, double *ankle, ab_v3 *at)
         return false;
     ab_pose_to_model(s, pose, NULL, model);
     const char *const feet[2] = {"L_FOOT", "R_FOOT"};
-    double sum = 0, floor = INFINITY;
-    int n = 0;
+    double floor = -INFINITY, lowest_ankle = INFINITY;
     for (int k = 0; k < 2; k++) {
         int f = ab_bake_find_alias(b->ch, feet[k]);
         if (f < 0)
             continue;
-        double high = ab_v3_dot(model[f].t, up), low = INFINITY;
+        double low = INFINITY;
         for (int j = f; j < s->count; j++) {
             bool below = j == f;
             for (int a = s->joints[j].parent; a >= f && !below; a = s->joints[a].parent)
@@ -763,17 +792,17 @@ static bool stand_feet(const bake *b, double *ankle, ab_v3 *at)
             if (!s->joints[j].end_site)
                 low = fmin(low, ab_v3_dot(ab_bake_tip(b->ch, model, j), up));
         }
-        floor = fmin(floor, low);
-        double h = (high - low) * b->root.s.x;
-        if (h > 0 && h < 0.2 * b->height) {
-            sum += h;
-            n++;
-        }
+        floor = fmax(floor, low);
+        lowest_ankle = fmin(lowest_ankle, ab_v3_dot(model[f].t, up));
     }
-    for (int j = 0; j < s->count && !isfinite(floor); j++)
-        floor = fmin(floor, ab_v3_dot(model[j].t, up));
+    if (!isfinite(floor)) {
+        floor = INFINITY;
+        for (int j = 0; j < s->count; j++)
+            floor = fmin(floor, ab_v3_dot(model[j].t, up));
+    }
+    double h = (lowest_ankle - floor) * b->root.s.x;
+    *ankle = h > 0 && h < 0.2 * b->height ? h : 0;
     ab_v3 root = model[0].t;
-    *ankle = n ? sum / n : 0;
     *at = ab_v3_sub(ab_v3_scale(up, ab_v3_dot(root, up) - floor), root);
     ab_mem_free(model);
     return true;

@@ -72,6 +72,21 @@ bool ab_gait_init(ab_gait *g, const ab_bake_character *ch, const ab_bake_feature
 
 void ab_gait_free(ab_gait *g) { ab_timeline_free(&g->tl); }
 
+bool ab_gait_travel(const ab_gait *g, ab_v3 *travel, const ab_action **act)
+{
+    ab_tl_status st;
+    ab_timeline_status(&g->tl, &st);
+    const ab_tl_entry *from = st.from, *to = st.to;
+    if (!from || !from->action || from->key < 0)
+        return false;
+    ab_v3 at = from->action->keys[from->key].travel;
+    if (to && to->action == from->action && to->key >= 0)
+        at = ab_v3_lerp(at, to->action->keys[to->key].travel, st.f);
+    *travel = at;
+    *act = from->action;
+    return true;
+}
+
 bool ab_gait_play(ab_gait *g, const ab_action *act, ab_err *err)
 {
     return !act || ab_timeline_play(&g->tl, act, err);

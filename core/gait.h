@@ -90,6 +90,11 @@ bool ab_gait_init(ab_gait *g, const ab_bake_character *ch, const ab_bake_feature
 void ab_gait_free(ab_gait *g);
 /* Starts an action by name (Play), or the jump / land actions. */
 bool ab_gait_play(ab_gait *g, const ab_action *act, ab_err *err);
+/* Where the clip playing has travelled (ab_key.travel: between its keys
+ * as the timeline blends them, its last key's while it blends out) and
+ * which action it is; false when no clip plays (a blend in, keyframe
+ * actions). */
+bool ab_gait_travel(const ab_gait *g, ab_v3 *travel, const ab_action **act);
 /* A touch-down at `impact_speed` after a fall of `fall_height`. */
 bool ab_gait_landed(ab_gait *g, double impact_speed, double fall_height, ab_err *err);
 /* Advances by dt at horizontal speed `speed` and writes the base pose. The

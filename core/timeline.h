@@ -53,6 +53,11 @@ typedef struct ab_key {
     double time;          /* seconds to blend from this key to the next entry, >= 0 */
     ab_ease ease;         /* easing of that blend */
     const char *label;    /* for traces (the pose file's name); may be NULL */
+    /* A clip's root travel at this key across the up axis since its first
+     * frame, character space (the pose keeps the first frame's place): the
+     * bake carries the character along it. Zero elsewhere; the timeline
+     * does not read it. */
+    ab_v3 travel;
 } ab_key;
 
 typedef struct ab_action {

@@ -224,7 +224,7 @@ bool ab_walker_tick(ab_walker *w, ab_phys_world *world, ab_walker_events *ev, ab
     double dh = wrap_angle(want_heading - w->heading), hl = w->turn_rate * w->dt;
     w->heading = wrap_angle(w->heading + (dh > hl ? hl : dh < -hl ? -hl : dh));
 
-    ab_v3 vel = ab_v3_scale(heading_dir(w, w->heading), w->speed);
+    ab_v3 vel = ab_v3_add(ab_v3_scale(heading_dir(w, w->heading), w->speed), flat(w, w->carry));
     if (!ab_phys_character_move(world, w->ctl, vel, jump, &w->st, err))
         return false;
     double h = ab_v3_dot(w->st.position, w->up);

@@ -46,6 +46,7 @@ typedef struct ab_walker {
     bool airborne_seen;
     int stalled_steps;      /* steps given up because the way was blocked */
     double walk_speed, run_speed; /* for steps without speed= */
+    ab_v3 carry;            /* a velocity added to the step's (a clip's travel), scene space */
 } ab_walker;
 
 /* The controller capsule for a character of `height`. */

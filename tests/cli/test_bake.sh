@@ -715,7 +715,7 @@ sys.exit(not (rows[0]["position"][0] < 20 and rows[-1]["position"][0] > 36))' "$
   cp -R "$(need_shared thesis/animations/protagonist)" "$K"
   sed "s|<Bones>|<Bones model=\"$(need_shared thesis/models/protagonist.fbx)\">|" \
     "$(need_shared thesis/animations/protagonist/bones.cfg)" > "$K/bones.cfg"
-  sed 's|</Animation_config>|<Action name="kick" cancelable="false" interpolation_duration="0.2" clip="kick1"/></Animation_config>|' \
+  sed 's|</Animation_config>|<Action name="kick" cancelable="false" interpolation_duration="0.2" clip="kick1"/><Action name="wstop" cancelable="false" interpolation_duration="0.2" clip="skeleton\|Walktostop"/></Animation_config>|' \
     "$(need_shared thesis/animations/protagonist/actions.cfg)" > "$K/actions.cfg"
   cat > "$T/kick.xml" <<EOF
 <Scene><Character config="$K" up="z" scale="0.05"/><Static><Plane/></Static>
@@ -730,6 +730,26 @@ EOF
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 sys.exit(not max(r["hips_drop"] for r in rows) <= 0.05 * rows[0]["height"])' "$T/kick.jsonl"
+  # A clip that travels (a walk to a stop) carries the character along: the
+  # body slid back to its capsule as the clip ended, 1.6 m in 0.2 s with
+  # both feet in the air.
+  cat > "$T/wstop.xml" <<EOF
+<Scene><Character config="$K" up="z" scale="0.05"/><Static><Plane/></Static>
+<Script><Wait seconds="0.3"/><Play action="wstop"/><Wait seconds="0.5"/></Script></Scene>
+EOF
+  ok_if "a model clip's walk to a stop bakes" ab bake -q --world "$T/wstop.xml" -o "$T/wstop.bvh" --report "$T/wstop.jsonl"
+  ok_if "its positions" ab positions "$T/wstop.bvh" --frames all -q -o "$T/wstop.json"
+  check "... the character ends where the walk took it, the hips never 0.05 H in a frame" python3 -c '
+import json, math, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+H = rows[0]["height"]
+f = json.load(open(sys.argv[2]))["frames"]
+hip = [f[k]["hip"] for k in sorted(f, key=int)]
+went = math.dist(rows[-1]["position"], rows[0]["position"])
+step = max(math.dist(a, b) for a, b in zip(hip, hip[1:]))
+end = rows[-1]["position"]
+sys.exit(not (went > 0.5 * H and step < 0.05 * H and math.hypot(hip[-1][0] - end[0], hip[-1][2] - end[2]) < 0.1 * H))' \
+    "$T/wstop.jsonl" "$T/wstop.json"
 else
   skip_test "reference scene" "../shared/testdata is not there"
 fi
