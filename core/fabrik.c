@@ -1187,6 +1187,11 @@ static inline __attribute__((always_inline)) int limb_angles(const ab_limit_fram
     return 1;
 }
 
+/* How far (the sine of its angle) a limb's upper bone must lie off the
+ * line to its end for the pole to choose its plane wholly (limb_aim): a
+ * knee bent about 12 degrees; less bent, the pole's turn fades in. */
+#define POLE_BENT 0.1
+
 /* Node i's rotation (unlimited) that aims the limb of hinge angle (co, si)
  * along t (t2 = |t|^2): the minimal turn from its rotation of the last
  * pass (the input's, at first), so that a twist its limit imposed stays;
@@ -1213,16 +1218,26 @@ static inline __attribute__((always_inline)) bool limb_aim(const fab_run *r, int
     if (p->nodes[c].pole >= 0) {
         /* a pole on the hinged joint: the turn about the limb's line that
          * puts that joint in the pole's half-plane (a pole on the line
-         * leaves the plane where it is) */
+         * leaves the plane where it is). Nearly straight, the joint's side
+         * of the line says little (a knee straightening past its straight
+         * angle crosses it), and the turn fades out with the bend: as a
+         * knee straightened and bent back by 2 degrees the thigh turned 75
+         * degrees about the leg in a frame to bring it round again. */
         ab_v3 e = ab_quat_rotate(qa, p->B[c]);
         ab_v3 f = ab_v3_sub(r->job->poles[p->nodes[c].pole].target, p->P[i]);
         ab_v3 ep = ab_v3_sub(e, ab_v3_scale(b, ab_v3_dot(e, b)));
         ab_v3 fp = ab_v3_sub(f, ab_v3_scale(b, ab_v3_dot(f, b)));
-        double e2 = ab_v3_len2(ep), f2 = ab_v3_len2(fp);
-        if (e2 > 1e-18 * ab_v3_len2(e) && f2 > 1e-18 * ab_v3_len2(f) && e2 > EPS2 && f2 > EPS2)
-            qa = ab_quat_mul(turn(ab_v3_scale(ep, ab_div_sqrt(1.0, e2, p->fast)),
-                                  ab_v3_scale(fp, ab_div_sqrt(1.0, f2, p->fast)), p->fast),
-                             qa);
+        double e2 = ab_v3_len2(ep), f2 = ab_v3_len2(fp), el2 = ab_v3_len2(e);
+        if (e2 > 1e-18 * el2 && f2 > 1e-18 * ab_v3_len2(f) && e2 > EPS2 && f2 > EPS2) {
+            ab_quat swivel = turn(ab_v3_scale(ep, ab_div_sqrt(1.0, e2, p->fast)),
+                                  ab_v3_scale(fp, ab_div_sqrt(1.0, f2, p->fast)), p->fast);
+            double x2 = e2 / (POLE_BENT * POLE_BENT * el2);
+            if (x2 < 1.0) {
+                double x = sqrt(x2);
+                swivel = ab_quat_slerp(ab_quat_identity(), swivel, x2 * (3.0 - 2.0 * x));
+            }
+            qa = ab_quat_mul(swivel, qa);
+        }
     }
     *q = qa;
     return true;
