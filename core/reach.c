@@ -147,6 +147,7 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
     r->height = height;
     r->up = up;
     r->root = 0;
+    r->hips = ab_bake_find_alias(ch, "HIP");
     r->head = ab_bake_find_alias(ch, "HEAD");
     static const char *const hands[2] = {"L_HAND", "R_HAND"}, *const elbows[2] = {"L_L_ARM", "R_L_ARM"},
                              *const shoulders[2] = {"L_U_ARM", "R_U_ARM"},
@@ -307,12 +308,15 @@ static bool ceiling(const ab_reach *r, ab_phys_world *w, ab_v3 p, double *c, ab_
 /* The height the ceiling rays start from: the hips' (below the neck,
  * where they started, a ceiling lower than the neck stood pose was missed:
  * a ray that starts inside an obstacle does not see it, and a slab 1.3 m up
- * went through the head and chest of a 1.8 m character). */
+ * went through the head and chest of a 1.8 m character). The hips are the
+ * HIP joint's, else the root's: a rig's root may lie on the floor (the
+ * rays started in the ground, met it as a ceiling 2 m under the head, and
+ * the duck folded the character upside down under the floor). */
 static double ceiling_rays_from(const ab_reach *r, const ab_xform *model)
 {
     int below = r->ch->skel->joints[r->head].parent;
     double neck = up_of(r, model[below >= 0 ? below : r->head].t);
-    return fmin(neck, up_of(r, model[r->root].t));
+    return fmin(neck, up_of(r, model[r->hips >= 0 ? r->hips : r->root].t));
 }
 
 bool ab_reach_head_clearance(const ab_reach *r, ab_phys_world *w, const ab_xform *model,

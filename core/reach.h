@@ -150,6 +150,7 @@ typedef struct ab_reach {
     ab_v3 up;
     /* Joints (-1 when the character lacks them). */
     int root, head;
+    int hips;                   /* the HIP joint, or -1 */
     int hand[2], elbow[2], shoulder[2];
     int foot[2], knee[2], thigh[2];
     int toe[2];                 /* the joint whose tip is each foot's toe (toe_joint) */

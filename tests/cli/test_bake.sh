@@ -261,6 +261,18 @@ check "... standing, the hips come down less than 0.015 H" python3 -c '
 import json, sys
 r = json.loads(open(sys.argv[1]).readline())
 sys.exit(not r["hips_drop"] < 0.015 * r["height"])' "$T/toes.jsonl"
+# Its root on the floor under the hips (as a rig's armature root may
+# stand): the ceiling rays started from the root's height, in the floor,
+# met it as a ceiling 1.5 H under the head, and the duck folded the
+# character upside down under the floor.
+python3 "$AB_ROOT/tests/cli/toe_char.py" --floor-root "$AB_ROOT/config/default" "$T/floor_root"
+sed "s|<Character position=\"0 0 0\" heading=\"0\"/>|<Character config=\"$T/floor_root\" position=\"0 0 0\" heading=\"0\"/>|" \
+  "$S/flat_walk.xml" > "$T/floor_root.xml"
+ok_if "a rig rooted on the floor walks" ab bake -q "$T/floor_root.xml" -o "$T/floor_root.bvh" --report "$T/floor_root.jsonl"
+bake_checks "a rig rooted on the floor" "$T/floor_root.jsonl" penetrate feet
+check "... it never ducks (nothing is over it)" python3 -c '
+import json, sys
+sys.exit(not max(json.loads(l)["duck"] for l in open(sys.argv[1])) == 0)' "$T/floor_root.jsonl"
 ok_if "its character check" ab config check "$T/toes"
 case "$OUT" in *"dynamic bones (no alias): 8 skirt_"*) _ok "... its toes are not dynamic bones" ;;
   *) _notok "... its toes are not dynamic bones" "$OUT" ;; esac
