@@ -17,12 +17,13 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: anim-bake info FILE.bvh [--json] [-q]\n"
+            "usage: anim-bake info FILE.bvh|MODEL [--json] [-q]\n"
             "\n"
             "Prints the joint tree (name, parent, OFFSET, channels, rotation order), the\n"
             "frame count read and declared, frame time, frame rate, duration and the\n"
             "extent (bounding box of every joint's position over every frame).\n"
-            "FILE '-' reads standard input.\n"
+            "For a rigged model (FBX, glTF, Collada, ...): its units, up axis, joints and\n"
+            "clips. FILE '-' reads standard input (BVH).\n"
             "\n"
             "  --json       machine-readable output\n"
             "  -q, --quiet  no warnings\n"

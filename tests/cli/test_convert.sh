@@ -75,6 +75,8 @@ PY
 
 expect_exit 0 "--help exits 0" ab convert --help
 case "$OUT" in *usage:*) _ok "--help prints usage" ;; *) _notok "--help prints usage" "$OUT" ;; esac
+case "$OUT" in *"convert MODEL --clip"*"--file-axes"*"--positions"*) _ok "--help shows the model form" ;;
+  *) _notok "--help shows the model form" "$OUT" ;; esac
 
 # Usage errors: exit 2 and nothing written.
 S=$T/small.bvh O=$T/u.bvh

@@ -15,6 +15,7 @@ printf 'HIERARCHY\r\nROOT mixamorig:Hips\r\n{\r\n\tOFFSET 0 0 0\r\n\tCHANNELS 6 
 
 expect_exit 0 "--help exits 0" ab info --help
 case "$OUT" in *usage:*) _ok "--help prints usage" ;; *) _notok "--help prints usage" "$OUT" ;; esac
+case "$OUT" in *"FILE.bvh|MODEL"*clips*) _ok "--help says it reads models" ;; *) _notok "--help says it reads models" "$OUT" ;; esac
 expect_exit 2 "unknown option is a usage error" ab info --bogus "$T/mixed.bvh"
 expect_exit 2 "no file is a usage error" ab info
 expect_exit 2 "two files are a usage error" ab info "$T/mixed.bvh" "$T/mixed.bvh"
