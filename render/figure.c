@@ -464,6 +464,14 @@ static int find_bvh_joint(const ab_skel *s, const char *name)
     for (int k = 0; k < s->count; k++)
         if (!s->joints[k].end_site && strcasecmp(bare_name(s->joints[k].name), b) == 0)
             return k;
+    /* A glTF node without a name: the model reader calls node N
+     * "nodes[N]", and Blender, which wrote the motion for it, "Node_N". */
+    int n, end = -1;
+    if (sscanf(name, "nodes[%d]%n", &n, &end) == 1 && end > 0 && name[end] == '\0' && n >= 0) {
+        char blender[32];
+        snprintf(blender, sizeof blender, "Node_%d", n);
+        return find_bvh_joint(s, blender);
+    }
     return -1;
 }
 

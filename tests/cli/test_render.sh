@@ -384,5 +384,18 @@ golden_case() {
     _notok "golden $name" "$GOLDEN_WHY"
   fi
 }
+# A glTF whose nodes have no names: the model reader calls node N
+# "nodes[N]", Blender "Node_N", and a motion Blender wrote for the model
+# (its joints Node_N) drives it as one named as the reader names them.
+RIG=$(need_shared rigged/RiggedFigure/RiggedFigure.gltf)
+if [ -n "$RIG" ]; then
+  ok_if "a glTF with unnamed nodes converts" ab convert "$RIG" --clip clip0 -o "$T/rig_nodes.bvh" -q
+  sed 's/nodes\[\([0-9]*\)\]/Node_\1/g' "$T/rig_nodes.bvh" > "$T/rig_blender.bvh"
+  ok_if "... its clip renders" ab render "$T/rig_nodes.bvh" --model "$RIG" --frames 600 --size 64x48 --effects none --png "$T/rig_a_%d.png" -q
+  ok_if "... and with Blender's names for its nodes" ab render "$T/rig_blender.bvh" --model "$RIG" --frames 600 --size 64x48 --effects none --png "$T/rig_b_%d.png" -q
+  check "... the same picture" cmp -s "$T/rig_a_600.png" "$T/rig_b_600.png"
+else
+  skip_test "a glTF with unnamed nodes" "../shared/testdata is not there"
+fi
 golden_each golden_case
 echo "1..$_n"
