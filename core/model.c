@@ -505,8 +505,14 @@ static bool check_mesh(ctx *c, unsigned mi)
                         name, bname);
         bool dup = false;
         int node = find_node(c, bname, &dup);
-        if (node < 0)
-            return fail(c, AB_E_UNKNOWN, "mesh '%s' bone '%s' matches no node", name, bname);
+        if (node < 0) {
+            /* an exporter that left a bone's node out (a Maya .x export
+             * lists a joint3 it has no frame for): its weights go, and
+             * vertices with no other stay with the mesh */
+            warn(c, "mesh '%s' bone '%s' matches no node: its weights are left out", name, bname);
+            inf->bone_node[b] = -1;
+            continue;
+        }
         if (dup)
             return fail(c, AB_E_DUPLICATE, "mesh '%s' bone '%s' matches more than one node", name,
                         bname);
@@ -699,15 +705,20 @@ static ab_model_m4 bind_space_file(const ctx *c, int node, unsigned src)
     const ab_model *m = c->m;
     const struct aiMesh *me = c->sc->mMeshes[src];
     const mesh_info *inf = &c->mi[src];
-    if (me->mNumBones == 0)
+    unsigned first = 0;
+    while (first < me->mNumBones && inf->bone_node[first] < 0)
+        first++;
+    if (first == me->mNumBones)
         return m->nodes[node].global;
-    ab_model_m4 b0, off = m4_from_ai(&me->mBones[0]->mOffsetMatrix);
-    b0 = ab_model_m4_mul(&m->nodes[inf->bone_node[0]].global, &off);
+    ab_model_m4 b0, off = m4_from_ai(&me->mBones[first]->mOffsetMatrix);
+    b0 = ab_model_m4_mul(&m->nodes[inf->bone_node[first]].global, &off);
     double scale = 0, dev = 0;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 4; j++)
             scale = fmax(scale, fabs(b0.m[i][j]));
-    for (unsigned b = 1; b < me->mNumBones && dev <= 1e-4 * scale; b++) {
+    for (unsigned b = first + 1; b < me->mNumBones && dev <= 1e-4 * scale; b++) {
+        if (inf->bone_node[b] < 0)
+            continue;
         off = m4_from_ai(&me->mBones[b]->mOffsetMatrix);
         ab_model_m4 bb = ab_model_m4_mul(&m->nodes[inf->bone_node[b]].global, &off);
         for (int i = 0; i < 3; i++)
@@ -747,6 +758,8 @@ static bool build_bind(ctx *c)
             ab_model_m4 bf = bind_space_file(c, i, an->mMeshes[k]);
             ab_model_m4 space = ab_model_m4_mul(&c->root_inv, &bf);
             for (unsigned b = 0; b < me->mNumBones; b++) {
+                if (inf->bone_node[b] < 0)
+                    continue;
                 int j = c->node_joint[inf->bone_node[b]];
                 ab_model_m4 off = m4_from_ai(&me->mBones[b]->mOffsetMatrix), inv;
                 if (have[j] || !ab_model_m4_inverse(&off, &inv))
@@ -823,7 +836,7 @@ static bool skin_weights(ctx *c, const struct aiMesh *me, const mesh_info *inf, 
         return false;
     long total = 0;
     for (unsigned b = 0; b < me->mNumBones; b++)
-        for (unsigned w = 0; w < me->mBones[b]->mNumWeights; w++)
+        for (unsigned w = 0; inf->bone_node[b] >= 0 && w < me->mBones[b]->mNumWeights; w++)
             start[me->mBones[b]->mWeights[w].mVertexId + 1]++;
     for (long v = 0; v < nv; v++)
         start[v + 1] += start[v];
@@ -835,6 +848,8 @@ static bool skin_weights(ctx *c, const struct aiMesh *me, const mesh_info *inf, 
     bool negative = false;
     for (unsigned b = 0; b < me->mNumBones; b++) {
         const struct aiBone *bo = me->mBones[b];
+        if (inf->bone_node[b] < 0)
+            continue;
         int joint = c->node_joint[inf->bone_node[b]];
         for (unsigned w = 0; w < bo->mNumWeights; w++) {
             unsigned v = bo->mWeights[w].mVertexId;
@@ -1023,6 +1038,8 @@ static bool build_instance(ctx *c, int node, unsigned src, ab_model_mesh *out)
     if (!seen)
         return false;
     for (unsigned b = 0; b < me->mNumBones; b++) {
+        if (inf->bone_node[b] < 0)
+            continue;
         int j = c->node_joint[inf->bone_node[b]];
         if (!seen[j]) {
             seen[j] = 1;

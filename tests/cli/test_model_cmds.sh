@@ -192,4 +192,19 @@ else
   check "--positions gives the glTF's joint positions (1e-6 of 0.03)" \
     same_positions "$T/dance.gltf.json" "$T/dance.model.json" 1e-6
 fi
+# A skin bone whose node the file left out (a Maya .x export from
+# assimp-testmodels lists a joint3 and a joint4 it has no frame for): the
+# model reads, its weights are left out with a warning (the whole file was
+# refused).
+XTEST=/usr/share/assimp/models/X/anim_test.x
+if [ -f "$XTEST" ]; then
+  ok_if "a model with a skin bone that has no node reads" ab info "$XTEST"
+  case "$ERR" in *"$XTEST: warning: mesh 'pCylinder1' bone 'joint3' matches no node: its weights are left out"*)
+    _ok "... and says which bone's weights are left out" ;;
+    *) _notok "... and says which bone's weights are left out" "$ERR" ;; esac
+  ok_if "... its clip converts" ab convert "$XTEST" --clip cylinder_test -o "$T/xtest.bvh" -q
+  ok_if "... and renders on it" ab render "$T/xtest.bvh" --model "$XTEST" --frames 10 --size 32x24 --effects none --png "$T/xtest_%d.png" -q
+else
+  skip_test "a model with a skin bone that has no node" "assimp-testmodels is not installed"
+fi
 echo "1..$_n"
