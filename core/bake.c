@@ -704,6 +704,14 @@ bool ab_bake_validate(const ab_bake_job *job, ab_err *err)
                           "%g m): the bake takes %g m to %g m",
                           metres, height, sc->character_scale, unit, AB_BAKE_MIN_HEIGHT,
                           AB_BAKE_MAX_HEIGHT);
+    /* A rig in centimetres in a scene in metres is a 100-fold giant: it
+     * bakes (the physics holds it), but seldom on purpose. */
+    if (metres < AB_BAKE_PERSON_MIN || metres > AB_BAKE_PERSON_MAX)
+        ab_warn(err, sc->path, sc->scale_line, sc->scale_col,
+                "the character stands %g m tall (%g scene units at scale %g, unit %g m), "
+                "outside a person's %g m to %g m: the Character's scale= gives scene units per "
+                "unit of the character",
+                metres, height, sc->character_scale, unit, AB_BAKE_PERSON_MIN, AB_BAKE_PERSON_MAX);
     for (int i = 0; i < sc->nsteps; i++) {
         const ab_script_step *st = &sc->steps[i];
         if (st->kind == AB_STEP_PLAY && ab_bake_find_action(ch, st->action) < 0)

@@ -95,6 +95,10 @@ enum { AB_BAKE_LEFT = 0, AB_BAKE_RIGHT = 1 };
  * reach within its 1e6 m. */
 #define AB_BAKE_MIN_HEIGHT 0.025
 #define AB_BAKE_MAX_HEIGHT 1e5
+/* A person's standing height (metres): a character outside it bakes with a
+ * warning naming scale= (a rig in centimetres in a scene in metres). */
+#define AB_BAKE_PERSON_MIN 0.3
+#define AB_BAKE_PERSON_MAX 5.0
 
 /* One output frame and its report (see Sampling above). */
 typedef struct ab_bake_frame {

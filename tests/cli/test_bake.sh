@@ -608,6 +608,12 @@ bad "the physics' range in centimetres" physics_range_cm.xml physics_range_cm.xm
 rm -f "$T/tiny.bvh"
 expect_exit 1 "a character too small for the physics" ab bake "$S/tiny_character.xml" -o "$T/tiny.bvh"
 expect_diag "... is an error at its scale" "$S/tiny_character.xml:6:31"
+# A character far from a person's size (a rig in centimetres in a scene in
+# metres: a 100-fold giant) bakes, with a warning at its scale.
+sed 's|scale="0.001"|scale="100"|' "$S/tiny_character.xml" > "$T/giant.xml"
+ok_if "a 180 m character bakes" ab bake "$T/giant.xml" -o "$T/giant.bvh"
+case "$ERR" in *"$T/giant.xml:6:31: warning: the character stands 182.5 m tall"*"scale="*) _ok "... with a warning at its scale" ;;
+  *) _notok "... with a warning at its scale" "$ERR" ;; esac
 check "... writing nothing" test ! -e "$T/tiny.bvh"
 # Errors that do not depend on each other are all reported: a bad attribute
 # in <Static> and a bad script step; two unknown actions and a bad box.
