@@ -1,5 +1,6 @@
 #include "core/reach.h"
 
+#include <stdio.h>
 #include <string.h>
 
 #include "core/blend.h"
@@ -48,6 +49,33 @@ static int add_effector(ab_reach *r, int slot, int joint, int chain)
     e->orient = ab_quat_identity();
     r->eff_slot[slot] = r->neff;
     return r->neff++;
+}
+
+/* Why a limb (upper, middle and end aliases of both sides, and the joints
+ * they name, -1 for none) is no chain the reach can solve, in words: the
+ * first alias the character lacks, or the first joint that is not the
+ * child of the one above it (a rig whose feet hang from its root). */
+static void limb_problem(const ab_reach *r, const char *const up[2], const char *const mid[2],
+                         const char *const end[2], const int *ju, const int *jm, const int *je,
+                         char *why, size_t n)
+{
+    const ab_skel *s = r->ch->skel;
+    for (int k = 0; k < 2; k++) {
+        const char *const names[3] = {up[k], mid[k], end[k]};
+        const int j[3] = {ju[k], jm[k], je[k]};
+        for (int i = 0; i < 3; i++)
+            if (j[i] < 0) {
+                snprintf(why, n, "the character has no %s alias", names[i]);
+                return;
+            }
+        for (int i = 1; i < 3; i++)
+            if (s->joints[j[i]].parent != j[i - 1]) {
+                snprintf(why, n, "%s ('%s') is not a child of %s ('%s')", names[i],
+                         s->joints[j[i]].name, names[i - 1], s->joints[j[i - 1]].name);
+                return;
+            }
+    }
+    snprintf(why, n, "its chains are whole");
 }
 
 /* The last joint of the chain of bones below foot f (each time its first
@@ -215,14 +243,21 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
     r->feet_on = f->feet && legs;
     if (f->duck && !r->duck_on)
         ab_warn(err, NULL, 0, 0, "ducking is off: the character has no HEAD alias below its root");
-    if (f->touch && !r->touch_on)
+    char why[160];
+    if (f->touch && !r->touch_on) {
+        limb_problem(r, shoulders, elbows, hands, r->shoulder, r->elbow, r->hand, why, sizeof why);
         ab_warn(err, NULL, 0, 0,
-                "touching walls is off: the character lacks L_/R_ U_ARM, L_ARM and HAND aliases "
-                "on a shoulder-elbow-hand chain");
-    if (f->feet && !r->feet_on)
+                "touching walls is off: it needs L_/R_ U_ARM, L_ARM and HAND aliases on a "
+                "shoulder-elbow-hand chain, and %s",
+                why);
+    }
+    if (f->feet && !r->feet_on) {
+        limb_problem(r, thighs, knees, feet, r->thigh, r->knee, r->foot, why, sizeof why);
         ab_warn(err, NULL, 0, 0,
-                "feet planting is off: the character lacks L_/R_ U_LEG, L_LEG and FOOT aliases "
-                "on a hip-knee-ankle chain");
+                "feet planting is off: it needs L_/R_ U_LEG, L_LEG and FOOT aliases on a "
+                "hip-knee-ankle chain, and %s",
+                why);
+    }
 
     /* One job for every tick: the structure never changes. */
     if (r->feet_on) {

@@ -273,6 +273,15 @@ bake_checks "a rig rooted on the floor" "$T/floor_root.jsonl" penetrate feet
 check "... it never ducks (nothing is over it)" python3 -c '
 import json, sys
 sys.exit(not max(json.loads(l)["duck"] for l in open(sys.argv[1])) == 0)' "$T/floor_root.jsonl"
+# Feet aliases off the leg's chain (L_FOOT on the toe joint, a child of
+# the foot, not of the shin): planting is off, and the warning says why
+# (it said the aliases were missing).
+cp -R "$T/toes" "$T/toes_off"
+sed 's|<Bone name="l_foot" alias="L_FOOT"/>|<Bone name="l_toe" alias="L_FOOT"/>|' "$T/toes/bones.cfg" > "$T/toes_off/bones.cfg"
+sed "s|$T/toes|$T/toes_off|" "$T/toes.xml" > "$T/toes_off.xml"
+ok_if "feet aliases off the leg's chain bake" ab bake "$T/toes_off.xml" -o "$T/toes_off.bvh"
+case "$ERR" in *"feet planting is off"*"L_FOOT ('l_toe') is not a child of L_L_LEG ('l_shin')"*) _ok "... and the warning names the joint off the chain" ;;
+  *) _notok "... and the warning names the joint off the chain" "$ERR" ;; esac
 ok_if "its character check" ab config check "$T/toes"
 case "$OUT" in *"dynamic bones (no alias): 8 skirt_"*) _ok "... its toes are not dynamic bones" ;;
   *) _notok "... its toes are not dynamic bones" "$OUT" ;; esac
