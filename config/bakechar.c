@@ -1,6 +1,7 @@
 #include "config/bakechar.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "config/limits.h"
@@ -24,10 +25,19 @@ static const ab_action *action_named(const ab_baked_char *b, const char *name)
 }
 
 /* The character loader counts its errors on its own: each goes on to the
- * bake's diagnostics as it is found. */
-static void forward_to(void *diag, const ab_err *e)
+ * bake's diagnostics as it is found, and where the scene gives the folder
+ * another model, with a line naming the scene's model= (a folder's aliases
+ * that do not fit the model were 36 errors in the folder's files, none at
+ * the attribute that swapped the model). */
+typedef struct forward_ctx {
+    ab_diag *d;
+    char model_at[AB_ERR_PATH_MAX + 64]; /* "" when the scene names no model */
+} forward_ctx;
+
+static void forward_to(void *user, const ab_err *e)
 {
-    ab_diag_forward(diag, e, NULL);
+    forward_ctx *f = user;
+    ab_diag_forward(f->d, e, f->model_at[0] ? f->model_at : NULL);
 }
 
 static bool load_character(const char *dir, const ab_char_opts *opts, ab_arena *a, ab_character *ch,
@@ -215,8 +225,9 @@ bool ab_bake_character_load_with(const ab_scene *sc, const char *dir, const char
 {
     ab_char_opts opts;
     memset(&opts, 0, sizeof opts);
+    forward_ctx fwd = {d, ""};
     opts.on_error = forward_to;
-    opts.user = d;
+    opts.user = &fwd;
     /* What the scene names and is missing is the scene's error, at the
      * attribute. A folder given instead brings its own model. */
     if (!dir) {
@@ -230,6 +241,9 @@ bool ab_bake_character_load_with(const ab_scene *sc, const char *dir, const char
         }
     }
     opts.model = model;
+    if (model && opts.model_at.path)
+        snprintf(fwd.model_at, sizeof fwd.model_at, "loading the folder with the model named at %s:%d:%d",
+                 opts.model_at.path, opts.model_at.line, opts.model_at.col);
     bool loaded = load_character(dir, &opts, a, &b->ch, d);
     const ab_joint_limit *limits = NULL;
     bool ok = load_limits(&b->ch, loaded, a, &limits, d);

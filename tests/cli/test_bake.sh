@@ -757,6 +757,17 @@ EOF
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 sys.exit(not max(r["hips_drop"] for r in rows) <= 0.05 * rows[0]["height"])' "$T/kick.jsonl"
+  # A scene's model= that the folder's aliases do not fit: the folder's
+  # errors each name the attribute that swapped the model.
+  ROBOT=$(need_shared rigged/RobotExpressive.glb)
+  printf '<Scene><Character config="%s" model="%s" up="z"/><Static><Plane/></Static><Script><Wait seconds="0.2"/></Script></Scene>\n' \
+    "$(need_shared thesis/animations/protagonist)" "$ROBOT" > "$T/swap.xml"
+  rm -f "$T/swap.bvh"
+  expect_exit 1 "a scene's model that the folder's aliases do not fit" ab bake "$T/swap.xml" -o "$T/swap.bvh"
+  check "... every error names the scene's model=" sh -c '
+n=$(printf "%s\n" "$1" | grep -c ": error: "); w=$(printf "%s\n" "$1" | grep -c "loading the folder with the model named at $2:1:")
+[ "$n" -gt 0 ] && [ "$n" -eq "$w" ]' _ "$ERR" "$T/swap.xml"
+  check "... writing nothing" test ! -e "$T/swap.bvh"
   # A clip that travels (a walk to a stop) carries the character along: the
   # body slid back to its capsule as the clip ended, 1.6 m in 0.2 s with
   # both feet in the air.
