@@ -1112,7 +1112,6 @@ static void test_x_fixture_errors(void **state)
         ab_errcode code;
         const char *needle;
     } cases[] = {
-        {{.bone0 = "nosuch"}, AB_E_UNKNOWN, "nosuch"},
         {{.j2 = "J1"}, AB_E_DUPLICATE, "J1"},
         {{.backwards = true}, AB_E_RANGE, "back in time"},
     };
@@ -1129,6 +1128,32 @@ static void test_x_fixture_errors(void **state)
         assert_int_equal(a.allocated, 0); /* rolled back */
         ab_arena_free(&a);
     }
+}
+
+/* A skin bone no node carries (an exporter that left a joint's frame
+ * out): the model loads, with a warning, its weights left out (the whole
+ * file was refused); the other bones keep theirs. */
+static void test_x_fixture_nodeless_bone(void **state)
+{
+    (void)state;
+    static char buf[16384];
+    xfix fx = {.bone0 = "nosuch"};
+    size_t len = make_x(buf, sizeof buf, &fx);
+    ab_arena a;
+    ab_arena_init(&a);
+    ab_model m;
+    ab_err e;
+    int before = count_warnings;
+    assert_int_equal(bytes_code(buf, len, "x", &a, &m, &e), AB_E_OK);
+    assert_int_equal(count_warnings, before + 1);
+    assert_int_equal(m.nmeshes, 1);
+    const ab_model_mesh *me = &m.meshes[0];
+    check_weights(&m, me);
+    for (long v = 0; v < me->nverts; v++)
+        for (int k = 0; k < 4; k++)
+            if (me->weights[v * 4 + k] > 0)
+                assert_true(me->joints[v * 4 + k] < m.skel.count);
+    ab_arena_free(&a);
 }
 
 /* A hierarchy deeper than AB_MODEL_MAX_DEPTH fails fast and cleanly. */
@@ -1444,6 +1469,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_x_fixture_weights),
         cmocka_unit_test(test_x_fixture_clip),
         cmocka_unit_test(test_x_fixture_errors),
+        cmocka_unit_test(test_x_fixture_nodeless_bone),
         cmocka_unit_test(test_deep_hierarchy),
         cmocka_unit_test(test_obj_numbers),
         cmocka_unit_test(test_missing_and_empty),
