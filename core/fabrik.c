@@ -1677,7 +1677,7 @@ static bool leaf_orient(const fab_run *r, const fab_group *g, int i, ab_quat *ou
         if (p->eff_node[e] != i || !eff[e].has_orient)
             continue;
         ab_quat q = ab_quat_norm(eff[e].orient);
-        if (p->nodes[i].limit >= 0) {
+        if (p->nodes[i].limit >= 0 && p->frames) { /* a limit implies frames */
             bool changed;
             q = apply_limit(r, i, q, &changed, false);
         }
