@@ -2,6 +2,7 @@
  * reference (generated from the tables the readers validate against). */
 #include <getopt.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cmd/cli.h"
@@ -113,6 +114,46 @@ static const char *limits_checked(const ab_character *ch, const limits_check *lc
     return "limits.cfg checked";
 }
 
+/* The stand pose's size on each axis of the character's space: the
+ * tallest is the up axis a scene's <Character up=> names, and its size the
+ * height that scale= brings to the scene's units (a rig 3 cm tall along
+ * Z baked lying on the floor, its size and axis found by trial). */
+static void print_stand_size(const ab_character *ch)
+{
+    const ab_skel *s = &ch->rest;
+    if (ch->default_action < 0 || s->count < 1)
+        return;
+    const ab_action *stand = &ch->actions[ch->default_action].act;
+    if (stand->nkeys < 1)
+        return;
+    ab_xform *model = malloc(sizeof *model * (size_t)s->count);
+    if (!model)
+        return;
+    ab_pose_to_model(s, stand->keys[0].pose, NULL, model);
+    ab_v3 lo = model[0].t, hi = model[0].t;
+    for (int j = 1; j < s->count; j++) {
+        ab_v3 t = model[j].t;
+        lo = ab_v3_make(fmin(lo.x, t.x), fmin(lo.y, t.y), fmin(lo.z, t.z));
+        hi = ab_v3_make(fmax(hi.x, t.x), fmax(hi.y, t.y), fmax(hi.z, t.z));
+    }
+    ab_v3 d = ab_v3_sub(hi, lo);
+    printf("stand pose: %g x %g x %g (X, Y, Z: its joints' extent)", d.x, d.y, d.z);
+    int head = ab_character_find_alias(ch, "HEAD"), lf = ab_character_find_alias(ch, "L_FOOT"),
+        rf = ab_character_find_alias(ch, "R_FOOT");
+    if (head >= 0 && lf >= 0 && rf >= 0) {
+        /* the head over the feet: the up axis, whatever the arms spread */
+        ab_v3 feet = ab_v3_scale(ab_v3_add(model[lf].t, model[rf].t), 0.5);
+        ab_v3 v = ab_v3_sub(model[head].t, feet);
+        double ax = fabs(v.x), ay = fabs(v.y), az = fabs(v.z);
+        int axis = ay >= ax && ay >= az ? 1 : az >= ax ? 2 : 0;
+        double c = axis == 0 ? v.x : axis == 1 ? v.y : v.z;
+        double size = axis == 0 ? d.x : axis == 1 ? d.y : d.z;
+        printf(", the head over the feet along %c%c: %g tall", c < 0 ? '-' : '+', "XYZ"[axis], size);
+    }
+    putchar('\n');
+    free(model);
+}
+
 static void print_summary(const ab_character *ch, const limits_check *lc)
 {
     const ab_skel *s = &ch->rest;
@@ -122,6 +163,7 @@ static void print_summary(const ab_character *ch, const limits_check *lc)
            ch->rest_how, joints, s->count - joints, s->nchannels);
     if (ch->model)
         printf("model: %s: %d clips\n", ch->model_path, ch->model->nclips);
+    print_stand_size(ch);
     int naliased = 0;
     for (int j = 0; j < s->count; j++)
         naliased += ch->alias[j] != NULL;

@@ -186,6 +186,12 @@ done
 ok_if "check the embedded default character" ab config check
 case "$OUT" in *"dynamic bones (no alias): 8 skirt_"*) _ok "the default's skirt bones are dynamic" ;;
   *) _notok "the default's skirt bones are dynamic" "$OUT" ;; esac
+# Its stand pose's size, and which way its head lies over its feet: what a
+# scene's <Character up= scale=> needs (a rig 3 cm tall along Z baked lying
+# on the floor, found out by trial).
+case "$OUT" in *"stand pose: 0.727256 x 1.71 x 0.44 (X, Y, Z: its joints' extent), the head over the feet along +Y: 1.71 tall"*)
+  _ok "the default's stand pose: its size and up axis" ;;
+  *) _notok "the default's stand pose: its size and up axis" "$OUT" ;; esac
 
 ok_if "config reference" ab config reference
 for want in "<Bones> (root)" "<Bone> in <Bones>" "<Animation_config> (root)" \
