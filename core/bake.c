@@ -667,14 +667,9 @@ bool ab_bake_dynamic(const ab_skel *s, const char *const *alias, int j)
     for (int a = s->joints[j].parent; a >= 0; a = s->joints[a].parent)
         if (is_end(alias[a]))
             return false;
-    /* joints come after their parents: those below j follow it */
-    for (int c = j + 1; c < s->count; c++) {
-        int a = s->joints[c].parent;
-        while (a > j)
-            a = s->joints[a].parent;
-        if (a == j && alias[c])
+    for (int c = j + 1; c < s->count; c++)
+        if (alias[c] && ab_skel_below(s, c, j))
             return false;
-    }
     return true;
 }
 
@@ -790,10 +785,7 @@ static bool stand_feet(const bake *b, double *ankle, ab_v3 *at)
             continue;
         double low = INFINITY;
         for (int j = f; j < s->count; j++) {
-            bool below = j == f;
-            for (int a = s->joints[j].parent; a >= f && !below; a = s->joints[a].parent)
-                below = a == f;
-            if (!below)
+            if (!ab_skel_below(s, j, f))
                 continue;
             /* an End Site is a tip itself (its own tip lies beyond it) */
             low = fmin(low, ab_v3_dot(model[j].t, up));

@@ -2,6 +2,13 @@
 
 #include <string.h>
 
+bool ab_skel_below(const ab_skel *s, int j, int a)
+{
+    while (j > a)
+        j = s->joints[j].parent;
+    return j == a && a >= 0;
+}
+
 int ab_skel_find(const ab_skel *s, const char *name)
 {
     for (int i = 0; i < s->count; i++)

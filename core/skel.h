@@ -43,6 +43,9 @@ typedef struct ab_skel {
 
 /* Index of the joint called `name`, or -1. */
 int ab_skel_find(const ab_skel *s, const char *name);
+/* Whether joint j is joint a or lies below it (a descendant). Joints come
+ * after their parents, so only a's successors are looked at. */
+bool ab_skel_below(const ab_skel *s, int j, int a);
 /* The joint's rotation order from its rotation channels; a joint with fewer
  * than three completes the order with the missing axes in XYZ sequence, and
  * one with none reports `fallback`. */
