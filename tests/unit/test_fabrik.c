@@ -934,20 +934,31 @@ static void test_chest_bones_keep_length(void **state)
     ab_arena_free(&a);
 }
 
+/* The reference humanoid's stand pose with the benchmark's limits (make_limits)
+ * and its rest pose; skips the test without the shared data, as NEED_STAND. */
+typedef struct limited_stand {
+    ab_arena a;
+    ab_clip clip;
+    ab_joint_limit lim[MAXJ];
+    ab_limit_frame fr[MAXJ];
+    ab_xform rest[MAXJ];
+} limited_stand;
+
+static void limited_stand_load(limited_stand *h)
+{
+    ab_arena_init(&h->a);
+    NEED_STAND(&h->a, &h->clip);
+    make_limits(&h->clip.skel, h->lim, h->fr);
+    ab_pose_rest(&h->clip.skel, h->rest);
+}
+
 static void test_limits_honoured(void **state)
 {
     (void)state;
     rng = SEED;
-    ab_arena a;
-    ab_arena_init(&a);
-    ab_clip clip;
-    NEED_STAND(&a, &clip);
-    const ab_skel *s = &clip.skel;
-    ab_joint_limit lim[MAXJ];
-    ab_limit_frame fr[MAXJ];
-    make_limits(s, lim, fr);
-    ab_xform rest[MAXJ];
-    ab_pose_rest(s, rest);
+    limited_stand h;
+    limited_stand_load(&h);
+    const ab_skel *s = &h.clip.skel;
     /* hands; hands and head (the neck's cone under the chest, a sub-base,
      * decides where the chest can go); hands and feet; all five */
     const char *names[4][5] = {{"rHand", "lHand"},
@@ -964,20 +975,20 @@ static void test_limits_honoured(void **state)
         for (int k = 0; k < sets; k++) {
             ab_v3 t[5];
             /* reachable within the limits, or pulled beyond them */
-            bent_targets(s, k % 3 ? fr : NULL, (k % 3 ? 60 : 120) * AB_DEG2RAD, ej, neff, t);
+            bent_targets(s, k % 3 ? h.fr : NULL, (k % 3 ? 60 : 120) * AB_DEG2RAD, ej, neff, t);
             for (int e = 0; e < neff; e++)
                 eff[e].target = t[e];
             solve_out o;
             ab_fabrik_job job;
-            job_init(&job, s, rest, eff, neff, &o);
-            job.limits = lim;
+            job_init(&job, s, h.rest, eff, neff, &o);
+            job.limits = h.lim;
             job.nlimits = s->count;
             run_ok(&job);
             assert_true(all_finite(s, &o));
-            check_rigid(s, rest, NULL, &o);
+            check_rigid(s, h.rest, NULL, &o);
             for (int j = 0; j < s->count; j++) {
                 ab_quat d = ab_quat_mul(o.pose[j].r, ab_quat_conj(s->joints[j].rest_rot));
-                double ex = ab_limit_excess(&fr[j], d);
+                double ex = ab_limit_excess(&h.fr[j], d);
                 if (!(ex <= 1e-4))
                     fail_msg("set %d: %s is %.3g rad outside its limit", k, s->joints[j].name, ex);
             }
@@ -1015,7 +1026,7 @@ static void test_limits_honoured(void **state)
     for (int j = 0; j < 4; j++)
         assert_true(ab_limit_excess(&cf[j], o.pose[j].r) <= 1e-4);
     assert_true(o.pos[4].x > 1.0); /* it did lean toward the target */
-    ab_arena_free(&a);
+    ab_arena_free(&h.a);
 }
 
 /* Two bones whose lower joint is a hinge (a knee under a thigh that turns
@@ -1323,16 +1334,9 @@ static void test_limits_body_anchor(void **state)
 {
     (void)state;
     rng = 0x9E3779B97F4A7C15ull; /* the counts below are for this set */
-    ab_arena a;
-    ab_arena_init(&a);
-    ab_clip clip;
-    NEED_STAND(&a, &clip);
-    const ab_skel *s = &clip.skel;
-    ab_joint_limit lim[MAXJ];
-    ab_limit_frame fr[MAXJ];
-    make_limits(s, lim, fr);
-    ab_xform rest[MAXJ];
-    ab_pose_rest(s, rest);
+    limited_stand h;
+    limited_stand_load(&h);
+    const ab_skel *s = &h.clip.skel;
     const char *names[5] = {"rHand", "lHand", "rFoot", "lFoot", "head"};
     int ej[5];
     ab_fabrik_effector eff[5];
@@ -1342,13 +1346,13 @@ static void test_limits_body_anchor(void **state)
     int reached = 0, iterations = 0, sets = 3000;
     for (int k = 0; k < sets; k++) {
         ab_v3 t[5];
-        bent_targets(s, fr, 60 * AB_DEG2RAD, ej, 5, t);
+        bent_targets(s, h.fr, 60 * AB_DEG2RAD, ej, 5, t);
         for (int e = 0; e < 5; e++)
             eff[e].target = t[e];
         solve_out o;
         ab_fabrik_job job;
-        job_init(&job, s, rest, eff, 5, &o);
-        job.limits = lim;
+        job_init(&job, s, h.rest, eff, 5, &o);
+        job.limits = h.lim;
         job.nlimits = s->count;
         run_ok(&job);
         reached += o.st.reached == 5;
@@ -1358,7 +1362,7 @@ static void test_limits_body_anchor(void **state)
     if (reached < 2620 || iterations > 33750)
         fail_msg("%d of %d sets reached in %d iterations, want at least 2620 in at most 33750",
                  reached, sets, iterations);
-    ab_arena_free(&a);
+    ab_arena_free(&h.a);
 }
 
 static void test_poles_honoured(void **state)
@@ -1616,16 +1620,9 @@ static void test_run_does_not_allocate(void **state)
 {
     (void)state;
     rng = SEED;
-    ab_arena a;
-    ab_arena_init(&a);
-    ab_clip clip;
-    NEED_STAND(&a, &clip);
-    const ab_skel *s = &clip.skel;
-    ab_joint_limit lim[MAXJ];
-    ab_limit_frame fr[MAXJ];
-    make_limits(s, lim, fr);
-    ab_xform rest[MAXJ];
-    ab_pose_rest(s, rest);
+    limited_stand h;
+    limited_stand_load(&h);
+    const ab_skel *s = &h.clip.skel;
     int ej[5] = {find(s, "rHand"), find(s, "lHand"), find(s, "rFoot"), find(s, "lFoot"), find(s, "head")};
     ab_fabrik_effector eff[5];
     memset(eff, 0, sizeof eff);
@@ -1634,19 +1631,19 @@ static void test_run_does_not_allocate(void **state)
     ab_fabrik_pole poles[2] = {{find(s, "rShin"), {0, 30, 0}}, {find(s, "lForeArm"), {0, -30, 0}}};
     solve_out o;
     ab_fabrik_job job;
-    job_init(&job, s, rest, eff, 5, &o);
-    job.limits = lim;
+    job_init(&job, s, h.rest, eff, 5, &o);
+    job.limits = h.lim;
     job.nlimits = s->count;
     job.poles = poles;
     job.npoles = 2;
     ab_fabrik_plan *plan;
     ab_err e;
     ab_err_clear(&e);
-    assert_true(ab_fabrik_plan_build(&job, &a, &plan, &e));
+    assert_true(ab_fabrik_plan_build(&job, &h.a, &plan, &e));
     ab_mem_fail_after(0); /* from here every allocation would fail */
     for (int k = 0; k < 30; k++) {
         ab_v3 t[5];
-        bent_targets(s, fr, 60 * AB_DEG2RAD, ej, 5, t);
+        bent_targets(s, h.fr, 60 * AB_DEG2RAD, ej, 5, t);
         for (int q = 0; q < 5; q++)
             eff[q].target = t[q];
         ab_err_clear(&e);
@@ -1659,7 +1656,7 @@ static void test_run_does_not_allocate(void **state)
     long made = ab_mem_count();
     ab_mem_fail_after(-1);
     assert_int_equal(made, 0);
-    ab_arena_free(&a);
+    ab_arena_free(&h.a);
 }
 
 static void test_plan_out_of_memory(void **state)
