@@ -383,9 +383,9 @@ bool ab_reach_head_clearance(const ab_reach *r, ab_phys_world *w, const ab_xform
  * and its lock slide toward where the animation has the ankle, just far
  * enough: the nearest point of that line within reach of the hip. Returns
  * how far they slid. */
-static double keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
+static double keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 lift, ab_v3 *target)
 {
-    ab_v3 d = ab_v3_sub(*target, r->model[r->thigh[k]].t);
+    ab_v3 d = ab_v3_sub(ab_v3_add(*target, lift), r->model[r->thigh[k]].t);
     double reach = 0.98 * r->leg_len[k];
     double c = ab_v3_len2(d) - reach * reach;
     if (c <= 0)
@@ -434,9 +434,10 @@ static bool slope_under(const ab_reach *r, ab_phys_world *w, ab_v3 from, ab_v3 n
  * delta up)| = 0.98 of the leg (a knee that is nearly straight converges
  * slowly); 0 when it reaches. `ankle` gives the place (the pose's ankle,
  * or where a held foot stands); the ground, its height. */
-static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground)
+static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground, ab_v3 lift)
 {
     ab_v3 want = ab_v3_add(ankle, ab_v3_scale(r->up, ground + r->f->foot_offset - up_of(r, ankle)));
+    want = ab_v3_add(want, lift);
     ab_v3 v = ab_v3_sub(want, r->model[r->thigh[k]].t);
     double a = ab_v3_dot(v, r->up), reach = 0.98 * r->leg_len[k];
     double h2 = ab_v3_len2(v) - a * a;
@@ -1191,6 +1192,44 @@ static void pivot_foot(const foot_sole *sole, double angle, ab_v3 *ankle, ab_qua
     *orient = ab_quat_norm(ab_quat_mul(turn, *orient));
 }
 
+/* How far (radians, >= 0) the pose lifts foot k's heel: the angle its
+ * sole (heel to ball, of `sole`) dips below the ground's plane of unit
+ * normal n toward the ball. A planted foot keeps it, turned on its ball
+ * where it holds (heel-off, as the keys roll the foot behind the body onto
+ * its toes): laid flat, the default character's leg behind could not
+ * reach its ankle and pulled the hips down 0.11 H at every step. */
+static double pose_heel_lift(const ab_reach *r, int k, const foot_sole *sole, ab_v3 n)
+{
+    ab_v3 along = ab_quat_rotate(r->model[r->foot[k]].r, ab_v3_sub(sole->ball, sole->heel));
+    double l = ab_v3_len(along), down = l > 0 ? -ab_v3_dot(along, n) / l : 0;
+    return down > 0 ? asin(fmin(down, 1.0)) : 0;
+}
+
+/* How far turning a foot of rotation `orient` by `angle` across its sole
+ * (pivot_foot) moves its ankle. */
+static ab_v3 pivot_shift(const foot_sole *sole, ab_quat orient, double angle)
+{
+    ab_v3 ankle = ab_v3_make(0, 0, 0);
+    pivot_foot(sole, angle, &ankle, &orient);
+    return ankle;
+}
+
+/* Foot k laid flat on ground of normal n: the rest pose's foot turned to
+ * the heading it holds (else `heading`) and tilted onto the slope. */
+static ab_quat flat_foot(const ab_reach *r, int k, ab_v3 n, double heading)
+{
+    double h = r->heading_set[k] ? r->foot_heading[k] : heading;
+    return ab_quat_mul(ab_quat_from_to(r->up, n),
+                       ab_quat_mul(ab_quat_axis_angle(r->up, h), r->rest_foot_rot[k]));
+}
+
+/* Foot k's toe in its own joint's frame, as the pose has it. */
+static ab_v3 toe_in_foot(const ab_reach *r, int k)
+{
+    const ab_xform *m = &r->model[r->foot[k]];
+    return ab_quat_rotate(ab_quat_conj(m->r), ab_v3_sub(toe_at(r, r->model, k), m->t));
+}
+
 /* How far (radians) foot k with model rotation `orient` under a shin of
  * model rotation `shin` lies past its ankle's limit (0 within it). */
 static double ankle_excess(const ab_reach *r, int k, ab_quat shin, ab_quat orient)
@@ -1206,22 +1245,23 @@ static double ankle_excess(const ab_reach *r, int k, ab_quat shin, ab_quat orien
 #define PIVOT_MAX (AB_PI / 2)
 #define PIVOT_HALVINGS 24
 
-/* The pivot nearest to none that brings foot k (rotation `orient`, under a
- * shin of rotation `shin`) within its ankle's limit: as flat as the limit
- * lets it lie, the rest a turn on its heel or its ball. When no pivot does
- * (the foot past the limit sideways or in twist), the one that brings it
- * nearest, and false in *fits. */
+/* The pivot nearest to `base` (the pose's heel lift) that brings foot k
+ * (rotation `orient` laid flat, under a shin of rotation `shin`) within its
+ * ankle's limit: as the pose has it as far as the limit lets it lie, the
+ * rest a turn on its heel or its ball. When no pivot does (the foot past
+ * the limit sideways or in twist), the one that brings it nearest, and
+ * false in *fits. */
 static double pivot_angle(const ab_reach *r, int k, ab_quat shin, const foot_sole *sole,
-                          ab_quat orient, bool *fits)
+                          ab_quat orient, double base, bool *fits)
 {
-    double best = 0, least = ankle_excess(r, k, shin, orient);
+    double best = base, least = ankle_excess(r, k, shin, pivot_turn(sole, orient, base));
     *fits = true;
     if (least <= 0)
-        return 0;
+        return base;
     for (int i = 1; i * PIVOT_STEP <= PIVOT_MAX + 1e-12; i++) {
         double found = NAN;
         for (int side = 1; side >= -1; side -= 2) {
-            double in = side * i * PIVOT_STEP, out = side * (i - 1) * PIVOT_STEP;
+            double in = base + side * i * PIVOT_STEP, out = base + side * (i - 1) * PIVOT_STEP;
             double ex = ankle_excess(r, k, shin, pivot_turn(sole, orient, in));
             if (ex > 0) {
                 if (ex < least - 1e-9)
@@ -1235,7 +1275,7 @@ static double pivot_angle(const ab_reach *r, int k, ab_quat shin, const foot_sol
                 else
                     in = mid;
             }
-            if (!(fabs(in) >= fabs(found)))
+            if (!(fabs(in - base) >= fabs(found - base)))
                 found = in;
         }
         if (!isnan(found))
@@ -1258,11 +1298,11 @@ static double pivot_angle(const ab_reach *r, int k, ab_quat shin, const foot_sol
  * within its limit. Where no pivot brings the ankle within its limit the
  * one nearest does, once the solves agree on it. */
 static bool pivot_settled(const ab_reach *r, int k, const foot_sole *sole, ab_quat flat,
-                          double aimed, double tolerance, double *next)
+                          double base, double aimed, double tolerance, double *next)
 {
     ab_quat shin = r->model[r->knee[k]].r;
     bool fits;
-    double want = pivot_angle(r, k, shin, sole, flat, &fits);
+    double want = pivot_angle(r, k, shin, sole, flat, base, &fits);
     double off = fabs(aimed - want) * sole->length;
     if (fits && off <= tolerance && ankle_excess(r, k, shin, pivot_turn(sole, flat, aimed)) <= 0) {
         *next = aimed;
@@ -1273,8 +1313,8 @@ static bool pivot_settled(const ab_reach *r, int k, const foot_sole *sole, ab_qu
         return true;
     }
     *next = want;
-    if (fits && want != 0 && sole->length > 0)
-        *next += copysign(0.5 * tolerance / sole->length, want);
+    if (fits && want != base && sole->length > 0)
+        *next += copysign(0.5 * tolerance / sole->length, want - base);
     return false;
 }
 
@@ -1503,8 +1543,11 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * it needs, coming down no faster than HIPS_RISE, rather than slide
          * as they rise with the pose: a landing's crouch rising, the stand
          * pose taking over at a stop (a planted foot slid 0.1 H there). */
-        double need_pose = leg_need(r, k, ankle, ground[k]);
-        double need_at = leg_need(r, k, at, ground[k]);
+        ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
+        foot_sole sole = sole_of(r, flat, gnormal[k], toe_in_foot(r, k));
+        ab_v3 lift = pivot_shift(&sole, flat, pose_heel_lift(r, k, &sole, gnormal[k]));
+        double need_pose = leg_need(r, k, ankle, ground[k], lift);
+        double need_at = leg_need(r, k, at, ground[k], lift);
         double rise = HIPS_RISE * r->height * dt;
         double need_held = fmax(need_pose, fmin(need_at, r->feet_drop + rise));
         double need = need_pose + (need_held - need_pose) * r->hold_w[k];
@@ -1622,23 +1665,21 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     foot_sole sole[2];
     ab_v3 flat_target[2];
     ab_quat flat_orient[2];
+    double heel_lift[2] = {0, 0}; /* the pose's, as far as the foot is planted */
     bool pivots[2] = {false, false};
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
         ab_v3 ankle = r->model[r->foot[k]].t;
-        /* the toe in the foot joint's frame */
-        ab_v3 toe = toe_at(r, r->model, k);
-        ab_quat unturn = ab_quat_conj(r->model[r->foot[k]].r);
-        ab_v3 toe_local = ab_quat_rotate(unturn, ab_v3_sub(toe, ankle));
+        ab_v3 toe_local = toe_in_foot(r, k);
         rep->foot[k].ground = has_ground[k] ? ground[k] : NAN;
         double pw = r->plant_w[k], pwg = pw * r->feet_weight;
         /* Planted: flat on the ground, the rest pose's foot turned to its
          * heading (the body's, or the one it holds) and tilted onto the
-         * slope, the ankle at foot_offset, where the foot came down. */
-        ab_quat heading = ab_quat_axis_angle(r->up, r->foot_heading[k]);
-        ab_quat flat = ab_quat_mul(ab_quat_from_to(r->up, gnormal[k]),
-                                   ab_quat_mul(heading, r->rest_foot_rot[k]));
+         * slope, the ankle at foot_offset, where the foot came down; then
+         * turned on its ball as far as the pose lifts its heel. */
+        ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
         sole[k] = sole_of(r, flat, gnormal[k], toe_local);
+        heel_lift[k] = pose_heel_lift(r, k, &sole[k], gnormal[k]) * pwg;
         if (r->ground_w[k] > 0) {
             double h = up_of(r, ankle) - ground[k];
             /* The animated height, planting blended toward the ankle at
@@ -1677,7 +1718,10 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * walking one slides and keeps the ground (the walk cycles here
              * cover less ground than the body, and a walk whose feet let go
              * spends most of its steps in the air). */
-            double slid = r->locked[k] ? keep_in_reach(r, k, ankle, &e->target) : 0;
+            double slid =
+                r->locked[k]
+                    ? keep_in_reach(r, k, ankle, pivot_shift(&sole[k], orient, heel_lift[k]), &e->target)
+                    : 0;
             /* Standing (the walk stopped, a landing's crouch rising), a
              * foot the leg cannot keep steps instead: it lets go, the pose
              * takes it under the body and it plants again; one foot at a
@@ -1716,18 +1760,23 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                 ab_v3_len(push) > 0.005 * r->height)
                 r->released[k] = true;
         }
-        /* The foot held flat stands where it came down; where the ankle's
-         * limit lets it lie only so far, it pivots on its heel or its
-         * ball. The solve finds how far, starting from where the last two
-         * ticks' pivots lead. */
+        /* The foot held flat stands where it came down, turned on its
+         * ball as the pose lifts its heel; where the ankle's limit lets it
+         * lie only so far, it pivots on its heel or its ball. The solve
+         * finds how far, starting from where the last two ticks' pivots
+         * lead. */
         r->stand[k] = flat_target[k] = e->target;
         flat_orient[k] = e->orient;
-        pivots[k] = r->ankle_limited[k] && e->has_orient;
-        if (!pivots[k])
+        pivots[k] = e->has_orient && (r->ankle_limited[k] || heel_lift[k] > 0);
+        if (!pivots[k]) {
             r->pivot[k] = r->pivot_before[k] = 0;
-        double guess = 2 * r->pivot[k] - r->pivot_before[k];
-        r->pivot_before[k] = r->pivot[k];
-        r->pivot[k] = guess;
+        } else if (!r->ankle_limited[k]) {
+            r->pivot[k] = r->pivot_before[k] = heel_lift[k];
+        } else {
+            double guess = 2 * r->pivot[k] - r->pivot_before[k];
+            r->pivot_before[k] = r->pivot[k];
+            r->pivot[k] = guess;
+        }
         pivot_foot(&sole[k], r->pivot[k], &e->target, &e->orient);
     }
     for (int k = 0; k < 2 && r->touch_on; k++) {
@@ -1852,9 +1901,9 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         bool settled[2] = {true, true};
         double next[2] = {0, 0};
         for (int k = 0; k < 2 && r->feet_on; k++)
-            if (pivots[k])
-                settled[k] = pivot_settled(r, k, &sole[k], flat_orient[k], r->pivot[k],
-                                           job.tolerance, &next[k]);
+            if (pivots[k] && r->ankle_limited[k])
+                settled[k] = pivot_settled(r, k, &sole[k], flat_orient[k], heel_lift[k],
+                                           r->pivot[k], job.tolerance, &next[k]);
         bool last = (settled[0] && settled[1]) || solve == PIVOT_SOLVES;
         for (int k = 0; k < 2; k++) {
             if (settled[k])
