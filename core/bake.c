@@ -258,7 +258,8 @@ static bool tick(bake *b, bool step, ab_bake_stats *st_t, struct timespec *t0, a
                            {ab_gait_until_down(&b->gait, AB_BAKE_LEFT),
                             ab_gait_until_down(&b->gait, AB_BAKE_RIGHT)},
                            {ab_gait_swing(&b->gait, AB_BAKE_LEFT),
-                            ab_gait_swing(&b->gait, AB_BAKE_RIGHT)}};
+                            ab_gait_swing(&b->gait, AB_BAKE_RIGHT)},
+                           b->gait.cycle_weight};
     if (!ab_reach_tick(&b->reach, b->world, &b->root, b->local, forward_of(b), b->walker.speed,
                        &cycle, st->grounded, dt, fr, err))
         return false;

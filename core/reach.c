@@ -463,6 +463,10 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground, ab_
  * mid-swing). */
 #define WALK_LIFT 0.2
 
+/* How long (seconds) before a swinging foot comes down the hips start to
+ * come down for it. */
+#define LAND_AHEAD 0.2
+
 /* How fast (H per second) the hips may come down for a held foot behind
  * the body before it takes off instead (toe-off). */
 #define HIPS_RISE 0.5
@@ -1415,6 +1419,11 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                    double dt, ab_bake_frame *rep, ab_err *err)
 {
     int stance = gait->stance;
+    /* As far as the step cycle leads the pose (a walk or a run), a held
+     * foot keeps the heel lift the cycle's keys give it; standing, it lies
+     * flat (a clip's supporting foot rolling onto its toes turned 60
+     * degrees in a frame as it locked) */
+    double cycle_w = fmin(1.0, fmax(0.0, gait->cycle_weight));
     double progress = gait->progress, run_factor = gait->run_factor;
     const ab_skel *s = r->ch->skel;
     const ab_bake_features *f = r->f;
@@ -1545,7 +1554,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * pose taking over at a stop (a planted foot slid 0.1 H there). */
         ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
         foot_sole sole = sole_of(r, flat, gnormal[k], toe_in_foot(r, k));
-        ab_v3 lift = pivot_shift(&sole, flat, pose_heel_lift(r, k, &sole, gnormal[k]));
+        ab_v3 lift = pivot_shift(&sole, flat, pose_heel_lift(r, k, &sole, gnormal[k]) * cycle_w);
         double need_pose = leg_need(r, k, ankle, ground[k], lift);
         double need_at = leg_need(r, k, at, ground[k], lift);
         double rise = HIPS_RISE * r->height * dt;
@@ -1560,13 +1569,17 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         if (stance < 0 && r->locked[k] && r->plant_w[k] > 0.99 && other_holds &&
             (need_at > need_pose + STAND_STEP * r->height || turned > STEP_TURN))
             r->released[k] = r->stepping[k] = true;
-        /* Toe-off: a held foot behind the body that the leg could reach
-         * only with the hips coming down faster than HIPS_RISE lets go.
-         * The keys lift it there, the run's most: held flat on the ground
-         * to the end of its step it pulled the hips down 0.024 H a frame
-         * at every step of a jog. */
+        /* Toe-off: a held foot behind the body whose heel the leg could
+         * put down only with the hips coming down faster than HIPS_RISE
+         * lets go. The keys lift it there, the run's most: held flat on
+         * the ground to the end of its step it pulled the hips down 0.024 H
+         * a frame at every step of a jog. (Its heel lift counts for the
+         * hips, not here: held on its toes to the end of its stance, a
+         * running foot left late and shot after the pose.) */
+        double flat_need = fmax(leg_need(r, k, ankle, ground[k], ab_v3_make(0, 0, 0)),
+                                leg_need(r, k, at, ground[k], ab_v3_make(0, 0, 0)));
         if (stance == k && progress > 0.5 && r->locked[k] &&
-            (fmax(need_pose, need_at) > r->feet_drop + rise || turned >= TURN_HOLD))
+            (flat_need > r->feet_drop + rise || turned >= TURN_HOLD))
             r->released[k] = true;
         bool lifted = stance == -1 && up_of(r, ankle) - body_up - f->foot_offset > POSE_LIFT * r->height;
         bool planted = (stance == -1 || stance == k) && has_ground[k] && !r->released[k] && !lifted;
@@ -1621,7 +1634,17 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->lock[k] = ankle;
         r->lock_set[k] = true;
         r->locked[k] = holds;
-        if (r->plant_w[k] > 0 && r->feet_weight > 0) {
+        /* A swinging foot brings the hips down ahead of its stance, for
+         * the ground under it, over the last LAND_AHEAD of its swing: with
+         * the heels behind the body lifting as the keys lift them, the hips
+         * stand high as the foot ahead lands, and met only as it planted,
+         * the leg could not reach the ground (its toes caught a bar it came
+         * down in front of). */
+        double landing_soon = has_ground[k] && !planted && !r->released[k] && stance != -1 && stance != k
+                            ? 1.0 - smoothstep(gait->until_down[k] / LAND_AHEAD)
+                            : 0.0;
+        double counts = fmax(r->plant_w[k], landing_soon);
+        if (counts > 0 && r->feet_weight > 0) {
             /* as much as the foot is planted, and its ground counts: a
              * foot coming down ahead of the body brings the hips down as
              * it plants, not all at once at the switch of stance (a 5 cm
@@ -1630,7 +1653,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * foot it was still lifting: a foot behind on a lower step was
              * snatched up into the next riser); one that took off brings
              * them no further down than they may come */
-            double weighted = need * r->plant_w[k] * r->ground_w[k];
+            double weighted = need * counts * r->ground_w[k];
             if (!planted)
                 weighted = fmin(weighted, r->feet_drop + rise);
             need_drop = fmax(need_drop, weighted);
@@ -1679,7 +1702,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * turned on its ball as far as the pose lifts its heel. */
         ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
         sole[k] = sole_of(r, flat, gnormal[k], toe_local);
-        heel_lift[k] = pose_heel_lift(r, k, &sole[k], gnormal[k]) * pwg;
+        heel_lift[k] = pose_heel_lift(r, k, &sole[k], gnormal[k]) * pwg * cycle_w;
+        r->step_w[k] = ab_ramp(&r->step_lin[k], r->stepping[k] ? 1.0 : 0.0, dt, tau);
         if (r->ground_w[k] > 0) {
             double h = up_of(r, ankle) - ground[k];
             /* The animated height, planting blended toward the ankle at
@@ -1693,9 +1717,12 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             double peak = f->foot_swing_lift * (WALK_LIFT + (1.0 - WALK_LIFT) * run_factor);
             double lift = peak * swing_lift_shape(r, k, gait->swing[k]);
             /* a step standing lifts the foot as its plant lets go and sets
-             * it down as it plants again (the pose has it on the ground) */
+             * it down as it plants again (the pose has it on the ground);
+             * one that begins off its plant (let go at a stop, the hips
+             * risen past its reach) eases its lift in: it rose 0.03 H in a
+             * frame */
             if (r->stepping[k])
-                lift = f->foot_swing_lift * WALK_LIFT * (1.0 - pw);
+                lift = f->foot_swing_lift * WALK_LIFT * fmin(1.0 - pw, r->step_w[k]);
             double posed = h + (f->foot_offset - h) * pwg;
             double floor = f->foot_offset + lift + (clear[k] - ground[k]) * (1 - pwg);
             double dh = fmax(posed, floor) - h;
@@ -1726,7 +1753,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * foot the leg cannot keep steps instead: it lets go, the pose
              * takes it under the body and it plants again; one foot at a
              * time, the other holding. */
-            bool steps = stance < 0 && other_foot_holds(r, k);
+            bool steps = stance < 0 && other_foot_holds(r, k) && pw > 0.99;
             if (slid > RELEASE_SLIDE * r->height && (run_factor >= 0.5 || steps)) {
                 r->released[k] = true;
                 r->stepping[k] = steps;

@@ -103,14 +103,19 @@
  * ab_ramp (gait.h): they start and stop moving with zero speed, so no
  * joint pops from one tick to the next.
  *
- * Heel and toe. Where the character's limits give an ankle a limit, its
- * foot lies flat (or as the blend above turns it) only as far as the limit
- * lets it under the solved shin; the rest is a pivot across the foot about
- * the edge of its sole that stays on the ground: the ball (the ground
- * under the toe of the foot laid flat) when the shin leans forward, the
- * heel lifting (heel-off, toe-off, a deep duck), or the heel (the ground
- * under the ankle) when it leans back, the toes up. The pivot is the
- * smallest that brings the ankle within its limit (a search in 2 degree
+ * Heel and toe. A planted foot keeps the heel lift its pose has (the
+ * angle its sole dips toward its ball, times its plant): it turns on its
+ * ball by that much, the ball holding where it came down, and the hips'
+ * drop counts the ankle that lift raises (a walk's keys roll the foot
+ * behind the body onto its toes). Where the character's limits give an
+ * ankle a limit, its foot lies so (or as the blend above turns it) only as
+ * far as the limit lets it under the solved shin; the rest is a pivot
+ * across the foot about the edge of its sole that stays on the ground: the
+ * ball (the ground under the toe of the foot laid flat) when the shin
+ * leans forward, the heel lifting (heel-off, toe-off, a deep duck), or the
+ * heel (the ground under the ankle) when it leans back, the toes up. The
+ * pivot is the one nearest the pose's lift that brings the ankle within
+ * its limit (a search in 2 degree
  * steps out to 90 either way, then halving); what no pivot brings within
  * it (sideways, the twist) the limit's own clamp takes off. The ankle's
  * target turns with the pivot, so the leg is solved for where the pivot
@@ -208,6 +213,9 @@ typedef struct ab_reach {
     double held_heading[2], foot_heading[2];
     bool heading_set[2];
     bool stepping[2]; /* standing, let go to step into the pose: it lifts */
+    /* how far such a step's lift has come in (0..1, eased by ab_ramp from
+     * when the step begins, so a foot already off its plant rises smoothly) */
+    double step_w[2], step_lin[2];
     double last_ground[2];      /* the ground under each foot when last seen */
     bool ground_seen[2];
     double ground_w[2], ground_lin[2]; /* how much the ground under each foot counts (eased) */
@@ -263,6 +271,7 @@ typedef struct ab_reach_gait {
     double progress;      /* ab_gait_step_progress */
     double until_down[2]; /* ab_gait_until_down, per foot (AB_BAKE_LEFT, AB_BAKE_RIGHT) */
     double swing[2];      /* ab_gait_swing, per foot */
+    double cycle_weight;  /* ab_gait.cycle_weight: how far the step cycle leads the pose */
 } ab_reach_gait;
 
 /* One physics tick of dt seconds (0 for the state at time 0). local: the
