@@ -465,7 +465,7 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground, ab_
 
 /* How long (seconds) before a swinging foot comes down the hips start to
  * come down for it. */
-#define LAND_AHEAD 0.2
+#define LAND_AHEAD 0.3
 
 /* How fast (H per second) the hips may come down for a held foot behind
  * the body before it takes off instead (toe-off). */
@@ -1046,7 +1046,9 @@ static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effec
     e->target = ab_v3_add(e->target, back);
     if (r->locked[k]) {
         r->lock[k] = ab_v3_add(r->lock[k], back);
-        if (ab_v3_len(back) > 0)
+        /* more than a slide's worth: a toe that grazes the riser's face by
+         * a few micrometres (a foot landing 2 cm short of a bar) stands */
+        if (ab_v3_len(back) > RELEASE_SLIDE * r->height)
             r->released[k] = true;
     } else {
         r->toe_back[k] = ab_v3_add(r->toe_back[k], back);
@@ -1419,11 +1421,12 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                    double dt, ab_bake_frame *rep, ab_err *err)
 {
     int stance = gait->stance;
-    /* As far as the step cycle leads the pose (a walk or a run), a held
-     * foot keeps the heel lift the cycle's keys give it; standing, it lies
-     * flat (a clip's supporting foot rolling onto its toes turned 60
-     * degrees in a frame as it locked) */
-    double cycle_w = fmin(1.0, fmax(0.0, gait->cycle_weight));
+    /* As far as a walk cycle leads the pose, a held foot keeps the heel
+     * lift the cycle's keys give it; standing, it lies flat (a clip's
+     * supporting foot rolling onto its toes turned 60 degrees in a frame as
+     * it locked), and so does a running one, whose contact is short (rolled
+     * onto its ball, it slid 0.024 H along the ground as it lifted off) */
+    double cycle_w = fmin(1.0, fmax(0.0, gait->cycle_weight)) * fmax(0.0, 1.0 - gait->run_factor);
     double progress = gait->progress, run_factor = gait->run_factor;
     const ab_skel *s = r->ch->skel;
     const ab_bake_features *f = r->f;
