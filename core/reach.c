@@ -1718,7 +1718,20 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * above: blended down with the plant, a runner's foot skimmed
              * the floor 1-2 cm up for the last 20 cm before it landed. */
             double peak = f->foot_swing_lift * (WALK_LIFT + (1.0 - WALK_LIFT) * run_factor);
-            double lift = peak * swing_lift_shape(r, k, gait->swing[k]);
+            /* a swing that the stop cuts short (the cycle handing the pose
+             * over to the stand's) sets its foot down as a spring does, from
+             * the speed it had, and as it plants: at once, the ankle fell
+             * 4 cm in a frame */
+            double shape = swing_lift_shape(r, k, gait->swing[k]), cut = 1.0;
+            if (stance == -1 && shape < r->lift_shape[k]) {
+                shape = fmax(shape, ab_follow(&r->lift_shape[k], &r->lift_rate[k], shape, dt,
+                                              tau, 1.0));
+                cut = 1.0 - pwg;
+            } else {
+                r->lift_rate[k] = dt > 0 ? (shape - r->lift_shape[k]) / dt : 0;
+            }
+            r->lift_shape[k] = shape;
+            double lift = peak * shape * cut;
             /* a step standing lifts the foot as its plant lets go and sets
              * it down as it plants again (the pose has it on the ground);
              * one that begins off its plant (let go at a stop, the hips

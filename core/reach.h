@@ -54,9 +54,11 @@
  * animation (the gait matches its cycle to the speed, so the leg reaches
  * it through the step): the hips come down as far as a held foot needs
  * (a landing's crouch rising, the stand pose taking over at a stop), no
- * faster than HIPS_RISE (0.5 H/s); a held foot behind the body that the
- * leg could reach only with the hips coming down faster takes off
- * (toe-off), and brings them no further down as it lifts; standing, a
+ * faster than HIPS_RISE (0.5 H/s), and for a swinging foot, over the last
+ * LAND_AHEAD (0.3 s) before it comes down, as far as the ground under it
+ * will need; a held foot behind the body whose heel the leg could put
+ * down only with the hips coming down faster takes off (toe-off), and
+ * brings them no further down as it lifts; standing, a
  * held foot that keeps them more than STAND_STEP lower than the pose
  * would, or that the body has turned more than STEP_TURN (10 degrees)
  * from, steps into the pose (it lets go, lifts by the walk's swing lift as
@@ -103,8 +105,9 @@
  * ab_ramp (gait.h): they start and stop moving with zero speed, so no
  * joint pops from one tick to the next.
  *
- * Heel and toe. A planted foot keeps the heel lift its pose has (the
- * angle its sole dips toward its ball, times its plant): it turns on its
+ * Heel and toe. Walking, a planted foot keeps the heel lift its pose has
+ * (the angle its sole dips toward its ball, times its plant, the walk
+ * cycle's weight and one less the run factor): it turns on its
  * ball by that much, the ball holding where it came down, and the hips'
  * drop counts the ankle that lift raises (a walk's keys roll the foot
  * behind the body onto its toes). Where the character's limits give an
@@ -227,6 +230,9 @@ typedef struct ab_reach {
      * swing began here, and at the last tick: a walk from standing starts
      * its cycle part way through a swing, and the lift starts from there. */
     double swing_from[2], swing_last[2];
+    /* the swing's lift shape at the last tick and its rate (a swing the
+     * stop cuts short eases down from it) */
+    double lift_shape[2], lift_rate[2];
     /* Each toe where the last tick left it (scene space), and how far a
      * riser in its way holds an unheld foot back (flat; followed back to
      * nothing, its rate): see toe_block. */

@@ -124,6 +124,26 @@ bake_checks "flat walk" "$T/flat.jsonl" feet skate:0.05 hips:0.01 "pops:$T/flat.
 # foot turns on holds: skate takes the slower of heel and ball.
 bake_checks "flat walk" "$T/flat.jsonl" "joints:$T/flat.bvh:$AB_ROOT/config/default" penetrate
 
+# A level walk at 1.2 m/s: the keys roll the foot behind the body onto its
+# toes. Held flat there, the leg behind pulled the hips 0.072 H down at
+# every step (a 13 cm bob, the walk a crouch); now the planted foot keeps
+# the keys' heel lift, turned on its ball, and the hips come down ahead of
+# each landing: 0.032 H at most. The stop set the swinging foot down 4 cm
+# in a frame (the knee turned 16.7 degrees).
+ok_if "a level walk bakes" ab bake -q "$S/level_walk.xml" -o "$T/level.bvh" --report "$T/level.jsonl"
+ok_if "its positions" ab positions "$T/level.bvh" --frames all -q -o "$T/level.json"
+bake_checks "level walk" "$T/level.jsonl" feet penetrate skate:0.05 hold:0.005:0.002 \
+  "turns:$T/level.bvh:12" "pops:$T/level.json:150" "joints:$T/level.bvh:$AB_ROOT/config/default"
+check "... the hips within 0.04 H of the stand's, the feet behind on their balls" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+H, stand = rows[0]["height"], rows[0]["hips_height"]
+walk = [r for r in rows if r["cycle_weight"] > 0.99]
+rolled = sum(1 for r in walk for s in ("left", "right") if r["feet"][s]["planted"]
+             and r["feet"][s]["pivot"] > 0.3 and r["feet"][s]["ground_gap"] < 1e-3 * H)
+low = min(r["hips_height"] for r in walk)
+sys.exit(not (len(walk) > 100 and stand - low <= 0.04 * H and rolled >= 20))' "$T/level.jsonl"
+
 # The same walk on ankles that bend little (15 degrees up and 5 down, where
 # the default's bend 35 and 50): the planted foot rolls further onto its
 # ball (to 47 degrees, where the default's rolls to 21), and the swinging
