@@ -1426,7 +1426,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
      * supporting foot rolling onto its toes turned 60 degrees in a frame as
      * it locked), and so does a running one, whose contact is short (rolled
      * onto its ball, it slid 0.024 H along the ground as it lifted off) */
-    double cycle_w = fmin(1.0, fmax(0.0, gait->cycle_weight)) * fmax(0.0, 1.0 - gait->run_factor);
+    double heel_w = fmin(1.0, fmax(0.0, gait->cycle_weight)) * fmax(0.0, 1.0 - gait->run_factor);
     double progress = gait->progress, run_factor = gait->run_factor;
     const ab_skel *s = r->ch->skel;
     const ab_bake_features *f = r->f;
@@ -1557,7 +1557,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * pose taking over at a stop (a planted foot slid 0.1 H there). */
         ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
         foot_sole sole = sole_of(r, flat, gnormal[k], toe_in_foot(r, k));
-        ab_v3 lift = pivot_shift(&sole, flat, pose_heel_lift(r, k, &sole, gnormal[k]) * cycle_w);
+        ab_v3 lift = pivot_shift(&sole, flat, pose_heel_lift(r, k, &sole, gnormal[k]) * heel_w);
         double need_pose = leg_need(r, k, ankle, ground[k], lift);
         double need_at = leg_need(r, k, at, ground[k], lift);
         double rise = HIPS_RISE * r->height * dt;
@@ -1643,9 +1643,10 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * stand high as the foot ahead lands, and met only as it planted,
          * the leg could not reach the ground (its toes caught a bar it came
          * down in front of). */
-        double landing_soon = has_ground[k] && !planted && !r->released[k] && stance != -1 && stance != k
-                            ? 1.0 - smoothstep(gait->until_down[k] / LAND_AHEAD)
-                            : 0.0;
+        bool swinging = stance != -1 && stance != k && !r->released[k];
+        double landing_soon = swinging && has_ground[k] && !planted
+                                  ? 1.0 - smoothstep(gait->until_down[k] / LAND_AHEAD)
+                                  : 0.0;
         double counts = fmax(r->plant_w[k], landing_soon);
         if (counts > 0 && r->feet_weight > 0) {
             /* as much as the foot is planted, and its ground counts: a
@@ -1705,7 +1706,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * turned on its ball as far as the pose lifts its heel. */
         ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
         sole[k] = sole_of(r, flat, gnormal[k], toe_local);
-        heel_lift[k] = pose_heel_lift(r, k, &sole[k], gnormal[k]) * pwg * cycle_w;
+        heel_lift[k] = pose_heel_lift(r, k, &sole[k], gnormal[k]) * pwg * heel_w;
         r->step_w[k] = ab_ramp(&r->step_lin[k], r->stepping[k] ? 1.0 : 0.0, dt, tau);
         if (r->ground_w[k] > 0) {
             double h = up_of(r, ankle) - ground[k];
