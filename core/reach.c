@@ -212,12 +212,20 @@ bool ab_reach_init(ab_reach *r, const ab_bake_character *ch, const ab_bake_featu
             r->leg_len[k] = ab_v3_dist(r->model[r->thigh[k]].t, r->model[r->knee[k]].t) +
                             ab_v3_dist(r->model[r->knee[k]].t, r->model[r->foot[k]].t);
         if (arms) {
-            /* Palm: down in the rest pose (a T-pose), across the bone. */
+            /* Palm: down in the rest pose (a T-pose), square to the bone:
+             * an A-pose's hand slopes down 30 degrees, and its palm taken
+             * straight down was laid on a wall 30 degrees off the wall's
+             * face, held 12 cm off it by the fingers. */
             int h = r->hand[k];
             ab_v3 tip = ab_bake_tip(ch, r->model, h);
             ab_quat inv = ab_quat_conj(r->model[h].r);
-            r->hand_bone[k] = ab_quat_rotate(inv, ab_v3_sub(tip, r->model[h].t));
-            r->hand_palm[k] = ab_quat_rotate(inv, ab_v3_scale(up, -1));
+            ab_v3 bone = ab_quat_rotate(inv, ab_v3_sub(tip, r->model[h].t));
+            ab_v3 palm = ab_quat_rotate(inv, ab_v3_scale(up, -1));
+            double b2 = ab_v3_len2(bone), along = ab_v3_dot(palm, bone);
+            if (b2 > 0 && fabs(along) > 1e-9 * sqrt(b2))
+                palm = ab_v3_norm_or(ab_v3_sub(palm, ab_v3_scale(bone, along / b2)), palm);
+            r->hand_bone[k] = bone;
+            r->hand_palm[k] = palm;
         }
     }
     r->hand_radius = 0.015 * height;

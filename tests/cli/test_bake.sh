@@ -811,3 +811,40 @@ sys.exit(not (went > 0.5 * H and step < 0.05 * H and math.hypot(hip[-1][0] - end
 else
   skip_test "reference scene" "../shared/testdata is not there"
 fi
+
+# A model in an A-pose (RiggedFigure: its arms slope 30 degrees down at
+# rest) reaching for a wall beside its walk: its palm, taken straight down
+# from the rest pose rather than square to the sloping hand, was laid 30
+# degrees off the wall's face, and the fingers held the hand 0.125 m off it
+# while the report said contact at full weight.
+RIG=$(need_shared rigged/RiggedFigure/RiggedFigure.gltf)
+if [ -n "$RIG" ]; then
+  mkdir "$T/rfig"
+  ok_if "an A-pose model's clip converts" ab convert "$RIG" --clip clip0 -o "$T/rfig/clip0.bvh" -q
+  ok_if "... its first frame is the stand pose" ab convert "$T/rfig/clip0.bvh" --frames 0:1 -o "$T/rfig/stand.bvh" -q
+  {
+    echo "<Bones model=\"$RIG\">"
+    for a in HIP:2 ABDOMEN:11 CHEST:12 NECK:19 HEAD:20 L_U_ARM:16 L_L_ARM:17 L_HAND:18 R_U_ARM:13 \
+             R_L_ARM:14 R_HAND:15 L_U_LEG:7 L_L_LEG:8 L_FOOT:9 R_U_LEG:3 R_L_LEG:4 R_FOOT:5; do
+      echo "  <Bone name=\"nodes[${a#*:}]\" alias=\"${a%:*}\"/>"
+    done
+    echo "</Bones>"
+  } > "$T/rfig/bones.cfg"
+  cat > "$T/rfig/actions.cfg" <<'CFG'
+<Animation_config default="stand">
+  <Action name="stand" cancelable="true"><Keyframe path="stand.bvh" time="0.2"/></Action>
+</Animation_config>
+CFG
+  cat > "$T/rfig_wall.xml" <<'XML'
+<Scene><Character config="rfig" up="z" scale="1.5"/>
+  <Static><Plane name="floor"/><Box name="wall" position="0.45 1 2" size="0.2 2 2"/></Static>
+  <Script><Wait seconds="0.3"/><Walk to="0 0 3" speed="1"/><Stop/></Script></Scene>
+XML
+  ok_if "an A-pose model walking along a wall bakes" ab bake -q "$T/rfig_wall.xml" -o "$T/rfig_wall.bvh" \
+    --report "$T/rfig_wall.jsonl"
+  check "... its hand lies on the wall while it touches it" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+gaps = [r["hands"]["left"]["gap"] for r in rows if r["hands"]["left"]["weight"] > 0.99]
+sys.exit(not (len(gaps) > 50 and max(gaps) < 0.01))' "$T/rfig_wall.jsonl"
+fi
