@@ -1064,6 +1064,10 @@ static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effec
     return true;
 }
 
+/* A hand's push off its wall (a fraction of the height) that eases in over
+ * the whole of its reach's weight. */
+#define PUSH_SPAN 0.15
+
 /* On the way to its wall, hand k (its joint and its fingers, as effector e
  * places and turns it) stays on the near side of the wall's plane by the
  * hand's radius: the straight way from where the arm swings to the wall
@@ -1071,11 +1075,6 @@ static bool keep_toes_back(ab_reach *r, ab_phys_world *w, int k, ab_fabrik_effec
  * where the goal turns the palm from. */
 static void keep_off_wall(const ab_reach *r, int k, ab_fabrik_effector *e)
 {
-    /* eased in with the reach (all of it from a weight of 0.2): the
-     * walking pose can swing the hand into a wall before the wall is in
-     * reach, and the whole push at once moved it 10 cm and turned the
-     * upper arm 57 degrees in the reach's first frame */
-    double in = smoothstep(r->hand_w[k] / 0.2);
     ab_v3 n = ab_v3_scale(ab_quat_rotate(r->hand_goal_rot[k], r->hand_palm[k]), -1);
     ab_v3 on_wall = ab_v3_sub(r->hand_goal[k], ab_v3_scale(n, r->hand_radius * 1.15));
     ab_v3 tip = ab_v3_add(e->target, ab_quat_rotate(e->orient, r->hand_bone[k]));
@@ -1083,6 +1082,15 @@ static void keep_off_wall(const ab_reach *r, int k, ab_fabrik_effector *e)
     double need = 0;
     for (int q = 0; q < 3; q++)
         need = fmax(need, AB_BAKE_HAND_RADIUS * r->height - ab_v3_dot(ab_v3_sub(points[q], on_wall), n));
+    /* eased in with the reach (all of it from a weight of 0.2, a longer
+     * push over more of the reach, the whole of it for PUSH_SPAN): the
+     * walking pose can swing the hand into a wall before the wall is in
+     * reach, and the whole push at once moved it 10 cm and turned the
+     * upper arm 57 degrees in the reach's first frame; an A-pose's arm
+     * walking into a wall's end, pushed 36 cm over 0.2 of the reach, moved
+     * 23 cm a frame and turned the elbow 48 degrees */
+    double span = fmin(1.0, fmax(0.2, need / (PUSH_SPAN * r->height)));
+    double in = smoothstep(r->hand_w[k] / span);
     e->target = ab_v3_add(e->target, ab_v3_scale(n, need * in));
 }
 
@@ -1434,7 +1442,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
      * supporting foot rolling onto its toes turned 60 degrees in a frame as
      * it locked), and so does a running one, whose contact is short (rolled
      * onto its ball, it slid 0.024 H along the ground as it lifted off) */
-    double heel_w = fmin(1.0, fmax(0.0, gait->cycle_weight)) * fmax(0.0, 1.0 - gait->run_factor);
+    double heel_w = fmin(1.0, fmax(0.0, gait->cycle_weight)) * fmax(0.0, 1.0 - 3.0 * gait->run_factor);
     double progress = gait->progress, run_factor = gait->run_factor;
     const ab_skel *s = r->ch->skel;
     const ab_bake_features *f = r->f;
@@ -1580,17 +1588,14 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         if (stance < 0 && r->locked[k] && r->plant_w[k] > 0.99 && other_holds &&
             (need_at > need_pose + STAND_STEP * r->height || turned > STEP_TURN))
             r->released[k] = r->stepping[k] = true;
-        /* Toe-off: a held foot behind the body whose heel the leg could
-         * put down only with the hips coming down faster than HIPS_RISE
-         * lets go. The keys lift it there, the run's most: held flat on
-         * the ground to the end of its step it pulled the hips down 0.024 H
-         * a frame at every step of a jog. (Its heel lift counts for the
-         * hips, not here: held on its toes to the end of its stance, a
-         * running foot left late and shot after the pose.) */
-        double flat_need = fmax(leg_need(r, k, ankle, ground[k], ab_v3_make(0, 0, 0)),
-                                leg_need(r, k, at, ground[k], ab_v3_make(0, 0, 0)));
+        /* Toe-off: a held foot behind the body that the leg could reach
+         * (on its ball, as far as it keeps the keys' heel lift) only with
+         * the hips coming down faster than HIPS_RISE lets go. The keys lift
+         * it there, the run's most: held flat on the ground to the end of
+         * its step it pulled the hips down 0.024 H a frame at every step of
+         * a jog. */
         if (stance == k && progress > 0.5 && r->locked[k] &&
-            (flat_need > r->feet_drop + rise || turned >= TURN_HOLD))
+            (fmax(need_pose, need_at) > r->feet_drop + rise || turned >= TURN_HOLD))
             r->released[k] = true;
         bool lifted = stance == -1 && up_of(r, ankle) - body_up - f->foot_offset > POSE_LIFT * r->height;
         bool planted = (stance == -1 || stance == k) && has_ground[k] && !r->released[k] && !lifted;
@@ -1759,8 +1764,18 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             double over = (clear[k] - ground[k] + 0.005 * r->height) * (1 - pwg);
             dh += fmax(0, over - toe_h);
             /* Ground that has gone (past a ledge) fades out of the correction. */
-            ab_v3 slide = ab_v3_scale(flat_part(r, ab_v3_sub(r->lock[k], ankle)),
-                                      r->hold_w[k] * r->feet_weight);
+            ab_v3 off = flat_part(r, ab_v3_sub(r->lock[k], ankle));
+            double held_w = r->hold_w[k] * r->feet_weight;
+            ab_v3 slide = ab_v3_scale(off, held_w);
+            /* Walking, a foot letting go where the pose has it further
+             * back (a slow walk's keys carry the foot back faster than the
+             * body goes on) keeps where it stood along the way until the
+             * pose's swing brings it past: eased back to the pose, it was
+             * thrown 0.2-0.37 m back before it swung forward. */
+            ab_v3 onward = ab_v3_norm_or(flat_part(r, forward), ab_v3_make(0, 0, 0));
+            double back = ab_v3_dot(off, onward);
+            if (stance != -1 && !r->locked[k] && back > 0)
+                slide = ab_v3_add(slide, ab_v3_scale(onward, back * (r->feet_weight - held_w)));
             ab_v3 fix = ab_v3_add(slide, ab_v3_scale(r->up, dh));
             e->target = ab_v3_add(ankle, ab_v3_scale(fix, r->ground_w[k]));
             e->has_orient = 1;
