@@ -391,9 +391,9 @@ bool ab_reach_head_clearance(const ab_reach *r, ab_phys_world *w, const ab_xform
  * and its lock slide toward where the animation has the ankle, just far
  * enough: the nearest point of that line within reach of the hip. Returns
  * how far they slid. */
-static double keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 lift, ab_v3 *target)
+static double keep_in_reach(ab_reach *r, int k, ab_v3 ankle, ab_v3 *target)
 {
-    ab_v3 d = ab_v3_sub(ab_v3_add(*target, lift), r->model[r->thigh[k]].t);
+    ab_v3 d = ab_v3_sub(*target, r->model[r->thigh[k]].t);
     double reach = 0.98 * r->leg_len[k];
     double c = ab_v3_len2(d) - reach * reach;
     if (c <= 0)
@@ -474,6 +474,13 @@ static double leg_need(const ab_reach *r, int k, ab_v3 ankle, double ground, ab_
 /* How long (seconds) before a swinging foot comes down the hips start to
  * come down for it. */
 #define LAND_AHEAD 0.3
+
+/* Walking, a held foot behind the body lets go once the pose lifts its
+ * toes more than this (a fraction of the height) off the ground: the keys'
+ * own toe-off, once the other foot is down. Held on its ball to the end of
+ * its stance, a foot of a 2 m/s walk left late and swung after the pose,
+ * the knee turning 23 degrees a frame. */
+#define TOE_OFF 0.01
 
 /* How fast (H per second) the hips may come down for a held foot behind
  * the body before it takes off instead (toe-off). */
@@ -1201,17 +1208,34 @@ static ab_quat pivot_turn(const foot_sole *sole, ab_quat orient, double angle)
     return ab_quat_norm(ab_quat_mul(across_turn(sole, orient, angle), orient));
 }
 
-/* The foot at *ankle with rotation *orient turned by `angle` about its
- * ball (angle > 0: the heel lifts) or its heel (< 0: the toes lift), that
- * edge staying where it is. */
-static void pivot_foot(const foot_sole *sole, double angle, ab_v3 *ankle, ab_quat *orient)
+/* The foot at *ankle with rotation *orient turned by `angle` across its
+ * sole about its ball (on_ball) or its heel, that edge staying where it
+ * is. */
+static void turn_about(const foot_sole *sole, double angle, bool on_ball, ab_v3 *ankle,
+                       ab_quat *orient)
 {
     if (angle == 0)
         return;
-    ab_v3 edge = ab_v3_add(*ankle, ab_quat_rotate(*orient, angle > 0 ? sole->ball : sole->heel));
+    ab_v3 edge = ab_v3_add(*ankle, ab_quat_rotate(*orient, on_ball ? sole->ball : sole->heel));
     ab_quat turn = across_turn(sole, *orient, angle);
     *ankle = ab_v3_add(edge, ab_quat_rotate(turn, ab_v3_sub(*ankle, edge)));
     *orient = ab_quat_norm(ab_quat_mul(turn, *orient));
+}
+
+/* The foot at *ankle with rotation *orient turned by `angle` about its
+ * ball (angle > 0: the heel lifts) or its heel (< 0: the toes lift), that
+ * edge staying where it is. A foot already on its ball, its heel lifted by
+ * `lifted` (>= 0), turns back about its ball until it lies flat, and only
+ * past that about its heel. */
+static void pivot_foot(const foot_sole *sole, double angle, double lifted, ab_v3 *ankle,
+                       ab_quat *orient)
+{
+    if (angle < 0 && lifted > 0) {
+        double back = fmax(angle, -lifted);
+        turn_about(sole, back, true, ankle, orient);
+        angle -= back;
+    }
+    turn_about(sole, angle, angle > 0, ankle, orient);
 }
 
 /* How far (radians, >= 0) the pose lifts foot k's heel: the angle its
@@ -1232,7 +1256,7 @@ static double pose_heel_lift(const ab_reach *r, int k, const foot_sole *sole, ab
 static ab_v3 pivot_shift(const foot_sole *sole, ab_quat orient, double angle)
 {
     ab_v3 ankle = ab_v3_make(0, 0, 0);
-    pivot_foot(sole, angle, &ankle, &orient);
+    pivot_foot(sole, angle, 0, &ankle, &orient);
     return ankle;
 }
 
@@ -1267,23 +1291,23 @@ static double ankle_excess(const ab_reach *r, int k, ab_quat shin, ab_quat orien
 #define PIVOT_MAX (AB_PI / 2)
 #define PIVOT_HALVINGS 24
 
-/* The pivot nearest to `base` (the pose's heel lift) that brings foot k
- * (rotation `orient` laid flat, under a shin of rotation `shin`) within its
- * ankle's limit: as the pose has it as far as the limit lets it lie, the
- * rest a turn on its heel or its ball. When no pivot does (the foot past
- * the limit sideways or in twist), the one that brings it nearest, and
- * false in *fits. */
+/* The pivot nearest to none that brings foot k (rotation `orient`, laid
+ * on the ground as the pose's heel lift has it, under a shin of rotation
+ * `shin`) within its ankle's limit: as it lies as far as the limit lets
+ * it, the rest a turn on its heel or its ball. When no pivot does (the
+ * foot past the limit sideways or in twist), the one that brings it
+ * nearest, and false in *fits. */
 static double pivot_angle(const ab_reach *r, int k, ab_quat shin, const foot_sole *sole,
-                          ab_quat orient, double base, bool *fits)
+                          ab_quat orient, bool *fits)
 {
-    double best = base, least = ankle_excess(r, k, shin, pivot_turn(sole, orient, base));
+    double best = 0, least = ankle_excess(r, k, shin, orient);
     *fits = true;
     if (least <= 0)
-        return base;
+        return 0;
     for (int i = 1; i * PIVOT_STEP <= PIVOT_MAX + 1e-12; i++) {
         double found = NAN;
         for (int side = 1; side >= -1; side -= 2) {
-            double in = base + side * i * PIVOT_STEP, out = base + side * (i - 1) * PIVOT_STEP;
+            double in = side * i * PIVOT_STEP, out = side * (i - 1) * PIVOT_STEP;
             double ex = ankle_excess(r, k, shin, pivot_turn(sole, orient, in));
             if (ex > 0) {
                 if (ex < least - 1e-9)
@@ -1297,7 +1321,7 @@ static double pivot_angle(const ab_reach *r, int k, ab_quat shin, const foot_sol
                 else
                     in = mid;
             }
-            if (!(fabs(in - base) >= fabs(found - base)))
+            if (!(fabs(in) >= fabs(found)))
                 found = in;
         }
         if (!isnan(found))
@@ -1320,11 +1344,11 @@ static double pivot_angle(const ab_reach *r, int k, ab_quat shin, const foot_sol
  * within its limit. Where no pivot brings the ankle within its limit the
  * one nearest does, once the solves agree on it. */
 static bool pivot_settled(const ab_reach *r, int k, const foot_sole *sole, ab_quat flat,
-                          double base, double aimed, double tolerance, double *next)
+                          double aimed, double tolerance, double *next)
 {
     ab_quat shin = r->model[r->knee[k]].r;
     bool fits;
-    double want = pivot_angle(r, k, shin, sole, flat, base, &fits);
+    double want = pivot_angle(r, k, shin, sole, flat, &fits);
     double off = fabs(aimed - want) * sole->length;
     if (fits && off <= tolerance && ankle_excess(r, k, shin, pivot_turn(sole, flat, aimed)) <= 0) {
         *next = aimed;
@@ -1335,8 +1359,8 @@ static bool pivot_settled(const ab_reach *r, int k, const foot_sole *sole, ab_qu
         return true;
     }
     *next = want;
-    if (fits && want != base && sole->length > 0)
-        *next += copysign(0.5 * tolerance / sole->length, want - base);
+    if (fits && want != 0 && sole->length > 0)
+        *next += copysign(0.5 * tolerance / sole->length, want);
     return false;
 }
 
@@ -1437,12 +1461,14 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
                    double dt, ab_bake_frame *rep, ab_err *err)
 {
     int stance = gait->stance;
-    /* As far as a walk cycle leads the pose, a held foot keeps the heel
-     * lift the cycle's keys give it; standing, it lies flat (a clip's
-     * supporting foot rolling onto its toes turned 60 degrees in a frame as
-     * it locked), and so does a running one, whose contact is short (rolled
-     * onto its ball, it slid 0.024 H along the ground as it lifted off) */
-    double heel_w = fmin(1.0, fmax(0.0, gait->cycle_weight)) * fmax(0.0, 1.0 - 3.0 * gait->run_factor);
+    /* How far a walk cycle leads the pose (none standing, none in a run
+     * from a run factor of 1/3): a held foot keeps the heel lift the
+     * cycle's keys give it, and one letting go keeps where it stood along
+     * the way. Standing, a planted foot lies flat (a clip's supporting foot
+     * rolling onto its toes turned 60 degrees in a frame as it locked), and
+     * so does a running one, whose contact is short (rolled onto its ball,
+     * it slid 0.024 H along the ground as it lifted off) */
+    double walk_w = fmin(1.0, fmax(0.0, gait->cycle_weight)) * fmax(0.0, 1.0 - 3.0 * gait->run_factor);
     double progress = gait->progress, run_factor = gait->run_factor;
     const ab_skel *s = r->ch->skel;
     const ab_bake_features *f = r->f;
@@ -1573,7 +1599,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * pose taking over at a stop (a planted foot slid 0.1 H there). */
         ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
         foot_sole sole = sole_of(r, flat, gnormal[k], toe_in_foot(r, k));
-        ab_v3 lift = pivot_shift(&sole, flat, pose_heel_lift(r, k, &sole, gnormal[k]) * heel_w);
+        ab_v3 lift = pivot_shift(&sole, flat, pose_heel_lift(r, k, &sole, gnormal[k]) * walk_w);
         double need_pose = leg_need(r, k, ankle, ground[k], lift);
         double need_at = leg_need(r, k, at, ground[k], lift);
         double rise = HIPS_RISE * r->height * dt;
@@ -1594,8 +1620,11 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * it there, the run's most: held flat on the ground to the end of
          * its step it pulled the hips down 0.024 H a frame at every step of
          * a jog. */
+        bool other_down = !r->released[1 - k] && r->plant_w[1 - k] > 0.99;
+        bool toes_up = walk_w > 0 && other_down &&
+                       up_of(r, toe_at(r, r->model, k)) - ground[k] > TOE_OFF * r->height;
         if (stance == k && progress > 0.5 && r->locked[k] &&
-            (fmax(need_pose, need_at) > r->feet_drop + rise || turned >= TURN_HOLD))
+            (fmax(need_pose, need_at) > r->feet_drop + rise || turned >= TURN_HOLD || toes_up))
             r->released[k] = true;
         bool lifted = stance == -1 && up_of(r, ankle) - body_up - f->foot_offset > POSE_LIFT * r->height;
         bool planted = (stance == -1 || stance == k) && has_ground[k] && !r->released[k] && !lifted;
@@ -1705,7 +1734,9 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     foot_sole sole[2];
     ab_v3 flat_target[2];
     ab_quat flat_orient[2];
-    double heel_lift[2] = {0, 0}; /* the pose's, as far as the foot is planted */
+    /* how far each placed foot lies turned on its ball: the pose's heel
+     * lift, as far as the foot is planted */
+    double on_ball[2] = {0, 0};
     bool pivots[2] = {false, false};
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
@@ -1719,7 +1750,10 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * turned on its ball as far as the pose lifts its heel. */
         ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
         sole[k] = sole_of(r, flat, gnormal[k], toe_local);
-        heel_lift[k] = pose_heel_lift(r, k, &sole[k], gnormal[k]) * pwg * heel_w;
+        double heel_lift = pose_heel_lift(r, k, &sole[k], gnormal[k]) * walk_w;
+        ab_v3 lifted = pivot_shift(&sole[k], flat, heel_lift); /* the ankle, as it lifts */
+        ab_quat rest_on = pivot_turn(&sole[k], flat, heel_lift);
+        on_ball[k] = heel_lift * pwg;
         r->step_w[k] = ab_ramp(&r->step_lin[k], r->stepping[k] ? 1.0 : 0.0, dt, tau);
         if (r->ground_w[k] > 0) {
             double h = up_of(r, ankle) - ground[k];
@@ -1753,10 +1787,10 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * frame */
             if (r->stepping[k])
                 lift = f->foot_swing_lift * WALK_LIFT * fmin(1.0 - pw, r->step_w[k]);
-            double posed = h + (f->foot_offset - h) * pwg;
+            double posed = h + (f->foot_offset + ab_v3_dot(lifted, r->up) - h) * pwg;
             double floor = f->foot_offset + lift + (clear[k] - ground[k]) * (1 - pwg);
             double dh = fmax(posed, floor) - h;
-            ab_quat orient = ab_quat_slerp(r->model[r->foot[k]].r, flat, pwg);
+            ab_quat orient = ab_quat_slerp(r->model[r->foot[k]].r, rest_on, pwg);
             /* Whatever the blend, the toes stay above what the swing clears
              * (the ground, once planted): where the toe lands with this
              * orientation decides the last lift. */
@@ -1764,7 +1798,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             double over = (clear[k] - ground[k] + 0.005 * r->height) * (1 - pwg);
             dh += fmax(0, over - toe_h);
             /* Ground that has gone (past a ledge) fades out of the correction. */
-            ab_v3 off = flat_part(r, ab_v3_sub(r->lock[k], ankle));
+            ab_v3 off = flat_part(r, ab_v3_sub(ab_v3_add(r->lock[k], lifted), ankle));
             double held_w = r->hold_w[k] * r->feet_weight;
             ab_v3 slide = ab_v3_scale(off, held_w);
             /* Walking, a foot letting go where the pose has it further
@@ -1774,8 +1808,8 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * thrown 0.2-0.37 m back before it swung forward. */
             ab_v3 onward = ab_v3_norm_or(flat_part(r, forward), ab_v3_make(0, 0, 0));
             double back = ab_v3_dot(off, onward);
-            if (stance != -1 && !r->locked[k] && back > 0)
-                slide = ab_v3_add(slide, ab_v3_scale(onward, back * (r->feet_weight - held_w)));
+            if (!r->locked[k] && back > 0)
+                slide = ab_v3_add(slide, ab_v3_scale(onward, back * (r->feet_weight - held_w) * walk_w));
             ab_v3 fix = ab_v3_add(slide, ab_v3_scale(r->up, dh));
             e->target = ab_v3_add(ankle, ab_v3_scale(fix, r->ground_w[k]));
             e->has_orient = 1;
@@ -1785,10 +1819,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * walking one slides and keeps the ground (the walk cycles here
              * cover less ground than the body, and a walk whose feet let go
              * spends most of its steps in the air). */
-            double slid =
-                r->locked[k]
-                    ? keep_in_reach(r, k, ankle, pivot_shift(&sole[k], orient, heel_lift[k]), &e->target)
-                    : 0;
+            double slid = r->locked[k] ? keep_in_reach(r, k, ankle, &e->target) : 0;
             /* Standing (the walk stopped, a landing's crouch rising), a
              * foot the leg cannot keep steps instead: it lets go, the pose
              * takes it under the body and it plants again; one foot at a
@@ -1834,17 +1865,13 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * lead. */
         r->stand[k] = flat_target[k] = e->target;
         flat_orient[k] = e->orient;
-        pivots[k] = e->has_orient && (r->ankle_limited[k] || heel_lift[k] > 0);
-        if (!pivots[k]) {
+        pivots[k] = r->ankle_limited[k] && e->has_orient;
+        if (!pivots[k])
             r->pivot[k] = r->pivot_before[k] = 0;
-        } else if (!r->ankle_limited[k]) {
-            r->pivot[k] = r->pivot_before[k] = heel_lift[k];
-        } else {
-            double guess = 2 * r->pivot[k] - r->pivot_before[k];
-            r->pivot_before[k] = r->pivot[k];
-            r->pivot[k] = guess;
-        }
-        pivot_foot(&sole[k], r->pivot[k], &e->target, &e->orient);
+        double guess = 2 * r->pivot[k] - r->pivot_before[k];
+        r->pivot_before[k] = r->pivot[k];
+        r->pivot[k] = guess;
+        pivot_foot(&sole[k], r->pivot[k], on_ball[k], &e->target, &e->orient);
     }
     for (int k = 0; k < 2 && r->touch_on; k++) {
         bool found = false;
@@ -1968,9 +1995,9 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         bool settled[2] = {true, true};
         double next[2] = {0, 0};
         for (int k = 0; k < 2 && r->feet_on; k++)
-            if (pivots[k] && r->ankle_limited[k])
-                settled[k] = pivot_settled(r, k, &sole[k], flat_orient[k], heel_lift[k],
-                                           r->pivot[k], job.tolerance, &next[k]);
+            if (pivots[k])
+                settled[k] = pivot_settled(r, k, &sole[k], flat_orient[k], r->pivot[k],
+                                           job.tolerance, &next[k]);
         bool last = (settled[0] && settled[1]) || solve == PIVOT_SOLVES;
         for (int k = 0; k < 2; k++) {
             if (settled[k])
@@ -1983,7 +2010,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
             e->target = flat_target[k];
             e->orient = flat_orient[k];
-            pivot_foot(&sole[k], next[k], &e->target, &e->orient);
+            pivot_foot(&sole[k], next[k], on_ball[k], &e->target, &e->orient);
         }
         if (last)
             break;
@@ -2014,7 +2041,9 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->toe_set[k] = true;
             rep->foot[k].target = r->eff[r->eff_slot[AB_REACH_FOOT_L + k]].target;
             rep->foot[k].ik_error = r->err_out[r->eff_slot[AB_REACH_FOOT_L + k]];
-            rep->foot[k].pivot = r->pivot[k];
+            /* how far it is turned from lying flat: the limit's pivot on
+             * the heel lift the plant keeps */
+            rep->foot[k].pivot = r->pivot[k] + on_ball[k];
             rep->foot[k].heel = ab_v3_add(m->t, ab_quat_rotate(m->r, sole[k].heel));
             rep->foot[k].ball = ab_v3_add(m->t, ab_quat_rotate(m->r, sole[k].ball));
             rep->foot[k].height = has_ground[k] ? up_of(r, m->t) - ground[k] : NAN;
