@@ -56,9 +56,13 @@
  * (a landing's crouch rising, the stand pose taking over at a stop), no
  * faster than HIPS_RISE (0.5 H/s), and for a swinging foot, over the last
  * LAND_AHEAD (0.3 s) before it comes down, as far as the ground under it
- * will need; a held foot behind the body whose heel the leg could put
- * down only with the hips coming down faster takes off (toe-off), and
- * brings them no further down as it lifts; standing, a
+ * will need; a held foot behind the body that the leg could reach only
+ * with the hips coming down faster takes off (toe-off), and so, walking,
+ * does one whose toes the pose lifts off the ground (TOE_OFF) once the
+ * other foot is down; it brings them no further down as it lifts, and,
+ * walking, keeps where it stood along the way until the pose's swing
+ * brings it past (a slow walk's keys carry the foot back faster than the
+ * body goes on); standing, a
  * held foot that keeps them more than STAND_STEP lower than the pose
  * would, or that the body has turned more than STEP_TURN (10 degrees)
  * from, steps into the pose (it lets go, lifts by the walk's swing lift as
@@ -106,20 +110,22 @@
  * joint pops from one tick to the next.
  *
  * Heel and toe. Walking, a planted foot keeps the heel lift its pose has
- * (the angle its sole dips toward its ball, times its plant, the walk
- * cycle's weight and one less the run factor): it turns on its
- * ball by that much, the ball holding where it came down, and the hips'
- * drop counts the ankle that lift raises (a walk's keys roll the foot
- * behind the body onto its toes). Where the character's limits give an
+ * (the angle its sole dips toward its ball, as far as a walk cycle leads
+ * the pose: none standing, none from a run factor of 1/3): it lies turned
+ * on its ball by that much, the ball where it came down, and so it blends
+ * from the pose and back as it plants and lets go; the hips' drop counts
+ * the ankle that lift raises (a walk's keys roll the foot behind the body
+ * onto its toes). Where the character's limits give an
  * ankle a limit, its foot lies so (or as the blend above turns it) only as
  * far as the limit lets it under the solved shin; the rest is a pivot
  * across the foot about the edge of its sole that stays on the ground: the
  * ball (the ground under the toe of the foot laid flat) when the shin
  * leans forward, the heel lifting (heel-off, toe-off, a deep duck), or the
- * heel (the ground under the ankle) when it leans back, the toes up. The
- * pivot is the one nearest the pose's lift that brings the ankle within
- * its limit (a search in 2 degree
- * steps out to 90 either way, then halving); what no pivot brings within
+ * heel (the ground under the ankle) when it leans back, the toes up (a
+ * foot on its ball turns back about its ball until it lies flat first).
+ * The pivot is the smallest that brings the ankle within its limit (a
+ * search in 2 degree steps out to 90 either way, then halving); what no
+ * pivot brings within
  * it (sideways, the twist) the limit's own clamp takes off. The ankle's
  * target turns with the pivot, so the leg is solved for where the pivot
  * puts the ankle, and since the shin's lean depends on that, the job is
