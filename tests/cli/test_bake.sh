@@ -143,6 +143,22 @@ rolled = sum(1 for r in walk for s in ("left", "right") if r["feet"][s]["planted
              and r["feet"][s]["pivot"] > 0.3 and r["feet"][s]["ground_gap"] < 1e-3 * H)
 low = min(r["hips_height"] for r in walk)
 sys.exit(not (len(walk) > 100 and stand - low <= 0.04 * H and rolled >= 20))' "$T/level.jsonl"
+# Held high, the hips left the foot behind out of reach: it let go under
+# the body (no foot planted on a third of the frames, a walk with flight
+# phases) and went 0.1-0.3 m back to the pose before it swung forward.
+check "... a foot always on the ground, none going back as it lets go" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+H = rows[0]["height"]
+walk = [r for r in rows if r["cycle_weight"] > 0.99]
+aloft = sum(1 for r in walk if all(not r["feet"][s]["planted"] and r["feet"][s]["ground_gap"] > 0.003 * H
+                                 for s in ("left", "right")))
+back = 0.0
+for s in ("left", "right"):
+    for a, b in zip(walk, walk[1:]):
+        if not b["feet"][s]["planted"]:
+            back = max(back, a["feet"][s]["target"][2] - b["feet"][s]["target"][2])
+sys.exit(not (aloft == 0 and back < 0.005 * H))' "$T/level.jsonl"
 
 # The same walk on ankles that bend little (15 degrees up and 5 down, where
 # the default's bend 35 and 50): the planted foot rolls further onto its
@@ -777,6 +793,26 @@ EOF
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 sys.exit(not max(r["hips_drop"] for r in rows) <= 0.05 * rows[0]["height"])' "$T/kick.jsonl"
+  # The reference's slow walk (0.6 m/s): its keys lift the foot behind the
+  # body 21 cm. Held flat, it pulled the hips 0.09 H down at every step;
+  # on its ball with the hips held high, it let go late and went 0.05 H
+  # back to the pose as it unrolled. The same three figures as the level
+  # walk's.
+  printf '<Scene><Character config="%s" up="z" scale="0.0275"/><Static><Plane/></Static><Script><Walk to="0 0 10" speed="0.6"/><Stop/></Script></Scene>\n' \
+    "$(need_shared thesis/animations/protagonist)" > "$T/pslow.xml"
+  ok_if "the reference's slow walk bakes" ab bake -q "$T/pslow.xml" -o "$T/pslow.bvh" --report "$T/pslow.jsonl"
+  bake_checks "the reference's slow walk" "$T/pslow.jsonl" feet hold:0.005:0.002 "turns:$T/pslow.bvh:15"
+  check "... the hips within 0.04 H, a foot always down, none going back" python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+H, stand = rows[0]["height"], rows[0]["hips_height"]
+walk = [r for r in rows if r["cycle_weight"] > 0.99]
+aloft = sum(1 for r in walk if all(not r["feet"][s]["planted"] and r["feet"][s]["ground_gap"] > 0.003 * H
+                                 for s in ("left", "right")))
+back = max(a["feet"][s]["target"][2] - b["feet"][s]["target"][2]
+           for s in ("left", "right") for a, b in zip(walk, walk[1:]) if not b["feet"][s]["planted"])
+low = min(r["hips_height"] for r in walk)
+sys.exit(not (len(walk) > 300 and stand - low <= 0.04 * H and aloft == 0 and back < 0.005 * H))' "$T/pslow.jsonl"
   # A scene's model= that the folder's aliases do not fit: the folder's
   # errors each name the attribute that swapped the model.
   ROBOT=$(need_shared rigged/RobotExpressive.glb)
