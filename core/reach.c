@@ -1364,6 +1364,19 @@ static bool pivot_settled(const ab_reach *r, int k, const foot_sole *sole, ab_qu
     return false;
 }
 
+/* A foot's pivot turns at most PIVOT_RATE radians a second from the last
+ * tick's: where its ankle's limit would turn it further (a foot on its
+ * ball turned along by the body at a corner, no pivot bringing it within
+ * the limit, the nearest jumped 1.2 radians in a tick and the foot dropped
+ * 6 cm), the limit's clamp takes the rest. */
+#define PIVOT_RATE 24.0
+
+static double pivot_step(const ab_reach *r, int k, double want, double dt)
+{
+    double was = r->pivot_before[k], most = PIVOT_RATE * dt;
+    return dt > 0 ? fmin(was + most, fmax(was - most, want)) : want;
+}
+
 /* Foot k's rotation after the solve: its effector's, pivoted as its solved
  * shin wants (r->pivot) from `flat` when it pivots, and within its ankle's
  * limit whatever it is. */
@@ -1678,6 +1691,9 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         if (!r->lock_set[k])
             r->lock[k] = ankle;
         r->lock_set[k] = true;
+        /* a foot that stops holding keeps its place along the walk from
+         * here (see the slide below), until the pose's swing passes it */
+        r->keeps_place[k] = holds ? false : r->keeps_place[k] || r->locked[k];
         r->locked[k] = holds;
         /* A swinging foot brings the hips down ahead of its stance, for
          * the ground under it, over the last LAND_AHEAD of its swing: with
@@ -1805,10 +1821,15 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * back (a slow walk's keys carry the foot back faster than the
              * body goes on) keeps where it stood along the way until the
              * pose's swing brings it past: eased back to the pose, it was
-             * thrown 0.2-0.37 m back before it swung forward. */
+             * thrown 0.2-0.37 m back before it swung forward. Only from
+             * letting go: held to a plant long gone, the swinging foot of
+             * a walk that reversed was drawn ahead out of reach, and
+             * snapped 21 cm back as it planted. */
             ab_v3 onward = ab_v3_norm_or(flat_part(r, forward), ab_v3_make(0, 0, 0));
             double back = ab_v3_dot(off, onward);
-            if (!r->locked[k] && back > 0)
+            if (back <= 0)
+                r->keeps_place[k] = false; /* the pose is past it (or the body turned) */
+            if (r->keeps_place[k])
                 slide = ab_v3_add(slide, ab_v3_scale(onward, back * (r->feet_weight - held_w) * walk_w));
             ab_v3 fix = ab_v3_add(slide, ab_v3_scale(r->up, dh));
             e->target = ab_v3_add(ankle, ab_v3_scale(fix, r->ground_w[k]));
@@ -1870,7 +1891,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
             r->pivot[k] = r->pivot_before[k] = 0;
         double guess = 2 * r->pivot[k] - r->pivot_before[k];
         r->pivot_before[k] = r->pivot[k];
-        r->pivot[k] = guess;
+        r->pivot[k] = pivot_step(r, k, guess, dt);
         pivot_foot(&sole[k], r->pivot[k], on_ball[k], &e->target, &e->orient);
     }
     for (int k = 0; k < 2 && r->touch_on; k++) {
@@ -1995,9 +2016,15 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
         bool settled[2] = {true, true};
         double next[2] = {0, 0};
         for (int k = 0; k < 2 && r->feet_on; k++)
-            if (pivots[k])
+            if (pivots[k]) {
                 settled[k] = pivot_settled(r, k, &sole[k], flat_orient[k], r->pivot[k],
                                            job.tolerance, &next[k]);
+                double step = pivot_step(r, k, next[k], dt);
+                if (step != next[k]) {
+                    next[k] = step;
+                    settled[k] = step == r->pivot[k];
+                }
+            }
         bool last = (settled[0] && settled[1]) || solve == PIVOT_SOLVES;
         for (int k = 0; k < 2; k++) {
             if (settled[k])

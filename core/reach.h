@@ -222,6 +222,7 @@ typedef struct ab_reach {
     double held_heading[2], foot_heading[2];
     bool heading_set[2];
     bool stepping[2]; /* standing, let go to step into the pose: it lifts */
+    bool keeps_place[2]; /* let go walking: keeps where it stood along the walk */
     /* how far such a step's lift has come in (0..1, eased by ab_ramp from
      * when the step begins, so a foot already off its plant rises smoothly) */
     double step_w[2], step_lin[2];
