@@ -1251,6 +1251,18 @@ static double pose_heel_lift(const ab_reach *r, int k, const foot_sole *sole, ab
     return down > 0 ? asin(fmin(down, 1.0)) : 0;
 }
 
+/* The heel lift a held foot keeps: the pose's, as far as a walk leads the
+ * pose (walk_w), and the less the more the body has turned from the foot's
+ * heading, none from TURN_HOLD: at a corner a foot on its ball, turned 50
+ * degrees from the shin above it, lay past its ankle's limit, and the
+ * clamp turned it 51 degrees in a frame. */
+static double kept_lift(const ab_reach *r, int k, const foot_sole *sole, ab_v3 n, double walk_w,
+                        double body_heading)
+{
+    double turned = r->heading_set[k] ? fabs(wrap_angle(r->held_heading[k] - body_heading)) : 0;
+    return pose_heel_lift(r, k, sole, n) * walk_w * (1.0 - smoothstep(turned / TURN_HOLD));
+}
+
 /* How far turning a foot of rotation `orient` by `angle` across its sole
  * (pivot_foot) moves its ankle. */
 static ab_v3 pivot_shift(const foot_sole *sole, ab_quat orient, double angle)
@@ -1612,7 +1624,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * pose taking over at a stop (a planted foot slid 0.1 H there). */
         ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
         foot_sole sole = sole_of(r, flat, gnormal[k], toe_in_foot(r, k));
-        ab_v3 lift = pivot_shift(&sole, flat, pose_heel_lift(r, k, &sole, gnormal[k]) * walk_w);
+        ab_v3 lift = pivot_shift(&sole, flat, kept_lift(r, k, &sole, gnormal[k], walk_w, body_heading));
         double need_pose = leg_need(r, k, ankle, ground[k], lift);
         double need_at = leg_need(r, k, at, ground[k], lift);
         double rise = HIPS_RISE * r->height * dt;
@@ -1766,7 +1778,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * turned on its ball as far as the pose lifts its heel. */
         ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
         sole[k] = sole_of(r, flat, gnormal[k], toe_local);
-        double heel_lift = pose_heel_lift(r, k, &sole[k], gnormal[k]) * walk_w;
+        double heel_lift = kept_lift(r, k, &sole[k], gnormal[k], walk_w, body_heading);
         ab_v3 lifted = pivot_shift(&sole[k], flat, heel_lift); /* the ankle, as it lifts */
         ab_quat rest_on = pivot_turn(&sole[k], flat, heel_lift);
         on_ball[k] = heel_lift * pwg;

@@ -848,6 +848,14 @@ else
   skip_test "reference scene" "../shared/testdata is not there"
 fi
 
+# Two corners and a reversal (see the scene): no joint turns more than 20
+# degrees in a frame, a planted foot holds its target, no foot jumps.
+ok_if "a walk round corners and back bakes" ab bake -q "$S/corners_walk.xml" -o "$T/corners.bvh" \
+  --report "$T/corners.jsonl"
+ok_if "its positions" ab positions "$T/corners.bvh" --frames all -q -o "$T/corners.json"
+bake_checks "corners" "$T/corners.jsonl" feet penetrate skate:0.05 "turns:$T/corners.bvh:20" \
+  "jerk:$T/corners.json:0.06:l_foot,r_foot" "pops:$T/corners.json:150"
+
 # A model in an A-pose (RiggedFigure: its arms slope 30 degrees down at
 # rest) reaching for a wall beside its walk: its palm, taken straight down
 # from the rest pose rather than square to the sloping hand, was laid 30
