@@ -1288,6 +1288,22 @@ static ab_v3 toe_in_foot(const ab_reach *r, int k)
     return ab_quat_rotate(ab_quat_conj(m->r), ab_v3_sub(toe_at(r, r->model, k), m->t));
 }
 
+/* Where foot k lies planted on ground of normal n, before it is held
+ * anywhere: *flat laid flat (flat_foot), its sole (*sole), turned on its
+ * ball by the heel lift it keeps (*lift, kept_lift). Returns how far that
+ * turn moves the ankle. Both the hips' need and the targets take it.
+ * lift may be NULL. */
+static ab_v3 rest_placement(const ab_reach *r, int k, ab_v3 n, double walk_w, double body_heading,
+                            ab_quat *flat, foot_sole *sole, double *lift)
+{
+    *flat = flat_foot(r, k, n, body_heading);
+    *sole = sole_of(r, *flat, n, toe_in_foot(r, k));
+    double turn = kept_lift(r, k, sole, n, walk_w, body_heading);
+    if (lift)
+        *lift = turn;
+    return pivot_shift(sole, *flat, turn);
+}
+
 /* How far (radians) foot k with model rotation `orient` under a shin of
  * model rotation `shin` lies past its ankle's limit (0 within it). */
 static double ankle_excess(const ab_reach *r, int k, ab_quat shin, ab_quat orient)
@@ -1472,13 +1488,13 @@ static double swing_lift_shape(ab_reach *r, int k, double swing)
 }
 
 /* Whether the foot other than k holds the body while k steps: it has not
- * let go and is more down than up (coming down from a step of its own,
- * it lets the next foot lift: a body turning in place turns on, and the
- * foot that waited for the other to be all the way down had been left
- * that much further behind). */
-static bool other_foot_holds(const ab_reach *r, int k)
+ * let go and is planted more than `plant` (a standing step: more down than
+ * up, 0.5: coming down from a step of its own, it lets the next foot lift,
+ * a body turning in place turns on, and the foot that waited for the other
+ * to be all the way down had been left that much further behind). */
+static bool other_foot_holds(const ab_reach *r, int k, double plant)
 {
-    return !r->released[1 - k] && r->plant_w[1 - k] > 0.5;
+    return !r->released[1 - k] && r->plant_w[1 - k] > plant;
 }
 
 bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root, ab_xform *local,
@@ -1622,9 +1638,9 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * it needs, coming down no faster than HIPS_RISE, rather than slide
          * as they rise with the pose: a landing's crouch rising, the stand
          * pose taking over at a stop (a planted foot slid 0.1 H there). */
-        ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
-        foot_sole sole = sole_of(r, flat, gnormal[k], toe_in_foot(r, k));
-        ab_v3 lift = pivot_shift(&sole, flat, kept_lift(r, k, &sole, gnormal[k], walk_w, body_heading));
+        ab_quat flat;
+        foot_sole sole;
+        ab_v3 lift = rest_placement(r, k, gnormal[k], walk_w, body_heading, &flat, &sole, NULL);
         double need_pose = leg_need(r, k, ankle, ground[k], lift);
         double need_at = leg_need(r, k, at, ground[k], lift);
         double rise = HIPS_RISE * r->height * dt;
@@ -1634,7 +1650,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * would have them steps into the pose instead: it lets go, lifts,
          * and plants again where the pose has it; one foot at a time, the
          * other holding. */
-        bool other_holds = other_foot_holds(r, k);
+        bool other_holds = other_foot_holds(r, k, 0.5);
         double turned = fabs(wrap_angle(r->held_heading[k] - body_heading));
         if (stance < 0 && r->locked[k] && r->plant_w[k] > 0.99 && other_holds &&
             (need_at > need_pose + STAND_STEP * r->height || turned > STEP_TURN))
@@ -1645,8 +1661,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
          * it there, the run's most: held flat on the ground to the end of
          * its step it pulled the hips down 0.024 H a frame at every step of
          * a jog. */
-        bool other_down = !r->released[1 - k] && r->plant_w[1 - k] > 0.99;
-        bool toes_up = walk_w > 0 && other_down &&
+        bool toes_up = walk_w > 0 && other_foot_holds(r, k, 0.99) &&
                        up_of(r, toe_at(r, r->model, k)) - ground[k] > TOE_OFF * r->height;
         if (stance == k && progress > 0.5 && r->locked[k] &&
             (fmax(need_pose, need_at) > r->feet_drop + rise || turned >= TURN_HOLD || toes_up))
@@ -1769,17 +1784,17 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
     for (int k = 0; k < 2 && r->feet_on; k++) {
         ab_fabrik_effector *e = &r->eff[r->eff_slot[AB_REACH_FOOT_L + k]];
         ab_v3 ankle = r->model[r->foot[k]].t;
-        ab_v3 toe_local = toe_in_foot(r, k);
         rep->foot[k].ground = has_ground[k] ? ground[k] : NAN;
         double pw = r->plant_w[k], pwg = pw * r->feet_weight;
         /* Planted: flat on the ground, the rest pose's foot turned to its
          * heading (the body's, or the one it holds) and tilted onto the
          * slope, the ankle at foot_offset, where the foot came down; then
          * turned on its ball as far as the pose lifts its heel. */
-        ab_quat flat = flat_foot(r, k, gnormal[k], body_heading);
-        sole[k] = sole_of(r, flat, gnormal[k], toe_local);
-        double heel_lift = kept_lift(r, k, &sole[k], gnormal[k], walk_w, body_heading);
-        ab_v3 lifted = pivot_shift(&sole[k], flat, heel_lift); /* the ankle, as it lifts */
+        ab_quat flat;
+        double heel_lift;
+        ab_v3 lifted = rest_placement(r, k, gnormal[k], walk_w, body_heading, &flat, &sole[k],
+                                      &heel_lift); /* the ankle, as it lifts */
+        ab_v3 toe_local = toe_in_foot(r, k);
         ab_quat rest_on = pivot_turn(&sole[k], flat, heel_lift);
         on_ball[k] = heel_lift * pwg;
         r->step_w[k] = ab_ramp(&r->step_lin[k], r->stepping[k] ? 1.0 : 0.0, dt, tau);
@@ -1857,7 +1872,7 @@ bool ab_reach_tick(ab_reach *r, ab_phys_world *world, const ab_xform *scene_root
              * foot the leg cannot keep steps instead: it lets go, the pose
              * takes it under the body and it plants again; one foot at a
              * time, the other holding. */
-            bool steps = stance < 0 && other_foot_holds(r, k) && pw > 0.99;
+            bool steps = stance < 0 && other_foot_holds(r, k, 0.5) && pw > 0.99;
             if (slid > RELEASE_SLIDE * r->height && (run_factor >= 0.5 || steps)) {
                 r->released[k] = true;
                 r->stepping[k] = steps;
